@@ -1,0 +1,88 @@
+#include "geometry/compiled.h"
+
+#include <algorithm>
+#include <map>
+#include <unordered_map>
+
+namespace tv {
+
+void finish_compiled(Compiled& c) {
+  const int nc = c.num_cells, nv = c.num_vertices;
+  c.cellv_ptr.assign(nc + 1, 0);
+  c.cellv_idx.clear();
+  c.vertex_cell_count.assign(nv, 0);
+  std::vector<int> stamp(nv, -1);
+  for (int j = 0; j < nc; ++j) {
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const int f = c.cell_face[p];
+      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) {
+        const int v = c.face_vtx[q];
+        if (stamp[v] != j) {
+          stamp[v] = j;
+          c.cellv_idx.push_back(v);
+          ++c.vertex_cell_count[v];
+        }
+      }
+    }
+    c.cellv_ptr[j + 1] = static_cast<int>(c.cellv_idx.size());
+  }
+  std::vector<std::uint64_t> keys;
+  keys.reserve(c.face_vtx.size());
+  for (int f = 0; f < c.num_faces; ++f) {
+    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    for (int k = 0; k < n; ++k) {
+      std::uint64_t a = c.face_vtx[b + k], d = c.face_vtx[b + (k + 1) % n];
+      if (a > d) std::swap(a, d);
+      keys.push_back((a << 32) | d);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  c.edge_a.resize(keys.size());
+  c.edge_b.resize(keys.size());
+  for (std::size_t e = 0; e < keys.size(); ++e) {
+    c.edge_a[e] = static_cast<int>(keys[e] >> 32);
+    c.edge_b[e] = static_cast<int>(keys[e] & 0xffffffffu);
+  }
+  c.interior_faces.clear();
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.face_cell1[f] >= 0) c.interior_faces.push_back(f);
+}
+
+Compiled compile_polys(const PolyTissue& t) {
+  Compiled c;
+  c.num_vertices = static_cast<int>(t.points.size());
+  c.num_cells = static_cast<int>(t.cells.size());
+  c.face_ptr.push_back(0);
+  c.cell_ptr.push_back(0);
+  std::map<std::vector<int>, int> by_set;  // sorted vertex set -> face index
+  for (int j = 0; j < c.num_cells; ++j) {
+    for (std::size_t k = 0; k < t.cells[j].size(); ++k) {
+      const auto& loop = t.cells[j][k];
+      std::vector<int> key = loop;
+      std::sort(key.begin(), key.end());
+      auto it = by_set.find(key);
+      if (it == by_set.end()) {
+        const int f = c.num_faces++;
+        by_set.emplace(std::move(key), f);
+        c.face_vtx.insert(c.face_vtx.end(), loop.begin(), loop.end());
+        c.face_ptr.push_back(static_cast<int>(c.face_vtx.size()));
+        c.face_cell0.push_back(j);
+        c.face_cell1.push_back(-1);
+        c.face_kind.push_back(t.kinds.empty() ? FaceKind::Unknown : t.kinds[j][k]);
+        c.cell_face.push_back(f);
+        c.cell_face_sign.push_back(1);
+      } else {
+        const int f = it->second;
+        c.face_cell1[f] = j;
+        c.cell_face.push_back(f);
+        c.cell_face_sign.push_back(-1);
+      }
+    }
+    c.cell_ptr.push_back(static_cast<int>(c.cell_face.size()));
+  }
+  finish_compiled(c);
+  return c;
+}
+
+}  // namespace tv

@@ -1,0 +1,130 @@
+#include "geometry/geometry.h"
+
+#include <cmath>
+
+namespace tv {
+
+const char* face_kind_name(FaceKind k) {
+  switch (k) {
+    case FaceKind::Lateral: return "lateral";
+    case FaceKind::Apical: return "apical";
+    case FaceKind::Basal: return "basal";
+    default: return "unknown";
+  }
+}
+
+Vec3 face_centre(const Compiled& c, const Positions& X, int f) {
+  const int b = c.face_ptr[f], e = c.face_ptr[f + 1], n = e - b;
+  Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
+  double L = 0;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 ra = X.col(c.face_vtx[b + k]);
+    const Vec3 rb = X.col(c.face_vtx[b + (k + 1) % n]);
+    const double l = (rb - ra).norm();
+    acc += l * 0.5 * (ra + rb);
+    L += l;
+    mean += ra;
+  }
+  return L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+}
+
+void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
+  const int nf = c.num_faces, nc = c.num_cells;
+  if (g.face_centre.cols() != nf) {
+    g.face_centre.resize(3, nf);
+    g.face_vector.resize(3, nf);
+    g.face_area.resize(nf);
+    g.face_volume.resize(nf);
+  }
+  if (g.cell_volume.size() != nc) {
+    g.cell_volume.resize(nc);
+    g.cell_area.resize(nc);
+    g.cell_centroid.resize(3, nc);
+  }
+  // Per-face first moment of the fan tetrahedra (origin, r_alpha, r_a, r_b), outward for cell0.
+  Eigen::Matrix3Xd face_moment(3, nf);
+  const int* fv = c.face_vtx.data();
+  for (int f = 0; f < nf; ++f) {
+    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    // length-weighted centre
+    Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
+    double L = 0;
+    for (int k = 0; k < n; ++k) {
+      const auto ra = X.col(fv[b + k]);
+      const auto rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+      const double l = (rb - ra).norm();
+      acc.noalias() += (0.5 * l) * (ra + rb);
+      L += l;
+      mean += ra;
+    }
+    const Vec3 rc = L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+    Vec3 vec = Vec3::Zero(), mom = Vec3::Zero();
+    double area = 0, vol = 0;
+    for (int k = 0; k < n; ++k) {
+      const Vec3 ra = X.col(fv[b + k]);
+      const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+      const Vec3 cr = (ra - rc).cross(rb - rc);
+      vec += 0.5 * cr;
+      area += 0.5 * cr.norm();
+      const double v6 = rc.dot(ra.cross(rb)) / 6.0;
+      vol += v6;
+      mom += v6 * 0.25 * (rc + ra + rb);
+    }
+    g.face_centre.col(f) = rc;
+    g.face_vector.col(f) = vec;
+    g.face_area[f] = area;
+    g.face_volume[f] = vol;
+    face_moment.col(f) = mom;
+  }
+  for (int j = 0; j < nc; ++j) {
+    double v = 0, s = 0;
+    Vec3 m = Vec3::Zero();
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const int f = c.cell_face[p];
+      const double sg = c.cell_face_sign[p];
+      v += sg * g.face_volume[f];
+      m += sg * face_moment.col(f);
+      s += g.face_area[f];
+    }
+    g.cell_volume[j] = v;
+    g.cell_area[j] = s;
+    g.cell_centroid.col(j) = v != 0 ? Vec3(m / v) : cell_vertex_mean(c, X, j);
+  }
+}
+
+Vec3 cell_vertex_mean(const Compiled& c, const Positions& X, int cell) {
+  Vec3 m = Vec3::Zero();
+  const int b = c.cellv_ptr[cell], e = c.cellv_ptr[cell + 1];
+  for (int p = b; p < e; ++p) m += X.col(c.cellv_idx[p]);
+  return e > b ? Vec3(m / (e - b)) : m;
+}
+
+Vec3 apico_basal_axis(const Compiled& c, const Geometry& g, int cell) {
+  int ap = -1, ba = -1;
+  for (int p = c.cell_ptr[cell]; p < c.cell_ptr[cell + 1]; ++p) {
+    const int f = c.cell_face[p];
+    if (c.face_kind[f] == FaceKind::Apical) ap = f;
+    if (c.face_kind[f] == FaceKind::Basal) ba = f;
+  }
+  if (ap < 0 || ba < 0) return Vec3::Zero();
+  return g.face_centre.col(ap) - g.face_centre.col(ba);
+}
+
+Vec3 outward_normal(const Compiled& c, const Geometry& g, int f, int cell) {
+  Vec3 n = g.face_vector.col(f);
+  const double l = n.norm();
+  if (l > 0) n /= l;
+  return c.face_cell0[f] == cell ? n : Vec3(-n);
+}
+
+double shared_face_area(const Compiled& c, const Geometry& g, int a, int b) {
+  double s = 0;
+  for (int p = c.cell_ptr[a]; p < c.cell_ptr[a + 1]; ++p) {
+    const int f = c.cell_face[p];
+    const int other = c.face_cell0[f] == a ? c.face_cell1[f] : c.face_cell0[f];
+    if (other == b) s += g.face_area[f];
+  }
+  return s;
+}
+
+}  // namespace tv

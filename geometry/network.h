@@ -1,0 +1,67 @@
+// The polyhedral cell network, held in a 3-dimensional CGAL combinatorial map.
+// Each 3-cell is a biological cell, each 2-cell a polygonal face (planarity not required),
+// faces shared by two cells are 3-sewn, tissue-surface faces are 3-free.
+// Topology lives here; positions live in a flat Positions array indexed by the vertex id
+// that every dart carries. CGAL stays inside network.cpp: this header is plain.
+#pragma once
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "geometry/compiled.h"
+
+namespace tv {
+
+struct MapReport {
+  bool cgal_valid = true;
+  std::vector<std::string> problems;  // empty when the map is a valid cell network
+  bool ok() const { return cgal_valid && problems.empty(); }
+};
+
+class CellNetwork {
+ public:
+  CellNetwork();
+  ~CellNetwork();
+  CellNetwork(CellNetwork&&) noexcept;
+  CellNetwork& operator=(CellNetwork&&) noexcept;
+  CellNetwork(const CellNetwork&);  // deep copy (used to undo a failed operation)
+  CellNetwork& operator=(const CellNetwork&);
+
+  // Makes one 3-cell per cell from its outward face loops, 2-sews faces inside each cell
+  // along matching edges and 3-sews faces shared by two cells. Throws InvalidInput naming
+  // `source` and the offending cell and edge/face (open cell, non-manifold edge, a face
+  // claimed by three cells, duplicate face inside a cell).
+  static CellNetwork build(const PolyTissue& t, const std::string& source = "tissue");
+
+  // Compiles the flat form by walking the darts once. Cell c of the result is the 3-cell
+  // whose darts carry cell index c.
+  Compiled compile() const;
+
+  // The cells' face loops back as polygon lists (positions copied from X).
+  PolyTissue polygons(const Positions& X) const;
+
+  // The one routine behind every topology change: removes the 3-cells `remove`, then makes
+  // the cells `add` (outward loops over vertex ids, with optional kinds) and sews them to each
+  // other and to the free faces of the remaining cells. New cells take the removed indices in
+  // order, then new indices at the end; when fewer cells are added than removed, the highest
+  // cells are moved into the holes. Returns the moves (old index -> new index) so per-cell
+  // state can follow. Throws InvalidInput when the new boundaries do not close.
+  std::vector<std::pair<int, int>> replace_cells(
+      const std::vector<int>& remove, const std::vector<std::vector<std::vector<int>>>& add,
+      const std::vector<std::vector<FaceKind>>& add_kinds = {});
+
+  // CGAL's is_valid plus the cell-network invariants: every cell closed and connected with
+  // Euler characteristic 2, each face in at most two cells, darts of one vertex share its id.
+  MapReport check() const;
+
+  int num_cells() const;
+  std::size_t num_darts() const;
+  // Number of distinct 0-, 1-, 2-cells of the whole map (vertex, edge, face orbits).
+  std::array<std::size_t, 4> cell_counts() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tv

@@ -1,0 +1,31 @@
+// Validity of a tissue: the map invariants (CellNetwork::check) plus geometry checked with
+// exact predicates (CGAL Exact_predicates_inexact_constructions_kernel): no degenerate face,
+// every fan tetrahedron (cell centroid, face centre, a, b) positively oriented, every
+// cell volume positive, all coordinates finite.
+#pragma once
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+
+namespace tv {
+
+struct ValidityReport {
+  bool valid = true;
+  std::vector<std::string> problems;
+  int inverted_cells = 0;
+  int degenerate_faces = 0;
+};
+
+// Geometric checks only, on the compiled form (cells listed by index).
+ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geometry& g);
+
+// Everything: map invariants + geometry.
+ValidityReport check_tissue(const Tissue& t);
+
+// Exact orientation of the tetrahedron (p, q, r, s): +1 when det(q-p, r-p, s-p) > 0.
+int exact_orientation(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s);
+
+// Exact side of point x against the plane through `o` with normal `n`:
+// +1 in front (n.(x-o) > 0), -1 behind, 0 on the plane. Exact for the double inputs.
+int exact_side_of_plane(const Vec3& o, const Vec3& n, const Vec3& x);
+
+}  // namespace tv

@@ -1,0 +1,38 @@
+#include "render/colormap.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tv::render {
+
+RGB white_red(double t) {
+  const float u = static_cast<float>(std::clamp(t, 0.0, 1.0));
+  return {1.0f, 1.0f - u, 1.0f - u};
+}
+
+RGB diverging(double t) {
+  const double u = std::clamp(t, -1.0, 1.0);
+  const RGB lo{0.23f, 0.30f, 0.75f}, hi{0.70f, 0.02f, 0.15f};
+  const RGB& e = u < 0 ? lo : hi;
+  const float a = static_cast<float>(std::abs(u));
+  return {1.0f + a * (e[0] - 1.0f), 1.0f + a * (e[1] - 1.0f), 1.0f + a * (e[2] - 1.0f)};
+}
+
+RGB categorical(std::int64_t id) {
+  const double h = std::fmod(0.618033988749895 * static_cast<double>(id < 0 ? -id : id), 1.0) * 6.0;
+  const double s = 0.55, v = 0.9;
+  const int i = static_cast<int>(h);
+  const double f = h - i, p = v * (1 - s), q = v * (1 - s * f), r = v * (1 - s * (1 - f));
+  double c[3];
+  switch (i % 6) {
+    case 0: c[0] = v; c[1] = r; c[2] = p; break;
+    case 1: c[0] = q; c[1] = v; c[2] = p; break;
+    case 2: c[0] = p; c[1] = v; c[2] = r; break;
+    case 3: c[0] = p; c[1] = q; c[2] = v; break;
+    case 4: c[0] = r; c[1] = p; c[2] = v; break;
+    default: c[0] = v; c[1] = p; c[2] = q; break;
+  }
+  return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
+}
+
+}  // namespace tv::render

@@ -1,0 +1,49 @@
+// turingvertex: 3D vertex model + discrete Turing patterning (Okuda et al. 2018).
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "geometry/types.h"
+#include "src/cli.h"
+
+namespace tv::cli {
+std::map<std::string, Entry>& registry() {
+  static std::map<std::string, Entry> r;
+  return r;
+}
+}  // namespace tv::cli
+
+static void usage() {
+  std::cout << "turingvertex - Turing patterning on a 3D vertex model (Okuda et al. 2018)\n\n"
+               "usage: turingvertex COMMAND [options]   (COMMAND --help for its options)\n\ncommands:\n";
+  for (const auto& [name, e] : tv::cli::registry()) std::printf("  %-12s %s\n", name.c_str(), e.summary.c_str());
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    usage();
+    return argc < 2 ? 2 : 0;
+  }
+  auto& reg = tv::cli::registry();
+  auto it = reg.find(argv[1]);
+  if (it == reg.end()) {
+    std::cerr << "turingvertex: unknown command '" << argv[1] << "' (see turingvertex --help)\n";
+    return 2;
+  }
+  std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    return it->second.run(args);
+  } catch (const tv::ReadError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const tv::InvalidInput& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const tv::SimulationError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}
