@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <queue>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
@@ -69,6 +70,14 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
   for (std::size_t j = 0; j < t.cells.size(); ++j) {
     auto& faces = t.cells[j];
     const std::string who = source + ": cell " + std::to_string(j);
+    {
+      std::set<std::vector<int>> seen;
+      for (const auto& l : faces) {
+        std::vector<int> key = l;
+        std::sort(key.begin(), key.end());
+        if (!seen.insert(key).second) throw InvalidInput(who + " lists the same face twice (duplicate face)");
+      }
+    }
     // undirected edge -> (face, direction) incidences
     std::unordered_map<std::uint64_t, std::vector<std::pair<int, bool>>> inc;
     for (std::size_t k = 0; k < faces.size(); ++k) {
@@ -134,7 +143,7 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt) {
   // No post-processing: keep polygons as they are (no triangulation), weld ourselves.
   const aiScene* sc = imp.ReadFile(path, 0);
   if (!sc) throw ReadError(path + ": not a mesh file assimp can read (" + imp.GetErrorString() + ")");
-  if (sc->mNumMeshes == 0) throw InvalidInput(path + ": the file contains no cells (no meshes/groups)");
+  if (sc->mNumMeshes == 0) throw ReadError(path + ": not a tissue file: no meshes or groups found in it");
 
   PolyTissue t;
   std::vector<Vec3> raw;

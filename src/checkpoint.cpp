@@ -1,0 +1,194 @@
+#include "src/checkpoint.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "geometry/io.h"
+
+namespace tv {
+namespace {
+const char* kMagic = "turingvertex-checkpoint 1";
+
+std::string hex(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%a", v);
+  return b;
+}
+
+// Reads whitespace-separated tokens, tracking the line for messages.
+struct Reader {
+  Reader(std::istream& i, std::string p) : in(i), path(std::move(p)) {}
+  std::istream& in;
+  std::string path;
+  int line = 1;
+  std::string cur;
+  std::istringstream ls;
+  bool next_line() {
+    if (!std::getline(in, cur)) return false;
+    ++line;
+    ls.clear();
+    ls.str(cur);
+    return true;
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw ReadError(path + ":" + std::to_string(line) + ": " + what);
+  }
+  std::string word() {
+    std::string w;
+    while (!(ls >> w)) {
+      if (!next_line()) fail("unexpected end of file (truncated checkpoint?)");
+    }
+    return w;
+  }
+  void expect(const std::string& w) {
+    const std::string got = word();
+    if (got != w) fail("expected '" + w + "', found '" + got + "'");
+  }
+  double real() {
+    const std::string w = word();
+    char* end = nullptr;
+    const double v = std::strtod(w.c_str(), &end);
+    if (end == w.c_str() || *end) fail("not a number: '" + w + "'");
+    return v;
+  }
+  long integer() {
+    const std::string w = word();
+    char* end = nullptr;
+    const long v = std::strtol(w.c_str(), &end, 10);
+    if (end == w.c_str() || *end) fail("not an integer: '" + w + "'");
+    return v;
+  }
+  std::string rest_of_line() {
+    std::string r;
+    std::getline(ls, r);
+    if (!r.empty() && r[0] == ' ') r.erase(0, 1);
+    return r;
+  }
+};
+}  // namespace
+
+bool is_checkpoint(const std::string& path) {
+  std::ifstream f(path);
+  std::string first;
+  return f && std::getline(f, first) && first == kMagic;
+}
+
+void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& clock, const std::string& scene) {
+  std::ostringstream s;
+  s << kMagic << "\n";
+  s << "time " << hex(clock.t) << "\nstep " << clock.step << "\nnext_output " << clock.next_output << " "
+    << hex(clock.next_output_t) << "\n";
+  s << "rng " << clock.rng_state << "\n";
+  for (const auto& [k, v] : clock.extra) s << "extra " << k << " " << v << "\n";
+  s << "next_id " << t.state.next_id << "\n";
+  s << "vertices " << t.X.cols() << "\n";
+  for (int v = 0; v < t.X.cols(); ++v) s << hex(t.X(0, v)) << " " << hex(t.X(1, v)) << " " << hex(t.X(2, v)) << "\n";
+  s << "species " << t.state.species.size();
+  for (const auto& n : t.state.species) s << " " << n;
+  s << "\ncells " << t.topo.num_cells << "\n";
+  const Compiled& c = t.topo;
+  for (int j = 0; j < c.num_cells; ++j) {
+    const auto& st = t.state;
+    s << "cell " << st.id[j] << " " << st.parent[j] << " " << hex(st.birth_t[j]) << " " << hex(st.v_eq[j]) << " "
+      << hex(st.lambda_ref[j]);
+    for (int k = 0; k < st.m.rows(); ++k) s << " " << hex(st.m(k, j));
+    s << " " << c.cell_face_count(j) << "\n";
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const int f = c.cell_face[p];
+      const int b = c.face_ptr[f], e = c.face_ptr[f + 1];
+      s << " " << static_cast<int>(c.face_kind[f]) << " " << (e - b);
+      if (c.cell_face_sign[p] > 0)
+        for (int q = b; q < e; ++q) s << " " << c.face_vtx[q];
+      else
+        for (int q = e - 1; q >= b; --q) s << " " << c.face_vtx[q];
+      s << "\n";
+    }
+  }
+  s << "scene " << std::count(scene.begin(), scene.end(), '\n') + 1 << "\n" << scene << "\nend\n";
+  write_file_atomic(path, s.str());
+}
+
+Checkpoint read_checkpoint(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw ReadError(path + ": cannot open for reading");
+  std::string first;
+  if (!std::getline(f, first) || first != kMagic) throw ReadError(path + ":1: not a turingvertex checkpoint");
+  Reader r{f, path};
+  Checkpoint cp;
+  r.expect("time");
+  cp.clock.t = r.real();
+  r.expect("step");
+  cp.clock.step = r.integer();
+  r.expect("next_output");
+  cp.clock.next_output = static_cast<int>(r.integer());
+  cp.clock.next_output_t = r.real();
+  r.expect("rng");
+  cp.clock.rng_state = r.rest_of_line();
+  std::string w = r.word();
+  while (w == "extra") {
+    const std::string k = r.word();
+    cp.clock.extra[k] = r.rest_of_line();
+    w = r.word();
+  }
+  if (w != "next_id") r.fail("expected 'next_id', found '" + w + "'");
+  const long next_id = r.integer();
+  r.expect("vertices");
+  const long nv = r.integer();
+  if (nv < 0 || nv > 100000000) r.fail("bad vertex count");
+  PolyTissue p;
+  p.points.resize(nv);
+  for (long v = 0; v < nv; ++v)
+    for (int k = 0; k < 3; ++k) p.points[v][k] = r.real();
+  r.expect("species");
+  const long ns = r.integer();
+  std::vector<std::string> species;
+  for (long k = 0; k < ns; ++k) species.push_back(r.word());
+  r.expect("cells");
+  const long nc = r.integer();
+  if (nc < 0 || nc > 10000000) r.fail("bad cell count");
+  CellState st;
+  st.species = species;
+  st.resize(static_cast<int>(nc));
+  p.cells.resize(nc);
+  p.kinds.resize(nc);
+  for (long j = 0; j < nc; ++j) {
+    r.expect("cell");
+    st.id[j] = r.integer();
+    st.parent[j] = r.integer();
+    st.birth_t[j] = r.real();
+    st.v_eq[j] = r.real();
+    st.lambda_ref[j] = r.real();
+    for (long k = 0; k < ns; ++k) st.m(k, j) = r.real();
+    const long nf = r.integer();
+    for (long q = 0; q < nf; ++q) {
+      const long kind = r.integer();
+      const long n = r.integer();
+      if (kind < 0 || kind > 3 || n < 3 || n > 1000) r.fail("bad face record in cell " + std::to_string(j));
+      std::vector<int> loop(n);
+      for (long i = 0; i < n; ++i) loop[i] = static_cast<int>(r.integer());
+      p.cells[j].push_back(std::move(loop));
+      p.kinds[j].push_back(static_cast<FaceKind>(kind));
+    }
+  }
+  r.expect("scene");
+  const long lines = r.integer();
+  r.rest_of_line();
+  std::string scene, l;
+  for (long i = 0; i < lines; ++i) {
+    if (!std::getline(f, l)) r.fail("truncated scene text");
+    scene += l + (i + 1 < lines ? "\n" : "");
+  }
+  ++r.line;
+  r.next_line();
+  if (r.cur != "end") r.fail("missing 'end' (truncated checkpoint?)");
+  cp.tissue = Tissue::from_polys(p, path);
+  // from_polys numbers cells in the given order: the state follows unchanged
+  cp.tissue.state = st;
+  cp.tissue.state.next_id = next_id;
+  cp.scene = scene;
+  return cp;
+}
+
+}  // namespace tv

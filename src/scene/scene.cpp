@@ -1,0 +1,419 @@
+#include "src/scene/scene.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "geometry/types.h"
+
+namespace tv::scene {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct KeySpec {
+  const char* section;
+  const char* key;
+  Value::Kind kind;
+  const char* def;  // default as text ("" = no default: optional)
+  double lo, hi;    // range for numbers (inclusive), ignored otherwise
+  const char* choices;  // "a|b|c" for text keys with a fixed set, or nullptr
+  const char* doc;
+};
+
+// Every key of every section. Defaults follow MODEL.md §7 ([P]/[T] values); [E] are ours.
+const KeySpec kSchema[] = {
+    {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
+    {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
+    {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
+    {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
+
+    {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
+    {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
+    {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
+    {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle",
+     "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]); auto = cycle with growth, else one"},
+
+    {"mechanics", "kv", Value::Real, "10", 0, kInf, nullptr, "volume elasticity k_v [T]"},
+    {"mechanics", "kappa_s", Value::Real, "0.2", 0, kInf, nullptr, "surface energy kappa_s [P]"},
+    {"mechanics", "eta_c", Value::Real, "0.25", 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
+    {"mechanics", "dt", Value::Real, "0.005", 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
+    {"mechanics", "solver", Value::Text, "direct", 0, 0, "direct|iterative", "friction solve"},
+    {"mechanics", "integrator", Value::Text, "euler", 0, 0, "euler|rk|implicit", "time integrator"},
+    {"mechanics", "tolerance", Value::Real, "1e-5", 1e-300, kInf, nullptr, "E_th (iterative) / error tolerance (rk)"},
+
+    {"turing", "model", Value::Text, "gierer-meinhardt", 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
+    {"turing", "chi", Value::Real, "0.1", 1e-300, kInf, nullptr, "spatial characteristic chi = mu_A/mu_I [T]"},
+    {"turing", "gamma", Value::Real, "1", 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
+    {"turing", "phi", Value::Real, "10", 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
+    {"turing", "rho_u", Value::Real, "1", 1e-300, kInf, nullptr, "reference concentration [P]"},
+    {"turing", "dt", Value::Real, "0.0005", 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
+    {"turing", "dt_units", Value::Text, "time", 0, 0, "time|gamma", "dt in model time, or in units of 1/gamma"},
+    {"turing", "integrator", Value::Text, "euler", 0, 0, nullptr, "chemistry integrator (euler = the paper's)"},
+    {"turing", "tolerance", Value::Real, "1e-6", 1e-300, kInf, nullptr, "error tolerance of adaptive integrators"},
+    {"turing", "init", Value::Text, "uniform", 0, 0, "uniform|csv", "initial concentrations"},
+    {"turing", "init_csv", Value::Text, "", 0, 0, nullptr, "per-cell CSV for init = csv"},
+    {"turing", "mean_A", Value::Real, "0.5", 0, kInf, nullptr, "initial mean activator concentration [P]"},
+    {"turing", "mean_I", Value::Real, "0.1", 0, kInf, nullptr, "initial mean inhibitor concentration [P]"},
+
+    {"growth", "mode", Value::Text, "activator", 0, 0, "activator|constant|arrested", "growth law"},
+    {"growth", "tau_cycle", Value::Real, "50", 1e-300, kInf, nullptr, "mean cell cycle [T]"},
+    {"growth", "tau_sd_frac", Value::Real, "0.1", 0, 10, nullptr, "s.d. of the cycle / tau_cycle [P]"},
+    {"growth", "hill", Value::Real, "10", 0, 1000, nullptr, "Hill coefficient alpha [T]"},
+    {"growth", "rho_sw", Value::Real, "0.5", 1e-300, kInf, nullptr, "switching concentration [T,P]"},
+    {"growth", "v_ref", Value::Real, "1", 1e-300, kInf, nullptr, "reference volume [P]"},
+
+    {"division", "v_th", Value::Real, "1.3333333333333333", 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
+
+    {"reconnection", "dl_th", Value::Real, "0.05", 1e-300, kInf, nullptr, "edge threshold dl_th [T]"},
+    {"reconnection", "interval", Value::Real, "1", 1e-300, kInf, nullptr, "reconnection interval dt_r [T]"},
+
+    {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
+    {"output", "every", Value::Real, "1", 1e-300, kInf, nullptr, "output interval (model time)"},
+    {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
+    {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
+    {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
+    {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
+
+    {"output.frames", "every", Value::Real, "", 1e-300, kInf, nullptr, "frame interval (default output.every)"},
+    {"output.frames", "color", Value::Text, "activator", 0, 0, nullptr, "activator|inhibitor|curvature|id|<species>"},
+    {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
+    {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
+    {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr, "assemble frames/movie.mp4 with ffmpeg"},
+};
+
+const char* kSectionOrder[] = {"run", "tissue", "mechanics", "turing", "growth", "division", "reconnection",
+                               "output", "output.frames"};
+
+const KeySpec* find_key(const std::string& section, const std::string& key) {
+  for (const auto& k : kSchema)
+    if (section == k.section && key == k.key) return &k;
+  return nullptr;
+}
+bool known_section(const std::string& s) {
+  for (const char* n : kSectionOrder)
+    if (s == n) return true;
+  return false;
+}
+
+std::string where(const std::string& source, const toml::node& n) {
+  const auto& src = n.source();
+  return source + ":" + std::to_string(src.begin.line);
+}
+
+Value parse_default(const KeySpec& k) {
+  Value v;
+  v.kind = k.kind;
+  switch (k.kind) {
+    case Value::Real: v.real = std::strtod(k.def, nullptr); break;
+    case Value::Integer: v.integer = std::strtol(k.def, nullptr, 10); break;
+    case Value::Text: v.text = k.def; break;
+    case Value::Boolean: v.boolean = std::string(k.def) == "true"; break;
+  }
+  return v;
+}
+
+// Converts and range-checks a TOML node against the schema; `loc` names the file line.
+Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
+  const std::string name = std::string(k.section) + "." + k.key;
+  Value v;
+  v.kind = k.kind;
+  switch (k.kind) {
+    case Value::Real:
+      if (auto d = n.value_exact<double>()) v.real = *d;
+      else if (auto i = n.value_exact<int64_t>()) v.real = static_cast<double>(*i);
+      else throw InvalidInput(loc + ": " + name + " must be a number");
+      if (!std::isfinite(v.real) || v.real < k.lo || v.real > k.hi) {
+        std::ostringstream s;
+        s << loc << ": " << name << " = " << v.real << " is out of range [" << k.lo << ", " << k.hi << "]";
+        throw InvalidInput(s.str());
+      }
+      break;
+    case Value::Integer:
+      if (auto i = n.value_exact<int64_t>()) v.integer = static_cast<long>(*i);
+      else throw InvalidInput(loc + ": " + name + " must be an integer");
+      if (v.integer < k.lo || static_cast<double>(v.integer) > k.hi) {
+        std::ostringstream s;
+        s << loc << ": " << name << " = " << v.integer << " is out of range [" << k.lo << ", " << k.hi << "]";
+        throw InvalidInput(s.str());
+      }
+      break;
+    case Value::Text:
+      if (auto t = n.value_exact<std::string>()) v.text = *t;
+      else throw InvalidInput(loc + ": " + name + " must be a string");
+      if (k.choices) {
+        const std::string c = std::string("|") + k.choices + "|";
+        if (c.find("|" + v.text + "|") == std::string::npos)
+          throw InvalidInput(loc + ": " + name + " = \"" + v.text + "\" is not one of " + k.choices);
+      }
+      break;
+    case Value::Boolean:
+      if (auto b = n.value_exact<bool>()) v.boolean = *b;
+      else throw InvalidInput(loc + ": " + name + " must be true or false");
+      break;
+  }
+  return v;
+}
+
+void fill_section(std::map<std::string, Value>& sec, const std::string& section) {
+  for (const auto& k : kSchema)
+    if (section == k.section && *k.def && !sec.count(k.key)) sec[k.key] = parse_default(k);
+}
+
+void read_table(const toml::table& tbl, const std::string& section, const std::string& source,
+                std::map<std::string, Value>& out) {
+  for (const auto& [key, node] : tbl) {
+    const std::string k(key.str());
+    if (node.is_table() && known_section(section + "." + k)) continue;  // nested section, read separately
+    const KeySpec* spec = find_key(section, k);
+    if (!spec) throw InvalidInput(where(source, node) + ": unknown key '" + k + "' in [" + section + "]");
+    out[k] = convert(*spec, node, where(source, node));
+  }
+}
+
+}  // namespace
+
+std::string Scene::default_text() {
+  return R"(# The built-in default scene: Fig 3a of Okuda et al. 2018 at small scale.
+# A ~200-cell monolayer sheet, no growth and no mechanics (the tissue is fixed), chi = 0.1:
+# random initial concentrations settle into activator spots.
+[run]
+name = "default"
+t_end = 30.0
+seed = 1
+
+[tissue]
+kind = "sheet"
+cells = 200
+
+[turing]
+chi = 0.1
+gamma = 1.0
+integrator = "imex"
+dt = 0.01
+
+[output]
+every = 5.0
+
+[output.frames]
+color = "activator"
+view = "external"
+size = "800x600"
+)";
+}
+
+Scene Scene::load(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream f(path);
+  if (!f) throw ReadError(path + ": cannot open scene file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse(ss.str(), path, overrides);
+}
+
+Scene Scene::parse(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ReadError(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  Scene s;
+  s.source_ = source;
+  for (const auto& [key, node] : root) {
+    const std::string sec(key.str());
+    if (sec == "stage") {
+      const toml::array* arr = node.as_array();
+      if (!arr) throw InvalidInput(where(source, node) + ": 'stage' must be an array of tables ([[stage]])");
+      for (const auto& el : *arr) {
+        const toml::table* st = el.as_table();
+        if (!st) throw InvalidInput(where(source, el) + ": each [[stage]] must be a table");
+        Stage stg;
+        stg.line = static_cast<int>(el.source().begin.line);
+        bool has_t = false;
+        for (const auto& [sk, sn] : *st) {
+          const std::string k(sk.str());
+          const std::string loc = where(source, sn);
+          if (k == "t") {
+            auto d = sn.value<double>();
+            if (!d || !std::isfinite(*d) || *d < 0) throw InvalidInput(loc + ": stage.t must be a time >= 0");
+            stg.t = *d;
+            has_t = true;
+          } else if (k == "actions") {
+            const toml::array* a = sn.as_array();
+            if (!a) throw InvalidInput(loc + ": stage.actions must be an array of strings");
+            for (const auto& an : *a) {
+              auto txt = an.value<std::string>();
+              const std::string ok = "|arrest_growth|constant_growth|activator_growth|randomise|";
+              if (!txt || ok.find("|" + *txt + "|") == std::string::npos)
+                throw InvalidInput(loc + ": unknown stage action (known: arrest_growth, constant_growth, "
+                                         "activator_growth, randomise)");
+              stg.actions.push_back(*txt);
+            }
+          } else if (k == "set") {
+            const toml::table* t = sn.as_table();
+            if (!t) throw InvalidInput(loc + ": stage.set must be a table of \"section.key\" = value");
+            for (const auto& [qk, qn] : *t) {
+              const std::string q(qk.str());
+              const auto dot = q.rfind('.');
+              const KeySpec* spec = dot == std::string::npos ? nullptr : find_key(q.substr(0, dot), q.substr(dot + 1));
+              if (!spec) throw InvalidInput(where(source, qn) + ": stage.set: unknown key '" + q + "'");
+              stg.set[q] = convert(*spec, qn, where(source, qn));
+            }
+          } else {
+            throw InvalidInput(loc + ": unknown key '" + k + "' in [[stage]] (known: t, actions, set)");
+          }
+        }
+        if (!has_t) throw InvalidInput(source + ":" + std::to_string(stg.line) + ": [[stage]] needs t");
+        s.stages_.push_back(std::move(stg));
+      }
+      continue;
+    }
+    if (!known_section(sec)) throw InvalidInput(where(source, node) + ": unknown section [" + sec + "]");
+    const toml::table* tbl = node.as_table();
+    if (!tbl) throw InvalidInput(where(source, node) + ": [" + sec + "] must be a table");
+    read_table(*tbl, sec, source, s.sections_[sec]);
+    // nested sections: output.frames
+    for (const auto& [sub, subnode] : *tbl) {
+      const std::string name = sec + "." + std::string(sub.str());
+      if (subnode.is_table() && known_section(name)) read_table(*subnode.as_table(), name, source, s.sections_[name]);
+    }
+  }
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos) throw InvalidInput("--set " + o + ": expected section.key=value");
+    const std::string q = o.substr(0, eq), val = o.substr(eq + 1);
+    const auto dot = q.rfind('.');
+    const KeySpec* spec = dot == std::string::npos ? nullptr : find_key(q.substr(0, dot), q.substr(dot + 1));
+    if (!spec) throw InvalidInput("--set " + o + ": unknown key '" + q + "'");
+    toml::table parsed;
+    try {
+      parsed = toml::parse("v = " + val);
+    } catch (const toml::parse_error&) {
+      parsed = toml::table{{"v", val}};  // bare word: a string
+    }
+    if (spec->kind == Value::Text && !parsed["v"].is_string()) parsed = toml::table{{"v", val}};
+    s.sections_[spec->section][spec->key] = convert(*spec, *parsed.get("v"), "--set " + o);
+  }
+  // run and output always exist; every present section gets its defaults
+  s.sections_["run"];
+  s.sections_["output"];
+  if (s.sections_.count("tissue") == 0) s.sections_["tissue"];
+  for (auto& [name, sec] : s.sections_) fill_section(sec, name);
+  // cross-key checks
+  const std::string kind = s.text("tissue", "kind");
+  if ((kind == "mesh" || kind == "checkpoint") && s.text("tissue", "path").empty())
+    throw InvalidInput(source + ": tissue.path is required for tissue.kind = \"" + kind + "\"");
+  for (const auto& st : s.stages_)
+    for (const auto& [q, v] : st.set) {
+      const std::string sec = q.substr(0, q.rfind('.'));
+      if (!s.has(sec))
+        throw InvalidInput(source + ":" + std::to_string(st.line) + ": stage sets " + q + " but the scene has no [" +
+                           sec + "] section");
+    }
+  return s;
+}
+
+namespace {
+const Value& get(const std::map<std::string, std::map<std::string, Value>>& secs, const std::string& section,
+                 const std::string& key) {
+  auto s = secs.find(section);
+  if (s == secs.end()) throw InvalidInput("scene has no [" + section + "] section (needed for " + key + ")");
+  auto k = s->second.find(key);
+  if (k == s->second.end()) throw InvalidInput("scene key " + section + "." + key + " is not set");
+  return k->second;
+}
+}  // namespace
+
+double Scene::real(const std::string& section, const std::string& key) const {
+  const Value& v = get(sections_, section, key);
+  return v.kind == Value::Integer ? static_cast<double>(v.integer) : v.real;
+}
+long Scene::integer(const std::string& section, const std::string& key) const {
+  return get(sections_, section, key).integer;
+}
+const std::string& Scene::text(const std::string& section, const std::string& key) const {
+  return get(sections_, section, key).text;
+}
+bool Scene::boolean(const std::string& section, const std::string& key) const {
+  return get(sections_, section, key).boolean;
+}
+
+void Scene::apply(const Stage& st) {
+  for (const auto& [q, v] : st.set) {
+    const auto dot = q.rfind('.');
+    sections_[q.substr(0, dot)][q.substr(dot + 1)] = v;
+  }
+}
+
+std::vector<std::string> Scene::sections() const {
+  std::vector<std::string> out;
+  for (const char* n : kSectionOrder)
+    if (sections_.count(n)) out.emplace_back(n);
+  return out;
+}
+
+std::string Scene::resolved_toml() const {
+  std::ostringstream o;
+  o.precision(17);
+  o << "# resolved scene: defaults filled in, --set applied (source: " << source_ << ")\n";
+  for (const auto& name : sections()) {
+    o << "\n[" << name << "]\n";
+    for (const auto& [k, v] : sections_.at(name)) {
+      o << k << " = ";
+      switch (v.kind) {
+        case Value::Real: {
+          std::ostringstream num;
+          num.precision(17);
+          num << v.real;
+          std::string t = num.str();
+          if (t.find_first_of(".eEn") == std::string::npos) t += ".0";
+          o << t;
+          break;
+        }
+        case Value::Integer: o << v.integer; break;
+        case Value::Text: o << toml::value<std::string>(v.text); break;
+        case Value::Boolean: o << (v.boolean ? "true" : "false"); break;
+      }
+      o << "\n";
+    }
+  }
+  for (const auto& st : stages_) {
+    o << "\n[[stage]]\nt = " << st.t << "\n";
+    if (!st.actions.empty()) {
+      o << "actions = [";
+      for (std::size_t i = 0; i < st.actions.size(); ++i) o << (i ? ", " : "") << '"' << st.actions[i] << '"';
+      o << "]\n";
+    }
+    if (!st.set.empty()) {
+      o << "[stage.set]\n";
+      for (const auto& [q, v] : st.set) {
+        o << '"' << q << "\" = ";
+        if (v.kind == Value::Real) o << v.real;
+        else if (v.kind == Value::Integer) o << v.integer;
+        else if (v.kind == Value::Boolean) o << (v.boolean ? "true" : "false");
+        else o << toml::value<std::string>(v.text);
+        o << "\n";
+      }
+    }
+  }
+  return o.str();
+}
+
+std::string schema_reference() {
+  std::ostringstream o;
+  std::string last;
+  for (const auto& k : kSchema) {
+    if (last != k.section) {
+      o << "\n[" << k.section << "]\n";
+      last = k.section;
+    }
+    o << "  " << k.key << " = " << (*k.def ? k.def : "(unset)");
+    if (k.choices) o << "   (" << k.choices << ")";
+    o << "   " << k.doc << "\n";
+  }
+  return o.str();
+}
+
+}  // namespace tv::scene
