@@ -159,7 +159,7 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
 
 void fill_section(std::map<std::string, Value>& sec, const std::string& section) {
   for (const auto& k : kSchema)
-    if (section == k.section && *k.def && !sec.count(k.key)) sec[k.key] = parse_default(k);
+    if (section == k.section && (*k.def || k.kind == Value::Text) && !sec.count(k.key)) sec[k.key] = parse_default(k);
 }
 
 void read_table(const toml::table& tbl, const std::string& section, const std::string& source,

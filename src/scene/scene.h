@@ -43,6 +43,8 @@ class Scene {
   const std::vector<Stage>& stages() const { return stages_; }
   const std::string& source() const { return source_; }
 
+  // Sets one key (already validated by the caller).
+  void set(const std::string& section, const std::string& key, const Value& v) { sections_[section][key] = v; }
   // Applies one stage's `set` entries (validated against the schema at parse time).
   void apply(const Stage& s);
   // The resolved scene (defaults filled in, overrides applied) as TOML text.

@@ -1,0 +1,124 @@
+#include "src/analysis/analysis.h"
+
+#include <algorithm>
+#include <array>
+#include <functional>
+#include <unordered_map>
+
+namespace tv::analysis {
+
+Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold) {
+  Spots s;
+  const int n = c.num_cells;
+  s.label.assign(n, -1);
+  std::vector<std::vector<int>> nb(n);
+  for (int f : c.interior_faces) {
+    nb[c.face_cell0[f]].push_back(c.face_cell1[f]);
+    nb[c.face_cell1[f]].push_back(c.face_cell0[f]);
+  }
+  std::vector<int> stack;
+  for (int j = 0; j < n; ++j) {
+    if (s.label[j] >= 0 || !(conc[j] > threshold)) continue;
+    const int id = s.count++;
+    int size = 0;
+    stack.push_back(j);
+    s.label[j] = id;
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      ++size;
+      for (int m : nb[k])
+        if (s.label[m] < 0 && conc[m] > threshold) {
+          s.label[m] = id;
+          stack.push_back(m);
+        }
+    }
+    s.sizes.push_back(size);
+  }
+  std::sort(s.sizes.rbegin(), s.sizes.rend());
+  return s;
+}
+
+std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, const Geometry& g) {
+  std::vector<int> outer;
+  bool labelled = false;
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.is_surface_face(f) && c.face_kind[f] == FaceKind::Apical) labelled = true;
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.is_surface_face(f) && (!labelled || c.face_kind[f] == FaceKind::Apical)) outer.push_back(f);
+  const int np = static_cast<int>(outer.size());
+  // Dual mesh: one node per outer face (its centre); around each surface vertex whose ring of
+  // outer faces is complete, the ring of face centres is fan-triangulated.
+  auto key = [](int a, int b) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+  };
+  std::unordered_map<std::uint64_t, int> face_of_edge;  // directed edge a->b of an outer loop -> node
+  std::unordered_map<int, std::vector<int>> faces_at;   // tissue vertex -> nodes
+  auto succ = [&](int node, int v) {
+    const int f = outer[node], b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    for (int k = 0; k < n; ++k)
+      if (c.face_vtx[b + k] == v) return c.face_vtx[b + (k + 1) % n];
+    return -1;
+  };
+  for (int i = 0; i < np; ++i) {
+    const int f = outer[i], b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    for (int k = 0; k < n; ++k) {
+      face_of_edge[key(c.face_vtx[b + k], c.face_vtx[b + (k + 1) % n])] = i;
+      faces_at[c.face_vtx[b + k]].push_back(i);
+    }
+  }
+  std::vector<std::array<int, 3>> tris;
+  for (const auto& [v, nodes] : faces_at) {
+    std::vector<int> ring{nodes.front()};
+    bool complete = true;
+    for (std::size_t step = 0; step <= nodes.size(); ++step) {
+      const int nx = succ(ring.back(), v);
+      auto it = face_of_edge.find(key(nx, v));
+      if (it == face_of_edge.end()) {
+        complete = false;  // rim vertex of an open surface
+        break;
+      }
+      if (it->second == ring.front()) break;
+      ring.push_back(it->second);
+    }
+    if (!complete || ring.size() != nodes.size() || ring.size() < 3) continue;
+    for (std::size_t k = 1; k + 1 < ring.size(); ++k) tris.push_back({ring[0], ring[k], ring[k + 1]});
+  }
+  std::vector<Vec3> lap(np, Vec3::Zero());
+  std::vector<double> area(np, 0.0);
+  std::unordered_map<std::uint64_t, int> edge_count;
+  for (const auto& t : tris) {
+    const Vec3 a = g.face_centre.col(outer[t[0]]), b = g.face_centre.col(outer[t[1]]), d = g.face_centre.col(outer[t[2]]);
+    const double A = 0.5 * (b - a).cross(d - a).norm();
+    if (!(A > 0)) continue;
+    const Vec3 P[3] = {a, b, d};
+    for (int k = 0; k < 3; ++k) {
+      const int i = k, j = (k + 1) % 3, o = (k + 2) % 3;
+      const Vec3 u = P[i] - P[o], w = P[j] - P[o];
+      const double cot = u.dot(w) / u.cross(w).norm();  // angle at o, opposite edge i-j
+      lap[t[i]] += 0.5 * cot * (P[j] - P[i]);
+      lap[t[j]] += 0.5 * cot * (P[i] - P[j]);
+      area[t[k]] += A / 3;
+      std::uint64_t e0 = t[i], e1 = t[j];
+      if (e0 > e1) std::swap(e0, e1);
+      ++edge_count[(e0 << 32) | e1];
+    }
+  }
+  std::vector<char> boundary(np, 0);
+  for (const auto& [e, n] : edge_count)
+    if (n == 1) boundary[e >> 32] = boundary[e & 0xffffffffu] = 1;
+  std::vector<double> H(c.num_cells, 0.0), w(c.num_cells, 0.0);
+  for (int i = 0; i < np; ++i) {
+    if (boundary[i] || !(area[i] > 0)) continue;
+    const int f = outer[i];
+    const Vec3 n = g.face_vector.col(f).normalized();  // outward from the face's only cell
+    const double h = -0.5 * (lap[i] / area[i]).dot(n);
+    H[c.face_cell0[f]] += g.face_area[f] * h;
+    w[c.face_cell0[f]] += g.face_area[f];
+  }
+  for (int j = 0; j < c.num_cells; ++j)
+    if (w[j] > 0) H[j] /= w[j];
+  return H;
+}
+
+}  // namespace tv::analysis

@@ -1,0 +1,28 @@
+// Analysis of a tissue state: activator spots and the local mean curvature of the outer surface.
+#pragma once
+#include <vector>
+
+#include "geometry/geometry.h"
+
+namespace tv::analysis {
+
+struct Spots {
+  int count = 0;
+  std::vector<int> sizes;   // cells per spot, descending
+  std::vector<int> label;   // per cell: spot index, or -1
+};
+
+// Connected components of the cells with concentration > threshold on the cell adjacency
+// graph (cells sharing a face).
+Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold);
+
+// Per-cell local mean curvature of the tissue's outer surface: the apical faces (or, when no
+// face is labelled apical, every surface face). The surface is sampled at the outer faces'
+// centres (one node per cell); around each surface vertex with a complete ring the centres
+// are fan-triangulated (the dual mesh), and the cotangent Laplacian gives
+// H = -(1/2) (Delta x) . n with the face's outward n: positive where the surface bulges
+// outward (a sphere of radius R gives +1/R), negative in dents. Cells on the rim of an open
+// surface, and cells not on the outer surface, get 0.
+std::vector<double> mean_curvature(const Compiled& c, const Positions& X, const Geometry& g);
+
+}  // namespace tv::analysis

@@ -1,0 +1,26 @@
+// The scene loop: builds only the modules a scene names, steps them, writes the run folder.
+#pragma once
+#include <string>
+
+#include "src/scene/scene.h"
+
+namespace tv {
+
+struct RunOptions {
+  std::string out_dir;     // --out (empty: output.dir or runs/<run.name>)
+  bool quiet = false;      // no progress on stderr
+  bool overwrite = false;  // allow writing into a non-empty explicit --out folder
+  std::string scene_text;  // the scene text as given (kept in checkpoints)
+};
+
+struct RunResult {
+  int exit_code = 0;
+  std::string dir;
+  std::string error;  // empty on success
+};
+
+// Runs the scene to run.t_end. Never throws for simulation failures: a blow-up is reported
+// in summary.json and on stderr, and nothing after the last good output is written.
+RunResult run_scene(scene::Scene& sc, const RunOptions& opt);
+
+}  // namespace tv

@@ -1,0 +1,61 @@
+// Spot counting and the surface mean curvature, against hand-countable and analytic cases.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry/builders.h"
+#include "geometry/tissue.h"
+#include "src/analysis/analysis.h"
+
+using namespace tv;
+
+TEST(Analysis, SpotsAreConnectedComponents) {
+  Tissue t = Tissue::from_polys(build_block(4, 4, 1));  // cell index = j * 4 + i
+  std::vector<double> a(16, 0.0);
+  // spot 1: an L of three cells; spot 2: a single cell; diagonal contact does not connect
+  a[0] = a[1] = a[4] = 1.0;
+  a[10] = 1.0;
+  a[15] = 0.5;  // exactly the threshold: not above it
+  const auto s = analysis::find_spots(t.topo, a, 0.5);
+  EXPECT_EQ(s.count, 2);
+  ASSERT_EQ(s.sizes.size(), 2u);
+  EXPECT_EQ(s.sizes[0], 3);
+  EXPECT_EQ(s.sizes[1], 1);
+  EXPECT_EQ(s.label[0], s.label[4]);
+  EXPECT_NE(s.label[0], s.label[10]);
+  EXPECT_EQ(s.label[15], -1);
+}
+
+TEST(Analysis, FlatSheetHasZeroCurvature) {
+  Tissue t = Tissue::from_polys(build_block(4, 3, 1));
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  const auto H = analysis::mean_curvature(t.topo, t.X, g);
+  for (double h : H) EXPECT_NEAR(h, 0.0, 1e-12);
+}
+
+TEST(Analysis, CurvedSheetSignAndMagnitude) {
+  // Bend a flat one-layer block onto a cylinder of radius R about the y axis (bulging up, +z):
+  // the apical (top) surface has mean curvature H = 1/(2 R_top) for a cylinder, positive (convex).
+  const double R = 6.0;
+  PolyTissue p = build_block(8, 8, 1);
+  for (auto& q : p.points) {
+    const double r = R + q.z(), th = (q.x() - 4.0) / R;
+    q = Vec3(r * std::sin(th), q.y(), r * std::cos(th) - R);
+  }
+  Tissue t = Tissue::from_polys(p);
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  const auto H = analysis::mean_curvature(t.topo, t.X, g);
+  // interior cells (away from the rim, where the cotangent ring is incomplete). The nodes are
+  // the top faces' centres, at radius (R+1) cos(theta/2) with theta = 1/R the angle per cell
+  // (the centre of a flat quad lies on its chord): H = 1/(2 r_c).
+  const double expect = 1.0 / (2 * (R + 1.0) * std::cos(0.5 / R));
+  for (int j = 0; j < t.num_cells(); ++j) {
+    const int i = j % 8, k = j / 8;
+    if (i < 2 || i > 5 || k < 2 || k > 5) continue;
+    // discretisation error of the cotangent Laplacian, O((h/R)^2) ~ 3 % for h = 1, R = 6
+    EXPECT_NEAR(H[j], expect, 0.05 * expect) << "cell " << j;
+    EXPECT_GT(H[j], 0) << "a bulge must read positive";
+  }
+}
