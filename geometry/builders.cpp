@@ -1,0 +1,540 @@
+// Relaxed Voronoi tissues: a monolayer sheet, a spherical vesicle and a 3D aggregate.
+//
+// All three follow the same recipe: draw random generators from std::mt19937_64 (with our own
+// mapping to [0,1), so the output does not depend on the standard library), Lloyd-relax them a
+// few times, take the Voronoi diagram, and emit one polygon loop per cell face. Voronoi vertices
+// are identified by the sorted generator indices of their Delaunay simplex, so a vertex is shared
+// by exactly the cells that meet there, and every vertex id, loop start and circumcentre is fixed
+// by the generators alone (not by CGAL's internal storage order). Finally all points are scaled
+// so that the mean Okuda cell volume (compute_geometry on compile_polys) is 1.
+//
+// Boundaries: the sheet and the aggregate are bounded by ghost generators, the real generators
+// near the rim reflected across the disc / sphere (p -> p (2R - |p|)/|p|). The bisector of a
+// generator and its ghost is the tangent line / plane at radius R, so the outer surface is a
+// polygonal approximation of the circle / sphere, every real cell is bounded, and exactly n
+// cells are kept (the ghost cells are dropped). A far ring / box of extra ghosts makes sure no
+// real generator is on the convex hull.
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Delaunay_triangulation_3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include <CGAL/convex_hull_3.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <random>
+#include <string>
+
+#include "geometry/builders.h"
+#include "geometry/compiled.h"
+#include "geometry/geometry.h"
+
+namespace tv {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+// Uniform double in [0, 1) from the top 53 bits: the same sequence on every platform.
+struct Rng {
+  std::mt19937_64 gen;
+  explicit Rng(std::uint64_t seed) : gen(seed) {}
+  double uniform() { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
+};
+
+void require_cells(int n, int minimum, const char* kind) {
+  if (n < minimum)
+    throw InvalidInput(std::string("build_") + kind + ": needs at least " + std::to_string(minimum) +
+                       " cells, got " + std::to_string(n));
+}
+
+// Scales all points so that the mean Okuda cell volume is exactly 1.
+void normalise_mean_volume(PolyTissue& t) {
+  const Compiled c = compile_polys(t);
+  Positions X(3, static_cast<Eigen::Index>(t.points.size()));
+  for (std::size_t v = 0; v < t.points.size(); ++v) X.col(static_cast<Eigen::Index>(v)) = t.points[v];
+  Geometry g;
+  compute_geometry(c, X, g);
+  const double mean = g.cell_volume.mean();
+  if (!(mean > 0)) throw SimulationError("builder: non-positive mean cell volume " + std::to_string(mean));
+  const double s = std::cbrt(1.0 / mean);
+  for (auto& p : t.points) p *= s;
+}
+
+// Rotates a loop so it starts at its smallest vertex id (a canonical form).
+void canonical_start(std::vector<int>& loop) {
+  std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
+}
+
+// Maps Voronoi-vertex keys (sorted generator tuples) to dense ids in key order.
+template <class Key>
+std::map<Key, int> number_keys(const std::vector<std::vector<Key>>& loops) {
+  std::map<Key, int> id;
+  for (const auto& l : loops)
+    for (const auto& k : l) id.emplace(k, 0);
+  int next = 0;
+  for (auto& [k, v] : id) v = next++;
+  return id;
+}
+
+// Prism cells over polygons: `polys` are loops over base vertex ids, counter-clockwise seen
+// from the apical side; base vertex k becomes basal vertex 2k (at `low[k]`) and apical vertex
+// 2k+1 (at `high[k]`). Face kinds: apical, basal, then one lateral face per polygon edge.
+PolyTissue extrude(const std::vector<std::vector<int>>& polys, const std::vector<Vec3>& low,
+                   const std::vector<Vec3>& high) {
+  PolyTissue t;
+  t.points.resize(2 * low.size());
+  for (std::size_t k = 0; k < low.size(); ++k) {
+    t.points[2 * k] = low[k];
+    t.points[2 * k + 1] = high[k];
+  }
+  for (const auto& poly : polys) {
+    const int m = static_cast<int>(poly.size());
+    std::vector<std::vector<int>> faces;
+    std::vector<FaceKind> kinds;
+    std::vector<int> top, bottom;
+    for (int k = 0; k < m; ++k) top.push_back(2 * poly[k] + 1);
+    for (int k = m - 1; k >= 0; --k) bottom.push_back(2 * poly[k]);
+    canonical_start(top);
+    canonical_start(bottom);
+    faces.push_back(top);
+    kinds.push_back(FaceKind::Apical);
+    faces.push_back(bottom);
+    kinds.push_back(FaceKind::Basal);
+    for (int k = 0; k < m; ++k) {
+      const int a = poly[k], b = poly[(k + 1) % m];
+      std::vector<int> side{2 * a, 2 * b, 2 * b + 1, 2 * a + 1};
+      canonical_start(side);
+      faces.push_back(side);
+      kinds.push_back(FaceKind::Lateral);
+    }
+    t.cells.push_back(std::move(faces));
+    t.kinds.push_back(std::move(kinds));
+  }
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sheet: 2D Voronoi in a disc.
+
+using Vb2 = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
+using Tds2 = CGAL::Triangulation_data_structure_2<Vb2>;
+using DT2 = CGAL::Delaunay_triangulation_2<K, Tds2>;
+using Key3 = std::array<int, 3>;
+
+struct Voronoi2 {
+  std::vector<std::vector<Key3>> loops;  // per real generator, CCW, Voronoi vertices by key
+  std::vector<Eigen::Vector2d> centre;   // circumcentre of each key, indexed via `id`
+  std::map<Key3, int> id;
+};
+
+// Voronoi cells of the first n generators of `pts` (the rest are ghosts).
+Voronoi2 voronoi_2d(const std::vector<Eigen::Vector2d>& pts, int n) {
+  std::vector<std::pair<K::Point_2, int>> in;
+  in.reserve(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) in.emplace_back(K::Point_2(pts[i].x(), pts[i].y()), static_cast<int>(i));
+  DT2 dt;
+  dt.insert(in.begin(), in.end());
+  std::vector<DT2::Vertex_handle> vh(pts.size());
+  for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) vh[v->info()] = v;
+  Voronoi2 V;
+  V.loops.resize(n);
+  for (int i = 0; i < n; ++i) {
+    if (vh[i] == DT2::Vertex_handle())
+      throw SimulationError("build_sheet: generator " + std::to_string(i) + " was merged (duplicate point)");
+    auto fc = dt.incident_faces(vh[i]), done = fc;
+    do {
+      if (dt.is_infinite(fc))
+        throw SimulationError("build_sheet: generator " + std::to_string(i) + " lies on the hull (unbounded cell)");
+      Key3 k{fc->vertex(0)->info(), fc->vertex(1)->info(), fc->vertex(2)->info()};
+      std::sort(k.begin(), k.end());
+      V.loops[i].push_back(k);
+    } while (++fc != done);
+  }
+  V.id = number_keys(V.loops);
+  V.centre.resize(V.id.size());
+  for (const auto& [k, idx] : V.id) {
+    const K::Point_2 c = CGAL::circumcenter(K::Point_2(pts[k[0]].x(), pts[k[0]].y()),
+                                            K::Point_2(pts[k[1]].x(), pts[k[1]].y()),
+                                            K::Point_2(pts[k[2]].x(), pts[k[2]].y()));
+    V.centre[idx] = Eigen::Vector2d(c.x(), c.y());
+  }
+  return V;
+}
+
+// Ghosts for a disc of radius R: reflections of the generators within `band` of the rim, plus a
+// far ring so that no real generator is on the convex hull.
+std::vector<Eigen::Vector2d> with_ghosts_2d(const std::vector<Eigen::Vector2d>& real, double R, double band) {
+  std::vector<Eigen::Vector2d> all = real;
+  for (const auto& p : real) {
+    const double r = p.norm();
+    if (r > R - band && r > 0) all.push_back(p * ((2 * R - r) / r));
+  }
+  // Far ring with slightly different radii: cocircular ghosts would make ties in the Delaunay
+  // triangulation (coincident Voronoi vertices, zero-length edges) when a small tissue reaches them.
+  const int ring = 16;
+  for (int k = 0; k < ring; ++k) {
+    const double th = 2 * M_PI * (k + 0.3) / ring, r = 4 * R * (1 + 0.013 * k);
+    all.emplace_back(r * std::cos(th), r * std::sin(th));
+  }
+  return all;
+}
+
+double polygon_area_centroid(const std::vector<Eigen::Vector2d>& poly, Eigen::Vector2d& centroid) {
+  double a = 0;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  const std::size_t m = poly.size();
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto& p = poly[k];
+    const auto& q = poly[(k + 1) % m];
+    const double cr = p.x() * q.y() - q.x() * p.y();
+    a += cr;
+    c += cr * (p + q);
+  }
+  a *= 0.5;
+  centroid = a != 0 ? Eigen::Vector2d(c / (6 * a)) : poly[0];
+  return a;
+}
+
+}  // namespace
+
+PolyTissue build_sheet(int n, std::uint64_t seed) {
+  require_cells(n, 1, "sheet");
+  Rng rng(seed);
+  const double R = std::sqrt(n / M_PI);  // disc of area n: cells of area ~1 before scaling
+  const double band = 3.0;                // ~3 cell diameters of generators get a ghost
+  std::vector<Eigen::Vector2d> pts(n);
+  for (auto& p : pts) {
+    const double r = R * std::sqrt(rng.uniform()), th = 2 * M_PI * rng.uniform();
+    p = Eigen::Vector2d(r * std::cos(th), r * std::sin(th));
+  }
+  const int lloyd_iterations = 20;
+  Voronoi2 V;
+  for (int it = 0;; ++it) {
+    V = voronoi_2d(with_ghosts_2d(pts, R, band), n);
+    if (it == lloyd_iterations) break;
+    for (int i = 0; i < n; ++i) {
+      std::vector<Eigen::Vector2d> poly;
+      for (const auto& k : V.loops[i]) poly.push_back(V.centre[V.id.at(k)]);
+      Eigen::Vector2d c;
+      polygon_area_centroid(poly, c);
+      // The rim tangent lines let a cell poke slightly past R at its corners; keep generators inside.
+      const double r = c.norm();
+      if (r > 0.999 * R) c *= 0.999 * R / r;
+      pts[i] = c;
+    }
+  }
+  double total_area = 0;
+  std::vector<std::vector<int>> polys(n);
+  for (int i = 0; i < n; ++i) {
+    std::vector<Eigen::Vector2d> poly;
+    for (const auto& k : V.loops[i]) {
+      polys[i].push_back(V.id.at(k));
+      poly.push_back(V.centre[V.id.at(k)]);
+    }
+    Eigen::Vector2d c;
+    const double a = polygon_area_centroid(poly, c);
+    if (a < 0) std::reverse(polys[i].begin(), polys[i].end());
+    total_area += std::abs(a);
+  }
+  const double h = std::sqrt(total_area / n);  // roughly cuboidal cells
+  std::vector<Vec3> low(V.centre.size()), high(V.centre.size());
+  for (std::size_t k = 0; k < V.centre.size(); ++k) {
+    low[k] = Vec3(V.centre[k].x(), V.centre[k].y(), 0.0);
+    high[k] = Vec3(V.centre[k].x(), V.centre[k].y(), h);
+  }
+  PolyTissue t = extrude(polys, low, high);
+  normalise_mean_volume(t);
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Vesicle: spherical Voronoi as the dual of the convex hull of points on the unit sphere.
+
+namespace {
+
+struct SphereVoronoi {
+  std::vector<std::vector<int>> loops;  // per generator, CCW seen from outside, vertex ids
+  std::vector<Vec3> vertex;             // unit vectors (circumcentres on the sphere)
+};
+
+SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
+  const int n = static_cast<int>(pts.size());
+  using Mesh = CGAL::Surface_mesh<K::Point_3>;
+  std::vector<K::Point_3> in;
+  in.reserve(n);
+  std::map<std::array<double, 3>, int> index;
+  for (int i = 0; i < n; ++i) {
+    in.emplace_back(pts[i].x(), pts[i].y(), pts[i].z());
+    index.emplace(std::array<double, 3>{pts[i].x(), pts[i].y(), pts[i].z()}, i);
+  }
+  if (static_cast<int>(index.size()) != n) throw SimulationError("build_vesicle: two generators coincide");
+  Mesh hull;
+  CGAL::convex_hull_3(in.begin(), in.end(), hull);
+  if (static_cast<int>(hull.number_of_vertices()) != n)
+    throw SimulationError("build_vesicle: only " + std::to_string(hull.number_of_vertices()) + " of " +
+                          std::to_string(n) + " generators are on the convex hull");
+  // Around generator a, an outward (counter-clockwise) hull triangle (a, b, c) links b -> c.
+  std::vector<std::vector<std::array<int, 2>>> link(n);
+  std::vector<std::vector<Key3>> link_key(n);
+  std::vector<Key3> keys;
+  std::map<Key3, bool> key_outward;
+  for (auto f : hull.faces()) {
+    std::array<int, 3> v{};
+    int k = 0;
+    for (auto vd : CGAL::vertices_around_face(hull.halfedge(f), hull)) {
+      const auto& p = hull.point(vd);
+      v[k++] = index.at({p.x(), p.y(), p.z()});
+    }
+    Key3 key = v;
+    std::sort(key.begin(), key.end());
+    keys.push_back(key);
+    // hull loops are outward; the sorted key is outward iff it is an even permutation of v
+    const bool even = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
+    key_outward[key] = even;
+    for (int j = 0; j < 3; ++j) {
+      link[v[j]].push_back({v[(j + 1) % 3], v[(j + 2) % 3]});
+      link_key[v[j]].push_back(key);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  SphereVoronoi V;
+  V.vertex.resize(keys.size());
+  std::map<Key3, int> id;
+  for (std::size_t t = 0; t < keys.size(); ++t) {
+    const Key3& k = keys[t];
+    id.emplace(k, static_cast<int>(t));
+    // the circumcentre on the sphere is the hull's outward unit normal (also when a cell is
+    // larger than a hemisphere, i.e. the origin is outside the hull)
+    Vec3 nrm = (pts[k[1]] - pts[k[0]]).cross(pts[k[2]] - pts[k[0]]);
+    if (!key_outward.at(k)) nrm = -nrm;
+    V.vertex[t] = nrm.normalized();
+  }
+  V.loops.resize(n);
+  for (int a = 0; a < n; ++a) {
+    // chain b -> c around a, starting from the smallest b for a canonical start
+    const auto& L = link[a];
+    std::size_t start = 0;
+    for (std::size_t e = 1; e < L.size(); ++e)
+      if (L[e][0] < L[start][0]) start = e;
+    std::size_t e = start;
+    for (std::size_t guard = 0; guard <= L.size(); ++guard) {
+      V.loops[a].push_back(id.at(link_key[a][e]));
+      const int c = L[e][1];
+      std::size_t nx = L.size();
+      for (std::size_t q = 0; q < L.size(); ++q)
+        if (L[q][0] == c) nx = q;
+      if (nx == L.size()) throw SimulationError("build_vesicle: broken hull fan at generator " + std::to_string(a));
+      e = nx;
+      if (e == start) break;
+    }
+    if (V.loops[a].size() != L.size())
+      throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
+  }
+  return V;
+}
+
+}  // namespace
+
+PolyTissue build_vesicle(int n, std::uint64_t seed) {
+  require_cells(n, 4, "vesicle");
+  Rng rng(seed);
+  std::vector<Vec3> pts(n);
+  for (auto& p : pts) {  // uniform on the sphere (Archimedes: z uniform)
+    const double z = 2 * rng.uniform() - 1, ph = 2 * M_PI * rng.uniform();
+    const double s = std::sqrt(std::max(0.0, 1 - z * z));
+    p = Vec3(s * std::cos(ph), s * std::sin(ph), z);
+  }
+  const int lloyd_iterations = 30;
+  SphereVoronoi V;
+  for (int it = 0;; ++it) {
+    V = sphere_voronoi(pts);
+    if (it == lloyd_iterations) break;
+    for (int i = 0; i < n; ++i) {
+      // area centroid of the planar fan (generator, v_k, v_k+1), projected back to the sphere
+      const auto& L = V.loops[i];
+      Vec3 m = Vec3::Zero();
+      for (std::size_t k = 0; k < L.size(); ++k) {
+        const Vec3& a = V.vertex[L[k]];
+        const Vec3& b = V.vertex[L[(k + 1) % L.size()]];
+        const double area = 0.5 * (a - pts[i]).cross(b - pts[i]).norm();
+        m += area * (pts[i] + a + b) / 3;
+      }
+      pts[i] = m.normalized();
+    }
+  }
+  // Thickness ~ the side of a cell's apical patch, capped so the lumen stays open for tiny n.
+  const double h = std::min(std::sqrt(4 * M_PI / n), 1.0);
+  const double r_in = 1 - h / 2, r_out = 1 + h / 2;
+  std::vector<Vec3> low(V.vertex.size()), high(V.vertex.size());
+  for (std::size_t k = 0; k < V.vertex.size(); ++k) {
+    low[k] = r_in * V.vertex[k];
+    high[k] = r_out * V.vertex[k];
+  }
+  PolyTissue t = extrude(V.loops, low, high);
+  normalise_mean_volume(t);
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Aggregate: 3D Voronoi in a ball.
+
+namespace {
+
+using Vb3 = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
+using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using DT3 = CGAL::Delaunay_triangulation_3<K, Tds3>;
+using Key4 = std::array<int, 4>;
+
+struct Voronoi3 {
+  // per real generator: its faces, each a loop of Voronoi vertex keys, outward from the cell
+  std::vector<std::vector<std::vector<Key4>>> faces;
+  std::map<Key4, int> id;
+  std::vector<Vec3> centre;  // indexed by id
+};
+
+Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
+  std::vector<std::pair<K::Point_3, int>> in;
+  in.reserve(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    in.emplace_back(K::Point_3(pts[i].x(), pts[i].y(), pts[i].z()), static_cast<int>(i));
+  DT3 dt;
+  dt.insert(in.begin(), in.end());
+  std::vector<DT3::Vertex_handle> vh(pts.size());
+  for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) vh[v->info()] = v;
+  Voronoi3 V;
+  V.faces.resize(n);
+  std::vector<std::pair<int, std::vector<Key4>>> cell_faces;  // (neighbour, loop) of one generator
+  for (int i = 0; i < n; ++i) {
+    if (vh[i] == DT3::Vertex_handle())
+      throw SimulationError("build_aggregate: generator " + std::to_string(i) + " was merged (duplicate point)");
+    std::vector<DT3::Edge> edges;
+    dt.finite_incident_edges(vh[i], std::back_inserter(edges));
+    cell_faces.clear();
+    for (const auto& e : edges) {
+      const auto va = e.first->vertex(e.second), vb = e.first->vertex(e.third);
+      const int other = (va == vh[i] ? vb : va)->info();
+      std::vector<Key4> loop;
+      auto cc = dt.incident_cells(e), done = cc;
+      do {
+        if (dt.is_infinite(cc))
+          throw SimulationError("build_aggregate: generator " + std::to_string(i) + " has an unbounded cell");
+        Key4 k{cc->vertex(0)->info(), cc->vertex(1)->info(), cc->vertex(2)->info(), cc->vertex(3)->info()};
+        std::sort(k.begin(), k.end());
+        loop.push_back(k);
+      } while (++cc != done);
+      cell_faces.emplace_back(other, std::move(loop));
+    }
+    // canonical face order: by neighbour generator
+    std::sort(cell_faces.begin(), cell_faces.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& [other, loop] : cell_faces) V.faces[i].push_back(std::move(loop));
+  }
+  std::vector<std::vector<Key4>> all;
+  for (const auto& c : V.faces)
+    for (const auto& f : c) all.push_back(f);
+  V.id = number_keys(all);
+  V.centre.resize(V.id.size());
+  for (const auto& [k, idx] : V.id) {
+    auto P = [&](int j) { return K::Point_3(pts[j].x(), pts[j].y(), pts[j].z()); };
+    const K::Point_3 c = CGAL::circumcenter(P(k[0]), P(k[1]), P(k[2]), P(k[3]));
+    V.centre[idx] = Vec3(c.x(), c.y(), c.z());
+  }
+  // orient each face outward from its generator (its normal points away from the generator)
+  for (int i = 0; i < n; ++i)
+    for (auto& loop : V.faces[i]) {
+      Vec3 newell = Vec3::Zero(), mean = Vec3::Zero();
+      for (std::size_t k = 0; k < loop.size(); ++k) {
+        const Vec3& a = V.centre[V.id.at(loop[k])];
+        const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
+        newell += a.cross(b);
+        mean += a;
+      }
+      mean /= static_cast<double>(loop.size());
+      if (newell.dot(mean - pts[i]) < 0) std::reverse(loop.begin(), loop.end());
+    }
+  return V;
+}
+
+std::vector<Vec3> with_ghosts_3d(const std::vector<Vec3>& real, double R, double band) {
+  std::vector<Vec3> all = real;
+  for (const auto& p : real) {
+    const double r = p.norm();
+    if (r > R - band && r > 0) all.push_back(p * ((2 * R - r) / r));
+  }
+  // Far shell: a golden-angle spiral with slightly different radii (no four cocircular, no five
+  // cospherical ghosts, which would tie the Delaunay triangulation for small tissues).
+  const int shell = 32;
+  for (int k = 0; k < shell; ++k) {
+    const double z = 1 - (2 * k + 1.0) / shell, s = std::sqrt(1 - z * z);
+    const double ph = k * M_PI * (3 - std::sqrt(5.0)), r = 4 * R * (1 + 0.011 * k);
+    all.emplace_back(r * s * std::cos(ph), r * s * std::sin(ph), r * z);
+  }
+  return all;
+}
+
+// Volume centroid of a Voronoi cell from fan tetrahedra (generator, face mean, a, b).
+Vec3 cell_centroid(const Voronoi3& V, int i, const Vec3& g) {
+  double vol = 0;
+  Vec3 m = Vec3::Zero();
+  for (const auto& loop : V.faces[i]) {
+    Vec3 fc = Vec3::Zero();
+    for (const auto& k : loop) fc += V.centre[V.id.at(k)];
+    fc /= static_cast<double>(loop.size());
+    for (std::size_t k = 0; k < loop.size(); ++k) {
+      const Vec3& a = V.centre[V.id.at(loop[k])];
+      const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
+      const double v = (fc - g).dot((a - g).cross(b - g)) / 6;
+      vol += v;
+      m += v * (g + fc + a + b) / 4;
+    }
+  }
+  return vol > 0 ? Vec3(m / vol) : g;
+}
+
+}  // namespace
+
+PolyTissue build_aggregate(int n, std::uint64_t seed) {
+  require_cells(n, 1, "aggregate");
+  Rng rng(seed);
+  const double R = std::cbrt(3.0 * n / (4 * M_PI));  // ball of volume n: cells of volume ~1
+  const double band = 3.0;
+  std::vector<Vec3> pts;
+  pts.reserve(n);
+  while (static_cast<int>(pts.size()) < n) {  // rejection sampling in the cube
+    const Vec3 p(R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1));
+    if (p.norm() < R) pts.push_back(p);
+  }
+  const int lloyd_iterations = 20;
+  Voronoi3 V;
+  for (int it = 0;; ++it) {
+    V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
+    if (it == lloyd_iterations) break;
+    for (int i = 0; i < n; ++i) {
+      Vec3 c = cell_centroid(V, i, pts[i]);
+      const double r = c.norm();
+      if (r > 0.999 * R) c *= 0.999 * R / r;
+      pts[i] = c;
+    }
+  }
+  PolyTissue t;
+  t.points = V.centre;
+  for (int i = 0; i < n; ++i) {
+    std::vector<std::vector<int>> faces;
+    for (const auto& loop : V.faces[i]) {
+      std::vector<int> l;
+      for (const auto& k : loop) l.push_back(V.id.at(k));
+      canonical_start(l);
+      faces.push_back(std::move(l));
+    }
+    t.cells.push_back(std::move(faces));
+    t.kinds.emplace_back(t.cells.back().size(), FaceKind::Unknown);
+  }
+  normalise_mean_volume(t);
+  return t;
+}
+
+}  // namespace tv
