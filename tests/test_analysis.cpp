@@ -59,3 +59,27 @@ TEST(Analysis, CurvedSheetSignAndMagnitude) {
     EXPECT_GT(H[j], 0) << "a bulge must read positive";
   }
 }
+
+TEST(Analysis, VesicleCurvatureIsOneOverRadius) {
+  Tissue t = Tissue::from_polys(build_vesicle(200, 3));
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  const auto H = analysis::mean_curvature(t.topo, t.X, g);
+  // radius of the sampled surface: mean distance of the apical face centres from the centre
+  Vec3 ctr = g.cell_centroid.rowwise().mean();
+  double r = 0;
+  int n = 0;
+  for (int f = 0; f < t.topo.num_faces; ++f)
+    if (t.topo.face_kind[f] == FaceKind::Apical) {
+      r += (g.face_centre.col(f) - ctr).norm();
+      ++n;
+    }
+  r /= n;
+  double mean = 0;
+  for (double h : H) mean += h;
+  mean /= H.size();
+  // a closed sphere: every cell has a complete ring; the Voronoi irregularity spreads single
+  // values (checked loosely), the mean is within the O((h/R)^2) discretisation error
+  EXPECT_NEAR(mean, 1.0 / r, 0.03 / r);
+  for (double h : H) EXPECT_NEAR(h, 1.0 / r, 0.5 / r);
+}

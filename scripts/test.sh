@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Builds and runs the whole test suite. TV_SANITIZE=1 builds with ASan+UBSan in build-asan/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "${TV_SANITIZE:-0}" = "1" ]; then
+  BUILD_TYPE=Debug scripts/setup.sh build-asan -DTV_SANITIZE=ON -DTV_BENCH=OFF
+  cd build-asan
+else
+  scripts/setup.sh build
+  cd build
+fi
+ctest --output-on-failure -j"$(nproc)"
