@@ -1,0 +1,275 @@
+#include "src/mechanics/energy.h"
+
+#include <cmath>
+
+#include "src/mechanics/parallel.h"
+
+namespace tv::mech {
+
+void GeometryAdjoint::reset(const Compiled& c) {
+  d_cell_volume.setZero(c.num_cells);
+  d_cell_area.setZero(c.num_cells);
+  d_face_area.setZero(c.num_faces);
+  d_face_volume.setZero(c.num_faces);
+  d_X.setZero(3, c.num_vertices);
+  uses_face_terms = false;
+  uses_vertex_terms = false;
+}
+
+void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry& g, int threads) {
+  const int nf = c.num_faces, nc = c.num_cells;
+  if (g.face_centre.cols() != nf) {
+    g.face_centre.resize(3, nf);
+    g.face_vector.resize(3, nf);
+    g.face_area.resize(nf);
+    g.face_volume.resize(nf);
+  }
+  if (g.cell_volume.size() != nc) {
+    g.cell_volume.resize(nc);
+    g.cell_area.resize(nc);
+    g.cell_centroid.resize(3, nc);
+  }
+  const int* fv = c.face_vtx.data();
+  const int* fp = c.face_ptr.data();
+  parallel_range(nf, threads, [&](int f0, int f1) {
+    for (int f = f0; f < f1; ++f) {
+      const int b = fp[f], n = fp[f + 1] - b;
+      Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
+      double L = 0;
+      for (int k = 0; k < n; ++k) {
+        const Vec3 ra = X.col(fv[b + k]);
+        const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+        const double l = (rb - ra).norm();
+        acc.noalias() += (0.5 * l) * (ra + rb);
+        L += l;
+        mean += ra;
+      }
+      const Vec3 rc = L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+      Vec3 vec = Vec3::Zero(), rr = Vec3::Zero();
+      double area = 0;
+      for (int k = 0; k < n; ++k) {
+        const Vec3 ra = X.col(fv[b + k]);
+        const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+        const Vec3 cr = (ra - rc).cross(rb - rc);
+        vec += cr;
+        area += cr.norm();
+        rr += ra.cross(rb);
+      }
+      g.face_centre.col(f) = rc;
+      g.face_vector.col(f) = 0.5 * vec;
+      g.face_area[f] = 0.5 * area;
+      g.face_volume[f] = rc.dot(rr) / 6.0;
+    }
+  });
+  parallel_range(nc, threads, [&](int j0, int j1) {
+    for (int j = j0; j < j1; ++j) {
+      double v = 0, s = 0;
+      for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+        const int f = c.cell_face[p];
+        v += c.cell_face_sign[p] * g.face_volume[f];
+        s += g.face_area[f];
+      }
+      g.cell_volume[j] = v;
+      g.cell_area[j] = s;
+    }
+  });
+}
+
+namespace {
+
+// Gradient of a*A_f + b*V_f with respect to the face's vertices, written to out[0..n).
+// A_f = sum_k |(r_k - c) x (r_k+1 - c)| / 2, V_f = sum_k c.(r_k x r_k+1) / 6, and
+// c = sum_k l_k m_k / L (length-weighted edge midpoints): the explicit dependence on the
+// vertices is taken first, then dU/dc is pushed back through c (through the midpoints
+// and through the edge lengths, dl_k = e_k.(dr_k+1 - dr_k)).
+template <class Out>
+inline void face_corner_gradient(const Positions& X, const int* loop, int n, const Vec3& c, double a, double b,
+                                 Out&& out) {
+  for (int k = 0; k < n; ++k) out(k).setZero();
+  Vec3 gc = Vec3::Zero();
+  const double b6 = b / 6.0, a2 = 0.5 * a;
+  for (int k = 0; k < n; ++k) {
+    const int k1 = k + 1 == n ? 0 : k + 1;
+    const Vec3 rk = X.col(loop[k]);
+    const Vec3 rk1 = X.col(loop[k1]);
+    if (b != 0) {
+      // c.(rk x rk1): d/drk = rk1 x c, d/drk1 = c x rk, d/dc = rk x rk1
+      out(k) += b6 * rk1.cross(c);
+      out(k1) += b6 * c.cross(rk);
+      gc += b6 * rk.cross(rk1);
+    }
+    if (a != 0) {
+      const Vec3 p = rk - c, q = rk1 - c;
+      const Vec3 u = p.cross(q);
+      const double un = u.norm();
+      if (un > 0) {
+        const Vec3 nh = u / un;
+        const Vec3 dp = a2 * q.cross(nh), dq = a2 * nh.cross(p);
+        out(k) += dp;
+        out(k1) += dq;
+        gc -= dp + dq;
+      }
+    }
+  }
+  // Push dU/dc back to the vertices.
+  double L = 0;
+  for (int k = 0; k < n; ++k) L += (X.col(loop[k + 1 == n ? 0 : k + 1]) - X.col(loop[k])).norm();
+  if (L > 0) {
+    const double invL = 1.0 / L;
+    for (int k = 0; k < n; ++k) {
+      const int k1 = k + 1 == n ? 0 : k + 1;
+      const Vec3 rk = X.col(loop[k]);
+      const Vec3 rk1 = X.col(loop[k1]);
+      const Vec3 d = rk1 - rk;
+      const double l = d.norm();
+      const Vec3 mid_part = (0.5 * l * invL) * gc;
+      out(k) += mid_part;
+      out(k1) += mid_part;
+      if (l > 0) {
+        const double alpha = gc.dot(0.5 * (rk + rk1) - c) * invL / l;  // (gc.(m_k - c)/L) / l_k
+        out(k1) += alpha * d;
+        out(k) -= alpha * d;
+      }
+    }
+  } else {
+    for (int k = 0; k < n; ++k) out(k) += gc / n;
+  }
+}
+
+}  // namespace
+
+void CornerMap::build(const Compiled& c) {
+  const int nv = c.num_vertices;
+  ptr.assign(nv + 1, 0);
+  for (int v : c.face_vtx) ++ptr[v + 1];
+  for (int v = 0; v < nv; ++v) ptr[v + 1] += ptr[v];
+  idx.resize(c.face_vtx.size());
+  std::vector<int> fill(ptr.begin(), ptr.end() - 1);
+  for (int k = 0; k < static_cast<int>(c.face_vtx.size()); ++k) idx[fill[c.face_vtx[k]]++] = k;
+}
+
+void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, const GeometryAdjoint& adj,
+                   const CornerMap& corners, Eigen::Matrix3Xd& corner, Eigen::Matrix3Xd& G, int threads) {
+  const int nf = c.num_faces, nv = c.num_vertices;
+  corner.resize(3, static_cast<Eigen::Index>(c.face_vtx.size()));
+  const int* fv = c.face_vtx.data();
+  parallel_range(nf, threads, [&](int f0, int f1) {
+    for (int f = f0; f < f1; ++f) {
+      const int c0 = c.face_cell0[f], c1 = c.face_cell1[f];
+      // The loop is outward for cell0 (its volume gets +V_f) and inward for cell1 (-V_f).
+      double a = adj.d_cell_area[c0], b = adj.d_cell_volume[c0];
+      if (c1 >= 0) {
+        a += adj.d_cell_area[c1];
+        b -= adj.d_cell_volume[c1];
+      }
+      if (adj.uses_face_terms) {
+        a += adj.d_face_area[f];
+        b += adj.d_face_volume[f];
+      }
+      const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
+      face_corner_gradient(X, fv + beg, n, g.face_centre.col(f), a, b,
+                           [&](int k) { return corner.col(beg + k); });
+    }
+  });
+  G.resize(3, nv);
+  parallel_range(nv, threads, [&](int v0, int v1) {
+    for (int v = v0; v < v1; ++v) {
+      Vec3 s = Vec3::Zero();
+      for (int p = corners.ptr[v]; p < corners.ptr[v + 1]; ++p) s += corner.col(corners.idx[p]);
+      if (adj.uses_vertex_terms) s += adj.d_X.col(v);
+      G.col(v) = s;
+    }
+  });
+}
+
+void cell_volume_gradients(const Compiled& c, const Positions& X, const Geometry& g, Eigen::Matrix3Xd& out) {
+  out.setZero(3, static_cast<Eigen::Index>(c.cellv_idx.size()));
+  std::vector<int> slot(c.num_vertices, -1);
+  Eigen::Matrix3Xd local;
+  for (int j = 0; j < c.num_cells; ++j) {
+    const int vb = c.cellv_ptr[j], ve = c.cellv_ptr[j + 1];
+    for (int p = vb; p < ve; ++p) slot[c.cellv_idx[p]] = p;
+    for (int q = c.cell_ptr[j]; q < c.cell_ptr[j + 1]; ++q) {
+      const int f = c.cell_face[q];
+      const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
+      local.resize(3, n);
+      face_corner_gradient(X, c.face_vtx.data() + beg, n, g.face_centre.col(f), 0.0,
+                           static_cast<double>(c.cell_face_sign[q]), [&](int k) { return local.col(k); });
+      for (int k = 0; k < n; ++k) out.col(slot[c.face_vtx[beg + k]]) += local.col(k);
+    }
+    for (int p = vb; p < ve; ++p) slot[c.cellv_idx[p]] = -1;
+  }
+}
+
+double VolumeElasticity::energy(const TermContext& ctx) const {
+  double e = 0;
+  for (int j = 0; j < ctx.c.num_cells; ++j) {
+    const double r = ctx.g.cell_volume[j] / ctx.v_eq[j] - 1.0;
+    e += 0.5 * kv_ * r * r;
+  }
+  return e;
+}
+
+double VolumeElasticity::accumulate(const TermContext& ctx, GeometryAdjoint& adj) const {
+  double e = 0;
+  for (int j = 0; j < ctx.c.num_cells; ++j) {
+    const double v0 = ctx.v_eq[j];
+    const double r = ctx.g.cell_volume[j] / v0 - 1.0;
+    e += 0.5 * kv_ * r * r;
+    adj.d_cell_volume[j] += kv_ * r / v0;
+  }
+  return e;
+}
+
+bool VolumeElasticity::volume_stiffness(const TermContext& ctx, Eigen::VectorXd& w) const {
+  for (int j = 0; j < ctx.c.num_cells; ++j) w[j] += kv_ / (ctx.v_eq[j] * ctx.v_eq[j]);
+  return true;
+}
+
+double SurfaceTension::energy(const TermContext& ctx) const {
+  return kappa_s_ * ctx.g.cell_area.sum();
+}
+
+double SurfaceTension::accumulate(const TermContext& ctx, GeometryAdjoint& adj) const {
+  adj.d_cell_area.array() += kappa_s_;
+  return kappa_s_ * ctx.g.cell_area.sum();
+}
+
+void EnergyModel::topology_changed(const Compiled& c) {
+  corners_.build(c);
+  corners_for_nnz_ = static_cast<int>(c.face_vtx.size());
+  corners_for_nv_ = c.num_vertices;
+}
+
+double EnergyModel::energy(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,
+                           Geometry& g) const {
+  compute_mechanics_geometry(c, X, g, threads_);
+  const TermContext ctx{c, X, g, v_eq};
+  double e = 0;
+  for (const auto& t : terms_) e += t->energy(ctx);
+  return e;
+}
+
+double EnergyModel::energy_and_gradient(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,
+                                        Geometry& g, Eigen::Matrix3Xd& grad) {
+  if (corners_for_nnz_ != static_cast<int>(c.face_vtx.size()) || corners_for_nv_ != c.num_vertices)
+    topology_changed(c);
+  compute_mechanics_geometry(c, X, g, threads_);
+  adj_.reset(c);
+  const TermContext ctx{c, X, g, v_eq};
+  double e = 0;
+  for (const auto& t : terms_) e += t->accumulate(ctx, adj_);
+  backpropagate(c, X, g, adj_, corners_, corner_scratch_, grad, threads_);
+  return e;
+}
+
+bool EnergyModel::volume_stiffness(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,
+                                   const Geometry& g, Eigen::VectorXd& w) const {
+  w.setZero(c.num_cells);
+  const TermContext ctx{c, X, g, v_eq};
+  bool any = false;
+  for (const auto& t : terms_) any = t->volume_stiffness(ctx, w) || any;
+  return any;
+}
+
+}  // namespace tv::mech

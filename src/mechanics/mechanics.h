@@ -1,0 +1,84 @@
+// The mechanics module: energy terms + viscous friction + a time integrator + blow-up
+// detection (MODEL.md §3). The scene loop calls topology_changed() after each recompile and
+// advance() once per mechanics interval; everything runs on the compiled flat form.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "geometry/tissue.h"
+#include "src/mechanics/energy.h"
+#include "src/mechanics/friction.h"
+
+namespace tv::mech {
+
+struct Params {
+  double kv = 10, kappa_s = 0.2, eta_c = 0.25, dt = 0.005;
+  std::string solver = "direct";     // "direct" | "iterative"
+  std::string integrator = "euler";  // "euler" | "rk" (adaptive) | "implicit" (stiff)
+  double tolerance = 1e-5;           // E_th for iterative; error tolerance for rk (unless rk_tolerance > 0)
+  double rk_tolerance = 0;           // > 0: the rk error tolerance (max vertex displacement error per step)
+  double dt_min = 1e-9;              // rk / implicit give up below this step
+  double dt_max = 0.5;               // rk never steps beyond this
+  int max_iterations = 200000;       // iterative solver cap per solve
+  double energy_rise_tol = 1e-9;     // relative: U_new > U_old (1 + tol) + tol is "energy rising"
+  bool check_energy = true;          // v_eq is fixed during advance(): a gradient flow, U must not rise
+  double collapse_fraction = 0.05;   // v_j < fraction * v_eq,j triggers the exact inversion check
+  int threads = 1;                   // gradient threads (TBB)
+};
+
+// Throws tv::InvalidInput naming the key, e.g. "mechanics.kv must be > 0 (got -1)".
+void validate(const Params& p);
+
+struct StepStats {
+  long steps = 0;           // accepted steps
+  long rejected = 0;        // rejected rk / implicit attempts
+  long force_evaluations = 0;
+  long solver_iterations = 0;  // iterative solver: total iterations (direct: one per solve)
+  double max_speed = 0;     // max vertex speed |rdot_i| at the end of the call
+  double energy = 0;        // U at the end of the call
+  double last_dt = 0;       // the last step taken
+};
+
+class Mechanics {
+ public:
+  explicit Mechanics(const Params& p);
+  ~Mechanics();
+  const Params& params() const { return p_; }
+
+  // Rebuilds everything that depends on topology (friction operator and factor, corner maps).
+  void topology_changed(const tv::Tissue& t);
+  // Moves t.X over `duration` with v_eq = t.state.v_eq fixed. Throws tv::SimulationError on
+  // blow-up, leaving t.X at the last valid state (the start of the failed step).
+  StepStats advance(tv::Tissue& t, double duration);
+  double energy(const tv::Tissue& t) const;
+  // Energy and dU/dX (3 x #V) at t.X.
+  double energy_and_gradient(const tv::Tissue& t, Eigen::Matrix3Xd& grad);
+  // Vertex velocities rdot (3 x #V) at X: one friction solve of M rdot = -grad U.
+  double velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V);
+  // Estimate of the explicit Euler stability limit 2 / lambda_max(M^-1 H_GN) at t.X
+  // (power iteration; H_GN is the Gauss-Newton part of the volume term's Hessian).
+  double explicit_stability_limit(const tv::Tissue& t, int iterations = 30);
+  const EnergyModel& model() const { return *model_; }
+  EnergyModel& model() { return *model_; }
+  const FrictionOperator& friction() const { return op_; }
+
+ private:
+  struct Impl;
+  Params p_;
+  std::unique_ptr<EnergyModel> model_;
+  FrictionOperator op_;
+  std::unique_ptr<FrictionSolver> solver_;
+  std::unique_ptr<DirectFrictionSolver> direct_;  // also used by the implicit integrator
+  std::unique_ptr<Impl> impl_;
+  std::uint64_t topo_version_ = ~0ull;
+  const void* topo_owner_ = nullptr;
+  double rk_dt_ = 0;  // the adaptive step carried between calls
+  long total_steps_ = 0;
+  double total_time_ = 0;
+  void ensure_topology(const tv::Tissue& t);
+};
+
+// The model Params describe: volume elasticity + surface tension.
+std::unique_ptr<EnergyModel> make_model(const Params& p);
+
+}  // namespace tv::mech

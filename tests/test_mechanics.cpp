@@ -1,0 +1,502 @@
+// Mechanics: exact gradients against finite differences, invariances, the friction solvers,
+// the integrators and the blow-up detection (issue 3).
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <random>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+#include "src/mechanics/mechanics.h"
+
+using namespace tv;
+using namespace tv::mech;
+
+namespace {
+
+void perturb(Tissue& t, double amplitude, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-amplitude, amplitude);
+  for (int i = 0; i < t.X.size(); ++i) t.X.data()[i] += u(rng);
+}
+
+Tissue perturbed_block(int nx, int ny, int nz, double amplitude, unsigned seed) {
+  Tissue t = Tissue::from_polys(build_block(nx, ny, nz));
+  perturb(t, amplitude, seed);
+  return t;
+}
+
+// v_eq spread around 1 so the volume term is far from its minimum.
+void random_veq(Tissue& t, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.7, 1.3);
+  for (auto& v : t.state.v_eq) v = u(rng);
+}
+
+// Central differences of the model energy, step h.
+Eigen::Matrix3Xd fd_gradient(const EnergyModel& m, const Tissue& t, double h) {
+  Positions X = t.X;
+  Geometry g;
+  Eigen::Matrix3Xd G(3, X.cols());
+  for (int i = 0; i < X.cols(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      const double x0 = X(d, i);
+      X(d, i) = x0 + h;
+      const double up = m.energy(t.topo, X, t.state.v_eq, g);
+      X(d, i) = x0 - h;
+      const double dn = m.energy(t.topo, X, t.state.v_eq, g);
+      X(d, i) = x0;
+      G(d, i) = (up - dn) / (2 * h);
+    }
+  return G;
+}
+
+// Relative error of the analytic gradient against central differences. With h = 1e-5 the
+// truncation error is ~h^2 |U'''| ~ 1e-10 and the rounding error ~ eps |U| / h ~ 1e-10, both far
+// below the 1e-6 the issue asks for.
+double gradient_error(EnergyModel& m, const Tissue& t) {
+  Geometry g;
+  Eigen::Matrix3Xd G;
+  m.energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G);
+  const Eigen::Matrix3Xd Gfd = fd_gradient(m, t, 1e-5);
+  return (G - Gfd).norm() / Gfd.norm();
+}
+
+// A face term and an edge term written only in this test: adding a term needs no solver code.
+class TestApicalTension final : public EnergyTerm {
+ public:
+  std::string name() const override { return "test_face_area"; }
+  double energy(const TermContext& ctx) const override {
+    double e = 0;
+    for (int f = 0; f < ctx.c.num_faces; ++f) e += weight(f) * ctx.g.face_area[f] + 0.3 * ctx.g.face_volume[f];
+    return e;
+  }
+  double accumulate(const TermContext& ctx, GeometryAdjoint& adj) const override {
+    adj.uses_face_terms = true;
+    for (int f = 0; f < ctx.c.num_faces; ++f) {
+      adj.d_face_area[f] += weight(f);
+      adj.d_face_volume[f] += 0.3;
+    }
+    return energy(ctx);
+  }
+  static double weight(int f) { return 0.1 + 0.01 * (f % 7); }
+};
+class TestLineTension final : public EnergyTerm {
+ public:
+  std::string name() const override { return "test_line_tension"; }
+  double energy(const TermContext& ctx) const override {
+    double e = 0;
+    for (int k = 0; k < ctx.c.num_edges(); ++k) e += 0.05 * (ctx.X.col(ctx.c.edge_a[k]) - ctx.X.col(ctx.c.edge_b[k])).norm();
+    return e;
+  }
+  double accumulate(const TermContext& ctx, GeometryAdjoint& adj) const override {
+    adj.uses_vertex_terms = true;
+    for (int k = 0; k < ctx.c.num_edges(); ++k) {
+      const Vec3 d = ctx.X.col(ctx.c.edge_a[k]) - ctx.X.col(ctx.c.edge_b[k]);
+      adj.d_X.col(ctx.c.edge_a[k]) += 0.05 * d.normalized();
+      adj.d_X.col(ctx.c.edge_b[k]) -= 0.05 * d.normalized();
+    }
+    return energy(ctx);
+  }
+};
+
+EnergyModel single(std::unique_ptr<EnergyTerm> t) {
+  EnergyModel m;
+  m.add(std::move(t));
+  return m;
+}
+
+}  // namespace
+
+TEST(Mechanics, ValidateNamesTheKey) {
+  Params p;
+  p.kv = -1;
+  try {
+    validate(p);
+    FAIL() << "no error";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "mechanics.kv must be > 0 (got -1)");
+  }
+  p = Params{};
+  p.solver = "cholesky";
+  EXPECT_THROW(validate(p), InvalidInput);
+  p = Params{};
+  p.integrator = "leapfrog";
+  EXPECT_THROW(validate(p), InvalidInput);
+  p = Params{};
+  p.dt = 0;
+  EXPECT_THROW(validate(p), InvalidInput);
+  EXPECT_NO_THROW(validate(Params{}));
+}
+
+TEST(Mechanics, ForwardPassMatchesGeometryModule) {
+  Tissue t = perturbed_block(3, 2, 2, 0.12, 1);
+  Geometry a, b;
+  compute_geometry(t.topo, t.X, a);
+  compute_mechanics_geometry(t.topo, t.X, b);
+  EXPECT_LT((a.face_centre - b.face_centre).norm(), 1e-13);
+  EXPECT_LT((a.face_area - b.face_area).norm(), 1e-13);
+  EXPECT_LT((a.face_volume - b.face_volume).norm(), 1e-13);
+  EXPECT_LT((a.cell_volume - b.cell_volume).norm(), 1e-13);
+  EXPECT_LT((a.cell_area - b.cell_area).norm(), 1e-13);
+  EXPECT_LT((a.face_vector - b.face_vector).norm(), 1e-13);
+}
+
+TEST(Mechanics, GradientOfEachTermMatchesFiniteDifferences) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    Tissue t = perturbed_block(3, 2, 2, 0.15, seed);
+    random_veq(t, seed + 10);
+    auto vol = single(std::make_unique<VolumeElasticity>(10.0));
+    auto surf = single(std::make_unique<SurfaceTension>(0.2));
+    EXPECT_LT(gradient_error(vol, t), 1e-6) << "seed " << seed;
+    EXPECT_LT(gradient_error(surf, t), 1e-6) << "seed " << seed;
+    Params p;
+    auto sum = make_model(p);
+    EXPECT_LT(gradient_error(*sum, t), 1e-6) << "seed " << seed;
+  }
+  // Single polyhedra with non-planar perturbed faces of 4, 6 and n sides.
+  for (const PolyTissue& poly : {build_truncated_octahedron(0.6), build_prism(7, 0.8, 1.1)}) {
+    Tissue t = Tissue::from_polys(poly);
+    perturb(t, 0.08, 7);
+    auto m = make_model(Params{});
+    EXPECT_LT(gradient_error(*m, t), 1e-6);
+  }
+}
+
+TEST(Mechanics, NewTermsNeedNoSolverCode) {
+  Tissue t = perturbed_block(2, 2, 2, 0.1, 4);
+  auto m = make_model(Params{});
+  m->add(std::make_unique<TestApicalTension>());
+  m->add(std::make_unique<TestLineTension>());
+  EXPECT_LT(gradient_error(*m, t), 1e-6);
+  // ... and the dynamics run with the extended model unchanged.
+  Params p;
+  Mechanics mech(p);
+  mech.model().add(std::make_unique<TestLineTension>());
+  EXPECT_NO_THROW(mech.advance(t, 0.05));
+}
+
+TEST(Mechanics, CellVolumeGradientsMatchFiniteDifferences) {
+  Tissue t = perturbed_block(2, 2, 1, 0.1, 5);
+  Geometry g;
+  compute_mechanics_geometry(t.topo, t.X, g);
+  Eigen::Matrix3Xd vg;
+  cell_volume_gradients(t.topo, t.X, g, vg);
+  const double h = 1e-6;
+  for (int j = 0; j < t.num_cells(); ++j)
+    for (int p = t.topo.cellv_ptr[j]; p < t.topo.cellv_ptr[j + 1]; ++p)
+      for (int d = 0; d < 3; ++d) {
+        Positions X = t.X;
+        X(d, t.topo.cellv_idx[p]) += h;
+        Geometry gu, gd;
+        compute_mechanics_geometry(t.topo, X, gu);
+        X(d, t.topo.cellv_idx[p]) -= 2 * h;
+        compute_mechanics_geometry(t.topo, X, gd);
+        EXPECT_NEAR(vg(d, p), (gu.cell_volume[j] - gd.cell_volume[j]) / (2 * h), 1e-8);
+      }
+}
+
+TEST(Mechanics, RigidMotionInvarianceZeroNetForceAndTorque) {
+  Tissue t = perturbed_block(3, 2, 2, 0.12, 8);
+  random_veq(t, 9);
+  auto m = make_model(Params{});
+  Geometry g;
+  Eigen::Matrix3Xd G, G2;
+  const double U = m->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G);
+  // Internal forces: zero net force and zero net torque.
+  Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+  for (int i = 0; i < t.num_vertices(); ++i) {
+    f += G.col(i);
+    tq += t.X.col(i).cross(G.col(i));
+  }
+  EXPECT_LT(f.norm(), 1e-12 * G.norm());
+  EXPECT_LT(tq.norm(), 1e-12 * G.norm() * t.X.norm());
+  // Energy invariant, gradient rotates with the tissue.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  Tissue r = t;
+  r.X = (R * t.X).colwise() + Vec3(3, -1, 2);
+  const double U2 = m->energy_and_gradient(r.topo, r.X, r.state.v_eq, g, G2);
+  EXPECT_NEAR(U2, U, 1e-12 * std::abs(U));
+  EXPECT_LT((G2 - R * G).norm(), 1e-11 * G.norm());
+  // Velocities rotate too (the friction operator is rotation-equivariant).
+  Mechanics mech(Params{});
+  Eigen::Matrix3Xd V, V2;
+  mech.velocity(t, t.X, V);
+  Mechanics mech2(Params{});
+  mech2.velocity(r, r.X, V2);
+  EXPECT_LT((V2 - R * V).norm(), 1e-10 * V.norm());
+}
+
+TEST(Mechanics, FrictionMatrixIsSymmetricPsdWithTranslationNullSpace) {
+  Tissue t = perturbed_block(3, 2, 1, 0.0, 1);
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  const Eigen::MatrixXd M = Eigen::MatrixXd(op.assemble());
+  EXPECT_LT((M - M.transpose()).norm(), 1e-15);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M);
+  EXPECT_GT(es.eigenvalues()[0], -1e-12);
+  EXPECT_LT(std::abs(es.eigenvalues()[0]), 1e-12);
+  EXPECT_GT(es.eigenvalues()[1], 1e-6);  // one connected tissue: a one-dimensional null space
+  EXPECT_LT((M * Eigen::VectorXd::Ones(M.rows())).norm(), 1e-13);
+  // The matrix-free product equals the assembled matrix.
+  Eigen::Matrix3Xd V = Eigen::Matrix3Xd::Random(3, t.num_vertices()), Y;
+  op.apply(V, Y);
+  EXPECT_LT((Y - (M * V.transpose()).transpose()).norm(), 1e-13 * Y.norm());
+  // Eq (4): eta_i (v_i - V_f,i) is the row of M.
+  Eigen::Matrix3Xd Vf;
+  op.neighbour_velocity(V, Vf);
+  for (int i = 0; i < t.num_vertices(); ++i)
+    EXPECT_LT((0.25 * t.topo.vertex_cell_count[i] * (V.col(i) - Vf.col(i)) - Y.col(i)).norm(), 1e-13);
+}
+
+TEST(Mechanics, DirectSolveSatisfiesTheSystemInItsGauge) {
+  Tissue t = perturbed_block(3, 2, 2, 0.1, 11);
+  random_veq(t, 12);
+  // Two separate tissues in one network: one gauge per connected tissue.
+  PolyTissue two = build_block(2, 1, 1);
+  PolyTissue other = build_block(1, 1, 2);
+  const int off = static_cast<int>(two.points.size());
+  for (auto p : other.points) two.points.push_back(p + Vec3(5, 0, 0));
+  for (auto cell : other.cells) {
+    for (auto& face : cell)
+      for (int& v : face) v += off;
+    two.cells.push_back(cell);
+  }
+  two.kinds.clear();
+  Tissue t2 = Tissue::from_polys(two);
+  perturb(t2, 0.1, 3);
+  for (Tissue* tp : {&t, &t2}) {
+    FrictionOperator op;
+    op.build(tp->topo, 0.25);
+    DirectFrictionSolver ds;
+    ds.topology_changed(op);
+    auto m = make_model(Params{});
+    Geometry g;
+    Eigen::Matrix3Xd G, V, MV;
+    m->energy_and_gradient(tp->topo, tp->X, tp->state.v_eq, g, G);
+    const Eigen::Matrix3Xd F = -G;
+    ds.solve(op, F, V);
+    op.apply(V, MV);
+    EXPECT_LT((MV - F).norm(), 1e-10 * F.norm());
+    // Zero friction-weighted mean velocity per connected tissue.
+    std::vector<Vec3> s(op.num_components(), Vec3::Zero());
+    for (int i = 0; i < tp->num_vertices(); ++i) s[op.component()[i]] += tp->topo.vertex_cell_count[i] * V.col(i);
+    for (const Vec3& x : s) EXPECT_LT(x.norm(), 1e-12 * V.norm() * tp->num_vertices());
+  }
+  FrictionOperator op2;
+  op2.build(t2.topo, 0.25);
+  EXPECT_EQ(op2.num_components(), 2);
+}
+
+// Both solvers give the same velocities. The iteration's residual r (mean |r_i| < E_th) bounds
+// its error e = -(D^-1 M)^-1 r: ||e||_2 <= sqrt(N_max/N_min) ||r||_2 / lambda_2(D^-1 M), and
+// ||r||_2 <= n E_th. lambda_2 is computed here densely.
+TEST(Mechanics, IterativeAndDirectSolversAgree) {
+  Tissue t = perturbed_block(3, 2, 2, 0.1, 13);
+  random_veq(t, 14);
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  const int n = t.num_vertices();
+  const Eigen::MatrixXd M = Eigen::MatrixXd(op.assemble());
+  Eigen::VectorXd dm(n);
+  int nmin = 99, nmax = 0;
+  for (int i = 0; i < n; ++i) {
+    const int N = t.topo.vertex_cell_count[i];
+    dm[i] = 1.0 / std::sqrt(0.25 * N);
+    nmin = std::min(nmin, N);
+    nmax = std::max(nmax, N);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dm.asDiagonal() * M * dm.asDiagonal());
+  const double lambda2 = es.eigenvalues()[1];
+  auto m = make_model(Params{});
+  Geometry g;
+  Eigen::Matrix3Xd G, Vd, Vi;
+  m->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G);
+  const Eigen::Matrix3Xd F = -G;
+  DirectFrictionSolver ds;
+  ds.topology_changed(op);
+  ds.solve(op, F, Vd);
+  for (double eth : {1e-5, 1e-10}) {
+    IterativeFrictionSolver is(eth, 1000000);
+    Vi.setZero(3, n);
+    const int iters = is.solve(op, F, Vi);
+    EXPECT_GT(iters, 1);
+    EXPECT_LT(is.last_residual(), eth);
+    const double bound = std::sqrt(double(nmax) / nmin) * n * eth / lambda2;
+    EXPECT_LT((Vi - Vd).norm(), bound) << "E_th " << eth;
+    // The mean per-vertex difference, the quantity E_th is stated in.
+    EXPECT_LT((Vi - Vd).colwise().norm().mean(), std::sqrt(double(nmax) / nmin) * eth / lambda2);
+  }
+}
+
+TEST(Mechanics, SingleCubeRelaxesToTheAnalyticEquilibrium) {
+  // E(a) = kv/2 (a^3/v0 - 1)^2 + 6 kappa a^2; the cube keeps its shape by symmetry, so
+  // dE/da = 0: kv (v/v0 - 1)/v0 = -(2/3) kappa s / v with s = 6 a^2, v = a^3.
+  Params p;
+  p.kv = 10;
+  p.kappa_s = 0.2;
+  Tissue t = Tissue::from_polys(build_cube(1.2));
+  t.state.v_eq[0] = 1.0;
+  Mechanics mech(p);
+  StepStats st;
+  for (int k = 0; k < 40 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
+  EXPECT_LT(st.max_speed, 1e-11);
+  // Newton on f(a) = kv a^2 (a^3 - 1) + 4 kappa a  (3 a^2 times dE/da / 3, v0 = 1).
+  double a = 1.0;
+  for (int k = 0; k < 50; ++k) {
+    const double f = p.kv * (a * a * a - 1.0) * 3 * a * a + 12 * p.kappa_s * a;
+    const double df = p.kv * (15 * a * a * a * a - 6 * a) + 12 * p.kappa_s;
+    a -= f / df;
+  }
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
+  EXPECT_NEAR(g.cell_area[0], 6 * a * a, 1e-9);
+  // The general condition from the final surface.
+  EXPECT_NEAR(p.kv * (g.cell_volume[0] - 1.0), -(2.0 / 3.0) * p.kappa_s * g.cell_area[0] / g.cell_volume[0], 1e-9);
+}
+
+TEST(Mechanics, EnergyDecreasesMonotonicallyAndNoDrift) {
+  for (const char* solver : {"direct", "iterative"}) {
+    Tissue t = perturbed_block(3, 2, 2, 0.1, 21);
+    random_veq(t, 22);
+    Params p;
+    p.solver = solver;
+    p.tolerance = 1e-9;
+    Mechanics mech(p);
+    auto weighted_centre = [&]() {
+      Vec3 s = Vec3::Zero();
+      double w = 0;
+      for (int i = 0; i < t.num_vertices(); ++i) {
+        s += t.topo.vertex_cell_count[i] * t.X.col(i);
+        w += t.topo.vertex_cell_count[i];
+      }
+      return Vec3(s / w);
+    };
+    const Vec3 c0 = weighted_centre();
+    double U = mech.energy(t);
+    for (int k = 0; k < 100; ++k) {
+      const StepStats st = mech.advance(t, p.dt);
+      EXPECT_LE(st.energy, U + 1e-14 * std::abs(U)) << solver << " step " << k;
+      U = st.energy;
+    }
+    // The gauge keeps sum_i N_i r_i fixed (the iterative solve shifts its result into the gauge).
+    EXPECT_LT((weighted_centre() - c0).norm(), 1e-12) << solver;
+  }
+}
+
+// Steady state with every integrator. A perturbed 4x3x2 block (24 cells) stands in for the
+// 200-cell vesicle so the test stays fast under ASan; the relaxation stops when max speed < 1e-6.
+// All three must reach the same minimum energy.
+TEST(Mechanics, RelaxesToSteadyStateWithEveryIntegrator) {
+  double U_ref = NAN;
+  for (const char* integ : {"euler", "rk", "implicit"}) {
+    Tissue t = perturbed_block(4, 3, 2, 0.05, 31);
+    Params p;
+    p.integrator = integ;
+    p.dt = std::string(integ) == "implicit" ? 0.05 : 0.005;
+    // rk controls the displacement error per step, so near rest its step hovers at the
+    // stability boundary (~0.04 here) with speed noise ~ tolerance / dt: 1e-9 keeps it < 1e-7.
+    p.tolerance = 1e-9;
+    Mechanics mech(p);
+    StepStats st;
+    double time = 0;
+    for (; time < 400 && (time == 0 || st.max_speed >= 1e-6); time += 1.0) st = mech.advance(t, 1.0);
+    EXPECT_LT(st.max_speed, 1e-6) << integ << " at t = " << time;
+    if (std::isnan(U_ref)) U_ref = st.energy;
+    EXPECT_NEAR(st.energy, U_ref, 1e-6 * std::abs(U_ref)) << integ;
+  }
+}
+
+TEST(Mechanics, StiffCasesEulerStoppedImplicitCompletes) {
+  for (double kv : {10.0, 1000.0, 1e5}) {
+    Tissue t0 = perturbed_block(3, 2, 1, 0.05, 41);
+    random_veq(t0, 42);
+    Params p;
+    p.kv = kv;
+    p.dt = 0.005;
+    {
+      Tissue t = t0;
+      Mechanics mech(p);
+      const double lim = mech.explicit_stability_limit(t);
+      if (p.dt < 0.5 * lim) {
+        EXPECT_NO_THROW(mech.advance(t, 0.5)) << "kv " << kv;
+      } else {
+        const Positions X_before = t.X;
+        try {
+          mech.advance(t, 0.5);
+          FAIL() << "explicit Euler past its limit was not stopped, kv " << kv;
+        } catch (const SimulationError& e) {
+          const std::string msg = e.what();
+          EXPECT_NE(msg.find("step "), std::string::npos) << msg;
+          EXPECT_NE(msg.find("t = "), std::string::npos) << msg;
+          EXPECT_NE(msg.find("cell "), std::string::npos) << msg;
+          EXPECT_NE(msg.find("exceeds the explicit stability limit"), std::string::npos) << msg;
+        }
+        EXPECT_TRUE(t.X.allFinite());  // left at the last valid state
+      }
+    }
+    {
+      Tissue t = t0;
+      p.integrator = "implicit";
+      Mechanics mech(p);
+      StepStats st;
+      EXPECT_NO_THROW(st = mech.advance(t, 0.5)) << "kv " << kv;
+      EXPECT_GE(st.steps, 100);
+      Geometry g;
+      compute_geometry(t.topo, t.X, g);
+      for (int j = 0; j < t.num_cells(); ++j) EXPECT_GT(g.cell_volume[j], 0.5 * t.state.v_eq[j]);
+    }
+  }
+}
+
+TEST(Mechanics, StabilityLimitEstimateSeparatesStableFromUnstable) {
+  Tissue t0 = perturbed_block(3, 2, 1, 0.05, 51);
+  Params p;
+  p.kv = 1000;
+  Mechanics probe(p);
+  const double lim = probe.explicit_stability_limit(t0);
+  EXPECT_GT(lim, 0);
+  EXPECT_LT(lim, 0.1);
+  p.dt = 0.7 * lim;
+  {
+    Tissue t = t0;
+    Mechanics mech(p);
+    EXPECT_NO_THROW(mech.advance(t, 300 * p.dt));
+  }
+  p.dt = 1.5 * lim;
+  {
+    Tissue t = t0;
+    Mechanics mech(p);
+    EXPECT_THROW(mech.advance(t, 300 * p.dt), SimulationError);
+  }
+}
+
+TEST(Mechanics, NonFiniteInputAndInversionAreReported) {
+  Tissue t = perturbed_block(2, 2, 1, 0.05, 61);
+  Mechanics mech(Params{});
+  Tissue bad = t;
+  bad.X(1, 3) = NAN;
+  EXPECT_THROW(mech.advance(bad, 0.01), SimulationError);
+  // A huge step with the energy check off: the inversion (or non-finite) check must fire.
+  Params p;
+  p.kv = 1e5;
+  p.dt = 1.0;
+  p.check_energy = false;
+  Mechanics wild(p);
+  Tissue w = t;
+  const Positions X0 = w.X;
+  try {
+    wild.advance(w, 10.0);
+    FAIL() << "no error";
+  } catch (const SimulationError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cell "), std::string::npos) << msg;
+    EXPECT_TRUE(msg.find("inverted") != std::string::npos || msg.find("non-finite") != std::string::npos ||
+                msg.find("collapsed") != std::string::npos)
+        << msg;
+  }
+  EXPECT_EQ(w.X, X0);  // failed on the first step: positions untouched
+}
