@@ -318,6 +318,30 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
   rem.erase(std::unique(rem.begin(), rem.end()), rem.end());
   for (int c : rem)
     if (c < 0 || c >= num_cells()) throw InvalidInput(I.source + ": no cell " + std::to_string(c));
+  // Validate the new cells before touching the map, so that a refused call leaves it intact
+  // (the topology operations rely on this to undo cleanly).
+  if (!add_kinds.empty() && add_kinds.size() != add.size())
+    throw InvalidInput(I.source + ": replace_cells: face kinds do not match the new cells");
+  for (std::size_t k = 0; k < add.size(); ++k) {
+    const std::string who = I.source + ": replace_cells: new cell " + std::to_string(k);
+    if (add[k].size() < 4) throw InvalidInput(who + " has fewer than 4 faces");
+    if (!add_kinds.empty() && add_kinds[k].size() != add[k].size())
+      throw InvalidInput(who + ": face kinds do not match its faces");
+    std::unordered_map<std::uint64_t, int> directed;
+    for (const auto& loop : add[k]) {
+      if (loop.size() < 3) throw InvalidInput(who + " has a face " + loop_str(loop) + " with fewer than 3 vertices");
+      std::vector<int> s = loop;
+      std::sort(s.begin(), s.end());
+      if (s.front() < 0 || std::adjacent_find(s.begin(), s.end()) != s.end())
+        throw InvalidInput(who + " has a degenerate face " + loop_str(loop));
+      for (std::size_t i = 0; i < loop.size(); ++i)
+        if (!directed.emplace(edge_key(loop[i], loop[(i + 1) % loop.size()]), 1).second)
+          throw InvalidInput(who + ": edge used twice in the same direction");
+    }
+    for (const auto& [key, one] : directed)
+      if (!directed.count(edge_key(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32))))
+        throw InvalidInput(who + " is not closed");
+  }
   for (int c : rem) {
     for (Dart d : I.darts_of(c))
       if (!m.is_free<3>(d)) m.unsew<3>(d);

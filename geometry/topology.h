@@ -1,0 +1,86 @@
+// Topology changes of the cell network (MODEL.md §5-§6): Okuda's reversible reconnection
+// (I->H: a short edge becomes a triangle; H->I: a small triangle becomes an edge) and cell
+// division by a plane. Every operation computes new polygon loops for the few cells it
+// touches, checks them (combinatorial vetoes, then exact-predicate geometry), and only then
+// hands them to CellNetwork::replace_cells; a refused operation leaves the tissue untouched
+// and is counted with its reason. Plain header: no CGAL.
+//
+// Virtual cells: the outside (and a vesicle's lumen) are not cells of the map, they are the
+// free faces. Each connected component of the free-face surface is one virtual cell (for a
+// connected tissue each boundary component bounds its own region of space).
+#pragma once
+#include <map>
+#include <string>
+
+#include "geometry/tissue.h"
+
+namespace tv::topo {
+
+struct ReconnectionParams {
+  double dl_th = 0.05;  // Δl_th: I->H when an edge is shorter, H->I when a triangle's longest edge is
+  // [E] The new edge of H->I and the longest edge of the new triangle of I->H are
+  // new_length_factor * dl_th: a little above the trigger so that an operation is not undone
+  // by the next pass before the mechanics moved anything (hysteresis). 1.0 is MODEL.md's value.
+  double new_length_factor = 1.05;
+  // Run the full map checker (CellNetwork::check, O(map)) after every operation and undo the
+  // operation when it fails. For tests and debugging; the local checks always run.
+  bool check_map = false;
+};
+
+struct OpStats {
+  long ih = 0, hi = 0, divisions = 0;
+  std::map<std::string, long> rejected;  // by reason
+  long deferred = 0;  // candidates skipped because a neighbour changed earlier in the same pass
+  long rejected_total() const;
+  void reject(const std::string& reason) { ++rejected[reason]; }
+  OpStats& operator+=(const OpStats& o);
+};
+
+// One pass: every edge shorter than dl_th (I->H), then every triangle whose longest edge is
+// shorter than dl_th (H->I). A candidate touching a cell already changed in this pass is
+// deferred to the next pass. Recompiles t when anything changed. Returns counts.
+OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p);
+
+struct DivisionParams {
+  double v_th = 4.0 / 3.0;  // daughters get v_eq = v_th / 2
+  // [E] A cut leaving a daughter with less than this fraction of the mother's volume is
+  // refused (a plane grazing a vertex or a face would otherwise make a sliver cell).
+  double min_volume_fraction = 0.05;
+  bool check_map = false;  // as in ReconnectionParams
+};
+
+// Divides `cell` (index) at time `now` through its volume centroid, normal to its longest
+// axis (division_normal). Returns false (and counts the reason) if refused.
+bool divide_cell(Tissue& t, int cell, double now, const DivisionParams& p, OpStats& stats);
+
+// ---- Lower-level pieces (each recompiles t on success and compacts vertex ids) ----
+
+// I->H on the edge between vertices edge_a and edge_b.
+bool edge_to_triangle(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats);
+// H->I on the triangular face `face` (compiled face index).
+bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats& stats);
+
+// Divides `cell` by the plane through `point` with normal `normal`.
+// Degenerate planes, the stated rule ([E], a symbolic perturbation): a vertex exactly on the
+// plane (exact predicate) counts as on the + side (in front of `normal`), i.e. the plane is
+// moved by an infinitesimal toward -. The new vertex on a cut edge is placed at the
+// intersection, kept at least 1e-3 of the edge's length from both ends so that it never
+// coincides with an old vertex. So every septum vertex is new, on an old edge, and the
+// network stays generic. A plane containing a face thus leaves that face whole on the +
+// side; one missing the cell (all on one side) is refused.
+// The + daughter keeps index `cell`, the - daughter gets the last index.
+bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& normal, double now,
+                          const DivisionParams& p, OpStats& stats);
+
+// The division plane of MODEL.md §5: volume centroid of the cell, and the principal axis of
+// the covariance of its vertices; for a monolayer cell (it has Apical and Basal faces) the
+// apico-basal axis is projected out first.
+Vec3 cell_volume_centroid(const Tissue& t, int cell);
+Vec3 division_normal(const Tissue& t, int cell);
+
+// Removes vertex ids no face uses (H->I leaves one behind) by moving the highest ids into
+// the holes. Requires t.topo to be current; recompiles when anything moved.
+// Returns the number of ids removed.
+int compact_vertices(Tissue& t);
+
+}  // namespace tv::topo

@@ -1,0 +1,208 @@
+// Shared pieces of the topology operations: loops of a cell, vertex->face index, virtual
+// cells (surface components), the local patch check and the apply-or-undo step.
+#include <algorithm>
+#include <numeric>
+#include <set>
+#include <unordered_map>
+
+#include "geometry/topology_detail.h"
+#include "geometry/validity.h"
+
+namespace tv::topo {
+
+long OpStats::rejected_total() const {
+  long n = 0;
+  for (const auto& [k, v] : rejected) n += v;
+  return n;
+}
+
+OpStats& OpStats::operator+=(const OpStats& o) {
+  ih += o.ih;
+  hi += o.hi;
+  divisions += o.divisions;
+  deferred += o.deferred;
+  for (const auto& [k, v] : o.rejected) rejected[k] += v;
+  return *this;
+}
+
+namespace detail {
+
+CellFaces cell_faces(const Compiled& c, int cell) {
+  CellFaces out;
+  for (int p = c.cell_ptr[cell]; p < c.cell_ptr[cell + 1]; ++p) {
+    const int f = c.cell_face[p];
+    Loop l(c.face_vtx.begin() + c.face_ptr[f], c.face_vtx.begin() + c.face_ptr[f + 1]);
+    if (c.cell_face_sign[p] < 0) std::reverse(l.begin(), l.end());
+    out.loops.push_back(std::move(l));
+    out.faces.push_back(f);
+    out.kinds.push_back(c.face_kind[f]);
+  }
+  return out;
+}
+
+void VertexFaces::build(const Compiled& c) {
+  const int nv = c.num_vertices;
+  ptr.assign(nv + 1, 0);
+  for (int v : c.face_vtx) ++ptr[v + 1];
+  std::partial_sum(ptr.begin(), ptr.end(), ptr.begin());
+  idx.resize(c.face_vtx.size());
+  std::vector<int> fill(ptr.begin(), ptr.end() - 1);
+  for (int f = 0; f < c.num_faces; ++f)
+    for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) idx[fill[c.face_vtx[q]]++] = f;
+}
+
+int position_in_face(const Compiled& c, int f, int v) {
+  for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q)
+    if (c.face_vtx[q] == v) return q - c.face_ptr[f];
+  return -1;
+}
+
+bool face_has_edge(const Compiled& c, int f, int u, int w) {
+  const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+  for (int k = 0; k < n; ++k) {
+    const int x = c.face_vtx[b + k], y = c.face_vtx[b + (k + 1) % n];
+    if ((x == u && y == w) || (x == w && y == u)) return true;
+  }
+  return false;
+}
+
+std::vector<int> surface_components(const Compiled& c) {
+  std::vector<int> parent(c.num_faces);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::unordered_map<std::uint64_t, int> edge_face;
+  edge_face.reserve(c.num_faces * 2);
+  for (int f = 0; f < c.num_faces; ++f) {
+    if (c.face_cell1[f] >= 0) continue;
+    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    for (int k = 0; k < n; ++k) {
+      std::uint64_t x = c.face_vtx[b + k], y = c.face_vtx[b + (k + 1) % n];
+      if (x > y) std::swap(x, y);
+      auto [it, fresh] = edge_face.emplace((x << 32) | y, f);
+      if (!fresh) parent[find(f)] = find(it->second);
+    }
+  }
+  std::vector<int> comp(c.num_faces, -1), id_of_root(c.num_faces, -1);
+  int next = 0;
+  for (int f = 0; f < c.num_faces; ++f) {
+    if (c.face_cell1[f] >= 0) continue;
+    const int r = find(f);
+    if (id_of_root[r] < 0) id_of_root[r] = next++;
+    comp[f] = id_of_root[r];
+  }
+  return comp;
+}
+
+namespace {
+Vec3 loop_centre(const Loop& l, const Positions& X) {
+  Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
+  double L = 0;
+  const int n = static_cast<int>(l.size());
+  for (int k = 0; k < n; ++k) {
+    const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
+    const double len = (rb - ra).norm();
+    acc += 0.5 * len * (ra + rb);
+    L += len;
+    mean += ra;
+  }
+  return L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+}
+}  // namespace
+
+void loops_volume(const std::vector<Loop>& loops, const Positions& X, double& volume, Vec3& centroid) {
+  const Vec3 o = X.col(loops.front().front());  // local origin: keeps round-off relative to the cell
+  double v = 0;
+  Vec3 m = Vec3::Zero();
+  for (const Loop& l : loops) {
+    const Vec3 rc = loop_centre(l, X) - o;
+    const int n = static_cast<int>(l.size());
+    for (int k = 0; k < n; ++k) {
+      const Vec3 ra = X.col(l[k]) - o, rb = X.col(l[(k + 1) % n]) - o;
+      const double v6 = rc.dot(ra.cross(rb)) / 6.0;
+      v += v6;
+      m += v6 * 0.25 * (rc + ra + rb);
+    }
+  }
+  volume = v;
+  centroid = (v != 0 ? Vec3(m / v) : Vec3::Zero()) + o;
+}
+
+std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Positions& X) {
+  for (const auto& loops : cells) {
+    if (loops.size() < 4) return "cell_too_few_faces";
+    std::unordered_map<std::uint64_t, int> directed;  // directed edge -> face index in the cell
+    std::set<int> verts;
+    for (std::size_t k = 0; k < loops.size(); ++k) {
+      const Loop& l = loops[k];
+      if (l.size() < 3) return "face_too_few_vertices";
+      Loop s = l;
+      std::sort(s.begin(), s.end());
+      if (std::adjacent_find(s.begin(), s.end()) != s.end()) return "face_repeats_vertex";
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        const std::uint64_t a = static_cast<std::uint32_t>(l[i]), b = static_cast<std::uint32_t>(l[(i + 1) % l.size()]);
+        if (!directed.emplace((a << 32) | b, static_cast<int>(k)).second) return "cell_not_closed";
+        verts.insert(l[i]);
+      }
+    }
+    std::map<std::pair<int, int>, int> shared;  // face pair -> number of shared edges
+    for (const auto& [key, fa] : directed) {
+      const std::uint64_t a = key >> 32, b = key & 0xffffffffu;
+      auto it = directed.find((b << 32) | a);
+      if (it == directed.end()) return "cell_not_closed";
+      if (a < b && ++shared[{std::min(fa, it->second), std::max(fa, it->second)}] >= 2)
+        return "faces_share_two_edges";
+    }
+    const long chi = static_cast<long>(verts.size()) - static_cast<long>(directed.size() / 2) +
+                     static_cast<long>(loops.size());
+    if (chi != 2) return "cell_not_sphere";
+  }
+  for (const auto& loops : cells) {
+    double vol;
+    Vec3 ctr;
+    loops_volume(loops, X, vol, ctr);
+    if (!(vol > 0) || !ctr.allFinite()) return "nonpositive_volume";
+    for (const Loop& l : loops) {
+      const Vec3 rc = loop_centre(l, X);
+      const int n = static_cast<int>(l.size());
+      Vec3 N = Vec3::Zero();
+      for (int k = 0; k < n; ++k) N += (X.col(l[k]) - rc).cross(X.col(l[(k + 1) % n]) - rc);
+      for (int k = 0; k < n; ++k) {
+        const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
+        if (exact_orientation(ctr, rc, ra, rb) <= 0) return "inverted_fan_tetrahedron";
+        if (exact_orientation(rc, ra, rb, Vec3(rc + N)) <= 0) return "folded_face";
+      }
+    }
+  }
+  return "";
+}
+
+std::string apply_patch(Tissue& t, const std::vector<int>& remove_sorted,
+                        const std::vector<std::vector<Loop>>& add,
+                        const std::vector<std::vector<FaceKind>>& add_kinds,
+                        const std::vector<std::vector<Loop>>& old_loops,
+                        const std::vector<std::vector<FaceKind>>& old_kinds, bool check_map,
+                        std::vector<std::pair<int, int>>* moves) {
+  std::vector<std::pair<int, int>> mv;
+  try {
+    mv = t.net.replace_cells(remove_sorted, add, add_kinds);
+  } catch (const InvalidInput&) {
+    // replace_cells validates before it touches the map (see network.cpp): nothing to undo.
+    return "map_refused";
+  }
+  if (check_map && !t.net.check().ok()) {
+    // undo: the new cells sit at remove_sorted, then at the indices appended after them
+    std::vector<int> now = remove_sorted;
+    const int extra = static_cast<int>(add.size()) - static_cast<int>(remove_sorted.size());
+    for (int k = 0; k < extra; ++k) now.push_back(t.net.num_cells() - extra + k);
+    t.net.replace_cells(now, old_loops, old_kinds);
+    return "map_invalid_after";
+  }
+  if (moves) *moves = std::move(mv);
+  return "";
+}
+
+}  // namespace detail
+}  // namespace tv::topo

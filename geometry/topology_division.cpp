@@ -1,0 +1,270 @@
+// Cell division by a plane (MODEL.md §5) as a loop rewrite: classify the cell's vertices
+// with exact predicates, put a new vertex on every cut edge (the faces of the neighbours
+// around that edge gain it too), split the cut faces, close each daughter with the septum.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <unordered_map>
+
+#include "geometry/geometry.h"
+#include "geometry/topology_detail.h"
+#include "geometry/validity.h"
+
+namespace tv::topo {
+namespace {
+using namespace detail;
+
+std::uint64_t ukey(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
+
+// Inserts the new vertex of every cut edge between its two ends.
+Loop insert_cut_vertices(const Loop& l, const std::unordered_map<std::uint64_t, int>& cut) {
+  Loop m;
+  const int n = static_cast<int>(l.size());
+  for (int i = 0; i < n; ++i) {
+    m.push_back(l[i]);
+    auto it = cut.find(ukey(l[i], l[(i + 1) % n]));
+    if (it != cut.end()) m.push_back(it->second);
+  }
+  return m;
+}
+
+// Cells around edge u-w, found by walking from `cell` through the faces holding the edge.
+void cells_around_edge(const Compiled& c, int cell, int u, int w, std::set<int>& out) {
+  std::vector<int> todo{cell};
+  std::set<int> seen{cell};
+  while (!todo.empty()) {
+    const int j = todo.back();
+    todo.pop_back();
+    for (int q = c.cell_ptr[j]; q < c.cell_ptr[j + 1]; ++q) {
+      const int f = c.cell_face[q];
+      if (!face_has_edge(c, f, u, w)) continue;
+      const int o = c.face_cell0[f] == j ? c.face_cell1[f] : c.face_cell0[f];
+      if (o >= 0 && seen.insert(o).second) todo.push_back(o);
+    }
+  }
+  seen.erase(cell);
+  out.insert(seen.begin(), seen.end());
+}
+
+}  // namespace
+
+Vec3 cell_volume_centroid(const Tissue& t, int cell) {
+  double v;
+  Vec3 ctr;
+  loops_volume(cell_faces(t.topo, cell).loops, t.X, v, ctr);
+  return ctr;
+}
+
+Vec3 division_normal(const Tissue& t, int cell) {
+  const Compiled& c = t.topo;
+  const int b = c.cellv_ptr[cell], e = c.cellv_ptr[cell + 1];
+  Vec3 mean = Vec3::Zero();
+  for (int q = b; q < e; ++q) mean += t.X.col(c.cellv_idx[q]);
+  mean /= (e - b);
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int q = b; q < e; ++q) {
+    const Vec3 d = t.X.col(c.cellv_idx[q]) - mean;
+    C += d * d.transpose();
+  }
+  // apico-basal axis from the labelled faces (monolayer); aggregates have none
+  int ap = -1, ba = -1;
+  for (int q = c.cell_ptr[cell]; q < c.cell_ptr[cell + 1]; ++q) {
+    const int f = c.cell_face[q];
+    if (c.face_kind[f] == FaceKind::Apical) ap = f;
+    if (c.face_kind[f] == FaceKind::Basal) ba = f;
+  }
+  if (ap >= 0 && ba >= 0) {
+    Vec3 ab = face_centre(c, t.X, ap) - face_centre(c, t.X, ba);
+    if (ab.norm() > 0) {
+      ab.normalize();
+      const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - ab * ab.transpose();
+      C = P * C * P;
+    }
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  return es.eigenvectors().col(2);  // largest eigenvalue: the longest axis
+}
+
+bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& normal, double now,
+                          const DivisionParams& p, OpStats& stats) {
+  const Compiled& c = t.topo;
+  auto refuse = [&](const std::string& why) {
+    stats.reject("div_" + why);
+    return false;
+  };
+  if (cell < 0 || cell >= c.num_cells) return refuse("no_such_cell");
+  if (!(normal.norm() > 0) || !normal.allFinite() || !point.allFinite()) return refuse("bad_plane");
+  const CellFaces mother = cell_faces(c, cell);
+  // sides: exact predicate, on-plane counts as + (symbolic perturbation)
+  std::unordered_map<int, int> side;
+  int plus = 0, minus = 0;
+  for (const Loop& l : mother.loops)
+    for (int v : l)
+      if (!side.count(v)) {
+        const int s = exact_side_of_plane(point, normal, t.X.col(v)) >= 0 ? 1 : -1;
+        side[v] = s;
+        (s > 0 ? plus : minus)++;
+      }
+  if (plus == 0 || minus == 0) return refuse("plane_misses_cell");
+  // new vertices on cut edges
+  const int nv0 = static_cast<int>(t.X.cols());
+  std::unordered_map<std::uint64_t, int> cut;
+  std::vector<Vec3> new_pos;
+  std::vector<std::pair<int, int>> cut_edges;
+  const double tmin = 1e-3;
+  for (const Loop& l : mother.loops)
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      const int u = l[i], w = l[(i + 1) % l.size()];
+      if (side[u] == side[w] || cut.count(ukey(u, w))) continue;
+      const Vec3 xu = t.X.col(u), xw = t.X.col(w);
+      const double du = normal.dot(xu - point), dw = normal.dot(xw - point);
+      double s = (du != dw) ? du / (du - dw) : 0.5;
+      if (!std::isfinite(s)) s = 0.5;
+      s = std::clamp(s, tmin, 1.0 - tmin);
+      cut[ukey(u, w)] = nv0 + static_cast<int>(new_pos.size());
+      new_pos.push_back(xu + s * (xw - xu));
+      cut_edges.emplace_back(u, w);
+    }
+  // the mother's faces: split the cut ones, give each piece to the daughter on its side
+  std::vector<Loop> dplus, dminus;
+  std::vector<FaceKind> kplus, kminus;
+  bool labelled = false;
+  for (std::size_t k = 0; k < mother.loops.size(); ++k) {
+    const FaceKind kind = mother.kinds[k];
+    labelled |= kind == FaceKind::Apical || kind == FaceKind::Basal;
+    const Loop m = insert_cut_vertices(mother.loops[k], cut);
+    const int n = static_cast<int>(m.size());
+    auto sd = [&](int v) { return v >= nv0 ? 0 : side[v]; };
+    std::vector<int> zeros;
+    bool has_p = false, has_m = false;
+    for (int i = 0; i < n; ++i) {
+      const int s = sd(m[i]);
+      if (s == 0) zeros.push_back(i);
+      has_p |= s > 0;
+      has_m |= s < 0;
+    }
+    if (zeros.empty()) {
+      (has_p ? dplus : dminus).push_back(m);
+      (has_p ? kplus : kminus).push_back(kind);
+      continue;
+    }
+    if (zeros.size() != 2) return refuse("face_cut_more_than_twice");
+    // the piece after zeros[0] up to zeros[1], and the other one
+    Loop first, second;
+    for (int i = zeros[0]; i != zeros[1]; i = (i + 1) % n) first.push_back(m[i]);
+    first.push_back(m[zeros[1]]);
+    for (int i = zeros[1]; i != zeros[0]; i = (i + 1) % n) second.push_back(m[i]);
+    second.push_back(m[zeros[0]]);
+    const bool first_plus = sd(first[1]) > 0;
+    (first_plus ? dplus : dminus).push_back(first);
+    (first_plus ? kplus : kminus).push_back(kind);
+    (first_plus ? dminus : dplus).push_back(second);
+    (first_plus ? kminus : kplus).push_back(kind);
+  }
+  // septum: the + daughter's open boundary, reversed, must be one simple loop
+  std::unordered_map<std::uint64_t, char> directed;
+  auto dkey = [](int a, int b) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+  };
+  for (const Loop& l : dplus)
+    for (std::size_t i = 0; i < l.size(); ++i) directed[dkey(l[i], l[(i + 1) % l.size()])] = 1;
+  std::unordered_map<int, int> next;  // septum direction for the + daughter
+  for (const auto& [key, one] : directed) {
+    const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+    if (directed.count(dkey(b, a))) continue;
+    if (!next.emplace(b, a).second) return refuse("septum_not_simple");
+  }
+  if (next.size() < 3) return refuse("septum_not_simple");
+  Loop septum{next.begin()->first};
+  while (septum.size() <= next.size()) {
+    auto it = next.find(septum.back());
+    if (it == next.end()) return refuse("septum_not_simple");
+    if (it->second == septum.front()) break;
+    septum.push_back(it->second);
+  }
+  if (septum.size() != next.size()) return refuse("septum_not_simple");
+  const FaceKind septum_kind = labelled ? FaceKind::Lateral : FaceKind::Unknown;
+  dplus.push_back(septum);
+  kplus.push_back(septum_kind);
+  dminus.push_back(Loop(septum.rbegin(), septum.rend()));
+  kminus.push_back(septum_kind);
+
+  // neighbours around the cut edges gain the new vertices
+  std::set<int> neigh;
+  for (auto [u, w] : cut_edges) cells_around_edge(c, cell, u, w, neigh);
+  std::vector<int> remove{cell};
+  remove.insert(remove.end(), neigh.begin(), neigh.end());
+  std::sort(remove.begin(), remove.end());
+  std::vector<std::vector<Loop>> add, old_loops;
+  std::vector<std::vector<FaceKind>> add_kinds, old_kinds;
+  for (int j : remove) {
+    if (j == cell) {
+      add.push_back(dplus);
+      add_kinds.push_back(kplus);
+      old_loops.push_back(mother.loops);
+      old_kinds.push_back(mother.kinds);
+      continue;
+    }
+    CellFaces cf = cell_faces(c, j);
+    std::vector<Loop> l2;
+    for (const Loop& l : cf.loops) l2.push_back(insert_cut_vertices(l, cut));
+    add.push_back(std::move(l2));
+    add_kinds.push_back(cf.kinds);
+    old_loops.push_back(std::move(cf.loops));
+    old_kinds.push_back(std::move(cf.kinds));
+  }
+  add.push_back(dminus);
+  add_kinds.push_back(kminus);
+
+  t.X.conservativeResize(3, nv0 + static_cast<Eigen::Index>(new_pos.size()));
+  for (std::size_t k = 0; k < new_pos.size(); ++k) t.X.col(nv0 + static_cast<Eigen::Index>(k)) = new_pos[k];
+  auto undo = [&](const std::string& why) {
+    t.X.conservativeResize(3, nv0);
+    return refuse(why);
+  };
+  double vp, vn;
+  Vec3 cp, cn;
+  loops_volume(dplus, t.X, vp, cp);
+  loops_volume(dminus, t.X, vn, cn);
+  if (!(std::min(vp, vn) >= p.min_volume_fraction * (vp + vn))) return undo("daughter_too_small");
+  const std::string why = check_patch(add, t.X);
+  if (!why.empty()) return undo(why);
+  const std::string why2 = apply_patch(t, remove, add, add_kinds, old_loops, old_kinds, p.check_map);
+  if (!why2.empty()) return undo(why2);
+
+  // per-cell state: both daughters are new cells of the mother's lineage
+  CellState& st = t.state;
+  const int dn = t.net.num_cells() - 1;  // the - daughter, appended
+  st.resize(dn + 1);
+  const std::int64_t mother_id = st.id[cell];
+  const double frac = vp / (vp + vn);
+  for (int j : {cell, dn}) {
+    st.id[j] = st.next_id++;
+    st.parent[j] = mother_id;
+    st.birth_t[j] = now;
+    st.v_eq[j] = 0.5 * p.v_th;
+    st.lambda_ref[j] = st.lambda_ref[cell];
+  }
+  if (st.m.rows()) {
+    const Eigen::VectorXd total = st.m.col(cell);
+    st.m.col(cell) = frac * total;
+    st.m.col(dn) = total - st.m.col(cell);
+  }
+  ++stats.divisions;
+  t.recompile();
+  return true;
+}
+
+bool divide_cell(Tissue& t, int cell, double now, const DivisionParams& p, OpStats& stats) {
+  if (cell < 0 || cell >= t.topo.num_cells) {
+    stats.reject("div_no_such_cell");
+    return false;
+  }
+  return divide_cell_by_plane(t, cell, cell_volume_centroid(t, cell), division_normal(t, cell), now, p, stats);
+}
+
+}  // namespace tv::topo

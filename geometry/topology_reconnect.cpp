@@ -1,0 +1,531 @@
+// Okuda's reversible network reconnection (MODEL.md §6): I->H and H->I as loop rewrites.
+//
+// I->H on edge (a, b): side faces F_i (they contain a-b) lose b and a becomes p_i; in every
+// other face a ... u, a, w ... becomes u, p(u), p(w), w where p(x) is the p of the side face
+// holding edge a-x (likewise for b); the caps T (at a) and B (at b) gain the triangle
+// (p_1 p_2 p_3). H->I is the inverse rewrite. The ids of a and b are reused for two of the
+// new vertices (H->I reuses two triangle vertices and leaves one id free, compacted later).
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <unordered_map>
+
+#include "geometry/geometry.h"
+#include "geometry/topology_detail.h"
+
+namespace tv::topo {
+namespace {
+using namespace detail;
+
+// What one pass knows: the compiled form at the start of the pass (stale for dirty cells only),
+// the vertex->face index and the virtual cells of that compiled form.
+struct Context {
+  const Compiled& c;
+  VertexFaces vf;
+  std::vector<int> comp;
+  std::vector<char> dirty;  // cell changed in this pass: its compiled loops are stale
+  explicit Context(const Compiled& cc) : c(cc) {
+    vf.build(c);
+    comp = surface_components(c);
+    dirty.assign(c.num_cells, 0);
+  }
+  std::pair<int, int> slots(int f) const { return face_slots(c, comp, f); }
+  bool face_has_slot(int f, int s) const {
+    auto [x, y] = slots(f);
+    return x == s || y == s;
+  }
+  // faces containing edge u-w
+  std::vector<int> faces_of_edge(int u, int w) const {
+    std::vector<int> out;
+    for (const int* it = vf.begin(u); it != vf.end(u); ++it)
+      if (face_has_edge(c, *it, u, w)) out.push_back(*it);
+    return out;
+  }
+  // distinct neighbours of v along edges
+  std::set<int> neighbours(int v) const {
+    std::set<int> out;
+    for (const int* it = vf.begin(v); it != vf.end(v); ++it) {
+      const int f = *it, b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+      const int k = position_in_face(c, f, v);
+      out.insert(c.face_vtx[b + (k + 1) % n]);
+      out.insert(c.face_vtx[b + (k + n - 1) % n]);
+    }
+    return out;
+  }
+  std::set<int> slots_at_vertex(int v) const {
+    std::set<int> out;
+    for (const int* it = vf.begin(v); it != vf.end(v); ++it) {
+      auto [x, y] = slots(*it);
+      out.insert(x);
+      out.insert(y);
+    }
+    return out;
+  }
+};
+
+struct Patch {
+  std::vector<int> cells;  // sorted real cells
+  std::vector<std::vector<Loop>> loops, old_loops;
+  std::vector<std::vector<FaceKind>> kinds, old_kinds;
+};
+
+// Reason for refusing when the slots around a site hold more than one virtual cell.
+std::string virtual_veto(const std::vector<int>& slots, bool caps_both_virtual) {
+  std::set<int> distinct;
+  int n = 0;
+  for (int s : slots)
+    if (is_virtual(s)) {
+      ++n;
+      distinct.insert(s);
+    }
+  if (distinct.size() >= 2) return "two_virtual_cells";
+  if (caps_both_virtual) return "caps_both_virtual";
+  if (n >= 2) return "virtual_cell_twice";
+  return "";
+}
+
+// Positions to restore on failure: old columns of reused ids and the old column count.
+struct PositionUndo {
+  Positions* X;
+  Eigen::Index cols;
+  std::vector<std::pair<int, Vec3>> saved;
+  void save(int v) { saved.emplace_back(v, X->col(v)); }
+  void restore() {
+    for (auto& [v, p] : saved) X->col(v) = p;
+    X->conservativeResize(3, cols);
+  }
+};
+
+bool any_dirty(const Context& ctx, const std::vector<int>& cells) {
+  for (int s : cells)
+    if (s >= 0 && ctx.dirty[s]) return true;
+  return false;
+}
+
+std::string finish(Tissue& t, Context& ctx, Patch& P, PositionUndo& undo, bool check_map) {
+  std::string why = check_patch(P.loops, t.X);
+  if (why.empty())
+    why = apply_patch(t, P.cells, P.loops, P.kinds, P.old_loops, P.old_kinds, check_map);
+  if (!why.empty()) {
+    undo.restore();
+    return why;
+  }
+  for (int s : P.cells) ctx.dirty[s] = 1;
+  return "";
+}
+
+// I->H on edge (a, b). Returns "" on success, else the reason (tissue unchanged).
+std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p) {
+  const Compiled& c = ctx.c;
+  if (a == b || a < 0 || b < 0 || a >= c.num_vertices || b >= c.num_vertices) return "no_such_edge";
+  const std::vector<int> E = ctx.faces_of_edge(a, b);
+  if (E.empty()) return "no_such_edge";
+  std::set<int> ring;
+  for (int f : E) {
+    auto [x, y] = ctx.slots(f);
+    ring.insert(x);
+    ring.insert(y);
+  }
+  std::vector<int> caps_a, caps_b;
+  for (int s : ctx.slots_at_vertex(a))
+    if (!ring.count(s)) caps_a.push_back(s);
+  for (int s : ctx.slots_at_vertex(b))
+    if (!ring.count(s)) caps_b.push_back(s);
+  {
+    std::vector<int> all(ring.begin(), ring.end());
+    all.insert(all.end(), caps_a.begin(), caps_a.end());
+    all.insert(all.end(), caps_b.begin(), caps_b.end());
+    const bool both = caps_a.size() == 1 && caps_b.size() == 1 && is_virtual(caps_a[0]) && is_virtual(caps_b[0]);
+    const std::string v = virtual_veto(all, both);
+    if (!v.empty()) return v;
+  }
+  if (E.size() != 3 || ring.size() != 3 || caps_a.size() != 1 || caps_b.size() != 1 ||
+      ctx.neighbours(a).size() != 4 || ctx.neighbours(b).size() != 4)
+    return "not_3_valent";
+  const int T = caps_a[0], B = caps_b[0];
+  if (T == B) return "caps_same_cell";
+  if (!is_virtual(T) && !is_virtual(B))
+    for (int q = c.cell_ptr[T]; q < c.cell_ptr[T + 1]; ++q) {
+      auto [x, y] = ctx.slots(c.cell_face[q]);
+      if (x == B || y == B) return "caps_share_face";
+    }
+  for (int f : E)
+    if (c.face_size(f) < 4) return "side_face_triangle";
+  std::vector<int> involved(ring.begin(), ring.end());
+  involved.push_back(T);
+  involved.push_back(B);
+  if (any_dirty(ctx, involved)) return "deferred";
+
+  // new vertices: p for each side face; reuse the ids of a and b
+  const int nv0 = static_cast<int>(t.X.cols());
+  PositionUndo undo{&t.X, t.X.cols(), {}};
+  undo.save(a);
+  undo.save(b);
+  const int pid[3] = {a, b, nv0};
+  std::unordered_map<int, int> p_of_face, p_of_x, p_of_y;
+  const Vec3 xa = t.X.col(a), xb = t.X.col(b);
+  const Vec3 mid = 0.5 * (xa + xb);
+  Vec3 e = xb - xa;
+  if (!(e.norm() > 0)) e = Vec3::UnitZ();  // zero-length edge: any axis; directions still from the faces
+  e.normalize();
+  Vec3 d[3];
+  for (int i = 0; i < 3; ++i) {
+    const int f = E[i];
+    p_of_face[f] = pid[i];
+    Vec3 r = face_centre(c, t.X, f) - mid;
+    r -= r.dot(e) * e;
+    if (!(r.norm() > 1e-300)) return "degenerate_placement";
+    d[i] = r.normalized();
+    const int n = c.face_size(f), base = c.face_ptr[f];
+    const int ka = position_in_face(c, f, a), kb = position_in_face(c, f, b);
+    const int a_prev = c.face_vtx[base + (ka + n - 1) % n], a_next = c.face_vtx[base + (ka + 1) % n];
+    const int b_prev = c.face_vtx[base + (kb + n - 1) % n], b_next = c.face_vtx[base + (kb + 1) % n];
+    p_of_x[a_prev == b ? a_next : a_prev] = pid[i];
+    p_of_y[b_prev == a ? b_next : b_prev] = pid[i];
+  }
+  if (p_of_x.size() != 3 || p_of_y.size() != 3) return "faces_share_two_edges";
+  const Vec3 dm = (d[0] + d[1] + d[2]) / 3.0;
+  double longest = 0;
+  for (int i = 0; i < 3; ++i) longest = std::max(longest, (d[i] - d[(i + 1) % 3]).norm());
+  if (!(longest > 1e-12)) return "degenerate_placement";
+  const double r = p.new_length_factor * p.dl_th / longest;
+  t.X.conservativeResize(3, nv0 + 1);
+  for (int i = 0; i < 3; ++i) t.X.col(pid[i]) = mid + r * (d[i] - dm);  // centroid of the p's = old midpoint
+
+  Patch P;
+  for (int s : involved)
+    if (!is_virtual(s)) P.cells.push_back(s);
+  std::sort(P.cells.begin(), P.cells.end());
+  std::string bad;
+  auto rewrite = [&](const CellFaces& cf) {
+    std::vector<Loop> out;
+    for (std::size_t k = 0; k < cf.loops.size(); ++k) {
+      const Loop& l = cf.loops[k];
+      const int n = static_cast<int>(l.size());
+      auto pf = p_of_face.find(cf.faces[k]);
+      Loop m;
+      if (pf != p_of_face.end()) {
+        for (int v : l)
+          if (v == a) m.push_back(pf->second);
+          else if (v != b) m.push_back(v);
+      } else {
+        for (int i = 0; i < n; ++i) {
+          const int v = l[i];
+          if (v != a && v != b) {
+            m.push_back(v);
+            continue;
+          }
+          const auto& map = v == a ? p_of_x : p_of_y;
+          auto u = map.find(l[(i + n - 1) % n]), w = map.find(l[(i + 1) % n]);
+          if (u == map.end() || w == map.end()) {
+            bad = "inconsistent_neighbourhood";
+            return out;
+          }
+          m.push_back(u->second);
+          m.push_back(w->second);
+        }
+      }
+      out.push_back(std::move(m));
+    }
+    return out;
+  };
+  std::vector<std::vector<Loop>> new_loops;
+  std::set<int> pset(pid, pid + 3);
+  for (int s : P.cells) {
+    CellFaces cf = cell_faces(c, s);
+    P.old_loops.push_back(cf.loops);
+    P.old_kinds.push_back(cf.kinds);
+    P.loops.push_back(rewrite(cf));
+    P.kinds.push_back(cf.kinds);
+    if (!bad.empty()) {
+      undo.restore();
+      return bad;
+    }
+  }
+  // the triangle, oriented from a real cap: reverse of that cap's directed p-p edges
+  const int cap = is_virtual(T) ? B : T;
+  const int cap_k = static_cast<int>(std::find(P.cells.begin(), P.cells.end(), cap) - P.cells.begin());
+  std::unordered_map<int, int> next;  // triangle direction for `cap`
+  FaceKind tri_kind = FaceKind::Unknown;
+  {
+    const CellFaces cf = cell_faces(c, cap);
+    for (std::size_t k = 0; k < P.loops[cap_k].size(); ++k) {
+      const Loop& l = P.loops[cap_k][k];
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        const int u = l[i], w = l[(i + 1) % l.size()];
+        if (pset.count(u) && pset.count(w)) {
+          next[w] = u;
+          tri_kind = cf.kinds[k];
+        }
+      }
+    }
+  }
+  if (next.size() != 3) {
+    undo.restore();
+    return "inconsistent_neighbourhood";
+  }
+  Loop tri{pid[0], next[pid[0]], next[next[pid[0]]]};
+  if (next[tri[2]] != tri[0]) {
+    undo.restore();
+    return "inconsistent_neighbourhood";
+  }
+  P.loops[cap_k].push_back(tri);
+  P.kinds[cap_k].push_back(tri_kind);
+  const int other = cap == T ? B : T;
+  if (!is_virtual(other)) {
+    const int k = static_cast<int>(std::find(P.cells.begin(), P.cells.end(), other) - P.cells.begin());
+    P.loops[k].push_back(Loop(tri.rbegin(), tri.rend()));
+    P.kinds[k].push_back(tri_kind);
+  }
+  return finish(t, ctx, P, undo, p.check_map);
+}
+
+// H->I on triangle `f`. Returns "" on success, else the reason.
+std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p) {
+  const Compiled& c = ctx.c;
+  if (f < 0 || f >= c.num_faces) return "no_such_face";
+  if (c.face_size(f) != 3) return "not_a_triangle";
+  auto [T, B] = ctx.slots(f);  // the loop is outward from T
+  const int* pv = c.face_vtx.data() + c.face_ptr[f];
+  const int P3[3] = {pv[0], pv[1], pv[2]};
+  // side slot of each triangle edge (P3[k], P3[k+1]), and the faces around it
+  std::vector<int> side(3), all_slots{T, B};
+  std::vector<std::vector<int>> edge_faces(3);
+  bool valence_ok = true;
+  for (int k = 0; k < 3; ++k) {
+    edge_faces[k] = ctx.faces_of_edge(P3[k], P3[(k + 1) % 3]);
+    std::set<int> s;
+    for (int g : edge_faces[k]) {
+      auto [x, y] = ctx.slots(g);
+      s.insert(x);
+      s.insert(y);
+    }
+    s.erase(T);
+    s.erase(B);
+    if (edge_faces[k].size() != 3 || s.size() != 1) valence_ok = false;
+    for (int x : s) all_slots.push_back(x);
+    side[k] = s.empty() ? T : *s.begin();
+  }
+  for (int k = 0; k < 3; ++k)
+    for (int x : ctx.slots_at_vertex(P3[k])) all_slots.push_back(x);
+  {
+    std::vector<int> uniq = all_slots;
+    std::sort(uniq.begin(), uniq.end());
+    uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
+    const std::string v = virtual_veto(uniq, false);
+    if (!v.empty()) return v;
+  }
+  if (!valence_ok) return "not_3_valent";
+  for (int k = 0; k < 3; ++k) {
+    if (ctx.neighbours(P3[k]).size() != 4) return "not_3_valent";
+    if (ctx.slots_at_vertex(P3[k]).size() != 4) return "not_3_valent";
+  }
+  if (side[0] == side[1] || side[1] == side[2] || side[0] == side[2]) return "side_cells_not_distinct";
+  for (int k = 0; k < 3; ++k)
+    for (int g : edge_faces[k])
+      if (g != f && c.face_size(g) < 4) return "side_face_triangle";
+  std::vector<int> involved{T, B, side[0], side[1], side[2]};
+  if (any_dirty(ctx, involved)) return "deferred";
+
+  // new edge A (T side) - Bv (B side), reusing two triangle ids
+  const int A = P3[0], Bv = P3[1];
+  PositionUndo undo{&t.X, t.X.cols(), {}};
+  undo.save(A);
+  undo.save(Bv);
+  const Vec3 q0 = t.X.col(P3[0]), q1 = t.X.col(P3[1]), q2 = t.X.col(P3[2]);
+  const Vec3 ctr = (q0 + q1 + q2) / 3.0;
+  Vec3 n = (q1 - q0).cross(q2 - q0);  // outward from T
+  if (!(n.norm() > 0)) return "degenerate_placement";
+  n.normalize();
+  const double half = 0.5 * p.new_length_factor * p.dl_th;
+  // x_k: the neighbour of P3[k] across T's side (an edge lying in a face of T); y_k: B's side
+  std::unordered_map<int, int> on_T_side;  // vertex -> 1 when it is some x_k
+  const std::set<int> pset(P3, P3 + 3);
+  for (int k = 0; k < 3; ++k)
+    for (int u : ctx.neighbours(P3[k])) {
+      if (pset.count(u)) continue;
+      for (int g : ctx.faces_of_edge(P3[k], u))
+        if (ctx.face_has_slot(g, T)) on_T_side[u] = 1;
+    }
+  Patch P;
+  for (int s : involved)
+    if (!is_virtual(s)) P.cells.push_back(s);
+  std::sort(P.cells.begin(), P.cells.end());
+  std::string bad;
+  for (int s : P.cells) {
+    CellFaces cf = cell_faces(c, s);
+    std::vector<Loop> out;
+    std::vector<FaceKind> kinds;
+    for (std::size_t k = 0; k < cf.loops.size(); ++k) {
+      if (cf.faces[k] == f) continue;  // the triangle goes
+      const Loop& l = cf.loops[k];
+      const int n = static_cast<int>(l.size());
+      int count = 0;
+      for (int v : l) count += pset.count(v);
+      Loop m;
+      if (count == 0) {
+        m = l;
+      } else if (count == 2) {  // T|S or B|S face: its p-p edge becomes A or Bv
+        int first = -1;
+        for (int i = 0; i < n; ++i)
+          if (pset.count(l[i]) && pset.count(l[(i + 1) % n])) first = i;
+        if (first < 0) {
+          bad = "inconsistent_neighbourhood";
+        } else {
+          const int rep = ctx.face_has_slot(cf.faces[k], T) ? A : Bv;
+          for (int i = 0; i < n; ++i)
+            if (i == first) m.push_back(rep);
+            else if (i != (first + 1) % n) m.push_back(l[i]);
+        }
+      } else if (count == 1) {  // F_k between two side cells: p_k becomes the new edge
+        for (int i = 0; i < n; ++i) {
+          const int v = l[i];
+          if (!pset.count(v)) {
+            m.push_back(v);
+            continue;
+          }
+          const int u = l[(i + n - 1) % n];
+          if (on_T_side.count(u)) {
+            m.push_back(A);
+            m.push_back(Bv);
+          } else {
+            m.push_back(Bv);
+            m.push_back(A);
+          }
+        }
+      } else {
+        bad = "inconsistent_neighbourhood";
+      }
+      out.push_back(std::move(m));
+      kinds.push_back(cf.kinds[k]);
+    }
+    P.old_loops.push_back(cf.loops);
+    P.old_kinds.push_back(cf.kinds);
+    P.loops.push_back(std::move(out));
+    P.kinds.push_back(std::move(kinds));
+  }
+  if (!bad.empty()) return bad;
+  t.X.col(A) = ctr - half * n;
+  t.X.col(Bv) = ctr + half * n;
+  t.X.col(P3[2]) = ctr;  // unused from now on (compacted away); keep it finite and harmless
+  undo.save(P3[2]);
+  return finish(t, ctx, P, undo, p.check_map);
+}
+
+void finish_standalone(Tissue& t) {
+  t.recompile();
+  compact_vertices(t);
+}
+
+}  // namespace
+
+bool edge_to_triangle(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats) {
+  Context ctx(t.topo);
+  const std::string why = try_edge_to_triangle(t, ctx, edge_a, edge_b, p);
+  if (!why.empty()) {
+    stats.reject("ih_" + why);
+    return false;
+  }
+  ++stats.ih;
+  finish_standalone(t);
+  return true;
+}
+
+bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats& stats) {
+  Context ctx(t.topo);
+  const std::string why = try_triangle_to_edge(t, ctx, face, p);
+  if (!why.empty()) {
+    stats.reject("hi_" + why);
+    return false;
+  }
+  ++stats.hi;
+  finish_standalone(t);
+  return true;
+}
+
+OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
+  OpStats s;
+  const double th2 = p.dl_th * p.dl_th;
+  auto count = [&s](const std::string& why, long& done, const char* prefix) {
+    if (why.empty()) ++done;
+    else if (why == "deferred") ++s.deferred;
+    else s.reject(prefix + why);
+  };
+  std::vector<char> dirty;
+  {
+    Context ctx(t.topo);
+    const Compiled& c = t.topo;
+    for (int e = 0; e < c.num_edges(); ++e) {
+      const int a = c.edge_a[e], b = c.edge_b[e];
+      if ((t.X.col(a) - t.X.col(b)).squaredNorm() >= th2) continue;
+      count(try_edge_to_triangle(t, ctx, a, b, p), s.ih, "ih_");
+    }
+    dirty = std::move(ctx.dirty);
+  }
+  if (s.ih > 0) t.recompile();  // the triangle phase sees the new triangles, but not their cells
+  {
+    Context ctx(t.topo);
+    ctx.dirty = std::move(dirty);
+    const Compiled& c = t.topo;
+    for (int f = 0; f < c.num_faces; ++f) {
+      if (c.face_size(f) != 3) continue;
+      const int* v = c.face_vtx.data() + c.face_ptr[f];
+      double l2 = 0;
+      for (int k = 0; k < 3; ++k) l2 = std::max(l2, (t.X.col(v[k]) - t.X.col(v[(k + 1) % 3])).squaredNorm());
+      if (l2 >= th2) continue;
+      count(try_triangle_to_edge(t, ctx, f, p), s.hi, "hi_");
+    }
+  }
+  if (s.hi > 0) t.recompile();
+  if (s.hi > 0) compact_vertices(t);
+  return s;
+}
+
+int compact_vertices(Tissue& t) {
+  const Compiled& c = t.topo;
+  const int nv = static_cast<int>(t.X.cols());
+  std::vector<char> used(nv, 0);
+  for (int v : c.face_vtx) used[v] = 1;
+  std::vector<int> holes;
+  for (int v = 0; v < nv; ++v)
+    if (!used[v]) holes.push_back(v);
+  if (holes.empty()) return 0;
+  // move the highest used ids into the lowest holes
+  std::unordered_map<int, int> relabel;
+  int last = nv - 1;
+  for (int h : holes) {
+    while (last > h && !used[last]) --last;
+    if (last <= h) break;
+    relabel[last] = h;
+    --last;
+  }
+  const int new_nv = nv - static_cast<int>(holes.size());
+  if (!relabel.empty()) {
+    std::vector<char> touched(c.num_cells, 0);
+    for (int j = 0; j < c.num_cells; ++j)
+      for (int q = c.cellv_ptr[j]; q < c.cellv_ptr[j + 1]; ++q)
+        if (relabel.count(c.cellv_idx[q])) touched[j] = 1;
+    std::vector<int> cells;
+    std::vector<std::vector<Loop>> loops;
+    std::vector<std::vector<FaceKind>> kinds;
+    for (int j = 0; j < c.num_cells; ++j) {
+      if (!touched[j]) continue;
+      CellFaces cf = cell_faces(c, j);
+      for (Loop& l : cf.loops)
+        for (int& v : l) {
+          auto it = relabel.find(v);
+          if (it != relabel.end()) v = it->second;
+        }
+      cells.push_back(j);
+      loops.push_back(std::move(cf.loops));
+      kinds.push_back(std::move(cf.kinds));
+    }
+    t.net.replace_cells(cells, loops, kinds);
+    for (auto [from, to] : relabel) t.X.col(to) = t.X.col(from);
+  }
+  t.X.conservativeResize(3, new_nv);
+  t.recompile();
+  return static_cast<int>(holes.size());
+}
+
+}  // namespace tv::topo
