@@ -1,0 +1,35 @@
+// Parameters of the discrete Turing module (MODEL.md §4, scene section [turing]).
+#pragma once
+#include <map>
+#include <string>
+
+namespace tv::chem {
+
+struct Params {
+  // Reaction law by name: "gierer-meinhardt" (species A, I), "schnakenberg" (species A, I),
+  // "diffusion" (pure transport, species = the keys of init_mean, mu from `mu`).
+  std::string model = "gierer-meinhardt";
+  double chi = 0.1;    // mu_A / mu_I
+  double gamma = 1;    // reaction rate
+  double phi = 10;     // inhibitor transport / gamma
+  double rho_u = 1;    // reference concentration (GM)
+  double schnakenberg_a = 0.1, schnakenberg_b = 0.9;  // Schnakenberg feed constants
+  std::map<std::string, double> mu;  // "diffusion" model: transport rate per species (default 1)
+
+  double dt = 5e-4;               // chemistry step Delta t_m
+  std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (MODEL.md §4 note)
+  std::string integrator = "euler";  // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2)
+  double tolerance = 1e-6;        // relative tolerance of the iterative solve (cg) / reserved
+
+  std::map<std::string, double> init_mean{{"A", 0.5}, {"I", 0.1}};
+  std::string init = "uniform";   // "uniform" on [0, 2 mean] | "constant" (= mean) | "csv"
+  std::string init_csv;           // per-cell concentrations: header `id,<species>...` (see docs/turing.md)
+
+  // The step actually used (dt_unit applied).
+  double step() const { return dt_unit == "1/gamma" ? dt / gamma : dt; }
+};
+
+// Throws tv::InvalidInput naming the key, e.g. "turing.chi must be > 0 (got -1)".
+void validate(const Params& p);
+
+}  // namespace tv::chem

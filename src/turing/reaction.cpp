@@ -1,0 +1,131 @@
+#include "src/turing/reaction.h"
+
+#include <map>
+#include <sstream>
+
+#include "geometry/types.h"
+
+namespace tv::chem {
+namespace {
+
+// Gierer-Meinhardt in the paper's chi, phi, gamma form (Eqs 9-10), in concentrations:
+//   R_A = gamma (rho_A^2 / rho_I - rho_A),  R_I = gamma (rho_A^2 / rho_u - rho_I),
+// so v R_A = gamma (m_A^2/m_I - m_A) and v R_I = gamma (m_A^2/(rho_u v) - m_I).
+class GiererMeinhardt final : public ReactionLaw {
+ public:
+  explicit GiererMeinhardt(const Params& p) : g_(p.gamma), chi_(p.chi), phi_(p.phi), rho_u_(p.rho_u) {}
+  std::string name() const override { return "gierer-meinhardt"; }
+  std::vector<std::string> species() const override { return {"A", "I"}; }
+  std::vector<double> transport() const override { return {g_ * chi_ * phi_, g_ * phi_}; }
+  void rates(const double* r, double* out) const override {
+    out[0] = g_ * (r[0] * r[0] / r[1] - r[0]);
+    out[1] = g_ * (r[0] * r[0] / rho_u_ - r[1]);
+  }
+  void jacobian(const double* r, double* J) const override {
+    J[0] = g_ * (2 * r[0] / r[1] - 1);
+    J[1] = -g_ * r[0] * r[0] / (r[1] * r[1]);
+    J[2] = 2 * g_ * r[0] / rho_u_;
+    J[3] = -g_;
+  }
+  std::string domain_problem(const double* r) const override {
+    if (!(r[1] > 0)) {
+      std::ostringstream s;
+      s << "the inhibitor is exhausted (rho_I = " << r[1] << "), so m_A^2/m_I is singular";
+      return s.str();
+    }
+    return {};
+  }
+  std::vector<double> uniform_steady_state() const override { return {rho_u_, rho_u_}; }
+
+ private:
+  double g_, chi_, phi_, rho_u_;
+};
+
+// Schnakenberg (activator A = u, substrate I = v, named A/I so that spot analysis and
+// rendering treat both laws alike):
+//   R_A = gamma (a - rho_A + rho_A^2 rho_I),  R_I = gamma (b - rho_A^2 rho_I),
+// transport mu_A = gamma chi phi, mu_I = gamma phi (chi = d_u/d_v < 1 for Turing patterns).
+// Uniform steady state (a + b, b / (a + b)^2).
+class Schnakenberg final : public ReactionLaw {
+ public:
+  explicit Schnakenberg(const Params& p)
+      : g_(p.gamma), chi_(p.chi), phi_(p.phi), a_(p.schnakenberg_a), b_(p.schnakenberg_b) {}
+  std::string name() const override { return "schnakenberg"; }
+  std::vector<std::string> species() const override { return {"A", "I"}; }
+  std::vector<double> transport() const override { return {g_ * chi_ * phi_, g_ * phi_}; }
+  void rates(const double* r, double* out) const override {
+    const double a2i = r[0] * r[0] * r[1];
+    out[0] = g_ * (a_ - r[0] + a2i);
+    out[1] = g_ * (b_ - a2i);
+  }
+  void jacobian(const double* r, double* J) const override {
+    J[0] = g_ * (-1 + 2 * r[0] * r[1]);
+    J[1] = g_ * r[0] * r[0];
+    J[2] = -2 * g_ * r[0] * r[1];
+    J[3] = -g_ * r[0] * r[0];
+  }
+  std::vector<double> uniform_steady_state() const override {
+    const double s = a_ + b_;
+    return {s, b_ / (s * s)};
+  }
+
+ private:
+  double g_, chi_, phi_, a_, b_;
+};
+
+// Pure transport (reactions off): species are the keys of init_mean, mu_M = p.mu[M] (default 1).
+class Diffusion final : public ReactionLaw {
+ public:
+  explicit Diffusion(const Params& p) {
+    for (const auto& [name, mean] : p.init_mean) {
+      (void)mean;
+      names_.push_back(name);
+      auto it = p.mu.find(name);
+      mu_.push_back(it == p.mu.end() ? 1.0 : it->second);
+    }
+  }
+  std::string name() const override { return "diffusion"; }
+  std::vector<std::string> species() const override { return names_; }
+  std::vector<double> transport() const override { return mu_; }
+  void rates(const double*, double* out) const override {
+    for (std::size_t i = 0; i < names_.size(); ++i) out[i] = 0;
+  }
+  void jacobian(const double*, double* J) const override {
+    for (std::size_t i = 0; i < names_.size() * names_.size(); ++i) J[i] = 0;
+  }
+
+ private:
+  std::vector<std::string> names_;
+  std::vector<double> mu_;
+};
+
+std::map<std::string, ReactionFactory>& registry() {
+  static std::map<std::string, ReactionFactory> r{
+      {"gierer-meinhardt", [](const Params& p) { return std::make_unique<GiererMeinhardt>(p); }},
+      {"schnakenberg", [](const Params& p) { return std::make_unique<Schnakenberg>(p); }},
+      {"diffusion", [](const Params& p) { return std::make_unique<Diffusion>(p); }},
+  };
+  return r;
+}
+
+}  // namespace
+
+void register_reaction(const std::string& name, ReactionFactory factory) { registry()[name] = std::move(factory); }
+
+std::vector<std::string> reaction_names() {
+  std::vector<std::string> names;
+  for (const auto& [n, f] : registry()) names.push_back(n);
+  return names;
+}
+
+std::unique_ptr<ReactionLaw> make_reaction(const Params& p) {
+  auto it = registry().find(p.model);
+  if (it == registry().end()) {
+    std::string known;
+    for (const auto& n : reaction_names()) known += (known.empty() ? "" : ", ") + ("\"" + n + "\"");
+    throw InvalidInput("turing.model: unknown reaction law \"" + p.model + "\" (known: " + known + ")");
+  }
+  return it->second(p);
+}
+
+}  // namespace tv::chem

@@ -1,0 +1,46 @@
+// Reaction laws of the discrete Turing module, chosen by name. A law gives its species,
+// each species' transport rate mu_M, and per cell the reaction part v_j R_M(rho_j) of
+// dm_Mj/dt (MODEL.md §4). The transport code never looks inside a law: a new law is a
+// new class plus one register_reaction call.
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "src/turing/params.h"
+
+namespace tv::chem {
+
+class ReactionLaw {
+ public:
+  virtual ~ReactionLaw() = default;
+  virtual std::string name() const = 0;
+  virtual std::vector<std::string> species() const = 0;
+  // Transport rate mu_M per species (same order as species()).
+  virtual std::vector<double> transport() const = 0;
+  // R_M(rho) for one cell (concentration rate; the module multiplies by v_j).
+  virtual void rates(const double* rho, double* out) const = 0;
+  // dR_M/drho_N at rho, row-major n x n: used by the stability estimate.
+  virtual void jacobian(const double* rho, double* J) const = 0;
+  // Empty when the state is inside the law's domain; otherwise why not (e.g. the
+  // inhibitor of Gierer-Meinhardt is exhausted so m_A^2/m_I is singular).
+  virtual std::string domain_problem(const double* rho) const {
+    (void)rho;
+    return {};
+  }
+  // A uniform steady state, if the law has one (empty otherwise).
+  virtual std::vector<double> uniform_steady_state() const { return {}; }
+  int num_species() const { return static_cast<int>(species().size()); }
+};
+
+using ReactionFactory = std::function<std::unique_ptr<ReactionLaw>(const Params&)>;
+
+// Adds a law under `name` (replacing any law of that name).
+void register_reaction(const std::string& name, ReactionFactory factory);
+// Names of the registered laws, sorted.
+std::vector<std::string> reaction_names();
+// Builds the law p.model; throws tv::InvalidInput listing the known names.
+std::unique_ptr<ReactionLaw> make_reaction(const Params& p);
+
+}  // namespace tv::chem

@@ -1,0 +1,83 @@
+// The discrete Turing module (MODEL.md §4, Eqs 2, 9, 10) on the compiled cell network:
+//   dm_Mj/dt = mu_M sum_k (m_Mk/v_k - m_Mj/v_j) s_jk + v_j R_M(m_j / v_j),
+// s_jk = area of the interior faces between cells j and k, v_j = cell volume. The state is
+// molecule numbers t.state.m (#species x #cells), so growth of v dilutes concentration.
+//
+// Integrators (Params::integrator):
+//   "euler" - explicit Euler with dt_m, the paper's reference;
+//   "imex"  - IMEX Euler: transport implicit, reactions explicit,
+//             (V + dt mu_M L) rho_M^{n+1} = m_M^n + dt V R_M(rho^n);
+//   "imex2" - IMEX BDF2 (SBDF2), second order, started by one IMEX Euler step per call:
+//             (V + (2/3) dt mu_M L) rho^{n+1} = [4 m^n - m^{n-1} + 2 dt (2 F^n - F^{n-1})] / 3, F = V R.
+// L is the area-weighted cell Laplacian (L_jj = sum_k s_jk, L_jk = -s_jk), V = diag(v).
+// The SPD systems are factored by a sparse Cholesky (LDL^T), once per geometry: the module
+// keeps the factorisation while volumes, areas and topology are bit-identical between calls.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <random>
+
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+#include "src/turing/params.h"
+#include "src/turing/reaction.h"
+
+namespace tv::chem {
+
+struct Stats {
+  long steps = 0;      // steps taken in this call
+  double min_m = 0;    // smallest molecule number after the call (any species, any cell)
+  double dt = 0;       // step used (duration / steps)
+  double t = 0;        // module time after the call
+};
+
+class Turing {
+ public:
+  explicit Turing(const Params& p);  // validates p
+  ~Turing();
+  Turing(Turing&&) noexcept;
+  Turing& operator=(Turing&&) noexcept;
+
+  const Params& params() const;
+  // Changes parameters between stages (validated; factorisations dropped). The species list
+  // must stay the same, so the state carries over.
+  void set_params(const Params& p);
+  const ReactionLaw& law() const;
+  int species_index(const std::string& name) const;  // -1 when absent
+
+  // Sets t.state.species and t.state.m from Params::init (m = rho v with the current volumes).
+  void initialise(Tissue& t, std::uint64_t seed);
+  void initialise(Tissue& t, const Geometry& g, std::uint64_t seed);
+  // The stage action "re-randomise": uniform on [0, 2 mean] per species and cell, m = rho v.
+  void randomise(Tissue& t, const Geometry& g, std::mt19937_64& rng);
+
+  // Integrates for `duration` with equal steps of at most the chemistry step, on the geometry g
+  // (fixed during the call). Throws tv::SimulationError on blow-up, naming the cell's stable id,
+  // the time, the step and the likely cause.
+  Stats advance(Tissue& t, const Geometry& g, double duration);
+  // Forgets cached factorisations (they are also dropped automatically when volumes, areas or
+  // the topology version change).
+  void geometry_changed();
+
+  // Largest stable explicit Euler step at the current state: 2 / |lambda_max| of the linearised
+  // system (transport + reaction Jacobian), |lambda_max| from power iterations.
+  double explicit_stability_limit(const Tissue& t, const Geometry& g) const;
+  // The same at the law's uniform steady state (or the current state if the law has none).
+  double explicit_stability_limit_at_steady_state(const Tissue& t, const Geometry& g) const;
+  // A guaranteed-safe bound 2 / (Gershgorin radius) at the current state (<= the estimate).
+  double explicit_stability_bound(const Tissue& t, const Geometry& g) const;
+
+  double time() const;         // module time (sum of advanced durations)
+  void set_time(double t);     // e.g. after a checkpoint restart
+  long total_steps() const;    // steps since construction (or set_time)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The transport part alone, dm/dt = -mu L (m / v), for tests: out has the shape of m.
+Eigen::MatrixXd transport_rate(const Compiled& c, const Geometry& g, const Eigen::MatrixXd& m,
+                               const std::vector<double>& mu);
+
+}  // namespace tv::chem
