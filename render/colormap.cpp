@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace tv::render {
 
@@ -15,7 +16,7 @@ RGB diverging(double t) {
   const RGB lo{0.23f, 0.30f, 0.75f}, hi{0.70f, 0.02f, 0.15f};
   const RGB& e = u < 0 ? lo : hi;
   const float a = static_cast<float>(std::abs(u));
-  return {1.0f + a * (e[0] - 1.0f), 1.0f + a * (e[1] - 1.0f), 1.0f + a * (e[2] - 1.0f)};
+  return {(1.0f - a) + a * e[0], (1.0f - a) + a * e[1], (1.0f - a) + a * e[2]};  // exact ends
 }
 
 RGB categorical(std::int64_t id) {
@@ -33,6 +34,48 @@ RGB categorical(std::int64_t id) {
     default: c[0] = v; c[1] = p; c[2] = q; break;
   }
   return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
+}
+
+void ColorScale::resolve(const double* first, const double* last) {
+  if (has_range()) return;
+  double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+  for (const double* p = first; p != last; ++p)
+    if (std::isfinite(*p)) {
+      mn = std::min(mn, *p);
+      mx = std::max(mx, *p);
+    }
+  if (!(mn <= mx)) mn = 0.0, mx = 1.0;  // no finite data: any range draws grey
+  if (kind == ColorMapKind::Diverging) {
+    const double m = std::max(std::abs(mn), std::abs(mx));
+    lo = -m, hi = m;
+  } else {
+    lo = mn, hi = mx;
+  }
+  if (!(hi > lo)) {  // flat data: a unit-wide range around it (WhiteRed puts it at white)
+    const double w = std::max(1.0, std::abs(lo)) * 1e-6;
+    if (kind == ColorMapKind::WhiteRed) hi = lo + w;
+    else lo -= w, hi += w;
+  }
+}
+
+double ColorScale::bar_lo() const {
+  return kind == ColorMapKind::Diverging ? -std::max(std::abs(lo), std::abs(hi)) : lo;
+}
+double ColorScale::bar_hi() const {
+  return kind == ColorMapKind::Diverging ? std::max(std::abs(lo), std::abs(hi)) : hi;
+}
+
+RGB ColorScale::map(double v) const {
+  if (!std::isfinite(v)) return kNoDataColour;
+  switch (kind) {
+    case ColorMapKind::WhiteRed: return white_red(hi > lo ? (v - lo) / (hi - lo) : 0.0);
+    case ColorMapKind::Diverging: {
+      const double m = std::max(std::abs(lo), std::abs(hi));
+      return diverging(m > 0 ? v / m : 0.0);
+    }
+    case ColorMapKind::Categorical: return categorical(static_cast<std::int64_t>(std::llround(v)));
+  }
+  return kNoDataColour;
 }
 
 }  // namespace tv::render

@@ -1,0 +1,143 @@
+#include "render/camera.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "geometry/types.h"
+
+namespace tv::render {
+
+FrameLayout frame_layout(const FrameOptions& opt) {
+  FrameLayout L;
+  L.text_scale = std::max(1, static_cast<int>(std::lround(opt.height / 400.0)));
+  if (!opt.colorbar || opt.scale.kind == ColorMapKind::Categorical) {
+    L.scene_width = opt.width;
+    return L;
+  }
+  // The bar needs room for its tick labels (8 glyphs of 6 font pixels) beside it.
+  const int s = L.text_scale;
+  const int bar_w = std::max(6, opt.width / 40);
+  const int room = bar_w + 8 * 6 * s + 3 * s + opt.width / 30;
+  L.scene_width = std::max(1, opt.width - room);
+  L.bar_x0 = L.scene_width;
+  L.bar_x1 = L.bar_x0 + bar_w;
+  L.bar_y0 = opt.height / 5;
+  L.bar_y1 = opt.height - opt.height / 6;
+  return L;
+}
+
+void framing_sphere(const RenderMesh& mesh, Eigen::Vector3d& centre, double& radius) {
+  if (mesh.frame_radius > 0) {
+    centre = mesh.frame_centre;
+    radius = mesh.frame_radius;
+    return;
+  }
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  const std::size_t n = mesh.tri_xyz.size() / 3;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p(mesh.tri_xyz[3 * i], mesh.tri_xyz[3 * i + 1], mesh.tri_xyz[3 * i + 2]);
+    lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  }
+  if (n == 0) {
+    centre.setZero();
+    radius = 1.0;
+    return;
+  }
+  centre = 0.5 * (lo + hi);
+  radius = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p(mesh.tri_xyz[3 * i], mesh.tri_xyz[3 * i + 1], mesh.tri_xyz[3 * i + 2]);
+    radius = std::max(radius, (p - centre).norm());
+  }
+  if (!(radius > 0)) radius = 1.0;
+}
+
+Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& centre) {
+  const Eigen::Vector3d target = cam.target.value_or(centre);
+  const Eigen::Vector3d d = cam.position ? Eigen::Vector3d(*cam.position - target) : cam.direction;
+  if (!(d.norm() > 0) || !d.allFinite())
+    throw InvalidInput("camera: the view direction is zero (camera position equals the target)");
+  return d.normalized();
+}
+
+CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
+                               double aspect) {
+  if (!(cam.zoom > 0) || !std::isfinite(cam.zoom)) throw InvalidInput("camera: zoom must be > 0");
+  if (cam.projection == Projection::Perspective && !(cam.fov_deg > 0 && cam.fov_deg < 170))
+    throw InvalidInput("camera: field of view must be in (0, 170) degrees");
+  CameraMatrices M;
+  M.orthographic = cam.projection == Projection::Orthographic;
+  M.target = cam.target.value_or(centre);
+  const Eigen::Vector3d back = towards_camera(cam, centre);  // camera +z
+  Eigen::Vector3d right = cam.up.cross(back);
+  if (!(right.norm() > 1e-9 * std::max(1.0, cam.up.norm())))
+    throw InvalidInput("camera: the up vector is parallel to the view direction");
+  right.normalize();
+  const Eigen::Vector3d up = back.cross(right);
+
+  // Half-extent of the view across the smaller side: the sphere plus a small margin.
+  const double margin = 1.04;
+  const double half_min = radius * margin / cam.zoom;
+  double distance;
+  const double tan_half = std::tan(0.5 * cam.fov_deg * M_PI / 180.0);
+  if (cam.position) {
+    distance = (*cam.position - M.target).norm();
+  } else if (M.orthographic) {
+    distance = 3.0 * radius + (M.target - centre).norm();
+  } else {
+    // The sphere subtends the (unzoomed) field of view; zoom narrows the view, not the distance.
+    distance = radius * margin / std::sin(0.5 * cam.fov_deg * M_PI / 180.0) + (M.target - centre).norm();
+  }
+  M.eye = M.target + distance * back;
+
+  M.view.setIdentity();
+  M.view.block<1, 3>(0, 0) = right.transpose();
+  M.view.block<1, 3>(1, 0) = up.transpose();
+  M.view.block<1, 3>(2, 0) = back.transpose();
+  M.view(0, 3) = -right.dot(M.eye);
+  M.view(1, 3) = -up.dot(M.eye);
+  M.view(2, 3) = -back.dot(M.eye);
+
+  // Depth range: everything within the sphere (about the framing centre) must fit.
+  const double centre_depth = (M.eye - centre).dot(back);
+  const double far_d = centre_depth + 1.5 * radius;
+  const double near_d = std::max(centre_depth - 1.5 * radius, 1e-3 * far_d);
+  M.proj.setZero();
+  const double sx = aspect >= 1 ? aspect : 1.0, sy = aspect >= 1 ? 1.0 : 1.0 / aspect;
+  if (M.orthographic) {
+    const double hw = half_min * sx, hh = half_min * sy;
+    M.proj(0, 0) = 1.0 / hw;
+    M.proj(1, 1) = 1.0 / hh;
+    M.proj(2, 2) = -2.0 / (far_d - near_d);
+    M.proj(2, 3) = -(far_d + near_d) / (far_d - near_d);
+    M.proj(3, 3) = 1.0;
+  } else {
+    const double t = tan_half / cam.zoom;
+    M.proj(0, 0) = 1.0 / (t * sx);
+    M.proj(1, 1) = 1.0 / (t * sy);
+    M.proj(2, 2) = -(far_d + near_d) / (far_d - near_d);
+    M.proj(2, 3) = -2.0 * far_d * near_d / (far_d - near_d);
+    M.proj(3, 2) = -1.0;
+  }
+  return M;
+}
+
+Eigen::Vector2d project_to_pixel(const FrameOptions& opt, const RenderMesh& mesh, const Eigen::Vector3d& p) {
+  const FrameLayout L = frame_layout(opt);
+  Eigen::Vector3d c;
+  double r;
+  framing_sphere(mesh, c, r);
+  const CameraMatrices M = camera_matrices(opt.camera, c, r, double(L.scene_width) / opt.height);
+  const Eigen::Vector4d clip = M.proj * M.view * p.homogeneous();
+  const double nx = clip.x() / clip.w(), ny = clip.y() / clip.w();
+  return {(nx + 1.0) * 0.5 * L.scene_width, (1.0 - ny) * 0.5 * opt.height};
+}
+
+double Lighting::factor(Eigen::Vector3d n, const Eigen::Vector3d& to_eye) {
+  n.normalize();
+  if (n.dot(to_eye) < 0) n = -n;
+  return ambient + diffuse * std::max(n.dot(light_dir()), 0.0);
+}
+
+}  // namespace tv::render

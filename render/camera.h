@@ -1,0 +1,54 @@
+// Camera and frame layout: automatic framing of a sphere, view and projection matrices, and
+// the projection of a world point to an image pixel (what tests use to find a cell).
+#pragma once
+#include <Eigen/Core>
+
+#include "render/frame.h"
+#include "render/render_mesh.h"
+
+namespace tv::render {
+
+// Where things go in the final image: the scene on the left, the colour bar on the right.
+struct FrameLayout {
+  int scene_width = 0;  // the scene viewport is x in [0, scene_width), full height
+  int bar_x0 = 0, bar_x1 = 0, bar_y0 = 0, bar_y1 = 0;  // colour bar box (image pixels, y down)
+  int text_scale = 1;   // pixels per font pixel
+};
+FrameLayout frame_layout(const FrameOptions& opt);
+
+// The framing sphere of a mesh: its own if set (radius > 0), else the triangles' bounding sphere
+// about the bounding-box centre.
+void framing_sphere(const RenderMesh& mesh, Eigen::Vector3d& centre, double& radius);
+
+struct CameraMatrices {
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();  // world -> camera (camera looks down -z)
+  Eigen::Matrix4d proj = Eigen::Matrix4d::Identity();  // camera -> clip
+  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  bool orthographic = false;
+};
+
+// Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height.
+// Throws InvalidInput for a degenerate camera (zero direction, up parallel to the view, zoom <= 0).
+CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
+                               double aspect);
+
+// Pixel coordinates of world point p in the final image of `opt` (x right, y down; pixel (i, j)
+// covers [i, i+1) x [j, j+1)), for the framing of `mesh`.
+Eigen::Vector2d project_to_pixel(const FrameOptions& opt, const RenderMesh& mesh, const Eigen::Vector3d& p);
+
+// The unit vector from the target towards the camera (the default clip normal of the internal view).
+Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& centre);
+
+// Soft lighting, the same numbers the shader gets: colour * (ambient + diffuse * max(n.L, 0)), with
+// n the camera-space unit normal turned towards the viewer and L a fixed key light in camera space.
+struct Lighting {
+  static constexpr double ambient = 0.62;
+  static constexpr double diffuse = 0.38;
+  static Eigen::Vector3d light_dir() { return Eigen::Vector3d(-0.35, 0.45, 1.0).normalized(); }
+  // Factor for a camera-space normal n (need not face the viewer); `to_eye` is the unit
+  // camera-space direction to the eye ((0,0,1) in orthographic views).
+  static double factor(Eigen::Vector3d n, const Eigen::Vector3d& to_eye);
+};
+
+}  // namespace tv::render

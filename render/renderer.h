@@ -1,0 +1,52 @@
+// Off-screen OpenGL through OSMesa (no display, no X, no EGL): a core-profile context on
+// llvmpipe, a small shader pipeline with depth test, 4x MSAA resolved by a framebuffer blit,
+// optional supersampling, overlays (colour bar, labels) on the read-back image, PNG via libpng.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "render/font.h"
+#include "render/frame.h"
+#include "render/render_mesh.h"
+
+namespace tv::render {
+
+class OffscreenRenderer {
+ public:
+  // Creates the context. Throws std::runtime_error when OSMesa cannot give a 3.3+ core context.
+  OffscreenRenderer();
+  ~OffscreenRenderer();
+  OffscreenRenderer(const OffscreenRenderer&) = delete;
+  OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
+
+  // Largest width or height this context can draw (GL_MAX_RENDERBUFFER_SIZE, viewport limits).
+  int max_size() const;
+  int max_samples() const;
+  std::string gl_description() const;  // "4.5 (Core Profile) Mesa ... / llvmpipe ..."
+
+  // Draws the mesh. Throws InvalidInput for an empty mesh, a size of 0 or beyond max_size(),
+  // or a bad camera. The colour scale's range, when unset, comes from the mesh's values.
+  Image render(const RenderMesh& mesh, const FrameOptions& opt);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One renderer per thread, created on first use (OSMesa contexts are bound per thread).
+OffscreenRenderer& thread_renderer();
+
+// Writes an 8-bit RGB PNG (no timestamp chunks, so the same image gives the same bytes), to a
+// temporary name first, then renamed. Throws std::runtime_error naming the path on failure.
+void write_png(const std::string& path, const Image& img);
+// Reads an 8-bit RGB or RGBA PNG (alpha dropped). Throws ReadError naming the path.
+Image read_png(const std::string& path);
+
+// Convenience: thread_renderer().render(mesh, opt) then write_png.
+void render_png(const RenderMesh& mesh, const FrameOptions& opt, const std::string& path);
+
+// Draws the colour bar, its labels and the time/title text onto an image whose scene part
+// has been drawn already (done by render(); exposed for tests of the layout).
+void draw_overlays(Image& img, const FrameOptions& opt);
+
+}  // namespace tv::render

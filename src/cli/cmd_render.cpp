@@ -1,0 +1,211 @@
+// turingvertex render INPUT [--color ...] [--view external|internal] [--size WxH] -o OUT.png
+// turingvertex movie "FRAMES_GLOB" -o OUT.mp4 [--fps F]
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "geometry/geometry.h"
+#include "render/movie.h"
+#include "render/renderer.h"
+#include "src/cli.h"
+#include "src/load.h"
+#include "src/render_extract.h"
+#include "src/vtu_read.h"
+
+namespace {
+
+using tv::InvalidInput;
+
+std::vector<double> parse_list(const std::string& s, std::size_t n, const std::string& opt) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(x))
+      throw InvalidInput(opt + ": '" + s + "' is not a list of " + std::to_string(n) + " numbers");
+    v.push_back(x);
+  }
+  if (v.size() != n) throw InvalidInput(opt + ": '" + s + "' needs " + std::to_string(n) + " comma-separated numbers");
+  return v;
+}
+
+Eigen::Vector3d vec3(const std::string& s, const std::string& opt) {
+  const auto v = parse_list(s, 3, opt);
+  return {v[0], v[1], v[2]};
+}
+
+void parse_size(const std::string& s, int& w, int& h) {
+  const auto x = s.find_first_of("xX");
+  char* e1 = nullptr;
+  char* e2 = nullptr;
+  if (x == std::string::npos) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
+  const std::string a = s.substr(0, x), b = s.substr(x + 1);
+  const long lw = std::strtol(a.c_str(), &e1, 10), lh = std::strtol(b.c_str(), &e2, 10);
+  if (a.empty() || b.empty() || *e1 || *e2) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
+  if (lw <= 0 || lh <= 0) throw InvalidInput("--size: " + s + " must be at least 1x1");
+  if (lw > 1000000 || lh > 1000000) throw InvalidInput("--size: " + s + " is far beyond any OpenGL context's maximum");
+  w = static_cast<int>(lw), h = static_cast<int>(lh);
+}
+
+bool ends_with_ci(const std::string& s, const std::string& suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (std::size_t i = 0; i < suffix.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i]) return false;
+  return true;
+}
+
+int run_render(const std::vector<std::string>& args) {
+  CLI::App app{"Draws a tissue (VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
+  std::string input, output, color = "auto", view = "external", size = "1600x1200";
+  std::string cam_dir, cam_pos, target, up, clip, range, colormap, background, label, title;
+  double zoom = 1.0, fov = 30.0, time = std::nan(""), edge_width = 1.5;
+  int supersample = 2, msaa = 4;
+  bool ortho = false, no_edges = false, no_colorbar = false, quiet = false;
+  app.add_option("INPUT", input, "tissue: a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
+  app.add_option("-o,--output", output, "output PNG")->required();
+  app.add_option("--color", color,
+                 "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
+                 "field; 'auto' = activator when the input has it, else id")
+      ->capture_default_str();
+  app.add_option("--view", view, "external (tissue surface) or internal (cut away by the clip plane)")
+      ->capture_default_str();
+  app.add_option("--size", size, "image size WIDTHxHEIGHT in pixels")->capture_default_str();
+  app.add_option("--camera-dir", cam_dir, "direction from the tissue towards the camera, x,y,z");
+  app.add_option("--camera-pos", cam_pos, "camera position x,y,z (overrides --camera-dir)");
+  app.add_option("--target", target, "point looked at, x,y,z (default: the tissue's centre)");
+  app.add_option("--up", up, "up direction x,y,z (default 0,0,1)");
+  app.add_option("--zoom", zoom, "magnification (> 1 closer)")->capture_default_str();
+  app.add_flag("--ortho", ortho, "orthographic projection (default perspective)");
+  app.add_option("--fov", fov, "perspective field of view in degrees")->capture_default_str();
+  app.add_option("--clip", clip,
+                 "internal view's plane px,py,pz,nx,ny,nz: cells with centroid on the +n side are cut away "
+                 "(default: through the centre, facing the camera)");
+  app.add_option("--range", range, "colour range lo,hi (default: the data's range; symmetric for curvature)");
+  app.add_option("--colormap", colormap, "override the colour map: white-red | diverging | categorical");
+  app.add_option("--label", label, "colour bar label (default: the field's name)");
+  app.add_option("--title", title, "text at the top left");
+  app.add_option("--time", time, "draws 't = T' at the top left");
+  app.add_option("--background", background, "background colour r,g,b in [0,1] (default 1,1,1)");
+  app.add_option("--edge-width", edge_width, "outline width in pixels of a 1200-pixel-high image")->capture_default_str();
+  app.add_flag("--no-edges", no_edges, "do not outline cell faces");
+  app.add_flag("--no-colorbar", no_colorbar, "leave the colour bar out");
+  app.add_option("--supersample", supersample, "supersampling factor (1 = off)")->capture_default_str();
+  app.add_option("--msaa", msaa, "multisample count (clamped to the context's maximum)")->capture_default_str();
+  app.add_flag("-q,--quiet", quiet, "no summary line on stderr");
+  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+
+  tv::render::FrameOptions opt;
+  parse_size(size, opt.width, opt.height);
+  if (view == "external") opt.view = tv::render::View::External;
+  else if (view == "internal") opt.view = tv::render::View::Internal;
+  else throw InvalidInput("--view: '" + view + "' is not external or internal");
+  if (!cam_dir.empty()) opt.camera.direction = vec3(cam_dir, "--camera-dir");
+  if (!cam_pos.empty()) opt.camera.position = vec3(cam_pos, "--camera-pos");
+  if (!target.empty()) opt.camera.target = vec3(target, "--target");
+  if (!up.empty()) opt.camera.up = vec3(up, "--up");
+  opt.camera.zoom = zoom;
+  opt.camera.fov_deg = fov;
+  opt.camera.projection = ortho ? tv::render::Projection::Orthographic : tv::render::Projection::Perspective;
+  if (!clip.empty()) {
+    const auto c = parse_list(clip, 6, "--clip");
+    opt.clip.point = Eigen::Vector3d(c[0], c[1], c[2]);
+    opt.clip.normal = Eigen::Vector3d(c[3], c[4], c[5]);
+  }
+  if (!background.empty()) {
+    const auto b = parse_list(background, 3, "--background");
+    for (int i = 0; i < 3; ++i) {
+      if (b[i] < 0 || b[i] > 1) throw InvalidInput("--background: components must be in [0, 1]");
+      opt.background[i] = static_cast<float>(b[i]);
+    }
+  }
+  opt.edges = !no_edges;
+  opt.edge_width = edge_width;
+  opt.colorbar = !no_colorbar;
+  opt.supersample = supersample;
+  opt.msaa_samples = msaa;
+  opt.title = title;
+  if (std::isfinite(time)) opt.time = time;
+
+  // Load: VTU (with its cell fields) or a mesh file through assimp.
+  const auto t0 = std::chrono::steady_clock::now();
+  tv::CellFields fields;
+  tv::Tissue tissue = [&] {
+    if (ends_with_ci(input, ".vtu")) {
+      tv::VtuTissue v = tv::read_vtu(input);
+      fields = std::move(v.fields);
+      return tv::Tissue::from_polys(v.polys, input);
+    }
+    return tv::load_tissue_file(input);
+  }();
+  if (tissue.num_cells() == 0) throw InvalidInput(input + ": the tissue has no cells");
+  tv::Geometry g;
+  tv::compute_geometry(tissue.topo, tissue.X, g);
+
+  if (color == "auto") {
+    const auto names = tv::available_color_fields(tissue, fields);
+    color = std::find(names.begin(), names.end(), "activator") != names.end() ? "activator" : "id";
+  }
+  const tv::ColorField cf = tv::cell_color_field(tissue, g, color, fields, input);
+  opt.scale.kind = colormap.empty() ? cf.kind : [&] {
+    if (colormap == "white-red") return tv::render::ColorMapKind::WhiteRed;
+    if (colormap == "diverging") return tv::render::ColorMapKind::Diverging;
+    if (colormap == "categorical") return tv::render::ColorMapKind::Categorical;
+    throw InvalidInput("--colormap: '" + colormap + "' is not white-red, diverging or categorical");
+  }();
+  if (!range.empty()) {
+    const auto r = parse_list(range, 2, "--range");
+    if (!(r[1] > r[0])) throw InvalidInput("--range: hi must be greater than lo");
+    opt.scale.lo = r[0], opt.scale.hi = r[1];
+  }
+  opt.colorbar_label = label.empty() ? cf.label : label;
+  opt.scale.resolve(cf.values.data(), cf.values.data() + cf.values.size());
+
+  const auto t1 = std::chrono::steady_clock::now();
+  const tv::render::RenderMesh mesh = tv::extract_render_mesh(tissue.topo, tissue.X, g, cf.values, opt);
+  const auto t2 = std::chrono::steady_clock::now();
+  tv::render::OffscreenRenderer& renderer = tv::render::thread_renderer();
+  const tv::render::Image img = renderer.render(mesh, opt);
+  const auto t3 = std::chrono::steady_clock::now();
+  tv::render::write_png(output, img);
+  const auto t4 = std::chrono::steady_clock::now();
+  if (!quiet) {
+    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    std::fprintf(stderr,
+                 "render: %s -> %s (%dx%d, %s by %s, %d cells, %zu triangles, %zu edges; load %.0f ms, extract %.1f "
+                 "ms, draw %.0f ms, png %.0f ms)\n",
+                 input.c_str(), output.c_str(), opt.width, opt.height, view.c_str(), color.c_str(),
+                 tissue.num_cells(), mesh.num_triangles(), mesh.num_edges(), ms(t0, t1), ms(t1, t2), ms(t2, t3),
+                 ms(t3, t4));
+  }
+  return 0;
+}
+
+int run_movie(const std::vector<std::string>& args) {
+  CLI::App app{"Encodes PNG frames into an MP4 with ffmpeg (when installed)", "movie"};
+  std::string frames, output;
+  double fps = 10;
+  app.add_option("FRAMES", frames, "a glob of PNG frames, quoted, e.g. 'run/frames/*.png' (name order)")->required();
+  app.add_option("-o,--output", output, "output MP4")->required();
+  app.add_option("--fps", fps, "frames per second")->capture_default_str();
+  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+  if (!tv::render::ffmpeg_available()) {
+    std::cerr << "error: ffmpeg is not installed (not on PATH); cannot make " << output
+              << " — the PNG frames are unchanged\n";
+    return 1;
+  }
+  try {
+    tv::render::make_movie(frames, output, fps);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+const tv::cli::Registrar render_cmd("render", "draws a tissue (VTU or mesh) to a PNG, off-screen", run_render);
+const tv::cli::Registrar movie_cmd("movie", "encodes PNG frames into an MP4 with ffmpeg", run_movie);
+
+}  // namespace

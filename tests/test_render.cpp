@@ -1,0 +1,450 @@
+// The renderer, headless (OSMesa): colour maps, the pixels of a known tissue, views, determinism,
+// overlays, VTU reading, the command line and its errors, the movie helper.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/io.h"
+#include "geometry/tissue.h"
+#include "render/camera.h"
+#include "render/colormap.h"
+#include "render/movie.h"
+#include "render/renderer.h"
+#include "src/render_extract.h"
+#include "src/vtu_read.h"
+
+using namespace tv;
+using namespace tv::render;
+namespace fs = std::filesystem;
+
+namespace {
+
+Geometry geom(const Tissue& t) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  return g;
+}
+
+fs::path temp_dir() {
+  const fs::path d = fs::temp_directory_path() / ("tv_test_render_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A 2x2x1 block of unit cubes with values 0, 0.25, 0.6, 1 by the cell's (x, y) position,
+// seen straight from above (+z) in orthographic projection, colour range [0, 1].
+struct BlockScene {
+  Tissue t = Tissue::from_polys(build_block(2, 2, 1));
+  Geometry g = geom(t);
+  std::vector<double> values;
+  FrameOptions opt;
+  BlockScene() {
+    values.resize(t.num_cells());
+    for (int j = 0; j < t.num_cells(); ++j) {
+      const Vec3 c = g.cell_centroid.col(j);
+      const int ix = c.x() > 1, iy = c.y() > 1;
+      values[j] = std::array<double, 4>{0.0, 0.25, 0.6, 1.0}[ix + 2 * iy];
+    }
+    opt.width = 160;
+    opt.height = 120;
+    opt.camera.direction = Vec3(0, 0, 1);
+    opt.camera.up = Vec3(0, 1, 0);
+    opt.camera.projection = Projection::Orthographic;
+    opt.scale.kind = ColorMapKind::WhiteRed;
+    opt.scale.lo = 0.0, opt.scale.hi = 1.0;
+    opt.colorbar = false;
+    opt.background = {51 / 255.0f, 102 / 255.0f, 153 / 255.0f};  // exact in 8 bits, unlike any cell colour
+  }
+  RenderMesh mesh() const { return extract_render_mesh(t.topo, t.X, g, values, opt); }
+  int cell_at(double x, double y) const {
+    for (int j = 0; j < t.num_cells(); ++j)
+      if (std::abs(g.cell_centroid(0, j) - x) < 0.01 && std::abs(g.cell_centroid(1, j) - y) < 0.01) return j;
+    return -1;
+  }
+};
+
+// The expected 8-bit colour of a face with world normal n, for base colour c: the shader's lighting
+// (the same constants) applied to the colour map's colour; the GPU converts to 8 bits, so a
+// channel may differ from the exact value by one rounding step.
+void expect_shaded(const Image& img, const Eigen::Vector2d& px, const RGB& base, const Vec3& n_world,
+                   const CameraMatrices& M, const char* what) {
+  const Vec3 n_cam = M.view.topLeftCorner<3, 3>() * n_world;
+  const double k = Lighting::factor(n_cam, Vec3(0, 0, 1));
+  const int x = static_cast<int>(px.x()), y = static_cast<int>(px.y());
+  ASSERT_TRUE(x >= 0 && y >= 0 && x < img.width && y < img.height) << what;
+  const std::uint8_t* p = img.at(x, y);
+  for (int d = 0; d < 3; ++d) EXPECT_NEAR(p[d], 255.0 * base[d] * k, 1.0) << what << " channel " << d;
+}
+
+bool is_colour(const Image& img, int x, int y, const RGB& c) {
+  const std::uint8_t* p = img.at(x, y);
+  return p[0] == to_byte(c[0]) && p[1] == to_byte(c[1]) && p[2] == to_byte(c[2]);
+}
+
+}  // namespace
+
+TEST(ColorMap, EndpointsAndCentre) {
+  EXPECT_EQ(white_red(0.0), (RGB{1, 1, 1}));
+  EXPECT_EQ(white_red(1.0), (RGB{1, 0, 0}));
+  EXPECT_EQ(white_red(0.5), (RGB{1, 0.5f, 0.5f}));
+  EXPECT_EQ(white_red(-3.0), white_red(0.0));  // clamped
+  EXPECT_EQ(white_red(7.0), white_red(1.0));
+  EXPECT_EQ(diverging(0.0), (RGB{1, 1, 1}));
+  EXPECT_EQ(diverging(-1.0), (RGB{0.23f, 0.30f, 0.75f}));
+  EXPECT_EQ(diverging(1.0), (RGB{0.70f, 0.02f, 0.15f}));
+  EXPECT_EQ(categorical(7), categorical(7));
+  EXPECT_NE(categorical(7), categorical(8));
+}
+
+TEST(ColorMap, ScalesMapTheirRange) {
+  ColorScale wr{ColorMapKind::WhiteRed, 2.0, 4.0};
+  EXPECT_EQ(wr.map(2.0), white_red(0.0));
+  EXPECT_EQ(wr.map(4.0), white_red(1.0));
+  EXPECT_EQ(wr.map(3.0), white_red(0.5));
+  EXPECT_EQ(wr.map(std::nan("")), kNoDataColour);
+  // Diverging stays centred on zero even for a lopsided range: 0 is white, +-max|v| the ends.
+  ColorScale dv{ColorMapKind::Diverging, -1.0, 3.0};
+  EXPECT_EQ(dv.map(0.0), (RGB{1, 1, 1}));
+  EXPECT_EQ(dv.map(3.0), diverging(1.0));
+  EXPECT_EQ(dv.map(-3.0), diverging(-1.0));
+  EXPECT_EQ(dv.map(1.5), diverging(0.5));
+  EXPECT_DOUBLE_EQ(dv.bar_lo(), -3.0);
+  EXPECT_DOUBLE_EQ(dv.bar_hi(), 3.0);
+  // Ranges from data: min..max, or symmetric for the diverging map; NaN ignored.
+  const std::vector<double> v = {0.5, std::nan(""), -0.2, 0.1};
+  ColorScale a{ColorMapKind::WhiteRed};
+  a.resolve(v.data(), v.data() + v.size());
+  EXPECT_DOUBLE_EQ(a.lo, -0.2);
+  EXPECT_DOUBLE_EQ(a.hi, 0.5);
+  ColorScale b{ColorMapKind::Diverging};
+  b.resolve(v.data(), v.data() + v.size());
+  EXPECT_DOUBLE_EQ(b.lo, -0.5);
+  EXPECT_DOUBLE_EQ(b.hi, 0.5);
+  // Flat data: a valid range with the value at white.
+  const std::vector<double> flat = {2.0, 2.0};
+  ColorScale c{ColorMapKind::WhiteRed};
+  c.resolve(flat.data(), flat.data() + 2);
+  EXPECT_GT(c.hi, c.lo);
+  EXPECT_EQ(c.map(2.0), white_red(0.0));
+}
+
+TEST(RenderExtract, FaceCountsOfViews) {
+  BlockScene s;
+  // External: the 16 surface quads of the 2x2x1 block, 4 fan triangles each; 32 of the block's
+  // 33 edges (the central vertical edge lies in interior faces only).
+  const RenderMesh ext = s.mesh();
+  EXPECT_EQ(ext.num_triangles(), 16u * 4u);
+  EXPECT_EQ(ext.num_edges(), 32u);
+  // Internal, cut at x = 1: the two kept cells show 4 surface faces and their 1 cut face each.
+  s.opt.view = View::Internal;
+  s.opt.clip.point = Vec3(1, 1, 0.5);
+  s.opt.clip.normal = Vec3(1, 0, 0);
+  const RenderMesh in = s.mesh();
+  EXPECT_EQ(in.num_triangles(), 2u * 5u * 4u);
+  for (std::size_t i = 0; i < in.tri_xyz.size() / 3; ++i) EXPECT_LE(in.tri_xyz[3 * i], 1.0f + 1e-6f);
+  // Cut faces at x = 1 face +x (outward from the kept cell).
+  int cut = 0;
+  for (std::size_t t = 0; t < in.num_triangles(); ++t)
+    if (in.tri_normal[3 * t] > 0.99f) ++cut;
+  EXPECT_EQ(cut, 2 * 4);
+  // Fan triangles: the first corner is the face centre (Geometry::face_centre).
+  for (std::size_t t = 0; t < ext.num_triangles(); ++t) {
+    const Eigen::Vector3f a(&ext.tri_xyz[9 * t]), b(&ext.tri_xyz[9 * t + 3]), c(&ext.tri_xyz[9 * t + 6]);
+    const Eigen::Vector3f n(&ext.tri_normal[3 * t]);
+    EXPECT_GT((b - a).cross(c - a).dot(n), 0.0f) << "triangle " << t << " wound against its outward normal";
+  }
+  // The framing sphere is the whole tissue's in both views.
+  EXPECT_EQ(in.frame_centre, ext.frame_centre);
+  EXPECT_DOUBLE_EQ(in.frame_radius, 1.5);
+}
+
+TEST(Render, BlockPixelsMatchColourMapAndBackground) {
+  BlockScene s;
+  const RenderMesh mesh = s.mesh();
+  const Image img = thread_renderer().render(mesh, s.opt);
+  ASSERT_EQ(img.width, 160);
+  ASSERT_EQ(img.height, 120);
+  Vec3 c;
+  double r;
+  framing_sphere(mesh, c, r);
+  const CameraMatrices M = camera_matrices(s.opt.camera, c, r, 160.0 / 120.0);
+  for (int ix = 0; ix < 2; ++ix)
+    for (int iy = 0; iy < 2; ++iy) {
+      const int j = s.cell_at(ix + 0.5, iy + 0.5);
+      ASSERT_GE(j, 0);
+      const Eigen::Vector2d px = project_to_pixel(s.opt, mesh, Vec3(ix + 0.5, iy + 0.5, 1.0));
+      expect_shaded(img, px, s.opt.scale.map(s.values[j]), Vec3(0, 0, 1), M, "top face");
+    }
+  // Every pixel more than 3 pixels (outline width + antialiasing) outside the block's square is background.
+  const Eigen::Vector2d p0 = project_to_pixel(s.opt, mesh, Vec3(0, 0, 1)), p1 = project_to_pixel(s.opt, mesh, Vec3(2, 2, 1));
+  const double xmin = std::min(p0.x(), p1.x()) - 3, xmax = std::max(p0.x(), p1.x()) + 3;
+  const double ymin = std::min(p0.y(), p1.y()) - 3, ymax = std::max(p0.y(), p1.y()) + 3;
+  int bg = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      if (x + 1 < xmin || x > xmax || y + 1 < ymin || y > ymax) {
+        EXPECT_TRUE(is_colour(img, x, y, s.opt.background)) << "pixel " << x << "," << y;
+        ++bg;
+      }
+  EXPECT_GT(bg, 160 * 120 / 3);  // the framing leaves a real margin
+}
+
+TEST(Render, PerspectiveObliqueFaceColours) {
+  BlockScene s;
+  s.opt.camera = CameraOptions{};  // the default oblique perspective camera
+  const RenderMesh mesh = s.mesh();
+  const Image img = thread_renderer().render(mesh, s.opt);
+  Vec3 c;
+  double r;
+  framing_sphere(mesh, c, r);
+  const CameraMatrices M = camera_matrices(s.opt.camera, c, r, 160.0 / 120.0);
+  for (int ix = 0; ix < 2; ++ix)
+    for (int iy = 0; iy < 2; ++iy) {
+      const int j = s.cell_at(ix + 0.5, iy + 0.5);
+      const Eigen::Vector2d px = project_to_pixel(s.opt, mesh, Vec3(ix + 0.5, iy + 0.5, 1.0));
+      expect_shaded(img, px, s.opt.scale.map(s.values[j]), Vec3(0, 0, 1), M, "oblique top face");
+    }
+  // The side y = 0 faces the default camera (direction has y < 0): its centre shows its cell.
+  const int j = s.cell_at(0.5, 0.5);
+  expect_shaded(img, project_to_pixel(s.opt, mesh, Vec3(0.5, 0.0, 0.5)), s.opt.scale.map(s.values[j]),
+                Vec3(0, -1, 0), M, "side face");
+}
+
+TEST(Render, InternalViewRemovesCellsBehindTheClipPlane) {
+  BlockScene s;
+  s.opt.clip.point = Vec3(1, 1, 0.5);
+  s.opt.clip.normal = Vec3(1, 0, 0);  // cells at x = 1.5 are cut away
+  const RenderMesh ext_mesh = s.mesh();
+  const Image ext = thread_renderer().render(ext_mesh, s.opt);
+  s.opt.view = View::Internal;
+  const RenderMesh in_mesh = s.mesh();
+  const Image in = thread_renderer().render(in_mesh, s.opt);
+  Vec3 c;
+  double r;
+  framing_sphere(ext_mesh, c, r);
+  const CameraMatrices M = camera_matrices(s.opt.camera, c, r, 160.0 / 120.0);
+  for (int iy = 0; iy < 2; ++iy) {
+    const int removed = s.cell_at(1.5, 0.5 + iy), kept = s.cell_at(0.5, 0.5 + iy);
+    const Eigen::Vector2d pr = project_to_pixel(s.opt, in_mesh, Vec3(1.5, 0.5 + iy, 1.0));
+    const Eigen::Vector2d pk = project_to_pixel(s.opt, in_mesh, Vec3(0.5, 0.5 + iy, 1.0));
+    expect_shaded(ext, pr, s.opt.scale.map(s.values[removed]), Vec3(0, 0, 1), M, "removed cell, external view");
+    EXPECT_TRUE(is_colour(in, int(pr.x()), int(pr.y()), s.opt.background)) << "removed cell still drawn";
+    expect_shaded(in, pk, s.opt.scale.map(s.values[kept]), Vec3(0, 0, 1), M, "kept cell, internal view");
+  }
+}
+
+TEST(Render, SameInputSamePngBytes) {
+  BlockScene s;
+  s.opt.camera = CameraOptions{};
+  s.opt.colorbar = true;
+  s.opt.time = 12.5;
+  s.opt.colorbar_label = "activator A";
+  const fs::path d = temp_dir();
+  const RenderMesh mesh = s.mesh();
+  render_png(mesh, s.opt, (d / "a.png").string());
+  {
+    OffscreenRenderer fresh;  // a second context must give the same pixels
+    write_png((d / "b.png").string(), fresh.render(mesh, s.opt));
+  }
+  render_png(mesh, s.opt, (d / "c.png").string());
+  const std::string a = slurp(d / "a.png");
+  ASSERT_GT(a.size(), 100u);
+  EXPECT_EQ(a, slurp(d / "b.png"));
+  EXPECT_EQ(a, slurp(d / "c.png"));
+  const Image back = read_png((d / "a.png").string());
+  EXPECT_EQ(back.width, s.opt.width);
+  EXPECT_EQ(back.rgb, thread_renderer().render(mesh, s.opt).rgb);
+  fs::remove_all(d);
+}
+
+TEST(Render, ColourBarShowsTheScale) {
+  BlockScene s;
+  s.opt.width = 400;
+  s.opt.height = 300;
+  s.opt.colorbar = true;
+  s.opt.colorbar_label = "activator";
+  const Image img = thread_renderer().render(s.mesh(), s.opt);
+  const FrameLayout L = frame_layout(s.opt);
+  ASSERT_GT(L.bar_x1, L.bar_x0);
+  ASSERT_LT(L.bar_x1, s.opt.width);
+  const int xm = (L.bar_x0 + L.bar_x1) / 2;
+  // The bar's rows are the map at the row centres: the top row ~hi, the bottom row ~lo.
+  const int h = L.bar_y1 - L.bar_y0;
+  EXPECT_TRUE(is_colour(img, xm, L.bar_y0, s.opt.scale.map(1.0 - 0.5 / h)));
+  EXPECT_TRUE(is_colour(img, xm, L.bar_y1 - 1, s.opt.scale.map(0.5 / h)));
+  // The scene is framed left of the bar: its right-most drawn pixel is left of the bar.
+  const Eigen::Vector2d p = project_to_pixel(s.opt, s.mesh(), Vec3(2, 1, 1));
+  EXPECT_LT(p.x(), L.bar_x0);
+}
+
+TEST(Render, BadInputIsAClearError) {
+  BlockScene s;
+  const RenderMesh mesh = s.mesh();
+  OffscreenRenderer& r = thread_renderer();
+  EXPECT_THROW(r.render(RenderMesh{}, s.opt), InvalidInput);
+  FrameOptions o = s.opt;
+  o.width = 0;
+  EXPECT_THROW(r.render(mesh, o), InvalidInput);
+  o = s.opt;
+  o.height = r.max_size() + 1;
+  EXPECT_THROW(r.render(mesh, o), InvalidInput);
+  o = s.opt;
+  o.camera.direction = Vec3::Zero();
+  EXPECT_THROW(r.render(mesh, o), InvalidInput);
+  o = s.opt;
+  o.camera.up = Vec3(0, 0, 1);  // parallel to the view direction
+  EXPECT_THROW(r.render(mesh, o), InvalidInput);
+  EXPECT_THROW(extract_render_mesh(s.t.topo, s.t.X, s.g, std::vector<double>(3), s.opt), InvalidInput);
+  // A mesh tissue carries no species: activator is an error that says so; id always works.
+  EXPECT_THROW(cell_color_field(s.t, s.g, "activator"), InvalidInput);
+  EXPECT_THROW(cell_color_field(s.t, s.g, "no_such_field"), InvalidInput);
+  EXPECT_EQ(cell_color_field(s.t, s.g, "id").values.size(), 4u);
+  EXPECT_GE(r.max_size(), 4096);
+}
+
+TEST(RenderExtract, ColourFieldsFromState) {
+  BlockScene s;
+  s.t.state.species = {"A", "I"};
+  s.t.state.m.resize(2, 4);
+  for (int j = 0; j < 4; ++j) s.t.state.m(0, j) = 2.0 * j, s.t.state.m(1, j) = 1.0;
+  const ColorField a = cell_color_field(s.t, s.g, "activator");
+  for (int j = 0; j < 4; ++j) EXPECT_DOUBLE_EQ(a.values[j], 2.0 * j / s.g.cell_volume[j]);  // rho = m / v
+  EXPECT_EQ(a.kind, ColorMapKind::WhiteRed);
+  EXPECT_EQ(cell_color_field(s.t, s.g, "I").values, cell_color_field(s.t, s.g, "inhibitor").values);
+  const ColorField k = cell_color_field(s.t, s.g, "curvature");
+  EXPECT_EQ(k.kind, ColorMapKind::Diverging);
+  for (double h : k.values) EXPECT_DOUBLE_EQ(h, 0.0);  // a flat block: parallel apical normals
+  EXPECT_EQ(cell_color_field(s.t, s.g, "id").kind, ColorMapKind::Categorical);
+}
+
+TEST(RenderExtract, CurvatureOfAPrismRingIsOneOverRadius) {
+  // Cells on a cylinder-free check: apical faces tangent to a sphere of radius R, built as a
+  // fan of prisms? Simpler analytic case: the estimator on two cells whose apical normals are
+  // radial to a common centre gives exactly 1/R. Build a 2x1x1 block and bend the top.
+  PolyTissue p = build_block(2, 1, 1);
+  const double R = 5.0;
+  // Place the top vertices (z = 1) on the circle of radius R about (1, *, 1 - R) in the x-z plane.
+  for (auto& v : p.points)
+    if (v.z() > 0.5) {
+      const double phi = (v.x() - 1.0) / R;
+      v = Vec3(1.0 + R * std::sin(phi), v.y(), 1.0 - R + R * std::cos(phi));
+    }
+  Tissue t = Tissue::from_polys(p);
+  const Geometry g = geom(t);
+  const std::vector<double> H = local_mean_curvature(t.topo, g);
+  // Apical face centres lie on the chord midpoints at radius R cos(1/(2R)) and the face normals
+  // are radial, so (n_k - n_j).(p_k - p_j) / |p_k - p_j|^2 = 1 / (R cos(1/(2R))) for the pair.
+  const double expected = 1.0 / (R * std::cos(0.5 / R));
+  ASSERT_EQ(H.size(), 2u);
+  for (double h : H) EXPECT_NEAR(h, expected, 1e-12);
+}
+
+TEST(VtuRead, RoundTripOfExportVtu) {
+  Tissue t = Tissue::from_polys(build_block(3, 2, 2));
+  const Geometry g = geom(t);
+  std::vector<double> a(t.num_cells()), id(t.num_cells());
+  for (int j = 0; j < t.num_cells(); ++j) a[j] = 0.1 * j + 1.0 / 3.0, id[j] = j;
+  const fs::path d = temp_dir();
+  const std::string path = (d / "t.vtu").string();
+  export_vtu(path, t.topo, t.X, {{"conc_A", a}, {"id", id}});
+  const VtuTissue v = read_vtu(path);
+  ASSERT_EQ(v.polys.num_cells(), static_cast<std::size_t>(t.num_cells()));
+  ASSERT_EQ(v.fields.size(), 2u);
+  EXPECT_EQ(v.fields[0].first, "conc_A");
+  EXPECT_EQ(v.fields[0].second, a);  // %.17g is exact
+  Tissue back = Tissue::from_polys(v.polys, path);
+  const Geometry gb = geom(back);
+  EXPECT_EQ(back.topo.num_faces, t.topo.num_faces);
+  EXPECT_EQ(back.topo.num_edges(), t.topo.num_edges());
+  for (int j = 0; j < t.num_cells(); ++j) EXPECT_NEAR(gb.cell_volume[j], 1.0, 1e-12);
+  EXPECT_EQ(cell_color_field(back, gb, "activator", v.fields).values, a);
+
+  // Broken files: truncated, wrong type, missing.
+  const std::string doc = slurp(path);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream((d / name).string()) << text;
+    return (d / name).string();
+  };
+  EXPECT_THROW(read_vtu(write("cut.vtu", doc.substr(0, doc.size() / 2))), ReadError);
+  std::string bad_type = doc;
+  bad_type.replace(bad_type.find("42 "), 2, "12");
+  EXPECT_THROW(read_vtu(write("hex.vtu", bad_type)), ReadError);
+  std::string bad_index = doc;
+  const auto fpos = bad_index.find("Name=\"faces\"");
+  const auto first = bad_index.find('\n', fpos) + 1;  // "6 4 a b c d ..." of cell 0
+  bad_index.replace(bad_index.find(' ', bad_index.find(' ', first) + 1) + 1, 1, "999");
+  EXPECT_THROW(read_vtu(write("index.vtu", bad_index)), InvalidInput);
+  EXPECT_THROW(read_vtu((d / "missing.vtu").string()), ReadError);
+  EXPECT_THROW(read_vtu(write("notvtk.vtu", "hello")), ReadError);
+  fs::remove_all(d);
+}
+
+TEST(RenderCli, RendersVtuAndMeshAndRefusesBadInput) {
+  const fs::path d = temp_dir();
+  Tissue t = Tissue::from_polys(build_block(2, 2, 1));
+  std::vector<double> a = {0.0, 0.3, 0.7, 1.0};
+  const std::string vtu = (d / "t.vtu").string(), obj = (d / "t.obj").string();
+  export_vtu(vtu, t.topo, t.X, {{"conc_A", a}});
+  export_obj(obj, t.topo, t.X);
+  const std::string bin = TV_BINARY;
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((bin + " render " + args + " -q > /dev/null 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  const std::string out = (d / "o.png").string();
+  EXPECT_EQ(run(vtu + " --color activator --view internal --size 120x90 -o " + out), 0);
+  const Image img = read_png(out);
+  EXPECT_EQ(img.width, 120);
+  EXPECT_EQ(img.height, 90);
+  EXPECT_EQ(run(obj + " --color id --size 120x90 -o " + out), 0);
+  EXPECT_EQ(run(obj + " --color curvature --ortho --camera-dir 0,0,1 --up 0,1,0 --size 64x48 -o " + out), 0);
+  EXPECT_EQ(run(obj + " --color activator --size 64x48 -o " + out), 1);  // a mesh carries no species
+  EXPECT_EQ(run(vtu + " --color nonsense --size 64x48 -o " + out), 1);
+  EXPECT_EQ(run(vtu + " --size 0x48 -o " + out), 1);
+  EXPECT_EQ(run(vtu + " --size 99999x48 -o " + out), 1);
+  EXPECT_EQ(run(vtu + " --size big -o " + out), 1);
+  EXPECT_EQ(run(vtu + " --view sideways -o " + out), 1);
+  EXPECT_EQ(run((d / "missing.vtu").string() + " -o " + out), 2);
+  EXPECT_EQ(run((d / "missing.obj").string() + " -o " + out), 2);
+  fs::remove_all(d);
+}
+
+TEST(Movie, FramesBecomeAnMp4OrAClearError) {
+  const fs::path d = temp_dir();
+  BlockScene s;
+  s.opt.width = 64, s.opt.height = 48;
+  const RenderMesh mesh = s.mesh();
+  for (int i = 0; i < 3; ++i) {
+    s.opt.camera.zoom = 1.0 + 0.1 * i;
+    render_png(mesh, s.opt, (d / ("frame_000" + std::to_string(i) + ".png")).string());
+  }
+  const std::string out = (d / "m.mp4").string();
+  EXPECT_THROW(make_movie((d / "none_*.png").string(), out), std::runtime_error);
+  if (ffmpeg_available()) {
+    make_movie((d / "frame_*.png").string(), out, 5.0);
+    EXPECT_GT(fs::file_size(out), 100u);
+  }
+  // Without ffmpeg on PATH: a clear message, not a crash.
+  const std::string old_path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  setenv("PATH", d.c_str(), 1);
+  EXPECT_FALSE(ffmpeg_available());
+  try {
+    make_movie((d / "frame_*.png").string(), out);
+    ADD_FAILURE() << "make_movie without ffmpeg did not throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ffmpeg is not installed"), std::string::npos);
+  }
+  setenv("PATH", old_path.c_str(), 1);
+  fs::remove_all(d);
+}
