@@ -181,7 +181,7 @@ std::string Scene::default_text() {
 # random initial concentrations settle into activator spots.
 [run]
 name = "default"
-t_end = 30.0
+t_end = 100.0
 seed = 1
 
 [tissue]
@@ -195,7 +195,7 @@ integrator = "imex"
 dt = 0.01
 
 [output]
-every = 5.0
+every = 10.0
 
 [output.frames]
 color = "activator"
