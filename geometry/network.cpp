@@ -166,19 +166,7 @@ CellNetwork& CellNetwork::operator=(const CellNetwork& o) {
   if (this == &o) return *this;
   // Copying a CGAL map invalidates handles: rebuild from the other's polygon lists instead.
   const Compiled c = o.compile();
-  PolyTissue t;
-  t.cells.resize(c.num_cells);
-  t.kinds.resize(c.num_cells);
-  for (int j = 0; j < c.num_cells; ++j)
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-      const int f = c.cell_face[p];
-      std::vector<int> l(c.face_vtx.begin() + c.face_ptr[f], c.face_vtx.begin() + c.face_ptr[f + 1]);
-      if (c.cell_face_sign[p] < 0) std::reverse(l.begin(), l.end());
-      t.cells[j].push_back(std::move(l));
-      t.kinds[j].push_back(c.face_kind[f]);
-    }
-  t.points.resize(c.num_vertices, Vec3::Zero());
-  *this = build(t, o.impl_->source);
+  *this = build(o.polygons(Positions::Zero(3, c.num_vertices)), o.impl_->source);
   return *this;
 }
 

@@ -23,6 +23,7 @@
 #include "src/json.h"
 #include "src/load.h"
 #include "src/mechanics/mechanics.h"
+#include "src/random/random.h"
 #include "src/run/frames.h"
 #include "src/turing/turing.h"
 
@@ -151,8 +152,6 @@ void apply_stage_settings(scene::Scene& sc, const scene::Stage& st) {
   }
 }
 
-// Uniform on [0,1) from 53 random bits: our own mapping, identical on every platform.
-double unit(std::mt19937_64& r) { return static_cast<double>(r() >> 11) * 0x1.0p-53; }
 
 struct Series {
   std::ofstream f;
@@ -221,7 +220,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     for (int j = 0; j < T.num_cells(); ++j) {
       if (v_eq == "one") T.state.v_eq[j] = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
       else if (v_eq == "volume") T.state.v_eq[j] = g0.cell_volume[j];
-      else T.state.v_eq[j] = v_th / 2 + unit(rng) * v_th / 2;
+      else T.state.v_eq[j] = v_th / 2 + rnd::uniform01(rng) * v_th / 2;
     }
   }
   if (M.mechanics) M.mechanics->topology_changed(T);
