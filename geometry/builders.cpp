@@ -64,6 +64,24 @@ void normalise_mean_volume(PolyTissue& t) {
   for (auto& p : t.points) p *= s;
 }
 
+// Removes points no face uses and renumbers the loops (order of first use is by old id).
+void drop_unused_points(PolyTissue& t) {
+  std::vector<int> remap(t.points.size(), -1);
+  for (const auto& c : t.cells)
+    for (const auto& l : c)
+      for (int v : l) remap[v] = 0;
+  std::vector<Vec3> pts;
+  for (std::size_t v = 0; v < remap.size(); ++v)
+    if (remap[v] == 0) {
+      remap[v] = static_cast<int>(pts.size());
+      pts.push_back(t.points[v]);
+    }
+  t.points = std::move(pts);
+  for (auto& c : t.cells)
+    for (auto& l : c)
+      for (int& v : l) v = remap[v];
+}
+
 // Rotates a loop so it starts at its smallest vertex id (a canonical form).
 void canonical_start(std::vector<int>& loop) {
   std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
@@ -239,6 +257,17 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     const double a = polygon_area_centroid(poly, c);
     if (a < 0) std::reverse(polys[i].begin(), polys[i].end());
     total_area += std::abs(a);
+    // The mirror ghosts put clusters of nearly coincident Voronoi vertices on the rim (p, q and
+    // their ghosts are almost cocircular when p and q sit at the same depth): tiny edges. A vertex
+    // with a single real generator belongs to this cell only, so dropping it is consistent; the
+    // rim of the cell becomes the chord between its two vertices shared with rim neighbours.
+    std::vector<int> kept;
+    for (std::size_t k = 0; k < polys[i].size(); ++k) {
+      const Key3& key = V.loops[i][a < 0 ? polys[i].size() - 1 - k : k];
+      const int reals = static_cast<int>(std::count_if(key.begin(), key.end(), [&](int g) { return g < n; }));
+      if (reals >= 2) kept.push_back(polys[i][k]);
+    }
+    if (kept.size() >= 3) polys[i] = std::move(kept);
   }
   const double h = std::sqrt(total_area / n);  // roughly cuboidal cells
   std::vector<Vec3> low(V.centre.size()), high(V.centre.size());
@@ -247,6 +276,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     high[k] = Vec3(V.centre[k].x(), V.centre[k].y(), h);
   }
   PolyTissue t = extrude(polys, low, high);
+  drop_unused_points(t);
   normalise_mean_volume(t);
   return t;
 }
@@ -392,6 +422,7 @@ using Key4 = std::array<int, 4>;
 struct Voronoi3 {
   // per real generator: its faces, each a loop of Voronoi vertex keys, outward from the cell
   std::vector<std::vector<std::vector<Key4>>> faces;
+  std::vector<std::vector<int>> neighbour;  // generator across each face (>= n: a ghost)
   std::map<Key4, int> id;
   std::vector<Vec3> centre;  // indexed by id
 };
@@ -407,6 +438,7 @@ Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
   for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) vh[v->info()] = v;
   Voronoi3 V;
   V.faces.resize(n);
+  V.neighbour.resize(n);
   std::vector<std::pair<int, std::vector<Key4>>> cell_faces;  // (neighbour, loop) of one generator
   for (int i = 0; i < n; ++i) {
     if (vh[i] == DT3::Vertex_handle())
@@ -431,7 +463,10 @@ Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
     // canonical face order: by neighbour generator
     std::sort(cell_faces.begin(), cell_faces.end(),
               [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (auto& [other, loop] : cell_faces) V.faces[i].push_back(std::move(loop));
+    for (auto& [other, loop] : cell_faces) {
+      V.faces[i].push_back(std::move(loop));
+      V.neighbour[i].push_back(other);
+    }
   }
   std::vector<std::vector<Key4>> all;
   for (const auto& c : V.faces)
@@ -459,11 +494,35 @@ Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
   return V;
 }
 
+// A fixed pseudo-random unit vector per index (splitmix64), for the ghost tilt below.
+Vec3 hashed_direction(std::uint64_t i) {
+  auto mix = [](std::uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  const double u = static_cast<double>(mix(2 * i) >> 11) * 0x1.0p-53;
+  const double w = static_cast<double>(mix(2 * i + 1) >> 11) * 0x1.0p-53;
+  const double z = 2 * u - 1, s = std::sqrt(std::max(0.0, 1 - z * z)), ph = 2 * M_PI * w;
+  return Vec3(s * std::cos(ph), s * std::sin(ph), z);
+}
+
 std::vector<Vec3> with_ghosts_3d(const std::vector<Vec3>& real, double R, double band) {
   std::vector<Vec3> all = real;
-  for (const auto& p : real) {
+  for (std::size_t i = 0; i < real.size(); ++i) {
+    const Vec3& p = real[i];
     const double r = p.norm();
-    if (r > R - band && r > 0) all.push_back(p * ((2 * R - r) / r));
+    if (!(r > R - band && r > 0)) continue;
+    // Mirror image across the sphere, nudged sideways by 5% of the generator's depth: two
+    // generators at the same depth and their exact mirrors would be four coplanar, cocircular
+    // points (a tie in the Delaunay triangulation whose circumcentre is undefined).
+    const Vec3 rad = p / r;
+    Vec3 side = hashed_direction(i);
+    side -= side.dot(rad) * rad;
+    const double sn = side.norm();
+    if (sn > 0) side /= sn;
+    all.push_back(rad * (2 * R - r) + 0.05 * (R - r) * side);
   }
   // Far shell: a golden-angle spiral with slightly different radii (no four cocircular, no five
   // cospherical ghosts, which would tie the Delaunay triangulation for small tissues).
@@ -495,6 +554,73 @@ Vec3 cell_centroid(const Voronoi3& V, int i, const Vec3& g) {
   return vol > 0 ? Vec3(m / vol) : g;
 }
 
+
+// The mirror ghosts make the outer surface a cluster of nearly coincident Voronoi vertices
+// wherever neighbouring generators sit at almost the same depth (p, q and their ghosts are
+// almost cospherical), i.e. many tiny edges. We therefore replace each surface cell's ghost
+// faces by one (non-planar) outer face through its vertices shared with at least two other real
+// cells (3 real generators in the Delaunay tetrahedron), and drop the vertices in fewer cells from
+// the faces between real cells. A vertex with 2 real generators is kept where dropping it would
+// leave a face between two real cells with fewer than 3 vertices. Interior vertices (4 real
+// generators) are untouched. Returns an empty list when a cell's ghost faces do not form a
+// single disc (tiny tissues), in which case the caller keeps the ghost faces.
+std::vector<std::vector<std::vector<int>>> merge_outer_faces(const std::vector<std::vector<std::vector<int>>>& raw,
+                                                             const std::vector<std::vector<int>>& neighbour,
+                                                             const std::vector<int>& reals, int n) {
+  std::vector<char> keep(reals.size());
+  for (std::size_t v = 0; v < reals.size(); ++v) keep[v] = reals[v] >= 3;
+  for (int i = 0; i < n; ++i)
+    for (std::size_t f = 0; f < raw[i].size(); ++f) {
+      if (neighbour[i][f] >= n) continue;
+      const auto& l = raw[i][f];
+      if (std::count_if(l.begin(), l.end(), [&](int v) { return keep[v]; }) < 3)
+        for (int v : l) keep[v] = keep[v] || reals[v] >= 2;
+    }
+  std::vector<std::vector<std::vector<int>>> out(n);
+  for (int i = 0; i < n; ++i) {
+    std::map<int, int> boundary_next;  // directed boundary edges of the ghost patch
+    std::map<std::pair<int, int>, int> directed;
+    bool has_ghost = false;
+    for (std::size_t f = 0; f < raw[i].size(); ++f) {
+      const auto& l = raw[i][f];
+      if (neighbour[i][f] < n) {
+        std::vector<int> kept;
+        for (int v : l)
+          if (keep[v]) kept.push_back(v);
+        if (kept.size() < 3) return {};
+        out[i].push_back(std::move(kept));
+        continue;
+      }
+      has_ghost = true;
+      for (std::size_t k = 0; k < l.size(); ++k) ++directed[{l[k], l[(k + 1) % l.size()]}];
+    }
+    if (!has_ghost) continue;
+    for (const auto& [e, count] : directed) {
+      if (count != 1) return {};
+      if (directed.count({e.second, e.first})) continue;  // inside the patch
+      if (!boundary_next.emplace(e.first, e.second).second) return {};  // patch not a disc
+    }
+    if (boundary_next.empty()) return {};
+    std::vector<int> cycle;
+    int v = boundary_next.begin()->first;
+    for (std::size_t guard = 0; guard < boundary_next.size(); ++guard) {
+      cycle.push_back(v);
+      auto it = boundary_next.find(v);
+      if (it == boundary_next.end()) return {};
+      v = it->second;
+      if (v == cycle.front()) break;
+    }
+    if (v != cycle.front() || cycle.size() != boundary_next.size()) return {};
+    std::vector<int> outer;
+    for (int w : cycle)
+      if (keep[w]) outer.push_back(w);
+    if (outer.size() < 3) return {};
+    out[i].push_back(std::move(outer));
+    if (out[i].size() < 4) return {};
+  }
+  return out;
+}
+
 }  // namespace
 
 PolyTissue build_aggregate(int n, std::uint64_t seed) {
@@ -522,17 +648,21 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
   }
   PolyTissue t;
   t.points = V.centre;
-  for (int i = 0; i < n; ++i) {
-    std::vector<std::vector<int>> faces;
+  std::vector<std::vector<std::vector<int>>> raw(n);
+  for (int i = 0; i < n; ++i)
     for (const auto& loop : V.faces[i]) {
       std::vector<int> l;
       for (const auto& k : loop) l.push_back(V.id.at(k));
-      canonical_start(l);
-      faces.push_back(std::move(l));
+      raw[i].push_back(std::move(l));
     }
-    t.cells.push_back(std::move(faces));
-    t.kinds.emplace_back(t.cells.back().size(), FaceKind::Unknown);
-  }
+  std::vector<int> reals(V.centre.size());
+  for (const auto& [k, idx] : V.id) reals[idx] = static_cast<int>(std::count_if(k.begin(), k.end(), [&](int g) { return g < n; }));
+  t.cells = merge_outer_faces(raw, V.neighbour, reals, n);
+  if (t.cells.empty()) t.cells = raw;  // tiny tissues: keep the plain ghost-bounded cells
+  for (auto& c : t.cells)
+    for (auto& l : c) canonical_start(l);
+  for (const auto& c : t.cells) t.kinds.emplace_back(c.size(), FaceKind::Unknown);
+  drop_unused_points(t);
   normalise_mean_volume(t);
   return t;
 }
