@@ -1,0 +1,316 @@
+// Relaxed Voronoi builders (sheet, vesicle, aggregate): counts, normalisation, validity,
+// vertex valences, face kinds, determinism, OBJ round trip, and the generate command.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/io.h"
+#include "geometry/tissue.h"
+#include "geometry/validity.h"
+
+using namespace tv;
+
+namespace {
+
+Geometry geom(const Tissue& t) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  return g;
+}
+
+std::string problems(const ValidityReport& r) {
+  std::string s;
+  for (const auto& p : r.problems) s += "\n  " + p;
+  return s;
+}
+
+// Vertices lying on at least one face of the given kind that is on the tissue surface.
+std::vector<char> on_surface(const Compiled& c, FaceKind only = FaceKind::Unknown, bool any_kind = true) {
+  std::vector<char> s(c.num_vertices, 0);
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.is_surface_face(f) && (any_kind || c.face_kind[f] == only))
+      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) s[c.face_vtx[q]] = 1;
+  return s;
+}
+
+void expect_one_apical_one_basal(const Compiled& c) {
+  for (int j = 0; j < c.num_cells; ++j) {
+    int ap = 0, ba = 0;
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const FaceKind k = c.face_kind[c.cell_face[p]];
+      ap += k == FaceKind::Apical;
+      ba += k == FaceKind::Basal;
+      EXPECT_NE(k, FaceKind::Unknown) << "cell " << j;
+    }
+    EXPECT_EQ(ap, 1) << "cell " << j;
+    EXPECT_EQ(ba, 1) << "cell " << j;
+  }
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.face_kind[f] == FaceKind::Apical || c.face_kind[f] == FaceKind::Basal) {
+      EXPECT_TRUE(c.is_surface_face(f)) << "apical/basal face " << f << " is shared by two cells";
+    }
+}
+
+// The normalisation is one exact rescaling, so the mean volume is 1 up to rounding (the brief asks
+// for 1 %; we hold it to 1e-9).
+void expect_unit_mean_volume(const Tissue& t) {
+  const Geometry g = geom(t);
+  EXPECT_NEAR(g.cell_volume.mean(), 1.0, 1e-9);
+  EXPECT_GT(g.cell_volume.minCoeff(), 0.0);
+}
+
+std::set<std::pair<int, int>> adjacency(const Compiled& c) {
+  std::set<std::pair<int, int>> a;
+  for (int f : c.interior_faces)
+    a.emplace(std::min(c.face_cell0[f], c.face_cell1[f]), std::max(c.face_cell0[f], c.face_cell1[f]));
+  return a;
+}
+
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tv_test_builders_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+// OBJ export -> assimp import -> map: same topology, coordinates within float rounding.
+void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
+  const Tissue t = Tissue::from_polys(p, name);
+  const auto path = scratch(name + ".obj");
+  export_obj(path.string(), t.topo, t.X, &t.state.id);
+  const PolyTissue q = import_tissue(path.string());
+  const Tissue u = Tissue::from_polys(q, path.string());
+  std::filesystem::remove(path);
+  ASSERT_EQ(u.topo.num_cells, t.topo.num_cells);
+  EXPECT_EQ(u.topo.num_faces, t.topo.num_faces);
+  EXPECT_EQ(u.topo.num_edges(), t.topo.num_edges());
+  ASSERT_EQ(u.topo.num_vertices, t.topo.num_vertices);
+  // assimp reads 32-bit floats (its own decimal parser, not always correctly rounded): each
+  // imported vertex must lie within a few float ulps (2^-24 relative) of exactly one original.
+  const double scale = t.X.cwiseAbs().maxCoeff();
+  const double ulp = scale * std::ldexp(1.0, -24);
+  std::vector<int> orig(u.num_vertices(), -1);
+  for (int v = 0; v < u.num_vertices(); ++v) {
+    double best = 1e300, second = 1e300;
+    for (int w = 0; w < t.num_vertices(); ++w) {
+      const double d = (u.X.col(v) - t.X.col(w)).cwiseAbs().maxCoeff();
+      if (d < best) {
+        second = best;
+        best = d;
+        orig[v] = w;
+      } else if (d < second) {
+        second = d;
+      }
+    }
+    EXPECT_LE(best, 4 * ulp) << "imported vertex " << v;
+    EXPECT_GT(second, 100 * ulp) << "imported vertex " << v << " is ambiguous";
+  }
+  // cells matched by their vertex sets, then the same pairs of cells share a face
+  auto cell_key = [](const Compiled& c, int j, const std::function<int(int)>& map) {
+    std::vector<int> k;
+    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) k.push_back(map(c.cellv_idx[p]));
+    std::sort(k.begin(), k.end());
+    return k;
+  };
+  std::map<std::vector<int>, int> orig_cell;
+  for (int j = 0; j < t.topo.num_cells; ++j) orig_cell[cell_key(t.topo, j, [](int v) { return v; })] = j;
+  std::vector<int> cell_map(u.topo.num_cells, -1);
+  for (int j = 0; j < u.topo.num_cells; ++j) {
+    auto it = orig_cell.find(cell_key(u.topo, j, [&](int v) { return orig[v]; }));
+    ASSERT_NE(it, orig_cell.end()) << "imported cell " << j << " matches no original cell";
+    cell_map[j] = it->second;
+  }
+  std::set<std::pair<int, int>> mapped;
+  for (const auto& [a, b] : adjacency(u.topo))
+    mapped.emplace(std::min(cell_map[a], cell_map[b]), std::max(cell_map[a], cell_map[b]));
+  EXPECT_EQ(mapped, adjacency(t.topo));
+}
+
+int run_cli(const std::string& args) {
+  const std::string cmd = std::string(TV_BINARY) + " " + args + " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+}  // namespace
+
+TEST(Builders, Vesicle) {
+  const int n = 200;
+  const Tissue t = Tissue::from_polys(build_vesicle(n, 1), "vesicle");
+  ASSERT_EQ(t.num_cells(), n);
+  expect_unit_mean_volume(t);
+  const ValidityReport r = check_tissue(t);
+  EXPECT_TRUE(r.valid) << problems(r);
+  for (int v = 0; v < t.num_vertices(); ++v) ASSERT_EQ(t.topo.vertex_cell_count[v], 3) << "vertex " << v;
+  expect_one_apical_one_basal(t.topo);
+  // apical faces look away from the lumen, basal faces into it; lateral faces are all shared
+  const Geometry g = geom(t);
+  const Vec3 centre = t.X.rowwise().mean();
+  for (int f = 0; f < t.topo.num_faces; ++f) {
+    const Vec3 out = outward_normal(t.topo, g, f, t.topo.face_cell0[f]);
+    const Vec3 radial = (g.face_centre.col(f) - centre).normalized();
+    if (t.topo.face_kind[f] == FaceKind::Apical) {
+      EXPECT_GT(out.dot(radial), 0.9) << "face " << f;
+    }
+    if (t.topo.face_kind[f] == FaceKind::Basal) {
+      EXPECT_LT(out.dot(radial), -0.9) << "face " << f;
+    }
+    if (t.topo.face_kind[f] == FaceKind::Lateral) {
+      EXPECT_FALSE(t.topo.is_surface_face(f)) << "face " << f;
+    }
+  }
+  // closed monolayer: each cell's lateral faces are its neighbours, V - E + F = 2 on the apical sphere
+  const int vor_vertices = t.num_vertices() / 2, vor_edges = (t.topo.num_faces - 2 * n);
+  EXPECT_EQ(vor_vertices - vor_edges + n, 2);
+}
+
+TEST(Builders, Sheet) {
+  const int n = 200;
+  const Tissue t = Tissue::from_polys(build_sheet(n, 1), "sheet");
+  ASSERT_EQ(t.num_cells(), n);
+  expect_unit_mean_volume(t);
+  const ValidityReport r = check_tissue(t);
+  EXPECT_TRUE(r.valid) << problems(r);
+  expect_one_apical_one_basal(t.topo);
+  // vertices off the rim (not on a lateral surface face) are in exactly 3 cells, rim ones in 1 or 2
+  const auto rim = on_surface(t.topo, FaceKind::Lateral, false);
+  int interior = 0;
+  for (int v = 0; v < t.num_vertices(); ++v) {
+    if (rim[v]) {
+      EXPECT_LE(t.topo.vertex_cell_count[v], 2) << "rim vertex " << v;
+    } else {
+      EXPECT_EQ(t.topo.vertex_cell_count[v], 3) << "vertex " << v;
+      ++interior;
+    }
+  }
+  EXPECT_GT(interior, t.num_vertices() / 2);
+  // flat: apical faces face +z, basal -z, all at two heights
+  const Geometry g = geom(t);
+  for (int f = 0; f < t.topo.num_faces; ++f) {
+    const Vec3 out = outward_normal(t.topo, g, f, t.topo.face_cell0[f]);
+    if (t.topo.face_kind[f] == FaceKind::Apical) {
+      EXPECT_GT(out.z(), 1 - 1e-12) << "face " << f;
+    }
+    if (t.topo.face_kind[f] == FaceKind::Basal) {
+      EXPECT_LT(out.z(), -1 + 1e-12) << "face " << f;
+    }
+    if (t.topo.face_kind[f] == FaceKind::Lateral) {
+      EXPECT_LT(std::abs(out.z()), 1e-12) << "face " << f;
+    }
+  }
+}
+
+TEST(Builders, Aggregate) {
+  const int n = 200;
+  const Tissue t = Tissue::from_polys(build_aggregate(n, 1), "aggregate");
+  ASSERT_EQ(t.num_cells(), n);
+  expect_unit_mean_volume(t);
+  const ValidityReport r = check_tissue(t);
+  EXPECT_TRUE(r.valid) << problems(r);
+  const auto surf = on_surface(t.topo);
+  int interior = 0;
+  for (int v = 0; v < t.num_vertices(); ++v) {
+    EXPECT_GE(t.topo.vertex_cell_count[v], 1);
+    EXPECT_LE(t.topo.vertex_cell_count[v], surf[v] ? 3 : 4) << "vertex " << v;
+    if (!surf[v]) {
+      EXPECT_EQ(t.topo.vertex_cell_count[v], 4) << "interior vertex " << v;
+      ++interior;
+    }
+  }
+  EXPECT_GT(interior, 0);
+  // Faces between two cells are planar Voronoi faces, and both cells lie on their own side:
+  // every vertex of cell0 behind the plane and of cell1 in front (convex cells).
+  const Geometry g = geom(t);
+  const double tol = 1e-9 * t.X.cwiseAbs().maxCoeff();
+  for (int f : t.topo.interior_faces) {
+    const Vec3 nrm = g.face_vector.col(f).normalized(), o = g.face_centre.col(f);
+    for (int side : {0, 1}) {
+      const int cell = side == 0 ? t.topo.face_cell0[f] : t.topo.face_cell1[f];
+      for (int p = t.topo.cellv_ptr[cell]; p < t.topo.cellv_ptr[cell + 1]; ++p) {
+        const double d = nrm.dot(t.X.col(t.topo.cellv_idx[p]) - o);
+        if (side == 0)
+          ASSERT_LT(d, tol) << "cell " << cell << " not convex at face " << f;
+        else
+          ASSERT_GT(d, -tol) << "cell " << cell << " not convex at face " << f;
+      }
+    }
+  }
+  // roughly a ball: the surface vertices' distances from the centre spread by less than one cell
+  // diameter (cells have volume 1, diameter ~1.24) around the mean radius
+  const Vec3 centre = t.X.rowwise().mean();
+  double rmin = 1e300, rmax = 0;
+  for (int v = 0; v < t.num_vertices(); ++v)
+    if (surf[v]) {
+      const double rr = (t.X.col(v) - centre).norm();
+      rmin = std::min(rmin, rr);
+      rmax = std::max(rmax, rr);
+    }
+  EXPECT_LT(rmax - rmin, 1.24);
+}
+
+TEST(Builders, SmallTissuesAreValid) {
+  for (int n : {1, 2, 3, 5, 8}) {
+    for (std::uint64_t seed : {1u, 2u}) {
+      const Tissue s = Tissue::from_polys(build_sheet(n, seed));
+      EXPECT_EQ(s.num_cells(), n);
+      EXPECT_TRUE(check_tissue(s).valid) << "sheet " << n << " seed " << seed << problems(check_tissue(s));
+      const Tissue a = Tissue::from_polys(build_aggregate(n, seed));
+      EXPECT_EQ(a.num_cells(), n);
+      EXPECT_TRUE(check_tissue(a).valid) << "aggregate " << n << " seed " << seed << problems(check_tissue(a));
+      if (n >= 4) {
+        const Tissue v = Tissue::from_polys(build_vesicle(n, seed));
+        EXPECT_EQ(v.num_cells(), n);
+        EXPECT_TRUE(check_tissue(v).valid) << "vesicle " << n << " seed " << seed << problems(check_tissue(v));
+      }
+    }
+  }
+  EXPECT_THROW(build_vesicle(3, 1), InvalidInput);
+  EXPECT_THROW(build_sheet(0, 1), InvalidInput);
+  EXPECT_THROW(build_aggregate(-1, 1), InvalidInput);
+}
+
+TEST(Builders, DeterministicBySeed) {
+  using Builder = PolyTissue (*)(int, std::uint64_t);
+  for (Builder b : {Builder(build_sheet), Builder(build_vesicle), Builder(build_aggregate)}) {
+    const PolyTissue x = b(60, 7), y = b(60, 7), z = b(60, 8);
+    ASSERT_EQ(x.points.size(), y.points.size());
+    for (std::size_t v = 0; v < x.points.size(); ++v) ASSERT_EQ(x.points[v], y.points[v]) << "point " << v;
+    EXPECT_EQ(x.cells, y.cells);
+    EXPECT_EQ(x.kinds, y.kinds);
+    EXPECT_FALSE(x.points.size() == z.points.size() && x.points == z.points) << "seed ignored";
+  }
+}
+
+TEST(Builders, ObjRoundTrip) {
+  expect_obj_round_trip(build_sheet(200, 3), "sheet");
+  expect_obj_round_trip(build_vesicle(200, 3), "vesicle");
+  expect_obj_round_trip(build_aggregate(200, 3), "aggregate");
+  std::filesystem::remove_all(scratch("x").parent_path());
+}
+
+TEST(Builders, GenerateCommand) {
+  const auto out = scratch("gen.obj");
+  ASSERT_EQ(run_cli("generate vesicle --cells 50 --seed 3 -o " + out.string()), 0);
+  const PolyTissue q = import_tissue(out.string());
+  EXPECT_EQ(q.num_cells(), 50u);
+  // the binary writes the same tissue as the library for the same seed
+  const Tissue t = Tissue::from_polys(build_vesicle(50, 3));
+  EXPECT_EQ(q.points.size(), static_cast<std::size_t>(t.num_vertices()));
+  EXPECT_EQ(run_cli("generate blob --cells 50 -o " + out.string()), 2);
+  EXPECT_EQ(run_cli("generate sheet --cells 0 -o " + out.string()), 1);
+  EXPECT_EQ(run_cli("generate vesicle --cells 3 -o " + out.string()), 1);
+  EXPECT_EQ(run_cli("generate sheet --cells 10 -o /nonexistent_dir_tv/x.obj"), 2);
+  EXPECT_EQ(run_cli("generate sheet -o " + out.string()), 2);  // --cells missing
+  std::filesystem::remove_all(out.parent_path());
+}
