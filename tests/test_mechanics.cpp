@@ -272,14 +272,19 @@ TEST(Mechanics, DirectSolveSatisfiesTheSystemInItsGauge) {
     op.build(tp->topo, 0.25);
     DirectFrictionSolver ds;
     ds.topology_changed(op);
+    VertexLdltFrictionSolver vs;
+    vs.topology_changed(op);
     auto m = make_model(Params{});
     Geometry g;
-    Eigen::Matrix3Xd G, V, MV;
+    Eigen::Matrix3Xd G, V, V2, MV;
     m->energy_and_gradient(tp->topo, tp->X, tp->state.v_eq, g, G);
     const Eigen::Matrix3Xd F = -G;
     ds.solve(op, F, V);
     op.apply(V, MV);
     EXPECT_LT((MV - F).norm(), 1e-10 * F.norm());
+    // The cell-Schur route and the vertex-level LDL^T give the same velocities.
+    vs.solve(op, F, V2);
+    EXPECT_LT((V2 - V).norm(), 1e-10 * V.norm());
     // Zero friction-weighted mean velocity per connected tissue.
     std::vector<Vec3> s(op.num_components(), Vec3::Zero());
     for (int i = 0; i < tp->num_vertices(); ++i) s[op.component()[i]] += tp->topo.vertex_cell_count[i] * V.col(i);

@@ -102,16 +102,86 @@ Eigen::SparseMatrix<double> FrictionOperator::assemble() const {
   return M;
 }
 
+std::vector<int> FrictionOperator::pinned_vertices() const {
+  std::vector<int> pinned(ncomp_, -1);
+  for (int i = 0; i < nv_; ++i)
+    if (pinned[comp_[i]] < 0) pinned[comp_[i]] = i;
+  return pinned;
+}
+
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
-  Eigen::SparseMatrix<double> M = op.assemble();
-  // Pin the first vertex of each connected tissue: its row and column become eta_c * identity.
-  pinned_.assign(op.num_components(), -1);
-  std::vector<char> is_pinned(op.num_vertices(), 0);
-  for (int i = 0; i < op.num_vertices(); ++i)
-    if (pinned_[op.component()[i]] < 0) {
-      pinned_[op.component()[i]] = i;
-      is_pinned[i] = 1;
+  const int nc = op.num_cells(), nv = op.num_vertices();
+  const auto& ptr = op.cellv_ptr();
+  const auto& idx = op.cellv_idx();
+  const auto& N = op.vertex_cell_count();
+  // Vertex -> cells.
+  std::vector<int> vptr(nv + 1, 0), vcell(idx.size());
+  for (int i : idx) ++vptr[i + 1];
+  for (int i = 0; i < nv; ++i) vptr[i + 1] += vptr[i];
+  std::vector<int> fill(vptr.begin(), vptr.end() - 1);
+  for (int j = 0; j < nc; ++j)
+    for (int p = ptr[j]; p < ptr[j + 1]; ++p) vcell[fill[idx[p]]++] = j;
+  // One pinned cell per connected tissue.
+  pinned_cells_.assign(op.num_components(), -1);
+  std::vector<char> is_pinned(nc, 0);
+  for (int j = 0; j < nc; ++j) {
+    const int k = op.component()[idx[ptr[j]]];
+    if (pinned_cells_[k] < 0) {
+      pinned_cells_[k] = j;
+      is_pinned[j] = 1;
     }
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int j = 0; j < nc; ++j) trip.emplace_back(j, j, is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]));
+  for (int i = 0; i < nv; ++i)
+    for (int a = vptr[i]; a < vptr[i + 1]; ++a)
+      for (int b = vptr[i]; b < vptr[i + 1]; ++b) {
+        const int j = vcell[a], k = vcell[b];
+        if (!is_pinned[j] && !is_pinned[k]) trip.emplace_back(j, k, -1.0 / N[i]);
+      }
+  Eigen::SparseMatrix<double> S(nc, nc);
+  S.setFromTriplets(trip.begin(), trip.end());
+  ldlt_.compute(S);
+  if (ldlt_.info() != Eigen::Success)
+    throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" + std::to_string(nc) +
+                          " cells)");
+}
+
+long DirectFrictionSolver::factor_nonzeros() const {
+  return static_cast<long>(ldlt_.matrixL().nestedExpression().nonZeros());
+}
+
+int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
+  const int nc = op.num_cells(), nv = op.num_vertices();
+  const auto& ptr = op.cellv_ptr();
+  const auto& idx = op.cellv_idx();
+  const auto& N = op.vertex_cell_count();
+  const double inv_eta = 1.0 / op.eta_c();
+  Fp_ = F;
+  op.project_force(Fp_);
+  for (int i = 0; i < nv; ++i) Fp_.col(i) *= inv_eta;  // F / eta_c
+  rhs_.setZero(nc, 3);
+  for (int j = 0; j < nc; ++j) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int p = ptr[j]; p < ptr[j + 1]; ++p) s += Fp_.col(idx[p]) / N[idx[p]];
+    rhs_.row(j) = s.transpose();
+  }
+  for (int j : pinned_cells_) rhs_.row(j).setZero();
+  sol_ = ldlt_.solve(rhs_);
+  V = Fp_;
+  for (int j = 0; j < nc; ++j) {
+    const Eigen::Vector3d u = sol_.row(j).transpose();
+    for (int p = ptr[j]; p < ptr[j + 1]; ++p) V.col(idx[p]) += u;
+  }
+  for (int i = 0; i < nv; ++i) V.col(i) /= N[i];
+  op.fix_gauge(V);
+  return 1;
+}
+
+void VertexLdltFrictionSolver::topology_changed(const FrictionOperator& op) {
+  Eigen::SparseMatrix<double> M = op.assemble();
+  std::vector<char> is_pinned(op.num_vertices(), 0);
+  for (int i : op.pinned_vertices()) is_pinned[i] = 1;
   for (int k = 0; k < M.outerSize(); ++k)
     for (Eigen::SparseMatrix<double>::InnerIterator it(M, k); it; ++it)
       if (is_pinned[it.row()] || is_pinned[it.col()]) it.valueRef() = it.row() == it.col() ? op.eta_c() : 0.0;
@@ -122,15 +192,15 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
                           std::to_string(op.num_vertices()) + " vertices)");
 }
 
-long DirectFrictionSolver::factor_nonzeros() const {
+long VertexLdltFrictionSolver::factor_nonzeros() const {
   return static_cast<long>(ldlt_.matrixL().nestedExpression().nonZeros());
 }
 
-int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
+int VertexLdltFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
   Eigen::Matrix3Xd Fp = F;
   op.project_force(Fp);
   rhs_ = Fp.transpose();
-  for (int p : pinned_) rhs_.row(p).setZero();
+  for (int p : op.pinned_vertices()) rhs_.row(p).setZero();
   sol_ = ldlt_.solve(rhs_);
   V = sol_.transpose();
   op.fix_gauge(V);

@@ -36,11 +36,14 @@ class FrictionOperator {
   void fix_gauge(Eigen::Matrix3Xd& V) const;
   // Subtracts from F its per-component (unweighted) mean, i.e. projects F onto the range of M.
   void project_force(Eigen::Matrix3Xd& F) const;
+  // One vertex per connected tissue (the first), pinned by the vertex-level solves.
+  std::vector<int> pinned_vertices() const;
   // The assembled sparse M (scalar, n_V x n_V).
   Eigen::SparseMatrix<double> assemble() const;
   const std::vector<int>& vertex_cell_count() const { return count_; }
   const std::vector<int>& cellv_ptr() const { return cellv_ptr_; }
   const std::vector<int>& cellv_idx() const { return cellv_idx_; }
+  int num_cells() const { return nc_; }
 
  private:
   int nv_ = 0, nc_ = 0, ncomp_ = 0;
@@ -60,23 +63,42 @@ class FrictionSolver {
   virtual std::string name() const = 0;
 };
 
-// Sparse LDL^T of M with one vertex of each connected tissue pinned (its row and column
-// replaced by the identity), factorised once per topology; each solve projects F onto the
-// range of M, back-substitutes the three coordinates at once and restores the gauge.
+// The default direct solver: exact, through the low-rank structure of M. With B the #V x #C
+// vertex-cell incidence, D = diag(N_i) and W = diag(1/n_j), M = eta_c (D - B W B^T). Writing
+// u = W B^T rdot (the cell velocities), M rdot = F becomes
+//   S u = B^T D^-1 F / eta_c,  S = W^-1 - B^T D^-1 B,   rdot = D^-1 (F / eta_c + B u).
+// S is #C x #C with S_jk = -sum_{i in j and k} 1/N_i: a weighted graph Laplacian of the cells
+// (rows sum to zero), sparse with the cell-neighbour pattern, so its LDL^T is small and cheap
+// (M itself is dense within each cell, and its LDL^T fills in badly). One cell per connected
+// tissue is pinned (the constant null space of S), F is projected onto the range of M, and
+// the result is shifted into the gauge. Factorised once per topology.
 class DirectFrictionSolver final : public FrictionSolver {
  public:
   void topology_changed(const FrictionOperator& op) override;
   int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
   std::string name() const override { return "direct"; }
   long factor_nonzeros() const;
-  // Solves M V = F for a scalar-per-coordinate right-hand side without the gauge shift (for
-  // the implicit integrator and the stability estimate).
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>& factor() const { return ldlt_; }
-  const std::vector<int>& pinned() const { return pinned_; }
 
  private:
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
-  std::vector<int> pinned_;
+  std::vector<int> pinned_cells_;
+  Eigen::MatrixXd rhs_, sol_;
+  Eigen::Matrix3Xd Fp_;
+};
+
+// The textbook route, kept for comparison (bench) and as an independent check (tests): sparse
+// LDL^T of the #V x #V matrix M with one vertex per connected tissue pinned (its row and
+// column replaced by eta_c * identity). Exact as well, but M's dense cell blocks make the
+// factor large: ~10x slower per solve than DirectFrictionSolver on a 4000-cell vesicle.
+class VertexLdltFrictionSolver final : public FrictionSolver {
+ public:
+  void topology_changed(const FrictionOperator& op) override;
+  int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
+  std::string name() const override { return "vertex-ldlt"; }
+  long factor_nonzeros() const;
+
+ private:
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
   Eigen::MatrixXd rhs_, sol_;
 };
 

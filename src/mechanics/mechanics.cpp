@@ -380,7 +380,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
           for (const auto& tr : trip) m.block_pos.push_back(pos(tr.row(), tr.col()));
           m.pinned_pos.clear();
           m.pinned_diag.clear();
-          for (int pv : direct_->pinned())
+          for (int pv : op_.pinned_vertices())
             for (int d = 0; d < 3; ++d) {
               const int r = 3 * pv + d;
               for (int k = m.A.outerIndexPtr()[r]; k < m.A.outerIndexPtr()[r + 1]; ++k) {
@@ -411,7 +411,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
         m.implicit_ldlt.factorize(m.A);
         if (m.implicit_ldlt.info() != Eigen::Success) throw fail("the linearly implicit system is singular", h);
         op_.project_force(m.F);
-        for (int pv : direct_->pinned()) m.F.col(pv).setZero();
+        for (int pv : op_.pinned_vertices()) m.F.col(pv).setZero();
         Eigen::Map<const Eigen::VectorXd> rhs(m.F.data(), 3 * nv);
         Eigen::VectorXd sol = m.implicit_ldlt.solve(rhs);
         m.E = Eigen::Map<const Eigen::Matrix3Xd>(sol.data(), 3, nv);
