@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <cmath>
 #include <random>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "src/mechanics/implicit.h"
 #include "src/mechanics/mechanics.h"
 
 using namespace tv;
@@ -504,4 +506,47 @@ TEST(Mechanics, NonFiniteInputAndInversionAreReported) {
         << msg;
   }
   EXPECT_EQ(w.X, X0);  // failed on the first step: positions untouched
+}
+
+// The Woodbury form of the linearly implicit step against the dense 3#V system
+// (M (x) I3 / h + sum_j w_j g_j g_j^T) dX = F, solved by a rank-revealing decomposition and
+// put in the same gauge.
+TEST(Mechanics, LinearlyImplicitSystemMatchesDenseSolve) {
+  Tissue t = perturbed_block(3, 2, 1, 0.1, 71);
+  random_veq(t, 72);
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  Params p;
+  p.kv = 1000;
+  auto m = make_model(p);
+  Geometry g;
+  Eigen::Matrix3Xd G, vg, dX;
+  m->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G);
+  Eigen::Matrix3Xd F = -G;
+  Eigen::VectorXd w;
+  m->volume_stiffness(t.topo, t.X, t.state.v_eq, g, w);
+  cell_volume_gradients(t.topo, t.X, g, vg);
+  const double h = 0.05;
+  LinearlyImplicitSystem sys;
+  sys.topology_changed(op);
+  ASSERT_TRUE(sys.solve(op, vg, w, h, F, dX));
+  const int n = t.num_vertices();
+  const Eigen::MatrixXd M = Eigen::MatrixXd(op.assemble());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
+      for (int d = 0; d < 3; ++d) A(3 * i + d, 3 * k + d) = M(i, k) / h;
+  for (int j = 0; j < t.num_cells(); ++j) {
+    Eigen::VectorXd gj = Eigen::VectorXd::Zero(3 * n);
+    for (int q = t.topo.cellv_ptr[j]; q < t.topo.cellv_ptr[j + 1]; ++q)
+      gj.segment<3>(3 * t.topo.cellv_idx[q]) = vg.col(q);
+    A += w[j] * gj * gj.transpose();
+  }
+  op.project_force(F);
+  Eigen::VectorXd f = Eigen::Map<Eigen::VectorXd>(F.data(), 3 * n);
+  Eigen::VectorXd x = A.completeOrthogonalDecomposition().solve(f);
+  Eigen::Matrix3Xd dense = Eigen::Map<Eigen::Matrix3Xd>(x.data(), 3, n);
+  op.fix_gauge(dense);
+  EXPECT_LT((dense - dX).norm(), 1e-9 * dense.norm());
+  EXPECT_LT((A * Eigen::Map<Eigen::VectorXd>(dX.data(), 3 * n) - f).norm(), 1e-9 * f.norm());
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "geometry/validity.h"
+#include "src/mechanics/implicit.h"
 
 namespace tv::mech {
 
@@ -66,12 +67,9 @@ struct Mechanics::Impl {
   std::vector<double> cached_veq;
   double cached_U = 0;
   Eigen::Matrix3Xd cached_V;
-  // Linearly implicit Euler: sparse (M (x) I3)/h + H_GN over 3 #V unknowns (index 3i+d).
-  Eigen::SparseMatrix<double> A;
-  std::vector<int> block_pos;  // per cell, (3 n_j)^2 positions into A's values, row-major
-  std::vector<int> pinned_pos, pinned_diag;
+  // Linearly implicit Euler (Woodbury form, see implicit.h).
+  LinearlyImplicitSystem implicit;
   bool implicit_ready = false;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> implicit_ldlt;
   Eigen::Matrix3Xd vol_grad;
   Eigen::VectorXd w;
   long solver_iterations = 0;
@@ -359,63 +357,12 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
         m.F = -m.G;
         model_->volume_stiffness(c, m.X0, t.state.v_eq, m.g, m.w);
         cell_volume_gradients(c, m.X0, m.g, m.vol_grad);
-        const int nv = t.num_vertices();
         if (!m.implicit_ready) {
-          // Pattern: one dense (3 n_j)^2 block per cell.
-          std::vector<Eigen::Triplet<double>> trip;
-          for (int j = 0; j < c.num_cells; ++j)
-            for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p)
-              for (int q = c.cellv_ptr[j]; q < c.cellv_ptr[j + 1]; ++q)
-                for (int d = 0; d < 3; ++d)
-                  for (int e = 0; e < 3; ++e) trip.emplace_back(3 * c.cellv_idx[p] + d, 3 * c.cellv_idx[q] + e, 1.0);
-          m.A.resize(3 * nv, 3 * nv);
-          m.A.setFromTriplets(trip.begin(), trip.end());
-          m.A.makeCompressed();
-          auto pos = [&](int r, int col) {
-            const int* b = m.A.innerIndexPtr() + m.A.outerIndexPtr()[col];
-            const int* e = m.A.innerIndexPtr() + m.A.outerIndexPtr()[col + 1];
-            return static_cast<int>(std::lower_bound(b, e, r) - m.A.innerIndexPtr());
-          };
-          m.block_pos.clear();
-          for (const auto& tr : trip) m.block_pos.push_back(pos(tr.row(), tr.col()));
-          m.pinned_pos.clear();
-          m.pinned_diag.clear();
-          for (int pv : op_.pinned_vertices())
-            for (int d = 0; d < 3; ++d) {
-              const int r = 3 * pv + d;
-              for (int k = m.A.outerIndexPtr()[r]; k < m.A.outerIndexPtr()[r + 1]; ++k) {
-                m.pinned_pos.push_back(k);  // column r (symmetric pattern: row r too)
-                const int other = m.A.innerIndexPtr()[k];
-                if (other == r) m.pinned_diag.push_back(k);
-                else m.pinned_pos.push_back(pos(r, other));
-              }
-            }
-          m.implicit_ldlt.analyzePattern(m.A);
+          m.implicit.topology_changed(op_);
           m.implicit_ready = true;
         }
-        double* val = m.A.valuePtr();
-        std::fill(val, val + m.A.nonZeros(), 0.0);
-        std::size_t k = 0;
-        for (int j = 0; j < c.num_cells; ++j) {
-          const int b = c.cellv_ptr[j], e = c.cellv_ptr[j + 1];
-          const double diag = p_.eta_c / h, off = p_.eta_c / (h * (e - b));
-          for (int p = b; p < e; ++p)
-            for (int q = b; q < e; ++q)
-              for (int d = 0; d < 3; ++d)
-                for (int f = 0; f < 3; ++f)
-                  val[m.block_pos[k++]] += (d == f ? (p == q ? diag : 0.0) - off : 0.0) +
-                                           m.w[j] * m.vol_grad(d, p) * m.vol_grad(f, q);
-        }
-        for (int q : m.pinned_pos) val[q] = 0.0;
-        for (int q : m.pinned_diag) val[q] = p_.eta_c / h;
-        m.implicit_ldlt.factorize(m.A);
-        if (m.implicit_ldlt.info() != Eigen::Success) throw fail("the linearly implicit system is singular", h);
-        op_.project_force(m.F);
-        for (int pv : op_.pinned_vertices()) m.F.col(pv).setZero();
-        Eigen::Map<const Eigen::VectorXd> rhs(m.F.data(), 3 * nv);
-        Eigen::VectorXd sol = m.implicit_ldlt.solve(rhs);
-        m.E = Eigen::Map<const Eigen::Matrix3Xd>(sol.data(), 3, nv);
-        op_.fix_gauge(m.E);
+        if (!m.implicit.solve(op_, m.vol_grad, m.w, h, m.F, m.E))
+          throw fail("the linearly implicit system could not be solved", h);
         t.X = m.X0 + m.E;
         // Only the energy at the trial state: the next step's gradient is taken at X0 anyway.
         const double Un = model_->energy(c, t.X, t.state.v_eq, m.g);

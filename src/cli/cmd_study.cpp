@@ -1,0 +1,137 @@
+// turingvertex study mechanics [options]: error against run time of the mechanics integrators
+// and friction solvers (issue 3). Relaxes a perturbed vesicle (v_eq = 1) from t = 0 to t_end
+// with each method at several step sizes / tolerances and compares the final positions with a
+// reference run (rk, direct solver, the tightest tolerance, --ref-tol). Writes CSV
+//   method,dt_or_tol,error,wall_s,steps
+// (error = max vertex distance to the reference at t_end; a run stopped by the blow-up
+// detection is written with error "nan" and its message on stderr). Plot with
+// figures/numerics/mechanics_study.py.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "geometry/builders.h"
+#include "geometry/io.h"
+#include "src/cli.h"
+#include "src/load.h"
+#include "src/mechanics/mechanics.h"
+
+namespace {
+
+struct Run {
+  std::string method;
+  double dt_or_tol;
+};
+
+int run_mechanics_study(const std::vector<std::string>& args) {
+  CLI::App app{"Error against run time of the mechanics integrators and solvers on a perturbed vesicle.",
+               "turingvertex study mechanics"};
+  int cells = 200;
+  std::uint64_t seed = 1;
+  std::string mesh, out = "mechanics_study.csv";
+  double perturb = 0.05, t_end = 5, kv = 10, ref_tol = 1e-11;
+  bool quick = false, quiet = false;
+  app.add_option("--cells", cells, "vesicle cells (ignored with --mesh)");
+  app.add_option("--seed", seed, "vesicle and perturbation seed");
+  app.add_option("--mesh", mesh, "use this tissue file instead of a vesicle");
+  app.add_option("--perturb", perturb, "vertex perturbation amplitude (uniform in [-a, a] per coordinate)");
+  app.add_option("--t-end", t_end, "model time of the comparison");
+  app.add_option("--kv", kv, "volume elasticity k_v");
+  app.add_option("--ref-tol", ref_tol, "rk tolerance of the reference run");
+  app.add_option("-o,--out", out, "CSV file");
+  app.add_flag("--quick", quick, "fewer runs (a smoke test)");
+  app.add_flag("--quiet", quiet, "no progress on stderr");
+  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+
+  tv::Tissue t0 = mesh.empty() ? tv::Tissue::from_polys(tv::build_vesicle(cells, seed)) : tv::load_tissue_file(mesh);
+  std::fill(t0.state.v_eq.begin(), t0.state.v_eq.end(), 1.0);
+  std::mt19937_64 rng(seed + 1000);
+  std::uniform_real_distribution<double> u(-perturb, perturb);
+  for (int i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += u(rng);
+
+  auto simulate = [&](const std::string& method, double x, tv::Positions& X, long& steps, std::string& err) {
+    tv::mech::Params p;
+    p.kv = kv;
+    const auto dash = method.find('-');
+    p.integrator = method.substr(0, dash);
+    p.solver = method.substr(dash + 1);
+    if (p.integrator == "rk") {
+      p.rk_tolerance = x;
+      p.dt = 1e-3;
+    } else {
+      p.dt = x;
+    }
+    tv::Tissue t = t0;
+    tv::mech::Mechanics mech(p);
+    const auto a = std::chrono::steady_clock::now();
+    steps = 0;
+    try {
+      steps = mech.advance(t, t_end).steps;
+    } catch (const tv::SimulationError& e) {
+      err = e.what();
+    }
+    X = t.X;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+  };
+
+  tv::Positions Xref;
+  long ref_steps = 0;
+  std::string ref_err;
+  const double ref_wall = simulate("rk-direct", ref_tol, Xref, ref_steps, ref_err);
+  if (!ref_err.empty()) throw tv::SimulationError("study mechanics: the reference run failed: " + ref_err);
+  if (!quiet)
+    std::fprintf(stderr, "reference rk-direct tol %g: %ld steps, %.3g s (%d cells, %ld vertices, k_v = %g)\n", ref_tol,
+                 ref_steps, ref_wall, t0.num_cells(), static_cast<long>(t0.X.cols()), kv);
+
+  std::vector<Run> runs;
+  const std::vector<double> euler_dt = quick ? std::vector<double>{0.01, 0.005}
+                                             : std::vector<double>{0.02, 0.01, 0.005, 0.0025, 0.00125};
+  const std::vector<double> iter_dt = quick ? std::vector<double>{0.01} : std::vector<double>{0.02, 0.01, 0.005};
+  const std::vector<double> rk_tol = quick ? std::vector<double>{1e-4, 1e-6}
+                                           : std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
+  const std::vector<double> imp_dt = quick ? std::vector<double>{0.05}
+                                           : std::vector<double>{0.2, 0.1, 0.05, 0.02, 0.01, 0.005};
+  for (double x : euler_dt) runs.push_back({"euler-direct", x});
+  for (double x : iter_dt) runs.push_back({"euler-iterative", x});
+  for (double x : rk_tol) runs.push_back({"rk-direct", x});
+  for (double x : imp_dt) runs.push_back({"implicit-direct", x});
+
+  std::ostringstream csv;
+  csv << "method,dt_or_tol,error,wall_s,steps\n";
+  for (const Run& r : runs) {
+    tv::Positions X;
+    long steps = 0;
+    std::string err;
+    const double wall = simulate(r.method, r.dt_or_tol, X, steps, err);
+    const double e = err.empty() ? (X - Xref).colwise().norm().maxCoeff() : NAN;
+    char line[256];
+    std::snprintf(line, sizeof line, "%s,%.6g,%.6e,%.6g,%ld\n", r.method.c_str(), r.dt_or_tol, e, wall, steps);
+    csv << line;
+    if (!quiet) {
+      std::fprintf(stderr, "%s", line);
+      if (!err.empty()) std::fprintf(stderr, "  stopped: %s\n", err.c_str());
+    }
+  }
+  tv::write_file_atomic(out, csv.str());
+  if (!quiet) std::fprintf(stderr, "wrote %s\n", out.c_str());
+  return 0;
+}
+
+int run_study(const std::vector<std::string>& args) {
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::cout << "usage: turingvertex study mechanics [options]   (study mechanics --help for its options)\n"
+                 "studies:\n  mechanics  error against run time of the mechanics integrators and friction solvers\n";
+    return args.empty() ? 2 : 0;
+  }
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  if (args[0] == "mechanics") return run_mechanics_study(rest);
+  std::cerr << "error: study: unknown study '" << args[0] << "' (known: mechanics)\n";
+  return 2;
+}
+
+const tv::cli::Registrar reg("study", "numerical studies (error against run time): mechanics", run_study);
+
+}  // namespace
