@@ -44,8 +44,12 @@ Tissue Tissue::from_polys(const PolyTissue& t, const std::string& source) {
 
 void Tissue::recompile() {
   topo = net.compile();
-  topo.num_vertices = static_cast<int>(X.cols());
-  finish_compiled(topo);
+  // compile() sizes the vertex arrays by the highest id in use; finish again only when X
+  // holds more vertices than that (unused ids at the end)
+  if (topo.num_vertices != static_cast<int>(X.cols())) {
+    topo.num_vertices = static_cast<int>(X.cols());
+    finish_compiled(topo);
+  }
   ++topology_version;
 }
 

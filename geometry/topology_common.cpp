@@ -147,13 +147,28 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
         verts.insert(l[i]);
       }
     }
-    std::map<std::pair<int, int>, int> shared;  // face pair -> number of shared edges
+    std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;  // face pair -> shared edges
     for (const auto& [key, fa] : directed) {
       const std::uint64_t a = key >> 32, b = key & 0xffffffffu;
       auto it = directed.find((b << 32) | a);
       if (it == directed.end()) return "cell_not_closed";
-      if (a < b && ++shared[{std::min(fa, it->second), std::max(fa, it->second)}] >= 2)
-        return "faces_share_two_edges";
+      if (a < b) shared[{std::min(fa, it->second), std::max(fa, it->second)}].emplace_back(int(a), int(b));
+    }
+    // Two faces may share a chain of edges only when it is one old edge subdivided: its inner
+    // vertices lie in these two faces only (a neighbour's edge that gained a division vertex,
+    // around an edge of more than three cells). Anything else is the "two faces share two
+    // or more edges" veto.
+    std::map<int, int> faces_at;
+    for (const Loop& l : loops)
+      for (int v : l) ++faces_at[v];
+    for (const auto& [pair, edges] : shared) {
+      if (edges.size() < 2) continue;
+      std::map<int, int> ends;
+      for (auto [a, b] : edges) ++ends[a], ++ends[b];
+      bool chain = ends.size() == edges.size() + 1;
+      for (auto [v, n] : ends)
+        if (n == 2 && faces_at[v] != 2) chain = false;
+      if (!chain) return "faces_share_two_edges";
     }
     const long chi = static_cast<long>(verts.size()) - static_cast<long>(directed.size() / 2) +
                      static_cast<long>(loops.size());
@@ -172,6 +187,10 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
       for (int k = 0; k < n; ++k) {
         const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
         if (exact_orientation(ctr, rc, ra, rb) <= 0) return "inverted_fan_tetrahedron";
+        // [E] margin: refuse a nearly flat fan tetrahedron too (relative volume < 1e-9), so that
+        // the global checker (same formula, other summation order) cannot see it inverted
+        const Vec3 u = rc - ctr, v = ra - ctr, w = rb - ctr;
+        if (!(u.dot(v.cross(w)) > 1e-9 * u.norm() * v.norm() * w.norm())) return "flat_fan_tetrahedron";
         if (exact_orientation(rc, ra, rb, Vec3(rc + N)) <= 0) return "folded_face";
       }
     }

@@ -133,6 +133,7 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
   std::vector<Loop> dplus, dminus;
   std::vector<FaceKind> kplus, kminus;
   bool labelled = false;
+  std::unordered_map<int, std::pair<Loop, Loop>> split_faces;  // face -> (+ piece, - piece), mother's orientation
   for (std::size_t k = 0; k < mother.loops.size(); ++k) {
     const FaceKind kind = mother.kinds[k];
     labelled |= kind == FaceKind::Apical || kind == FaceKind::Basal;
@@ -160,6 +161,7 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
     for (int i = zeros[1]; i != zeros[0]; i = (i + 1) % n) second.push_back(m[i]);
     second.push_back(m[zeros[0]]);
     const bool first_plus = sd(first[1]) > 0;
+    split_faces[mother.faces[k]] = first_plus ? std::make_pair(first, second) : std::make_pair(second, first);
     (first_plus ? dplus : dminus).push_back(first);
     (first_plus ? kplus : kminus).push_back(kind);
     (first_plus ? dminus : dplus).push_back(second);
@@ -211,9 +213,21 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
     }
     CellFaces cf = cell_faces(c, j);
     std::vector<Loop> l2;
-    for (const Loop& l : cf.loops) l2.push_back(insert_cut_vertices(l, cut));
+    std::vector<FaceKind> k2;
+    for (std::size_t k = 0; k < cf.loops.size(); ++k) {
+      auto sp = split_faces.find(cf.faces[k]);
+      if (sp == split_faces.end()) {
+        l2.push_back(insert_cut_vertices(cf.loops[k], cut));
+        k2.push_back(cf.kinds[k]);
+      } else {  // the face shared with the mother is split the same way, seen from this side
+        l2.emplace_back(sp->second.first.rbegin(), sp->second.first.rend());
+        l2.emplace_back(sp->second.second.rbegin(), sp->second.second.rend());
+        k2.push_back(cf.kinds[k]);
+        k2.push_back(cf.kinds[k]);
+      }
+    }
     add.push_back(std::move(l2));
-    add_kinds.push_back(cf.kinds);
+    add_kinds.push_back(std::move(k2));
     old_loops.push_back(std::move(cf.loops));
     old_kinds.push_back(std::move(cf.kinds));
   }

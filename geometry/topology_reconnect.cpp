@@ -405,10 +405,10 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
     P.kinds.push_back(std::move(kinds));
   }
   if (!bad.empty()) return bad;
+  undo.save(P3[2]);
   t.X.col(A) = ctr - half * n;
   t.X.col(Bv) = ctr + half * n;
   t.X.col(P3[2]) = ctr;  // unused from now on (compacted away); keep it finite and harmless
-  undo.save(P3[2]);
   return finish(t, ctx, P, undo, p.check_map);
 }
 
