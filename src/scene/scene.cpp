@@ -51,9 +51,9 @@ const KeySpec kSchema[] = {
     {"turing", "rho_u", Value::Real, "1", 1e-300, kInf, nullptr, "reference concentration [P]"},
     {"turing", "dt", Value::Real, "0.0005", 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
     {"turing", "dt_units", Value::Text, "time", 0, 0, "time|gamma", "dt in model time, or in units of 1/gamma"},
-    {"turing", "integrator", Value::Text, "euler", 0, 0, nullptr, "chemistry integrator (euler = the paper's)"},
+    {"turing", "integrator", Value::Text, "euler", 0, 0, nullptr, "chemistry integrator: euler (the paper), imex, imex2"},
     {"turing", "tolerance", Value::Real, "1e-6", 1e-300, kInf, nullptr, "error tolerance of adaptive integrators"},
-    {"turing", "init", Value::Text, "uniform", 0, 0, "uniform|csv", "initial concentrations"},
+    {"turing", "init", Value::Text, "uniform", 0, 0, "uniform|constant|csv", "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
     {"turing", "init_csv", Value::Text, "", 0, 0, nullptr, "per-cell CSV for init = csv"},
     {"turing", "mean_A", Value::Real, "0.5", 0, kInf, nullptr, "initial mean activator concentration [P]"},
     {"turing", "mean_I", Value::Real, "0.1", 0, kInf, nullptr, "initial mean inhibitor concentration [P]"},
@@ -181,7 +181,7 @@ std::string Scene::default_text() {
 # random initial concentrations settle into activator spots.
 [run]
 name = "default"
-t_end = 30.0
+t_end = 100.0
 seed = 1
 
 [tissue]
@@ -195,7 +195,7 @@ integrator = "imex"
 dt = 0.01
 
 [output]
-every = 5.0
+every = 10.0
 
 [output.frames]
 color = "activator"
