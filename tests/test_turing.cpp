@@ -1,0 +1,443 @@
+// The discrete Turing module: transport conservation, fixed points, linear growth rates against
+// the dispersion relation, integrator orders, stability limit, blow-up detection, input errors.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+#include "src/continuum/dispersion.h"
+#include "src/random/random.h"
+#include "src/turing/turing.h"
+
+using namespace tv;
+
+namespace {
+
+Geometry geom(const Tissue& t) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  return g;
+}
+
+// A block of cubes with every vertex moved at random by up to `amp`: unequal volumes and areas.
+Tissue distorted_block(int nx, int ny, int nz, double amp, std::uint64_t seed) {
+  Tissue t = Tissue::from_polys(build_block(nx, ny, nz));
+  std::mt19937_64 rng(seed);
+  for (Eigen::Index i = 0; i < t.X.size(); ++i) t.X.data()[i] += rnd::uniform(rng, -amp, amp);
+  return t;
+}
+
+// Dense area-weighted Laplacian L (L_jj = sum s_jk, L_jk = -s_jk).
+Eigen::MatrixXd dense_laplacian(const Tissue& t, const Geometry& g) {
+  const int n = t.num_cells();
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
+  for (int f : t.topo.interior_faces) {
+    const int a = t.topo.face_cell0[f], b = t.topo.face_cell1[f];
+    const double s = g.face_area[f];
+    L(a, a) += s;
+    L(b, b) += s;
+    L(a, b) -= s;
+    L(b, a) -= s;
+  }
+  return L;
+}
+
+const char* kIntegrators[] = {"euler", "imex", "imex2"};
+
+}  // namespace
+
+TEST(Turing, PureTransportConservesAndKeepsUniform) {
+  Tissue t = distorted_block(4, 3, 2, 0.15, 7);
+  const Geometry g = geom(t);
+  ASSERT_GT(g.cell_volume.maxCoeff() - g.cell_volume.minCoeff(), 0.05);  // really unequal volumes
+  for (const char* integ : kIntegrators) {
+    chem::Params p;
+    p.model = "diffusion";
+    p.init_mean = {{"A", 0.5}, {"B", 0.2}, {"C", 1.0}};  // three species, three rates
+    p.mu = {{"A", 1.0}, {"B", 0.1}, {"C", 10.0}};
+    p.integrator = integ;
+    p.dt = std::string(integ) == "euler" ? 2e-3 : 0.05;
+    chem::Turing tur(p);
+    tur.initialise(t, g, 11);
+    ASSERT_EQ(t.state.m.rows(), 3);
+    const Eigen::VectorXd total0 = t.state.m.rowwise().sum();
+    tur.advance(t, g, 1.0);
+    const Eigen::VectorXd total1 = t.state.m.rowwise().sum();
+    for (int s = 0; s < 3; ++s) EXPECT_NEAR(total1[s], total0[s], 1e-13 * total0[s]) << integ << " species " << s;
+    // transport really acted: the concentrations moved toward their mean
+    Eigen::MatrixXd rho1 = t.state.m;
+    for (int j = 0; j < t.num_cells(); ++j) rho1.col(j) /= g.cell_volume[j];
+    EXPECT_LT(rho1.row(2).maxCoeff() - rho1.row(2).minCoeff(), 0.5) << integ;
+
+    // uniform concentration, unequal volumes: stays uniform
+    for (int s = 0; s < 3; ++s)
+      for (int j = 0; j < t.num_cells(); ++j) t.state.m(s, j) = (s + 1) * 0.3 * g.cell_volume[j];
+    tur.advance(t, g, 0.5);
+    for (int s = 0; s < 3; ++s)
+      for (int j = 0; j < t.num_cells(); ++j)
+        EXPECT_NEAR(t.state.m(s, j) / g.cell_volume[j], (s + 1) * 0.3, 1e-13) << integ;
+  }
+}
+
+TEST(Turing, UniformSteadyStateIsFixedPoint) {
+  Tissue t = distorted_block(3, 3, 2, 0.15, 3);
+  const Geometry g = geom(t);
+  for (const char* model : {"gierer-meinhardt", "schnakenberg"})
+    for (const char* integ : kIntegrators) {
+      chem::Params p;
+      p.model = model;
+      p.rho_u = 1.7;
+      p.gamma = 3;
+      p.integrator = integ;
+      p.dt = 1e-3;
+      chem::Turing tur(p);
+      const auto ss = tur.law().uniform_steady_state();
+      ASSERT_EQ(ss.size(), 2u);
+      p.init = "constant";
+      p.init_mean = {{"A", ss[0]}, {"I", ss[1]}};
+      chem::Turing fixed(p);
+      fixed.initialise(t, g, 1);
+      fixed.advance(t, g, 0.5);
+      for (int j = 0; j < t.num_cells(); ++j)
+        for (int s = 0; s < 2; ++s)
+          EXPECT_NEAR(t.state.m(s, j) / g.cell_volume[j], ss[s], 1e-12 * ss[s]) << model << " " << integ;
+    }
+}
+
+// MODEL.md §4: with uniform volumes, a perturbation along an eigenvector u of L (L u = l u) and the
+// unstable eigenvector e of J - l diag(chi phi, phi) grows like exp(gamma sigma(l) t).
+TEST(Turing, LinearModeGrowsAtDispersionRate) {
+  Tissue t = Tissue::from_polys(build_block(8, 8, 1));  // unit cubes: v = 1, s = 1
+  const Geometry g = geom(t);
+  const Eigen::MatrixXd L = dense_laplacian(t, g);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(L);
+  const double phi = 10, gamma = 1, rho_u = 1;
+  // chi = 0.01: the most unstable mode; chi = 0.1: a decaying mode with a real eigenvalue
+  for (const double chi : {0.01, 0.1}) {
+  const double dA = chi * phi, dI = phi;
+  int which = -1;
+  for (int i = 1; i < L.rows(); ++i) {
+    const auto m = continuum::gm_mode(eig.eigenvalues()[i], dA, dI);
+    if (chi < 0.05 && (which < 0 || m.sigma > continuum::gm_growth_rate(eig.eigenvalues()[which], dA, dI))) which = i;
+    if (chi > 0.05 && which < 0 && m.imag == 0 && m.sigma < -0.2 && m.sigma > -1.5) which = i;
+  }
+  ASSERT_GE(which, 0) << chi;
+  {
+    const double ell = eig.eigenvalues()[which];
+    const Eigen::VectorXd u = eig.eigenvectors().col(which);
+    const auto mode = continuum::gm_mode(ell, dA, dI);
+    ASSERT_EQ(mode.imag, 0.0);
+    for (const char* integ : kIntegrators) {
+      chem::Params p;
+      p.chi = chi;
+      p.phi = phi;
+      p.gamma = gamma;
+      p.rho_u = rho_u;
+      p.integrator = integ;
+      p.dt = 1e-3;
+      chem::Turing tur(p);
+      tur.initialise(t, g, 1);
+      const double eps = 1e-7, T = 3.0;
+      for (int j = 0; j < t.num_cells(); ++j) {
+        t.state.m(0, j) = rho_u + eps * mode.vec[0] * u[j];
+        t.state.m(1, j) = rho_u + eps * mode.vec[1] * u[j];
+      }
+      tur.advance(t, g, T);
+      const double amp = (t.state.m.row(0).transpose().array() - rho_u).matrix().dot(u) / (eps * mode.vec[0]);
+      const double rate = std::log(amp) / (gamma * T);
+      // The scheme's own rate for this mode: the spectral radius of its 2x2 amplification
+      // matrix G per step (Euler: I + h(J - lD); IMEX: (I + h lD)^-1 (I + hJ)); the measured rate
+      // must sit within twice that O(h) discretisation error of sigma, plus 1e-4 for the
+      // nonlinear term (relative size eps e^{sigma T} < 1e-5) and the O(h) mis-alignment of the
+      // seed with G's eigenvector (decays away, < 1e-4 / T).
+      const double h = gamma * p.dt;
+      Eigen::Matrix2d J;
+      J << 1, -1, 2, -1;
+      Eigen::Matrix2d D = Eigen::Vector2d(dA, dI).asDiagonal();
+      Eigen::Matrix2d G = std::string(integ) == "euler"
+                              ? Eigen::Matrix2d(Eigen::Matrix2d::Identity() + h * (J - ell * D))
+                              : Eigen::Matrix2d((Eigen::Matrix2d::Identity() + h * ell * D).inverse() *
+                                                (Eigen::Matrix2d::Identity() + h * J));
+      const double rate_h = std::log(G.eigenvalues().cwiseAbs().maxCoeff()) / h;
+      // (IMEX BDF2 is second order: its error is bounded by the IMEX Euler one used for it here.)
+      const double tol = 2 * std::abs(rate_h - mode.sigma) + 1e-4;
+      EXPECT_NEAR(rate, mode.sigma, tol) << integ << " ell = " << ell;
+      // and the one-step schemes follow their own amplification factor (seed mis-alignment only)
+      if (std::string(integ) != "imex2") {
+        EXPECT_NEAR(rate, rate_h, 1e-4) << integ << " ell = " << ell;
+      }
+    }
+  }
+  }
+}
+
+// Convergence orders on a distorted block: first for Euler and IMEX Euler, second for IMEX BDF2.
+TEST(Turing, IntegratorOrders) {
+  Tissue t = distorted_block(4, 4, 1, 0.1, 5);
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.chi = 0.1;
+  p.gamma = 1;
+  p.init_mean = {{"A", 1.0}, {"I", 1.0}};  // rho_I >= ... away from 0: smooth solution
+  auto run = [&](const char* integ, double dt) {
+    chem::Params q = p;
+    q.integrator = integ;
+    q.dt = dt;
+    chem::Turing tur(q);
+    tur.initialise(t, g, 9);
+    for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];  // rho_I in [0.5, 2.5]
+    tur.advance(t, g, 1.0);
+    return Eigen::MatrixXd(t.state.m);
+  };
+  const Eigen::MatrixXd ref = run("imex2", 2.5e-5);
+  for (const char* integ : kIntegrators) {
+    const double e1 = (run(integ, 0.002) - ref).norm(), e2 = (run(integ, 0.001) - ref).norm();
+    // observed order log2(e(h)/e(h/2)) within 0.2 of the scheme's order (the reference's own
+    // error, ~(2.5e-5/1e-3)^2 of e2, is negligible)
+    const double order = std::log2(e1 / e2);
+    EXPECT_NEAR(order, std::string(integ) == "imex2" ? 2.0 : 1.0, 0.2) << integ << " " << e1 << " " << e2;
+  }
+}
+
+TEST(Turing, StabilityLimitEstimate) {
+  Tissue t = Tissue::from_polys(build_block(8, 8, 1));
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.gamma = 100;
+  p.init = "constant";
+  p.init_mean = {{"A", 1.0}, {"I", 1.0}};
+  chem::Turing tur(p);
+  tur.initialise(t, g, 1);
+  // Analytic: the Neumann 8x8 grid Laplacian has l_max = 8 sin^2(7 pi / 16); the most negative
+  // eigenvalue of gamma (J - l diag(chi phi, phi)) there is gamma (tr - sqrt(tr^2 - 4 det)) / 2.
+  const double l = 8 * std::pow(std::sin(7 * M_PI / 16), 2);
+  const double a = 1 - 1.0 * l, d = -1 - 10 * l, tr = a + d, det = a * d + 2;
+  const double lam = 100 * 0.5 * (tr - std::sqrt(tr * tr - 4 * det));
+  const double exact = 2 / std::abs(lam);
+  const double est = tur.explicit_stability_limit(t, g);
+  EXPECT_NEAR(est, exact, 1e-3 * exact);
+  EXPECT_NEAR(tur.explicit_stability_limit_at_steady_state(t, g), exact, 1e-3 * exact);
+  const double bound = tur.explicit_stability_bound(t, g);
+  EXPECT_LE(bound, exact);
+  EXPECT_GT(bound, 0.4 * exact);
+  // below the limit a tiny checkerboard-like noise stays tiny; above it Euler blows up
+  auto perturb = [&] {
+    std::mt19937_64 rng(3);
+    for (int j = 0; j < t.num_cells(); ++j) {
+      t.state.m(0, j) = 1 + 1e-6 * rnd::uniform(rng, -1, 1);
+      t.state.m(1, j) = 1 + 1e-6 * rnd::uniform(rng, -1, 1);
+    }
+  };
+  for (double f : {0.95, 1.05}) {
+    chem::Params q = p;
+    q.dt = f * exact;
+    chem::Turing e(q);
+    e.initialise(t, g, 1);
+    perturb();
+    if (f < 1) {
+      EXPECT_NO_THROW(e.advance(t, g, 1000 * q.dt));
+      EXPECT_LT((t.state.m.array() - 1).abs().maxCoeff(), 1e-3);
+    } else {
+      EXPECT_THROW(e.advance(t, g, 1000 * q.dt), SimulationError);
+    }
+  }
+}
+
+TEST(Turing, BlowUpIsDetectedWithClearMessage) {
+  Tissue t = Tissue::from_polys(build_block(8, 8, 1));
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.gamma = 100;  // mu_I = 1000: Euler's limit ~2.6e-4 < dt = 5e-4
+  p.dt = 5e-4;
+  chem::Turing tur(p);
+  tur.initialise(t, g, 42);
+  try {
+    tur.advance(t, g, 1.0);
+    FAIL() << "Euler past its stability limit did not blow up";
+  } catch (const SimulationError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cell id"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("t = "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("step "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("exceeds the explicit stability limit"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("imex"), std::string::npos) << msg;
+  }
+  // The IMEX integrator at the same step survives the same start and stays positive.
+  p.integrator = "imex";
+  chem::Turing imex(p);
+  imex.initialise(t, g, 42);
+  chem::Stats st;
+  EXPECT_NO_THROW(st = imex.advance(t, g, 1.0));
+  EXPECT_GT(st.min_m, 0);
+  EXPECT_EQ(st.steps, 2000);
+}
+
+TEST(Turing, ExhaustedInhibitorIsReported) {
+  Tissue t = Tissue::from_polys(build_block(2, 2, 1));
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.init = "constant";
+  chem::Turing tur(p);
+  tur.initialise(t, g, 1);
+  t.state.m(1, 2) = 0;  // rho_I = 0 in cell 2
+  try {
+    tur.advance(t, g, 0.01);
+    FAIL();
+  } catch (const SimulationError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cell id 2"), std::string::npos) << msg;
+  }
+}
+
+TEST(Turing, FactorisationFollowsGeometry) {
+  Tissue t = distorted_block(3, 3, 1, 0.1, 2);
+  const Geometry g1 = geom(t);
+  chem::Params p;
+  p.integrator = "imex";
+  p.dt = 0.01;
+  chem::Turing a(p);
+  a.initialise(t, g1, 4);
+  a.advance(t, g1, 0.1);
+  for (Eigen::Index i = 0; i < t.X.size(); i += 3) t.X.data()[i] *= 1.2;  // stretch in x
+  const Geometry g2 = geom(t);
+  const Eigen::MatrixXd m0 = t.state.m;
+  a.advance(t, g2, 0.1);
+  const Eigen::MatrixXd m_cached = t.state.m;
+  t.state.m = m0;
+  chem::Turing b(p);
+  b.advance(t, g2, 0.1);
+  EXPECT_EQ((m_cached - t.state.m).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Turing, InitialValues) {
+  Tissue t = distorted_block(4, 4, 2, 0.1, 8);
+  const Geometry g = geom(t);
+  chem::Params p;
+  chem::Turing tur(p);
+  tur.initialise(t, g, 123);
+  ASSERT_EQ(t.state.species, (std::vector<std::string>{"A", "I"}));
+  const Eigen::MatrixXd first = t.state.m;
+  tur.initialise(t, g, 123);
+  EXPECT_EQ((first - t.state.m).cwiseAbs().maxCoeff(), 0.0);  // seeded
+  for (int j = 0; j < t.num_cells(); ++j) {
+    const double ra = t.state.m(0, j) / g.cell_volume[j], ri = t.state.m(1, j) / g.cell_volume[j];
+    EXPECT_GE(ra, 0);
+    EXPECT_LT(ra, 1.0 + 1e-12);  // uniform on [0, 2 * 0.5]
+    EXPECT_GE(ri, 0);
+    EXPECT_LT(ri, 0.2 + 1e-12);
+  }
+  tur.initialise(t, g, 124);
+  EXPECT_GT((first - t.state.m).cwiseAbs().maxCoeff(), 0.0);
+
+  // CSV: concentrations per stable id; m = rho v
+  const std::string path = ::testing::TempDir() + "/turing_init.csv";
+  {
+    std::ofstream f(path);
+    f << "id,A,I\n";
+    for (int j = t.num_cells() - 1; j >= 0; --j) f << t.state.id[j] << "," << 0.1 * j << "," << 1 + j << "\n";
+  }
+  p.init = "csv";
+  p.init_csv = path;
+  chem::Turing csv(p);
+  csv.initialise(t, g, 0);
+  for (int j = 0; j < t.num_cells(); ++j) {
+    EXPECT_NEAR(t.state.m(0, j), 0.1 * j * g.cell_volume[j], 1e-15);
+    EXPECT_NEAR(t.state.m(1, j), (1 + j) * g.cell_volume[j], 1e-14);
+  }
+  {
+    std::ofstream f(path);
+    f << "id,A,I\n0,0.5,x\n";
+  }
+  try {
+    csv.initialise(t, g, 0);
+    FAIL();
+  } catch (const ReadError& e) {
+    EXPECT_NE(std::string(e.what()).find("turing_init.csv:2"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream f(path);
+    f << "id,A,I\n0,0.5,1\n";
+  }
+  try {
+    csv.initialise(t, g, 0);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("no row for cell id 1"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Turing, ValidationNamesTheKey) {
+  auto message = [](chem::Params p) -> std::string {
+    try {
+      chem::validate(p);
+    } catch (const InvalidInput& e) {
+      return e.what();
+    }
+    return "";
+  };
+  chem::Params p;
+  EXPECT_EQ(message(p), "");
+  p.chi = -1;
+  EXPECT_EQ(message(p), "turing.chi must be > 0 (got -1)");
+  p = {};
+  p.dt = 0;
+  EXPECT_EQ(message(p), "turing.dt must be > 0 (got 0)");
+  p = {};
+  p.model = "brusselator";
+  EXPECT_NE(message(p).find("unknown reaction law \"brusselator\""), std::string::npos);
+  p = {};
+  p.integrator = "rk4";
+  EXPECT_NE(message(p).find("turing.integrator"), std::string::npos);
+  p = {};
+  p.init_mean["Z"] = 1;
+  EXPECT_NE(message(p).find("turing.init_mean.Z"), std::string::npos);
+  p = {};
+  p.init = "csv";
+  EXPECT_NE(message(p).find("turing.init_csv"), std::string::npos);
+  EXPECT_THROW(chem::Turing{p}, InvalidInput);
+}
+
+TEST(Turing, DtInUnitsOfInverseGamma) {
+  chem::Params p;
+  p.gamma = 100;
+  p.dt = 0.05;
+  p.dt_unit = "1/gamma";
+  EXPECT_DOUBLE_EQ(p.step(), 5e-4);
+}
+
+TEST(Turing, NewReactionLawWithoutTouchingTransport) {
+  // A linear decay law registered from outside: dm/dt = transport - k v rho.
+  class Decay final : public chem::ReactionLaw {
+   public:
+    std::string name() const override { return "decay-test"; }
+    std::vector<std::string> species() const override { return {"A", "I"}; }
+    std::vector<double> transport() const override { return {0.0, 0.0}; }
+    void rates(const double* r, double* out) const override {
+      out[0] = -2 * r[0];
+      out[1] = -2 * r[1];
+    }
+    void jacobian(const double*, double* J) const override {
+      J[0] = -2, J[1] = 0, J[2] = 0, J[3] = -2;
+    }
+  };
+  chem::register_reaction("decay-test", [](const chem::Params&) { return std::make_unique<Decay>(); });
+  Tissue t = Tissue::from_polys(build_block(2, 1, 1));
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.model = "decay-test";
+  p.init = "constant";
+  p.integrator = "imex";
+  p.dt = 1e-4;
+  chem::Turing tur(p);
+  tur.initialise(t, g, 0);
+  tur.advance(t, g, 0.5);
+  // IMEX Euler on m' = -2m: (1 - 2h)^n, within O(h) of exp(-1)
+  EXPECT_NEAR(t.state.m(0, 0), 0.5 * std::pow(1 - 2e-4, 5000), 1e-12);
+}
