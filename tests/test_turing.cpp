@@ -441,3 +441,34 @@ TEST(Turing, NewReactionLawWithoutTouchingTransport) {
   // IMEX Euler on m' = -2m: (1 - 2h)^n, within O(h) of exp(-1)
   EXPECT_NEAR(t.state.m(0, 0), 0.5 * std::pow(1 - 2e-4, 5000), 1e-12);
 }
+
+// The same conservation and uniformity on the three builders' tissues (small, to stay fast).
+TEST(Turing, PureTransportOnBuiltTissues) {
+  const std::pair<const char*, PolyTissue> tissues[] = {
+      {"sheet", build_sheet(30, 1)}, {"vesicle", build_vesicle(40, 2)}, {"aggregate", build_aggregate(30, 3)}};
+  for (const auto& [kind, poly] : tissues) {
+    Tissue t = Tissue::from_polys(poly);
+    const Geometry g = geom(t);
+    for (const char* integ : {"euler", "imex"}) {
+      chem::Params p;
+      p.model = "diffusion";
+      p.init_mean = {{"A", 0.5}, {"I", 0.1}};
+      p.mu = {{"A", 1.0}, {"I", 10.0}};
+      p.integrator = integ;
+      chem::Turing tur(p);
+      tur.initialise(t, g, 5);
+      p.dt = 0.5 * tur.explicit_stability_limit(t, g);  // Euler inside its limit on this tissue
+      chem::Turing run(p);
+      const Eigen::VectorXd total0 = t.state.m.rowwise().sum();
+      run.advance(t, g, 200 * p.dt);
+      const Eigen::VectorXd total1 = t.state.m.rowwise().sum();
+      for (int s = 0; s < 2; ++s) EXPECT_NEAR(total1[s], total0[s], 1e-13 * total0[s]) << kind << " " << integ;
+      for (int j = 0; j < t.num_cells(); ++j) t.state.m.col(j) = Eigen::Vector2d(0.7, 0.2) * g.cell_volume[j];
+      run.advance(t, g, 100 * p.dt);
+      for (int j = 0; j < t.num_cells(); ++j) {
+        EXPECT_NEAR(t.state.m(0, j) / g.cell_volume[j], 0.7, 1e-13) << kind << " " << integ;
+        EXPECT_NEAR(t.state.m(1, j) / g.cell_volume[j], 0.2, 1e-13) << kind << " " << integ;
+      }
+    }
+  }
+}
