@@ -95,6 +95,11 @@ TEST(Run, RestartFromCheckpointIsBitIdentical) {
   const auto ra = run(kCoupled, a);
   ASSERT_EQ(ra.exit_code, 0) << ra.error;
   ASSERT_TRUE(fs::exists(a / "checkpoint_0001.tvc"));
+  // the scene exercises every module, topology changes included, after the checkpoint
+  const std::string sb = slurp(a / "summary.json");
+  const auto div = sb.find("\"divisions\": ");
+  ASSERT_NE(div, std::string::npos);
+  EXPECT_GT(std::stol(sb.substr(div + 13)), 0) << sb;
   std::string restart = kCoupled;
   restart.replace(restart.find("kind = \"vesicle\""), 16,
                   "kind = \"checkpoint\"\npath = \"" + (a / "checkpoint_0001.tvc").string() + "\"");
