@@ -19,6 +19,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <CGAL/convex_hull_3.h>
 
@@ -229,7 +230,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     const double r = R * std::sqrt(rng.uniform()), th = 2 * M_PI * rng.uniform();
     p = Eigen::Vector2d(r * std::cos(th), r * std::sin(th));
   }
-  const int lloyd_iterations = 20;
+  const int lloyd_iterations = 50;
   Voronoi2 V;
   for (int it = 0;; ++it) {
     V = voronoi_2d(with_ghosts_2d(pts, R, band), n);
@@ -378,7 +379,7 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
     const double s = std::sqrt(std::max(0.0, 1 - z * z));
     p = Vec3(s * std::cos(ph), s * std::sin(ph), z);
   }
-  const int lloyd_iterations = 30;
+  const int lloyd_iterations = 100;  // Lloyd converges slowly at long wavelengths: 30 leaves cell volumes in 0.66..1.39 at n = 4000, 100 in 0.79..1.25
   SphereVoronoi V;
   for (int it = 0;; ++it) {
     V = sphere_voronoi(pts);
@@ -415,16 +416,18 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
 namespace {
 
 using Vb3 = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
-using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using Cb3 = CGAL::Triangulation_cell_base_with_info_3<int, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, Cb3>;
 using DT3 = CGAL::Delaunay_triangulation_3<K, Tds3>;
 using Key4 = std::array<int, 4>;
 
 struct Voronoi3 {
-  // per real generator: its faces, each a loop of Voronoi vertex keys, outward from the cell
-  std::vector<std::vector<std::vector<Key4>>> faces;
+  // per real generator: its faces, each a loop of Voronoi vertex ids, outward from the cell
+  std::vector<std::vector<std::vector<int>>> faces;
   std::vector<std::vector<int>> neighbour;  // generator across each face (>= n: a ghost)
-  std::map<Key4, int> id;
-  std::vector<Vec3> centre;  // indexed by id
+  std::vector<Vec3> centre;                 // Voronoi vertex positions
+  std::vector<int> reals;                   // number of real generators of each Voronoi vertex
+  std::vector<Key4> keys;                   // sorted generators of each Voronoi vertex
 };
 
 Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
@@ -436,61 +439,72 @@ Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
   dt.insert(in.begin(), in.end());
   std::vector<DT3::Vertex_handle> vh(pts.size());
   for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) vh[v->info()] = v;
+  // Voronoi vertex ids in the order of the sorted generator tuples of their tetrahedra, so they
+  // do not depend on CGAL's storage order.
+  std::vector<Key4> keys;
+  std::vector<DT3::Cell_handle> cells;
+  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) {
+    Key4 k{c->vertex(0)->info(), c->vertex(1)->info(), c->vertex(2)->info(), c->vertex(3)->info()};
+    std::sort(k.begin(), k.end());
+    c->info() = -1;
+    if (k[0] >= n) continue;  // ghosts only
+    keys.push_back(k);
+    cells.push_back(c);
+  }
+  std::vector<int> order(keys.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return keys[a] < keys[b]; });
   Voronoi3 V;
+  V.centre.resize(keys.size());
+  V.reals.resize(keys.size());
+  V.keys.resize(keys.size());
+  auto P = [&](int j) { return K::Point_3(pts[j].x(), pts[j].y(), pts[j].z()); };
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    const Key4& k = keys[order[r]];
+    cells[order[r]]->info() = static_cast<int>(r);
+    V.keys[r] = k;
+    const K::Point_3 c = CGAL::circumcenter(P(k[0]), P(k[1]), P(k[2]), P(k[3]));
+    V.centre[r] = Vec3(c.x(), c.y(), c.z());
+    V.reals[r] = static_cast<int>(std::count_if(k.begin(), k.end(), [&](int g) { return g < n; }));
+  }
   V.faces.resize(n);
   V.neighbour.resize(n);
-  std::vector<std::pair<int, std::vector<Key4>>> cell_faces;  // (neighbour, loop) of one generator
+  std::vector<std::pair<int, std::vector<int>>> cell_faces;  // (neighbour, loop) of one generator
+  std::vector<DT3::Edge> edges;
   for (int i = 0; i < n; ++i) {
     if (vh[i] == DT3::Vertex_handle())
       throw SimulationError("build_aggregate: generator " + std::to_string(i) + " was merged (duplicate point)");
-    std::vector<DT3::Edge> edges;
+    edges.clear();
     dt.finite_incident_edges(vh[i], std::back_inserter(edges));
     cell_faces.clear();
     for (const auto& e : edges) {
       const auto va = e.first->vertex(e.second), vb = e.first->vertex(e.third);
       const int other = (va == vh[i] ? vb : va)->info();
-      std::vector<Key4> loop;
+      std::vector<int> loop;
       auto cc = dt.incident_cells(e), done = cc;
       do {
         if (dt.is_infinite(cc))
           throw SimulationError("build_aggregate: generator " + std::to_string(i) + " has an unbounded cell");
-        Key4 k{cc->vertex(0)->info(), cc->vertex(1)->info(), cc->vertex(2)->info(), cc->vertex(3)->info()};
-        std::sort(k.begin(), k.end());
-        loop.push_back(k);
+        loop.push_back(cc->info());
       } while (++cc != done);
+      // outward from the generator: the loop's normal points away from it
+      Vec3 newell = Vec3::Zero(), mean = Vec3::Zero();
+      for (std::size_t k = 0; k < loop.size(); ++k) {
+        newell += V.centre[loop[k]].cross(V.centre[loop[(k + 1) % loop.size()]]);
+        mean += V.centre[loop[k]];
+      }
+      mean /= static_cast<double>(loop.size());
+      if (newell.dot(mean - pts[i]) < 0) std::reverse(loop.begin(), loop.end());
+      canonical_start(loop);
       cell_faces.emplace_back(other, std::move(loop));
     }
     // canonical face order: by neighbour generator
-    std::sort(cell_faces.begin(), cell_faces.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::sort(cell_faces.begin(), cell_faces.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (auto& [other, loop] : cell_faces) {
       V.faces[i].push_back(std::move(loop));
       V.neighbour[i].push_back(other);
     }
   }
-  std::vector<std::vector<Key4>> all;
-  for (const auto& c : V.faces)
-    for (const auto& f : c) all.push_back(f);
-  V.id = number_keys(all);
-  V.centre.resize(V.id.size());
-  for (const auto& [k, idx] : V.id) {
-    auto P = [&](int j) { return K::Point_3(pts[j].x(), pts[j].y(), pts[j].z()); };
-    const K::Point_3 c = CGAL::circumcenter(P(k[0]), P(k[1]), P(k[2]), P(k[3]));
-    V.centre[idx] = Vec3(c.x(), c.y(), c.z());
-  }
-  // orient each face outward from its generator (its normal points away from the generator)
-  for (int i = 0; i < n; ++i)
-    for (auto& loop : V.faces[i]) {
-      Vec3 newell = Vec3::Zero(), mean = Vec3::Zero();
-      for (std::size_t k = 0; k < loop.size(); ++k) {
-        const Vec3& a = V.centre[V.id.at(loop[k])];
-        const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
-        newell += a.cross(b);
-        mean += a;
-      }
-      mean /= static_cast<double>(loop.size());
-      if (newell.dot(mean - pts[i]) < 0) std::reverse(loop.begin(), loop.end());
-    }
   return V;
 }
 
@@ -541,11 +555,11 @@ Vec3 cell_centroid(const Voronoi3& V, int i, const Vec3& g) {
   Vec3 m = Vec3::Zero();
   for (const auto& loop : V.faces[i]) {
     Vec3 fc = Vec3::Zero();
-    for (const auto& k : loop) fc += V.centre[V.id.at(k)];
+    for (int k : loop) fc += V.centre[k];
     fc /= static_cast<double>(loop.size());
     for (std::size_t k = 0; k < loop.size(); ++k) {
-      const Vec3& a = V.centre[V.id.at(loop[k])];
-      const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
+      const Vec3& a = V.centre[loop[k]];
+      const Vec3& b = V.centre[loop[(k + 1) % loop.size()]];
       const double v = (fc - g).dot((a - g).cross(b - g)) / 6;
       vol += v;
       m += v * (g + fc + a + b) / 4;
@@ -553,7 +567,6 @@ Vec3 cell_centroid(const Voronoi3& V, int i, const Vec3& g) {
   }
   return vol > 0 ? Vec3(m / vol) : g;
 }
-
 
 // The mirror ghosts make the outer surface a cluster of nearly coincident Voronoi vertices
 // wherever neighbouring generators sit at almost the same depth (p, q and their ghosts are
@@ -634,7 +647,7 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
     const Vec3 p(R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1));
     if (p.norm() < R) pts.push_back(p);
   }
-  const int lloyd_iterations = 20;
+  const int lloyd_iterations = 50;
   Voronoi3 V;
   for (int it = 0;; ++it) {
     V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
@@ -646,17 +659,42 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
       pts[i] = c;
     }
   }
+  // Even relaxed, 3D Voronoi diagrams have a few nearly degenerate vertices (five generators
+  // almost cospherical) joined by tiny edges, which an OBJ round trip (float, welding) or a
+  // reconnection threshold would trip over. Nudge the generators around each edge shorter than 1 %
+  // of the mean edge by 3 % of the cell spacing and rebuild, a few rounds at most.
+  for (int round = 0; round < 10; ++round) {
+    double mean = 0;
+    int count = 0;
+    for (int i = 0; i < n; ++i)
+      for (const auto& l : V.faces[i])
+        for (std::size_t k = 0; k < l.size(); ++k, ++count) mean += (V.centre[l[k]] - V.centre[l[(k + 1) % l.size()]]).norm();
+    mean /= std::max(count, 1);
+    std::vector<char> nudge(n, 0);
+    bool any = false;
+    for (int i = 0; i < n; ++i)
+      for (const auto& l : V.faces[i])
+        for (std::size_t k = 0; k < l.size(); ++k) {
+          const int a = l[k], b = l[(k + 1) % l.size()];
+          if ((V.centre[a] - V.centre[b]).norm() >= 0.01 * mean) continue;
+          for (const auto& key : {V.keys[a], V.keys[b]})
+            for (int g : key)
+              if (g < n) nudge[g] = any = true;
+        }
+    if (!any) break;
+    for (int i = 0; i < n; ++i)
+      if (nudge[i]) {
+        Vec3 c = pts[i] + 0.03 * hashed_direction(static_cast<std::uint64_t>(round) * n + i);
+        const double r = c.norm();
+        if (r > 0.999 * R) c *= 0.999 * R / r;
+        pts[i] = c;
+      }
+    V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
+  }
   PolyTissue t;
   t.points = V.centre;
-  std::vector<std::vector<std::vector<int>>> raw(n);
-  for (int i = 0; i < n; ++i)
-    for (const auto& loop : V.faces[i]) {
-      std::vector<int> l;
-      for (const auto& k : loop) l.push_back(V.id.at(k));
-      raw[i].push_back(std::move(l));
-    }
-  std::vector<int> reals(V.centre.size());
-  for (const auto& [k, idx] : V.id) reals[idx] = static_cast<int>(std::count_if(k.begin(), k.end(), [&](int g) { return g < n; }));
+  const auto& raw = V.faces;
+  const auto& reals = V.reals;
   t.cells = merge_outer_faces(raw, V.neighbour, reals, n);
   if (t.cells.empty()) t.cells = raw;  // tiny tissues: keep the plain ghost-bounded cells
   for (auto& c : t.cells)
