@@ -42,7 +42,9 @@ void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
     g.cell_centroid.resize(3, nc);
   }
   // Per-face first moment of the fan tetrahedra (origin, r_alpha, r_a, r_b), outward for cell0.
-  Eigen::Matrix3Xd face_moment(3, nf);
+  // A per-thread scratch buffer, so that a pass allocates nothing once sizes are stable.
+  thread_local Eigen::Matrix3Xd face_moment;
+  if (face_moment.cols() != nf) face_moment.resize(3, nf);
   const int* fv = c.face_vtx.data();
   for (int f = 0; f < nf; ++f) {
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
