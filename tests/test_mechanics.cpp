@@ -550,3 +550,42 @@ TEST(Mechanics, LinearlyImplicitSystemMatchesDenseSolve) {
   EXPECT_LT((dense - dX).norm(), 1e-9 * dense.norm());
   EXPECT_LT((A * Eigen::Map<Eigen::VectorXd>(dX.data(), 3 * n) - f).norm(), 1e-9 * f.norm());
 }
+
+// A vesicle relaxes to a steady state (max speed < 1e-6) with every integrator, and all reach
+// the same minimum. 200 cells in optimised builds; 40 under the sanitizers (ASan makes the 200
+// cell run take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
+// by 2e-4 so that each integrator's run starts from the same nearby state.
+#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
+constexpr int kVesicleCells = 40;
+#else
+constexpr int kVesicleCells = 200;
+#endif
+TEST(Mechanics, VesicleRelaxesToSteadyStateWithEveryIntegrator) {
+  Tissue t0 = Tissue::from_polys(build_vesicle(kVesicleCells, 1));
+  double U0 = 0;
+  {
+    Params q;
+    q.integrator = "implicit";
+    q.dt = 0.2;
+    Mechanics m0(q);
+    StepStats s0;
+    for (int k = 0; k < 400 && (k == 0 || s0.max_speed > 1e-9); ++k) s0 = m0.advance(t0, 2.0);
+    ASSERT_LT(s0.max_speed, 1e-9);
+    U0 = s0.energy;
+  }
+  perturb(t0, 2e-4, 5);
+  for (const char* integ : {"euler", "rk", "implicit"}) {
+    Tissue t = t0;
+    Params p;
+    p.integrator = integ;
+    const std::string name = integ;
+    p.dt = name == "implicit" ? 0.1 : 0.02;  // Euler at 0.02: below its limit (~0.046, estimated)
+    p.rk_tolerance = 1e-8;                  // speed noise ~ tol / dt_stab ~ 2e-7
+    Mechanics mech(p);
+    StepStats st;
+    double time = 0;
+    for (; time < 300 && (time == 0 || st.max_speed >= 1e-6); time += 1.0) st = mech.advance(t, 1.0);
+    EXPECT_LT(st.max_speed, 1e-6) << integ << " at t = " << time;
+    EXPECT_NEAR(st.energy, U0, 1e-9 * U0) << integ;
+  }
+}

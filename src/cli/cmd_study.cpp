@@ -2,16 +2,18 @@
 // and friction solvers (issue 3). Relaxes a perturbed vesicle (v_eq = 1) from t = 0 to t_end
 // with each method at several step sizes / tolerances and compares the final positions with a
 // reference run (rk, direct solver, the tightest tolerance, --ref-tol). Writes CSV
-//   method,dt_or_tol,error,wall_s,steps
+//   method,dt_or_tol,error,wall_s,steps,cpu_s
 // (error = max vertex distance to the reference at t_end; a run stopped by the blow-up
 // detection is written with error "nan" and its message on stderr). Plot with
 // figures/numerics/mechanics_study.py.
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <sstream>
 
 #include "geometry/builders.h"
 #include "geometry/io.h"
@@ -42,6 +44,12 @@ int run_mechanics_study(const std::vector<std::string>& args) {
   app.add_option("--kv", kv, "volume elasticity k_v");
   app.add_option("--ref-tol", ref_tol, "rk tolerance of the reference run");
   app.add_option("-o,--out", out, "CSV file");
+  std::vector<double> euler_dt{0.02, 0.01, 0.005, 0.0025, 0.00125}, iter_dt{0.02, 0.01, 0.005},
+      rk_tol{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9}, imp_dt{0.2, 0.1, 0.05, 0.02, 0.01, 0.005};
+  app.add_option("--euler-dt", euler_dt, "explicit Euler steps (direct solver)")->delimiter(',');
+  app.add_option("--iterative-dt", iter_dt, "explicit Euler steps with the iterative solver (E_th = 1e-5)")->delimiter(',');
+  app.add_option("--rk-tol", rk_tol, "rk tolerances (direct solver)")->delimiter(',');
+  app.add_option("--implicit-dt", imp_dt, "linearly implicit Euler steps (direct solver)")->delimiter(',');
   app.add_flag("--quick", quick, "fewer runs (a smoke test)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
@@ -52,6 +60,8 @@ int run_mechanics_study(const std::vector<std::string>& args) {
   std::uniform_real_distribution<double> u(-perturb, perturb);
   for (int i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += u(rng);
 
+  // Returns the wall time; cpu_s gets the process CPU time (robust when the machine is shared).
+  double cpu_s = 0;
   auto simulate = [&](const std::string& method, double x, tv::Positions& X, long& steps, std::string& err) {
     tv::mech::Params p;
     p.kv = kv;
@@ -67,6 +77,7 @@ int run_mechanics_study(const std::vector<std::string>& args) {
     tv::Tissue t = t0;
     tv::mech::Mechanics mech(p);
     const auto a = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     steps = 0;
     try {
       steps = mech.advance(t, t_end).steps;
@@ -74,6 +85,7 @@ int run_mechanics_study(const std::vector<std::string>& args) {
       err = e.what();
     }
     X = t.X;
+    cpu_s = double(std::clock() - c0) / CLOCKS_PER_SEC;
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
   };
 
@@ -87,20 +99,19 @@ int run_mechanics_study(const std::vector<std::string>& args) {
                  ref_steps, ref_wall, t0.num_cells(), static_cast<long>(t0.X.cols()), kv);
 
   std::vector<Run> runs;
-  const std::vector<double> euler_dt = quick ? std::vector<double>{0.01, 0.005}
-                                             : std::vector<double>{0.02, 0.01, 0.005, 0.0025, 0.00125};
-  const std::vector<double> iter_dt = quick ? std::vector<double>{0.01} : std::vector<double>{0.02, 0.01, 0.005};
-  const std::vector<double> rk_tol = quick ? std::vector<double>{1e-4, 1e-6}
-                                           : std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
-  const std::vector<double> imp_dt = quick ? std::vector<double>{0.05}
-                                           : std::vector<double>{0.2, 0.1, 0.05, 0.02, 0.01, 0.005};
+  if (quick) {
+    euler_dt = {0.01, 0.005};
+    iter_dt = {0.01};
+    rk_tol = {1e-4, 1e-6};
+    imp_dt = {0.05};
+  }
   for (double x : euler_dt) runs.push_back({"euler-direct", x});
   for (double x : iter_dt) runs.push_back({"euler-iterative", x});
   for (double x : rk_tol) runs.push_back({"rk-direct", x});
   for (double x : imp_dt) runs.push_back({"implicit-direct", x});
 
   std::ostringstream csv;
-  csv << "method,dt_or_tol,error,wall_s,steps\n";
+  csv << "method,dt_or_tol,error,wall_s,steps,cpu_s\n";
   for (const Run& r : runs) {
     tv::Positions X;
     long steps = 0;
@@ -108,7 +119,8 @@ int run_mechanics_study(const std::vector<std::string>& args) {
     const double wall = simulate(r.method, r.dt_or_tol, X, steps, err);
     const double e = err.empty() ? (X - Xref).colwise().norm().maxCoeff() : NAN;
     char line[256];
-    std::snprintf(line, sizeof line, "%s,%.6g,%.6e,%.6g,%ld\n", r.method.c_str(), r.dt_or_tol, e, wall, steps);
+    std::snprintf(line, sizeof line, "%s,%.6g,%.6e,%.6g,%ld,%.6g\n", r.method.c_str(), r.dt_or_tol, e, wall, steps,
+                  cpu_s);
     csv << line;
     if (!quiet) {
       std::fprintf(stderr, "%s", line);
