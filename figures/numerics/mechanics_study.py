@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Error against run time of the mechanics integrators and friction solvers (issue 3).
 
 Runs (unless --plot-only) and plots:
