@@ -50,6 +50,15 @@ struct CellNetwork::Impl {
   CMap map;
   std::vector<Dart> cell_dart;  // one dart of each 3-cell, by cell index
   std::string source = "tissue";
+  // Every 3-free face (tissue surface), by its sorted vertex ids: kept up to date by build and
+  // replace_cells so that a topology change costs O(patch), not a scan of the whole map.
+  std::unordered_map<std::string, Dart> free_faces;
+
+  static std::string face_key(const CMap& m, DartC d) {
+    std::vector<int> key = loop_of(m, d);
+    std::sort(key.begin(), key.end());
+    return std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+  }
 
   // Makes the faces of one cell and 2-sews them. Returns the first dart of each face.
   std::vector<Dart> make_cell(int cell, const std::vector<std::vector<int>>& loops,
@@ -218,6 +227,8 @@ CellNetwork CellNetwork::build(const PolyTissue& t, const std::string& source) {
     for (Dart d : firsts) faces.emplace_back(static_cast<int>(j), d);
   }
   I.sew_shared(faces, nullptr);
+  for (const auto& [cell, d] : faces)
+    if (I.map.is_free<3>(d)) I.free_faces.emplace(Impl::face_key(I.map, d), d);
   return net;
 }
 
@@ -342,37 +353,51 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
       if (!directed.count(edge_key(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32))))
         throw InvalidInput(who + " is not closed");
   }
+  // the removed cells' free faces leave the index; their neighbours' faces facing them join it
+  std::vector<Dart> newly_free;
+  {
+    const auto mark = m.get_new_mark();
+    for (int c : rem)
+      for (Dart d0 : I.darts_of(c)) {
+        if (m.is_marked(d0, mark)) continue;
+        Dart d = d0;
+        do {
+          m.mark(d, mark);
+          d = m.beta<1>(d);
+        } while (d != d0);
+        if (m.is_free<3>(d0)) {
+          I.free_faces.erase(Impl::face_key(m, d0));
+        } else {
+          Dart p = m.beta<3>(d0);
+          if (!std::binary_search(rem.begin(), rem.end(), m.info(p).cell)) newly_free.push_back(p);
+        }
+      }
+    for (int c : rem)
+      for (Dart d : I.darts_of(c)) m.unmark(d, mark);
+    m.free_mark(mark);
+  }
   for (int c : rem) {
     for (Dart d : I.darts_of(c))
       if (!m.is_free<3>(d)) m.unsew<3>(d);
     for (Dart d : I.darts_of(c)) m.erase_dart(d);
     I.cell_dart[c] = nullptr;
   }
+  for (Dart p : newly_free) I.free_faces[Impl::face_key(m, p)] = p;
   // indices for the new cells
   std::vector<int> idx;
   for (std::size_t k = 0; k < add.size(); ++k)
     idx.push_back(k < rem.size() ? rem[k] : static_cast<int>(I.cell_dart.size() + (k - rem.size())));
   if (add.size() > rem.size()) I.cell_dart.resize(I.cell_dart.size() + add.size() - rem.size(), nullptr);
-  // open faces of the remaining cells, by vertex set
+  // open faces of the remaining cells that a new face may match, from the persistent index
   std::unordered_map<std::string, std::pair<int, Dart>> open;
-  {
-    const auto mark = m.get_new_mark();
-    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
-      Dart d0 = it;
-      if (m.is_marked(d0, mark)) continue;
-      Dart d = d0;
-      do {
-        m.mark(d, mark);
-        d = m.beta<1>(d);
-      } while (d != d0);
-      if (!m.is_free<3>(d0)) continue;
-      std::vector<int> key = Impl::loop_of(m, d0);
+  for (const auto& cell : add)
+    for (const auto& loop : cell) {
+      std::vector<int> key = loop;
       std::sort(key.begin(), key.end());
-      open.emplace(std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int)),
-                   std::make_pair(m.info(d0).cell, d0));
+      std::string k(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+      auto it = I.free_faces.find(k);
+      if (it != I.free_faces.end()) open.emplace(std::move(k), std::make_pair(m.info(it->second).cell, it->second));
     }
-    m.free_mark(mark);
-  }
   std::vector<std::pair<int, Dart>> faces;
   for (std::size_t k = 0; k < add.size(); ++k) {
     auto firsts = I.make_cell(idx[k], add[k], add_kinds.empty() ? nullptr : &add_kinds[k]);
@@ -380,6 +405,10 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
     for (Dart d : firsts) faces.emplace_back(idx[k], d);
   }
   I.sew_shared(faces, &open);
+  for (const auto& [cell, d] : faces) {
+    if (m.is_free<3>(d)) I.free_faces[Impl::face_key(m, d)] = d;
+    else I.free_faces.erase(Impl::face_key(m, d));  // it closed an old surface face (or a new one)
+  }
   // fill holes left when fewer cells were added than removed
   std::vector<std::pair<int, int>> moves;
   for (std::size_t k = add.size(); k < rem.size(); ++k) {
@@ -419,16 +448,16 @@ MapReport CellNetwork::check() const {
     }
     ++orbits_of_cell[c];
     // Euler characteristic from this volume's own vertices, edges and faces
-    std::set<int> verts;
-    std::set<std::pair<int, int>> edges;
+    std::vector<int> verts;  // sorted and made unique below (sets cost a malloc per element)
+    std::vector<std::pair<int, int>> edges;
     std::size_t loops = 0, darts = 0;
     const auto mark = m.get_new_mark();
     for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) {
       ++darts;
       if (m.info(d).cell != c) r.problems.push_back("cell " + std::to_string(c) + ": mixed cell indices in one volume");
       const int a = m.info(d).v, b = m.info(m.beta<1>(d)).v;
-      verts.insert(a);
-      edges.emplace(std::min(a, b), std::max(a, b));
+      verts.push_back(a);
+      edges.emplace_back(std::min(a, b), std::max(a, b));
       if (!m.is_marked(d, mark)) {
         ++loops;
         DartC e = d;
@@ -444,6 +473,10 @@ MapReport CellNetwork::check() const {
     }
     for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) m.unmark(d, mark);
     m.free_mark(mark);
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     const long chi = static_cast<long>(verts.size()) - static_cast<long>(edges.size()) + static_cast<long>(loops);
     if (chi != 2)
       r.problems.push_back("cell " + std::to_string(c) + " has Euler characteristic " + std::to_string(chi) +
@@ -453,6 +486,34 @@ MapReport CellNetwork::check() const {
     if (orbits_of_cell[c] != 1)
       r.problems.push_back("cell " + std::to_string(c) + " is made of " + std::to_string(orbits_of_cell[c]) +
                            " disconnected volumes");
+  // the persistent index of free faces matches the map
+  {
+    std::size_t free_loops = 0;
+    const auto mark = m.get_new_mark();
+    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
+      if (m.is_marked(it, mark)) continue;
+      DartC d = it;
+      do {
+        m.mark(d, mark);
+        d = m.beta<1>(d);
+      } while (d != DartC(it));
+      if (m.is_free<3>(it)) {
+        ++free_loops;
+        auto f = impl_->free_faces.find(Impl::face_key(m, it));
+        if (f == impl_->free_faces.end())
+          r.problems.push_back("free-face index misses a surface face");
+      }
+    }
+    m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
+    if (free_loops != impl_->free_faces.size())
+      r.problems.push_back("free-face index holds " + std::to_string(impl_->free_faces.size()) +
+                           " faces, the map has " + std::to_string(free_loops));
+    for (const auto& [k, d] : impl_->free_faces)
+      if (!m.is_free<3>(d) || Impl::face_key(m, d) != k) {
+        r.problems.push_back("free-face index entry is stale");
+        break;
+      }
+  }
   if (r.problems.size() > 50) {
     const auto n = r.problems.size();
     r.problems.resize(50);

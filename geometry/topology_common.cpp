@@ -73,18 +73,19 @@ std::vector<int> surface_components(const Compiled& c) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::unordered_map<std::uint64_t, int> edge_face;
-  edge_face.reserve(c.num_faces * 2);
+  std::vector<std::pair<std::uint64_t, int>> edge_face;  // (edge, free face), sorted by edge
   for (int f = 0; f < c.num_faces; ++f) {
     if (c.face_cell1[f] >= 0) continue;
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
     for (int k = 0; k < n; ++k) {
       std::uint64_t x = c.face_vtx[b + k], y = c.face_vtx[b + (k + 1) % n];
       if (x > y) std::swap(x, y);
-      auto [it, fresh] = edge_face.emplace((x << 32) | y, f);
-      if (!fresh) parent[find(f)] = find(it->second);
+      edge_face.emplace_back((x << 32) | y, f);
     }
   }
+  std::sort(edge_face.begin(), edge_face.end());
+  for (std::size_t i = 1; i < edge_face.size(); ++i)
+    if (edge_face[i].first == edge_face[i - 1].first) parent[find(edge_face[i].second)] = find(edge_face[i - 1].second);
   std::vector<int> comp(c.num_faces, -1), id_of_root(c.num_faces, -1);
   int next = 0;
   for (int f = 0; f < c.num_faces; ++f) {

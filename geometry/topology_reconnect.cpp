@@ -7,6 +7,7 @@
 // new vertices (H->I reuses two triangle vertices and leaves one id free, compacted later).
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <unordered_map>
 
@@ -451,21 +452,23 @@ OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
     else if (why == "deferred") ++s.deferred;
     else s.reject(prefix + why);
   };
+  // The vertex->face index and the virtual cells cost a walk over the compiled form: build
+  // them only once a candidate shows up (most passes have none).
   std::vector<char> dirty;
   {
-    Context ctx(t.topo);
+    std::optional<Context> ctx;
     const Compiled& c = t.topo;
     for (int e = 0; e < c.num_edges(); ++e) {
       const int a = c.edge_a[e], b = c.edge_b[e];
       if ((t.X.col(a) - t.X.col(b)).squaredNorm() >= th2) continue;
-      count(try_edge_to_triangle(t, ctx, a, b, p), s.ih, "ih_");
+      if (!ctx) ctx.emplace(c);
+      count(try_edge_to_triangle(t, *ctx, a, b, p), s.ih, "ih_");
     }
-    dirty = std::move(ctx.dirty);
+    if (ctx) dirty = std::move(ctx->dirty);
   }
   if (s.ih > 0) t.recompile();  // the triangle phase sees the new triangles, but not their cells
   {
-    Context ctx(t.topo);
-    ctx.dirty = std::move(dirty);
+    std::optional<Context> ctx;
     const Compiled& c = t.topo;
     for (int f = 0; f < c.num_faces; ++f) {
       if (c.face_size(f) != 3) continue;
@@ -473,11 +476,17 @@ OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
       double l2 = 0;
       for (int k = 0; k < 3; ++k) l2 = std::max(l2, (t.X.col(v[k]) - t.X.col(v[(k + 1) % 3])).squaredNorm());
       if (l2 >= th2) continue;
-      count(try_triangle_to_edge(t, ctx, f, p), s.hi, "hi_");
+      if (!ctx) {
+        ctx.emplace(c);
+        if (!dirty.empty()) ctx->dirty = dirty;
+      }
+      count(try_triangle_to_edge(t, *ctx, f, p), s.hi, "hi_");
     }
   }
-  if (s.hi > 0) t.recompile();
-  if (s.hi > 0) compact_vertices(t);
+  if (s.hi > 0) {
+    t.recompile();
+    compact_vertices(t);
+  }
   return s;
 }
 

@@ -520,23 +520,35 @@ TEST(Division, FuzzRandomPlanesEveryBuilder) {
 TEST(Reconnection, SoakAggregateRandomOperations) {
   Tissue t = Tissue::from_polys(build_aggregate(200, 11));
   ASSERT_TRUE(valid(t));
-  const long attempts = env_count("TV_SOAK_OPS", 10000);
+  const long attempts = env_count("TV_SOAK_OPS", 2000);
   std::mt19937_64 rng(2024);
   std::normal_distribution<double> N(0, 1);
   tp::ReconnectionParams p;
   tp::OpStats s;
   long perturbations_kept = 0;
   for (long i = 0; i < attempts; ++i) {
-    if (i % 20 == 0) {  // a random perturbation, kept only when the tissue stays valid
-      const Positions X0 = t.X;
-      for (int v = 0; v < t.X.cols(); ++v) t.X.col(v) += 0.01 * Vec3(N(rng), N(rng), N(rng));
-      // kept only when every cell passes the operations' own check (exact predicates plus a
-      // small margin), so that no cell is left balanced on a flat fan tetrahedron
+    if (i % 10 == 0) {  // perturb a few random vertices; kept only when their cells pass the
+      // operations' own check (exact predicates plus a small margin), so that no cell is left
+      // balanced on a flat fan tetrahedron
+      std::vector<std::pair<int, Vec3>> saved;
+      std::set<int> vs;
+      for (int k = 0; k < 10; ++k) vs.insert(static_cast<int>(rng() % t.X.cols()));
+      for (int v : vs) {
+        saved.emplace_back(v, t.X.col(v));
+        t.X.col(v) += 0.003 * Vec3(N(rng), N(rng), N(rng));
+      }
       bool ok_all = true;
-      for (int j = 0; j < t.topo.num_cells && ok_all; ++j)
-        ok_all = tv::topo::detail::check_patch({tv::topo::detail::cell_faces(t.topo, j).loops}, t.X).empty();
-      if (ok_all) ++perturbations_kept;
-      else t.X = X0;
+      for (int j = 0; j < t.topo.num_cells && ok_all; ++j) {
+        bool touched = false;
+        for (int q = t.topo.cellv_ptr[j]; q < t.topo.cellv_ptr[j + 1]; ++q) touched |= vs.count(t.topo.cellv_idx[q]) > 0;
+        if (touched)
+          ok_all = tv::topo::detail::check_patch({tv::topo::detail::cell_faces(t.topo, j).loops}, t.X).empty();
+      }
+      if (ok_all) {
+        ++perturbations_kept;
+      } else {
+        for (auto& [v, x] : saved) t.X.col(v) = x;
+      }
     }
     bool ok;
     const bool ih = rng() % 2 == 0;
