@@ -353,8 +353,11 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
       if (!directed.count(edge_key(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32))))
         throw InvalidInput(who + " is not closed");
   }
-  // the removed cells' free faces leave the index; their neighbours' faces facing them join it
+  // Faces that will be open once the cells are removed: the neighbours' faces that face them
+  // (and the index's free faces of the remaining cells). The removed cells' own free faces
+  // leave the index.
   std::vector<Dart> newly_free;
+  std::vector<std::string> removed_free;
   {
     const auto mark = m.get_new_mark();
     for (int c : rem)
@@ -366,7 +369,7 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
           d = m.beta<1>(d);
         } while (d != d0);
         if (m.is_free<3>(d0)) {
-          I.free_faces.erase(Impl::face_key(m, d0));
+          removed_free.push_back(Impl::face_key(m, d0));
         } else {
           Dart p = m.beta<3>(d0);
           if (!std::binary_search(rem.begin(), rem.end(), m.info(p).cell)) newly_free.push_back(p);
@@ -376,6 +379,44 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
       for (Dart d : I.darts_of(c)) m.unmark(d, mark);
     m.free_mark(mark);
   }
+  // Check the sewing before anything changes: a face is shared by at most two cells, and two
+  // cells sharing it see it with opposite orientations.
+  {
+    auto key_of = [](std::vector<int> l) {
+      std::sort(l.begin(), l.end());
+      return std::string(reinterpret_cast<const char*>(l.data()), l.size() * sizeof(int));
+    };
+    std::unordered_map<std::string, std::vector<std::vector<int>>> claims;
+    for (Dart p : newly_free) claims[Impl::face_key(m, p)].push_back(Impl::loop_of(m, p));
+    std::vector<std::string> new_keys;
+    for (const auto& cell : add)
+      for (const auto& loop : cell) new_keys.push_back(key_of(loop));
+    for (const auto& k : new_keys) {
+      if (claims.count(k)) continue;
+      auto it = I.free_faces.find(k);
+      if (it != I.free_faces.end() && !std::binary_search(rem.begin(), rem.end(), m.info(it->second).cell))
+        claims[k].push_back(Impl::loop_of(m, it->second));
+    }
+    std::size_t q = 0;
+    for (const auto& cell : add)
+      for (const auto& loop : cell) claims[new_keys[q++]].push_back(loop);
+    for (const auto& [k, loops] : claims) {
+      if (loops.size() > 2)
+        throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(loops.back()) +
+                           " would be claimed by three or more cells");
+      if (loops.size() == 2) {
+        const auto& A = loops[0];
+        const auto& B = loops[1];
+        bool opposite = false;
+        for (std::size_t i = 0; i < B.size() && A.size() == B.size(); ++i)
+          if (B[i] == A[1] && B[(i + 1) % B.size()] == A[0]) opposite = true;
+        if (!opposite)
+          throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(A) +
+                             " does not have opposite orientations in its two cells");
+      }
+    }
+  }
+  for (const auto& k : removed_free) I.free_faces.erase(k);
   for (int c : rem) {
     for (Dart d : I.darts_of(c))
       if (!m.is_free<3>(d)) m.unsew<3>(d);

@@ -244,6 +244,7 @@ TEST(Reconnection, HIVetoes) {
   EXPECT_FALSE(tp::triangle_to_edge(cube, 0, checked(), s));
   EXPECT_EQ(s.rejected["hi_not_a_triangle"], 1);
   EXPECT_FALSE(tp::triangle_to_edge(t, 0, checked(), s));
+  EXPECT_EQ(s.rejected["hi_not_3_valent"], 1);  // each triangle edge has 2 faces, not 3
   EXPECT_EQ(s.rejected_total(), 2);
   EXPECT_TRUE(valid(t));
 }
@@ -551,6 +552,8 @@ TEST(Reconnection, SoakAggregateRandomOperations) {
       }
     }
     bool ok;
+    const Positions X_before = t.X;
+    const auto version_before = t.topology_version;
     const bool ih = rng() % 2 == 0;
     if (ih) {  // I->H on a random edge (short or not: the combinatorics do not care)
       const int e = static_cast<int>(rng() % t.topo.num_edges());
@@ -561,6 +564,11 @@ TEST(Reconnection, SoakAggregateRandomOperations) {
         if (t.topo.face_size(f) == 3) tris.push_back(f);
       if (tris.empty()) continue;
       ok = tp::triangle_to_edge(t, tris[rng() % tris.size()], p, s);
+    }
+    if (!ok) {  // a refusal leaves the tissue exactly as it was
+      ASSERT_EQ(t.topology_version, version_before);
+      ASSERT_EQ(t.X.cols(), X_before.cols());
+      ASSERT_TRUE(t.X == X_before) << "refused operation " << i << " moved vertices";
     }
     if (ok) {
       ASSERT_TRUE(valid(t)) << "after operation " << i << (ih ? " (I->H)" : " (H->I)");
