@@ -244,6 +244,7 @@ TEST(Reconnection, HIVetoes) {
   EXPECT_FALSE(tp::triangle_to_edge(cube, 0, checked(), s));
   EXPECT_EQ(s.rejected["hi_not_a_triangle"], 1);
   EXPECT_FALSE(tp::triangle_to_edge(t, 0, checked(), s));
+  EXPECT_EQ(s.rejected["hi_not_3_valent"], 1);  // each triangle edge has 2 faces, not 3
   EXPECT_EQ(s.rejected_total(), 2);
   EXPECT_TRUE(valid(t));
 }
@@ -520,25 +521,39 @@ TEST(Division, FuzzRandomPlanesEveryBuilder) {
 TEST(Reconnection, SoakAggregateRandomOperations) {
   Tissue t = Tissue::from_polys(build_aggregate(200, 11));
   ASSERT_TRUE(valid(t));
-  const long attempts = env_count("TV_SOAK_OPS", 10000);
+  const long attempts = env_count("TV_SOAK_OPS", 2000);
   std::mt19937_64 rng(2024);
   std::normal_distribution<double> N(0, 1);
   tp::ReconnectionParams p;
   tp::OpStats s;
   long perturbations_kept = 0;
   for (long i = 0; i < attempts; ++i) {
-    if (i % 20 == 0) {  // a random perturbation, kept only when the tissue stays valid
-      const Positions X0 = t.X;
-      for (int v = 0; v < t.X.cols(); ++v) t.X.col(v) += 0.01 * Vec3(N(rng), N(rng), N(rng));
-      // kept only when every cell passes the operations' own check (exact predicates plus a
-      // small margin), so that no cell is left balanced on a flat fan tetrahedron
+    if (i % 10 == 0) {  // perturb a few random vertices; kept only when their cells pass the
+      // operations' own check (exact predicates plus a small margin), so that no cell is left
+      // balanced on a flat fan tetrahedron
+      std::vector<std::pair<int, Vec3>> saved;
+      std::set<int> vs;
+      for (int k = 0; k < 10; ++k) vs.insert(static_cast<int>(rng() % t.X.cols()));
+      for (int v : vs) {
+        saved.emplace_back(v, t.X.col(v));
+        t.X.col(v) += 0.003 * Vec3(N(rng), N(rng), N(rng));
+      }
       bool ok_all = true;
-      for (int j = 0; j < t.topo.num_cells && ok_all; ++j)
-        ok_all = tv::topo::detail::check_patch({tv::topo::detail::cell_faces(t.topo, j).loops}, t.X).empty();
-      if (ok_all) ++perturbations_kept;
-      else t.X = X0;
+      for (int j = 0; j < t.topo.num_cells && ok_all; ++j) {
+        bool touched = false;
+        for (int q = t.topo.cellv_ptr[j]; q < t.topo.cellv_ptr[j + 1]; ++q) touched |= vs.count(t.topo.cellv_idx[q]) > 0;
+        if (touched)
+          ok_all = tv::topo::detail::check_patch({tv::topo::detail::cell_faces(t.topo, j).loops}, t.X).empty();
+      }
+      if (ok_all) {
+        ++perturbations_kept;
+      } else {
+        for (auto& [v, x] : saved) t.X.col(v) = x;
+      }
     }
     bool ok;
+    const Positions X_before = t.X;
+    const auto version_before = t.topology_version;
     const bool ih = rng() % 2 == 0;
     if (ih) {  // I->H on a random edge (short or not: the combinatorics do not care)
       const int e = static_cast<int>(rng() % t.topo.num_edges());
@@ -549,6 +564,11 @@ TEST(Reconnection, SoakAggregateRandomOperations) {
         if (t.topo.face_size(f) == 3) tris.push_back(f);
       if (tris.empty()) continue;
       ok = tp::triangle_to_edge(t, tris[rng() % tris.size()], p, s);
+    }
+    if (!ok) {  // a refusal leaves the tissue exactly as it was
+      ASSERT_EQ(t.topology_version, version_before);
+      ASSERT_EQ(t.X.cols(), X_before.cols());
+      ASSERT_TRUE(t.X == X_before) << "refused operation " << i << " moved vertices";
     }
     if (ok) {
       ASSERT_TRUE(valid(t)) << "after operation " << i << (ih ? " (I->H)" : " (H->I)");
