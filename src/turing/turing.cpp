@@ -133,7 +133,9 @@ struct Turing::Impl {
   std::map<double, Factor> solvers;
 
   // Work arrays.
-  Eigen::MatrixXd rho, rate, prev_m, prev_f;
+  Eigen::MatrixXd rho, rate, prev_m, prev_f, rhs;
+  Eigen::VectorXd col_in, col_out;
+  std::vector<double> cell_rho;
 
   void sync_geometry(const Tissue& t, const Geometry& g) {
     const Compiled& c = t.topo;
@@ -202,10 +204,10 @@ struct Turing::Impl {
   void implicit_transport(Eigen::MatrixXd& rhs_m, double c_dt, const Eigen::VectorXd& v) {
     // rhs_m holds the right-hand side in molecule numbers; on return it holds m^{n+1}.
     for (int s = 0; s < ns; ++s) {
-      Eigen::VectorXd rhs = rhs_m.row(s).transpose();
       if (mu[s] == 0) continue;  // (V) rho = rhs: m unchanged
-      Eigen::VectorXd r = solver(c_dt * mu[s]).solve(rhs);
-      rhs_m.row(s) = (r.array() * v.array()).matrix().transpose();
+      col_in = rhs_m.row(s).transpose();
+      col_out = solver(c_dt * mu[s]).solve(col_in);
+      rhs_m.row(s) = (col_out.array() * v.array()).matrix().transpose();
     }
   }
 
@@ -428,34 +430,46 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       I.implicit_transport(m, dt, v);
     } else {  // imex2, k >= 1
       I.reactions(v, I.rate);
-      Eigen::MatrixXd rhs = (4.0 * m - I.prev_m + 2 * dt * (2 * I.rate - I.prev_f)) / 3.0;
+      I.rhs = (4.0 * m - I.prev_m + 2 * dt * (2 * I.rate - I.prev_f)) / 3.0;
       I.prev_m = m;
       I.prev_f = I.rate;
-      I.implicit_transport(rhs, 2.0 * dt / 3.0, v);
-      m = std::move(rhs);
+      I.implicit_transport(I.rhs, 2.0 * dt / 3.0, v);
+      m = I.rhs;
     }
     ++I.total_steps;
     I.time = t0 + dt * static_cast<double>(k + 1);
 
     // Blow-up detection: non-finite or negative beyond round-off, or outside the law's domain.
+    I.cell_rho.resize(I.ns);
     for (int j = 0; j < nc; ++j) {
-      const double tol = 1e-12 * v[j] * (1 + m.col(j).cwiseAbs().maxCoeff() / v[j]);
-      std::string problem;
-      int bad = -1;
-      for (int s = 0; s < I.ns && bad < 0; ++s) {
+      // cheap screen first: all finite and non-negative, and inside the law's domain
+      bool fine = true;
+      for (int s = 0; s < I.ns; ++s) {
         const double x = m(s, j);
-        if (!std::isfinite(x)) {
-          bad = s;
-          problem = "m_" + I.names[s] + " is " + num(x);
-        } else if (x < -tol) {
-          bad = s;
-          problem = "m_" + I.names[s] + " = " + num(x) + " is negative beyond round-off";
-        }
+        fine = fine && std::isfinite(x) && x >= 0;
+        I.cell_rho[s] = x / v[j];
       }
-      if (bad < 0) {
-        Eigen::VectorXd r = m.col(j) / v[j];
-        problem = I.law->domain_problem(r.data());
+      std::string problem;
+      if (fine) {
+        problem = I.law->domain_problem(I.cell_rho.data());
         if (problem.empty()) continue;
+      } else {
+        const double tol = 1e-12 * v[j] * (1 + m.col(j).cwiseAbs().maxCoeff() / v[j]);
+        int bad = -1;
+        for (int s = 0; s < I.ns && bad < 0; ++s) {
+          const double x = m(s, j);
+          if (!std::isfinite(x)) {
+            bad = s;
+            problem = "m_" + I.names[s] + " is " + num(x);
+          } else if (x < -tol) {
+            bad = s;
+            problem = "m_" + I.names[s] + " = " + num(x) + " is negative beyond round-off";
+          }
+        }
+        if (bad < 0) {
+          problem = I.law->domain_problem(I.cell_rho.data());
+          if (problem.empty()) continue;  // a negative within round-off
+        }
       }
       std::ostringstream msg;
       msg << "chemistry blew up at t = " << num(I.time) << " (step " << I.total_steps << ", " << (k + 1)

@@ -1,0 +1,70 @@
+// One chemistry step on the 2000- and 4000-cell vesicles, per integrator.
+//   ./build/tv_bench --benchmark_filter=Chem
+// "fixed" reuses the factorisation (pattern-only scenes); "moving" changes the geometry every
+// step as a coupled run does, so IMEX pays a numeric refactorisation each step.
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+#include "src/turing/turing.h"
+
+namespace {
+
+struct Fixture {
+  tv::Tissue t;
+  tv::Geometry g;
+};
+
+Fixture& vesicle(int n) {
+  static std::map<int, std::unique_ptr<Fixture>> cache;
+  auto& f = cache[n];
+  if (!f) {
+    f = std::make_unique<Fixture>();
+    f->t = tv::Tissue::from_polys(tv::build_vesicle(n, 1));
+    tv::compute_geometry(f->t.topo, f->t.X, f->g);
+  }
+  return *f;
+}
+
+const char* kNames[] = {"euler", "imex", "imex2"};
+
+void BM_ChemStep(benchmark::State& state) {
+  Fixture& f = vesicle(static_cast<int>(state.range(0)));
+  tv::chem::Params p;
+  p.integrator = kNames[state.range(1)];
+  p.gamma = 1;
+  p.dt = 5e-4;
+  const bool moving = state.range(2) != 0;
+  tv::chem::Turing tur(p);
+  tur.initialise(f.t, f.g, 1);
+  tv::Geometry g = f.g;
+  const int steps = p.integrator == "imex2" ? 2 : 1;  // imex2: one start step + one BDF2 step
+  for (auto _ : state) {
+    if (moving) g.cell_volume[0] *= 1.0 + 1e-12;  // a different geometry every step
+    auto st = tur.advance(f.t, g, steps * p.dt);
+    benchmark::DoNotOptimize(st);
+  }
+  state.counters["cells"] = f.t.num_cells();
+  state.counters["steps_per_iter"] = steps;
+  state.SetLabel(p.integrator + (moving ? " moving" : " fixed"));
+}
+BENCHMARK(BM_ChemStep)
+    ->ArgsProduct({{2000, 4000}, {0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_ChemStabilityLimit(benchmark::State& state) {
+  Fixture& f = vesicle(static_cast<int>(state.range(0)));
+  tv::chem::Params p;
+  p.gamma = 100;
+  tv::chem::Turing tur(p);
+  tur.initialise(f.t, f.g, 1);
+  for (auto _ : state) benchmark::DoNotOptimize(tur.explicit_stability_limit(f.t, f.g));
+  state.counters["cells"] = f.t.num_cells();
+}
+BENCHMARK(BM_ChemStabilityLimit)->Arg(2000)->Arg(4000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
