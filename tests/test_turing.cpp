@@ -56,13 +56,16 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
   Tissue t = distorted_block(4, 3, 2, 0.15, 7);
   const Geometry g = geom(t);
   ASSERT_GT(g.cell_volume.maxCoeff() - g.cell_volume.minCoeff(), 0.05);  // really unequal volumes
-  for (const char* integ : kIntegrators) {
+  for (const char* integ_solver : {"euler", "imex", "imex2", "imex/cg", "imex2/cg"}) {
+    const std::string is = integ_solver;
+    const char* integ = integ_solver;
     chem::Params p;
     p.model = "diffusion";
     p.init_mean = {{"A", 0.5}, {"B", 0.2}, {"C", 1.0}};  // three species, three rates
     p.mu = {{"A", 1.0}, {"B", 0.1}, {"C", 10.0}};
-    p.integrator = integ;
-    p.dt = std::string(integ) == "euler" ? 2e-3 : 0.05;
+    p.integrator = is.substr(0, is.find('/'));
+    if (is.find("/cg") != std::string::npos) p.linear_solver = "cg";
+    p.dt = p.integrator == "euler" ? 2e-3 : 0.05;
     chem::Turing tur(p);
     tur.initialise(t, g, 11);
     ASSERT_EQ(t.state.m.rows(), 3);
@@ -471,4 +474,26 @@ TEST(Turing, PureTransportOnBuiltTissues) {
       }
     }
   }
+}
+
+// CG and Cholesky solve the same systems: results agree to the CG tolerance, and CG counts its work.
+TEST(Turing, ConjugateGradientsMatchCholesky) {
+  Tissue t = distorted_block(5, 4, 2, 0.1, 12);
+  const Geometry g = geom(t);
+  chem::Params p;
+  p.gamma = 100;  // stiff transport: mu_I dt lambda_max ~ 40
+  p.integrator = "imex";
+  p.dt = 5e-3;
+  chem::Turing chol(p);
+  chol.initialise(t, g, 3);
+  const Eigen::MatrixXd m0 = t.state.m;
+  chol.advance(t, g, 0.05);
+  const Eigen::MatrixXd m_chol = t.state.m;
+  p.linear_solver = "cg";
+  p.tolerance = 1e-12;
+  chem::Turing cg(p);
+  t.state.m = m0;
+  const auto st = cg.advance(t, g, 0.05);
+  EXPECT_GT(st.solver_iterations, 0);
+  EXPECT_LT((t.state.m - m_chol).cwiseAbs().maxCoeff(), 1e-9 * m_chol.cwiseAbs().maxCoeff());
 }

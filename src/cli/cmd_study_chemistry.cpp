@@ -94,9 +94,16 @@ int run_study(const std::vector<std::string>& args) {
   // gamma = 100 a longer run from the random start is dominated by pattern selection, where
   // tiny differences pick different patterns and no integrator converges to a reference)
   auto horizon = [](double gamma) { return std::min(1.0, 10.0 / gamma); };
-  std::vector<double> dts = {2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5};
-  const double dt_ref = quick ? 2e-5 : 5e-6;
-  if (quick) dts = {1e-2, 2e-3, 5e-4, 1.25e-4};
+  // Steps: the paper's 5e-4 sits inside each list. At gamma = 100 the explicit reactions of the
+  // random start (rho_I near 0: gamma m_A^2/m_I) need far smaller steps, so that list and the
+  // reference step go ten to twenty times lower.
+  auto steps_for = [&](double gamma) {
+    std::vector<double> d = {2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5};
+    if (gamma > 10) d = {2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5, 6.25e-6};
+    if (quick) d = {d[1], d[3], d[5], d[7]};
+    return d;
+  };
+  auto ref_step = [&](double gamma) { return (quick ? 4.0 : 1.0) * (gamma > 10 ? 2.5e-7 : 5e-6); };
   {
     std::ostringstream csv;
     csv << "gamma,chi,T,integrator,dt,steps,error,wall_s,status\n";
@@ -109,6 +116,7 @@ int run_study(const std::vector<std::string>& args) {
         init.initialise(t, g, seed);
         const Eigen::MatrixXd m0 = t.state.m;
         p.integrator = "imex2";
+        const double dt_ref = ref_step(gamma);
         p.dt = dt_ref;
         const double T = horizon(gamma);
         const Outcome ref = integrate(t, g, p, m0, T);
@@ -122,7 +130,7 @@ int run_study(const std::vector<std::string>& args) {
                      gamma, chi, T, dt_ref, ref.wall, rr.row(0).minCoeff(), rr.row(0).maxCoeff(),
                      rel_error(ref2.m, ref.m, g));
         for (const char* integ : {"euler", "imex", "imex2"})
-          for (double dt : dts) {
+          for (double dt : steps_for(gamma)) {
             p.integrator = integ;
             p.dt = dt;
             const Outcome o = integrate(t, g, p, m0, T);

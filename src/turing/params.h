@@ -19,7 +19,11 @@ struct Params {
   double dt = 5e-4;               // chemistry step Delta t_m
   std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (MODEL.md §4 note)
   std::string integrator = "euler";  // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2)
-  double tolerance = 1e-6;        // relative tolerance of the iterative solve (cg) / reserved
+  // Linear solver of the implicit transport (imex, imex2): "cholesky" (sparse LDL^T, refactored
+  // when the geometry changes) or "cg" (Jacobi-preconditioned conjugate gradients, warm-started,
+  // matrix-free; cheaper when the geometry moves every call). Both conserve total m to round-off.
+  std::string linear_solver = "cholesky";
+  double tolerance = 1e-6;        // cg: stop at |residual| <= tolerance |rhs| (2-norms)
 
   std::map<std::string, double> init_mean{{"A", 0.5}, {"I", 0.1}};
   std::string init = "uniform";   // "uniform" on [0, 2 mean] | "constant" (= mean) | "csv"

@@ -74,6 +74,8 @@ void validate(const Params& p) {
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
   if (p.integrator != "euler" && p.integrator != "imex" && p.integrator != "imex2")
     throw InvalidInput("turing.integrator must be \"euler\", \"imex\" or \"imex2\" (got \"" + p.integrator + "\")");
+  if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
+    throw InvalidInput("turing.linear_solver must be \"cholesky\" or \"cg\" (got \"" + p.linear_solver + "\")");
   if (p.dt_unit != "time" && p.dt_unit != "1/gamma")
     throw InvalidInput("turing.dt_unit must be \"time\" or \"1/gamma\" (got \"" + p.dt_unit + "\")");
   if (p.init != "uniform" && p.init != "constant" && p.init != "csv")
@@ -116,6 +118,7 @@ struct Turing::Impl {
   int ns = 0;
   double time = 0;
   long total_steps = 0;
+  long cg_iterations = 0;
 
   // Geometry the caches belong to.
   std::uint64_t topo_version = std::numeric_limits<std::uint64_t>::max();
@@ -153,7 +156,7 @@ struct Turing::Impl {
     cached_volume = g.cell_volume;
     faces.build(c, g);
     cached_area = Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
-    if (p.integrator != "euler") {
+    if (p.integrator != "euler" && p.linear_solver == "cholesky") {
       std::vector<Eigen::Triplet<double>> trip;
       trip.reserve(4 * faces.s.size() + c.num_cells);
       for (int j = 0; j < c.num_cells; ++j) trip.emplace_back(j, j, 0.0);
@@ -201,12 +204,63 @@ struct Turing::Impl {
     }
   }
 
+  // y = (V + c L) x, matrix-free over the interior faces.
+  void apply_system(double c, const Eigen::VectorXd& v, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    y = v.cwiseProduct(x);
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      const int a = faces.a[i], b = faces.b[i];
+      const double f = c * faces.s[i] * (x[a] - x[b]);
+      y[a] += f;
+      y[b] -= f;
+    }
+  }
+
+  // Solves (V + c L) x = b by Jacobi-preconditioned CG from the initial guess in x; then shifts
+  // x by a constant so that sum(V x) = sum(b) exactly (L 1 = 0: the shift leaves the transport
+  // untouched and makes the step conserve total m to round-off whatever the CG residual).
+  void solve_cg(double c, const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    const Eigen::Index n = b.size();
+    Eigen::VectorXd diag = v;
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      diag[faces.a[i]] += c * faces.s[i];
+      diag[faces.b[i]] += c * faces.s[i];
+    }
+    Eigen::VectorXd r(n), z(n), d(n), q(n);
+    apply_system(c, v, x, q);
+    r = b - q;
+    const double bnorm = b.norm();
+    const double stop = p.tolerance * (bnorm > 0 ? bnorm : 1.0);
+    z = r.cwiseQuotient(diag);
+    d = z;
+    double rz = r.dot(z);
+    for (int it = 0; it < 10 * static_cast<int>(n) + 100 && r.norm() > stop; ++it) {
+      apply_system(c, v, d, q);
+      const double alpha = rz / d.dot(q);
+      x += alpha * d;
+      r -= alpha * q;
+      z = r.cwiseQuotient(diag);
+      const double rz_new = r.dot(z);
+      d = z + (rz_new / rz) * d;
+      rz = rz_new;
+      ++cg_iterations;
+    }
+    if (!(r.norm() <= stop))
+      throw SimulationError("chemistry: conjugate gradients did not converge (residual " + num(r.norm() / bnorm) +
+                            " relative; a cell volume <= 0?)");
+    x.array() += (b.sum() - v.dot(x)) / v.sum();
+  }
+
   void implicit_transport(Eigen::MatrixXd& rhs_m, double c_dt, const Eigen::VectorXd& v) {
     // rhs_m holds the right-hand side in molecule numbers; on return it holds m^{n+1}.
     for (int s = 0; s < ns; ++s) {
       if (mu[s] == 0) continue;  // (V) rho = rhs: m unchanged
       col_in = rhs_m.row(s).transpose();
-      col_out = solver(c_dt * mu[s]).solve(col_in);
+      if (p.linear_solver == "cg") {
+        col_out = col_in.cwiseQuotient(v);  // warm start: no transport
+        solve_cg(c_dt * mu[s], v, col_in, col_out);
+      } else {
+        col_out = solver(c_dt * mu[s]).solve(col_in);
+      }
       rhs_m.row(s) = (col_out.array() * v.array()).matrix().transpose();
     }
   }
@@ -414,6 +468,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   Eigen::MatrixXd& m = t.state.m;
 
   const double t0 = I.time;
+  const long cg0 = I.cg_iterations;
   for (long k = 0; k < n; ++k) {
     I.concentrations(m, v);
     if (I.p.integrator == "euler") {
@@ -492,6 +547,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   }
   st.steps = n;
   st.t = I.time;
+  st.solver_iterations = I.cg_iterations - cg0;
   st.min_m = nc ? m.minCoeff() : 0;
   return st;
 }

@@ -11,7 +11,8 @@
 //             (V + (2/3) dt mu_M L) rho^{n+1} = [4 m^n - m^{n-1} + 2 dt (2 F^n - F^{n-1})] / 3, F = V R.
 // L is the area-weighted cell Laplacian (L_jj = sum_k s_jk, L_jk = -s_jk), V = diag(v).
 // The SPD systems are factored by a sparse Cholesky (LDL^T), once per geometry: the module
-// keeps the factorisation while volumes, areas and topology are bit-identical between calls.
+// keeps the factorisation while volumes, areas and topology are bit-identical between calls;
+// or (linear_solver = "cg") solved matrix-free by preconditioned conjugate gradients.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -29,6 +30,7 @@ struct Stats {
   double min_m = 0;    // smallest molecule number after the call (any species, any cell)
   double dt = 0;       // step used (duration / steps)
   double t = 0;        // module time after the call
+  long solver_iterations = 0;  // cg iterations in this call (0 for euler / cholesky)
 };
 
 class Turing {
