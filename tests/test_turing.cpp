@@ -64,7 +64,7 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
     p.init_mean = {{"A", 0.5}, {"B", 0.2}, {"C", 1.0}};  // three species, three rates
     p.mu = {{"A", 1.0}, {"B", 0.1}, {"C", 10.0}};
     p.integrator = is.substr(0, is.find('/'));
-    if (is.find("/cg") != std::string::npos) p.linear_solver = "cg";
+    p.linear_solver = is.find("/cg") != std::string::npos ? "cg" : "cholesky";
     p.dt = p.integrator == "euler" ? 2e-3 : 0.05;
     chem::Turing tur(p);
     tur.initialise(t, g, 11);
@@ -303,6 +303,7 @@ TEST(Turing, FactorisationFollowsGeometry) {
   const Geometry g1 = geom(t);
   chem::Params p;
   p.integrator = "imex";
+  p.linear_solver = "cholesky";  // the cached factorisation is what this test is about
   p.dt = 0.01;
   chem::Turing a(p);
   a.initialise(t, g1, 4);
@@ -483,6 +484,7 @@ TEST(Turing, ConjugateGradientsMatchCholesky) {
   chem::Params p;
   p.gamma = 100;  // stiff transport: mu_I dt lambda_max ~ 40
   p.integrator = "imex";
+  p.linear_solver = "cholesky";
   p.dt = 5e-3;
   chem::Turing chol(p);
   chol.initialise(t, g, 3);

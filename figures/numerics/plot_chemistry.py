@@ -28,9 +28,11 @@ for xkey, xlabel, name in (("wall_s", "wall time per run [s]", "chemistry_error.
             ax = axes[i][j]
             for integ, (colour, marker) in styles.items():
                 pts = [r for r in rows if float(r["gamma"]) == gamma and float(r["chi"]) == chi and r["integrator"] == integ]
-                ok = [(float(r[xkey]), max(float(r["error"]), 1e-16)) for r in pts if r["status"] == "ok"]
+                # joined in step order (wall times are single noisy runs, so not sorted by x)
+                ok = [(float(r["dt"]), float(r[xkey]), max(float(r["error"]), 1e-16)) for r in pts if r["status"] == "ok"]
+                ok.sort(reverse=True)
+                ok = [(x, e) for _, x, e in ok]
                 bad = [float(r[xkey]) for r in pts if r["status"] != "ok"]
-                ok.sort()
                 if ok:
                     ax.plot([p[0] for p in ok], [p[1] for p in ok], marker=marker, color=colour, label=integ)
                 if bad:

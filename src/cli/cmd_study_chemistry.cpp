@@ -34,7 +34,7 @@ struct Outcome {
 Outcome integrate(tv::Tissue& t, const tv::Geometry& g, const tv::chem::Params& p, const Eigen::MatrixXd& m0,
                   double duration) {
   Outcome o;
-  tv::chem::Turing tur(p);
+  tv::chem::Turing tur(p);  // p.linear_solver as given (the study sets cholesky: exact solves)
   t.state.species = tur.law().species();
   t.state.m = m0;
   const auto start = Clock::now();
@@ -112,6 +112,7 @@ int run_study(const std::vector<std::string>& args) {
         tv::chem::Params p;
         p.gamma = gamma;
         p.chi = chi;
+        p.linear_solver = "cholesky";
         tv::chem::Turing init(p);
         init.initialise(t, g, seed);
         const Eigen::MatrixXd m0 = t.state.m;

@@ -22,8 +22,9 @@ struct Params {
   // Linear solver of the implicit transport (imex, imex2): "cholesky" (sparse LDL^T, refactored
   // when the geometry changes) or "cg" (Jacobi-preconditioned conjugate gradients, warm-started,
   // matrix-free; cheaper when the geometry moves every call). Both conserve total m to round-off.
-  std::string linear_solver = "cholesky";
-  double tolerance = 1e-6;        // cg: stop at |residual| <= tolerance |rhs| (2-norms)
+  // Default cg: ~30x cheaper than refactoring when the geometry moves every call (tv_bench).
+  std::string linear_solver = "cg";
+  double tolerance = 1e-10;       // cg: stop at |r| <= max(tolerance |r_0|, 1e-14 |rhs|) (2-norms)
 
   std::map<std::string, double> init_mean{{"A", 0.5}, {"I", 0.1}};
   std::string init = "uniform";   // "uniform" on [0, 2 mean] | "constant" (= mean) | "csv"

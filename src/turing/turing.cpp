@@ -228,8 +228,11 @@ struct Turing::Impl {
     Eigen::VectorXd r(n), z(n), d(n), q(n);
     apply_system(c, v, x, q);
     r = b - q;
+    // Relative to the initial residual (the transport change of this step), not to |b|: the
+    // state is O(1) while the dynamics that matter may be tiny deviations from it. Floored at
+    // round-off of |b|.
     const double bnorm = b.norm();
-    const double stop = p.tolerance * (bnorm > 0 ? bnorm : 1.0);
+    const double stop = std::max(p.tolerance * r.norm(), 1e-14 * bnorm);
     z = r.cwiseQuotient(diag);
     d = z;
     double rz = r.dot(z);
@@ -245,7 +248,7 @@ struct Turing::Impl {
       ++cg_iterations;
     }
     if (!(r.norm() <= stop))
-      throw SimulationError("chemistry: conjugate gradients did not converge (residual " + num(r.norm() / bnorm) +
+      throw SimulationError("chemistry: conjugate gradients did not converge (residual " + num(r.norm() / std::max(bnorm, 1e-300)) +
                             " relative; a cell volume <= 0?)");
     x.array() += (b.sum() - v.dot(x)) / v.sum();
   }

@@ -1,7 +1,8 @@
 // One chemistry step on the 2000- and 4000-cell vesicles, per integrator.
 //   ./build/tv_bench --benchmark_filter=Chem
 // "fixed" reuses the factorisation (pattern-only scenes); "moving" changes the geometry every
-// step as a coupled run does, so IMEX pays a numeric refactorisation each step.
+// step as a coupled run does, so IMEX with Cholesky pays a numeric refactorisation each step
+// (imex/cg: matrix-free conjugate gradients, no factorisation).
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -30,12 +31,13 @@ Fixture& vesicle(int n) {
   return *f;
 }
 
-const char* kNames[] = {"euler", "imex", "imex2"};
+const char* kNames[] = {"euler", "imex", "imex2", "imex"};  // index 3: imex with linear_solver = cg
 
 void BM_ChemStep(benchmark::State& state) {
   Fixture& f = vesicle(static_cast<int>(state.range(0)));
   tv::chem::Params p;
   p.integrator = kNames[state.range(1)];
+  p.linear_solver = state.range(1) == 3 ? "cg" : "cholesky";
   p.gamma = 1;
   p.dt = 5e-4;
   const bool moving = state.range(2) != 0;
@@ -50,10 +52,10 @@ void BM_ChemStep(benchmark::State& state) {
   }
   state.counters["cells"] = f.t.num_cells();
   state.counters["steps_per_iter"] = steps;
-  state.SetLabel(p.integrator + (moving ? " moving" : " fixed"));
+  state.SetLabel(p.integrator + (state.range(1) == 3 ? "/cg" : "") + (moving ? " moving" : " fixed"));
 }
 BENCHMARK(BM_ChemStep)
-    ->ArgsProduct({{2000, 4000}, {0, 1, 2}, {0, 1}})
+    ->ArgsProduct({{2000, 4000}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_ChemStabilityLimit(benchmark::State& state) {
