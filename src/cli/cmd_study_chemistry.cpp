@@ -34,7 +34,9 @@ struct Outcome {
 Outcome integrate(tv::Tissue& t, const tv::Geometry& g, const tv::chem::Params& p, const Eigen::MatrixXd& m0,
                   double duration) {
   Outcome o;
-  tv::chem::Turing tur(p);  // p.linear_solver as given (the study sets cholesky: exact solves)
+  tv::chem::Params q = p;
+  q.linear_solver = "cholesky";  // exact solves: the study measures the time integrators
+  tv::chem::Turing tur(q);
   t.state.species = tur.law().species();
   t.state.m = m0;
   const auto start = Clock::now();
