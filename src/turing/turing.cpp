@@ -74,6 +74,8 @@ void validate(const Params& p) {
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
   if (p.integrator != "euler" && p.integrator != "imex" && p.integrator != "imex2")
     throw InvalidInput("turing.integrator must be \"euler\", \"imex\" or \"imex2\" (got \"" + p.integrator + "\")");
+  if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
+    throw InvalidInput("turing.linear_solver must be \"cholesky\" or \"cg\" (got \"" + p.linear_solver + "\")");
   if (p.dt_unit != "time" && p.dt_unit != "1/gamma")
     throw InvalidInput("turing.dt_unit must be \"time\" or \"1/gamma\" (got \"" + p.dt_unit + "\")");
   if (p.init != "uniform" && p.init != "constant" && p.init != "csv")
@@ -116,6 +118,7 @@ struct Turing::Impl {
   int ns = 0;
   double time = 0;
   long total_steps = 0;
+  long cg_iterations = 0;
 
   // Geometry the caches belong to.
   std::uint64_t topo_version = std::numeric_limits<std::uint64_t>::max();
@@ -133,7 +136,9 @@ struct Turing::Impl {
   std::map<double, Factor> solvers;
 
   // Work arrays.
-  Eigen::MatrixXd rho, rate, prev_m, prev_f;
+  Eigen::MatrixXd rho, rate, prev_m, prev_f, rhs;
+  Eigen::VectorXd col_in, col_out;
+  std::vector<double> cell_rho;
 
   void sync_geometry(const Tissue& t, const Geometry& g) {
     const Compiled& c = t.topo;
@@ -151,7 +156,7 @@ struct Turing::Impl {
     cached_volume = g.cell_volume;
     faces.build(c, g);
     cached_area = Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
-    if (p.integrator != "euler") {
+    if (p.integrator != "euler" && p.linear_solver == "cholesky") {
       std::vector<Eigen::Triplet<double>> trip;
       trip.reserve(4 * faces.s.size() + c.num_cells);
       for (int j = 0; j < c.num_cells; ++j) trip.emplace_back(j, j, 0.0);
@@ -199,13 +204,67 @@ struct Turing::Impl {
     }
   }
 
+  // y = (V + c L) x, matrix-free over the interior faces.
+  void apply_system(double c, const Eigen::VectorXd& v, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    y = v.cwiseProduct(x);
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      const int a = faces.a[i], b = faces.b[i];
+      const double f = c * faces.s[i] * (x[a] - x[b]);
+      y[a] += f;
+      y[b] -= f;
+    }
+  }
+
+  // Solves (V + c L) x = b by Jacobi-preconditioned CG from the initial guess in x; then shifts
+  // x by a constant so that sum(V x) = sum(b) exactly (L 1 = 0: the shift leaves the transport
+  // untouched and makes the step conserve total m to round-off whatever the CG residual).
+  void solve_cg(double c, const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    const Eigen::Index n = b.size();
+    Eigen::VectorXd diag = v;
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      diag[faces.a[i]] += c * faces.s[i];
+      diag[faces.b[i]] += c * faces.s[i];
+    }
+    Eigen::VectorXd r(n), z(n), d(n), q(n);
+    apply_system(c, v, x, q);
+    r = b - q;
+    // Relative to the initial residual (the transport change of this step), not to |b|: the
+    // state is O(1) while the dynamics that matter may be tiny deviations from it. Floored at
+    // round-off of |b|.
+    const double bnorm = b.norm();
+    const double stop = std::max(p.tolerance * r.norm(), 1e-14 * bnorm);
+    z = r.cwiseQuotient(diag);
+    d = z;
+    double rz = r.dot(z);
+    for (int it = 0; it < 10 * static_cast<int>(n) + 100 && r.norm() > stop; ++it) {
+      apply_system(c, v, d, q);
+      const double alpha = rz / d.dot(q);
+      x += alpha * d;
+      r -= alpha * q;
+      z = r.cwiseQuotient(diag);
+      const double rz_new = r.dot(z);
+      d = z + (rz_new / rz) * d;
+      rz = rz_new;
+      ++cg_iterations;
+    }
+    if (!(r.norm() <= stop))
+      throw SimulationError("chemistry: conjugate gradients did not converge (residual " + num(r.norm() / std::max(bnorm, 1e-300)) +
+                            " relative; a cell volume <= 0?)");
+    x.array() += (b.sum() - v.dot(x)) / v.sum();
+  }
+
   void implicit_transport(Eigen::MatrixXd& rhs_m, double c_dt, const Eigen::VectorXd& v) {
     // rhs_m holds the right-hand side in molecule numbers; on return it holds m^{n+1}.
     for (int s = 0; s < ns; ++s) {
-      Eigen::VectorXd rhs = rhs_m.row(s).transpose();
       if (mu[s] == 0) continue;  // (V) rho = rhs: m unchanged
-      Eigen::VectorXd r = solver(c_dt * mu[s]).solve(rhs);
-      rhs_m.row(s) = (r.array() * v.array()).matrix().transpose();
+      col_in = rhs_m.row(s).transpose();
+      if (p.linear_solver == "cg") {
+        col_out = col_in.cwiseQuotient(v);  // warm start: no transport
+        solve_cg(c_dt * mu[s], v, col_in, col_out);
+      } else {
+        col_out = solver(c_dt * mu[s]).solve(col_in);
+      }
+      rhs_m.row(s) = (col_out.array() * v.array()).matrix().transpose();
     }
   }
 
@@ -412,6 +471,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   Eigen::MatrixXd& m = t.state.m;
 
   const double t0 = I.time;
+  const long cg0 = I.cg_iterations;
   for (long k = 0; k < n; ++k) {
     I.concentrations(m, v);
     if (I.p.integrator == "euler") {
@@ -428,34 +488,46 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       I.implicit_transport(m, dt, v);
     } else {  // imex2, k >= 1
       I.reactions(v, I.rate);
-      Eigen::MatrixXd rhs = (4.0 * m - I.prev_m + 2 * dt * (2 * I.rate - I.prev_f)) / 3.0;
+      I.rhs = (4.0 * m - I.prev_m + 2 * dt * (2 * I.rate - I.prev_f)) / 3.0;
       I.prev_m = m;
       I.prev_f = I.rate;
-      I.implicit_transport(rhs, 2.0 * dt / 3.0, v);
-      m = std::move(rhs);
+      I.implicit_transport(I.rhs, 2.0 * dt / 3.0, v);
+      m = I.rhs;
     }
     ++I.total_steps;
     I.time = t0 + dt * static_cast<double>(k + 1);
 
     // Blow-up detection: non-finite or negative beyond round-off, or outside the law's domain.
+    I.cell_rho.resize(I.ns);
     for (int j = 0; j < nc; ++j) {
-      const double tol = 1e-12 * v[j] * (1 + m.col(j).cwiseAbs().maxCoeff() / v[j]);
-      std::string problem;
-      int bad = -1;
-      for (int s = 0; s < I.ns && bad < 0; ++s) {
+      // cheap screen first: all finite and non-negative, and inside the law's domain
+      bool fine = true;
+      for (int s = 0; s < I.ns; ++s) {
         const double x = m(s, j);
-        if (!std::isfinite(x)) {
-          bad = s;
-          problem = "m_" + I.names[s] + " is " + num(x);
-        } else if (x < -tol) {
-          bad = s;
-          problem = "m_" + I.names[s] + " = " + num(x) + " is negative beyond round-off";
-        }
+        fine = fine && std::isfinite(x) && x >= 0;
+        I.cell_rho[s] = x / v[j];
       }
-      if (bad < 0) {
-        Eigen::VectorXd r = m.col(j) / v[j];
-        problem = I.law->domain_problem(r.data());
+      std::string problem;
+      if (fine) {
+        problem = I.law->domain_problem(I.cell_rho.data());
         if (problem.empty()) continue;
+      } else {
+        const double tol = 1e-12 * v[j] * (1 + m.col(j).cwiseAbs().maxCoeff() / v[j]);
+        int bad = -1;
+        for (int s = 0; s < I.ns && bad < 0; ++s) {
+          const double x = m(s, j);
+          if (!std::isfinite(x)) {
+            bad = s;
+            problem = "m_" + I.names[s] + " is " + num(x);
+          } else if (x < -tol) {
+            bad = s;
+            problem = "m_" + I.names[s] + " = " + num(x) + " is negative beyond round-off";
+          }
+        }
+        if (bad < 0) {
+          problem = I.law->domain_problem(I.cell_rho.data());
+          if (problem.empty()) continue;  // a negative within round-off
+        }
       }
       std::ostringstream msg;
       msg << "chemistry blew up at t = " << num(I.time) << " (step " << I.total_steps << ", " << (k + 1)
@@ -478,6 +550,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   }
   st.steps = n;
   st.t = I.time;
+  st.solver_iterations = I.cg_iterations - cg0;
   st.min_m = nc ? m.minCoeff() : 0;
   return st;
 }
