@@ -18,7 +18,7 @@ FrameLayout frame_layout(const FrameOptions& opt) {
   // The bar needs room for its tick labels (8 glyphs of 6 font pixels) beside it.
   const int s = L.text_scale;
   const int bar_w = std::max(6, opt.width / 40);
-  const int room = bar_w + 8 * 6 * s + 3 * s + opt.width / 30;
+  const int room = bar_w + 8 * 6 * s + 5 * s + opt.width / 30;
   L.scene_width = std::max(1, opt.width - room);
   L.bar_x0 = L.scene_width;
   L.bar_x1 = L.bar_x0 + bar_w;
@@ -62,7 +62,7 @@ Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& 
 }
 
 CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
-                               double aspect) {
+                               double aspect, const std::vector<float>* fit_xyz) {
   if (!(cam.zoom > 0) || !std::isfinite(cam.zoom)) throw InvalidInput("camera: zoom must be > 0");
   if (cam.projection == Projection::Perspective && !(cam.fov_deg > 0 && cam.fov_deg < 170))
     throw InvalidInput("camera: field of view must be in (0, 170) degrees");
@@ -120,15 +120,41 @@ CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& 
     M.proj(2, 3) = -2.0 * far_d * near_d / (far_d - near_d);
     M.proj(3, 2) = -1.0;
   }
+  if (cam.auto_fit && !cam.target && !cam.position && fit_xyz && fit_xyz->size() >= 3) {
+    // Crop in normalised device coordinates: scale and shift x, y so the points' extent fills
+    // the view less a 4% margin on each side. Affine in NDC, so in clip space x' = s x - s cx w.
+    const Eigen::Matrix4d PV = M.proj * M.view;
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    for (std::size_t i = 0; i + 2 < fit_xyz->size(); i += 3) {
+      const Eigen::Vector4d q = PV * Eigen::Vector4d((*fit_xyz)[i], (*fit_xyz)[i + 1], (*fit_xyz)[i + 2], 1.0);
+      if (!(q.w() > 0)) continue;
+      const double x = q.x() / q.w(), y = q.y() / q.w();
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    if (x1 > x0 || y1 > y0) {
+      const double ex = std::max(x1 - x0, 1e-12), ey = std::max(y1 - y0, 1e-12);
+      const double s = std::min(2.0 / ex, 2.0 / ey) / 1.08;
+      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+      Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
+      C(0, 0) = s, C(1, 1) = s, C(0, 3) = -s * cx, C(1, 3) = -s * cy;
+      M.proj = C * M.proj;
+    }
+  }
   return M;
 }
 
-Eigen::Vector2d project_to_pixel(const FrameOptions& opt, const RenderMesh& mesh, const Eigen::Vector3d& p) {
+CameraMatrices frame_camera(const FrameOptions& opt, const RenderMesh& mesh) {
   const FrameLayout L = frame_layout(opt);
   Eigen::Vector3d c;
   double r;
   framing_sphere(mesh, c, r);
-  const CameraMatrices M = camera_matrices(opt.camera, c, r, double(L.scene_width) / opt.height);
+  return camera_matrices(opt.camera, c, r, double(L.scene_width) / opt.height,
+                         mesh.frame_xyz.empty() ? &mesh.tri_xyz : &mesh.frame_xyz);
+}
+
+Eigen::Vector2d project_to_pixel(const FrameOptions& opt, const RenderMesh& mesh, const Eigen::Vector3d& p) {
+  const FrameLayout L = frame_layout(opt);
+  const CameraMatrices M = frame_camera(opt, mesh);
   const Eigen::Vector4d clip = M.proj * M.view * p.homogeneous();
   const double nx = clip.x() / clip.w(), ny = clip.y() / clip.w();
   return {(nx + 1.0) * 0.5 * L.scene_width, (1.0 - ny) * 0.5 * opt.height};

@@ -28,10 +28,14 @@ struct CameraMatrices {
   bool orthographic = false;
 };
 
-// Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height.
+// Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height, then (with
+// cam.auto_fit and no explicit target/position) crop to the projected extent of fit_xyz (3 * #P).
 // Throws InvalidInput for a degenerate camera (zero direction, up parallel to the view, zoom <= 0).
 CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
-                               double aspect);
+                               double aspect, const std::vector<float>* fit_xyz = nullptr);
+
+// The camera of a frame of `mesh` (framing sphere, crop points, the scene viewport's aspect).
+CameraMatrices frame_camera(const FrameOptions& opt, const RenderMesh& mesh);
 
 // Pixel coordinates of world point p in the final image of `opt` (x right, y down; pixel (i, j)
 // covers [i, i+1) x [j, j+1)), for the framing of `mesh`.

@@ -20,6 +20,9 @@ struct CameraOptions {
   double zoom = 1.0;                        // > 1 magnifies
   Projection projection = Projection::Perspective;
   double fov_deg = 30.0;                    // perspective: full angle across the smaller side
+  // Without an explicit target or position: after framing the sphere, crop the view to the
+  // tissue's projected extent (a flat sheet seen obliquely fills the frame instead of a band).
+  bool auto_fit = true;
 };
 
 enum class View { External, Internal };
@@ -44,7 +47,8 @@ struct FrameOptions {
   RGB edge_colour{0.15f, 0.15f, 0.15f};
   double edge_width = 1.5;  // in pixels of a 1200-pixel-high image; scales with the height
   int msaa_samples = 4;     // clamped to GL_MAX_SAMPLES
-  int supersample = 2;      // renders s x larger, then box-filters down (also smooths lines)
+  bool cull_back_faces = true;  // safe: drawn faces bound closed outward surfaces
+  int supersample = 1;      // > 1: renders s x larger, then box-filters down (costly on llvmpipe)
 
   bool colorbar = true;
   std::string colorbar_label;         // e.g. "activator A"

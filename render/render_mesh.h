@@ -12,9 +12,12 @@ struct RenderMesh {
   std::vector<double> tri_value;  // #T: the scalar coloured on this triangle (NaN: no value, grey)
   std::vector<float> edge_xyz;    // 6 * #S: the two ends of each outline segment
 
-  // Framing: the sphere automatic framing fits in view. radius <= 0: taken from the triangles.
+  // Framing: the sphere automatic framing fits in view (radius <= 0: taken from the triangles),
+  // and the points the view is cropped to (3 * #P, e.g. every tissue vertex; empty: the triangles),
+  // so that the external and internal views of one tissue are framed alike.
   Eigen::Vector3d frame_centre = Eigen::Vector3d::Zero();
   double frame_radius = 0.0;
+  std::vector<float> frame_xyz;
 
   std::size_t num_triangles() const { return tri_value.size(); }
   std::size_t num_edges() const { return edge_xyz.size() / 6; }

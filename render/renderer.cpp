@@ -130,6 +130,65 @@ struct OffscreenRenderer::Impl {
   GL gl;
   GLuint face_prog = 0, line_prog = 0;
   int max_size = 0, max_samples = 1;
+  // Framebuffers and vertex buffers are kept between frames of the same size: allocating a
+  // multisampled 1600x1200 target costs more than drawing a 50k-triangle frame on llvmpipe.
+  GLuint fbo[2] = {0, 0}, rbo[3] = {0, 0, 0};
+  int fb_w = 0, fb_h = 0, fb_samples = 0;
+  GLuint vao[2] = {0, 0}, vbo[2] = {0, 0};
+  std::vector<float> verts;
+  std::vector<std::uint8_t> rgba;
+
+  void release_framebuffers() {
+    if (fb_w == 0) return;
+    gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl.DeleteFramebuffers(2, fbo);
+    gl.DeleteRenderbuffers(3, rbo);
+    fb_w = fb_h = fb_samples = 0;
+  }
+  // Makes (or reuses) the multisampled colour+depth target and its single-sample resolve target.
+  void ensure_framebuffers(int W, int H, int samples) {
+    if (W == fb_w && H == fb_h && samples == fb_samples) return;
+    release_framebuffers();
+    while (gl.GetError() != GL_NO_ERROR) {
+    }
+    gl.GenFramebuffers(2, fbo);
+    gl.GenRenderbuffers(3, rbo);
+    fb_w = W, fb_h = H, fb_samples = samples;
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[0]);
+    gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, W, H);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rbo[0]);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[1]);
+    gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, W, H);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rbo[1]);
+    const bool ok0 = gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo[1]);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[2]);
+    gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, 0, GL_RGBA8, W, H);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rbo[2]);
+    const bool ok1 = gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+    if (!ok0 || !ok1 || gl.GetError() != GL_NO_ERROR) {
+      release_framebuffers();
+      throw InvalidInput("render: could not allocate a " + std::to_string(W) + "x" + std::to_string(H) +
+                         " framebuffer (too large for this machine's memory?)");
+    }
+  }
+  void ensure_vertex_arrays() {
+    if (vao[0]) return;
+    gl.GenVertexArrays(2, vao);
+    gl.GenBuffers(2, vbo);
+    gl.BindVertexArray(vao[0]);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0]);
+    for (int a = 0; a < 3; ++a) {
+      gl.VertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float), reinterpret_cast<void*>(3 * a * sizeof(float)));
+      gl.EnableVertexAttribArray(a);
+    }
+    gl.BindVertexArray(vao[1]);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1]);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+    gl.EnableVertexAttribArray(0);
+    gl.BindVertexArray(0);
+  }
   float line_width_max = 1;
   std::string description;
 
@@ -201,6 +260,11 @@ OffscreenRenderer::~OffscreenRenderer() {
   if (!impl_ || !impl_->ctx) return;
   try {
     impl_->make_current();
+    impl_->release_framebuffers();
+    if (impl_->vao[0]) {
+      impl_->gl.DeleteBuffers(2, impl_->vbo);
+      impl_->gl.DeleteVertexArrays(2, impl_->vao);
+    }
     impl_->gl.DeleteProgram(impl_->face_prog);
     impl_->gl.DeleteProgram(impl_->line_prog);
   } catch (...) {
@@ -235,49 +299,21 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   const int W = opt.width * ss, H = opt.height * ss, SW = layout.scene_width * ss;
   const int samples = std::clamp(opt.msaa_samples, 1, impl_->max_samples);
 
-  Eigen::Vector3d centre;
-  double radius;
-  framing_sphere(mesh, centre, radius);
-  const CameraMatrices M = camera_matrices(opt.camera, centre, radius, double(layout.scene_width) / opt.height);
+  const CameraMatrices M = frame_camera(opt, mesh);
 
   impl_->make_current();
   GL& gl = impl_->gl;
   while (gl.GetError() != GL_NO_ERROR) {
   }
 
-  // Framebuffers: multisampled colour+depth, resolved into a single-sample colour buffer.
-  GLuint fbo[2], rbo[3];
-  gl.GenFramebuffers(2, fbo);
-  gl.GenRenderbuffers(3, rbo);
-  auto cleanup_fb = [&] {
-    gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
-    gl.DeleteFramebuffers(2, fbo);
-    gl.DeleteRenderbuffers(3, rbo);
-  };
-  gl.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
-  gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[0]);
-  gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, W, H);
-  gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rbo[0]);
-  gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[1]);
-  gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, W, H);
-  gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rbo[1]);
-  if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE || gl.GetError() != GL_NO_ERROR) {
-    cleanup_fb();
-    throw InvalidInput("render: could not allocate a " + std::to_string(W) + "x" + std::to_string(H) +
-                       " framebuffer (too large for this machine?)");
-  }
-  gl.BindFramebuffer(GL_FRAMEBUFFER, fbo[1]);
-  gl.BindRenderbuffer(GL_RENDERBUFFER, rbo[2]);
-  gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, 0, GL_RGBA8, W, H);
-  gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rbo[2]);
-  if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    cleanup_fb();
-    throw InvalidInput("render: could not allocate the resolve framebuffer");
-  }
+  impl_->ensure_framebuffers(W, H, samples);
+  impl_->ensure_vertex_arrays();
+  const GLuint* fbo = impl_->fbo;
 
   // Vertex data: position, normal, colour per corner (flat per triangle).
   const std::size_t T = mesh.num_triangles();
-  std::vector<float> verts(T * 27);
+  std::vector<float>& verts = impl_->verts;
+  verts.resize(T * 27);
   for (std::size_t t = 0; t < T; ++t) {
     const RGB c = opt.scale.map(mesh.tri_value[t]);
     for (int k = 0; k < 3; ++k) {
@@ -289,22 +325,13 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
       }
     }
   }
-  GLuint vao[2], vbo[2];
-  gl.GenVertexArrays(2, vao);
-  gl.GenBuffers(2, vbo);
-  gl.BindVertexArray(vao[0]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0]);
-  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(float)), verts.data(), GL_STATIC_DRAW);
-  for (int a = 0; a < 3; ++a) {
-    gl.VertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float), reinterpret_cast<void*>(3 * a * sizeof(float)));
-    gl.EnableVertexAttribArray(a);
-  }
-  gl.BindVertexArray(vao[1]);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1]);
+  const GLuint* vao = impl_->vao;
+  gl.BindBuffer(GL_ARRAY_BUFFER, impl_->vbo[0]);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(float)), verts.data(), GL_STREAM_DRAW);
+  gl.BindBuffer(GL_ARRAY_BUFFER, impl_->vbo[1]);
   gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.edge_xyz.size() * sizeof(float)),
-                mesh.edge_xyz.empty() ? nullptr : mesh.edge_xyz.data(), GL_STATIC_DRAW);
-  gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
-  gl.EnableVertexAttribArray(0);
+                mesh.edge_xyz.empty() ? nullptr : mesh.edge_xyz.data(), GL_STREAM_DRAW);
+  gl.BindBuffer(GL_ARRAY_BUFFER, 0);
 
   float view[16], proj[16];
   to_float_matrix(M.view, view);
@@ -328,11 +355,16 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.Uniform1f(gl.GetUniformLocation(impl_->face_prog, "u_ambient"), float(Lighting::ambient));
   gl.Uniform1f(gl.GetUniformLocation(impl_->face_prog, "u_diffuse"), float(Lighting::diffuse));
   gl.Uniform1i(gl.GetUniformLocation(impl_->face_prog, "u_ortho"), M.orthographic ? 1 : 0);
+  // The drawn faces always bound closed, outward-oriented surfaces (the tissue's, or the kept
+  // cells' in a cut-away), so back faces are hidden by front ones: culling them halves the work.
+  if (opt.cull_back_faces) gl.Enable(GL_CULL_FACE);
+  else gl.Disable(GL_CULL_FACE);
   gl.Enable(GL_POLYGON_OFFSET_FILL);
   gl.PolygonOffset(1.0f, 2.0f);
   gl.BindVertexArray(vao[0]);
   gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * T));
   gl.Disable(GL_POLYGON_OFFSET_FILL);
+  gl.Disable(GL_CULL_FACE);
 
   if (opt.edges && mesh.num_edges() > 0) {
     gl.UseProgram(impl_->line_prog);
@@ -354,12 +386,11 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[1]);
   gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
   gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(W) * H * 4);
+  std::vector<std::uint8_t>& rgba = impl_->rgba;
+  rgba.resize(static_cast<std::size_t>(W) * H * 4);
   gl.ReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   const GLenum err = gl.GetError();
-  gl.DeleteBuffers(2, vbo);
-  gl.DeleteVertexArrays(2, vao);
-  cleanup_fb();
+  gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   if (err != GL_NO_ERROR) throw std::runtime_error("render: OpenGL error " + std::to_string(err) + " while drawing");
 
   Image img;
@@ -367,6 +398,13 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   img.height = opt.height;
   img.rgb.resize(3 * static_cast<std::size_t>(opt.width) * opt.height);
   const int n = ss * ss;
+  if (ss == 1) {
+    for (int y = 0; y < opt.height; ++y) {
+      const std::uint8_t* src = &rgba[4 * static_cast<std::size_t>(H - 1 - y) * W];
+      std::uint8_t* dst = img.at(0, y);
+      for (int x = 0; x < opt.width; ++x) dst[3 * x] = src[4 * x], dst[3 * x + 1] = src[4 * x + 1], dst[3 * x + 2] = src[4 * x + 2];
+    }
+  } else
   for (int y = 0; y < opt.height; ++y)
     for (int x = 0; x < opt.width; ++x) {
       int sum[3] = {0, 0, 0};
@@ -414,11 +452,11 @@ void draw_overlays(Image& img, const FrameOptions& opt) {
   fill_rect(img, L.bar_x0 - b, L.bar_y0, L.bar_x0, L.bar_y1, ink);
   fill_rect(img, L.bar_x1, L.bar_y0, L.bar_x1 + b, L.bar_y1, ink);
   // Ticks and labels at top, middle, bottom.
-  const int tx = L.bar_x1 + b + 2 * s;
+  const int tx = L.bar_x1 + b + 4 * s;
   for (int k = 0; k < 3; ++k) {
     const double v = k == 0 ? hi : k == 1 ? 0.5 * (lo + hi) : lo;
     const int y = k == 0 ? L.bar_y0 : k == 1 ? (L.bar_y0 + L.bar_y1) / 2 : L.bar_y1;
-    fill_rect(img, L.bar_x1, y - b / 2, tx - s, y - b / 2 + b, ink);
+    fill_rect(img, L.bar_x1, y - b / 2, tx - 2 * s, y - b / 2 + b, ink);
     draw_text(img, tx, y - kGlyphH * s / 2, format_number(v), s, ink);
   }
   if (!opt.colorbar_label.empty()) {

@@ -6,12 +6,11 @@
 
 #include "render/camera.h"
 #include "render/renderer.h"
+#include "src/analysis/analysis.h"
 
 namespace tv {
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void whole_tissue_sphere(const Positions& X, Eigen::Vector3d& centre, double& radius) {
   if (X.cols() == 0) {
@@ -102,60 +101,6 @@ render::RenderMesh extract_render_mesh(const Compiled& c, const Positions& X, co
   return m;
 }
 
-std::vector<double> local_mean_curvature(const Compiled& c, const Geometry& g) {
-  std::vector<Eigen::Vector3d> normal(c.num_cells, Eigen::Vector3d::Zero()), point(c.num_cells, Eigen::Vector3d::Zero());
-  std::vector<char> has(c.num_cells, 0);
-  std::vector<std::vector<int>> surface(c.num_cells);
-  for (int f = 0; f < c.num_faces; ++f)
-    if (c.face_cell1[f] < 0) surface[c.face_cell0[f]].push_back(f);
-  for (int j = 0; j < c.num_cells; ++j) {
-    std::vector<int> patch;
-    for (int f : surface[j])
-      if (c.face_kind[f] == FaceKind::Apical) patch.push_back(f);
-    if (patch.empty() && !surface[j].empty()) {
-      // Unlabelled: the faces on the side of the largest surface face (not its opposite side,
-      // which on a monolayer is the basal surface).
-      const int big = *std::max_element(surface[j].begin(), surface[j].end(),
-                                        [&](int a, int b) { return g.face_area[a] < g.face_area[b]; });
-      for (int f : surface[j])
-        if (g.face_vector.col(f).dot(g.face_vector.col(big)) > 0) patch.push_back(f);
-    }
-    Eigen::Vector3d v = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero();
-    double area = 0;
-    for (int f : patch) {
-      v += g.face_vector.col(f);
-      p += g.face_area[f] * g.face_centre.col(f);
-      area += g.face_area[f];
-    }
-    if (area > 0 && v.norm() > 0) {
-      normal[j] = v.normalized();
-      point[j] = p / area;
-      has[j] = 1;
-    }
-  }
-  std::vector<double> sum(c.num_cells, 0.0);
-  std::vector<int> count(c.num_cells, 0);
-  std::vector<std::pair<int, int>> pairs;
-  for (int f : c.interior_faces) {
-    const int a = c.face_cell0[f], b = c.face_cell1[f];
-    if (has[a] && has[b]) pairs.emplace_back(std::min(a, b), std::max(a, b));
-  }
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  for (const auto& [a, b] : pairs) {
-    const Eigen::Vector3d dp = point[b] - point[a];
-    const double d2 = dp.squaredNorm();
-    if (!(d2 > 0)) continue;
-    const double k = (normal[b] - normal[a]).dot(dp) / d2;
-    sum[a] += k, sum[b] += k;
-    ++count[a], ++count[b];
-  }
-  std::vector<double> H(c.num_cells, kNaN);
-  for (int j = 0; j < c.num_cells; ++j)
-    if (count[j] > 0) H[j] = sum[j] / count[j];
-  return H;
-}
-
 namespace {
 
 int species_row(const CellState& s, const std::string& name) {
@@ -228,7 +173,7 @@ ColorField cell_color_field(const Tissue& t, const Geometry& g, const std::strin
     cf.kind = render::ColorMapKind::Diverging;
     cf.label = "mean curvature";
     const auto* v = find_field(fields, "curvature");
-    cf.values = v ? *v : local_mean_curvature(t.topo, g);
+    cf.values = v ? *v : analysis::mean_curvature(t.topo, t.X, g);
     return cf;
   }
   if (name == "volume" && !find_field(fields, "volume")) {

@@ -17,17 +17,11 @@ namespace tv {
 // centroid lies on the positive side of the clip plane (opt.clip, defaulting to the framing
 // centre and the direction towards the camera) are cut away; the faces drawn are the surface
 // faces of the kept cells plus the faces each kept cell shares with a removed one (its cut side).
-// cell_scalar: #C values (NaN = no value). The framing sphere is the whole tissue's, so the
-// internal and external views of one tissue line up. Throws InvalidInput on size mismatches.
+// cell_scalar: #C values (NaN = no value). The framing sphere (camera distance, depth range) is
+// the whole tissue's; the automatic crop fits what the view shows. Throws InvalidInput on size
+// mismatches.
 render::RenderMesh extract_render_mesh(const Compiled& c, const Positions& X, const Geometry& g,
                                        const std::vector<double>& cell_scalar, const render::FrameOptions& opt);
-
-// Local mean curvature per cell (#C, NaN for cells off the surface): with n_j the unit normal and
-// p_j the centre of cell j's outer surface patch (its apical faces when labelled, else its
-// surface faces on the side of its largest one), H_j = mean over surface neighbours k of
-// (n_k - n_j).(p_k - p_j) / |p_k - p_j|^2. On a sphere of radius R with outward normals this is
-// exactly 1/R for every pair; averaged over directions it is the mean normal curvature (k1+k2)/2.
-std::vector<double> local_mean_curvature(const Compiled& c, const Geometry& g);
 
 // A colour field: per-cell values, the colour map that suits it, and the colour bar label.
 struct ColorField {
@@ -37,7 +31,7 @@ struct ColorField {
 };
 
 // The field named `name`: "activator" (species A: concentration m/v), "inhibitor" (species I),
-// "curvature" (a field named curvature if given, else local_mean_curvature), "id" (stable ids,
+// "curvature" (a field named curvature if given, else analysis::mean_curvature), "id" (stable ids,
 // categorical), "parent", "volume", a species name, or any of `fields` by name (species also
 // match fields "<S>", "conc_<S>", "rho_<S>"). Throws InvalidInput naming `source`, the field and
 // what is available when the tissue has no such field.

@@ -58,13 +58,13 @@ bool ends_with_ci(const std::string& s, const std::string& suffix) {
 }
 
 int run_render(const std::vector<std::string>& args) {
-  CLI::App app{"Draws a tissue (VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
+  CLI::App app{"Draws a tissue (checkpoint, VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
   std::string input, output, color = "auto", view = "external", size = "1600x1200";
   std::string cam_dir, cam_pos, target, up, clip, range, colormap, background, label, title;
   double zoom = 1.0, fov = 30.0, time = std::nan(""), edge_width = 1.5;
-  int supersample = 2, msaa = 4;
+  int supersample = 1, msaa = 4;
   bool ortho = false, no_edges = false, no_colorbar = false, quiet = false;
-  app.add_option("INPUT", input, "tissue: a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
+  app.add_option("INPUT", input, "tissue: a checkpoint, a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
   app.add_option("-o,--output", output, "output PNG")->required();
   app.add_option("--color", color,
                  "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
@@ -138,7 +138,9 @@ int run_render(const std::vector<std::string>& args) {
       fields = std::move(v.fields);
       return tv::Tissue::from_polys(v.polys, input);
     }
-    return tv::load_tissue_file(input);
+    tv::LoadedTissue L = tv::load_any(input);  // checkpoint or mesh file
+    for (auto& [name, v] : L.fields) fields.emplace_back(name, std::move(v));
+    return std::move(L.tissue);
   }();
   if (tissue.num_cells() == 0) throw InvalidInput(input + ": the tissue has no cells");
   tv::Geometry g;
@@ -205,7 +207,7 @@ int run_movie(const std::vector<std::string>& args) {
   return 0;
 }
 
-const tv::cli::Registrar render_cmd("render", "draws a tissue (VTU or mesh) to a PNG, off-screen", run_render);
+const tv::cli::Registrar render_cmd("render", "draws a tissue (checkpoint, VTU or mesh) to a PNG, off-screen", run_render);
 const tv::cli::Registrar movie_cmd("movie", "encodes PNG frames into an MP4 with ffmpeg", run_movie);
 
 }  // namespace
