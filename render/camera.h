@@ -47,8 +47,8 @@ Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& 
 // Soft lighting, the same numbers the shader gets: colour * (ambient + diffuse * max(n.L, 0)), with
 // n the camera-space unit normal turned towards the viewer and L a fixed key light in camera space.
 struct Lighting {
-  static constexpr double ambient = 0.62;
-  static constexpr double diffuse = 0.38;
+  static constexpr double ambient = 0.68;
+  static constexpr double diffuse = 0.32;
   static Eigen::Vector3d light_dir() { return Eigen::Vector3d(-0.35, 0.45, 1.0).normalized(); }
   // Factor for a camera-space normal n (need not face the viewer); `to_eye` is the unit
   // camera-space direction to the eye ((0,0,1) in orthographic views).

@@ -460,11 +460,13 @@ void draw_overlays(Image& img, const FrameOptions& opt) {
     draw_text(img, tx, y - kGlyphH * s / 2, format_number(v), s, ink);
   }
   if (!opt.colorbar_label.empty()) {
-    // Above the bar, shrunk until it fits in the width right of the scene.
+    // Above the bar and its top tick label, right-aligned to the image; shrunk only when it
+    // would not fit in the image at all.
     int ls = s;
-    while (ls > 1 && text_width(opt.colorbar_label, ls) > opt.width - L.bar_x0 - pad) --ls;
+    while (ls > 1 && text_width(opt.colorbar_label, ls) > opt.width - 2 * pad) --ls;
     const int x = std::max(0, std::min(L.bar_x0, opt.width - pad - text_width(opt.colorbar_label, ls)));
-    draw_text(img, x, L.bar_y0 - (kGlyphH + 5) * ls, opt.colorbar_label, ls, ink);
+    const int y = L.bar_y0 - kGlyphH * s / 2 - 3 * s - kGlyphH * ls;
+    draw_text(img, x, std::max(0, y), opt.colorbar_label, ls, ink);
   }
 }
 

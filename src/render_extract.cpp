@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "render/camera.h"
@@ -200,6 +201,41 @@ ColorField cell_color_field(const Tissue& t, const Geometry& g, const std::strin
                                 "; mesh files have none — render a VTU or checkpoint of a run)"
                           : std::string()) +
                      "; available: " + avail);
+}
+
+void parse_image_size(const std::string& s, int& w, int& h, const std::string& what) {
+  const auto x = s.find_first_of("xX");
+  if (x == std::string::npos) throw InvalidInput(what + ": '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
+  const std::string a = s.substr(0, x), b = s.substr(x + 1);
+  char* e1 = nullptr;
+  char* e2 = nullptr;
+  const long lw = std::strtol(a.c_str(), &e1, 10), lh = std::strtol(b.c_str(), &e2, 10);
+  if (a.empty() || b.empty() || *e1 || *e2) throw InvalidInput(what + ": '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
+  if (lw <= 0 || lh <= 0) throw InvalidInput(what + ": " + s + " must be at least 1x1");
+  if (lw > 1000000 || lh > 1000000) throw InvalidInput(what + ": " + s + " is far beyond any OpenGL context's maximum");
+  w = static_cast<int>(lw), h = static_cast<int>(lh);
+}
+
+render::FrameOptions frame_options(const FrameSpec& spec) {
+  render::FrameOptions o;
+  parse_image_size(spec.size, o.width, o.height, "output.frames.size");
+  if (spec.view == "external") o.view = render::View::External;
+  else if (spec.view == "internal") o.view = render::View::Internal;
+  else throw InvalidInput("output.frames.view: '" + spec.view + "' is not external or internal");
+  if (spec.range_lo == spec.range_lo || spec.range_hi == spec.range_hi) {
+    if (!(spec.range_hi > spec.range_lo)) throw InvalidInput("output.frames: range hi must be greater than lo");
+    o.scale.lo = spec.range_lo, o.scale.hi = spec.range_hi;
+  }
+  return o;
+}
+
+void write_run_frame(const Tissue& t, const Geometry& g, const FrameSpec& spec, double time, const std::string& path) {
+  render::FrameOptions o = frame_options(spec);
+  const ColorField cf = cell_color_field(t, g, spec.color, {}, "output.frames.color");
+  o.scale.kind = cf.kind;
+  o.colorbar_label = cf.label;
+  o.time = time;
+  render_tissue_png(t, g, cf.values, o, path);
 }
 
 void render_tissue_png(const Tissue& t, const Geometry& g, const std::vector<double>& cell_scalar,

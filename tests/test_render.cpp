@@ -419,3 +419,43 @@ TEST(Movie, FramesBecomeAnMp4OrAClearError) {
   setenv("PATH", old_path.c_str(), 1);
   fs::remove_all(d);
 }
+
+TEST(RenderExtract, RunFrameSpec) {
+  int w = 0, h = 0;
+  parse_image_size("640x480", w, h);
+  EXPECT_EQ(w, 640);
+  EXPECT_EQ(h, 480);
+  EXPECT_THROW(parse_image_size("640", w, h), InvalidInput);
+  EXPECT_THROW(parse_image_size("0x480", w, h), InvalidInput);
+  EXPECT_THROW(parse_image_size("-5x480", w, h), InvalidInput);
+  EXPECT_THROW(parse_image_size("12x4a", w, h), InvalidInput);
+  FrameSpec spec;
+  spec.view = "sideways";
+  EXPECT_THROW(frame_options(spec), InvalidInput);
+  BlockScene s;
+  spec = FrameSpec{};
+  spec.size = "64x48";
+  const fs::path d = temp_dir();
+  // No species in a mesh-built tissue: the activator frame is a clear error; id works.
+  EXPECT_THROW(write_run_frame(s.t, s.g, spec, 0.0, (d / "f.png").string()), InvalidInput);
+  spec.color = "id";
+  write_run_frame(s.t, s.g, spec, 1.5, (d / "f.png").string());
+  EXPECT_EQ(read_png((d / "f.png").string()).width, 64);
+  fs::remove_all(d);
+}
+
+TEST(RenderExtract, VesicleCurvatureIsPositiveOnTheOuterSurface) {
+  // A builder vesicle labels its apical (outer) faces: the curvature field is the outer surface's,
+  // ~ +1/R with R the apical face centres' mean radius (a sphere's mean curvature).
+  Tissue t = Tissue::from_polys(build_vesicle(200, 1));
+  const Geometry g = geom(t);
+  const ColorField k = cell_color_field(t, g, "curvature");
+  double R = 0;
+  int n = 0;
+  for (int f = 0; f < t.topo.num_faces; ++f)
+    if (t.topo.face_kind[f] == FaceKind::Apical) R += g.face_centre.col(f).norm(), ++n;
+  R /= n;
+  double mean = 0;
+  for (double h : k.values) mean += h / k.values.size();
+  EXPECT_NEAR(mean, 1.0 / R, 0.1 / R);
+}

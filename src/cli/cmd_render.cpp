@@ -37,19 +37,6 @@ Eigen::Vector3d vec3(const std::string& s, const std::string& opt) {
   return {v[0], v[1], v[2]};
 }
 
-void parse_size(const std::string& s, int& w, int& h) {
-  const auto x = s.find_first_of("xX");
-  char* e1 = nullptr;
-  char* e2 = nullptr;
-  if (x == std::string::npos) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
-  const std::string a = s.substr(0, x), b = s.substr(x + 1);
-  const long lw = std::strtol(a.c_str(), &e1, 10), lh = std::strtol(b.c_str(), &e2, 10);
-  if (a.empty() || b.empty() || *e1 || *e2) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
-  if (lw <= 0 || lh <= 0) throw InvalidInput("--size: " + s + " must be at least 1x1");
-  if (lw > 1000000 || lh > 1000000) throw InvalidInput("--size: " + s + " is far beyond any OpenGL context's maximum");
-  w = static_cast<int>(lw), h = static_cast<int>(lh);
-}
-
 bool ends_with_ci(const std::string& s, const std::string& suffix) {
   if (s.size() < suffix.size()) return false;
   for (std::size_t i = 0; i < suffix.size(); ++i)
@@ -98,7 +85,7 @@ int run_render(const std::vector<std::string>& args) {
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
   tv::render::FrameOptions opt;
-  parse_size(size, opt.width, opt.height);
+  tv::parse_image_size(size, opt.width, opt.height, "--size");
   if (view == "external") opt.view = tv::render::View::External;
   else if (view == "internal") opt.view = tv::render::View::Internal;
   else throw InvalidInput("--view: '" + view + "' is not external or internal");
@@ -151,6 +138,14 @@ int run_render(const std::vector<std::string>& args) {
     color = std::find(names.begin(), names.end(), "activator") != names.end() ? "activator" : "id";
   }
   const tv::ColorField cf = tv::cell_color_field(tissue, g, color, fields, input);
+  if (color == "curvature" && !quiet &&
+      std::find_if(fields.begin(), fields.end(), [](const auto& f) { return f.first == "curvature"; }) == fields.end() &&
+      std::find(tissue.topo.face_kind.begin(), tissue.topo.face_kind.end(), tv::FaceKind::Apical) ==
+          tissue.topo.face_kind.end())
+    std::fprintf(stderr,
+                 "note: %s labels no apical faces (mesh files carry none), so the curvature is that of every "
+                 "surface face together; on a vesicle this mixes the outer and the lumen surface\n",
+                 input.c_str());
   opt.scale.kind = colormap.empty() ? cf.kind : [&] {
     if (colormap == "white-red") return tv::render::ColorMapKind::WhiteRed;
     if (colormap == "diverging") return tv::render::ColorMapKind::Diverging;
