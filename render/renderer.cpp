@@ -360,7 +360,7 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   if (opt.cull_back_faces) gl.Enable(GL_CULL_FACE);
   else gl.Disable(GL_CULL_FACE);
   gl.Enable(GL_POLYGON_OFFSET_FILL);
-  gl.PolygonOffset(1.0f, 2.0f);
+  gl.PolygonOffset(2.0f, 8.0f);
   gl.BindVertexArray(vao[0]);
   gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * T));
   gl.Disable(GL_POLYGON_OFFSET_FILL);
