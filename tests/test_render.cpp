@@ -459,3 +459,25 @@ TEST(RenderExtract, VesicleCurvatureIsPositiveOnTheOuterSurface) {
   for (double h : k.values) mean += h / k.values.size();
   EXPECT_NEAR(mean, 1.0 / R, 0.1 / R);
 }
+
+TEST(Render, TimeLabelDrawsInkOnlyAtTheTopLeft) {
+  BlockScene s;
+  s.opt.width = 320, s.opt.height = 240;
+  const RenderMesh mesh = s.mesh();
+  const Image plain = thread_renderer().render(mesh, s.opt);
+  s.opt.time = 12.5;
+  const Image timed = thread_renderer().render(mesh, s.opt);
+  // The label "t = 12.5" is 8 glyphs at text scale round(240/400) = 1, padded by 4 pixels.
+  const int scale = frame_layout(s.opt).text_scale, pad = 4 * scale;
+  const int x1 = pad + text_width("t = 12.5", scale), y1 = pad + kGlyphH * scale;
+  int changed = 0;
+  for (int y = 0; y < timed.height; ++y)
+    for (int x = 0; x < timed.width; ++x) {
+      const bool differs = !std::equal(timed.at(x, y), timed.at(x, y) + 3, plain.at(x, y));
+      if (differs) {
+        ++changed;
+        EXPECT_TRUE(x >= pad && x < x1 && y >= pad && y < y1) << "ink outside the label box at " << x << "," << y;
+      }
+    }
+  EXPECT_GT(changed, 20);
+}
