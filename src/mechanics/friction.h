@@ -1,0 +1,123 @@
+// Okuda's viscous friction (MODEL.md §3, Eqs 1 and 4):
+//   eta_i (dr_i/dt - V_f,i) = F_i,  eta_i = N_i eta_c,  V_f,i = mean over the cells at i of the
+//   cell velocity, cell velocity = mean of its vertices' velocities.
+// Written as M rdot = F with M = eta_c sum_j (diag(1_j) - 1_j 1_j^T / n_j): symmetric positive
+// semi-definite, one scalar n_V x n_V matrix shared by the three coordinates, depending only on
+// the topology. Its null space is uniform translation of each connected tissue.
+//
+// Gauge: both solvers return the velocity with zero friction-weighted mean, sum_i N_i rdot_i = 0
+// over each connected tissue. That is the gauge the paper's self-consistent iteration keeps by
+// itself when started from rest (the iteration preserves sum_i N_i rdot_i because 1^T M = 0 and
+// internal forces sum to zero), so the two solvers agree without any post-hoc shift.
+#pragma once
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <string>
+#include <vector>
+
+#include "geometry/compiled.h"
+
+namespace tv::mech {
+
+// The topology-only data of the friction operator: N_i, the cell -> vertex CSR, the connected
+// tissues (components of the vertex-cell graph) and the matrix-free product.
+class FrictionOperator {
+ public:
+  void build(const Compiled& c, double eta_c);
+  int num_vertices() const { return nv_; }
+  int num_components() const { return ncomp_; }
+  const std::vector<int>& component() const { return comp_; }
+  double eta_c() const { return eta_c_; }
+  // Y = M V (V, Y: 3 x #V).
+  void apply(const Eigen::Matrix3Xd& V, Eigen::Matrix3Xd& Y) const;
+  // V_f for every vertex: mean over the cells at i of the cell's vertex-mean velocity.
+  void neighbour_velocity(const Eigen::Matrix3Xd& V, Eigen::Matrix3Xd& Vf) const;
+  // Shifts V per component so that sum_i N_i V_i = 0 (the gauge above).
+  void fix_gauge(Eigen::Matrix3Xd& V) const;
+  // Subtracts from F its per-component (unweighted) mean, i.e. projects F onto the range of M.
+  void project_force(Eigen::Matrix3Xd& F) const;
+  // One vertex per connected tissue (the first), pinned by the vertex-level solves.
+  std::vector<int> pinned_vertices() const;
+  // The assembled sparse M (scalar, n_V x n_V).
+  Eigen::SparseMatrix<double> assemble() const;
+  const std::vector<int>& vertex_cell_count() const { return count_; }
+  const std::vector<int>& cellv_ptr() const { return cellv_ptr_; }
+  const std::vector<int>& cellv_idx() const { return cellv_idx_; }
+  int num_cells() const { return nc_; }
+
+ private:
+  int nv_ = 0, nc_ = 0, ncomp_ = 0;
+  double eta_c_ = 1;
+  std::vector<int> count_, cellv_ptr_, cellv_idx_, comp_, comp_size_;
+  std::vector<double> comp_weight_;  // sum of N_i per component
+  mutable Eigen::Matrix3Xd cell_mean_;
+};
+
+// Solves M rdot = F. `tolerance` is used by the iterative solver only.
+class FrictionSolver {
+ public:
+  virtual ~FrictionSolver() = default;
+  virtual void topology_changed(const FrictionOperator& op) = 0;
+  // V: on entry a warm start (may be ignored), on exit the velocity. Returns the iterations.
+  virtual int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) = 0;
+  virtual std::string name() const = 0;
+};
+
+// The default direct solver: exact, through the low-rank structure of M. With B the #V x #C
+// vertex-cell incidence, D = diag(N_i) and W = diag(1/n_j), M = eta_c (D - B W B^T). Writing
+// u = W B^T rdot (the cell velocities), M rdot = F becomes
+//   S u = B^T D^-1 F / eta_c,  S = W^-1 - B^T D^-1 B,   rdot = D^-1 (F / eta_c + B u).
+// S is #C x #C with S_jk = -sum_{i in j and k} 1/N_i: a weighted graph Laplacian of the cells
+// (rows sum to zero), sparse with the cell-neighbour pattern, so its LDL^T is small and cheap
+// (M itself is dense within each cell, and its LDL^T fills in badly). One cell per connected
+// tissue is pinned (the constant null space of S), F is projected onto the range of M, and
+// the result is shifted into the gauge. Factorised once per topology.
+class DirectFrictionSolver final : public FrictionSolver {
+ public:
+  void topology_changed(const FrictionOperator& op) override;
+  int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
+  std::string name() const override { return "direct"; }
+  long factor_nonzeros() const;
+
+ private:
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+  std::vector<int> pinned_cells_;
+  Eigen::MatrixXd rhs_, sol_;
+  Eigen::Matrix3Xd Fp_;
+};
+
+// The textbook route, kept for comparison (bench) and as an independent check (tests): sparse
+// LDL^T of the #V x #V matrix M with one vertex per connected tissue pinned (its row and
+// column replaced by eta_c * identity). Exact as well, but M's dense cell blocks make the
+// factor large: ~10x slower per solve than DirectFrictionSolver on a 4000-cell vesicle.
+class VertexLdltFrictionSolver final : public FrictionSolver {
+ public:
+  void topology_changed(const FrictionOperator& op) override;
+  int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
+  std::string name() const override { return "vertex-ldlt"; }
+  long factor_nonzeros() const;
+
+ private:
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+  Eigen::MatrixXd rhs_, sol_;
+};
+
+// The paper's self-consistent iteration rdot <- V_f(rdot) + F / eta, stopped when the mean
+// residual (1/n_V) sum_i |rdot_i - V_f,i - F_i/eta_i| (velocity units) falls below E_th.
+// Note: the residual of an iterate equals the change made by the next iteration.
+class IterativeFrictionSolver final : public FrictionSolver {
+ public:
+  IterativeFrictionSolver(double tolerance, int max_iterations) : tol_(tolerance), max_iter_(max_iterations) {}
+  void topology_changed(const FrictionOperator&) override {}
+  int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
+  std::string name() const override { return "iterative"; }
+  double last_residual() const { return last_residual_; }
+
+ private:
+  double tol_;
+  int max_iter_;
+  double last_residual_ = 0;
+  Eigen::Matrix3Xd Vf_;
+};
+
+}  // namespace tv::mech
