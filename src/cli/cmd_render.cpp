@@ -37,19 +37,6 @@ Eigen::Vector3d vec3(const std::string& s, const std::string& opt) {
   return {v[0], v[1], v[2]};
 }
 
-void parse_size(const std::string& s, int& w, int& h) {
-  const auto x = s.find_first_of("xX");
-  char* e1 = nullptr;
-  char* e2 = nullptr;
-  if (x == std::string::npos) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
-  const std::string a = s.substr(0, x), b = s.substr(x + 1);
-  const long lw = std::strtol(a.c_str(), &e1, 10), lh = std::strtol(b.c_str(), &e2, 10);
-  if (a.empty() || b.empty() || *e1 || *e2) throw InvalidInput("--size: '" + s + "' is not WIDTHxHEIGHT (e.g. 1600x1200)");
-  if (lw <= 0 || lh <= 0) throw InvalidInput("--size: " + s + " must be at least 1x1");
-  if (lw > 1000000 || lh > 1000000) throw InvalidInput("--size: " + s + " is far beyond any OpenGL context's maximum");
-  w = static_cast<int>(lw), h = static_cast<int>(lh);
-}
-
 bool ends_with_ci(const std::string& s, const std::string& suffix) {
   if (s.size() < suffix.size()) return false;
   for (std::size_t i = 0; i < suffix.size(); ++i)
@@ -58,13 +45,13 @@ bool ends_with_ci(const std::string& s, const std::string& suffix) {
 }
 
 int run_render(const std::vector<std::string>& args) {
-  CLI::App app{"Draws a tissue (VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
+  CLI::App app{"Draws a tissue (checkpoint, VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
   std::string input, output, color = "auto", view = "external", size = "1600x1200";
   std::string cam_dir, cam_pos, target, up, clip, range, colormap, background, label, title;
   double zoom = 1.0, fov = 30.0, time = std::nan(""), edge_width = 1.5;
-  int supersample = 2, msaa = 4;
+  int supersample = 1, msaa = 4;
   bool ortho = false, no_edges = false, no_colorbar = false, quiet = false;
-  app.add_option("INPUT", input, "tissue: a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
+  app.add_option("INPUT", input, "tissue: a checkpoint, a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
   app.add_option("-o,--output", output, "output PNG")->required();
   app.add_option("--color", color,
                  "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
@@ -98,7 +85,7 @@ int run_render(const std::vector<std::string>& args) {
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
   tv::render::FrameOptions opt;
-  parse_size(size, opt.width, opt.height);
+  tv::parse_image_size(size, opt.width, opt.height, "--size");
   if (view == "external") opt.view = tv::render::View::External;
   else if (view == "internal") opt.view = tv::render::View::Internal;
   else throw InvalidInput("--view: '" + view + "' is not external or internal");
@@ -138,7 +125,9 @@ int run_render(const std::vector<std::string>& args) {
       fields = std::move(v.fields);
       return tv::Tissue::from_polys(v.polys, input);
     }
-    return tv::load_tissue_file(input);
+    tv::LoadedTissue L = tv::load_any(input);  // checkpoint or mesh file
+    for (auto& [name, v] : L.fields) fields.emplace_back(name, std::move(v));
+    return std::move(L.tissue);
   }();
   if (tissue.num_cells() == 0) throw InvalidInput(input + ": the tissue has no cells");
   tv::Geometry g;
@@ -149,6 +138,14 @@ int run_render(const std::vector<std::string>& args) {
     color = std::find(names.begin(), names.end(), "activator") != names.end() ? "activator" : "id";
   }
   const tv::ColorField cf = tv::cell_color_field(tissue, g, color, fields, input);
+  if (color == "curvature" && !quiet &&
+      std::find_if(fields.begin(), fields.end(), [](const auto& f) { return f.first == "curvature"; }) == fields.end() &&
+      std::find(tissue.topo.face_kind.begin(), tissue.topo.face_kind.end(), tv::FaceKind::Apical) ==
+          tissue.topo.face_kind.end())
+    std::fprintf(stderr,
+                 "note: %s labels no apical faces (mesh files carry none), so the curvature is that of every "
+                 "surface face together; on a vesicle this mixes the outer and the lumen surface\n",
+                 input.c_str());
   opt.scale.kind = colormap.empty() ? cf.kind : [&] {
     if (colormap == "white-red") return tv::render::ColorMapKind::WhiteRed;
     if (colormap == "diverging") return tv::render::ColorMapKind::Diverging;
@@ -205,7 +202,7 @@ int run_movie(const std::vector<std::string>& args) {
   return 0;
 }
 
-const tv::cli::Registrar render_cmd("render", "draws a tissue (VTU or mesh) to a PNG, off-screen", run_render);
+const tv::cli::Registrar render_cmd("render", "draws a tissue (checkpoint, VTU or mesh) to a PNG, off-screen", run_render);
 const tv::cli::Registrar movie_cmd("movie", "encodes PNG frames into an MP4 with ffmpeg", run_movie);
 
 }  // namespace
