@@ -1,42 +1,18 @@
 #include "src/run/frames.h"
 
-#include <cstdio>
 #include <iostream>
 
 #include "render/movie.h"
-#include "src/render_extract.h"
 
 namespace tv {
 
 FrameSpec frame_spec(const scene::Scene& sc) {
   FrameSpec f;
   f.color = sc.text("output.frames", "color");
-  const std::string size = sc.text("output.frames", "size");
-  int w = 0, h = 0;
-  char x = 0;
-  if (std::sscanf(size.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1 || w > 16384 ||
-      h > 16384)
-    throw InvalidInput(sc.source() + ": output.frames.size = \"" + size + "\" is not WxH with 1..16384 pixels");
-  f.options.width = w;
-  f.options.height = h;
-  f.options.view = sc.text("output.frames", "view") == "internal" ? render::View::Internal : render::View::External;
+  f.view = sc.text("output.frames", "view");
+  f.size = sc.text("output.frames", "size");
+  frame_options(f);  // validates the size and view now, not at the first frame
   return f;
-}
-
-std::vector<double> frame_scalar(FrameSpec& spec, const Tissue& t, const Geometry& g,
-                                 const std::vector<double>& curvature) {
-  const CellFields fields{{"curvature", curvature}};
-  const ColorField cf = cell_color_field(t, g, spec.color, fields, "output.frames.color");
-  spec.options.scale.kind = cf.kind;
-  spec.options.colorbar_label = cf.label;
-  return cf.values;
-}
-
-void write_frame(const FrameSpec& spec, const Tissue& t, const Geometry& g, const std::vector<double>& scalar,
-                 double time, const std::string& path) {
-  render::FrameOptions o = spec.options;
-  o.time = time;
-  render_tissue_png(t, g, scalar, o, path);
 }
 
 void make_movie(const std::string& frames_dir, const std::string& out_mp4) {
