@@ -9,6 +9,6 @@ for s in sheet aggregate; do
   last=$(ls "$out/$s"/tissue_*.vtu | tail -1)
   "$tv" render "$last" --color activator --view external --size 800x600 -o "$here/${s}_external.png" -q
   "$tv" render "$last" --color activator --view internal --size 800x600 -o "$here/${s}_internal.png" -q
-  python3 "$root/figures/tools/spots.py" "$out/$s" > "$here/${s}_spots.json"
+  /usr/bin/python3 "$root/figures/tools/spots.py" "$out/$s" > "$here/${s}_spots.json"
   cat "$here/${s}_spots.json"
 done

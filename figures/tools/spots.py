@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Spot statistics of a run folder's last output: spots are connected components (on the
 cell adjacency graph) of cells whose activator concentration exceeds a threshold (rho_sw = 0.5).
 usage: spots.py RUN_DIR [--threshold 0.5] [--index N]   prints JSON"""
