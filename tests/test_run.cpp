@@ -7,6 +7,9 @@
 #include <sstream>
 
 #include "geometry/types.h"
+#include "geometry/geometry.h"
+#include "src/analysis/analysis.h"
+#include "src/checkpoint.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
 
@@ -86,6 +89,22 @@ every = 1.0
   const std::string series = slurp(out / "series.csv");
   EXPECT_EQ(std::count(series.begin(), series.end(), '\n'), 4);  // header + t = 0, 1, 2
   EXPECT_EQ(series.find("t,cells,vertices,spots,energy,conc_A_mean"), 0u);
+  // the series' spot count is the analysis of the state written beside it
+  {
+    tv::Checkpoint cp = tv::read_checkpoint((out / "checkpoint_0002.tvc").string());
+    tv::Geometry g;
+    tv::compute_geometry(cp.tissue.topo, cp.tissue.X, g);
+    std::vector<double> a(cp.tissue.num_cells());
+    for (int j = 0; j < cp.tissue.num_cells(); ++j) a[j] = cp.tissue.state.m(0, j) / g.cell_volume[j];
+    ASSERT_EQ(cp.tissue.state.species[0], "A");
+    const int expect = tv::analysis::find_spots(cp.tissue.topo, a, 0.5).count;
+    const std::string last = series.substr(series.rfind('\n', series.size() - 2) + 1);
+    int spots_col = 0;
+    std::stringstream ls(last);
+    std::string cell;
+    for (int k = 0; k < 4 && std::getline(ls, cell, ','); ++k) spots_col = std::atoi(cell.c_str());
+    EXPECT_EQ(spots_col, expect) << last;
+  }
   const std::string cells = slurp(out / "cells_0001.csv");
   EXPECT_EQ(cells.find("id,parent,birth_t,cx,cy,cz,volume,area,v_eq,m_A,m_I,conc_A,conc_I,curvature,neighbours"), 0u);
 }

@@ -256,10 +256,12 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     int spots = 0;
     if (ns > 0) {
       const double thr = sc.has("growth") ? sc.real("growth", "rho_sw") : 0.5;
-      std::vector<double> a(conc.row(0).data(), conc.row(0).data() + nc);
-      // row 0 is the activator for Gierer-Meinhardt; find it by name when present
+      // the activator: species "A" (Gierer-Meinhardt, Schnakenberg), else the first species
+      int row = 0;
       for (int k = 0; k < ns; ++k)
-        if (st.species[k] == "A") a.assign(conc.row(k).data(), conc.row(k).data() + nc);
+        if (st.species[k] == "A") row = k;
+      std::vector<double> a(nc);
+      for (int j = 0; j < nc; ++j) a[j] = conc(row, j);  // conc is column-major: rows are strided
       spots = analysis::find_spots(c, a, thr).count;
     }
     const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
