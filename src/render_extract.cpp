@@ -216,28 +216,6 @@ void parse_image_size(const std::string& s, int& w, int& h, const std::string& w
   w = static_cast<int>(lw), h = static_cast<int>(lh);
 }
 
-render::FrameOptions frame_options(const FrameSpec& spec) {
-  render::FrameOptions o;
-  parse_image_size(spec.size, o.width, o.height, "output.frames.size");
-  if (spec.view == "external") o.view = render::View::External;
-  else if (spec.view == "internal") o.view = render::View::Internal;
-  else throw InvalidInput("output.frames.view: '" + spec.view + "' is not external or internal");
-  if (spec.range_lo == spec.range_lo || spec.range_hi == spec.range_hi) {
-    if (!(spec.range_hi > spec.range_lo)) throw InvalidInput("output.frames: range hi must be greater than lo");
-    o.scale.lo = spec.range_lo, o.scale.hi = spec.range_hi;
-  }
-  return o;
-}
-
-void write_run_frame(const Tissue& t, const Geometry& g, const FrameSpec& spec, double time, const std::string& path) {
-  render::FrameOptions o = frame_options(spec);
-  const ColorField cf = cell_color_field(t, g, spec.color, {}, "output.frames.color");
-  o.scale.kind = cf.kind;
-  o.colorbar_label = cf.label;
-  o.time = time;
-  render_tissue_png(t, g, cf.values, o, path);
-}
-
 void render_tissue_png(const Tissue& t, const Geometry& g, const std::vector<double>& cell_scalar,
                        const render::FrameOptions& opt, const std::string& path) {
   render::FrameOptions o = opt;

@@ -2,7 +2,6 @@
 // (face centre + edges, as the geometry pass triangulates them), outward shading normals,
 // the cell outlines, and the per-cell scalar fields a frame can be coloured by.
 #pragma once
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,23 +44,6 @@ std::vector<std::string> available_color_fields(const Tissue& t, const CellField
 // "WIDTHxHEIGHT" -> width, height. Throws InvalidInput naming `what` (e.g. "--size",
 // "output.frames.size") for a malformed or non-positive size.
 void parse_image_size(const std::string& text, int& width, int& height, const std::string& what = "size");
-
-// A scene's [output.frames] table: colour field, view, size ("800x600"), optional fixed range.
-struct FrameSpec {
-  std::string color = "activator";
-  std::string view = "external";  // external | internal
-  std::string size = "800x600";
-  double range_lo = std::numeric_limits<double>::quiet_NaN();  // NaN: each frame's own range
-  double range_hi = std::numeric_limits<double>::quiet_NaN();
-};
-
-// Frame options for a spec (size, view, colour map of the field, label). Throws InvalidInput
-// naming the output.frames key that is wrong.
-render::FrameOptions frame_options(const FrameSpec& spec);
-
-// One frame of a run: colours by spec.color (cell_color_field), draws "t = time", writes path.
-// Throws InvalidInput for an unknown field (e.g. activator in a scene without [turing]).
-void write_run_frame(const Tissue& t, const Geometry& g, const FrameSpec& spec, double time, const std::string& path);
 
 // The run loop's frame writer: extract, draw (one OSMesa renderer per thread), write PNG.
 // An unset colour range is taken from all cells (not only the visible ones), so frames of one

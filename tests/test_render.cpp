@@ -420,7 +420,7 @@ TEST(Movie, FramesBecomeAnMp4OrAClearError) {
   fs::remove_all(d);
 }
 
-TEST(RenderExtract, RunFrameSpec) {
+TEST(RenderExtract, ImageSizeParsing) {
   int w = 0, h = 0;
   parse_image_size("640x480", w, h);
   EXPECT_EQ(w, 640);
@@ -429,19 +429,6 @@ TEST(RenderExtract, RunFrameSpec) {
   EXPECT_THROW(parse_image_size("0x480", w, h), InvalidInput);
   EXPECT_THROW(parse_image_size("-5x480", w, h), InvalidInput);
   EXPECT_THROW(parse_image_size("12x4a", w, h), InvalidInput);
-  FrameSpec spec;
-  spec.view = "sideways";
-  EXPECT_THROW(frame_options(spec), InvalidInput);
-  BlockScene s;
-  spec = FrameSpec{};
-  spec.size = "64x48";
-  const fs::path d = temp_dir();
-  // No species in a mesh-built tissue: the activator frame is a clear error; id works.
-  EXPECT_THROW(write_run_frame(s.t, s.g, spec, 0.0, (d / "f.png").string()), InvalidInput);
-  spec.color = "id";
-  write_run_frame(s.t, s.g, spec, 1.5, (d / "f.png").string());
-  EXPECT_EQ(read_png((d / "f.png").string()).width, 64);
-  fs::remove_all(d);
 }
 
 TEST(RenderExtract, VesicleCurvatureIsPositiveOnTheOuterSurface) {
