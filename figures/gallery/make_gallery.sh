@@ -1,5 +1,5 @@
 #!/bin/sh
-# Renders the builders' tissues into figures/gallery/*.png (800x600): external and internal views.
+# Renders the builders' tissues and two Fig 3 runs into figures/gallery/*.png (800x600), external and internal.
 # The activator field here is SYNTHETIC (obj_to_vtu.py: Gaussian spots), only to show the colour
 # map; run outputs (VTU/checkpoints) are rendered the same way with `turingvertex render`.
 #   sh figures/gallery/make_gallery.sh [path/to/turingvertex]
@@ -25,3 +25,11 @@ done
 "$TV" render "$TMP/aggregate.obj" --color id --view internal --size 800x600 -o "$HERE/aggregate_internal_id.png"
 "$TV" render "$TMP/sheet.obj" --color id --size 800x600 --camera-dir 0,0,1 --up 0,1,0 --ortho \
   -o "$HERE/sheet_top_ortho_id.png"
+# Real run outputs: the Fig 3 scenes (no growth, ~3 s each), rendered from their last checkpoint.
+ROOT="$HERE/../.."
+"$TV" run "$ROOT/figures/fig3/sheet.toml" --out "$TMP/fig3a" --quiet
+"$TV" run "$ROOT/figures/fig3/aggregate.toml" --out "$TMP/fig3b" --quiet
+for v in external internal; do
+  "$TV" render "$(ls "$TMP"/fig3a/checkpoint_*.tvc | tail -1)" --view $v --size 800x600 -q -o "$HERE/run_sheet_$v.png"
+  "$TV" render "$(ls "$TMP"/fig3b/checkpoint_*.tvc | tail -1)" --view $v --size 800x600 -q -o "$HERE/run_aggregate_$v.png"
+done
