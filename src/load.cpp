@@ -3,6 +3,7 @@
 #include "geometry/geometry.h"
 #include "geometry/io.h"
 #include "src/checkpoint.h"
+#include "src/vtu_read.h"
 
 namespace tv {
 
@@ -30,6 +31,11 @@ LoadedTissue load_any(const std::string& path) {
       L.fields["conc_" + s.species[k]] = c;
     }
     L.fields["v_eq"] = s.v_eq;
+  } else if (path.size() > 4 && path.substr(path.size() - 4) == ".vtu") {
+    VtuTissue v = read_vtu(path);
+    L.tissue = Tissue::from_polys(v.polys, path);
+    for (auto& [name, vals] : v.fields) L.fields[name] = std::move(vals);
+    L.kind = "vtu";
   } else {
     L.tissue = load_tissue_file(path);
     L.kind = "mesh";

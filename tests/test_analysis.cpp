@@ -83,3 +83,16 @@ TEST(Analysis, VesicleCurvatureIsOneOverRadius) {
   EXPECT_NEAR(mean, 1.0 / r, 0.03 / r);
   for (double h : H) EXPECT_NEAR(h, 1.0 / r, 0.5 / r);
 }
+
+TEST(Analysis, UnlabelledVesicleUsesItsOuterSurface) {
+  // an imported vesicle has no apical labels: the outer sphere must still be the one measured
+  PolyTissue p = build_vesicle(200, 3);
+  Tissue labelled = Tissue::from_polys(p);
+  p.kinds.clear();
+  Tissue bare = Tissue::from_polys(p);
+  Geometry g;
+  compute_geometry(bare.topo, bare.X, g);
+  const auto Hb = analysis::mean_curvature(bare.topo, bare.X, g);
+  const auto Hl = analysis::mean_curvature(labelled.topo, labelled.X, g);
+  for (std::size_t j = 0; j < Hb.size(); ++j) EXPECT_DOUBLE_EQ(Hb[j], Hl[j]);
+}

@@ -39,6 +39,44 @@ Spots find_spots(const Compiled& c, const std::vector<double>& conc, double thre
   return s;
 }
 
+namespace {
+// Without apical labels (imported meshes, VTU), the outer surface is taken as the connected
+// component (faces joined by shared edges) of the tissue surface with the largest area: for a
+// vesicle that is the outer sphere, not the lumen's.
+std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g, const std::vector<int>& faces) {
+  const int n = static_cast<int>(faces.size());
+  std::vector<int> parent(n);
+  for (int i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  std::unordered_map<std::uint64_t, int> first_face;
+  for (int i = 0; i < n; ++i) {
+    const int f = faces[i], b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
+    for (int q = 0; q < k; ++q) {
+      std::uint64_t a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
+      if (a > d) std::swap(a, d);
+      auto [it, fresh] = first_face.emplace((a << 32) | d, i);
+      if (!fresh) parent[find(i)] = find(it->second);
+    }
+  }
+  std::unordered_map<int, double> area;
+  for (int i = 0; i < n; ++i) area[find(i)] += g.face_area[faces[i]];
+  int best = -1;
+  double best_area = -1;
+  for (const auto& [root, a] : area)
+    if (a > best_area || (a == best_area && root < best)) {
+      best = root;
+      best_area = a;
+    }
+  std::vector<int> out;
+  for (int i = 0; i < n; ++i)
+    if (find(i) == best) out.push_back(faces[i]);
+  return out;
+}
+}  // namespace
+
 std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, const Geometry& g) {
   std::vector<int> outer;
   bool labelled = false;
@@ -46,6 +84,7 @@ std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, co
     if (c.is_surface_face(f) && c.face_kind[f] == FaceKind::Apical) labelled = true;
   for (int f = 0; f < c.num_faces; ++f)
     if (c.is_surface_face(f) && (!labelled || c.face_kind[f] == FaceKind::Apical)) outer.push_back(f);
+  if (!labelled) outer = largest_surface_component(c, g, outer);
   const int np = static_cast<int>(outer.size());
   // Dual mesh: one node per outer face (its centre); around each surface vertex whose ring of
   // outer faces is complete, the ring of face centres is fan-triangulated.

@@ -17,7 +17,8 @@ struct Spots {
 Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold);
 
 // Per-cell local mean curvature of the tissue's outer surface: the apical faces (or, when no
-// face is labelled apical, every surface face). The surface is sampled at the outer faces'
+// face is labelled apical, the connected component of surface faces with the largest area —
+// a vesicle's outer sphere rather than its lumen). The surface is sampled at the outer faces'
 // centres (one node per cell); around each surface vertex with a complete ring the centres
 // are fan-triangulated (the dual mesh), and the cotangent Laplacian gives
 // H = -(1/2) (Delta x) . n with the face's outward n: positive where the surface bulges

@@ -10,7 +10,8 @@
 namespace {
 
 int run_check(const std::vector<std::string>& args) {
-  CLI::App app{"Import a tissue file (any assimp format in the INTERFACE.md convention, or a checkpoint), "
+  CLI::App app{"Import a tissue file (any assimp format in the INTERFACE.md convention, a VTU written by turingvertex, "
+               "or a checkpoint), "
                "print its counts and validity. Exit 0 valid, 1 invalid, 2 unreadable.",
                "turingvertex check"};
   std::string path;
@@ -23,7 +24,7 @@ int run_check(const std::vector<std::string>& args) {
   std::vector<std::string> problems;
   bool built = false;
   try {
-    t = tv::load_tissue_file(path);
+    t = std::move(tv::load_any(path).tissue);
     built = true;
   } catch (const tv::InvalidInput& e) {
     problems.push_back(e.what());

@@ -331,9 +331,10 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       write_checkpoint(dir + "/" + numbered("checkpoint", n, ".tvc"), T, clk, opt.scene_text);
     }
     if (want_frames) {
+      std::vector<double> scalar = frame_scalar(frames, T, g, curv);
       std::error_code ec;
       fs::create_directories(dir + "/frames", ec);
-      write_run_frame(T, g, frames, clk.t, dir + "/frames/" + numbered("frame", n, ".png"));
+      write_frame(frames, T, g, scalar, clk.t, dir + "/frames/" + numbered("frame", n, ".png"));
     }
   };
 
