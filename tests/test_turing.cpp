@@ -198,11 +198,11 @@ TEST(Turing, IntegratorOrders) {
     tur.advance(t, g, 1.0);
     return Eigen::MatrixXd(t.state.m);
   };
-  const Eigen::MatrixXd ref = run("imex2", 2.5e-5);
+  const Eigen::MatrixXd ref = run("imex2", 5e-5);
   for (const char* integ : kIntegrators) {
     const double e1 = (run(integ, 0.002) - ref).norm(), e2 = (run(integ, 0.001) - ref).norm();
     // observed order log2(e(h)/e(h/2)) within 0.2 of the scheme's order (the reference's own
-    // error, ~(2.5e-5/1e-3)^2 of e2, is negligible)
+    // error, ~(5e-5/1e-3)^2 = 1/400 of e2, is negligible)
     const double order = std::log2(e1 / e2);
     EXPECT_NEAR(order, std::string(integ) == "imex2" ? 2.0 : 1.0, 0.2) << integ << " " << e1 << " " << e2;
   }
