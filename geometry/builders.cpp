@@ -19,6 +19,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <CGAL/convex_hull_3.h>
 
@@ -62,6 +63,24 @@ void normalise_mean_volume(PolyTissue& t) {
   if (!(mean > 0)) throw SimulationError("builder: non-positive mean cell volume " + std::to_string(mean));
   const double s = std::cbrt(1.0 / mean);
   for (auto& p : t.points) p *= s;
+}
+
+// Removes points no face uses and renumbers the loops (order of first use is by old id).
+void drop_unused_points(PolyTissue& t) {
+  std::vector<int> remap(t.points.size(), -1);
+  for (const auto& c : t.cells)
+    for (const auto& l : c)
+      for (int v : l) remap[v] = 0;
+  std::vector<Vec3> pts;
+  for (std::size_t v = 0; v < remap.size(); ++v)
+    if (remap[v] == 0) {
+      remap[v] = static_cast<int>(pts.size());
+      pts.push_back(t.points[v]);
+    }
+  t.points = std::move(pts);
+  for (auto& c : t.cells)
+    for (auto& l : c)
+      for (int& v : l) v = remap[v];
 }
 
 // Rotates a loop so it starts at its smallest vertex id (a canonical form).
@@ -211,7 +230,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     const double r = R * std::sqrt(rng.uniform()), th = 2 * M_PI * rng.uniform();
     p = Eigen::Vector2d(r * std::cos(th), r * std::sin(th));
   }
-  const int lloyd_iterations = 20;
+  const int lloyd_iterations = 50;
   Voronoi2 V;
   for (int it = 0;; ++it) {
     V = voronoi_2d(with_ghosts_2d(pts, R, band), n);
@@ -239,6 +258,17 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     const double a = polygon_area_centroid(poly, c);
     if (a < 0) std::reverse(polys[i].begin(), polys[i].end());
     total_area += std::abs(a);
+    // The mirror ghosts put clusters of nearly coincident Voronoi vertices on the rim (p, q and
+    // their ghosts are almost cocircular when p and q sit at the same depth): tiny edges. A vertex
+    // with a single real generator belongs to this cell only, so dropping it is consistent; the
+    // rim of the cell becomes the chord between its two vertices shared with rim neighbours.
+    std::vector<int> kept;
+    for (std::size_t k = 0; k < polys[i].size(); ++k) {
+      const Key3& key = V.loops[i][a < 0 ? polys[i].size() - 1 - k : k];
+      const int reals = static_cast<int>(std::count_if(key.begin(), key.end(), [&](int g) { return g < n; }));
+      if (reals >= 2) kept.push_back(polys[i][k]);
+    }
+    if (kept.size() >= 3) polys[i] = std::move(kept);
   }
   const double h = std::sqrt(total_area / n);  // roughly cuboidal cells
   std::vector<Vec3> low(V.centre.size()), high(V.centre.size());
@@ -247,6 +277,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     high[k] = Vec3(V.centre[k].x(), V.centre[k].y(), h);
   }
   PolyTissue t = extrude(polys, low, high);
+  drop_unused_points(t);
   normalise_mean_volume(t);
   return t;
 }
@@ -348,7 +379,7 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
     const double s = std::sqrt(std::max(0.0, 1 - z * z));
     p = Vec3(s * std::cos(ph), s * std::sin(ph), z);
   }
-  const int lloyd_iterations = 30;
+  const int lloyd_iterations = 100;  // Lloyd converges slowly at long wavelengths: 30 leaves cell volumes in 0.66..1.39 at n = 4000, 100 in 0.79..1.25
   SphereVoronoi V;
   for (int it = 0;; ++it) {
     V = sphere_voronoi(pts);
@@ -385,15 +416,18 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
 namespace {
 
 using Vb3 = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
-using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using Cb3 = CGAL::Triangulation_cell_base_with_info_3<int, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using Tds3 = CGAL::Triangulation_data_structure_3<Vb3, Cb3>;
 using DT3 = CGAL::Delaunay_triangulation_3<K, Tds3>;
 using Key4 = std::array<int, 4>;
 
 struct Voronoi3 {
-  // per real generator: its faces, each a loop of Voronoi vertex keys, outward from the cell
-  std::vector<std::vector<std::vector<Key4>>> faces;
-  std::map<Key4, int> id;
-  std::vector<Vec3> centre;  // indexed by id
+  // per real generator: its faces, each a loop of Voronoi vertex ids, outward from the cell
+  std::vector<std::vector<std::vector<int>>> faces;
+  std::vector<std::vector<int>> neighbour;  // generator across each face (>= n: a ghost)
+  std::vector<Vec3> centre;                 // Voronoi vertex positions
+  std::vector<int> reals;                   // number of real generators of each Voronoi vertex
+  std::vector<Key4> keys;                   // sorted generators of each Voronoi vertex
 };
 
 Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
@@ -405,65 +439,104 @@ Voronoi3 voronoi_3d(const std::vector<Vec3>& pts, int n) {
   dt.insert(in.begin(), in.end());
   std::vector<DT3::Vertex_handle> vh(pts.size());
   for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) vh[v->info()] = v;
+  // Voronoi vertex ids in the order of the sorted generator tuples of their tetrahedra, so they
+  // do not depend on CGAL's storage order.
+  std::vector<Key4> keys;
+  std::vector<DT3::Cell_handle> cells;
+  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) {
+    Key4 k{c->vertex(0)->info(), c->vertex(1)->info(), c->vertex(2)->info(), c->vertex(3)->info()};
+    std::sort(k.begin(), k.end());
+    c->info() = -1;
+    if (k[0] >= n) continue;  // ghosts only
+    keys.push_back(k);
+    cells.push_back(c);
+  }
+  std::vector<int> order(keys.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return keys[a] < keys[b]; });
   Voronoi3 V;
+  V.centre.resize(keys.size());
+  V.reals.resize(keys.size());
+  V.keys.resize(keys.size());
+  auto P = [&](int j) { return K::Point_3(pts[j].x(), pts[j].y(), pts[j].z()); };
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    const Key4& k = keys[order[r]];
+    cells[order[r]]->info() = static_cast<int>(r);
+    V.keys[r] = k;
+    const K::Point_3 c = CGAL::circumcenter(P(k[0]), P(k[1]), P(k[2]), P(k[3]));
+    V.centre[r] = Vec3(c.x(), c.y(), c.z());
+    V.reals[r] = static_cast<int>(std::count_if(k.begin(), k.end(), [&](int g) { return g < n; }));
+  }
   V.faces.resize(n);
-  std::vector<std::pair<int, std::vector<Key4>>> cell_faces;  // (neighbour, loop) of one generator
+  V.neighbour.resize(n);
+  std::vector<std::pair<int, std::vector<int>>> cell_faces;  // (neighbour, loop) of one generator
+  std::vector<DT3::Edge> edges;
   for (int i = 0; i < n; ++i) {
     if (vh[i] == DT3::Vertex_handle())
       throw SimulationError("build_aggregate: generator " + std::to_string(i) + " was merged (duplicate point)");
-    std::vector<DT3::Edge> edges;
+    edges.clear();
     dt.finite_incident_edges(vh[i], std::back_inserter(edges));
     cell_faces.clear();
     for (const auto& e : edges) {
       const auto va = e.first->vertex(e.second), vb = e.first->vertex(e.third);
       const int other = (va == vh[i] ? vb : va)->info();
-      std::vector<Key4> loop;
+      std::vector<int> loop;
       auto cc = dt.incident_cells(e), done = cc;
       do {
         if (dt.is_infinite(cc))
           throw SimulationError("build_aggregate: generator " + std::to_string(i) + " has an unbounded cell");
-        Key4 k{cc->vertex(0)->info(), cc->vertex(1)->info(), cc->vertex(2)->info(), cc->vertex(3)->info()};
-        std::sort(k.begin(), k.end());
-        loop.push_back(k);
+        loop.push_back(cc->info());
       } while (++cc != done);
-      cell_faces.emplace_back(other, std::move(loop));
-    }
-    // canonical face order: by neighbour generator
-    std::sort(cell_faces.begin(), cell_faces.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (auto& [other, loop] : cell_faces) V.faces[i].push_back(std::move(loop));
-  }
-  std::vector<std::vector<Key4>> all;
-  for (const auto& c : V.faces)
-    for (const auto& f : c) all.push_back(f);
-  V.id = number_keys(all);
-  V.centre.resize(V.id.size());
-  for (const auto& [k, idx] : V.id) {
-    auto P = [&](int j) { return K::Point_3(pts[j].x(), pts[j].y(), pts[j].z()); };
-    const K::Point_3 c = CGAL::circumcenter(P(k[0]), P(k[1]), P(k[2]), P(k[3]));
-    V.centre[idx] = Vec3(c.x(), c.y(), c.z());
-  }
-  // orient each face outward from its generator (its normal points away from the generator)
-  for (int i = 0; i < n; ++i)
-    for (auto& loop : V.faces[i]) {
+      // outward from the generator: the loop's normal points away from it
       Vec3 newell = Vec3::Zero(), mean = Vec3::Zero();
       for (std::size_t k = 0; k < loop.size(); ++k) {
-        const Vec3& a = V.centre[V.id.at(loop[k])];
-        const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
-        newell += a.cross(b);
-        mean += a;
+        newell += V.centre[loop[k]].cross(V.centre[loop[(k + 1) % loop.size()]]);
+        mean += V.centre[loop[k]];
       }
       mean /= static_cast<double>(loop.size());
       if (newell.dot(mean - pts[i]) < 0) std::reverse(loop.begin(), loop.end());
+      canonical_start(loop);
+      cell_faces.emplace_back(other, std::move(loop));
     }
+    // canonical face order: by neighbour generator
+    std::sort(cell_faces.begin(), cell_faces.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& [other, loop] : cell_faces) {
+      V.faces[i].push_back(std::move(loop));
+      V.neighbour[i].push_back(other);
+    }
+  }
   return V;
+}
+
+// A fixed pseudo-random unit vector per index (splitmix64), for the ghost tilt below.
+Vec3 hashed_direction(std::uint64_t i) {
+  auto mix = [](std::uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  const double u = static_cast<double>(mix(2 * i) >> 11) * 0x1.0p-53;
+  const double w = static_cast<double>(mix(2 * i + 1) >> 11) * 0x1.0p-53;
+  const double z = 2 * u - 1, s = std::sqrt(std::max(0.0, 1 - z * z)), ph = 2 * M_PI * w;
+  return Vec3(s * std::cos(ph), s * std::sin(ph), z);
 }
 
 std::vector<Vec3> with_ghosts_3d(const std::vector<Vec3>& real, double R, double band) {
   std::vector<Vec3> all = real;
-  for (const auto& p : real) {
+  for (std::size_t i = 0; i < real.size(); ++i) {
+    const Vec3& p = real[i];
     const double r = p.norm();
-    if (r > R - band && r > 0) all.push_back(p * ((2 * R - r) / r));
+    if (!(r > R - band && r > 0)) continue;
+    // Mirror image across the sphere, nudged sideways by 5% of the generator's depth: two
+    // generators at the same depth and their exact mirrors would be four coplanar, cocircular
+    // points (a tie in the Delaunay triangulation whose circumcentre is undefined).
+    const Vec3 rad = p / r;
+    Vec3 side = hashed_direction(i);
+    side -= side.dot(rad) * rad;
+    const double sn = side.norm();
+    if (sn > 0) side /= sn;
+    all.push_back(rad * (2 * R - r) + 0.05 * (R - r) * side);
   }
   // Far shell: a golden-angle spiral with slightly different radii (no four cocircular, no five
   // cospherical ghosts, which would tie the Delaunay triangulation for small tissues).
@@ -482,17 +555,83 @@ Vec3 cell_centroid(const Voronoi3& V, int i, const Vec3& g) {
   Vec3 m = Vec3::Zero();
   for (const auto& loop : V.faces[i]) {
     Vec3 fc = Vec3::Zero();
-    for (const auto& k : loop) fc += V.centre[V.id.at(k)];
+    for (int k : loop) fc += V.centre[k];
     fc /= static_cast<double>(loop.size());
     for (std::size_t k = 0; k < loop.size(); ++k) {
-      const Vec3& a = V.centre[V.id.at(loop[k])];
-      const Vec3& b = V.centre[V.id.at(loop[(k + 1) % loop.size()])];
+      const Vec3& a = V.centre[loop[k]];
+      const Vec3& b = V.centre[loop[(k + 1) % loop.size()]];
       const double v = (fc - g).dot((a - g).cross(b - g)) / 6;
       vol += v;
       m += v * (g + fc + a + b) / 4;
     }
   }
   return vol > 0 ? Vec3(m / vol) : g;
+}
+
+// The mirror ghosts make the outer surface a cluster of nearly coincident Voronoi vertices
+// wherever neighbouring generators sit at almost the same depth (p, q and their ghosts are
+// almost cospherical), i.e. many tiny edges. We therefore replace each surface cell's ghost
+// faces by one (non-planar) outer face through its vertices shared with at least two other real
+// cells (3 real generators in the Delaunay tetrahedron), and drop the vertices in fewer cells from
+// the faces between real cells. A vertex with 2 real generators is kept where dropping it would
+// leave a face between two real cells with fewer than 3 vertices. Interior vertices (4 real
+// generators) are untouched. Returns an empty list when a cell's ghost faces do not form a
+// single disc (tiny tissues), in which case the caller keeps the ghost faces.
+std::vector<std::vector<std::vector<int>>> merge_outer_faces(const std::vector<std::vector<std::vector<int>>>& raw,
+                                                             const std::vector<std::vector<int>>& neighbour,
+                                                             const std::vector<int>& reals, int n) {
+  std::vector<char> keep(reals.size());
+  for (std::size_t v = 0; v < reals.size(); ++v) keep[v] = reals[v] >= 3;
+  for (int i = 0; i < n; ++i)
+    for (std::size_t f = 0; f < raw[i].size(); ++f) {
+      if (neighbour[i][f] >= n) continue;
+      const auto& l = raw[i][f];
+      if (std::count_if(l.begin(), l.end(), [&](int v) { return keep[v]; }) < 3)
+        for (int v : l) keep[v] = keep[v] || reals[v] >= 2;
+    }
+  std::vector<std::vector<std::vector<int>>> out(n);
+  for (int i = 0; i < n; ++i) {
+    std::map<int, int> boundary_next;  // directed boundary edges of the ghost patch
+    std::map<std::pair<int, int>, int> directed;
+    bool has_ghost = false;
+    for (std::size_t f = 0; f < raw[i].size(); ++f) {
+      const auto& l = raw[i][f];
+      if (neighbour[i][f] < n) {
+        std::vector<int> kept;
+        for (int v : l)
+          if (keep[v]) kept.push_back(v);
+        if (kept.size() < 3) return {};
+        out[i].push_back(std::move(kept));
+        continue;
+      }
+      has_ghost = true;
+      for (std::size_t k = 0; k < l.size(); ++k) ++directed[{l[k], l[(k + 1) % l.size()]}];
+    }
+    if (!has_ghost) continue;
+    for (const auto& [e, count] : directed) {
+      if (count != 1) return {};
+      if (directed.count({e.second, e.first})) continue;  // inside the patch
+      if (!boundary_next.emplace(e.first, e.second).second) return {};  // patch not a disc
+    }
+    if (boundary_next.empty()) return {};
+    std::vector<int> cycle;
+    int v = boundary_next.begin()->first;
+    for (std::size_t guard = 0; guard < boundary_next.size(); ++guard) {
+      cycle.push_back(v);
+      auto it = boundary_next.find(v);
+      if (it == boundary_next.end()) return {};
+      v = it->second;
+      if (v == cycle.front()) break;
+    }
+    if (v != cycle.front() || cycle.size() != boundary_next.size()) return {};
+    std::vector<int> outer;
+    for (int w : cycle)
+      if (keep[w]) outer.push_back(w);
+    if (outer.size() < 3) return {};
+    out[i].push_back(std::move(outer));
+    if (out[i].size() < 4) return {};
+  }
+  return out;
 }
 
 }  // namespace
@@ -508,7 +647,7 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
     const Vec3 p(R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1), R * (2 * rng.uniform() - 1));
     if (p.norm() < R) pts.push_back(p);
   }
-  const int lloyd_iterations = 20;
+  const int lloyd_iterations = 50;
   Voronoi3 V;
   for (int it = 0;; ++it) {
     V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
@@ -520,19 +659,48 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
       pts[i] = c;
     }
   }
+  // Even relaxed, 3D Voronoi diagrams have a few nearly degenerate vertices (five generators
+  // almost cospherical) joined by tiny edges, which an OBJ round trip (float, welding) or a
+  // reconnection threshold would trip over. Nudge the generators around each edge shorter than 1 %
+  // of the mean edge by 3 % of the cell spacing and rebuild, a few rounds at most.
+  for (int round = 0; round < 10; ++round) {
+    double mean = 0;
+    int count = 0;
+    for (int i = 0; i < n; ++i)
+      for (const auto& l : V.faces[i])
+        for (std::size_t k = 0; k < l.size(); ++k, ++count) mean += (V.centre[l[k]] - V.centre[l[(k + 1) % l.size()]]).norm();
+    mean /= std::max(count, 1);
+    std::vector<char> nudge(n, 0);
+    bool any = false;
+    for (int i = 0; i < n; ++i)
+      for (const auto& l : V.faces[i])
+        for (std::size_t k = 0; k < l.size(); ++k) {
+          const int a = l[k], b = l[(k + 1) % l.size()];
+          if ((V.centre[a] - V.centre[b]).norm() >= 0.01 * mean) continue;
+          for (const auto& key : {V.keys[a], V.keys[b]})
+            for (int g : key)
+              if (g < n) nudge[g] = any = true;
+        }
+    if (!any) break;
+    for (int i = 0; i < n; ++i)
+      if (nudge[i]) {
+        Vec3 c = pts[i] + 0.03 * hashed_direction(static_cast<std::uint64_t>(round) * n + i);
+        const double r = c.norm();
+        if (r > 0.999 * R) c *= 0.999 * R / r;
+        pts[i] = c;
+      }
+    V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
+  }
   PolyTissue t;
   t.points = V.centre;
-  for (int i = 0; i < n; ++i) {
-    std::vector<std::vector<int>> faces;
-    for (const auto& loop : V.faces[i]) {
-      std::vector<int> l;
-      for (const auto& k : loop) l.push_back(V.id.at(k));
-      canonical_start(l);
-      faces.push_back(std::move(l));
-    }
-    t.cells.push_back(std::move(faces));
-    t.kinds.emplace_back(t.cells.back().size(), FaceKind::Unknown);
-  }
+  const auto& raw = V.faces;
+  const auto& reals = V.reals;
+  t.cells = merge_outer_faces(raw, V.neighbour, reals, n);
+  if (t.cells.empty()) t.cells = raw;  // tiny tissues: keep the plain ghost-bounded cells
+  for (auto& c : t.cells)
+    for (auto& l : c) canonical_start(l);
+  for (const auto& c : t.cells) t.kinds.emplace_back(c.size(), FaceKind::Unknown);
+  drop_unused_points(t);
   normalise_mean_volume(t);
   return t;
 }

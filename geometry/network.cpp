@@ -50,6 +50,15 @@ struct CellNetwork::Impl {
   CMap map;
   std::vector<Dart> cell_dart;  // one dart of each 3-cell, by cell index
   std::string source = "tissue";
+  // Every 3-free face (tissue surface), by its sorted vertex ids: kept up to date by build and
+  // replace_cells so that a topology change costs O(patch), not a scan of the whole map.
+  std::unordered_map<std::string, Dart> free_faces;
+
+  static std::string face_key(const CMap& m, DartC d) {
+    std::vector<int> key = loop_of(m, d);
+    std::sort(key.begin(), key.end());
+    return std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+  }
 
   // Makes the faces of one cell and 2-sews them. Returns the first dart of each face.
   std::vector<Dart> make_cell(int cell, const std::vector<std::vector<int>>& loops,
@@ -166,19 +175,7 @@ CellNetwork& CellNetwork::operator=(const CellNetwork& o) {
   if (this == &o) return *this;
   // Copying a CGAL map invalidates handles: rebuild from the other's polygon lists instead.
   const Compiled c = o.compile();
-  PolyTissue t;
-  t.cells.resize(c.num_cells);
-  t.kinds.resize(c.num_cells);
-  for (int j = 0; j < c.num_cells; ++j)
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-      const int f = c.cell_face[p];
-      std::vector<int> l(c.face_vtx.begin() + c.face_ptr[f], c.face_vtx.begin() + c.face_ptr[f + 1]);
-      if (c.cell_face_sign[p] < 0) std::reverse(l.begin(), l.end());
-      t.cells[j].push_back(std::move(l));
-      t.kinds[j].push_back(c.face_kind[f]);
-    }
-  t.points.resize(c.num_vertices, Vec3::Zero());
-  *this = build(t, o.impl_->source);
+  *this = build(o.polygons(Positions::Zero(3, c.num_vertices)), o.impl_->source);
   return *this;
 }
 
@@ -218,6 +215,8 @@ CellNetwork CellNetwork::build(const PolyTissue& t, const std::string& source) {
     for (Dart d : firsts) faces.emplace_back(static_cast<int>(j), d);
   }
   I.sew_shared(faces, nullptr);
+  for (const auto& [cell, d] : faces)
+    if (I.map.is_free<3>(d)) I.free_faces.emplace(Impl::face_key(I.map, d), d);
   return net;
 }
 
@@ -342,37 +341,92 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
       if (!directed.count(edge_key(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32))))
         throw InvalidInput(who + " is not closed");
   }
+  // Faces that will be open once the cells are removed: the neighbours' faces that face them
+  // (and the index's free faces of the remaining cells). The removed cells' own free faces
+  // leave the index.
+  std::vector<Dart> newly_free;
+  std::vector<std::string> removed_free;
+  {
+    const auto mark = m.get_new_mark();
+    for (int c : rem)
+      for (Dart d0 : I.darts_of(c)) {
+        if (m.is_marked(d0, mark)) continue;
+        Dart d = d0;
+        do {
+          m.mark(d, mark);
+          d = m.beta<1>(d);
+        } while (d != d0);
+        if (m.is_free<3>(d0)) {
+          removed_free.push_back(Impl::face_key(m, d0));
+        } else {
+          Dart p = m.beta<3>(d0);
+          if (!std::binary_search(rem.begin(), rem.end(), m.info(p).cell)) newly_free.push_back(p);
+        }
+      }
+    for (int c : rem)
+      for (Dart d : I.darts_of(c)) m.unmark(d, mark);
+    m.free_mark(mark);
+  }
+  // Check the sewing before anything changes: a face is shared by at most two cells, and two
+  // cells sharing it see it with opposite orientations.
+  {
+    auto key_of = [](std::vector<int> l) {
+      std::sort(l.begin(), l.end());
+      return std::string(reinterpret_cast<const char*>(l.data()), l.size() * sizeof(int));
+    };
+    std::unordered_map<std::string, std::vector<std::vector<int>>> claims;
+    for (Dart p : newly_free) claims[Impl::face_key(m, p)].push_back(Impl::loop_of(m, p));
+    std::vector<std::string> new_keys;
+    for (const auto& cell : add)
+      for (const auto& loop : cell) new_keys.push_back(key_of(loop));
+    for (const auto& k : new_keys) {
+      if (claims.count(k)) continue;
+      auto it = I.free_faces.find(k);
+      if (it != I.free_faces.end() && !std::binary_search(rem.begin(), rem.end(), m.info(it->second).cell))
+        claims[k].push_back(Impl::loop_of(m, it->second));
+    }
+    std::size_t q = 0;
+    for (const auto& cell : add)
+      for (const auto& loop : cell) claims[new_keys[q++]].push_back(loop);
+    for (const auto& [k, loops] : claims) {
+      if (loops.size() > 2)
+        throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(loops.back()) +
+                           " would be claimed by three or more cells");
+      if (loops.size() == 2) {
+        const auto& A = loops[0];
+        const auto& B = loops[1];
+        bool opposite = false;
+        for (std::size_t i = 0; i < B.size() && A.size() == B.size(); ++i)
+          if (B[i] == A[1] && B[(i + 1) % B.size()] == A[0]) opposite = true;
+        if (!opposite)
+          throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(A) +
+                             " does not have opposite orientations in its two cells");
+      }
+    }
+  }
+  for (const auto& k : removed_free) I.free_faces.erase(k);
   for (int c : rem) {
     for (Dart d : I.darts_of(c))
       if (!m.is_free<3>(d)) m.unsew<3>(d);
     for (Dart d : I.darts_of(c)) m.erase_dart(d);
     I.cell_dart[c] = nullptr;
   }
+  for (Dart p : newly_free) I.free_faces[Impl::face_key(m, p)] = p;
   // indices for the new cells
   std::vector<int> idx;
   for (std::size_t k = 0; k < add.size(); ++k)
     idx.push_back(k < rem.size() ? rem[k] : static_cast<int>(I.cell_dart.size() + (k - rem.size())));
   if (add.size() > rem.size()) I.cell_dart.resize(I.cell_dart.size() + add.size() - rem.size(), nullptr);
-  // open faces of the remaining cells, by vertex set
+  // open faces of the remaining cells that a new face may match, from the persistent index
   std::unordered_map<std::string, std::pair<int, Dart>> open;
-  {
-    const auto mark = m.get_new_mark();
-    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
-      Dart d0 = it;
-      if (m.is_marked(d0, mark)) continue;
-      Dart d = d0;
-      do {
-        m.mark(d, mark);
-        d = m.beta<1>(d);
-      } while (d != d0);
-      if (!m.is_free<3>(d0)) continue;
-      std::vector<int> key = Impl::loop_of(m, d0);
+  for (const auto& cell : add)
+    for (const auto& loop : cell) {
+      std::vector<int> key = loop;
       std::sort(key.begin(), key.end());
-      open.emplace(std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int)),
-                   std::make_pair(m.info(d0).cell, d0));
+      std::string k(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+      auto it = I.free_faces.find(k);
+      if (it != I.free_faces.end()) open.emplace(std::move(k), std::make_pair(m.info(it->second).cell, it->second));
     }
-    m.free_mark(mark);
-  }
   std::vector<std::pair<int, Dart>> faces;
   for (std::size_t k = 0; k < add.size(); ++k) {
     auto firsts = I.make_cell(idx[k], add[k], add_kinds.empty() ? nullptr : &add_kinds[k]);
@@ -380,6 +434,10 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
     for (Dart d : firsts) faces.emplace_back(idx[k], d);
   }
   I.sew_shared(faces, &open);
+  for (const auto& [cell, d] : faces) {
+    if (m.is_free<3>(d)) I.free_faces[Impl::face_key(m, d)] = d;
+    else I.free_faces.erase(Impl::face_key(m, d));  // it closed an old surface face (or a new one)
+  }
   // fill holes left when fewer cells were added than removed
   std::vector<std::pair<int, int>> moves;
   for (std::size_t k = add.size(); k < rem.size(); ++k) {
@@ -419,16 +477,16 @@ MapReport CellNetwork::check() const {
     }
     ++orbits_of_cell[c];
     // Euler characteristic from this volume's own vertices, edges and faces
-    std::set<int> verts;
-    std::set<std::pair<int, int>> edges;
+    std::vector<int> verts;  // sorted and made unique below (sets cost a malloc per element)
+    std::vector<std::pair<int, int>> edges;
     std::size_t loops = 0, darts = 0;
     const auto mark = m.get_new_mark();
     for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) {
       ++darts;
       if (m.info(d).cell != c) r.problems.push_back("cell " + std::to_string(c) + ": mixed cell indices in one volume");
       const int a = m.info(d).v, b = m.info(m.beta<1>(d)).v;
-      verts.insert(a);
-      edges.emplace(std::min(a, b), std::max(a, b));
+      verts.push_back(a);
+      edges.emplace_back(std::min(a, b), std::max(a, b));
       if (!m.is_marked(d, mark)) {
         ++loops;
         DartC e = d;
@@ -444,6 +502,10 @@ MapReport CellNetwork::check() const {
     }
     for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) m.unmark(d, mark);
     m.free_mark(mark);
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     const long chi = static_cast<long>(verts.size()) - static_cast<long>(edges.size()) + static_cast<long>(loops);
     if (chi != 2)
       r.problems.push_back("cell " + std::to_string(c) + " has Euler characteristic " + std::to_string(chi) +
@@ -453,6 +515,34 @@ MapReport CellNetwork::check() const {
     if (orbits_of_cell[c] != 1)
       r.problems.push_back("cell " + std::to_string(c) + " is made of " + std::to_string(orbits_of_cell[c]) +
                            " disconnected volumes");
+  // the persistent index of free faces matches the map
+  {
+    std::size_t free_loops = 0;
+    const auto mark = m.get_new_mark();
+    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
+      if (m.is_marked(it, mark)) continue;
+      DartC d = it;
+      do {
+        m.mark(d, mark);
+        d = m.beta<1>(d);
+      } while (d != DartC(it));
+      if (m.is_free<3>(it)) {
+        ++free_loops;
+        auto f = impl_->free_faces.find(Impl::face_key(m, it));
+        if (f == impl_->free_faces.end())
+          r.problems.push_back("free-face index misses a surface face");
+      }
+    }
+    m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
+    if (free_loops != impl_->free_faces.size())
+      r.problems.push_back("free-face index holds " + std::to_string(impl_->free_faces.size()) +
+                           " faces, the map has " + std::to_string(free_loops));
+    for (const auto& [k, d] : impl_->free_faces)
+      if (!m.is_free<3>(d) || Impl::face_key(m, d) != k) {
+        r.problems.push_back("free-face index entry is stale");
+        break;
+      }
+  }
   if (r.problems.size() > 50) {
     const auto n = r.problems.size();
     r.problems.resize(50);

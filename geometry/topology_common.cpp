@@ -73,18 +73,19 @@ std::vector<int> surface_components(const Compiled& c) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::unordered_map<std::uint64_t, int> edge_face;
-  edge_face.reserve(c.num_faces * 2);
+  std::vector<std::pair<std::uint64_t, int>> edge_face;  // (edge, free face), sorted by edge
   for (int f = 0; f < c.num_faces; ++f) {
     if (c.face_cell1[f] >= 0) continue;
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
     for (int k = 0; k < n; ++k) {
       std::uint64_t x = c.face_vtx[b + k], y = c.face_vtx[b + (k + 1) % n];
       if (x > y) std::swap(x, y);
-      auto [it, fresh] = edge_face.emplace((x << 32) | y, f);
-      if (!fresh) parent[find(f)] = find(it->second);
+      edge_face.emplace_back((x << 32) | y, f);
     }
   }
+  std::sort(edge_face.begin(), edge_face.end());
+  for (std::size_t i = 1; i < edge_face.size(); ++i)
+    if (edge_face[i].first == edge_face[i - 1].first) parent[find(edge_face[i].second)] = find(edge_face[i - 1].second);
   std::vector<int> comp(c.num_faces, -1), id_of_root(c.num_faces, -1);
   int next = 0;
   for (int f = 0; f < c.num_faces; ++f) {
@@ -147,13 +148,28 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
         verts.insert(l[i]);
       }
     }
-    std::map<std::pair<int, int>, int> shared;  // face pair -> number of shared edges
+    std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;  // face pair -> shared edges
     for (const auto& [key, fa] : directed) {
       const std::uint64_t a = key >> 32, b = key & 0xffffffffu;
       auto it = directed.find((b << 32) | a);
       if (it == directed.end()) return "cell_not_closed";
-      if (a < b && ++shared[{std::min(fa, it->second), std::max(fa, it->second)}] >= 2)
-        return "faces_share_two_edges";
+      if (a < b) shared[{std::min(fa, it->second), std::max(fa, it->second)}].emplace_back(int(a), int(b));
+    }
+    // Two faces may share a chain of edges only when it is one old edge subdivided: its inner
+    // vertices lie in these two faces only (a neighbour's edge that gained a division vertex,
+    // around an edge of more than three cells). Anything else is the "two faces share two
+    // or more edges" veto.
+    std::map<int, int> faces_at;
+    for (const Loop& l : loops)
+      for (int v : l) ++faces_at[v];
+    for (const auto& [pair, edges] : shared) {
+      if (edges.size() < 2) continue;
+      std::map<int, int> ends;
+      for (auto [a, b] : edges) ++ends[a], ++ends[b];
+      bool chain = ends.size() == edges.size() + 1;
+      for (auto [v, n] : ends)
+        if (n == 2 && faces_at[v] != 2) chain = false;
+      if (!chain) return "faces_share_two_edges";
     }
     const long chi = static_cast<long>(verts.size()) - static_cast<long>(directed.size() / 2) +
                      static_cast<long>(loops.size());
@@ -172,6 +188,10 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
       for (int k = 0; k < n; ++k) {
         const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
         if (exact_orientation(ctr, rc, ra, rb) <= 0) return "inverted_fan_tetrahedron";
+        // [E] margin: refuse a nearly flat fan tetrahedron too (relative volume < 1e-9), so that
+        // the global checker (same formula, other summation order) cannot see it inverted
+        const Vec3 u = rc - ctr, v = ra - ctr, w = rb - ctr;
+        if (!(u.dot(v.cross(w)) > 1e-9 * u.norm() * v.norm() * w.norm())) return "flat_fan_tetrahedron";
         if (exact_orientation(rc, ra, rb, Vec3(rc + N)) <= 0) return "folded_face";
       }
     }

@@ -28,10 +28,14 @@ struct CameraMatrices {
   bool orthographic = false;
 };
 
-// Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height.
+// Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height, then (with
+// cam.auto_fit and no explicit target/position) crop to the projected extent of fit_xyz (3 * #P).
 // Throws InvalidInput for a degenerate camera (zero direction, up parallel to the view, zoom <= 0).
 CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
-                               double aspect);
+                               double aspect, const std::vector<float>* fit_xyz = nullptr);
+
+// The camera of a frame of `mesh` (framing sphere, crop points, the scene viewport's aspect).
+CameraMatrices frame_camera(const FrameOptions& opt, const RenderMesh& mesh);
 
 // Pixel coordinates of world point p in the final image of `opt` (x right, y down; pixel (i, j)
 // covers [i, i+1) x [j, j+1)), for the framing of `mesh`.
@@ -43,8 +47,8 @@ Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& 
 // Soft lighting, the same numbers the shader gets: colour * (ambient + diffuse * max(n.L, 0)), with
 // n the camera-space unit normal turned towards the viewer and L a fixed key light in camera space.
 struct Lighting {
-  static constexpr double ambient = 0.62;
-  static constexpr double diffuse = 0.38;
+  static constexpr double ambient = 0.68;
+  static constexpr double diffuse = 0.32;
   static Eigen::Vector3d light_dir() { return Eigen::Vector3d(-0.35, 0.45, 1.0).normalized(); }
   // Factor for a camera-space normal n (need not face the viewer); `to_eye` is the unit
   // camera-space direction to the eye ((0,0,1) in orthographic views).

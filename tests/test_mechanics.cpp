@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <cmath>
 #include <random>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "src/mechanics/implicit.h"
 #include "src/mechanics/mechanics.h"
 
 using namespace tv;
@@ -272,14 +274,19 @@ TEST(Mechanics, DirectSolveSatisfiesTheSystemInItsGauge) {
     op.build(tp->topo, 0.25);
     DirectFrictionSolver ds;
     ds.topology_changed(op);
+    VertexLdltFrictionSolver vs;
+    vs.topology_changed(op);
     auto m = make_model(Params{});
     Geometry g;
-    Eigen::Matrix3Xd G, V, MV;
+    Eigen::Matrix3Xd G, V, V2, MV;
     m->energy_and_gradient(tp->topo, tp->X, tp->state.v_eq, g, G);
     const Eigen::Matrix3Xd F = -G;
     ds.solve(op, F, V);
     op.apply(V, MV);
     EXPECT_LT((MV - F).norm(), 1e-10 * F.norm());
+    // The cell-Schur route and the vertex-level LDL^T give the same velocities.
+    vs.solve(op, F, V2);
+    EXPECT_LT((V2 - V).norm(), 1e-10 * V.norm());
     // Zero friction-weighted mean velocity per connected tissue.
     std::vector<Vec3> s(op.num_components(), Vec3::Zero());
     for (int i = 0; i < tp->num_vertices(); ++i) s[op.component()[i]] += tp->topo.vertex_cell_count[i] * V.col(i);
@@ -499,4 +506,86 @@ TEST(Mechanics, NonFiniteInputAndInversionAreReported) {
         << msg;
   }
   EXPECT_EQ(w.X, X0);  // failed on the first step: positions untouched
+}
+
+// The Woodbury form of the linearly implicit step against the dense 3#V system
+// (M (x) I3 / h + sum_j w_j g_j g_j^T) dX = F, solved by a rank-revealing decomposition and
+// put in the same gauge.
+TEST(Mechanics, LinearlyImplicitSystemMatchesDenseSolve) {
+  Tissue t = perturbed_block(3, 2, 1, 0.1, 71);
+  random_veq(t, 72);
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  Params p;
+  p.kv = 1000;
+  auto m = make_model(p);
+  Geometry g;
+  Eigen::Matrix3Xd G, vg, dX;
+  m->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G);
+  Eigen::Matrix3Xd F = -G;
+  Eigen::VectorXd w;
+  m->volume_stiffness(t.topo, t.X, t.state.v_eq, g, w);
+  cell_volume_gradients(t.topo, t.X, g, vg);
+  const double h = 0.05;
+  LinearlyImplicitSystem sys;
+  sys.topology_changed(op);
+  ASSERT_TRUE(sys.solve(op, vg, w, h, F, dX));
+  const int n = t.num_vertices();
+  const Eigen::MatrixXd M = Eigen::MatrixXd(op.assemble());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
+      for (int d = 0; d < 3; ++d) A(3 * i + d, 3 * k + d) = M(i, k) / h;
+  for (int j = 0; j < t.num_cells(); ++j) {
+    Eigen::VectorXd gj = Eigen::VectorXd::Zero(3 * n);
+    for (int q = t.topo.cellv_ptr[j]; q < t.topo.cellv_ptr[j + 1]; ++q)
+      gj.segment<3>(3 * t.topo.cellv_idx[q]) = vg.col(q);
+    A += w[j] * gj * gj.transpose();
+  }
+  op.project_force(F);
+  Eigen::VectorXd f = Eigen::Map<Eigen::VectorXd>(F.data(), 3 * n);
+  Eigen::VectorXd x = A.completeOrthogonalDecomposition().solve(f);
+  Eigen::Matrix3Xd dense = Eigen::Map<Eigen::Matrix3Xd>(x.data(), 3, n);
+  op.fix_gauge(dense);
+  EXPECT_LT((dense - dX).norm(), 1e-9 * dense.norm());
+  EXPECT_LT((A * Eigen::Map<Eigen::VectorXd>(dX.data(), 3 * n) - f).norm(), 1e-9 * f.norm());
+}
+
+// A vesicle relaxes to a steady state (max speed < 1e-6) with every integrator, and all reach
+// the same minimum. 200 cells in optimised builds; 40 under the sanitizers (ASan makes the 200
+// cell run take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
+// by 2e-4 so that each integrator's run starts from the same nearby state.
+#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
+constexpr int kVesicleCells = 40;
+#else
+constexpr int kVesicleCells = 200;
+#endif
+TEST(Mechanics, VesicleRelaxesToSteadyStateWithEveryIntegrator) {
+  Tissue t0 = Tissue::from_polys(build_vesicle(kVesicleCells, 1));
+  double U0 = 0;
+  {
+    Params q;
+    q.integrator = "implicit";
+    q.dt = 0.2;
+    Mechanics m0(q);
+    StepStats s0;
+    for (int k = 0; k < 400 && (k == 0 || s0.max_speed > 1e-9); ++k) s0 = m0.advance(t0, 2.0);
+    ASSERT_LT(s0.max_speed, 1e-9);
+    U0 = s0.energy;
+  }
+  perturb(t0, 2e-4, 5);
+  for (const char* integ : {"euler", "rk", "implicit"}) {
+    Tissue t = t0;
+    Params p;
+    p.integrator = integ;
+    const std::string name = integ;
+    p.dt = name == "implicit" ? 0.1 : 0.02;  // Euler at 0.02: below its limit (~0.046, estimated)
+    p.rk_tolerance = 1e-8;                  // speed noise ~ tol / dt_stab ~ 2e-7
+    Mechanics mech(p);
+    StepStats st;
+    double time = 0;
+    for (; time < 300 && (time == 0 || st.max_speed >= 1e-6); time += 1.0) st = mech.advance(t, 1.0);
+    EXPECT_LT(st.max_speed, 1e-6) << integ << " at t = " << time;
+    EXPECT_NEAR(st.energy, U0, 1e-9 * U0) << integ;
+  }
 }

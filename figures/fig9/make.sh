@@ -1,15 +1,14 @@
-#!/bin/sh
-# Fig 9 of Okuda et al. 2018: the 1D continuum Gierer-Meinhardt model (D_A/gamma = 0.01,
-# D_I/gamma = 0.1, rho = 1 at both ends). Run from the repository root:  sh figures/fig9/make.sh
-set -e
-BIN=${BIN:-./build/turingvertex}
-OUT=${OUT:-figures/fig9}
-$BIN dispersion --dA 0.01 --dI 0.1 --kmax 10 --points 401 > $OUT/dispersion.csv
-: > $OUT/results.txt
-for seed in 1 2 3 4; do
-  echo "random seed $seed: $($BIN continuum1d --seed $seed --t-end 300 -o $OUT/random_$seed.csv)" >> $OUT/results.txt
-done
-echo "sin 4x: $($BIN continuum1d --init sin --k0 4 --t-end 300 -o $OUT/sin4.csv)" >> $OUT/results.txt
-echo "sin 4x, L 2pi -> 4pi over t = 2000: $($BIN continuum1d --init sin --k0 4 --grow-to 12.566370614359172 --grow-time 2000 --t-end 2200 -o $OUT/sin4_grown.csv)" >> $OUT/results.txt
-cat $OUT/results.txt
-/usr/bin/python3 $OUT/plot_fig9.py $OUT
+#!/usr/bin/env bash
+# Regenerates Fig 9 (Appendix B): dispersion relation, 1D runs from 20 random starts, from
+# 1 + sin 4x, and from 1 + sin 4x with slow domain growth 2 pi -> 4 pi. Writes results.md.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd); root=$(cd "$here/../.." && pwd)
+tv="$root/build/turingvertex"
+"$tv" dispersion --dA 0.01 --dI 0.1 --kmax 12 --points 241 > "$here/dispersion.csv" 2> "$here/dispersion_band.txt"
+: > "$here/random_k.csv"; echo "seed,k" > "$here/random_k.csv"
+for s in $(seq 1 20); do echo "$s,$("$tv" continuum1d --quiet --seed "$s" -o "$here/profile_random_$s.csv")" >> "$here/random_k.csv"; done
+k_sin=$("$tv" continuum1d --quiet --init sin --k0 4 -o "$here/profile_sin4.csv")
+L4=$(python3 -c 'import math; print(4*math.pi)')
+k_grow=$("$tv" continuum1d --quiet --init sin --k0 4 --grow-to "$L4" --grow-time 2000 --t-end 2300 -o "$here/profile_grow.csv")
+/usr/bin/python3 "$here/plot.py" "$here" "$k_sin" "$k_grow"
+rm -f "$here"/profile_random_*.csv
