@@ -118,6 +118,7 @@ chem::Params turing_params(const scene::Scene& sc) {
   p.dt_unit = sc.text("turing", "dt_units") == "gamma" ? "1/gamma" : "time";
   p.integrator = sc.text("turing", "integrator");
   p.tolerance = sc.real("turing", "tolerance");
+  p.linear_solver = sc.text("turing", "linear_solver");
   p.init = sc.text("turing", "init");
   p.init_csv = sc.text("turing", "init_csv");
   p.init_mean = {{"A", sc.real("turing", "mean_A")}, {"I", sc.real("turing", "mean_I")}};
