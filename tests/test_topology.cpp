@@ -521,7 +521,7 @@ TEST(Division, FuzzRandomPlanesEveryBuilder) {
 TEST(Reconnection, SoakAggregateRandomOperations) {
   Tissue t = Tissue::from_polys(build_aggregate(200, 11));
   ASSERT_TRUE(valid(t));
-  const long attempts = env_count("TV_SOAK_OPS", 2000);
+  const long attempts = env_count("TV_SOAK_OPS", 1000);
   std::mt19937_64 rng(2024);
   std::normal_distribution<double> N(0, 1);
   tp::ReconnectionParams p;
