@@ -270,15 +270,21 @@ TEST(Reconnection, ApicalSurfaceOfSheet) {
   }
   ASSERT_GE(u, 0);
   const auto sig0 = signature(t.topo);
+  const int nv0 = t.topo.num_vertices;
   shrink_edge(t, u, w, 0.02);
   ASSERT_TRUE(valid(t));
-  tp::OpStats s = tp::reconnect_pass(t, checked());
-  ASSERT_EQ(s.ih, 1) << (s.rejected.empty() ? "" : s.rejected.begin()->first);
+  // the operation itself (a pass would also take any other edge the builder left short)
+  tp::OpStats s;
+  ASSERT_TRUE(tp::edge_to_triangle(t, u, w, checked(), s)) << (s.rejected.empty() ? "" : s.rejected.begin()->first);
+  ASSERT_EQ(s.ih, 1);
   EXPECT_TRUE(valid(t));
   // the new triangle lies on the apical surface: two of its vertices are apical
+  // (the new triangle is the interior triangle on a vertex the operation added: ids >= nv0)
   int tri = -1;
   for (int f = 0; f < t.topo.num_faces; ++f)
-    if (t.topo.face_size(f) == 3 && t.topo.face_cell1[f] >= 0) tri = f;
+    if (t.topo.face_size(f) == 3 && t.topo.face_cell1[f] >= 0)
+      for (int q = t.topo.face_ptr[f]; q < t.topo.face_ptr[f + 1]; ++q)
+        if (t.topo.face_vtx[q] >= nv0) tri = f;
   ASSERT_GE(tri, 0);
   EXPECT_EQ(t.topo.face_kind[tri], FaceKind::Lateral);
   ASSERT_TRUE(tp::triangle_to_edge(t, tri, checked(), s));
