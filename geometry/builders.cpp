@@ -88,6 +88,45 @@ void canonical_start(std::vector<int>& loop) {
   std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
 }
 
+// Relaxed Voronoi diagrams still have a few nearly degenerate vertices (four generators almost
+// cocircular, five almost cospherical) joined by tiny edges, which would trip the reconnection
+// threshold at the first step (MODEL.md: dl_th = 0.05) or the vertex welding of an OBJ round
+// trip. A shorter Delaunay edge has a longer dual: for every edge shorter than `min_len`, pull
+// the real generators of its dual simplex 10 % towards their centroid (by the mean pull when a
+// generator is in several short edges). Returns false when no
+// edge was short. `dual[i][k]` lists the generators of the Delaunay simplex dual to edge
+// (loop[k], loop[k+1]) of face i (besides the cell's own generator, which `owner` gives).
+template <class P>
+bool pull_short_edges(std::vector<P>& pts, int n, const std::vector<std::vector<int>>& loops,
+                      const std::vector<int>& owner, const std::vector<std::vector<std::vector<int>>>& dual,
+                      const std::vector<P>& vertex, double min_len) {
+  std::vector<P> shift(pts.size(), P::Zero());
+  std::vector<int> pulls(pts.size(), 0);
+  bool any = false;
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    const auto& l = loops[i];
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      if ((vertex[l[k]] - vertex[l[(k + 1) % l.size()]]).norm() >= min_len) continue;
+      std::vector<int> g{owner[i]};
+      for (int x : dual[i][k])
+        if (x != owner[i]) g.push_back(x);
+      if (std::any_of(g.begin(), g.end(), [&](int x) { return x >= n; })) continue;  // rim edge
+      P c = P::Zero();
+      for (int x : g) c += pts[x];
+      c /= static_cast<double>(g.size());
+      for (int x : g) {
+        shift[x] += 0.1 * (c - pts[x]);
+        ++pulls[x];
+      }
+      any = true;
+    }
+  }
+  // a generator in several short edges moves by the mean of its pulls, never more than 10 %
+  for (int i = 0; i < n; ++i)
+    if (pulls[i]) pts[i] += shift[i] / static_cast<double>(pulls[i]);
+  return any;
+}
+
 // Maps Voronoi-vertex keys (sorted generator tuples) to dense ids in key order.
 template <class Key>
 std::map<Key, int> number_keys(const std::vector<std::vector<Key>>& loops) {
@@ -246,6 +285,30 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
       pts[i] = c;
     }
   }
+  for (int round = 0; round < 20; ++round) {
+    std::vector<std::vector<int>> loops(n), dual(n);
+    std::vector<std::vector<std::vector<int>>> duals(n);
+    std::vector<int> owner(n);
+    std::vector<Eigen::Vector2d> vertex = V.centre;
+    for (int i = 0; i < n; ++i) {
+      owner[i] = i;
+      const auto& L = V.loops[i];
+      for (std::size_t k = 0; k < L.size(); ++k) {
+        loops[i].push_back(V.id.at(L[k]));
+        const Key3& a = L[k];
+        const Key3& b = L[(k + 1) % L.size()];
+        std::vector<int> common;
+        std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common));
+        duals[i].push_back(common);
+      }
+    }
+    if (!pull_short_edges(pts, n, loops, owner, duals, vertex, 0.1)) break;
+    for (auto& p : pts) {
+      const double r = p.norm();
+      if (r > 0.999 * R) p *= 0.999 * R / r;
+    }
+    V = voronoi_2d(with_ghosts_2d(pts, R, band), n);
+  }
   double total_area = 0;
   std::vector<std::vector<int>> polys(n);
   for (int i = 0; i < n; ++i) {
@@ -289,6 +352,7 @@ namespace {
 
 struct SphereVoronoi {
   std::vector<std::vector<int>> loops;  // per generator, CCW seen from outside, vertex ids
+  std::vector<std::vector<std::vector<int>>> across;  // generator across edge (k, k+1) of each loop
   std::vector<Vec3> vertex;             // unit vectors (circumcentres on the sphere)
 };
 
@@ -345,6 +409,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
     V.vertex[t] = nrm.normalized();
   }
   V.loops.resize(n);
+  V.across.resize(n);
   for (int a = 0; a < n; ++a) {
     // chain b -> c around a, starting from the smallest b for a canonical start
     const auto& L = link[a];
@@ -355,6 +420,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
     for (std::size_t guard = 0; guard <= L.size(); ++guard) {
       V.loops[a].push_back(id.at(link_key[a][e]));
       const int c = L[e][1];
+      V.across[a].push_back({c});
       std::size_t nx = L.size();
       for (std::size_t q = 0; q < L.size(); ++q)
         if (L[q][0] == c) nx = q;
@@ -396,6 +462,13 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
       }
       pts[i] = m.normalized();
     }
+  }
+  std::vector<int> owner(n);
+  for (int i = 0; i < n; ++i) owner[i] = i;
+  for (int round = 0; round < 20; ++round) {
+    if (!pull_short_edges(pts, n, V.loops, owner, V.across, V.vertex, 0.1 * std::sqrt(4 * M_PI / n))) break;
+    for (auto& p : pts) p.normalize();
+    V = sphere_voronoi(pts);
   }
   // Thickness ~ the side of a cell's apical patch, capped so the lumen stays open for tiny n.
   const double h = std::min(std::sqrt(4 * M_PI / n), 1.0);
@@ -659,36 +732,31 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
       pts[i] = c;
     }
   }
-  // Even relaxed, 3D Voronoi diagrams have a few nearly degenerate vertices (five generators
-  // almost cospherical) joined by tiny edges, which an OBJ round trip (float, welding) or a
-  // reconnection threshold would trip over. Nudge the generators around each edge shorter than 1 %
-  // of the mean edge by 3 % of the cell spacing and rebuild, a few rounds at most.
-  for (int round = 0; round < 10; ++round) {
-    double mean = 0;
-    int count = 0;
+  // Nearly degenerate vertices (five generators almost cospherical): see pull_short_edges.
+  // Faces are the loops here; the dual of a Voronoi edge is the Delaunay triangle of the three
+  // generators its two end vertices share.
+  for (int round = 0; round < 20; ++round) {
+    std::vector<std::vector<int>> loops;
+    std::vector<int> owner;
+    std::vector<std::vector<std::vector<int>>> duals;
     for (int i = 0; i < n; ++i)
-      for (const auto& l : V.faces[i])
-        for (std::size_t k = 0; k < l.size(); ++k, ++count) mean += (V.centre[l[k]] - V.centre[l[(k + 1) % l.size()]]).norm();
-    mean /= std::max(count, 1);
-    std::vector<char> nudge(n, 0);
-    bool any = false;
-    for (int i = 0; i < n; ++i)
-      for (const auto& l : V.faces[i])
+      for (const auto& l : V.faces[i]) {
+        loops.push_back(l);
+        owner.push_back(i);
+        duals.emplace_back();
         for (std::size_t k = 0; k < l.size(); ++k) {
-          const int a = l[k], b = l[(k + 1) % l.size()];
-          if ((V.centre[a] - V.centre[b]).norm() >= 0.01 * mean) continue;
-          for (const auto& key : {V.keys[a], V.keys[b]})
-            for (int g : key)
-              if (g < n) nudge[g] = any = true;
+          const Key4& x = V.keys[l[k]];
+          const Key4& y = V.keys[l[(k + 1) % l.size()]];
+          std::vector<int> common;
+          std::set_intersection(x.begin(), x.end(), y.begin(), y.end(), std::back_inserter(common));
+          duals.back().push_back(common);
         }
-    if (!any) break;
-    for (int i = 0; i < n; ++i)
-      if (nudge[i]) {
-        Vec3 c = pts[i] + 0.03 * hashed_direction(static_cast<std::uint64_t>(round) * n + i);
-        const double r = c.norm();
-        if (r > 0.999 * R) c *= 0.999 * R / r;
-        pts[i] = c;
       }
+    if (!pull_short_edges(pts, n, loops, owner, duals, V.centre, 0.07)) break;
+    for (auto& p : pts) {
+      const double r = p.norm();
+      if (r > 0.999 * R) p *= 0.999 * R / r;
+    }
     V = voronoi_3d(with_ghosts_3d(pts, R, band), n);
   }
   PolyTissue t;

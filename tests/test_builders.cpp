@@ -137,6 +137,20 @@ void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
   EXPECT_EQ(mapped, adjacency(t.topo));
 }
 
+// Shortest edge of the tissue, optionally only among edges with both ends off the surface.
+double shortest_edge(const Tissue& t, const std::vector<char>* skip = nullptr) {
+  double m = 1e300;
+  for (int e = 0; e < t.topo.num_edges(); ++e) {
+    const int a = t.topo.edge_a[e], b = t.topo.edge_b[e];
+    if (skip && ((*skip)[a] || (*skip)[b])) continue;
+    m = std::min(m, (t.X.col(a) - t.X.col(b)).norm());
+  }
+  return m;
+}
+
+// MODEL.md's reconnection threshold: an initial tissue should not start with edges below it.
+constexpr double kReconnectionThreshold = 0.05;
+
 int run_cli(const std::string& args) {
   const std::string cmd = std::string(TV_BINARY) + " " + args + " > /dev/null 2>&1";
   const int rc = std::system(cmd.c_str());
@@ -173,6 +187,7 @@ TEST(Builders, Vesicle) {
   // closed monolayer: each cell's lateral faces are its neighbours, V - E + F = 2 on the apical sphere
   const int vor_vertices = t.num_vertices() / 2, vor_edges = (t.topo.num_faces - 2 * n);
   EXPECT_EQ(vor_vertices - vor_edges + n, 2);
+  EXPECT_GT(shortest_edge(t), kReconnectionThreshold);
 }
 
 TEST(Builders, Sheet) {
@@ -195,6 +210,7 @@ TEST(Builders, Sheet) {
     }
   }
   EXPECT_GT(interior, t.num_vertices() / 2);
+  EXPECT_GT(shortest_edge(t), kReconnectionThreshold);
   // flat: apical faces face +z, basal -z, all at two heights
   const Geometry g = geom(t);
   for (int f = 0; f < t.topo.num_faces; ++f) {
@@ -229,6 +245,7 @@ TEST(Builders, Aggregate) {
     }
   }
   EXPECT_GT(interior, 0);
+  EXPECT_GT(shortest_edge(t, &surf), kReconnectionThreshold);
   // Faces between two cells are planar Voronoi faces, and both cells lie on their own side:
   // every vertex of cell0 behind the plane and of cell1 in front (convex cells).
   const Geometry g = geom(t);
