@@ -12,8 +12,11 @@
 // near the rim reflected across the disc / sphere (p -> p (2R - |p|)/|p|). The bisector of a
 // generator and its ghost is the tangent line / plane at radius R, so the outer surface is a
 // polygonal approximation of the circle / sphere, every real cell is bounded, and exactly n
-// cells are kept (the ghost cells are dropped). A far ring / box of extra ghosts makes sure no
-// real generator is on the convex hull.
+// cells are kept (the ghost cells are dropped). A far ring / shell of extra ghosts makes sure no
+// real generator is on the convex hull. The rim clusters of nearly coincident vertices this makes
+// are cleaned up (single-cell rim vertices dropped in the sheet, ghost faces merged into one outer
+// face in the aggregate), and generators around Voronoi edges far below the cell spacing are
+// pulled together (pull_short_edges). See docs/builders.md.
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -26,6 +29,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
 #include <map>
 #include <random>
 #include <string>
@@ -286,10 +290,9 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     }
   }
   for (int round = 0; round < 20; ++round) {
-    std::vector<std::vector<int>> loops(n), dual(n);
+    std::vector<std::vector<int>> loops(n);
     std::vector<std::vector<std::vector<int>>> duals(n);
     std::vector<int> owner(n);
-    std::vector<Eigen::Vector2d> vertex = V.centre;
     for (int i = 0; i < n; ++i) {
       owner[i] = i;
       const auto& L = V.loops[i];
@@ -302,7 +305,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
         duals[i].push_back(common);
       }
     }
-    if (!pull_short_edges(pts, n, loops, owner, duals, vertex, 0.1)) break;
+    if (!pull_short_edges(pts, n, loops, owner, duals, V.centre, 0.1)) break;
     for (auto& p : pts) {
       const double r = p.norm();
       if (r > 0.999 * R) p *= 0.999 * R / r;
