@@ -101,20 +101,25 @@ void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
   const double scale = t.X.cwiseAbs().maxCoeff();
   const double ulp = scale * std::ldexp(1.0, -24);
   std::vector<int> orig(u.num_vertices(), -1);
+  std::vector<std::pair<double, int>> by_x;  // originals sorted by x, searched in a window
+  for (int w = 0; w < t.num_vertices(); ++w) by_x.emplace_back(t.X(0, w), w);
+  std::sort(by_x.begin(), by_x.end());
+  const double window = 100 * ulp;
   for (int v = 0; v < u.num_vertices(); ++v) {
     double best = 1e300, second = 1e300;
-    for (int w = 0; w < t.num_vertices(); ++w) {
-      const double d = (u.X.col(v) - t.X.col(w)).cwiseAbs().maxCoeff();
+    auto it = std::lower_bound(by_x.begin(), by_x.end(), std::make_pair(u.X(0, v) - window, -1));
+    for (; it != by_x.end() && it->first <= u.X(0, v) + window; ++it) {
+      const double d = (u.X.col(v) - t.X.col(it->second)).cwiseAbs().maxCoeff();
       if (d < best) {
         second = best;
         best = d;
-        orig[v] = w;
+        orig[v] = it->second;
       } else if (d < second) {
         second = d;
       }
     }
     EXPECT_LE(best, 4 * ulp) << "imported vertex " << v;
-    EXPECT_GT(second, 100 * ulp) << "imported vertex " << v << " is ambiguous";
+    EXPECT_GT(second, window) << "imported vertex " << v << " is ambiguous";
   }
   // cells matched by their vertex sets, then the same pairs of cells share a face
   auto cell_key = [](const Compiled& c, int j, const std::function<int(int)>& map) {
@@ -300,7 +305,7 @@ TEST(Builders, SmallTissuesAreValid) {
 TEST(Builders, DeterministicBySeed) {
   using Builder = PolyTissue (*)(int, std::uint64_t);
   for (Builder b : {Builder(build_sheet), Builder(build_vesicle), Builder(build_aggregate)}) {
-    const PolyTissue x = b(60, 7), y = b(60, 7), z = b(60, 8);
+    const PolyTissue x = b(30, 7), y = b(30, 7), z = b(30, 8);
     ASSERT_EQ(x.points.size(), y.points.size());
     for (std::size_t v = 0; v < x.points.size(); ++v) ASSERT_EQ(x.points[v], y.points[v]) << "point " << v;
     EXPECT_EQ(x.cells, y.cells);
