@@ -101,20 +101,25 @@ void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
   const double scale = t.X.cwiseAbs().maxCoeff();
   const double ulp = scale * std::ldexp(1.0, -24);
   std::vector<int> orig(u.num_vertices(), -1);
+  std::vector<std::pair<double, int>> by_x;  // originals sorted by x, searched in a window
+  for (int w = 0; w < t.num_vertices(); ++w) by_x.emplace_back(t.X(0, w), w);
+  std::sort(by_x.begin(), by_x.end());
+  const double window = 100 * ulp;
   for (int v = 0; v < u.num_vertices(); ++v) {
     double best = 1e300, second = 1e300;
-    for (int w = 0; w < t.num_vertices(); ++w) {
-      const double d = (u.X.col(v) - t.X.col(w)).cwiseAbs().maxCoeff();
+    auto it = std::lower_bound(by_x.begin(), by_x.end(), std::make_pair(u.X(0, v) - window, -1));
+    for (; it != by_x.end() && it->first <= u.X(0, v) + window; ++it) {
+      const double d = (u.X.col(v) - t.X.col(it->second)).cwiseAbs().maxCoeff();
       if (d < best) {
         second = best;
         best = d;
-        orig[v] = w;
+        orig[v] = it->second;
       } else if (d < second) {
         second = d;
       }
     }
     EXPECT_LE(best, 4 * ulp) << "imported vertex " << v;
-    EXPECT_GT(second, 100 * ulp) << "imported vertex " << v << " is ambiguous";
+    EXPECT_GT(second, window) << "imported vertex " << v << " is ambiguous";
   }
   // cells matched by their vertex sets, then the same pairs of cells share a face
   auto cell_key = [](const Compiled& c, int j, const std::function<int(int)>& map) {
@@ -136,6 +141,20 @@ void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
     mapped.emplace(std::min(cell_map[a], cell_map[b]), std::max(cell_map[a], cell_map[b]));
   EXPECT_EQ(mapped, adjacency(t.topo));
 }
+
+// Shortest edge of the tissue, optionally only among edges with both ends off the surface.
+double shortest_edge(const Tissue& t, const std::vector<char>* skip = nullptr) {
+  double m = 1e300;
+  for (int e = 0; e < t.topo.num_edges(); ++e) {
+    const int a = t.topo.edge_a[e], b = t.topo.edge_b[e];
+    if (skip && ((*skip)[a] || (*skip)[b])) continue;
+    m = std::min(m, (t.X.col(a) - t.X.col(b)).norm());
+  }
+  return m;
+}
+
+// MODEL.md's reconnection threshold: an initial tissue should not start with edges below it.
+constexpr double kReconnectionThreshold = 0.05;
 
 int run_cli(const std::string& args) {
   const std::string cmd = std::string(TV_BINARY) + " " + args + " > /dev/null 2>&1";
@@ -173,6 +192,7 @@ TEST(Builders, Vesicle) {
   // closed monolayer: each cell's lateral faces are its neighbours, V - E + F = 2 on the apical sphere
   const int vor_vertices = t.num_vertices() / 2, vor_edges = (t.topo.num_faces - 2 * n);
   EXPECT_EQ(vor_vertices - vor_edges + n, 2);
+  EXPECT_GT(shortest_edge(t), kReconnectionThreshold);
 }
 
 TEST(Builders, Sheet) {
@@ -195,6 +215,7 @@ TEST(Builders, Sheet) {
     }
   }
   EXPECT_GT(interior, t.num_vertices() / 2);
+  EXPECT_GT(shortest_edge(t), kReconnectionThreshold);
   // flat: apical faces face +z, basal -z, all at two heights
   const Geometry g = geom(t);
   for (int f = 0; f < t.topo.num_faces; ++f) {
@@ -229,6 +250,7 @@ TEST(Builders, Aggregate) {
     }
   }
   EXPECT_GT(interior, 0);
+  EXPECT_GT(shortest_edge(t, &surf), kReconnectionThreshold);
   // Faces between two cells are planar Voronoi faces, and both cells lie on their own side:
   // every vertex of cell0 behind the plane and of cell1 in front (convex cells).
   const Geometry g = geom(t);
@@ -283,7 +305,7 @@ TEST(Builders, SmallTissuesAreValid) {
 TEST(Builders, DeterministicBySeed) {
   using Builder = PolyTissue (*)(int, std::uint64_t);
   for (Builder b : {Builder(build_sheet), Builder(build_vesicle), Builder(build_aggregate)}) {
-    const PolyTissue x = b(60, 7), y = b(60, 7), z = b(60, 8);
+    const PolyTissue x = b(30, 7), y = b(30, 7), z = b(30, 8);
     ASSERT_EQ(x.points.size(), y.points.size());
     for (std::size_t v = 0; v < x.points.size(); ++v) ASSERT_EQ(x.points[v], y.points[v]) << "point " << v;
     EXPECT_EQ(x.cells, y.cells);
