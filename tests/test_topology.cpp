@@ -252,7 +252,9 @@ TEST(Reconnection, HIVetoes) {
 // ---------------------------------------------------------------- at the apical surface
 
 TEST(Reconnection, ApicalSurfaceOfSheet) {
-  Tissue t = Tissue::from_polys(build_sheet(40, 7));
+ for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+  SCOPED_TRACE("build_sheet(40, " + std::to_string(seed) + ")");
+  Tissue t = Tissue::from_polys(build_sheet(40, seed));
   ASSERT_TRUE(valid(t));
   // an apical edge whose ends are each in 3 cells (+ the outside), away from the rim
   const Compiled& c = t.topo;
@@ -290,6 +292,7 @@ TEST(Reconnection, ApicalSurfaceOfSheet) {
   ASSERT_TRUE(tp::triangle_to_edge(t, tri, checked(), s));
   EXPECT_TRUE(valid(t));
   EXPECT_EQ(signature(t.topo), sig0);
+ }
 }
 
 TEST(Reconnection, BulkOfAggregatePass) {
