@@ -89,7 +89,8 @@ class DirectFrictionSolver final : public FrictionSolver {
 // The textbook route, kept for comparison (bench) and as an independent check (tests): sparse
 // LDL^T of the #V x #V matrix M with one vertex per connected tissue pinned (its row and
 // column replaced by eta_c * identity). Exact as well, but M's dense cell blocks make the
-// factor large: ~10x slower per solve than DirectFrictionSolver on a 4000-cell vesicle.
+// factor large: ~20x slower per solve (and ~60x slower to factorise) than DirectFrictionSolver
+// on a 4000-cell vesicle.
 class VertexLdltFrictionSolver final : public FrictionSolver {
  public:
   void topology_changed(const FrictionOperator& op) override;
