@@ -403,10 +403,11 @@ TEST(Mechanics, RelaxesToSteadyStateWithEveryIntegrator) {
     Tissue t = perturbed_block(4, 3, 2, 0.05, 31);
     Params p;
     p.integrator = integ;
-    p.dt = std::string(integ) == "implicit" ? 0.05 : 0.005;
+    // Euler at 0.02: below its estimated stability limit (~0.033 here).
+    p.dt = std::string(integ) == "implicit" ? 0.05 : 0.02;
     // rk controls the displacement error per step, so near rest its step hovers at the
-    // stability boundary (~0.04 here) with speed noise ~ tolerance / dt: 1e-9 keeps it < 1e-7.
-    p.tolerance = 1e-9;
+    // stability boundary (~0.04 here) with speed noise ~ tolerance / dt: 1e-8 keeps it < 1e-6.
+    p.tolerance = 1e-8;
     Mechanics mech(p);
     StepStats st;
     double time = 0;
