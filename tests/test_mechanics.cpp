@@ -553,11 +553,11 @@ TEST(Mechanics, LinearlyImplicitSystemMatchesDenseSolve) {
 }
 
 // A vesicle relaxes to a steady state (max speed < 1e-6) with every integrator, and all reach
-// the same minimum. 200 cells in optimised builds; 40 under the sanitizers (ASan makes the 200
-// cell run take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
+// the same minimum. 200 cells in optimised builds; 16 in Debug/sanitizer builds (ASan at -O0 makes
+// even 40 cells take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
 // by 2e-4 so that each integrator's run starts from the same nearby state.
 #if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
-constexpr int kVesicleCells = 40;
+constexpr int kVesicleCells = 16;
 #else
 constexpr int kVesicleCells = 200;
 #endif
