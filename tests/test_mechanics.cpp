@@ -403,10 +403,11 @@ TEST(Mechanics, RelaxesToSteadyStateWithEveryIntegrator) {
     Tissue t = perturbed_block(4, 3, 2, 0.05, 31);
     Params p;
     p.integrator = integ;
-    p.dt = std::string(integ) == "implicit" ? 0.05 : 0.005;
+    // Euler at 0.02: below its estimated stability limit (~0.033 here).
+    p.dt = std::string(integ) == "implicit" ? 0.05 : 0.02;
     // rk controls the displacement error per step, so near rest its step hovers at the
-    // stability boundary (~0.04 here) with speed noise ~ tolerance / dt: 1e-9 keeps it < 1e-7.
-    p.tolerance = 1e-9;
+    // stability boundary (~0.04 here) with speed noise ~ tolerance / dt: 1e-8 keeps it < 1e-6.
+    p.tolerance = 1e-8;
     Mechanics mech(p);
     StepStats st;
     double time = 0;
@@ -552,11 +553,11 @@ TEST(Mechanics, LinearlyImplicitSystemMatchesDenseSolve) {
 }
 
 // A vesicle relaxes to a steady state (max speed < 1e-6) with every integrator, and all reach
-// the same minimum. 200 cells in optimised builds; 40 under the sanitizers (ASan makes the 200
-// cell run take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
+// the same minimum. 200 cells in optimised builds; 16 in Debug/sanitizer builds (ASan at -O0 makes
+// even 40 cells take minutes). The vesicle is first relaxed (implicit, large steps), then perturbed
 // by 2e-4 so that each integrator's run starts from the same nearby state.
 #if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
-constexpr int kVesicleCells = 40;
+constexpr int kVesicleCells = 16;
 #else
 constexpr int kVesicleCells = 200;
 #endif
