@@ -16,6 +16,14 @@
 
 namespace tv::topo {
 
+// Debug builds run the full map checker after every topology change (the foundation issue's
+// rule); Release builds rely on the local exact-predicate checks, which always run.
+#ifdef NDEBUG
+inline constexpr bool kCheckMapByDefault = false;
+#else
+inline constexpr bool kCheckMapByDefault = true;
+#endif
+
 struct ReconnectionParams {
   double dl_th = 0.05;  // Δl_th: I->H when an edge is shorter, H->I when a triangle's longest edge is
   // [E] The new edge of H->I and the longest edge of the new triangle of I->H are
@@ -23,8 +31,8 @@ struct ReconnectionParams {
   // by the next pass before the mechanics moved anything (hysteresis). 1.0 is MODEL.md's value.
   double new_length_factor = 1.05;
   // Run the full map checker (CellNetwork::check, O(map)) after every operation and undo the
-  // operation when it fails. For tests and debugging; the local checks always run.
-  bool check_map = false;
+  // operation when it fails. On in debug builds; the local checks always run.
+  bool check_map = kCheckMapByDefault;
 };
 
 struct OpStats {
@@ -46,7 +54,7 @@ struct DivisionParams {
   // [E] A cut leaving a daughter with less than this fraction of the mother's volume is
   // refused (a plane grazing a vertex or a face would otherwise make a sliver cell).
   double min_volume_fraction = 0.05;
-  bool check_map = false;  // as in ReconnectionParams
+  bool check_map = kCheckMapByDefault;  // as in ReconnectionParams
 };
 
 // Divides `cell` (index) at time `now` through its volume centroid, normal to its longest

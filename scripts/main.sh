@@ -4,7 +4,7 @@
 # and frames/ (PNG figures).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh build
+TARGETS=turingvertex scripts/setup.sh build
 OUT=${1:-runs/default}
 ./build/turingvertex run default --out "$OUT" --overwrite
 echo "figure: $OUT/frames/ (last frame is the final pattern); data: $OUT/series.csv, $OUT/cells_*.csv"

@@ -25,4 +25,8 @@ export CCACHE_BASEDIR="$PWD"
 if [ ! -f "$BUILD_DIR/build.ninja" ]; then
   cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "$@" >/dev/null
 fi
-cmake --build "$BUILD_DIR" -j"$(nproc)"
+if [ -n "${TARGETS:-}" ]; then
+  cmake --build "$BUILD_DIR" -j"$(nproc)" --target ${TARGETS}
+else
+  cmake --build "$BUILD_DIR" -j"$(nproc)"
+fi
