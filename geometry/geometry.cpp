@@ -14,18 +14,8 @@ const char* face_kind_name(FaceKind k) {
 }
 
 Vec3 face_centre(const Compiled& c, const Positions& X, int f) {
-  const int b = c.face_ptr[f], e = c.face_ptr[f + 1], n = e - b;
-  Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
-  double L = 0;
-  for (int k = 0; k < n; ++k) {
-    const Vec3 ra = X.col(c.face_vtx[b + k]);
-    const Vec3 rb = X.col(c.face_vtx[b + (k + 1) % n]);
-    const double l = (rb - ra).norm();
-    acc += l * 0.5 * (ra + rb);
-    L += l;
-    mean += ra;
-  }
-  return L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+  const int* v = c.face_vtx.data() + c.face_ptr[f];
+  return length_weighted_centre(c.face_ptr[f + 1] - c.face_ptr[f], [&](int k) { return Vec3(X.col(v[k])); });
 }
 
 void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
@@ -48,18 +38,7 @@ void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
   const int* fv = c.face_vtx.data();
   for (int f = 0; f < nf; ++f) {
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
-    // length-weighted centre
-    Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
-    double L = 0;
-    for (int k = 0; k < n; ++k) {
-      const auto ra = X.col(fv[b + k]);
-      const auto rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
-      const double l = (rb - ra).norm();
-      acc.noalias() += (0.5 * l) * (ra + rb);
-      L += l;
-      mean += ra;
-    }
-    const Vec3 rc = L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
     Vec3 vec = Vec3::Zero(), mom = Vec3::Zero();
     double area = 0, vol = 0;
     for (int k = 0; k < n; ++k) {

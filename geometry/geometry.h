@@ -21,8 +21,25 @@ struct Geometry {
 // Computes every quantity above. X is 3 x #V. Allocates only when sizes change.
 void compute_geometry(const Compiled& c, const Positions& X, Geometry& g);
 
-// Face centre of one face (length-weighted mean of edge midpoints); a zero-length
-// face falls back to its vertex mean.
+// Okuda's face centre of a loop of n points, point(k) giving the k-th: the length-weighted
+// mean of its edge midpoints, sum_k l_k (p_k + p_k+1)/2 / sum_k l_k; a loop of zero length
+// falls back to its vertex mean. The one definition every pass uses.
+template <class Point>
+inline Vec3 length_weighted_centre(int n, Point&& point) {
+  Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
+  double L = 0;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 ra = point(k);
+    const Vec3 rb = point(k + 1 == n ? 0 : k + 1);
+    const double l = (rb - ra).norm();
+    acc.noalias() += (0.5 * l) * (ra + rb);
+    L += l;
+    mean += ra;
+  }
+  return L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+}
+
+// Face centre of one face of the compiled form (length_weighted_centre of its loop).
 Vec3 face_centre(const Compiled& c, const Positions& X, int f);
 
 // Mean of a cell's distinct vertices.

@@ -1,5 +1,7 @@
 #include "geometry/io.h"
 
+#include "geometry/geometry.h"
+
 #include <Eigen/Geometry>
 #include <assimp/Importer.hpp>
 #include <assimp/scene.h>
@@ -48,17 +50,7 @@ double loop_signed_volume(const std::vector<Vec3>& P, const std::vector<std::vec
   double v = 0;
   for (const auto& l : faces) {
     const int n = static_cast<int>(l.size());
-    Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
-    double L = 0;
-    for (int k = 0; k < n; ++k) {
-      const Vec3& a = P[l[k]];
-      const Vec3& b = P[l[(k + 1) % n]];
-      const double len = (b - a).norm();
-      acc += len * 0.5 * (a + b);
-      L += len;
-      mean += a;
-    }
-    const Vec3 c = L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+    const Vec3 c = length_weighted_centre(n, [&](int k) { return P[l[k]]; });
     for (int k = 0; k < n; ++k) v += c.dot(P[l[k]].cross(P[l[(k + 1) % n]])) / 6.0;
   }
   return v;

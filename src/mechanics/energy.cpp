@@ -34,17 +34,7 @@ void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry&
   parallel_range(nf, threads, [&](int f0, int f1) {
     for (int f = f0; f < f1; ++f) {
       const int b = fp[f], n = fp[f + 1] - b;
-      Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
-      double L = 0;
-      for (int k = 0; k < n; ++k) {
-        const Vec3 ra = X.col(fv[b + k]);
-        const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
-        const double l = (rb - ra).norm();
-        acc.noalias() += (0.5 * l) * (ra + rb);
-        L += l;
-        mean += ra;
-      }
-      const Vec3 rc = L > 0 ? Vec3(acc / L) : Vec3(mean / n);
+      const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
       Vec3 vec = Vec3::Zero(), rr = Vec3::Zero();
       double area = 0;
       for (int k = 0; k < n; ++k) {
