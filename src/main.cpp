@@ -13,6 +13,12 @@ std::map<std::string, Entry>& registry() {
 }
 }  // namespace tv::cli
 
+// LeakSanitizer (sanitizer builds): Mesa's OSMesa keeps per-process state allocated in
+// OSMesaMakeCurrent and never frees it. Suppress leaks reported from inside Mesa only.
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libOSMesa.so\nleak:libLLVM\nleak:libglapi.so\nleak:libgallium\n";
+}
+
 static void usage() {
   std::cout << "turingvertex - Turing patterning on a 3D vertex model (Okuda et al. 2018)\n\n"
                "usage: turingvertex COMMAND [options]   (COMMAND --help for its options)\n\ncommands:\n";
