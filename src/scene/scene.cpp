@@ -128,7 +128,9 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
       else throw InvalidInput(loc + ": " + name + " must be a number");
       if (!std::isfinite(v.real) || v.real < k.lo || v.real > k.hi) {
         std::ostringstream s;
-        s << loc << ": " << name << " = " << v.real << " is out of range [" << k.lo << ", " << k.hi << "]";
+        s << loc << ": " << name << " = " << v.real << " is out of range: ";
+        if (k.lo == 1e-300) s << "must be > 0";  // the schema's "strictly positive"
+        else s << "must be in [" << k.lo << ", " << k.hi << "]";
         throw InvalidInput(s.str());
       }
       break;
