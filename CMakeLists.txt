@@ -27,6 +27,8 @@ if(TV_SANITIZE)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# The sanitizer build is Debug on purpose (assertions and the map checker on): no CGAL notice.
+set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 find_package(CGAL REQUIRED)
 find_package(assimp REQUIRED)
 find_package(GTest REQUIRED)
