@@ -20,17 +20,7 @@ Vec3 face_centre(const Compiled& c, const Positions& X, int f) {
 
 void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
   const int nf = c.num_faces, nc = c.num_cells;
-  if (g.face_centre.cols() != nf) {
-    g.face_centre.resize(3, nf);
-    g.face_vector.resize(3, nf);
-    g.face_area.resize(nf);
-    g.face_volume.resize(nf);
-  }
-  if (g.cell_volume.size() != nc) {
-    g.cell_volume.resize(nc);
-    g.cell_area.resize(nc);
-    g.cell_centroid.resize(3, nc);
-  }
+  g.resize(nf, nc);
   // Per-face first moment of the fan tetrahedra (origin, r_alpha, r_a, r_b), outward for cell0.
   // A per-thread scratch buffer, so that a pass allocates nothing once sizes are stable.
   thread_local Eigen::Matrix3Xd face_moment;

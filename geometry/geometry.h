@@ -16,6 +16,21 @@ struct Geometry {
   Eigen::VectorXd cell_volume;    // #C
   Eigen::VectorXd cell_area;      // #C, surface s_j
   Eigen::Matrix3Xd cell_centroid; // 3 x #C, volume centroid
+
+  // Sizes every array for nf faces and nc cells; allocates only when a size changes.
+  void resize(int nf, int nc) {
+    if (face_centre.cols() != nf) {
+      face_centre.resize(3, nf);
+      face_vector.resize(3, nf);
+      face_area.resize(nf);
+      face_volume.resize(nf);
+    }
+    if (cell_volume.size() != nc) {
+      cell_volume.resize(nc);
+      cell_area.resize(nc);
+      cell_centroid.resize(3, nc);
+    }
+  }
 };
 
 // Computes every quantity above. X is 3 x #V. Allocates only when sizes change.

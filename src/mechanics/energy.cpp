@@ -18,17 +18,7 @@ void GeometryAdjoint::reset(const Compiled& c) {
 
 void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry& g, int threads) {
   const int nf = c.num_faces, nc = c.num_cells;
-  if (g.face_centre.cols() != nf) {
-    g.face_centre.resize(3, nf);
-    g.face_vector.resize(3, nf);
-    g.face_area.resize(nf);
-    g.face_volume.resize(nf);
-  }
-  if (g.cell_volume.size() != nc) {
-    g.cell_volume.resize(nc);
-    g.cell_area.resize(nc);
-    g.cell_centroid.resize(3, nc);
-  }
+  g.resize(nf, nc);
   const int* fv = c.face_vtx.data();
   const int* fp = c.face_ptr.data();
   parallel_range(nf, threads, [&](int f0, int f1) {
