@@ -109,9 +109,9 @@ every = 1.0
   EXPECT_EQ(cells.find("id,parent,birth_t,cx,cy,cz,volume,area,v_eq,m_A,m_I,conc_A,conc_I,curvature,neighbours"), 0u);
 }
 
-TEST(Run, RestartFromCheckpointIsBitIdentical) {
-  const fs::path a = tmp("full"), b = tmp("restarted");
-  const auto ra = run(kCoupled, a);
+void restart_is_bit_identical(const std::string& scene, const std::string& tag) {
+  const fs::path a = tmp("full" + tag), b = tmp("restarted" + tag);
+  const auto ra = run(scene, a);
   ASSERT_EQ(ra.exit_code, 0) << ra.error;
   ASSERT_TRUE(fs::exists(a / "checkpoint_0001.tvc"));
   // the scene exercises every module, topology changes included, after the checkpoint
@@ -119,7 +119,7 @@ TEST(Run, RestartFromCheckpointIsBitIdentical) {
   const auto div = sb.find("\"divisions\": ");
   ASSERT_NE(div, std::string::npos);
   EXPECT_GT(std::stol(sb.substr(div + 13)), 0) << sb;
-  std::string restart = kCoupled;
+  std::string restart = scene;
   restart.replace(restart.find("kind = \"vesicle\""), 16,
                   "kind = \"checkpoint\"\npath = \"" + (a / "checkpoint_0001.tvc").string() + "\"");
   const auto rb = run(restart, b);
@@ -132,6 +132,16 @@ TEST(Run, RestartFromCheckpointIsBitIdentical) {
   const std::string ca = slurp(a / "checkpoint_0002.tvc");
   EXPECT_GT(state_part(ca).size(), 1000u);
   EXPECT_EQ(state_part(ca), state_part(slurp(b / "checkpoint_0002.tvc")));
+}
+
+TEST(Run, RestartFromCheckpointIsBitIdentical) { restart_is_bit_identical(kCoupled, ""); }
+
+// The adaptive chemistry integrator keeps its step size in the checkpoint (RunClock::extra).
+TEST(Run, RestartWithAdaptiveChemistryIsBitIdentical) {
+  std::string scene = kCoupled;
+  scene.replace(scene.find("integrator = \"imex\""), 19, "integrator = \"ros2\"\ndt = 0.05");
+  ASSERT_NE(scene.find("ros2"), std::string::npos);
+  restart_is_bit_identical(scene, "_ros2");
 }
 
 TEST(Run, BlowUpIsReportedNotWritten) {

@@ -56,7 +56,7 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
   Tissue t = distorted_block(4, 3, 2, 0.15, 7);
   const Geometry g = geom(t);
   ASSERT_GT(g.cell_volume.maxCoeff() - g.cell_volume.minCoeff(), 0.05);  // really unequal volumes
-  for (const char* integ_solver : {"euler", "imex", "imex2", "imex/cg", "imex2/cg"}) {
+  for (const char* integ_solver : {"euler", "imex", "imex2", "imex/cg", "imex2/cg", "split/cg", "ros2"}) {
     const std::string is = integ_solver;
     const char* integ = integ_solver;
     chem::Params p;
@@ -66,6 +66,7 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
     p.integrator = is.substr(0, is.find('/'));
     p.linear_solver = is.find("/cg") != std::string::npos ? "cg" : "cholesky";
     p.dt = p.integrator == "euler" ? 2e-3 : 0.05;
+    p.tolerance = 1e-12;
     chem::Turing tur(p);
     tur.initialise(t, g, 11);
     ASSERT_EQ(t.state.m.rows(), 3);
@@ -92,7 +93,7 @@ TEST(Turing, UniformSteadyStateIsFixedPoint) {
   Tissue t = distorted_block(3, 3, 2, 0.15, 3);
   const Geometry g = geom(t);
   for (const char* model : {"gierer-meinhardt", "schnakenberg"})
-    for (const char* integ : kIntegrators) {
+    for (const char* integ : {"euler", "imex", "imex2", "split", "ros2"}) {
       chem::Params p;
       p.model = model;
       p.rho_u = 1.7;
@@ -498,4 +499,71 @@ TEST(Turing, ConjugateGradientsMatchCholesky) {
   const auto st = cg.advance(t, g, 0.05);
   EXPECT_GT(st.solver_iterations, 0);
   EXPECT_LT((t.state.m - m_chol).cwiseAbs().maxCoeff(), 1e-9 * m_chol.cwiseAbs().maxCoeff());
+}
+
+// ROS2 is second order: with the controller switched off (tolerance so loose that every step is
+// accepted at the largest step) halving dt divides the error by ~4 (same setup as IntegratorOrders).
+TEST(Turing, Ros2IsSecondOrder) {
+  Tissue t = distorted_block(4, 4, 1, 0.1, 5);
+  const Geometry g = geom(t);
+  auto run = [&](const char* integ, double dt, double tol) {
+    chem::Params q;
+    q.chi = 0.1;
+    q.gamma = 1;
+    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
+    q.integrator = integ;
+    q.dt = dt;
+    q.step_tolerance = tol;
+    chem::Turing tur(q);
+    tur.initialise(t, g, 9);
+    for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];
+    tur.set_adaptive_step(dt);  // start at the largest step
+    const auto st = tur.advance(t, g, 1.0);
+    if (tol > 1e9) EXPECT_EQ(st.rejected_steps, 0) << integ << " " << dt;
+    return Eigen::MatrixXd(t.state.m);
+  };
+  const Eigen::MatrixXd ref = run("imex2", 5e-5, 1);
+  const double e1 = (run("ros2", 0.02, 1e10) - ref).norm(), e2 = (run("ros2", 0.01, 1e10) - ref).norm();
+  EXPECT_NEAR(std::log2(e1 / e2), 2.0, 0.2) << e1 << " " << e2;
+  // with the controller on, the error follows the tolerance: 1e-6 beats 1e-3 by > 10x
+  const double a3 = (run("ros2", 0.1, 1e-3) - ref).norm(), a6 = (run("ros2", 0.1, 1e-6) - ref).norm();
+  EXPECT_LT(a6, a3 / 10) << a3 << " " << a6;
+}
+
+// The extreme case of MODEL.md §4: gamma = 100 from the paper's random start (rho_I uniform on
+// [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
+// dt = 1e-5 (30x below its stability limit); its own error is estimated by Richardson from the
+// run at 2e-5 (first order: err(1e-5) ~ |u(2e-5) - u(1e-5)|). ROS2 must agree with the reference
+// within three times that estimate, stay positive, and keep the pattern (max rho_A > 1.5, the
+// uniform state is 1) where IMEX Euler at the paper's 5e-4 falls into the (0, 0) state.
+TEST(Turing, StiffRandomStartAtGamma100) {
+  Tissue t = Tissue::from_polys(build_vesicle(200, 1));
+  const Geometry g = geom(t);
+  auto run = [&](const char* integ, double dt) {
+    chem::Params q;
+    q.chi = 0.1;
+    q.gamma = 100;
+    q.integrator = integ;
+    q.dt = dt;
+    q.step_tolerance = 1e-5;
+    chem::Turing tur(q);
+    tur.initialise(t, g, 1);
+    tur.advance(t, g, 0.3);
+    Eigen::MatrixXd rho = t.state.m;
+    for (int j = 0; j < t.num_cells(); ++j) rho.col(j) /= g.cell_volume[j];
+    return rho;
+  };
+  const Eigen::MatrixXd ref = run("euler", 1e-5), coarse = run("euler", 2e-5);
+  const double euler_err = (coarse - ref).cwiseAbs().maxCoeff();
+  ASSERT_GT(ref.row(0).maxCoeff(), 1.5);  // the reference has a pattern
+  const Eigen::MatrixXd ros = run("ros2", 0.05);
+  EXPECT_LT((ros - ref).cwiseAbs().maxCoeff(), 3 * euler_err) << "Euler error estimate " << euler_err;
+  EXPECT_GE(ros.minCoeff(), 0);
+  EXPECT_GT(ros.row(0).maxCoeff(), 1.5);
+  const Eigen::MatrixXd imex = run("imex", 5e-4);
+  EXPECT_LT(imex.row(0).maxCoeff(), 0.1) << "IMEX Euler at 5e-4 no longer collapses: update docs/turing.md";
+  // the splitting scheme stays positive and finite even at a step 100x the explicit limit
+  const Eigen::MatrixXd split = run("split", 0.03);
+  EXPECT_TRUE(split.allFinite());
+  EXPECT_GE(split.minCoeff(), 0);
 }

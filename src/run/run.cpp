@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -117,6 +118,8 @@ chem::Params turing_params(const scene::Scene& sc) {
   p.dt = sc.real("turing", "dt");
   p.dt_unit = sc.text("turing", "dt_units") == "gamma" ? "1/gamma" : "time";
   p.integrator = sc.text("turing", "integrator");
+  p.reaction_tolerance = sc.real("turing", "reaction_tolerance");
+  p.step_tolerance = sc.real("turing", "step_tolerance");
   p.tolerance = sc.real("turing", "tolerance");
   p.linear_solver = sc.text("turing", "linear_solver");
   p.init = sc.text("turing", "init");
@@ -210,7 +213,11 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     clk = cp->clock;
     std::istringstream rs(clk.rng_state);
     rs >> rng;
-    if (M.turing) M.turing->set_time(clk.t);
+    if (M.turing) {
+      M.turing->set_time(clk.t);
+      auto it = clk.extra.find("turing.adaptive_step");
+      if (it != clk.extra.end()) M.turing->set_adaptive_step(std::strtod(it->second.c_str(), nullptr));
+    }
   } else {
     if (M.turing) M.turing->initialise(T, static_cast<std::uint64_t>(sc.integer("run", "seed")));
     std::string v_eq = sc.text("tissue", "v_eq");
@@ -329,6 +336,11 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       std::ostringstream rs;
       rs << rng;
       clk.rng_state = rs.str();
+      if (M.turing && M.turing->adaptive_step() > 0) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%a", M.turing->adaptive_step());
+        clk.extra["turing.adaptive_step"] = buf;
+      }
       write_checkpoint(dir + "/" + numbered("checkpoint", n, ".tvc"), T, clk, opt.scene_text);
     }
     if (want_frames) {
@@ -429,6 +441,9 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   std::ostringstream s;
   s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed") << ",\n  \"error\": " << json::str(error)
     << ",\n  \"t\": " << json::num(clk.t) << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
+    << ",\n  \"chemistry_steps\": " << (M.turing ? M.turing->total_steps() : 0)
+    << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)
+    << ",\n  \"cpu_s\": " << json::num(static_cast<double>(std::clock()) / CLOCKS_PER_SEC)
     << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
     << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"divisions\": " << total_ops.divisions

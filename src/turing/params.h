@@ -18,7 +18,12 @@ struct Params {
 
   double dt = 5e-4;               // chemistry step Delta t_m
   std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (MODEL.md §4 note)
-  std::string integrator = "euler";  // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2)
+  // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2) | "split" (Strang splitting:
+  // reactions per cell with step control, transport by backward Euler) | "ros2" (adaptive
+  // Rosenbrock on the whole system; for stiff reactions, gamma >= 100)
+  std::string integrator = "euler";
+  double step_tolerance = 1e-4;      // ros2: local error per step, relative to |m| + v
+  double reaction_tolerance = 1e-6;  // split: local error per reaction substep, relative to |m| + v
   // Linear solver of the implicit transport (imex, imex2): "cholesky" (sparse LDL^T, refactored
   // when the geometry changes) or "cg" (Jacobi-preconditioned conjugate gradients, warm-started,
   // matrix-free; cheaper when the geometry moves every call). Both conserve total m to round-off.

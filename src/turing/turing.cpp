@@ -1,6 +1,7 @@
 #include "src/turing/turing.h"
 
 #include <Eigen/SparseCholesky>
+#include <Eigen/SparseLU>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
@@ -72,8 +73,12 @@ void validate(const Params& p) {
   require(fin(p.schnakenberg_a) && p.schnakenberg_a > 0, "schnakenberg_a", "> 0", p.schnakenberg_a);
   require(fin(p.schnakenberg_b) && p.schnakenberg_b > 0, "schnakenberg_b", "> 0", p.schnakenberg_b);
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
-  if (p.integrator != "euler" && p.integrator != "imex" && p.integrator != "imex2")
-    throw InvalidInput("turing.integrator must be \"euler\", \"imex\" or \"imex2\" (got \"" + p.integrator + "\")");
+  if (p.integrator != "euler" && p.integrator != "imex" && p.integrator != "imex2" && p.integrator != "split" &&
+      p.integrator != "ros2")
+    throw InvalidInput("turing.integrator must be \"euler\", \"imex\", \"imex2\", \"split\" or \"ros2\" (got \"" +
+                       p.integrator + "\")");
+  require(fin(p.step_tolerance) && p.step_tolerance > 0, "step_tolerance", "> 0", p.step_tolerance);
+  require(fin(p.reaction_tolerance) && p.reaction_tolerance > 0, "reaction_tolerance", "> 0", p.reaction_tolerance);
   if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
     throw InvalidInput("turing.linear_solver must be \"cholesky\" or \"cg\" (got \"" + p.linear_solver + "\")");
   if (p.dt_unit != "time" && p.dt_unit != "1/gamma")
@@ -119,6 +124,7 @@ struct Turing::Impl {
   double time = 0;
   long total_steps = 0;
   long cg_iterations = 0;
+  long reaction_substeps = 0;  // split: accepted per-cell reaction substeps
 
   // Geometry the caches belong to.
   std::uint64_t topo_version = std::numeric_limits<std::uint64_t>::max();
@@ -268,6 +274,295 @@ struct Turing::Impl {
     }
   }
 
+
+  // --- "split": Strang splitting R(dt/2) T(dt) R(dt/2) ---------------------------------------
+  // Transport T by backward Euler, (V + dt mu L) rho^{n+1} = m^n: V + dt mu L is an M-matrix, so
+  // the transport step keeps m >= 0 at any dt (TR-BDF2, tried first, is second order but its
+  // trapezoidal stage goes negative when dt gamma phi >> 1, which is the case this scheme is for).
+  // The splitting is therefore first order in dt; the reactions are resolved to their tolerance.
+
+  // Reactions alone, dm_j/dt = v_j R(m_j / v_j), cell by cell for `dt`, by Bogacki-Shampine
+  // 3(2) with per-cell step control (error <= tol (|m| + v) per species) and rejection of
+  // steps that leave the law's domain or go negative. A cell in a fast transient (an inhibitor
+  // near 0 at gamma = 100) takes many small steps; the others take one.
+  long react(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double dt, double t_now,
+             const std::vector<std::int64_t>& ids) {
+    const double tol = p.reaction_tolerance;
+    long substeps = 0;
+    double y[8], k1[8], k2[8], k3[8], k4[8], yt[8], r[8];
+    auto f = [&](const double* yy, double vj, double* out) {
+      for (int s = 0; s < ns; ++s) r[s] = yy[s] / vj;
+      law->rates(r, out);
+      for (int s = 0; s < ns; ++s) out[s] *= vj;
+    };
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      const double vj = v[j];
+      for (int s = 0; s < ns; ++s) y[s] = m(s, j);
+      double t = 0, h = dt;
+      f(y, vj, k1);
+      long local = 0;
+      while (t < dt) {
+        if (++local > 1000000)
+          throw SimulationError("chemistry (split) at t = " + num(t_now) + ": cell id " + std::to_string(ids[j]) +
+                                " needed more than 10^6 reaction substeps (a reaction blowing up?)");
+        h = std::min(h, dt - t);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.5 * h * k1[s];
+        f(yt, vj, k2);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.75 * h * k2[s];
+        f(yt, vj, k3);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + h * (2.0 / 9 * k1[s] + 1.0 / 3 * k2[s] + 4.0 / 9 * k3[s]);
+        bool ok = true;
+        for (int s = 0; s < ns; ++s) ok = ok && std::isfinite(yt[s]) && yt[s] >= 0;
+        double err = 0;
+        if (ok) {
+          for (int s = 0; s < ns; ++s) r[s] = yt[s] / vj;
+          ok = law->domain_problem(r).empty();
+        }
+        if (ok) {
+          f(yt, vj, k4);
+          for (int s = 0; s < ns; ++s) {
+            const double e = h * (-5.0 / 72 * k1[s] + 1.0 / 12 * k2[s] + 1.0 / 9 * k3[s] - 1.0 / 8 * k4[s]);
+            err = std::max(err, std::abs(e) / (tol * (std::abs(y[s]) + vj)));
+          }
+          ok = std::isfinite(err);
+        }
+        if (ok && err <= 1) {
+          t = (dt - t - h <= 1e-14 * dt) ? dt : t + h;
+          for (int s = 0; s < ns; ++s) {
+            y[s] = yt[s];
+            k1[s] = k4[s];
+          }
+          ++substeps;
+          h *= std::min(5.0, 0.9 * std::cbrt(1 / std::max(err, 1e-12)));
+        } else {
+          h *= ok ? std::max(0.1, 0.9 * std::cbrt(1 / err)) : 0.25;
+          if (!(h > 1e-14 * dt))
+            throw SimulationError("chemistry (split) at t = " + num(t_now) + ": cell id " + std::to_string(ids[j]) +
+                                  ": the reaction step fell below 1e-14 dt (state m = " + num(y[0]) +
+                                  (ns > 1 ? ", " + num(y[1]) : std::string()) + ")");
+        }
+      }
+      for (int s = 0; s < ns; ++s) m(s, j) = y[s];
+    }
+    return substeps;
+  }
+
+
+  // --- "ros2": Rosenbrock ROS2 (Verwer et al. 1999) on the whole system, with step control ----
+  // (I - g h J) k1 = f(y),  (I - g h J) k2 = f(y + h k1) - 2 k1,  y+ = y + 3/2 h k1 + 1/2 h k2,
+  // g = 1 + 1/sqrt 2: second order, L-stable, one sparse LU per step; J = the exact Jacobian of
+  // transport + reactions. Error estimate y+ - (y + h k1) = h/2 (k1 + k2) (the embedded
+  // linearly implicit Euler), max norm scaled by tol (|m| + v). Steps that leave the law's
+  // domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
+  double ros_h = 0;                   // last accepted step (0: none yet)
+  long ros_rejected = 0;
+  std::uint64_t lu_topo = std::numeric_limits<std::uint64_t>::max();
+  int lu_cells = -1;
+  std::unique_ptr<Eigen::SparseLU<Eigen::SparseMatrix<double>>> lu;
+  Eigen::MatrixXd k1, k2, ytmp, ftmp, jr;
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::SparseMatrix<double> A;
+
+  void full_rate(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
+    concentrations(m, v);
+    reactions(v, out);
+    add_transport(faces, rho, mu, out);
+  }
+  bool admissible(const Eigen::MatrixXd& m, const Eigen::VectorXd& v) {
+    std::vector<double> r(ns);
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      for (int s = 0; s < ns; ++s) {
+        const double x = m(s, j);
+        if (!std::isfinite(x) || x < 0) return false;
+        r[s] = x / v[j];
+      }
+      if (!law->domain_problem(r.data()).empty()) return false;
+    }
+    return true;
+  }
+  // A = I - c J at the state m (concentrations in rho already).
+  void assemble(const Eigen::VectorXd& v, double c) {
+    const Eigen::Index nc = rho.cols(), n = ns * nc;
+    trip.clear();
+    trip.reserve(static_cast<std::size_t>(ns * ns * nc + 4 * ns * faces.s.size()));
+    jr.resize(ns * ns, nc);
+    for (Eigen::Index j = 0; j < nc; ++j) {
+      law->jacobian(rho.col(j).data(), jr.col(j).data());  // d(v R(m/v))/dm = J_R(rho)
+      for (int a = 0; a < ns; ++a)
+        for (int b = 0; b < ns; ++b)
+          trip.emplace_back(j * ns + a, j * ns + b, (a == b ? 1.0 : 0.0) - c * jr(a * ns + b, j));
+    }
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      const int a = faces.a[i], b = faces.b[i];
+      for (int sp = 0; sp < ns; ++sp) {
+        const double w = c * mu[sp] * faces.s[i];
+        if (w == 0) continue;
+        trip.emplace_back(a * ns + sp, a * ns + sp, w / v[a]);
+        trip.emplace_back(b * ns + sp, b * ns + sp, w / v[b]);
+        trip.emplace_back(a * ns + sp, b * ns + sp, -w / v[b]);
+        trip.emplace_back(b * ns + sp, a * ns + sp, -w / v[a]);
+      }
+    }
+    A.resize(n, n);
+    A.setFromTriplets(trip.begin(), trip.end());
+    A.makeCompressed();
+  }
+
+  // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
+  Eigen::MatrixXd bj;  // (ns*ns) x nc, row-major blocks
+  void block_jacobi() {
+    const Eigen::Index nc = A.rows() / ns;
+    bj.resize(ns * ns, nc);
+    Eigen::MatrixXd blk(ns, ns);
+    for (Eigen::Index j = 0; j < nc; ++j) {
+      for (int a = 0; a < ns; ++a)
+        for (int b = 0; b < ns; ++b) blk(a, b) = A.coeff(j * ns + a, j * ns + b);
+      const Eigen::MatrixXd inv = blk.inverse();
+      for (int a = 0; a < ns; ++a)
+        for (int b = 0; b < ns; ++b) bj(a * ns + b, j) = inv(a, b);
+    }
+  }
+  void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    z.resize(r.size());
+    for (Eigen::Index j = 0; j < bj.cols(); ++j)
+      for (int a = 0; a < ns; ++a) {
+        double acc = 0;
+        for (int b = 0; b < ns; ++b) acc += bj(a * ns + b, j) * r[j * ns + b];
+        z[j * ns + a] = acc;
+      }
+  }
+  // Solves A x = b: sparse LU (linear_solver = "cholesky", the direct choice) or right-
+  // preconditioned BiCGSTAB ("cg", the iterative choice) to |r| <= 1e-12 |b|. False when it fails.
+  Eigen::VectorXd bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
+  template <class In, class Out>
+  bool linsolve(const In& b, Out x) {
+    if (p.linear_solver == "cholesky") {
+      x = lu->solve(b);
+      return lu->info() == Eigen::Success;
+    }
+    const double bnorm = b.norm(), stop = 1e-12 * bnorm;
+    if (bnorm == 0) {
+      x.setZero();
+      return true;
+    }
+    Eigen::VectorXd xx;
+    precondition(b, xx);  // initial guess: the block-Jacobi solution
+    bi_r = b - A * xx;
+    bi_rhat = bi_r;
+    double rho_old = 1, alpha = 1, omega = 1;
+    bi_v = Eigen::VectorXd::Zero(b.size());
+    bi_p = bi_v;
+    const int maxit = 2000;
+    int it = 0;
+    for (; it < maxit && bi_r.norm() > stop; ++it) {
+      const double rho_new = bi_rhat.dot(bi_r);
+      if (rho_new == 0) break;
+      const double beta = (rho_new / rho_old) * (alpha / omega);
+      bi_p = bi_r + beta * (bi_p - omega * bi_v);
+      precondition(bi_p, bi_ph);
+      bi_v = A * bi_ph;
+      alpha = rho_new / bi_rhat.dot(bi_v);
+      bi_s = bi_r - alpha * bi_v;
+      if (bi_s.norm() <= stop) {
+        xx += alpha * bi_ph;
+        bi_r = bi_s;
+        break;
+      }
+      precondition(bi_s, bi_sh);
+      bi_t = A * bi_sh;
+      const double tt = bi_t.squaredNorm();
+      omega = tt > 0 ? bi_t.dot(bi_s) / tt : 0;
+      xx += alpha * bi_ph + omega * bi_sh;
+      bi_r = bi_s - omega * bi_t;
+      rho_old = rho_new;
+      if (omega == 0) break;
+    }
+    cg_iterations += it;
+    x = xx;
+    return bi_r.norm() <= stop && xx.allFinite();
+  }
+  // Advances m by `duration` with adaptive steps capped at hmax; returns the accepted steps.
+  long ros2(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double duration, double hmax, std::uint64_t topo,
+            const std::vector<std::int64_t>& ids, long& rejected) {
+    const double g = 1 + 1 / std::sqrt(2.0), tol = p.step_tolerance;
+    const Eigen::Index nc = m.cols(), n = ns * nc;
+    const bool direct = p.linear_solver == "cholesky";
+    if (direct && (!lu || topo != lu_topo || static_cast<int>(nc) != lu_cells)) {
+      lu = std::make_unique<Eigen::SparseLU<Eigen::SparseMatrix<double>>>();
+      lu_topo = topo;
+      lu_cells = static_cast<int>(nc);
+      concentrations(m, v);
+      assemble(v, 1.0);
+      lu->analyzePattern(A);
+    }
+    double h = ros_h > 0 ? ros_h : std::min(hmax, 1e-3 / std::max(1.0, p.gamma));
+    double t = 0;
+    long accepted = 0;
+    while (t < duration) {
+      const bool last = h >= duration - t;
+      const double hs = last ? duration - t : h;
+      concentrations(m, v);
+      assemble(v, g * hs);
+      bool ok = true;
+      if (direct) {
+        lu->factorize(A);
+        ok = lu->info() == Eigen::Success;
+      } else {
+        block_jacobi();
+      }
+      double err = std::numeric_limits<double>::infinity();
+      if (ok) {
+        reactions(v, ftmp);
+        add_transport(faces, rho, mu, ftmp);
+        k1.resize(ns, nc);
+        ok = linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k1.data(), n));
+        ytmp = m + hs * k1;
+        ok = ok && admissible(ytmp, v);
+      }
+      if (ok) {
+        full_rate(ytmp, v, ftmp);
+        ftmp -= 2 * k1;
+        k2.resize(ns, nc);
+        ok = linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k2.data(), n));
+        ytmp = m + (1.5 * hs) * k1 + (0.5 * hs) * k2;
+        ok = ok && admissible(ytmp, v);
+        if (ok) {
+          // weighted RMS norm (as in CVODE / Hairer-Wanner): local error per entry relative to
+          // tol (|m| + v); positivity is guarded separately by rejecting inadmissible steps
+          err = 0;
+          for (Eigen::Index j = 0; j < nc; ++j)
+            for (int s = 0; s < ns; ++s) {
+              const double e = 0.5 * hs * (k1(s, j) + k2(s, j)) / (tol * (std::abs(m(s, j)) + v[j]));
+              err += e * e;
+            }
+          err = std::sqrt(err / static_cast<double>(n));
+          ok = std::isfinite(err);
+        }
+      }
+      if (ok && err <= 1) {
+        m = ytmp;
+        t = last ? duration : t + hs;
+        ++accepted;
+        const double grow = std::min(4.0, 0.8 / std::sqrt(std::max(err, 1e-8)));
+        if (!last || hs >= h) h = std::min(hmax, hs * grow);  // a short final step does not shrink h
+      } else {
+        ++rejected;
+        h = hs * (ok ? std::max(0.2, 0.8 / std::sqrt(err)) : 0.25);
+        if (!(h > 1e-14 * std::max(1.0, duration))) {
+          // name the worst cell
+          Eigen::Index worst = 0;
+          for (Eigen::Index j = 0; j < nc; ++j)
+            if (m.col(j).minCoeff() / v[j] < m.col(worst).minCoeff() / v[worst]) worst = j;
+          throw SimulationError("chemistry (ros2): the step fell below 1e-14 at t = " + num(time + t) +
+                                "; the state leaves the law's domain (cell id " + std::to_string(ids[worst]) + ": m = " +
+                                num(m(0, worst)) + (ns > 1 ? ", " + num(m(1, worst)) : std::string()) + ")");
+        }
+      }
+    }
+    ros_h = h;
+    return accepted;
+  }
+
   // Linearised operator y = J x in concentration variables: J = -mu V^-1 L + J_R(rho_ref).
   void apply_jacobian(const Eigen::MatrixXd& jr, const Eigen::VectorXd& v, const Eigen::MatrixXd& x,
                       Eigen::MatrixXd& y) const {
@@ -334,7 +629,10 @@ int Turing::species_index(const std::string& name) const {
 }
 double Turing::time() const { return impl_->time; }
 void Turing::set_time(double t) { impl_->time = t; }
+double Turing::adaptive_step() const { return impl_->ros_h; }
+void Turing::set_adaptive_step(double h) { impl_->ros_h = h; }
 long Turing::total_steps() const { return impl_->total_steps; }
+long Turing::rejected_steps() const { return impl_->ros_rejected; }
 void Turing::geometry_changed() {
   impl_->topo_version = std::numeric_limits<std::uint64_t>::max();
   impl_->solvers.clear();
@@ -470,11 +768,28 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   const Eigen::VectorXd& v = g.cell_volume;
   Eigen::MatrixXd& m = t.state.m;
 
+  if (I.p.integrator == "ros2") {
+    long rejected = 0;
+    st.steps = I.ros2(m, v, duration, h, t.topology_version, t.state.id, rejected);
+    st.rejected_steps = rejected;
+    I.ros_rejected += rejected;
+    I.total_steps += st.steps;
+    I.time += duration;
+    st.t = I.time;
+    st.dt = duration / static_cast<double>(std::max<long>(1, st.steps));
+    st.min_m = nc ? m.minCoeff() : 0;
+    return st;
+  }
   const double t0 = I.time;
   const long cg0 = I.cg_iterations;
+  const long rs0 = I.reaction_substeps;
   for (long k = 0; k < n; ++k) {
     I.concentrations(m, v);
-    if (I.p.integrator == "euler") {
+    if (I.p.integrator == "split") {
+      I.reaction_substeps += I.react(m, v, 0.5 * dt, I.time, t.state.id);
+      I.implicit_transport(m, dt, v);
+      I.reaction_substeps += I.react(m, v, 0.5 * dt, I.time, t.state.id);
+    } else if (I.p.integrator == "euler") {
       I.reactions(v, I.rate);
       add_transport(I.faces, I.rho, I.mu, I.rate);
       m += dt * I.rate;
@@ -536,11 +851,13 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       const double mu_max = *std::max_element(I.mu.begin(), I.mu.end());
       if (I.p.integrator == "euler" && dt > limit) {
         msg << "Likely cause: Δt_m = " << num(dt) << " exceeds the explicit stability limit ≈ " << num(limit)
-            << " for γφ = " << num(mu_max) << " (use integrator = \"imex\", or dt < " << num(limit) << ")";
+            << " for γφ = " << num(mu_max) << " (use integrator = \"ros2\" or \"imex\", or dt < " << num(limit) << ")";
       } else if (I.p.integrator == "euler") {
         msg << "Likely cause: the reactions themselves diverge (Δt_m = " << num(dt)
             << " is below the transport stability limit ≈ " << num(limit)
             << "); initial inhibitor near 0 makes m_A^2/m_I explode: use a smaller dt or raise init_mean.I";
+      } else if (I.p.integrator == "split") {
+        msg << "Likely cause: the transport step Δt_m = " << num(dt) << " is too large for the state to stay positive; use a smaller dt";
       } else {
         msg << "Likely cause: the explicit reaction step is too large for γ = " << num(I.p.gamma)
             << " (γ Δt_m = " << num(I.p.gamma * dt) << "); use a smaller dt";
@@ -551,6 +868,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   st.steps = n;
   st.t = I.time;
   st.solver_iterations = I.cg_iterations - cg0;
+  st.reaction_substeps = I.reaction_substeps - rs0;
   st.min_m = nc ? m.minCoeff() : 0;
   return st;
 }

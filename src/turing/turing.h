@@ -9,6 +9,16 @@
 //             (V + dt mu_M L) rho_M^{n+1} = m_M^n + dt V R_M(rho^n);
 //   "imex2" - IMEX BDF2 (SBDF2), second order, started by one IMEX Euler step per call:
 //             (V + (2/3) dt mu_M L) rho^{n+1} = [4 m^n - m^{n-1} + 2 dt (2 F^n - F^{n-1})] / 3, F = V R.
+//   "split" - Strang splitting R(dt/2) T(dt) R(dt/2): the reactions cell by cell with an
+//             embedded Bogacki-Shampine 3(2) pair and per-cell step control (tolerance
+//             reaction_tolerance; steps leaving the law's domain or going negative are
+//             rejected), the transport by backward Euler (an M-matrix: positive at any dt).
+//             First order in dt (the splitting); stable and positive at any dt; for gamma = 100 from the paper's random start, where the
+//             reactions (not the transport) are the stiff part.
+//   "ros2"  - Rosenbrock ROS2 on the whole system (transport + reactions, exact Jacobian, one
+//             sparse LU per step), second order, L-stable, adaptive: dt is the largest step,
+//             step_tolerance the local error (relative to |m| + v). Steps leaving the law's
+//             domain or going negative are rejected. The choice for gamma >= 100.
 // L is the area-weighted cell Laplacian (L_jj = sum_k s_jk, L_jk = -s_jk), V = diag(v).
 // The SPD systems are factored by a sparse Cholesky (LDL^T), once per geometry: the module
 // keeps the factorisation while volumes, areas and topology are bit-identical between calls;
@@ -31,6 +41,8 @@ struct Stats {
   double dt = 0;       // step used (duration / steps)
   double t = 0;        // module time after the call
   long solver_iterations = 0;  // cg iterations in this call (0 for euler / cholesky)
+  long reaction_substeps = 0;  // split: accepted per-cell reaction substeps in this call
+  long rejected_steps = 0;     // ros2: rejected steps in this call
 };
 
 class Turing {
@@ -72,6 +84,11 @@ class Turing {
   double time() const;         // module time (sum of advanced durations)
   void set_time(double t);     // e.g. after a checkpoint restart
   long total_steps() const;    // steps since construction (or set_time)
+  long rejected_steps() const; // ros2: rejected steps since construction
+  // ros2: the step the controller will try next (0 before the first call); part of the exact
+  // restart state (the run loop keeps it in checkpoints).
+  double adaptive_step() const;
+  void set_adaptive_step(double h);
 
  private:
   struct Impl;
