@@ -77,7 +77,7 @@ std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g,
 }
 }  // namespace
 
-std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, const Geometry& g) {
+std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g) {
   std::vector<int> outer;
   bool labelled = false;
   for (int f = 0; f < c.num_faces; ++f)
@@ -85,6 +85,11 @@ std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, co
   for (int f = 0; f < c.num_faces; ++f)
     if (c.is_surface_face(f) && (!labelled || c.face_kind[f] == FaceKind::Apical)) outer.push_back(f);
   if (!labelled) outer = largest_surface_component(c, g, outer);
+  return outer;
+}
+
+std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, const Geometry& g) {
+  const std::vector<int> outer = outer_surface_faces(c, g);
   const int np = static_cast<int>(outer.size());
   // Dual mesh: one node per outer face (its centre); around each surface vertex whose ring of
   // outer faces is complete, the ring of face centres is fan-triangulated.

@@ -16,6 +16,10 @@ struct Spots {
 // graph (cells sharing a face).
 Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold);
 
+// The faces of the tissue's outer surface: the apical faces, or, when no face is labelled
+// apical, the connected component of surface faces with the largest area.
+std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g);
+
 // Per-cell local mean curvature of the tissue's outer surface: the apical faces (or, when no
 // face is labelled apical, the connected component of surface faces with the largest area —
 // a vesicle's outer sphere rather than its lumen). The surface is sampled at the outer faces'

@@ -1,0 +1,150 @@
+// turingvertex analyze INPUT... : spots and morphology measures (src/analysis/morphology.h) of
+// tissues (checkpoints, VTU, meshes) or of every checkpoint in a run folder, as CSV or JSON.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "geometry/geometry.h"
+#include "src/analysis/analysis.h"
+#include "src/analysis/morphology.h"
+#include "src/checkpoint.h"
+#include "src/cli.h"
+#include "src/json.h"
+#include "src/load.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Row {
+  std::string file;
+  double t = 0;
+  int cells = 0;
+  tv::analysis::Spots spots;
+  tv::analysis::Morphology morph;
+};
+
+Row analyse(const std::string& path, double threshold, const tv::analysis::MorphologyParams& mp) {
+  Row row;
+  row.file = path;
+  tv::LoadedTissue lt;
+  if (tv::is_checkpoint(path)) {
+    tv::Checkpoint cp = tv::read_checkpoint(path);
+    row.t = cp.clock.t;
+    lt.tissue = std::move(cp.tissue);
+    lt.kind = "checkpoint";
+  } else {
+    lt = tv::load_any(path);
+  }
+  const tv::Tissue& T = lt.tissue;
+  tv::Geometry g;
+  tv::compute_geometry(T.topo, T.X, g);
+  row.cells = T.num_cells();
+  std::vector<double> conc;
+  const auto& sp = T.state.species;
+  const auto it = std::find(sp.begin(), sp.end(), "A");
+  if (it != sp.end() && T.state.m.cols() == T.num_cells()) {
+    const int a = static_cast<int>(it - sp.begin());
+    for (int j = 0; j < T.num_cells(); ++j) conc.push_back(T.state.m(a, j) / g.cell_volume[j]);
+  } else if (lt.fields.count("conc_A")) {
+    conc = lt.fields.at("conc_A");
+  }
+  if (!conc.empty()) row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
+  const auto curv = tv::analysis::mean_curvature(T.topo, T.X, g);
+  row.morph = tv::analysis::morphology(T.topo, g, curv, mp);
+  return row;
+}
+
+int run_analyze(const std::vector<std::string>& args) {
+  CLI::App app{"Spot and morphology measures of tissues: checkpoints, VTU or meshes, or a run folder (every "
+               "checkpoint_NNNN.tvc in it, in order). Prints CSV (one row per input) or, with --json, a JSON list "
+               "with every protrusion. Measures: figures/README.md.",
+               "turingvertex analyze"};
+  std::vector<std::string> inputs;
+  bool as_json = false;
+  double threshold = 0.5;
+  tv::analysis::MorphologyParams mp;
+  app.add_option("INPUT", inputs, "tissue files or run folders")->required();
+  app.add_flag("--json", as_json, "print JSON (with each protrusion) instead of CSV");
+  app.add_option("--threshold", threshold, "spot threshold on the activator concentration (default rho_sw = 0.5)");
+  app.add_option("--height", mp.height_threshold, "protrusion height threshold above the base sphere (default 1)");
+  app.add_option("--base-quantile", mp.base_quantile, "quantile of radial distances taken as the base radius (default 0.3)");
+  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+
+  std::vector<std::string> files;
+  for (const auto& in : inputs) {
+    if (fs::is_directory(in)) {
+      std::vector<std::string> cps;
+      for (const auto& e : fs::directory_iterator(in)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("checkpoint_", 0) == 0 && e.path().extension() == ".tvc") cps.push_back(e.path().string());
+      }
+      std::sort(cps.begin(), cps.end());
+      if (cps.empty()) {
+        std::cerr << "error: " << in << ": no checkpoint_NNNN.tvc in this folder (was output.checkpoint off?)\n";
+        return 2;
+      }
+      files.insert(files.end(), cps.begin(), cps.end());
+    } else {
+      files.push_back(in);
+    }
+  }
+  std::vector<Row> rows;
+  try {
+    for (const auto& f : files) rows.push_back(analyse(f, threshold, mp));
+  } catch (const tv::ReadError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const tv::InvalidInput& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  namespace json = tv::json;
+  if (as_json) {
+    std::ostringstream s;
+    s << "[\n";
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const Row& r = rows[i];
+      const auto& m = r.morph;
+      s << "  {\"file\": " << json::str(r.file) << ", \"t\": " << json::num(r.t) << ", \"cells\": " << r.cells
+        << ", \"spots\": " << r.spots.count << ", \"spot_sizes\": [";
+      for (std::size_t k = 0; k < r.spots.sizes.size(); ++k) s << (k ? ", " : "") << r.spots.sizes[k];
+      s << "], \"surface_nodes\": " << m.surface_nodes << ", \"base_radius\": " << json::num(m.base_radius)
+        << ", \"mean_radius\": " << json::num(m.mean_radius) << ", \"undulation\": " << json::num(m.undulation)
+        << ", \"negative_curvature_fraction\": " << json::num(m.negative_curvature_fraction)
+        << ", \"branched\": " << m.branched << ", \"mean_tube_diameter\": " << json::num(m.mean_diameter)
+        << ", \"max_length\": " << json::num(m.max_length) << ", \"protrusions\": [";
+      for (std::size_t k = 0; k < m.protrusions.size(); ++k) {
+        const auto& p = m.protrusions[k];
+        s << (k ? ", " : "") << "{\"nodes\": " << p.nodes << ", \"length\": " << json::num(p.length)
+          << ", \"diameter\": " << json::num(p.diameter) << ", \"aspect\": " << json::num(p.aspect)
+          << ", \"tips\": " << p.tips << ", \"axis\": [" << json::num(p.axis.x()) << ", " << json::num(p.axis.y())
+          << ", " << json::num(p.axis.z()) << "]}";
+      }
+      s << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
+    }
+    s << "]\n";
+    std::cout << s.str();
+  } else {
+    std::printf("file,t,cells,spots,mean_spot_size,protrusions,tubes,branched,max_length,mean_tube_diameter,"
+                "undulation,negative_curvature_fraction,base_radius,mean_radius\n");
+    for (const Row& r : rows) {
+      const auto& m = r.morph;
+      int tubes = 0;
+      for (const auto& p : m.protrusions) tubes += p.aspect >= 1;
+      double mean_spot = 0;
+      for (int k : r.spots.sizes) mean_spot += k;
+      if (r.spots.count) mean_spot /= r.spots.count;
+      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r.file.c_str(), r.t, r.cells,
+                  r.spots.count, mean_spot, m.protrusions.size(), tubes, m.branched, m.max_length, m.mean_diameter,
+                  m.undulation, m.negative_curvature_fraction, m.base_radius, m.mean_radius);
+    }
+  }
+  return 0;
+}
+
+const tv::cli::Registrar reg("analyze", "spot and morphology measures of tissues or run folders", run_analyze);
+
+}  // namespace

@@ -1,0 +1,93 @@
+// Morphology measures on vesicles with known shapes: Gaussian bumps pushed out of a 500-cell
+// vesicle give one protrusion each with the bump's height, one tip each; a bump with two peaks
+// is branched; a tall narrow bump is a tube (aspect > 1) and a low wide one is not; the plain
+// vesicle has no protrusion and an undulation near 0.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/tissue.h"
+#include "src/analysis/analysis.h"
+#include "src/analysis/morphology.h"
+
+using namespace tv;
+
+namespace {
+
+struct Bump {
+  Eigen::Vector3d dir;
+  double height, width;  // width: angular s.d. (radians)
+};
+
+// Moves every vertex radially by sum_b height_b exp(-theta_b^2 / (2 width_b^2)).
+Tissue bumped_vesicle(const std::vector<Bump>& bumps) {
+  static const Tissue base = Tissue::from_polys(build_vesicle(500, 3));  // built once (~0.7 s)
+  Tissue t = base;
+  Eigen::Vector3d c = t.X.rowwise().mean();
+  for (Eigen::Index i = 0; i < t.X.cols(); ++i) {
+    const Eigen::Vector3d d = t.X.col(i) - c;
+    const Eigen::Vector3d u = d.normalized();
+    double dr = 0;
+    for (const auto& b : bumps) {
+      const double th = std::acos(std::clamp(u.dot(b.dir.normalized()), -1.0, 1.0));
+      dr += b.height * std::exp(-th * th / (2 * b.width * b.width));
+    }
+    t.X.col(i) = c + d + dr * u;
+  }
+  return t;
+}
+
+analysis::Morphology measure(const Tissue& t) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  return analysis::morphology(t.topo, g, analysis::mean_curvature(t.topo, t.X, g));
+}
+
+}  // namespace
+
+TEST(Morphology, PlainVesicleHasNoProtrusion) {
+  const auto m = measure(bumped_vesicle({}));
+  EXPECT_EQ(m.protrusions.size(), 0u);
+  EXPECT_LT(m.undulation, 0.02);  // a builder vesicle is a sphere up to its cell-scale roughness
+  EXPECT_GT(m.base_radius, 3);
+  EXPECT_NEAR(m.mean_radius, m.base_radius, 0.1 * m.base_radius);
+}
+
+TEST(Morphology, BumpsAreCountedWithTheirHeight) {
+  const double H = 3;
+  const auto m = measure(bumped_vesicle({{{1, 0, 0}, H, 0.2}, {{-1, 0.2, 0}, H, 0.2}, {{0, 0, 1}, H, 0.2}}));
+  ASSERT_EQ(m.protrusions.size(), 3u);
+  for (const auto& p : m.protrusions) {
+    // the height is sampled at face centres (within ~half a cell of the peak): H to within 15 %,
+    // measured from a base radius that the bumps shift by less than a cell.
+    EXPECT_NEAR(p.length, H, 0.15 * H + 0.5);
+    EXPECT_EQ(p.tips, 1);
+  }
+  EXPECT_EQ(m.branched, 0);
+  // the longest one points along one of the three directions
+  const Eigen::Vector3d a = m.protrusions[0].axis;
+  EXPECT_GT(std::max({a.dot(Eigen::Vector3d(1, 0, 0)), a.dot(Eigen::Vector3d(-1, 0.2, 0).normalized()), a.z()}), 0.95);
+}
+
+TEST(Morphology, TwoPeaksOnOneBaseAreBranched) {
+  // a wide low base with two tall peaks 0.5 rad apart: one connected protrusion, two tips
+  const auto m = measure(bumped_vesicle({{{1, 0, 0}, 2, 0.45}, {{1, 0.27, 0}, 3, 0.12}, {{1, -0.27, 0}, 3, 0.12}}));
+  ASSERT_EQ(m.protrusions.size(), 1u);
+  EXPECT_EQ(m.protrusions[0].tips, 2);
+  EXPECT_EQ(m.branched, 1);
+}
+
+TEST(Morphology, TubeVersusBump) {
+  const auto tube = measure(bumped_vesicle({{{0, 1, 0}, 6, 0.12}}));
+  const auto bump = measure(bumped_vesicle({{{0, 1, 0}, 2.0, 0.45}}));
+  ASSERT_EQ(tube.protrusions.size(), 1u);
+  ASSERT_EQ(bump.protrusions.size(), 1u);
+  EXPECT_GT(tube.protrusions[0].aspect, 1);
+  EXPECT_LT(bump.protrusions[0].aspect, 1);
+  EXPECT_GT(tube.mean_diameter, 0);
+  EXPECT_EQ(bump.mean_diameter, 0);  // only tubes enter the mean diameter
+  // undulation grows with the deformation
+  EXPECT_GT(tube.undulation, measure(bumped_vesicle({})).undulation);
+}
