@@ -179,3 +179,25 @@ TEST(Run, ExistingExplicitFolderIsNotOverwritten) {
   EXPECT_THROW(tv::run_scene(sc, o), tv::InvalidInput);
   EXPECT_EQ(slurp(out / "precious.txt"), "data");
 }
+
+// tissue.restart = "new": a new experiment on a checkpointed tissue: the clock starts at 0 (the
+// checkpoint was written at t = 0.2), the concentrations are the checkpoint's (not re-drawn),
+// and a stage at t = 0 can act on them (here: re-randomise).
+TEST(Run, NewExperimentFromCheckpointKeepsConcentrations) {
+  const fs::path a = tmp("source"), b = tmp("new"), c = tmp("new_randomised");
+  const auto ra = run(kCoupled, a);
+  ASSERT_EQ(ra.exit_code, 0) << ra.error;
+  const std::string cp = (a / "checkpoint_0002.tvc").string();
+  const std::string base = "[run]\nt_end = 0.1\nseed = 5\n[tissue]\nkind = \"checkpoint\"\npath = \"" + cp +
+                           "\"\nrestart = \"new\"\n[turing]\ngamma = 1.0\nintegrator = \"imex\"\n[output]\nevery = 0.1\nvtu = false\n";
+  const auto rb = run(base, b);
+  ASSERT_EQ(rb.exit_code, 0) << rb.error;
+  ASSERT_TRUE(fs::exists(b / "cells_0001.csv"));  // t = 0 and t = 0.1: the clock restarted
+  EXPECT_FALSE(fs::exists(b / "cells_0002.csv"));
+  // output 0000 of the new run is the source's last state (same ids, concentrations, positions)
+  EXPECT_EQ(slurp(a / "cells_0002.csv"), slurp(b / "cells_0000.csv"));
+  const auto rc = run(base + "[[stage]]\nt = 0.0\nactions = [\"randomise\"]\n", c);
+  ASSERT_EQ(rc.exit_code, 0) << rc.error;
+  EXPECT_EQ(slurp(b / "cells_0000.csv"), slurp(c / "cells_0000.csv"));
+  EXPECT_NE(slurp(b / "cells_0001.csv"), slurp(c / "cells_0001.csv"));
+}

@@ -182,6 +182,10 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
 
   std::optional<Checkpoint> cp;
   Tissue T = make_tissue(sc, cp);
+  // tissue.restart = "new": a new experiment on a checkpointed tissue (clock from 0, stages and
+  // RNG afresh, concentrations kept); "continue": the checkpoint's run goes on bit-identically.
+  const bool fresh_from_checkpoint = cp && sc.text("tissue", "restart") == "new";
+  if (fresh_from_checkpoint) cp.reset();
   RunClock clk;
   std::mt19937_64 rng(static_cast<std::uint64_t>(sc.integer("run", "seed")));
   Modules M;
@@ -219,15 +223,18 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       if (it != clk.extra.end()) M.turing->set_adaptive_step(std::strtod(it->second.c_str(), nullptr));
     }
   } else {
-    if (M.turing) M.turing->initialise(T, static_cast<std::uint64_t>(sc.integer("run", "seed")));
+    const bool keep_m = fresh_from_checkpoint && M.turing && T.state.species == M.turing->params_species() &&
+                        T.state.m.cols() == T.num_cells();
+    if (M.turing && !keep_m) M.turing->initialise(T, static_cast<std::uint64_t>(sc.integer("run", "seed")));
     std::string v_eq = sc.text("tissue", "v_eq");
-    if (v_eq == "auto") v_eq = M.growth ? "cycle" : "one";
+    if (v_eq == "auto") v_eq = M.growth ? "cycle" : (fresh_from_checkpoint ? "keep" : "one");
     Geometry g0;
     compute_geometry(T.topo, T.X, g0);
     const double v_th = sc.has("division") ? sc.real("division", "v_th") : 4.0 / 3.0;
     for (int j = 0; j < T.num_cells(); ++j) {
       if (v_eq == "one") T.state.v_eq[j] = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
       else if (v_eq == "volume") T.state.v_eq[j] = g0.cell_volume[j];
+      else if (v_eq == "keep") continue;
       else T.state.v_eq[j] = v_th / 2 + rnd::uniform01(rng) * v_th / 2;
     }
   }

@@ -33,8 +33,10 @@ const KeySpec kSchema[] = {
     {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
     {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
     {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
-    {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle",
-     "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]); auto = cycle with growth, else one"},
+    {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
+     "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
+    {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
+     "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and concentrations (clock from 0)"},
 
     {"mechanics", "kv", Value::Real, "10", 0, kInf, nullptr, "volume elasticity k_v [T]"},
     {"mechanics", "kappa_s", Value::Real, "0.2", 0, kInf, nullptr, "surface energy kappa_s [P]"},

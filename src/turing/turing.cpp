@@ -623,6 +623,7 @@ void Turing::set_params(const Params& p) {
   geometry_changed();
 }
 const ReactionLaw& Turing::law() const { return *impl_->law; }
+const std::vector<std::string>& Turing::params_species() const { return impl_->names; }
 int Turing::species_index(const std::string& name) const {
   auto it = std::find(impl_->names.begin(), impl_->names.end(), name);
   return it == impl_->names.end() ? -1 : static_cast<int>(it - impl_->names.begin());

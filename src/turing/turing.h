@@ -57,6 +57,7 @@ class Turing {
   // must stay the same, so the state carries over.
   void set_params(const Params& p);
   const ReactionLaw& law() const;
+  const std::vector<std::string>& params_species() const;  // the law's species, in state order
   int species_index(const std::string& name) const;  // -1 when absent
 
   // Sets t.state.species and t.state.m from Params::init (m = rho v with the current volumes).
