@@ -79,6 +79,11 @@ target_compile_definitions(tv_tests PRIVATE TV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" 
 add_dependencies(tv_tests turingvertex)
 include(GoogleTest)
 gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The sweep tool's own tests (scripts/sweep.py, stdlib Python >= 3.11 for tomllib).
+find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(TV_PYTHON3)
+  add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
+endif()
 
 if(TV_BENCH)
   find_package(benchmark QUIET)

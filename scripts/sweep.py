@@ -163,7 +163,11 @@ def load_sweep(path, binary=None):
         if name in seen:
             raise SweepError(f"{path}: jobs {seen[name]} and {i} would both be named {name} (repeated grid value?)")
         seen[name] = i
-        sets = fixed_sets + [(k, toml_literal(v, k)) for k, v in zip(grid, combo)]
+        # "{name}" and "{root}" in a [set] string become the job's name and the repository root,
+        # e.g. "tissue.path" = "{root}/runs/fig8/pattern/{name}/checkpoint_0010.tvc"
+        job_fixed = [(k, toml_literal(v.replace("{name}", name).replace("{root}", str(ROOT)), k))
+                     if isinstance(v, str) else (k, lit) for (k, lit), v in zip(fixed_sets, fixed.values())]
+        sets = job_fixed + [(k, toml_literal(v, k)) for k, v in zip(grid, combo)]
         outdir = out / name
         cmd = [binary, "run", str(base), "--out", str(outdir), "--overwrite", "--quiet"]
         for k, v in sets:
