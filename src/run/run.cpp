@@ -450,6 +450,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     << ",\n  \"t\": " << json::num(clk.t) << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
     << ",\n  \"chemistry_steps\": " << (M.turing ? M.turing->total_steps() : 0)
     << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)
+    << ",\n  \"chemistry_solver_iterations\": " << (M.turing ? M.turing->solver_iterations() : 0)
     << ",\n  \"cpu_s\": " << json::num(static_cast<double>(std::clock()) / CLOCKS_PER_SEC)
     << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)

@@ -409,6 +409,9 @@ struct Turing::Impl {
   }
 
   // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
+  // (A species-wise sparse Cholesky of the transport part was tried instead: 35 iterations per
+  // solve and 3x slower on a 500-cell vesicle at gamma = 1, because it leaves out the reaction
+  // coupling, which is O(c gamma) and large at the long steps of a steady pattern.)
   Eigen::MatrixXd bj;  // (ns*ns) x nc, row-major blocks
   void block_jacobi() {
     const Eigen::Index nc = A.rows() / ns;
@@ -634,6 +637,7 @@ double Turing::adaptive_step() const { return impl_->ros_h; }
 void Turing::set_adaptive_step(double h) { impl_->ros_h = h; }
 long Turing::total_steps() const { return impl_->total_steps; }
 long Turing::rejected_steps() const { return impl_->ros_rejected; }
+long Turing::solver_iterations() const { return impl_->cg_iterations; }
 void Turing::geometry_changed() {
   impl_->topo_version = std::numeric_limits<std::uint64_t>::max();
   impl_->solvers.clear();
@@ -771,9 +775,11 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
 
   if (I.p.integrator == "ros2") {
     long rejected = 0;
+    const long it0 = I.cg_iterations;
     st.steps = I.ros2(m, v, duration, h, t.topology_version, t.state.id, rejected);
     st.rejected_steps = rejected;
     I.ros_rejected += rejected;
+    st.solver_iterations = I.cg_iterations - it0;
     I.total_steps += st.steps;
     I.time += duration;
     st.t = I.time;

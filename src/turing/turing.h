@@ -86,6 +86,7 @@ class Turing {
   void set_time(double t);     // e.g. after a checkpoint restart
   long total_steps() const;    // steps since construction (or set_time)
   long rejected_steps() const; // ros2: rejected steps since construction
+  long solver_iterations() const;  // cg / BiCGSTAB iterations since construction
   // ros2: the step the controller will try next (0 before the first call); part of the exact
   // restart state (the run loop keeps it in checkpoints).
   double adaptive_step() const;
