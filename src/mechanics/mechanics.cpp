@@ -271,7 +271,8 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     }
     if (!std::isfinite(Un)) return "the energy is not finite";
     if (p_.check_energy && Un > Uold + p_.energy_rise_tol * (std::abs(Uold) + 1.0))
-      return "the energy rose from " + num(Uold) + " to " + num(Un) + " in a pure relaxation (v_eq fixed); " +
+      return "the energy rose from " + num(Uold) + " to " + num(Un) + " (by " + num(Un - Uold) + ", " +
+             num((Un - Uold) / (std::abs(Uold) + 1.0)) + " relative) in a pure relaxation (v_eq fixed); " +
              cell_name(t, most_moved_cell(c, m.X0, Xn)) + " moved most";
     return "";
   };

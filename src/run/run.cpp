@@ -104,6 +104,7 @@ mech::Params mechanics_params(const scene::Scene& sc) {
   p.solver = sc.text("mechanics", "solver");
   p.integrator = sc.text("mechanics", "integrator");
   p.tolerance = sc.real("mechanics", "tolerance");
+  p.energy_rise_tol = sc.real("mechanics", "energy_rise_tol");
   mech::validate(p);
   return p;
 }

@@ -44,6 +44,8 @@ const KeySpec kSchema[] = {
     {"mechanics", "dt", Value::Real, "0.005", 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
     {"mechanics", "solver", Value::Text, "direct", 0, 0, "direct|iterative", "friction solve"},
     {"mechanics", "integrator", Value::Text, "euler", 0, 0, "euler|rk|implicit", "time integrator"},
+    {"mechanics", "energy_rise_tol", Value::Real, "1e-9", 0, kInf, nullptr,
+     "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must not rise)"},
     {"mechanics", "tolerance", Value::Real, "1e-5", 1e-300, kInf, nullptr, "E_th (iterative) / error tolerance (rk)"},
 
     {"turing", "model", Value::Text, "gierer-meinhardt", 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
