@@ -39,40 +39,61 @@ Spots find_spots(const Compiled& c, const std::vector<double>& conc, double thre
   return s;
 }
 
+std::vector<std::vector<int>> face_edge_neighbours(const Compiled& c, const std::vector<int>& faces) {
+  const int n = static_cast<int>(faces.size());
+  std::vector<std::vector<int>> nb(n);
+  std::unordered_map<std::uint64_t, int> first;  // undirected edge -> first face (index in faces)
+  for (int i = 0; i < n; ++i) {
+    const int f = faces[i], b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
+    for (int q = 0; q < k; ++q) {
+      std::uint64_t a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
+      if (a > d) std::swap(a, d);
+      auto [it, fresh] = first.emplace((a << 32) | d, i);
+      if (!fresh && it->second != i) {
+        nb[i].push_back(it->second);
+        nb[it->second].push_back(i);
+      }
+    }
+  }
+  for (auto& l : nb) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
+  return nb;
+}
+
 namespace {
 // Without apical labels (imported meshes, VTU), the outer surface is taken as the connected
 // component (faces joined by shared edges) of the tissue surface with the largest area: for a
 // vesicle that is the outer sphere, not the lumen's.
 std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g, const std::vector<int>& faces) {
   const int n = static_cast<int>(faces.size());
-  std::vector<int> parent(n);
-  for (int i = 0; i < n; ++i) parent[i] = i;
-  auto find = [&](int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
-  std::unordered_map<std::uint64_t, int> first_face;
-  for (int i = 0; i < n; ++i) {
-    const int f = faces[i], b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
-    for (int q = 0; q < k; ++q) {
-      std::uint64_t a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
-      if (a > d) std::swap(a, d);
-      auto [it, fresh] = first_face.emplace((a << 32) | d, i);
-      if (!fresh) parent[find(i)] = find(it->second);
+  const auto nb = face_edge_neighbours(c, faces);
+  std::vector<int> comp(n, -1);
+  std::vector<double> area;
+  for (int s = 0; s < n; ++s) {
+    if (comp[s] >= 0) continue;
+    const int id = static_cast<int>(area.size());
+    area.push_back(0);
+    std::vector<int> stack{s};
+    comp[s] = id;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      area[id] += g.face_area[faces[i]];
+      for (int k : nb[i])
+        if (comp[k] < 0) {
+          comp[k] = id;
+          stack.push_back(k);
+        }
     }
   }
-  std::unordered_map<int, double> area;
-  for (int i = 0; i < n; ++i) area[find(i)] += g.face_area[faces[i]];
-  int best = -1;
-  double best_area = -1;
-  for (const auto& [root, a] : area)
-    if (a > best_area || (a == best_area && root < best)) {
-      best = root;
-      best_area = a;
-    }
+  int best = 0;
+  for (int k = 1; k < static_cast<int>(area.size()); ++k)
+    if (area[k] > area[best]) best = k;
   std::vector<int> out;
   for (int i = 0; i < n; ++i)
-    if (find(i) == best) out.push_back(faces[i]);
+    if (comp[i] == best) out.push_back(faces[i]);
   return out;
 }
 }  // namespace

@@ -16,6 +16,9 @@ struct Spots {
 // graph (cells sharing a face).
 Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold);
 
+// For a list of faces: per face (index into `faces`) the faces of the list sharing an edge with it.
+std::vector<std::vector<int>> face_edge_neighbours(const Compiled& c, const std::vector<int>& faces);
+
 // The faces of the tissue's outer surface: the apical faces, or, when no face is labelled
 // apical, the connected component of surface faces with the largest area.
 std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g);

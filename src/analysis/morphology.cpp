@@ -34,26 +34,7 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
     r[i] = (x[i] - centre).norm();
     area[i] = g.face_area[faces[i]];
   }
-  std::vector<std::vector<int>> nb(n);
-  {
-    std::unordered_map<std::uint64_t, int> first;
-    for (int i = 0; i < n; ++i) {
-      const int f = faces[i], b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
-      for (int q = 0; q < k; ++q) {
-        std::uint64_t a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
-        if (a > d) std::swap(a, d);
-        auto [it, fresh] = first.emplace((a << 32) | d, i);
-        if (!fresh && it->second != i) {
-          nb[i].push_back(it->second);
-          nb[it->second].push_back(i);
-        }
-      }
-    }
-    for (auto& l : nb) {
-      std::sort(l.begin(), l.end());
-      l.erase(std::unique(l.begin(), l.end()), l.end());
-    }
-  }
+  const std::vector<std::vector<int>> nb = face_edge_neighbours(c, faces);
 
   // base radius, mean radius, undulation, negative curvature share
   std::vector<double> sorted = r;
