@@ -165,8 +165,17 @@ def load_sweep(path, binary=None):
         seen[name] = i
         # "{name}" and "{root}" in a [set] string become the job's name and the repository root,
         # e.g. "tissue.path" = "{root}/runs/fig8/pattern/{name}/checkpoint_0010.tvc"
-        job_fixed = [(k, toml_literal(v.replace("{name}", name).replace("{root}", str(ROOT)), k))
-                     if isinstance(v, str) else (k, lit) for (k, lit), v in zip(fixed_sets, fixed.values())]
+        # and "{LABEL}" (a grid key's label, e.g. "{chi}") that key's value as written in the name
+        subst = {"{name}": name, "{root}": str(ROOT)}
+        subst.update({"{" + lab + "}": name_part(v) for lab, v in zip(labels, combo)})
+
+        def fill(text):
+            for key, val in subst.items():
+                text = text.replace(key, val)
+            return text
+
+        job_fixed = [(k, toml_literal(fill(v), k)) if isinstance(v, str) else (k, lit)
+                     for (k, lit), v in zip(fixed_sets, fixed.values())]
         sets = job_fixed + [(k, toml_literal(v, k)) for k, v in zip(grid, combo)]
         outdir = out / name
         cmd = [binary, "run", str(base), "--out", str(outdir), "--overwrite", "--quiet"]

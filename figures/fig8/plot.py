@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Fig 8: the morphology diagram (3x3 grid of grown tissues, chi x gamma) with each panel's
-measures, and Fig 8a (steady patterns at gamma = 100 without growth: spot count and size
-against chi, with the chi^(1/4) length-scale prediction).
+measures, and Fig 8a (steady patterns without growth: spot count and size against chi, with
+the chi^(1/4) length-scale prediction), from the phase-1 pattern runs.
 usage: plot.py RUNS_DIR FIG_DIR   (expects FIG_DIR/grid_<job>.png renders and the analyze CSVs
-RUNS_DIR/grow/<job>.analyze.csv, RUNS_DIR/steady/<job>.analyze.csv written by make.sh)"""
+RUNS_DIR/grow/<job>.analyze.csv, RUNS_DIR/pattern/<job>.analyze.csv written by make.sh)"""
 import csv, math, os, sys
 import matplotlib
 matplotlib.use("Agg")
@@ -21,6 +21,7 @@ def last_row(path):
 # --- the diagram ---
 f, ax = plt.subplots(3, 3, figsize=(10, 10.6))
 table = []
+SNAP = os.environ.get("SNAP")  # optional: measure at this checkpoint index instead of the last
 for i, g in enumerate(reversed(GAMMA)):          # gamma grows upward
     for j, c in enumerate(CHI):
         job = f"chi{c}_gamma{g}"
@@ -51,7 +52,7 @@ if table:
 # --- Fig 8a ---
 pts = []
 for c in CHI:
-    p = os.path.join(runs, "steady", f"chi{c}.analyze.csv")
+    p = os.path.join(runs, "pattern", f"chi{c}_gamma1.analyze.csv")
     if os.path.exists(p):
         r = last_row(p)
         pts.append((float(c), int(r["spots"]), float(r["mean_spot_size"]), int(r["cells"])))
@@ -66,7 +67,7 @@ if pts:
     ax[1].loglog(x, [pts[k][2] * (xx / pts[k][0]) ** 0.5 for xx in x], "k--", label="∝ χ^(1/2)")
     ax[0].set_xlabel("χ"); ax[0].set_ylabel("spots"); ax[0].legend()
     ax[1].set_xlabel("χ"); ax[1].set_ylabel("mean spot size (cells)"); ax[1].legend()
-    f.suptitle(f"Fig 8a: steady patterns, γ = 100, no growth, {pts[0][3]}-cell vesicle, t = 2 cycles", fontsize=10)
+    f.suptitle(f"Fig 8a: steady patterns without growth, {pts[0][3]}-cell vesicle, γt = 5000 (any γ: γ rescales time)", fontsize=10)
     f.tight_layout()
     f.savefig(os.path.join(fig, "fig8a_scaling.png"), dpi=100)
     for (c1, n1, s1, _), (c2, n2, s2, _) in zip(pts, pts[1:]):
