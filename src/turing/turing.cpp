@@ -355,6 +355,7 @@ struct Turing::Impl {
   // linearly implicit Euler), max norm scaled by tol (|m| + v). Steps that leave the law's
   // domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
   double ros_h = 0;                   // last accepted step (0: none yet)
+  bool use_direct = false;            // BiCGSTAB failed on this topology: sparse LU instead
   long ros_rejected = 0;
   std::uint64_t lu_topo = std::numeric_limits<std::uint64_t>::max();
   int lu_cells = -1;
@@ -439,7 +440,7 @@ struct Turing::Impl {
   Eigen::VectorXd bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
   template <class In, class Out>
   bool linsolve(const In& b, Out x) {
-    if (p.linear_solver == "cholesky") {
+    if (p.linear_solver == "cholesky" || use_direct) {
       x = lu->solve(b);
       return lu->info() == Eigen::Success;
     }
@@ -455,7 +456,7 @@ struct Turing::Impl {
     double rho_old = 1, alpha = 1, omega = 1;
     bi_v = Eigen::VectorXd::Zero(b.size());
     bi_p = bi_v;
-    const int maxit = 2000;
+    const int maxit = 300;
     int it = 0;
     for (; it < maxit && bi_r.norm() > stop; ++it) {
       const double rho_new = bi_rhat.dot(bi_r);
@@ -489,15 +490,21 @@ struct Turing::Impl {
             const std::vector<std::int64_t>& ids, long& rejected) {
     const double g = 1 + 1 / std::sqrt(2.0), tol = p.step_tolerance;
     const Eigen::Index nc = m.cols(), n = ns * nc;
-    const bool direct = p.linear_solver == "cholesky";
-    if (direct && (!lu || topo != lu_topo || static_cast<int>(nc) != lu_cells)) {
+    if (topo != lu_topo || static_cast<int>(nc) != lu_cells) use_direct = false;  // retry BiCGSTAB
+    bool direct = p.linear_solver == "cholesky" || use_direct;
+    // The LU's ordering is computed once per topology, on the pattern of A (the same for every c).
+    auto ensure_lu = [&](bool have_A) {
+      if (lu && topo == lu_topo && static_cast<int>(nc) == lu_cells) return;
       lu = std::make_unique<Eigen::SparseLU<Eigen::SparseMatrix<double>>>();
       lu_topo = topo;
       lu_cells = static_cast<int>(nc);
-      concentrations(m, v);
-      assemble(v, 1.0);
+      if (!have_A) {
+        concentrations(m, v);
+        assemble(v, 1.0);
+      }
       lu->analyzePattern(A);
-    }
+    };
+    if (direct) ensure_lu(false);
     double h = ros_h > 0 ? ros_h : std::min(hmax, 1e-3 / std::max(1.0, p.gamma));
     double t = 0;
     long accepted = 0;
@@ -513,12 +520,25 @@ struct Turing::Impl {
       } else {
         block_jacobi();
       }
+      // BiCGSTAB is cheap while c = g h gamma phi (Sum s / v) is moderate; at long steps with a
+      // stiff transport it stalls (1e6 iterations and 650 rejected steps for 2 time units on the
+      // 2525-cell Fig 4 vesicle at gamma = 100, against 18 LU steps in 1 s). On the first
+      // failure the sparse LU takes over until the topology changes.
+      auto solve_or_switch = [&](auto&& rhs, auto&& out) {
+        if (linsolve(rhs, out)) return true;
+        if (direct) return false;
+        use_direct = direct = true;
+        ensure_lu(true);
+        lu->factorize(A);
+        if (lu->info() != Eigen::Success) return false;
+        return linsolve(rhs, out);
+      };
       double err = std::numeric_limits<double>::infinity();
       if (ok) {
         reactions(v, ftmp);
         add_transport(faces, rho, mu, ftmp);
         k1.resize(ns, nc);
-        ok = linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k1.data(), n));
+        ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k1.data(), n));
         ytmp = m + hs * k1;
         ok = ok && admissible(ytmp, v);
       }
@@ -526,7 +546,7 @@ struct Turing::Impl {
         full_rate(ytmp, v, ftmp);
         ftmp -= 2 * k1;
         k2.resize(ns, nc);
-        ok = linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k2.data(), n));
+        ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k2.data(), n));
         ytmp = m + (1.5 * hs) * k1 + (0.5 * hs) * k2;
         ok = ok && admissible(ytmp, v);
         if (ok) {
