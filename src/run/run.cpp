@@ -1,5 +1,6 @@
 #include "src/run/run.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -65,6 +66,12 @@ std::string prepare_dir(const scene::Scene& sc, const RunOptions& opt) {
   fs::create_directories(dir, ec);
   if (ec) throw ReadError(dir + ": cannot create the run folder: " + ec.message());
   return dir;
+}
+
+double peak_rss_mb() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_maxrss) / 1024.0;  // Linux: KiB
 }
 
 Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
@@ -453,6 +460,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)
     << ",\n  \"chemistry_solver_iterations\": " << (M.turing ? M.turing->solver_iterations() : 0)
     << ",\n  \"cpu_s\": " << json::num(static_cast<double>(std::clock()) / CLOCKS_PER_SEC)
+    << ",\n  \"peak_rss_mb\": " << json::num(peak_rss_mb())
     << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
     << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"divisions\": " << total_ops.divisions
