@@ -1,6 +1,6 @@
 // Morphology measures on vesicles with known shapes: Gaussian bumps pushed out of a 500-cell
-// vesicle give one protrusion each with the bump's height, one tip each; a bump with two peaks
-// is branched; a tall narrow bump is a tube (aspect > 1) and a low wide one is not; the plain
+// vesicle give one protrusion each with the bump's height, one tip each; two peaks on a common
+// stalk are one branched protrusion, two close peaks without one are two protrusions; a tall narrow bump is a tube (aspect > 1) and a low wide one is not; the plain
 // vesicle has no protrusion and an undulation near 0.
 #include <gtest/gtest.h>
 
@@ -45,6 +45,14 @@ analysis::Morphology measure(const Tissue& t) {
   return analysis::morphology(t.topo, g, analysis::mean_curvature(t.topo, t.X, g));
 }
 
+std::string describe(const analysis::Morphology& m) {
+  std::string s = "base " + std::to_string(m.base_radius) + ":";
+  for (const auto& p : m.protrusions)
+    s += " [" + std::to_string(p.nodes) + " nodes, length " + std::to_string(p.length) + ", tips " +
+         std::to_string(p.tips) + "]";
+  return s;
+}
+
 }  // namespace
 
 TEST(Morphology, PlainVesicleHasNoProtrusion) {
@@ -72,11 +80,21 @@ TEST(Morphology, BumpsAreCountedWithTheirHeight) {
 }
 
 TEST(Morphology, TwoPeaksOnOneBaseAreBranched) {
-  // a wide low base with two tall peaks 0.5 rad apart: one connected protrusion, two tips
-  const auto m = measure(bumped_vesicle({{{1, 0, 0}, 2, 0.45}, {{1, 0.27, 0}, 3, 0.12}, {{1, -0.27, 0}, 3, 0.12}}));
-  ASSERT_EQ(m.protrusions.size(), 1u);
+  // a wide stalk of height 3 (s.d. 0.5 rad) with two peaks 1.2 rad apart: tips at ~5.0, the
+  // saddle between them at ~3.1, 1.9 below the tips (> tip_prominence) and above half their
+  // height (branch_fraction): one protrusion, two tips
+  const auto m = measure(bumped_vesicle({{{1, 0, 0}, 3, 0.5}, {{1, 0.6, 0}, 3.5, 0.2}, {{1, -0.6, 0}, 3.5, 0.2}}));
+  ASSERT_EQ(m.protrusions.size(), 1u) << describe(m);
   EXPECT_EQ(m.protrusions[0].tips, 2);
   EXPECT_EQ(m.branched, 1);
+}
+
+// Two bumps of height 5, 1 rad apart, on no common stalk: they touch above the threshold
+// (saddle ~1.35) but far below half their height, so they are two protrusions, not one branched one.
+TEST(Morphology, NeighboursWithoutAStalkAreSeparate) {
+  const auto m = measure(bumped_vesicle({{{1, 0.5, 0}, 5, 0.25}, {{1, -0.5, 0}, 5, 0.25}}));
+  ASSERT_EQ(m.protrusions.size(), 2u) << describe(m);
+  EXPECT_EQ(m.branched, 0);
 }
 
 TEST(Morphology, TubeVersusBump) {

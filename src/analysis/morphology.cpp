@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <unordered_map>
 
@@ -36,12 +37,36 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
   }
   const std::vector<std::vector<int>> nb = face_edge_neighbours(c, faces);
 
-  // base radius, mean radius, undulation, negative curvature share
-  std::vector<double> sorted = r;
-  std::sort(sorted.begin(), sorted.end());
-  const double q = std::clamp(p.base_quantile, 0.0, 1.0) * (n - 1);
-  const int lo = static_cast<int>(std::floor(q));
-  out.base_radius = sorted[lo] + (q - lo) * (sorted[std::min(lo + 1, n - 1)] - sorted[lo]);
+  // base sphere: a least-squares sphere through the lower part of the surface (the nodes with r
+  // at or below the base_quantile of r), refitted from the tissue centroid four times, so that
+  // protrusions on one side neither pull the centre towards them nor raise the radius
+  auto quantile = [&](double qq) {
+    std::vector<double> sorted = r;
+    std::sort(sorted.begin(), sorted.end());
+    const double q = std::clamp(qq, 0.0, 1.0) * (n - 1);
+    const int lo = static_cast<int>(std::floor(q));
+    return sorted[lo] + (q - lo) * (sorted[std::min(lo + 1, n - 1)] - sorted[lo]);
+  };
+  double R0 = quantile(p.base_quantile);
+  for (int it = 0; it < 4 && n >= 4; ++it) {
+    const double thr = quantile(p.base_quantile);
+    Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d Atb = Eigen::Vector4d::Zero();
+    for (int i = 0; i < n; ++i) {
+      if (r[i] > thr) continue;
+      const Eigen::Vector4d row(2 * x[i].x(), 2 * x[i].y(), 2 * x[i].z(), 1.0);
+      AtA += row * row.transpose();
+      Atb += row * x[i].squaredNorm();
+    }
+    const Eigen::Vector4d sol = AtA.ldlt().solve(Atb);
+    const Eigen::Vector3d cn = sol.head<3>();
+    const double R2 = sol[3] + cn.squaredNorm();
+    if (!sol.allFinite() || !(R2 > 0)) break;  // degenerate (e.g. a flat sheet): keep the centroid
+    centre = cn;
+    R0 = std::sqrt(R2);
+    for (int i = 0; i < n; ++i) r[i] = (x[i] - centre).norm();
+  }
+  out.base_radius = R0;
   const double atot = std::accumulate(area.begin(), area.end(), 0.0);
   double mr = 0, neg = 0;
   for (int i = 0; i < n; ++i) {
@@ -56,28 +81,63 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
   out.undulation = std::sqrt(var / atot) / mr;
   out.negative_curvature_fraction = neg / atot;
 
-  // protrusions: connected components of nodes with height > threshold
+  // protrusions: a flood from the highest node down over the nodes with height > threshold
+  // (union-find). A node with no flooded neighbour starts a region (its peak is a tip). Where
+  // regions meet at a node of height s (a saddle):
+  //  - a region whose peak stands less than tip_prominence above s is noise: it merges, and its
+  //    peak is not a tip;
+  //  - regions whose lower peak p has s >= branch_fraction * p share a stalk: they merge into one
+  //    branched protrusion and keep their tips;
+  //  - otherwise they stay separate protrusions (each keeps flooding the nodes that touch only
+  //    it) and the saddle node goes with the highest peak.
   std::vector<double> h(n);
   for (int i = 0; i < n; ++i) h[i] = r[i] - out.base_radius;
-  std::vector<int> label(n, -1);
-  for (int s = 0; s < n; ++s) {
-    if (label[s] >= 0 || h[s] <= p.height_threshold) continue;
-    std::vector<int> comp{s};
-    label[s] = -2;
-    for (std::size_t k = 0; k < comp.size(); ++k)
-      for (int m : nb[comp[k]])
-        if (label[m] == -1 && h[m] > p.height_threshold) {
-          label[m] = -2;
-          comp.push_back(m);
-        }
-    for (int m : comp) label[m] = -3;  // visited
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i)
+    if (h[i] > p.height_threshold) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return h[a] > h[b] || (h[a] == h[b] && a < b); });
+  std::vector<int> parent(n, -1);  // -1: not flooded
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  std::vector<int> peak(n, -1), tips(n, 0);
+  for (int i : order) {
+    std::vector<int> roots;
+    for (int k : nb[i])
+      if (parent[k] >= 0) {
+        const int rk = find(k);
+        if (std::find(roots.begin(), roots.end(), rk) == roots.end()) roots.push_back(rk);
+      }
+    if (roots.empty()) {
+      parent[i] = i;
+      peak[i] = i;
+      tips[i] = 1;
+      continue;
+    }
+    std::vector<int> open = roots;
+    const int main = open[0];
+    parent[i] = main;
+    for (std::size_t q = 1; q < open.size(); ++q) {
+      const int other = open[q];
+      const double po = h[peak[other]];
+      if (po - h[i] < p.tip_prominence) {  // a noise peak: merge, not a tip
+        parent[other] = main;
+      } else if (h[i] >= p.branch_fraction * po) {  // a shared stalk: branched
+        tips[main] += tips[other];
+        parent[other] = main;
+      }  // else: separate protrusions; the saddle node goes with the highest peak
+    }
+  }
+  std::map<int, std::vector<int>> regions;
+  for (int i : order) regions[find(i)].push_back(i);
+  for (const auto& [root, comp] : regions) {
     if (static_cast<int>(comp.size()) < p.min_nodes) continue;
     Protrusion pr;
     pr.nodes = static_cast<int>(comp.size());
-    int top = comp[0];
-    for (int m : comp)
-      if (h[m] > h[top]) top = m;
+    const int top = peak[root];
     pr.length = h[top];
+    pr.tips = tips[root];
     pr.axis = (x[top] - centre).normalized();
     // shaft diameter: distance from the axis line through the centroid
     double dsum = 0;
@@ -96,26 +156,6 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
       }
     pr.diameter = 2 * dsum / dn;
     pr.aspect = pr.diameter > 0 ? pr.length / pr.diameter : 0;
-    // tips: highest within tip_rings rings (inside the component), and high enough
-    std::unordered_map<int, int> in;
-    for (int m : comp) in[m] = 1;
-    for (int m : comp) {
-      if (h[m] < p.tip_fraction * pr.length) continue;
-      bool is_max = true;
-      std::vector<int> ring{m}, seen{m};
-      for (int k = 0; k < p.tip_rings && is_max; ++k) {
-        std::vector<int> next;
-        for (int a : ring)
-          for (int b : nb[a]) {
-            if (std::find(seen.begin(), seen.end(), b) != seen.end()) continue;
-            seen.push_back(b);
-            next.push_back(b);
-            if (h[b] > h[m] || (h[b] == h[m] && b < m)) is_max = false;
-          }
-        ring.swap(next);
-      }
-      if (is_max) ++pr.tips;
-    }
     out.protrusions.push_back(pr);
   }
   std::sort(out.protrusions.begin(), out.protrusions.end(),

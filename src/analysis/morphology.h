@@ -11,18 +11,20 @@
 namespace tv::analysis {
 
 struct MorphologyParams {
-  // The base surface is the sphere of radius R0 about the tissue's centroid, R0 = this quantile
-  // of the outer-surface nodes' radial distances (robust to protrusions covering < 1 - q of the
-  // surface).
-  double base_quantile = 0.3;
+  // The base surface is the least-squares sphere through the outer-surface nodes whose distance
+  // from its centre is at or below this quantile (refitted a few times from the tissue centroid):
+  // robust while protrusions cover less than 1 - q of the surface.
+  double base_quantile = 0.5;
   // A node belongs to a protrusion when its height r - R0 exceeds this (model length units;
   // one cell is ~1).
   double height_threshold = 1.0;
   int min_nodes = 3;           // smaller regions are noise, not protrusions
-  // A tip is a node that is the highest within `tip_rings` rings of the surface graph and
-  // stands at least tip_fraction x the protrusion's length above the base.
-  int tip_rings = 2;
-  double tip_fraction = 0.5;
+  // Regions flooded from different peaks that meet at a saddle of height s: a peak less than
+  // tip_prominence above s is noise (merged, not a tip); if s >= branch_fraction x the lower
+  // peak's height the two share a stalk (one branched protrusion, both tips); otherwise they are
+  // separate protrusions.
+  double tip_prominence = 0.5;
+  double branch_fraction = 0.5;
 };
 
 struct Protrusion {
@@ -30,13 +32,13 @@ struct Protrusion {
   double length = 0;       // greatest height above the base sphere
   double diameter = 0;     // 2 x mean distance of its shaft nodes (heights 25–75 % of length) from its axis
   double aspect = 0;       // length / diameter: > 1 a tube, < 1 a bump
-  int tips = 0;            // local maxima of height (>= 2: branched)
+  int tips = 0;            // peaks sharing its stalk (>= 2: branched)
   Eigen::Vector3d axis{0, 0, 0};  // unit direction from the centroid to the protrusion's top
 };
 
 struct Morphology {
   int surface_nodes = 0;
-  double base_radius = 0;        // R0
+  double base_radius = 0;        // R0, the base sphere's radius
   double mean_radius = 0;        // area-weighted mean radial distance of the outer surface
   double undulation = 0;         // RMS of (r - mean r) / mean r over the outer surface (area-weighted)
   double negative_curvature_fraction = 0;  // share of outer-surface area with mean curvature < 0

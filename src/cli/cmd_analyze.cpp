@@ -70,7 +70,7 @@ int run_analyze(const std::vector<std::string>& args) {
   app.add_flag("--json", as_json, "print JSON (with each protrusion) instead of CSV");
   app.add_option("--threshold", threshold, "spot threshold on the activator concentration (default rho_sw = 0.5)");
   app.add_option("--height", mp.height_threshold, "protrusion height threshold above the base sphere (default 1)");
-  app.add_option("--base-quantile", mp.base_quantile, "quantile of radial distances taken as the base radius (default 0.3)");
+  app.add_option("--base-quantile", mp.base_quantile, "the base sphere is fitted to the nodes at or below this quantile of radial distance (default 0.5)");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
   std::vector<std::string> files;
