@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 out, title, pairs = sys.argv[1], sys.argv[2], sys.argv[3:]
-fig, ax = plt.subplots(1, 4, figsize=(15, 3.6))
+fig, ax = plt.subplots(1, 5, figsize=(18, 3.6))
 for pair in pairs:
     label, path = pair.split("=", 1)
     rows = list(csv.DictReader(open(path)))
@@ -17,7 +17,9 @@ for pair in pairs:
     ax[1].plot(t, [int(r["protrusions"]) for r in rows], "-o", ms=3, label=label)
     ax[2].plot(t, [float(r["max_length"]) for r in rows], "-o", ms=3, label=label)
     ax[3].plot(t, [float(r["undulation"]) for r in rows], "-o", ms=3, label=label)
-for a, yl in zip(ax, ["cells", "protrusions (height > 1)", "longest protrusion (length units)", "undulation (RMS r / mean r)"]):
+    ax[4].plot(t, [int(r["branched"]) for r in rows], "-o", ms=3, label=label)
+    ax[4].plot(t, [int(r["tubes"]) for r in rows], "--", label=label + " tubes (aspect ≥ 1)")
+for a, yl in zip(ax, ["cells", "protrusions (height > 1)", "longest protrusion (length units)", "undulation (RMS r / mean r)", "branched protrusions (solid), tubes (dashed)"]):
     a.set_xlabel("t / τ_cycle (from the start of growth)")
     a.set_ylabel(yl)
     a.legend(fontsize=8)
