@@ -567,3 +567,31 @@ TEST(Turing, StiffRandomStartAtGamma100) {
   EXPECT_TRUE(split.allFinite());
   EXPECT_GE(split.minCoeff(), 0);
 }
+
+// At long steps with a stiff transport (gamma = 100, steps up to 1, c gamma phi ~ 10^3) BiCGSTAB
+// stalls; ros2 then switches to the sparse LU, so the iterative choice reaches the same state
+// as the direct one (both solve to 1e-12) without a cascade of rejected steps.
+TEST(Turing, Ros2IterativeSolverFallsBackToLU) {
+  Tissue t0 = Tissue::from_polys(build_vesicle(100, 1));
+  const Geometry g = geom(t0);
+  auto run = [&](const char* solver, long& rejected) {
+    Tissue t = t0;
+    chem::Params q;
+    q.chi = 0.1;
+    q.gamma = 100;
+    q.integrator = "ros2";
+    q.linear_solver = solver;
+    q.dt = 1.0;
+    q.step_tolerance = 1e-3;
+    chem::Turing tur(q);
+    tur.initialise(t, g, 1);
+    tur.advance(t, g, 0.2);  // through the fast start
+    const auto st = tur.advance(t, g, 3.0);  // towards the steady pattern, steps growing to 1
+    rejected = st.rejected_steps;
+    return Eigen::MatrixXd(t.state.m);
+  };
+  long rej_cg = 0, rej_lu = 0;
+  const Eigen::MatrixXd a = run("cg", rej_cg), b = run("cholesky", rej_lu);
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-6 * b.cwiseAbs().maxCoeff());
+  EXPECT_LE(rej_cg, rej_lu + 2);
+}
