@@ -14,7 +14,9 @@ for d in "$runs"/grow/chi*/ "$runs"/pattern/chi*/; do
   d=${d%/}; job=$(basename "$d")
   "$tv" analyze "$d" > "$d.analyze.csv"
   last=$(ls "$d" | grep '^checkpoint_' | tail -1)
-  case "$d" in */grow/*) "$tv" render "$d/$last" --color activator --size 400x400 -o "$here/grid_$job.png" -q ;;
+  # the diagram compares the grid at 3 cycles (checkpoint 15; SNAP_T in plot.py)
+  snap=$d/checkpoint_0015.tvc; [ -f "$snap" ] || snap=$d/$last
+  case "$d" in */grow/*) "$tv" render "$snap" --color activator --size 400x400 -o "$here/grid_$job.png" -q ;;
                  *) "$tv" render "$d/$last" --color activator --size 400x400 -o "$here/pattern_$job.png" -q ;; esac
 done
 /usr/bin/python3 "$here/plot.py" "$runs" "$here"

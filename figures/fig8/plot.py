@@ -14,25 +14,31 @@ runs, fig = sys.argv[1], sys.argv[2]
 CHI = ["0.001", "0.01", "0.1"]
 GAMMA = ["0.01", "1", "100"]
 
+SNAP_T = float(os.environ.get("SNAP_T", "150"))  # the diagram compares all runs at this time (3 cycles)
+
 def last_row(path):
     rows = list(csv.DictReader(open(path)))
+    return rows[-1] if rows else None
+
+def row_at(path, t):
+    """The row at time t, or the last row before it when the run stopped earlier."""
+    rows = [r for r in csv.DictReader(open(path)) if float(r["t"]) <= t + 1e-9]
     return rows[-1] if rows else None
 
 # --- the diagram ---
 f, ax = plt.subplots(3, 3, figsize=(10, 10.6))
 table = []
-SNAP = os.environ.get("SNAP")  # optional: measure at this checkpoint index instead of the last
 for i, g in enumerate(reversed(GAMMA)):          # gamma grows upward
     for j, c in enumerate(CHI):
         job = f"chi{c}_gamma{g}"
         a = ax[i][j]
         a.set_xticks([]); a.set_yticks([])
-        png = os.path.join(fig, f"grid_{job}.png")
+        png = os.path.join(fig, f"grid_{job}.png")  # rendered at SNAP_T by make.sh
         csvp = os.path.join(runs, "grow", f"{job}.analyze.csv")
         if os.path.exists(png):
             a.imshow(mpimg.imread(png))
         if os.path.exists(csvp):
-            r = last_row(csvp)
+            r = row_at(csvp, SNAP_T)
             label = (f"t/τ={float(r['t'])/50:.1f} cells {r['cells']}\nprotr. {r['protrusions']} (tubes {r['tubes']}, "
                      f"branched {r['branched']})\nlongest {float(r['max_length']):.1f}, undul. {float(r['undulation']):.3f}")
             a.set_xlabel(label, fontsize=7)
@@ -41,7 +47,7 @@ for i, g in enumerate(reversed(GAMMA)):          # gamma grows upward
             a.set_xlabel("not run", fontsize=8)
         if j == 0: a.set_ylabel(f"γ = {g}", fontsize=10)
         if i == 0: a.set_title(f"χ = {c}", fontsize=10)
-f.suptitle("Fig 8: morphology after activator-dependent growth (colour: activator)", fontsize=11)
+f.suptitle(f"Fig 8: morphology after {SNAP_T / 50:g} cycles of activator-dependent growth, 2000-cell vesicle (colour: activator)", fontsize=10)
 f.tight_layout()
 f.savefig(os.path.join(fig, "fig8_diagram.png"), dpi=80)
 if table:
