@@ -519,7 +519,9 @@ TEST(Turing, Ros2IsSecondOrder) {
     for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];
     tur.set_adaptive_step(dt);  // start at the largest step
     const auto st = tur.advance(t, g, 1.0);
-    if (tol > 1e9) EXPECT_EQ(st.rejected_steps, 0) << integ << " " << dt;
+    if (tol > 1e9) {
+      EXPECT_EQ(st.rejected_steps, 0) << integ << " " << dt;
+    }
     return Eigen::MatrixXd(t.state.m);
   };
   const Eigen::MatrixXd ref = run("imex2", 5e-5, 1);

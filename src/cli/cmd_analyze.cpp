@@ -91,16 +91,9 @@ int run_analyze(const std::vector<std::string>& args) {
       files.push_back(in);
     }
   }
+  // Unreadable (ReadError, exit 2) and invalid (InvalidInput, exit 1) inputs are reported by main().
   std::vector<Row> rows;
-  try {
-    for (const auto& f : files) rows.push_back(analyse(f, threshold, mp));
-  } catch (const tv::ReadError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const tv::InvalidInput& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
+  for (const auto& f : files) rows.push_back(analyse(f, threshold, mp));
   namespace json = tv::json;
   if (as_json) {
     std::ostringstream s;
