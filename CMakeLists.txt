@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(turingvertex CXX)
+project(turingvertex VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -67,7 +67,18 @@ endif()
 
 # The command line: each src/cli/cmd_*.cpp registers one command.
 file(GLOB TV_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(turingvertex ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_CLI_SRC})
+# `turingvertex --version`: the project version above and the git commit, written at every build
+# into one small generated source that only the program compiles; it is rewritten (and rebuilt)
+# only when the commit or the version changes, so nothing else recompiles and ccache is untouched.
+set(TV_VERSION_CPP ${CMAKE_BINARY_DIR}/generated/tv_version.cpp)
+add_custom_target(tv_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${TV_VERSION_CPP} -DVERSION=${PROJECT_VERSION}
+          -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${TV_VERSION_CPP}
+  COMMENT "git commit for --version"
+  VERBATIM)
+add_executable(turingvertex ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_CLI_SRC} ${TV_VERSION_CPP})
+add_dependencies(turingvertex tv_version)
 target_link_libraries(turingvertex PRIVATE tvsim)
 install(TARGETS turingvertex RUNTIME DESTINATION bin)
 

@@ -13,6 +13,13 @@ std::map<std::string, Entry>& registry() {
 }
 }  // namespace tv::cli
 
+// Defined in the source generated at build time from CMakeLists.txt's project version and the
+// git commit (cmake/version.cmake); the commit is "unknown" outside a git checkout.
+namespace tv {
+const char* version_string();
+const char* git_commit();
+}  // namespace tv
+
 // LeakSanitizer (sanitizer builds): Mesa's OSMesa keeps per-process state allocated in
 // OSMesaMakeCurrent and never frees it. Suppress leaks reported from inside Mesa only.
 extern "C" const char* __lsan_default_suppressions() {
@@ -21,14 +28,20 @@ extern "C" const char* __lsan_default_suppressions() {
 
 static void usage() {
   std::cout << "turingvertex - Turing patterning on a 3D vertex model (Okuda et al. 2018)\n\n"
-               "usage: turingvertex COMMAND [options]   (COMMAND --help for its options)\n\ncommands:\n";
-  for (const auto& [name, e] : tv::cli::registry()) std::printf("  %-12s %s\n", name.c_str(), e.summary.c_str());
+               "usage: turingvertex COMMAND [options]   (COMMAND --help for its options)\n"
+               "       turingvertex --version\n\ncommands:\n";
+  for (const auto& [name, e] : tv::cli::registry())
+    std::printf("  %-12s %s\n", name.c_str(), e.summary.c_str());
 }
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     usage();
     return argc < 2 ? 2 : 0;
+  }
+  if (std::string(argv[1]) == "--version") {
+    std::cout << "turingvertex " << tv::version_string() << " (commit " << tv::git_commit() << ")\n";
+    return 0;
   }
   auto& reg = tv::cli::registry();
   auto it = reg.find(argv[1]);

@@ -10,10 +10,24 @@
 
 namespace {
 
+// What the tags at the end of a key's meaning in `run --keys` say (docs/model.md, "Where each
+// value comes from"); tests/test_docs.cpp checks that every tag the schema uses is explained here.
+const char* const kTagLegend =
+    "Tags after a meaning say where the default comes from (docs/model.md):\n"
+    "  [P]  stated in the paper's text (Okuda et al. 2018, Sci. Rep. 8:2386)\n"
+    "  [T]  from the paper's Tables 1-2, known through a second-hand transcription of them\n"
+    "       (a default to keep as a parameter, not a checked fact)\n"
+    "  [D]  derived in docs/model.md from [P]/[T] values\n"
+    "  [E]  an engineering choice of this project, not in the paper\n"
+    "  (no tag)  a setting of this program: numerical method, run control or files\n"
+    "Two tags ([T,P]) mean both sources give the value.\n";
+
 int run_run(const std::vector<std::string>& args) {
-  CLI::App app{"Run a scene; writes the run folder (INTERFACE.md). SCENE may be 'default' for the built-in "
-               "default scene (Fig 3a's sheet pattern, ~1 minute).",
-               "turingvertex run"};
+  CLI::App app{
+      "Run a scene; writes the run folder (files: docs/outputs.md; scene keys: docs/model.md, or --keys). "
+      "SCENE may be 'default' for the built-in default scene (Fig 3a's sheet pattern: 200 cells, "
+      "chemistry only, t = 100; a few seconds).",
+      "turingvertex run"};
   std::string path, out;
   std::vector<std::string> sets;
   bool quiet = false, overwrite = false, keys = false;
@@ -22,10 +36,11 @@ int run_run(const std::vector<std::string>& args) {
   app.add_option("--set", sets, "override a key: section.key=value (repeatable)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
-  app.add_flag("--keys", keys, "list every scene key with its default and exit");
+  app.add_flag("--keys", keys,
+               "list every scene key with its default, choices and meaning, and explain the tags");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
   if (keys) {
-    std::cout << tv::scene::schema_reference();
+    std::cout << kTagLegend << tv::scene::schema_reference();
     return 0;
   }
   if (path.empty()) {
