@@ -21,6 +21,10 @@ int run_run(const std::vector<std::string>& args) {
   app.add_option("--out", out, "run folder (default: output.dir, or runs/<run.name>)");
   app.add_option("--set", sets, "override a key: section.key=value (repeatable)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
+  std::string progress_every;
+  app.add_option("--progress-every", progress_every,
+                 "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM); "
+                 "same as --set run.progress_every=S (default 30)");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
   app.add_flag("--keys", keys, "list every scene key with its default and exit");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
@@ -43,6 +47,7 @@ int run_run(const std::vector<std::string>& args) {
     ss << f.rdbuf();
     text = ss.str();
   }
+  if (!progress_every.empty()) sets.push_back("run.progress_every=" + progress_every);
   tv::scene::Scene sc = tv::scene::Scene::parse(text, path, sets);
   tv::RunOptions opt;
   opt.out_dir = out;

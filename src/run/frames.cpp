@@ -1,20 +1,42 @@
 #include "src/run/frames.h"
 
+#include <cmath>
 #include <iostream>
 
+#include "render/camera.h"
 #include "render/movie.h"
+#include "render/renderer.h"
 #include "src/render_extract.h"
 
 namespace tv {
 
 FrameSpec frame_spec(const scene::Scene& sc) {
+  const std::string S = "output.frames";
+  const std::string where = sc.source() + ": " + S + ".";
   FrameSpec f;
-  f.color = sc.text("output.frames", "color");
+  f.color = sc.text(S, "color");
   int w = 0, h = 0;
-  parse_image_size(sc.text("output.frames", "size"), w, h, sc.source() + ": output.frames.size");
+  parse_image_size(sc.text(S, "size"), w, h, where + "size");
   f.options.width = w;
   f.options.height = h;
-  f.options.view = sc.text("output.frames", "view") == "internal" ? render::View::Internal : render::View::External;
+  f.options.view = sc.text(S, "view") == "internal" ? render::View::Internal : render::View::External;
+  f.cmap = sc.text(S, "cmap");
+  if (!f.cmap.empty()) render::parse_colormap(f.cmap, where + "cmap");  // fail before the run starts
+  const std::string range = sc.text(S, "range");
+  f.range = range == "fixed" ? FrameRange::Fixed : range == "auto" ? FrameRange::Auto : FrameRange::First;
+  const bool has_lo = sc.has_key(S, "range_min"), has_hi = sc.has_key(S, "range_max");
+  if (f.range == FrameRange::Fixed) {
+    if (!has_lo || !has_hi) throw InvalidInput(where + "range = \"fixed\" needs range_min and range_max");
+    f.options.scale.lo = sc.real(S, "range_min");
+    f.options.scale.hi = sc.real(S, "range_max");
+    if (!(f.options.scale.hi > f.options.scale.lo))
+      throw InvalidInput(where + "range_max must be greater than range_min");
+  } else if (has_lo || has_hi) {
+    throw InvalidInput(where + "range_min/range_max are used only with range = \"fixed\" (range is \"" + range + "\")");
+  }
+  f.camera = sc.text(S, "camera") == "auto" ? FrameCamera::Auto : FrameCamera::First;
+  f.options.camera.zoom = sc.real(S, "zoom");
+  f.fps = sc.real(S, "fps");
   return f;
 }
 
@@ -22,25 +44,38 @@ std::vector<double> frame_scalar(FrameSpec& spec, const Tissue& t, const Geometr
                                  const std::vector<double>& curvature) {
   const CellFields fields{{"curvature", curvature}};
   const ColorField cf = cell_color_field(t, g, spec.color, fields, "output.frames.color");
-  spec.options.scale.kind = cf.kind;
+  spec.options.scale.kind = spec.cmap.empty() ? cf.kind : render::parse_colormap(spec.cmap, "output.frames.cmap");
   spec.options.colorbar_label = cf.label;
   return cf.values;
 }
 
-void write_frame(const FrameSpec& spec, const Tissue& t, const Geometry& g, const std::vector<double>& scalar,
+void write_frame(FrameSpec& spec, const Tissue& t, const Geometry& g, const std::vector<double>& scalar,
                  double time, const std::string& path) {
   render::FrameOptions o = spec.options;
   o.time = time;
-  render_tissue_png(t, g, scalar, o, path);
+  // An unset range comes from all cells (not only the visible ones).
+  o.scale.resolve(scalar.data(), scalar.data() + scalar.size());
+  if (spec.range == FrameRange::First) spec.options.scale = o.scale;
+  const render::RenderMesh m = extract_render_mesh(t.topo, t.X, g, scalar, o);
+  const render::CameraMatrices cam = render::frame_camera(o, m);
+  if (spec.camera == FrameCamera::First && !spec.options.fixed_camera) {
+    spec.options.fixed_camera = cam;
+    // The internal view's cut stays where the first frame had it.
+    if (!spec.options.clip.point) spec.options.clip.point = m.frame_centre;
+  }
+  render::write_image(path, render::thread_renderer().render(m, o));
+  spec.last_scale = o.scale;
+  spec.last_camera = cam;
+  ++spec.frames_written;
 }
 
-void make_movie(const std::string& frames_dir, const std::string& out_mp4) {
+void make_movie(const std::string& frames_dir, const std::string& out_mp4, double fps) {
   if (!render::ffmpeg_available()) {
     std::cerr << "note: ffmpeg is not installed, so no movie was made (apt-get install ffmpeg); the frames are in "
               << frames_dir << "\n";
     return;
   }
-  render::make_movie(frames_dir + "/frame_*.png", out_mp4);
+  render::make_movie(frames_dir + "/frame_*.png", out_mp4, fps);
 }
 
 }  // namespace tv

@@ -27,6 +27,7 @@
 #include "src/mechanics/mechanics.h"
 #include "src/random/random.h"
 #include "src/run/frames.h"
+#include "src/run/progress.h"
 #include "src/turing/turing.h"
 
 namespace tv {
@@ -259,7 +260,10 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   const double dt_couple = sc.real("run", "dt");
   // reconnection at k * interval, k = 1, 2, ...: the same instants for a fresh and a restarted run
   long next_reconnect_k = static_cast<long>(std::floor(clk.t / M.reconnection_interval + 1e-9)) + 1;
-  const bool tty = ::isatty(2) && !opt.quiet;
+  ProgressOptions popt;
+  popt.quiet = opt.quiet;
+  popt.every_s = sc.real("run", "progress_every");
+  Progress progress(popt, clk.t, t_end);
   Geometry g;
 
   auto write_outputs = [&](int n) {
@@ -437,21 +441,16 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
         stage_done[k] = true;
       }
       if (clk.t >= out_n * every - eps || clk.t >= t_end - eps) write_outputs(out_n++);
-      if (tty) {
-        const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
-        const double frac = clk.t / t_end;
-        std::fprintf(stderr, "\r  t = %.4g / %.4g  (%3.0f%%)  cells %d  elapsed %.1fs  ETA %.0fs   ", clk.t, t_end,
-                     100 * frac, T.num_cells(), wall, frac > 0 ? wall * (1 - frac) / frac : 0.0);
-      }
+      progress.update({clk.t, T.num_cells(), steps, std::nullopt});
     }
-    if (tty) std::fprintf(stderr, "\n");
+    progress.finish();
   } catch (const SimulationError& e) {
     error = e.what();
     res.exit_code = 1;
-    if (tty) std::fprintf(stderr, "\n");
+    progress.finish();
     std::cerr << "error: " << error << "\n  (outputs up to the last good state are in " << dir << ")\n";
   }
-  if (want_frames && sc.boolean("output.frames", "movie") && error.empty()) make_movie(dir + "/frames", dir + "/movie.mp4");
+  if (want_frames && sc.boolean("output.frames", "movie") && error.empty()) make_movie(dir + "/frames", dir + "/movie.mp4", frames.fps);
   const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
   std::ostringstream s;
   s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed") << ",\n  \"error\": " << json::str(error)

@@ -29,6 +29,8 @@ const KeySpec kSchema[] = {
     {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
     {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
     {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
+    {"run", "progress_every", Value::Real, "30", 0, kInf, nullptr,
+     "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM)"},
 
     {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
     {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
@@ -89,6 +91,16 @@ const KeySpec kSchema[] = {
     {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
     {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
     {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr, "assemble frames/movie.mp4 with ffmpeg"},
+    {"output.frames", "fps", Value::Real, "10", 1e-3, 1000, nullptr, "movie frames per second"},
+    {"output.frames", "cmap", Value::Text, "", 0, 0, nullptr,
+     "colour map: white-red|viridis|cividis|magma|diverging|categorical (default: the field's own)"},
+    {"output.frames", "range", Value::Text, "first", 0, 0, "first|fixed|auto",
+     "colour range: the first frame's, kept (first); range_min..range_max (fixed); every frame its own (auto)"},
+    {"output.frames", "range_min", Value::Real, "", -kInf, kInf, nullptr, "low end of the colour range (range = fixed)"},
+    {"output.frames", "range_max", Value::Real, "", -kInf, kInf, nullptr, "high end of the colour range (range = fixed)"},
+    {"output.frames", "camera", Value::Text, "first", 0, 0, "first|auto",
+     "the first frame's camera, kept (first), or every frame framed anew (auto: the view zooms as the tissue grows)"},
+    {"output.frames", "zoom", Value::Real, "1", 1e-3, 1e3, nullptr, "camera magnification (< 1 leaves room for growth)"},
 };
 
 const char* kSectionOrder[] = {"run", "tissue", "mechanics", "turing", "growth", "division", "reconnection",

@@ -36,6 +36,11 @@ class Scene {
   static std::string default_text();
 
   bool has(const std::string& section) const { return sections_.count(section) > 0; }
+  // Whether a key is set (given, or filled by a default); optional keys without a default may not be.
+  bool has_key(const std::string& section, const std::string& key) const {
+    const auto s = sections_.find(section);
+    return s != sections_.end() && s->second.count(key) > 0;
+  }
   double real(const std::string& section, const std::string& key) const;
   long integer(const std::string& section, const std::string& key) const;
   const std::string& text(const std::string& section, const std::string& key) const;
