@@ -174,3 +174,54 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
 }
 
 }  // namespace tv::analysis
+
+namespace tv::analysis {
+
+OuterSurface outer_surface_closure(const Compiled& c, const Geometry& g) {
+  OuterSurface out;
+  const std::vector<int> faces = outer_surface_faces(c, g);
+  out.faces = static_cast<int>(faces.size());
+  if (faces.empty()) {
+    out.closed = false;
+    out.reason = "the tissue has no surface faces";
+    return out;
+  }
+  // Edges used by exactly one outer face: the rim of an open surface.
+  std::map<std::pair<int, int>, int> uses;
+  for (int f : faces) {
+    const int b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
+    for (int q = 0; q < k; ++q) {
+      int a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
+      if (a > d) std::swap(a, d);
+      ++uses[{a, d}];
+    }
+  }
+  for (const auto& [e, n] : uses) out.boundary_edges += n == 1;
+  // Cells whose outer faces include two facing opposite ways: both sides of a monolayer.
+  std::map<int, std::vector<Eigen::Vector3d>> normals;
+  for (int f : faces) {
+    const double a = g.face_area[f];
+    if (a > 0) normals[c.face_cell0[f]].push_back(g.face_vector.col(f) / a);
+  }
+  int two_sided = 0;
+  for (const auto& [cell, ns] : normals) {
+    bool opposite = false;
+    for (std::size_t i = 0; i < ns.size() && !opposite; ++i)
+      for (std::size_t j = i + 1; j < ns.size() && !opposite; ++j) opposite = ns[i].dot(ns[j]) < -0.5;
+    two_sided += opposite;
+  }
+  out.two_sided = normals.empty() ? 0.0 : static_cast<double>(two_sided) / normals.size();
+  if (out.boundary_edges > 0) {
+    out.closed = false;
+    out.reason = "its outer surface is open (" + std::to_string(out.boundary_edges) +
+                 " rim edges): a sheet or open monolayer";
+  } else if (out.two_sided > 0.5) {
+    out.closed = false;
+    out.reason = "its outer surface is both sides of one monolayer (" +
+                 std::to_string(static_cast<int>(std::lround(100 * out.two_sided))) +
+                 "% of its cells face out on two opposite sides): a sheet";
+  }
+  return out;
+}
+
+}  // namespace tv::analysis

@@ -4,6 +4,7 @@
 // They turn the paper's morphology diagram (Fig. 8) from pictures into numbers.
 #pragma once
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "geometry/geometry.h"
@@ -51,5 +52,23 @@ struct Morphology {
 // `curvature`: per cell (analysis::mean_curvature), used for the negative-curvature share.
 Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<double>& curvature,
                       const MorphologyParams& p = {});
+
+}  // namespace tv::analysis
+
+namespace tv::analysis {
+
+// Whether the tissue has a closed outer surface, which the measures above assume (a protrusion
+// stands out of a closed base shape). Open: the outer surface (the apical faces, or without
+// labels the largest connected surface component) has edges in only one of its faces (a sheet
+// with apical labels), or it is the two sides of one monolayer (an unlabelled sheet: most of its
+// cells have two outer faces facing opposite ways, n1 . n2 < -0.5).
+struct OuterSurface {
+  bool closed = true;
+  int faces = 0;               // outer-surface faces
+  int boundary_edges = 0;      // edges of the outer surface that lie in only one of its faces
+  double two_sided = 0;        // share of the outer surface's cells with two opposite outer faces
+  std::string reason;          // why it is open ("" when closed)
+};
+OuterSurface outer_surface_closure(const Compiled& c, const Geometry& g);
 
 }  // namespace tv::analysis

@@ -24,6 +24,7 @@ struct Row {
   int cells = 0;
   tv::analysis::Spots spots;
   tv::analysis::Morphology morph;
+  tv::analysis::OuterSurface surface;  // not closed: the morphology measures are not taken
 };
 
 Row analyse(const std::string& path, double threshold, const tv::analysis::MorphologyParams& mp) {
@@ -52,6 +53,14 @@ Row analyse(const std::string& path, double threshold, const tv::analysis::Morph
     conc = lt.fields.at("conc_A");
   }
   if (!conc.empty()) row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
+  row.surface = tv::analysis::outer_surface_closure(T.topo, g);
+  if (!row.surface.closed) {
+    std::fprintf(stderr,
+                 "note: %s: %s; protrusions, undulation and the base sphere are measured only on a closed outer "
+                 "surface (vesicle, aggregate), so they are left empty\n",
+                 path.c_str(), row.surface.reason.c_str());
+    return row;
+  }
   const auto curv = tv::analysis::mean_curvature(T.topo, T.X, g);
   row.morph = tv::analysis::morphology(T.topo, g, curv, mp);
   return row;
@@ -104,7 +113,16 @@ int run_analyze(const std::vector<std::string>& args) {
       s << "  {\"file\": " << json::str(r.file) << ", \"t\": " << json::num(r.t) << ", \"cells\": " << r.cells
         << ", \"spots\": " << r.spots.count << ", \"spot_sizes\": [";
       for (std::size_t k = 0; k < r.spots.sizes.size(); ++k) s << (k ? ", " : "") << r.spots.sizes[k];
-      s << "], \"surface_nodes\": " << m.surface_nodes << ", \"base_radius\": " << json::num(m.base_radius)
+      s << "], \"outer_surface\": " << json::str(r.surface.closed ? "closed" : "open");
+      if (!r.surface.closed) {
+        s << ", \"outer_surface_note\": " << json::str(r.surface.reason) << ", \"surface_nodes\": " << r.surface.faces
+          << ", \"base_radius\": null, \"mean_radius\": null, \"undulation\": null, "
+             "\"negative_curvature_fraction\": null, \"branched\": null, \"mean_tube_diameter\": null, "
+             "\"max_length\": null, \"protrusions\": null}"
+          << (i + 1 < rows.size() ? "," : "") << "\n";
+        continue;
+      }
+      s << ", \"surface_nodes\": " << m.surface_nodes << ", \"base_radius\": " << json::num(m.base_radius)
         << ", \"mean_radius\": " << json::num(m.mean_radius) << ", \"undulation\": " << json::num(m.undulation)
         << ", \"negative_curvature_fraction\": " << json::num(m.negative_curvature_fraction)
         << ", \"branched\": " << m.branched << ", \"mean_tube_diameter\": " << json::num(m.mean_diameter)
@@ -122,15 +140,19 @@ int run_analyze(const std::vector<std::string>& args) {
     std::cout << s.str();
   } else {
     std::printf("file,t,cells,spots,mean_spot_size,protrusions,tubes,branched,max_length,mean_tube_diameter,"
-                "undulation,negative_curvature_fraction,base_radius,mean_radius\n");
+                "undulation,negative_curvature_fraction,base_radius,mean_radius,outer_surface\n");
     for (const Row& r : rows) {
       const auto& m = r.morph;
-      int tubes = 0;
-      for (const auto& p : m.protrusions) tubes += p.aspect >= 1;
       double mean_spot = 0;
       for (int k : r.spots.sizes) mean_spot += k;
       if (r.spots.count) mean_spot /= r.spots.count;
-      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r.file.c_str(), r.t, r.cells,
+      if (!r.surface.closed) {  // morphology columns empty: no closed surface to measure against
+        std::printf("%s,%.10g,%d,%d,%.6g,,,,,,,,,,open\n", r.file.c_str(), r.t, r.cells, r.spots.count, mean_spot);
+        continue;
+      }
+      int tubes = 0;
+      for (const auto& p : m.protrusions) tubes += p.aspect >= 1;
+      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,closed\n", r.file.c_str(), r.t, r.cells,
                   r.spots.count, mean_spot, m.protrusions.size(), tubes, m.branched, m.max_length, m.mean_diameter,
                   m.undulation, m.negative_curvature_fraction, m.base_radius, m.mean_radius);
     }
