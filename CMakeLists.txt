@@ -36,6 +36,8 @@ find_package(TBB QUIET)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(CLI11 QUIET)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
@@ -50,7 +52,7 @@ target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp:
 file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)
 add_library(tvrender STATIC ${TV_RENDER_SRC})
 target_include_directories(tvrender PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG)
+target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
 
 # src/: the simulation library (everything but the command line).
 # (every src/**/*.cpp except main.cpp and the command files under src/cli/)

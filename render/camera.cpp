@@ -5,20 +5,23 @@
 #include <cmath>
 
 #include "geometry/types.h"
+#include "render/font.h"
 
 namespace tv::render {
 
 FrameLayout frame_layout(const FrameOptions& opt) {
   FrameLayout L;
-  L.text_scale = std::max(1, static_cast<int>(std::lround(opt.height / 400.0)));
+  L.text_px = std::max(9, static_cast<int>(std::lround(opt.height * 0.024)));
+  L.text_pad = std::max(3, static_cast<int>(std::lround(0.4 * L.text_px)));
   if (!opt.colorbar || opt.scale.kind == ColorMapKind::Categorical) {
     L.scene_width = opt.width;
     return L;
   }
-  // The bar needs room for its tick labels (8 glyphs of 6 font pixels) beside it.
-  const int s = L.text_scale;
+  // The bar needs room for its tick labels beside it: the widest number format_number writes
+  // ("-8.88e-88"), whatever the range, so that the scene's viewport (and with it a fixed camera)
+  // does not change from frame to frame.
   const int bar_w = std::max(6, opt.width / 40);
-  const int room = bar_w + 8 * 6 * s + 5 * s + opt.width / 30;
+  const int room = bar_w + text_width("-8.88e-88", L.text_px) + L.text_px / 2 + opt.width / 30;
   L.scene_width = std::max(1, opt.width - room);
   L.bar_x0 = L.scene_width;
   L.bar_x1 = L.bar_x0 + bar_w;
@@ -144,6 +147,7 @@ CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& 
 }
 
 CameraMatrices frame_camera(const FrameOptions& opt, const RenderMesh& mesh) {
+  if (opt.fixed_camera) return *opt.fixed_camera;
   const FrameLayout L = frame_layout(opt);
   Eigen::Vector3d c;
   double r;

@@ -12,7 +12,8 @@ namespace tv::render {
 struct FrameLayout {
   int scene_width = 0;  // the scene viewport is x in [0, scene_width), full height
   int bar_x0 = 0, bar_x1 = 0, bar_y0 = 0, bar_y1 = 0;  // colour bar box (image pixels, y down)
-  int text_scale = 1;   // pixels per font pixel
+  int text_px = 9;      // nominal text size (the em, in pixels): 2.4 % of the height, at least 9
+  int text_pad = 4;     // margin of the labels from the image's edges
 };
 FrameLayout frame_layout(const FrameOptions& opt);
 
@@ -20,21 +21,14 @@ FrameLayout frame_layout(const FrameOptions& opt);
 // about the bounding-box centre.
 void framing_sphere(const RenderMesh& mesh, Eigen::Vector3d& centre, double& radius);
 
-struct CameraMatrices {
-  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();  // world -> camera (camera looks down -z)
-  Eigen::Matrix4d proj = Eigen::Matrix4d::Identity();  // camera -> clip
-  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
-  Eigen::Vector3d target = Eigen::Vector3d::Zero();
-  bool orthographic = false;
-};
-
 // Matrices that frame the sphere (centre, radius) in a viewport of aspect width/height, then (with
 // cam.auto_fit and no explicit target/position) crop to the projected extent of fit_xyz (3 * #P).
 // Throws InvalidInput for a degenerate camera (zero direction, up parallel to the view, zoom <= 0).
 CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
                                double aspect, const std::vector<float>* fit_xyz = nullptr);
 
-// The camera of a frame of `mesh` (framing sphere, crop points, the scene viewport's aspect).
+// The camera of a frame of `mesh` (framing sphere, crop points, the scene viewport's aspect), or
+// opt.fixed_camera when set.
 CameraMatrices frame_camera(const FrameOptions& opt, const RenderMesh& mesh);
 
 // Pixel coordinates of world point p in the final image of `opt` (x right, y down; pixel (i, j)

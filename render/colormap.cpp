@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "geometry/types.h"
+
 namespace tv::render {
 
 RGB white_red(double t) {
@@ -17,6 +19,44 @@ RGB diverging(double t) {
   const RGB& e = u < 0 ? lo : hi;
   const float a = static_cast<float>(std::abs(u));
   return {(1.0f - a) + a * e[0], (1.0f - a) + a * e[1], (1.0f - a) + a * e[2]};  // exact ends
+}
+
+namespace {
+#include "render/colormap_tables.inc"
+
+RGB from_table(const float (&tab)[256][3], double t) {
+  const double u = std::clamp(t, 0.0, 1.0) * 255.0;
+  const int i = std::min(static_cast<int>(u), 254);
+  const float f = static_cast<float>(u - i);
+  return {tab[i][0] + f * (tab[i + 1][0] - tab[i][0]), tab[i][1] + f * (tab[i + 1][1] - tab[i][1]),
+          tab[i][2] + f * (tab[i + 1][2] - tab[i][2])};
+}
+}  // namespace
+
+RGB viridis(double t) { return from_table(kViridis, t); }
+RGB cividis(double t) { return from_table(kCividis, t); }
+RGB magma(double t) { return from_table(kMagma, t); }
+
+ColorMapKind parse_colormap(const std::string& name, const std::string& what) {
+  if (name == "white-red" || name == "whitered") return ColorMapKind::WhiteRed;
+  if (name == "viridis") return ColorMapKind::Viridis;
+  if (name == "cividis") return ColorMapKind::Cividis;
+  if (name == "magma") return ColorMapKind::Magma;
+  if (name == "diverging") return ColorMapKind::Diverging;
+  if (name == "categorical") return ColorMapKind::Categorical;
+  throw InvalidInput(what + ": '" + name + "' is not a colour map (known: " + kColorMapNames + ")");
+}
+
+const char* colormap_name(ColorMapKind k) {
+  switch (k) {
+    case ColorMapKind::WhiteRed: return "white-red";
+    case ColorMapKind::Viridis: return "viridis";
+    case ColorMapKind::Cividis: return "cividis";
+    case ColorMapKind::Magma: return "magma";
+    case ColorMapKind::Diverging: return "diverging";
+    case ColorMapKind::Categorical: return "categorical";
+  }
+  return "?";
 }
 
 RGB categorical(std::int64_t id) {
@@ -51,9 +91,9 @@ void ColorScale::resolve(const double* first, const double* last) {
   } else {
     lo = mn, hi = mx;
   }
-  if (!(hi > lo)) {  // flat data: a unit-wide range around it (WhiteRed puts it at white)
+  if (!(hi > lo)) {  // flat data: a narrow range above it (a sequential map puts it at its low end)
     const double w = std::max(1.0, std::abs(lo)) * 1e-6;
-    if (kind == ColorMapKind::WhiteRed) hi = lo + w;
+    if (is_sequential(kind)) hi = lo + w;
     else lo -= w, hi += w;
   }
 }
@@ -69,6 +109,9 @@ RGB ColorScale::map(double v) const {
   if (!std::isfinite(v)) return kNoDataColour;
   switch (kind) {
     case ColorMapKind::WhiteRed: return white_red(hi > lo ? (v - lo) / (hi - lo) : 0.0);
+    case ColorMapKind::Viridis: return viridis(hi > lo ? (v - lo) / (hi - lo) : 0.0);
+    case ColorMapKind::Cividis: return cividis(hi > lo ? (v - lo) / (hi - lo) : 0.0);
+    case ColorMapKind::Magma: return magma(hi > lo ? (v - lo) / (hi - lo) : 0.0);
     case ColorMapKind::Diverging: {
       const double m = std::max(std::abs(lo), std::abs(hi));
       return diverging(m > 0 ? v / m : 0.0);

@@ -25,6 +25,14 @@ struct CameraOptions {
   bool auto_fit = true;
 };
 
+struct CameraMatrices {
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();  // world -> camera (camera looks down -z)
+  Eigen::Matrix4d proj = Eigen::Matrix4d::Identity();  // camera -> clip
+  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  bool orthographic = false;
+};
+
 enum class View { External, Internal };
 
 // Internal view: cells whose centroid lies on the positive side of the plane,
@@ -38,6 +46,10 @@ struct ClipPlane {
 struct FrameOptions {
   int width = 1600, height = 1200;
   CameraOptions camera;
+  // When set, these matrices are used as they are instead of framing the mesh (`camera` is then
+  // ignored): the frames of a run share the first frame's camera, so a movie neither zooms nor
+  // pans (src/run/frames.h). They belong to this width and height.
+  std::optional<CameraMatrices> fixed_camera;
   ColorScale scale;
   View view = View::External;
   ClipPlane clip;

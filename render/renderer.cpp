@@ -27,7 +27,7 @@ using PFN_DrawArrays = void(APIENTRYP)(GLenum mode, GLint first, GLsizei count);
   X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv)                        \
   X(PFNGLGETERRORPROC, GetError) X(PFNGLVIEWPORTPROC, Viewport)                                \
   X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLCLEARPROC, Clear) X(PFNGLENABLEPROC, Enable)       \
-  X(PFNGLDISABLEPROC, Disable) X(PFNGLDEPTHFUNCPROC, DepthFunc)                                \
+  X(PFNGLDISABLEPROC, Disable) X(PFNGLDEPTHFUNCPROC, DepthFunc) X(PFNGLSCISSORPROC, Scissor)    \
   X(PFN_PolygonOffset, PolygonOffset) X(PFNGLLINEWIDTHPROC, LineWidth)                    \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers) X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)    \
   X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                                           \
@@ -342,6 +342,10 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.ClearColor(opt.background[0], opt.background[1], opt.background[2], 1.0f);
   gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   gl.Viewport(0, 0, SW, H);
+  // The scene stays in its viewport: wide outlines may reach past the viewport's edge (GL clips
+  // a wide line by its centre line), and the colour bar's side is drawn on the CPU afterwards.
+  gl.Scissor(0, 0, SW, H);
+  gl.Enable(GL_SCISSOR_TEST);
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LEQUAL);
   gl.Enable(GL_MULTISAMPLE);
@@ -378,6 +382,7 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
     gl.DrawArrays(GL_LINES, 0, static_cast<GLsizei>(2 * mesh.num_edges()));
   }
   gl.BindVertexArray(0);
+  gl.Disable(GL_SCISSOR_TEST);  // the blit below is scissored too
 
   // Resolve the samples, read back, box-filter the supersampling away (rows flipped: GL is y up).
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[0]);
@@ -424,19 +429,20 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
 
 void draw_overlays(Image& img, const FrameOptions& opt) {
   const FrameLayout L = frame_layout(opt);
-  const int s = L.text_scale;
+  const int px = L.text_px;
+  const TextMetrics tm = text_metrics(px);
   const float lum = 0.299f * opt.background[0] + 0.587f * opt.background[1] + 0.114f * opt.background[2];
   const RGB ink = lum > 0.5f ? RGB{0.1f, 0.1f, 0.1f} : RGB{0.95f, 0.95f, 0.95f};
-  const int pad = 4 * s;
+  const int pad = L.text_pad;
   int y_text = pad;
   if (!opt.title.empty()) {
-    draw_text(img, pad, y_text, opt.title, s, ink);
-    y_text += (kGlyphH + 4) * s;
+    draw_text(img, pad, y_text, opt.title, px, ink);
+    y_text += tm.height() + px / 5;
   }
-  if (opt.time) draw_text(img, pad, y_text, "t = " + format_number(*opt.time), s, ink);
+  if (opt.time) draw_text(img, pad, y_text, "$t$ = " + format_number(*opt.time), px, ink);
 
   if (opt.colorbar && opt.scale.kind == ColorMapKind::Categorical && !opt.colorbar_label.empty()) {
-    draw_text(img, opt.width - pad - text_width(opt.colorbar_label, s), pad, opt.colorbar_label, s, ink);
+    draw_text(img, opt.width - pad - text_width(opt.colorbar_label, px), pad, opt.colorbar_label, px, ink);
     return;
   }
   if (!opt.colorbar || opt.scale.kind == ColorMapKind::Categorical || L.bar_y1 <= L.bar_y0) return;
@@ -446,27 +452,29 @@ void draw_overlays(Image& img, const FrameOptions& opt) {
     const double t = 1.0 - (y - L.bar_y0 + 0.5) / h;  // top = hi
     fill_rect(img, L.bar_x0, y, L.bar_x1, y + 1, opt.scale.map(lo + t * (hi - lo)));
   }
-  const int b = std::max(1, s / 2);  // frame
+  const int b = std::max(1, px / 12);  // frame
   fill_rect(img, L.bar_x0 - b, L.bar_y0 - b, L.bar_x1 + b, L.bar_y0, ink);
   fill_rect(img, L.bar_x0 - b, L.bar_y1, L.bar_x1 + b, L.bar_y1 + b, ink);
   fill_rect(img, L.bar_x0 - b, L.bar_y0, L.bar_x0, L.bar_y1, ink);
   fill_rect(img, L.bar_x1, L.bar_y0, L.bar_x1 + b, L.bar_y1, ink);
-  // Ticks and labels at top, middle, bottom.
-  const int tx = L.bar_x1 + b + 4 * s;
+  // Ticks and labels at top, middle, bottom; a label's digits are centred on its tick.
+  const int tick = std::max(2, px / 4);
+  const int tx = L.bar_x1 + b + tick + std::max(2, px / 3);
   for (int k = 0; k < 3; ++k) {
     const double v = k == 0 ? hi : k == 1 ? 0.5 * (lo + hi) : lo;
     const int y = k == 0 ? L.bar_y0 : k == 1 ? (L.bar_y0 + L.bar_y1) / 2 : L.bar_y1;
-    fill_rect(img, L.bar_x1, y - b / 2, tx - 2 * s, y - b / 2 + b, ink);
-    draw_text(img, tx, y - kGlyphH * s / 2, format_number(v), s, ink);
+    fill_rect(img, L.bar_x1, y - b / 2, L.bar_x1 + b + tick, y - b / 2 + b, ink);
+    draw_text(img, tx, y + tm.cap / 2 - tm.ascent, format_number(v), px, ink);
   }
   if (!opt.colorbar_label.empty()) {
     // Above the bar and its top tick label, right-aligned to the image; shrunk only when it
     // would not fit in the image at all.
-    int ls = s;
-    while (ls > 1 && text_width(opt.colorbar_label, ls) > opt.width - 2 * pad) --ls;
-    const int x = std::max(0, std::min(L.bar_x0, opt.width - pad - text_width(opt.colorbar_label, ls)));
-    const int y = L.bar_y0 - kGlyphH * s / 2 - 3 * s - kGlyphH * ls;
-    draw_text(img, x, std::max(0, y), opt.colorbar_label, ls, ink);
+    int lpx = px;
+    while (lpx > 6 && text_width(opt.colorbar_label, lpx) > opt.width - 2 * pad) --lpx;
+    const TextMetrics lm = text_metrics(lpx);
+    const int x = std::max(0, std::min(L.bar_x0, opt.width - pad - text_width(opt.colorbar_label, lpx)));
+    const int y = L.bar_y0 - tm.cap / 2 - px / 3 - lm.height();
+    draw_text(img, x, std::max(0, y), opt.colorbar_label, lpx, ink);
   }
 }
 

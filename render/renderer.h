@@ -1,6 +1,7 @@
 // Off-screen OpenGL through OSMesa (no display, no X, no EGL): a core-profile context on
 // llvmpipe, a small shader pipeline with depth test, 4x MSAA resolved by a framebuffer blit,
-// optional supersampling, overlays (colour bar, labels) on the read-back image, PNG via libpng.
+// optional supersampling, overlays (colour bar, labels) on the read-back image, PNG via libpng,
+// JPEG via libjpeg.
 #pragma once
 #include <memory>
 #include <string>
@@ -41,6 +42,15 @@ OffscreenRenderer& thread_renderer();
 void write_png(const std::string& path, const Image& img);
 // Reads an 8-bit RGB or RGBA PNG (alpha dropped). Throws ReadError naming the path.
 Image read_png(const std::string& path);
+
+// Output files by the name's extension (case-insensitive): .png (lossless, the default for
+// figures and frames) or .jpg/.jpeg (quality 95, no chroma subsampling). Any other name (.pdf,
+// .svg, .tif, none) throws InvalidInput naming the path and the supported extensions.
+enum class ImageFormat { Png, Jpeg };
+ImageFormat image_format_for(const std::string& path);
+void write_jpeg(const std::string& path, const Image& img, int quality = 95);
+Image read_jpeg(const std::string& path);  // 8-bit RGB; throws ReadError naming the path
+void write_image(const std::string& path, const Image& img);  // by image_format_for(path)
 
 // Convenience: thread_renderer().render(mesh, opt) then write_png.
 void render_png(const RenderMesh& mesh, const FrameOptions& opt, const std::string& path);

@@ -8,7 +8,8 @@ shift || true
 
 PACKAGES=(build-essential cmake ninja-build pkg-config ccache
           libcgal-dev libeigen3-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
-          libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev ffmpeg python3-matplotlib)
+          libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev fonts-dejavu-core
+          ffmpeg python3-matplotlib)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

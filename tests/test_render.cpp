@@ -14,9 +14,12 @@
 #include "geometry/tissue.h"
 #include "render/camera.h"
 #include "render/colormap.h"
+#include "render/font.h"
 #include "render/movie.h"
 #include "render/renderer.h"
 #include "src/render_extract.h"
+#include "src/run/frames.h"
+#include "src/scene/scene.h"
 #include "src/vtu_read.h"
 
 using namespace tv;
@@ -401,9 +404,9 @@ TEST(Movie, FramesBecomeAnMp4OrAClearError) {
     render_png(mesh, s.opt, (d / ("frame_000" + std::to_string(i) + ".png")).string());
   }
   const std::string out = (d / "m.mp4").string();
-  EXPECT_THROW(make_movie((d / "none_*.png").string(), out), std::runtime_error);
+  EXPECT_THROW(render::make_movie((d / "none_*.png").string(), out), std::runtime_error);
   if (ffmpeg_available()) {
-    make_movie((d / "frame_*.png").string(), out, 5.0);
+    render::make_movie((d / "frame_*.png").string(), out, 5.0);
     EXPECT_GT(fs::file_size(out), 100u);
   }
   // Without ffmpeg on PATH: a clear message, not a crash.
@@ -411,7 +414,7 @@ TEST(Movie, FramesBecomeAnMp4OrAClearError) {
   setenv("PATH", d.c_str(), 1);
   EXPECT_FALSE(ffmpeg_available());
   try {
-    make_movie((d / "frame_*.png").string(), out);
+    render::make_movie((d / "frame_*.png").string(), out);
     ADD_FAILURE() << "make_movie without ffmpeg did not throw";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("ffmpeg is not installed"), std::string::npos);
@@ -454,17 +457,284 @@ TEST(Render, TimeLabelDrawsInkOnlyAtTheTopLeft) {
   const Image plain = thread_renderer().render(mesh, s.opt);
   s.opt.time = 12.5;
   const Image timed = thread_renderer().render(mesh, s.opt);
-  // The label "t = 12.5" is 8 glyphs at text scale round(240/400) = 1, padded by 4 pixels.
-  const int scale = frame_layout(s.opt).text_scale, pad = 4 * scale;
-  const int x1 = pad + text_width("t = 12.5", scale), y1 = pad + kGlyphH * scale;
+  // The label "t = 12.5" (t in italics) sits in its line box at the padded top-left corner; an
+  // italic glyph may overhang its advance by a fraction of the em.
+  const FrameLayout L = frame_layout(s.opt);
+  const int pad = L.text_pad;
+  const int x1 = pad + text_width("$t$ = 12.5", L.text_px) + L.text_px / 4;
+  const int y1 = pad + text_metrics(L.text_px).height();
   int changed = 0;
   for (int y = 0; y < timed.height; ++y)
     for (int x = 0; x < timed.width; ++x) {
       const bool differs = !std::equal(timed.at(x, y), timed.at(x, y) + 3, plain.at(x, y));
       if (differs) {
         ++changed;
-        EXPECT_TRUE(x >= pad && x < x1 && y >= pad && y < y1) << "ink outside the label box at " << x << "," << y;
+        EXPECT_TRUE(x >= pad - 1 && x < x1 && y >= pad && y < y1) << "ink outside the label box at " << x << "," << y;
       }
     }
   EXPECT_GT(changed, 20);
+}
+
+// ---- colour maps from published tables ----
+
+TEST(ColorMap, ViridisAndCividisMatchTheirPublishedValues) {
+  // matplotlib's tables (render/colormap_tables.inc): first, 128th and last entries.
+  const auto near = [](const RGB& a, const RGB& b, double tol) {
+    return std::abs(a[0] - b[0]) <= tol && std::abs(a[1] - b[1]) <= tol && std::abs(a[2] - b[2]) <= tol;
+  };
+  EXPECT_TRUE(near(viridis(0.0), {0.267004f, 0.004874f, 0.329415f}, 1e-6));
+  EXPECT_TRUE(near(viridis(1.0), {0.993248f, 0.906157f, 0.143936f}, 1e-6));
+  EXPECT_TRUE(near(cividis(0.0), {0.0f, 0.135112f, 0.304751f}, 1e-6));
+  EXPECT_TRUE(near(cividis(1.0), {0.995737f, 0.909344f, 0.217772f}, 1e-6));
+  // 0.5 is half-way between entries 127 and 128 (t * 255 = 127.5): their mean.
+  EXPECT_TRUE(near(viridis(0.5), {0.5f * (0.128729f + 0.127568f), 0.5f * (0.563265f + 0.566949f),
+                                  0.5f * (0.551229f + 0.550556f)}, 1e-6));
+  EXPECT_TRUE(near(cividis(0.5), {0.5f * (0.485141f + 0.488697f), 0.5f * (0.482451f + 0.485318f),
+                                  0.5f * (0.470384f + 0.471008f)}, 1e-6));
+  // Independently, the 8-bit colours the maps are published with: viridis #440154 .. #21918c
+  // (matplotlib's viridis(0.5), entry 128) .. #fde725; cividis #00224e .. #fee838. Half an entry
+  // step at 0.5 moves a channel by < 1/255.
+  const auto hex = [](int r, int g, int b) { return RGB{r / 255.0f, g / 255.0f, b / 255.0f}; };
+  EXPECT_TRUE(near(viridis(0.0), hex(0x44, 0x01, 0x54), 0.5 / 255));
+  EXPECT_TRUE(near(viridis(0.5), hex(0x21, 0x91, 0x8c), 1.0 / 255));
+  EXPECT_TRUE(near(viridis(1.0), hex(0xfd, 0xe7, 0x25), 0.5 / 255));
+  EXPECT_TRUE(near(cividis(0.0), hex(0x00, 0x22, 0x4e), 0.5 / 255));
+  EXPECT_TRUE(near(cividis(1.0), hex(0xfe, 0xe8, 0x38), 0.5 / 255));
+  // Clamped outside [0, 1]; a scale maps its range onto the table.
+  EXPECT_EQ(viridis(-1.0), viridis(0.0));
+  EXPECT_EQ(cividis(2.0), cividis(1.0));
+  ColorScale sc{ColorMapKind::Viridis, 2.0, 4.0};
+  EXPECT_EQ(sc.map(2.0), viridis(0.0));
+  EXPECT_EQ(sc.map(3.0), viridis(0.5));
+  EXPECT_EQ(sc.map(4.0), viridis(1.0));
+  EXPECT_NE(magma(0.0), magma(1.0));
+  // Names, and a clear error listing them.
+  EXPECT_EQ(parse_colormap("cividis", "--cmap"), ColorMapKind::Cividis);
+  EXPECT_EQ(parse_colormap("white-red", "--cmap"), ColorMapKind::WhiteRed);
+  for (ColorMapKind k : {ColorMapKind::WhiteRed, ColorMapKind::Viridis, ColorMapKind::Cividis, ColorMapKind::Magma,
+                         ColorMapKind::Diverging, ColorMapKind::Categorical})
+    EXPECT_EQ(parse_colormap(colormap_name(k), "x"), k);
+  try {
+    parse_colormap("jet", "--cmap");
+    ADD_FAILURE() << "jet accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("viridis"), std::string::npos) << e.what();
+  }
+}
+
+// ---- text ----
+
+namespace {
+// Draws `s` at size px on white; returns the image and the ink's bounding box.
+struct Inked {
+  Image img;
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1, count = 0;
+};
+Inked ink_of(const std::string& s, int px, int W = 160, int H = 60) {
+  Inked r;
+  r.img.width = W, r.img.height = H;
+  r.img.rgb.assign(3 * W * H, 255);
+  draw_text(r.img, 10, 10, s, px, RGB{0, 0, 0});
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if (r.img.at(x, y)[0] < 255) {
+        ++r.count;
+        r.x0 = std::min(r.x0, x), r.x1 = std::max(r.x1, x), r.y0 = std::min(r.y0, y), r.y1 = std::max(r.y1, y);
+      }
+  return r;
+}
+}  // namespace
+
+TEST(Text, FreeTypeDrawsGreekSubscriptsAndItalics) {
+  set_font_directory("");
+  ASSERT_TRUE(freetype_text()) << "DejaVuSans.ttf not found (scripts/setup.sh installs fonts-dejavu-core)";
+  const int px = 24;
+  const TextMetrics m = text_metrics(px);
+  EXPECT_GT(m.ascent, m.cap);
+  EXPECT_GT(m.cap, px / 2);
+  const Inked rho = ink_of("ρ", px), p = ink_of("p", px);
+  // Ink inside the label box [10, 10 + width) x [10, 10 + line height), and a different glyph.
+  ASSERT_GT(rho.count, 20);
+  EXPECT_GE(rho.x0, 9);
+  EXPECT_LE(rho.x1, 10 + text_width("ρ", px));
+  EXPECT_GE(rho.y0, 10);
+  EXPECT_LT(rho.y1, 10 + m.height());
+  EXPECT_NE(rho.img.rgb, p.img.rgb);
+  // ρ_A: the A is a subscript, smaller and lower than in ρA; the markup characters draw no ink.
+  const Inked sub = ink_of("ρ_A", px), plain = ink_of("ρA", px);
+  EXPECT_LT(text_width("ρ_A", px), text_width("ρA", px));
+  EXPECT_GT(text_width("ρ_A", px), text_width("ρ", px));
+  const int xa = 10 + text_width("ρ", px);
+  int top_sub = 1 << 30, top_plain = 1 << 30;
+  for (int y = 0; y < 60; ++y)
+    for (int x = xa + 1; x < 160; ++x) {
+      if (sub.img.at(x, y)[0] < 128) top_sub = std::min(top_sub, y);
+      if (plain.img.at(x, y)[0] < 128) top_plain = std::min(top_plain, y);
+    }
+  EXPECT_GT(top_sub, top_plain + px / 5) << "the subscript's top is not lower";
+  EXPECT_GT(text_width("conc\\_A", px), text_width("conc_A", px));  // \_ is a literal underscore
+  // Italics: a different drawing of the same letters.
+  EXPECT_NE(ink_of("$x$", px).img.rgb, ink_of("x", px).img.rgb);
+}
+
+TEST(Text, MissingFontFallsBackToTheBitmapFontWithAWarning) {
+  testing::internal::CaptureStderr();
+  set_font_directory("/nonexistent_tv_fonts");
+  const bool ft = freetype_text();
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_FALSE(ft);
+  EXPECT_NE(err.find("not found"), std::string::npos) << err;
+  EXPECT_NE(err.find("bitmap"), std::string::npos) << err;
+  const Inked a = ink_of("P = 1", 20);
+  EXPECT_GT(a.count, 20);
+  EXPECT_LE(a.x1, 10 + text_width("P = 1", 20));
+  set_font_directory("");
+  EXPECT_TRUE(freetype_text());
+}
+
+// ---- output files ----
+
+TEST(Render, WritesPngOrJpegByExtensionAndRefusesOthers) {
+  EXPECT_EQ(image_format_for("a/b.png"), ImageFormat::Png);
+  EXPECT_EQ(image_format_for("B.PNG"), ImageFormat::Png);
+  EXPECT_EQ(image_format_for("c.jpg"), ImageFormat::Jpeg);
+  EXPECT_EQ(image_format_for("d.JPEG"), ImageFormat::Jpeg);
+  for (const char* bad : {"e.pdf", "f.svg", "g.tif", "h"}) {
+    try {
+      image_format_for(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InvalidInput& e) {
+      const std::string w = e.what();
+      EXPECT_NE(w.find(bad), std::string::npos) << w;
+      EXPECT_NE(w.find(".png, .jpg, .jpeg"), std::string::npos) << w;
+    }
+  }
+  const fs::path d = temp_dir();
+  BlockScene s;
+  s.opt.colorbar = true;
+  s.opt.colorbar_label = "ρ_A";
+  const Image img = thread_renderer().render(s.mesh(), s.opt);
+  write_image((d / "a.jpg").string(), img);
+  write_image((d / "a.png").string(), img);
+  EXPECT_EQ(slurp(d / "a.jpg").substr(0, 3), std::string("\xFF\xD8\xFF"));
+  EXPECT_EQ(slurp(d / "a.png").substr(1, 3), std::string("PNG"));
+  EXPECT_EQ(read_png((d / "a.png").string()).rgb, img.rgb);
+  // JPEG at quality 95 without chroma subsampling: close to the image, pixel by pixel.
+  const Image j = read_jpeg((d / "a.jpg").string());
+  ASSERT_EQ(j.width, img.width);
+  ASSERT_EQ(j.height, img.height);
+  double err = 0;
+  for (std::size_t i = 0; i < img.rgb.size(); ++i) err += std::abs(int(j.rgb[i]) - int(img.rgb[i]));
+  EXPECT_LT(err / img.rgb.size(), 3.0);
+  EXPECT_THROW(write_image((d / "a.svg").string(), img), InvalidInput);
+  EXPECT_FALSE(fs::exists(d / "a.svg"));
+  EXPECT_THROW(read_jpeg((d / "a.png").string()), ReadError);
+  fs::remove_all(d);
+}
+
+TEST(RenderCli, OutputExtensionChoosesTheFormatOrIsRefused) {
+  const fs::path d = temp_dir();
+  Tissue t = Tissue::from_polys(build_block(2, 2, 1));
+  const std::string vtu = (d / "t.vtu").string();
+  export_vtu(vtu, t.topo, t.X, {{"conc_A", {0.0, 0.3, 0.7, 1.0}}});
+  const std::string bin = TV_BINARY;
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((bin + " render " + vtu + " --size 64x48 -q " + args + " > " + (d / "err.txt").string() +
+                                " 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  EXPECT_EQ(run("--cmap cividis --label 'ρ_A' -o " + (d / "o.JPG").string()), 0);
+  EXPECT_EQ(slurp(d / "o.JPG").substr(0, 3), std::string("\xFF\xD8\xFF"));
+  EXPECT_EQ(run("--cmap viridis -o " + (d / "o.png").string()), 0);
+  EXPECT_EQ(slurp(d / "o.png").substr(1, 3), std::string("PNG"));
+  for (const char* bad : {"o.pdf", "o.svg", "o"}) {
+    EXPECT_EQ(run(std::string("-o ") + (d / bad).string()), 1) << bad;
+    EXPECT_NE(slurp(d / "err.txt").find("supported extensions"), std::string::npos) << slurp(d / "err.txt");
+    EXPECT_FALSE(fs::exists(d / bad));
+  }
+  EXPECT_EQ(run("--cmap jet -o " + (d / "o.png").string()), 1);
+  EXPECT_NE(slurp(d / "err.txt").find("cividis"), std::string::npos);
+  fs::remove_all(d);
+}
+
+// ---- a run's frames ----
+
+namespace {
+// A 3x3x1 block with a species A whose concentration is `a` (per cell) at positions X * stretch.
+void set_state(Tissue& t, const Positions& X0, double stretch, const std::vector<double>& a) {
+  t.X = X0 * stretch;
+  Geometry g = geom(t);
+  t.state.species = {"A"};
+  t.state.m.resize(1, t.num_cells());
+  for (int j = 0; j < t.num_cells(); ++j) t.state.m(0, j) = a[j] * g.cell_volume[j];
+}
+}  // namespace
+
+TEST(Frames, RangeAndCameraStayFixedFromTheFirstFrame) {
+  const fs::path d = temp_dir();
+  Tissue t = Tissue::from_polys(build_block(3, 3, 1));
+  const Positions X0 = t.X;
+  const int n = t.num_cells();
+  std::vector<double> a1(n), a2(n);
+  for (int j = 0; j < n; ++j) a1[j] = 0.2 + 0.05 * j, a2[j] = 3.0 * a1[j] + 1.0;  // the pattern strengthens
+  auto frames_of = [&](const std::string& keys) {
+    scene::Scene sc = scene::Scene::parse("[output.frames]\nsize = \"200x150\"\n" + keys, "test.toml");
+    FrameSpec spec = frame_spec(sc);
+    std::vector<FrameSpec> after;
+    for (int k = 0; k < 2; ++k) {
+      set_state(t, X0, k == 0 ? 1.0 : 1.3, k == 0 ? a1 : a2);  // the tissue grows by 30 %
+      const Geometry g = geom(t);
+      const std::vector<double> v = frame_scalar(spec, t, g, std::vector<double>(n, 0.0));
+      write_frame(spec, t, g, v, k, (d / ("f" + std::to_string(k) + ".png")).string());
+      after.push_back(spec);
+    }
+    return after;
+  };
+  const double lo1 = *std::min_element(a1.begin(), a1.end()), hi1 = *std::max_element(a1.begin(), a1.end());
+  // Default (range = first, camera = first): frame 2 is drawn with frame 1's range and camera.
+  auto f = frames_of("");
+  EXPECT_NEAR(f[0].last_scale.lo, lo1, 1e-12);
+  EXPECT_NEAR(f[0].last_scale.hi, hi1, 1e-12);
+  EXPECT_EQ(f[1].last_scale.lo, f[0].last_scale.lo);
+  EXPECT_EQ(f[1].last_scale.hi, f[0].last_scale.hi);
+  EXPECT_EQ(f[1].last_camera.view, f[0].last_camera.view);
+  EXPECT_EQ(f[1].last_camera.proj, f[0].last_camera.proj);
+  // ... and so the colour bar with its tick labels (right of the scene) has the same pixels.
+  const Image i0 = read_png((d / "f0.png").string()), i1 = read_png((d / "f1.png").string());
+  render::FrameOptions o = f[0].options;
+  const FrameLayout L = frame_layout(o);
+  auto bar_region_equal = [&](const Image& x, const Image& y) {
+    for (int r = 0; r < x.height; ++r)
+      for (int c = L.bar_x0; c < x.width; ++c)  // the scene ends at bar_x0
+        if (r > L.text_pad + text_metrics(L.text_px).height() &&  // below the "t = ..." label
+            !std::equal(x.at(c, r), x.at(c, r) + 3, y.at(c, r)))
+          return false;
+    return true;
+  };
+  EXPECT_TRUE(bar_region_equal(i0, i1));
+  // range = auto, camera = auto: each frame its own (the bar's labels and the view change).
+  f = frames_of("range = \"auto\"\ncamera = \"auto\"\n");
+  EXPECT_GT(f[1].last_scale.hi, f[0].last_scale.hi + 1.0);
+  EXPECT_NE(f[1].last_camera.view, f[0].last_camera.view);
+  EXPECT_FALSE(bar_region_equal(read_png((d / "f0.png").string()), read_png((d / "f1.png").string())));
+  // range = fixed: the given range on every frame, with a colour map from the scene.
+  f = frames_of("range = \"fixed\"\nrange_min = 0\nrange_max = 5\ncmap = \"viridis\"\nfps = 24\n");
+  EXPECT_EQ(f[0].last_scale.lo, 0.0);
+  EXPECT_EQ(f[1].last_scale.hi, 5.0);
+  EXPECT_EQ(f[1].last_scale.kind, ColorMapKind::Viridis);
+  EXPECT_EQ(f[1].fps, 24.0);
+  // Bad frame keys name themselves.
+  auto bad = [](const std::string& keys, const std::string& says) {
+    try {
+      frame_spec(scene::Scene::parse("[output.frames]\n" + keys, "test.toml"));
+      ADD_FAILURE() << keys << " accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  bad("range = \"fixed\"\nrange_min = 0\n", "range_max");
+  bad("range = \"fixed\"\nrange_min = 2\nrange_max = 1\n", "greater");
+  bad("range_min = 2\n", "only with range");
+  bad("cmap = \"jet\"\n", "output.frames.cmap");
+  fs::remove_all(d);
 }

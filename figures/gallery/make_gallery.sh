@@ -33,3 +33,7 @@ for v in external internal; do
   "$TV" render "$(ls "$TMP"/fig3a/checkpoint_*.tvc | tail -1)" --view $v --size 800x600 -q -o "$HERE/run_sheet_$v.png"
   "$TV" render "$(ls "$TMP"/fig3b/checkpoint_*.tvc | tail -1)" --view $v --size 800x600 -q -o "$HERE/run_aggregate_$v.png"
 done
+# Journal style: viridis, a UTF-8 label with a subscript (FreeType, DejaVu Sans), the run's time.
+CP=$(ls "$TMP"/fig3b/checkpoint_*.tvc | tail -1)
+"$TV" render "$CP" --cmap viridis --label 'ρ_A' --title 'aggregate, $χ$ = 0.05' --size 800x600 -q \
+  -o "$HERE/run_aggregate_viridis.png"

@@ -1,4 +1,4 @@
-// turingvertex render INPUT [--color ...] [--view external|internal] [--size WxH] -o OUT.png
+// turingvertex render INPUT [--color ...] [--view external|internal] [--size WxH] [--cmap NAME] -o OUT.png|OUT.jpg
 // turingvertex movie "FRAMES_GLOB" -o OUT.mp4 [--fps F]
 #include <chrono>
 #include <cstdio>
@@ -45,14 +45,15 @@ bool ends_with_ci(const std::string& s, const std::string& suffix) {
 }
 
 int run_render(const std::vector<std::string>& args) {
-  CLI::App app{"Draws a tissue (checkpoint, VTU or mesh file) to a PNG, off-screen (OSMesa, no display needed)", "render"};
+  CLI::App app{"Draws a tissue (checkpoint, VTU or mesh file) to a PNG or JPEG, off-screen (OSMesa, no display needed)",
+               "render"};
   std::string input, output, color = "auto", view = "external", size = "1600x1200";
   std::string cam_dir, cam_pos, target, up, clip, range, colormap, background, label, title;
   double zoom = 1.0, fov = 30.0, time = std::nan(""), edge_width = 1.5;
   int supersample = 1, msaa = 4;
   bool ortho = false, no_edges = false, no_colorbar = false, quiet = false;
   app.add_option("INPUT", input, "tissue: a checkpoint, a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
-  app.add_option("-o,--output", output, "output PNG")->required();
+  app.add_option("-o,--output", output, "output image: .png, or .jpg/.jpeg (other extensions are refused)")->required();
   app.add_option("--color", color,
                  "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
                  "field; 'auto' = activator when the input has it, else id")
@@ -71,8 +72,11 @@ int run_render(const std::vector<std::string>& args) {
                  "internal view's plane px,py,pz,nx,ny,nz: cells with centroid on the +n side are cut away "
                  "(default: through the centre, facing the camera)");
   app.add_option("--range", range, "colour range lo,hi (default: the data's range; symmetric for curvature)");
-  app.add_option("--colormap", colormap, "override the colour map: white-red | diverging | categorical");
-  app.add_option("--label", label, "colour bar label (default: the field's name)");
+  app.add_option("--cmap,--colormap", colormap,
+                 "colour map: white-red | viridis | cividis | magma | diverging | categorical (default: the field's own)");
+  app.add_option("--label", label,
+                 "colour bar label (default: the field's name); UTF-8, with _x / _{..} subscripts, ^x superscripts, "
+                 "$..$ italics, e.g. 'ρ_A'");
   app.add_option("--title", title, "text at the top left");
   app.add_option("--time", time, "draws 't = T' at the top left");
   app.add_option("--background", background, "background colour r,g,b in [0,1] (default 1,1,1)");
@@ -84,6 +88,7 @@ int run_render(const std::vector<std::string>& args) {
   app.add_flag("-q,--quiet", quiet, "no summary line on stderr");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
+  tv::render::image_format_for(output);  // refuse an unsupported extension before any work
   tv::render::FrameOptions opt;
   tv::parse_image_size(size, opt.width, opt.height, "--size");
   if (view == "external") opt.view = tv::render::View::External;
@@ -146,12 +151,7 @@ int run_render(const std::vector<std::string>& args) {
                  "note: %s labels no apical faces (mesh files carry none), so the curvature is that of every "
                  "surface face together; on a vesicle this mixes the outer and the lumen surface\n",
                  input.c_str());
-  opt.scale.kind = colormap.empty() ? cf.kind : [&] {
-    if (colormap == "white-red") return tv::render::ColorMapKind::WhiteRed;
-    if (colormap == "diverging") return tv::render::ColorMapKind::Diverging;
-    if (colormap == "categorical") return tv::render::ColorMapKind::Categorical;
-    throw InvalidInput("--colormap: '" + colormap + "' is not white-red, diverging or categorical");
-  }();
+  opt.scale.kind = colormap.empty() ? cf.kind : tv::render::parse_colormap(colormap, "--cmap");
   if (!range.empty()) {
     const auto r = parse_list(range, 2, "--range");
     if (!(r[1] > r[0])) throw InvalidInput("--range: hi must be greater than lo");
@@ -166,13 +166,13 @@ int run_render(const std::vector<std::string>& args) {
   tv::render::OffscreenRenderer& renderer = tv::render::thread_renderer();
   const tv::render::Image img = renderer.render(mesh, opt);
   const auto t3 = std::chrono::steady_clock::now();
-  tv::render::write_png(output, img);
+  tv::render::write_image(output, img);
   const auto t4 = std::chrono::steady_clock::now();
   if (!quiet) {
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     std::fprintf(stderr,
                  "render: %s -> %s (%dx%d, %s by %s, %d cells, %zu triangles, %zu edges; load %.0f ms, extract %.1f "
-                 "ms, draw %.0f ms, png %.0f ms)\n",
+                 "ms, draw %.0f ms, write %.0f ms)\n",
                  input.c_str(), output.c_str(), opt.width, opt.height, view.c_str(), color.c_str(),
                  tissue.num_cells(), mesh.num_triangles(), mesh.num_edges(), ms(t0, t1), ms(t1, t2), ms(t2, t3),
                  ms(t3, t4));
@@ -202,7 +202,8 @@ int run_movie(const std::vector<std::string>& args) {
   return 0;
 }
 
-const tv::cli::Registrar render_cmd("render", "draws a tissue (checkpoint, VTU or mesh) to a PNG, off-screen", run_render);
+const tv::cli::Registrar render_cmd("render", "draws a tissue (checkpoint, VTU or mesh) to a PNG or JPEG, off-screen",
+                                    run_render);
 const tv::cli::Registrar movie_cmd("movie", "encodes PNG frames into an MP4 with ffmpeg", run_movie);
 
 }  // namespace
