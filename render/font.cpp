@@ -38,7 +38,7 @@ const std::map<char, const char*>& glyphs() {
       {'W', "#...##...##...##.#.##.#.##.#.#.#.#."}, {'X', "#...##...#.#.#...#...#.#.#...##...#"},
       {'Y', "#...##...##...#.#.#...#....#....#.."}, {'Z', "#####....#...#...#...#...#....#####"},
       {'.', "..............................##..."}, {',', ".....................##....#...#..."},
-      {'-', "...............#####..............."},  {'+', ".......#....#..#####..#....#......."},
+      {'-', "...............#####..............."}, {'+', ".......#....#..#####..#....#......."},
       {'=', "..........#####.....#####.........."}, {':', ".......##...##.........##...##....."},
       {'(', "...#...#...#....#....#.....#.....#."}, {')', ".#.....#.....#....#....#...#...#..."},
       {'/', ".........#...#...#...#...#........."}, {'_', "..............................#####"},
@@ -139,15 +139,17 @@ struct Fonts {
     const std::string regular = dir + "/DejaVuSans.ttf", oblique = dir + "/DejaVuSans-Oblique.ttf";
     if (FT_Init_FreeType(&lib) != 0) {
       lib = nullptr;
-      std::fprintf(stderr, "warning: FreeType could not start; labels use the built-in bitmap font (ASCII only)\n");
+      std::fprintf(stderr,
+                   "warning: FreeType could not start; labels use the built-in bitmap font (ASCII only)\n");
       return;
     }
     if (FT_New_Face(lib, regular.c_str(), 0, &face[0]) != 0) {
       face[0] = nullptr;
-      std::fprintf(stderr,
-                   "warning: font '%s' not found (install fonts-dejavu-core, or set TV_FONT_DIR); labels use the "
-                   "built-in bitmap font (ASCII capitals only, no Greek or italics)\n",
-                   regular.c_str());
+      std::fprintf(
+          stderr,
+          "warning: font '%s' not found (install fonts-dejavu-core, or set TV_FONT_DIR); labels use the "
+          "built-in bitmap font (ASCII capitals only, no Greek or italics)\n",
+          regular.c_str());
       return;
     }
     if (FT_New_Face(lib, oblique.c_str(), 0, &face[1]) != 0) {
@@ -217,10 +219,14 @@ Fonts& fonts() {
   return *f;
 }
 
-int run_px(int px, int level) { return level == 0 ? px : std::max(1, static_cast<int>(std::lround(0.7 * px))); }
+int run_px(int px, int level) {
+  return level == 0 ? px : std::max(1, static_cast<int>(std::lround(0.7 * px)));
+}
 // Baseline shift (pixels, + is down) of a sub/superscript run.
 int run_shift(int px, int level) {
-  return level < 0 ? static_cast<int>(std::lround(0.22 * px)) : level > 0 ? -static_cast<int>(std::lround(0.38 * px)) : 0;
+  return level < 0   ? static_cast<int>(std::lround(0.22 * px))
+         : level > 0 ? -static_cast<int>(std::lround(0.38 * px))
+                     : 0;
 }
 
 void blend(Image& img, int x, int y, const RGB& colour, std::uint8_t a) {
@@ -290,7 +296,8 @@ void draw_text(Image& img, int x, int y, const std::string& str, int px, const R
           for (int row = 0; row < kGlyphH; ++row)
             for (int c = 0; c < kGlyphW; ++c)
               if (it->second[row * kGlyphW + c] == '#')
-                fill_rect(img, gx + c * scale, y + row * scale, gx + (c + 1) * scale, y + (row + 1) * scale, colour);
+                fill_rect(img, gx + c * scale, y + row * scale, gx + (c + 1) * scale, y + (row + 1) * scale,
+                          colour);
         gx += kGlyphAdvance * scale;
       }
     return;
@@ -302,7 +309,8 @@ void draw_text(Image& img, int x, int y, const std::string& str, int px, const R
     for (char32_t cp : r.text) {
       const Glyph& g = F.glyph(r.italic, rpx, cp);
       for (int row = 0; row < g.h; ++row)
-        for (int c = 0; c < g.w; ++c) blend(img, pen + g.left + c, by - g.top + row, colour, g.alpha[row * g.w + c]);
+        for (int c = 0; c < g.w; ++c)
+          blend(img, pen + g.left + c, by - g.top + row, colour, g.alpha[row * g.w + c]);
       pen += g.advance;
     }
   }
@@ -311,8 +319,10 @@ void draw_text(Image& img, int x, int y, const std::string& str, int px, const R
 std::string format_number(double v) {
   if (!std::isfinite(v)) return "nan";
   char buf[32];
-  if (v != 0 && (std::abs(v) < 1e-3 || std::abs(v) >= 1e5)) std::snprintf(buf, sizeof buf, "%.2e", v);
-  else std::snprintf(buf, sizeof buf, "%.4g", v);
+  if (v != 0 && (std::abs(v) < 1e-3 || std::abs(v) >= 1e5))
+    std::snprintf(buf, sizeof buf, "%.2e", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.4g", v);
   return buf;
 }
 

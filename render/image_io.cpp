@@ -1,9 +1,10 @@
 // Image files by extension: PNG (renderer.cpp, libpng) and JPEG (libjpeg-turbo).
 #include <csetjmp>
+#include <cstddef>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
-
+// (after <cstdio> and <cstddef>: jpeglib.h uses FILE and size_t without including them)
 #include <jpeglib.h>
 
 #include "geometry/types.h"
@@ -33,15 +34,32 @@ void jpeg_error_exit(j_common_ptr cinfo) {
 
 }  // namespace
 
+namespace detail {
+void close_and_rename(std::FILE* f, const std::string& tmp, const std::string& path) {
+  if (std::fclose(f) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write '" + path + "' (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+  }
+}
+}  // namespace detail
+
 ImageFormat image_format_for(const std::string& path) {
   const std::string e = lower_extension(path);
   if (e == ".png") return ImageFormat::Png;
   if (e == ".jpg" || e == ".jpeg") return ImageFormat::Jpeg;
   std::string why = e.empty() ? "has no extension" : "asks for '" + e + "'";
   if (e == ".pdf" || e == ".svg" || e == ".eps" || e == ".ps")
-    why += ", a vector format, which is not written (the scene is rasterised by OpenGL; write a PNG at the size "
-           "the journal asks for, --size, and convert it, e.g. img2pdf)";
-  throw InvalidInput("cannot write '" + path + "': the name " + why + "; supported extensions: .png, .jpg, .jpeg");
+    why +=
+        ", a vector format, which is not written (the scene is rasterised by OpenGL; write a PNG at the size "
+        "the journal asks for, --size, and convert it, e.g. img2pdf)";
+  throw InvalidInput("cannot write '" + path + "': the name " + why +
+                     "; supported extensions: .png, .jpg, .jpeg");
 }
 
 void write_jpeg(const std::string& path, const Image& img, int quality) {
@@ -71,7 +89,8 @@ void write_jpeg(const std::string& path, const Image& img, int quality) {
   jpeg_set_defaults(&cinfo);
   jpeg_set_quality(&cinfo, quality, TRUE);
   // 4:4:4 (no chroma subsampling): thin coloured outlines and text stay sharp.
-  for (int c = 0; c < cinfo.num_components; ++c) cinfo.comp_info[c].h_samp_factor = cinfo.comp_info[c].v_samp_factor = 1;
+  for (int c = 0; c < cinfo.num_components; ++c)
+    cinfo.comp_info[c].h_samp_factor = cinfo.comp_info[c].v_samp_factor = 1;
   jpeg_start_compress(&cinfo, TRUE);
   while (cinfo.next_scanline < cinfo.image_height) {
     JSAMPROW row = const_cast<JSAMPROW>(img.at(0, static_cast<int>(cinfo.next_scanline)));
@@ -79,16 +98,7 @@ void write_jpeg(const std::string& path, const Image& img, int quality) {
   }
   jpeg_finish_compress(&cinfo);
   jpeg_destroy_compress(&cinfo);
-  if (std::fclose(f) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "' (disk full?)");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
-  }
+  detail::close_and_rename(f, tmp, path);
 }
 
 Image read_jpeg(const std::string& path) {
@@ -124,8 +134,12 @@ Image read_jpeg(const std::string& path) {
 
 void write_image(const std::string& path, const Image& img) {
   switch (image_format_for(path)) {
-    case ImageFormat::Png: write_png(path, img); return;
-    case ImageFormat::Jpeg: write_jpeg(path, img); return;
+    case ImageFormat::Png:
+      write_png(path, img);
+      return;
+    case ImageFormat::Jpeg:
+      write_jpeg(path, img);
+      return;
   }
 }
 

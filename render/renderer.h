@@ -3,6 +3,7 @@
 // optional supersampling, overlays (colour bar, labels) on the read-back image, PNG via libpng,
 // JPEG via libjpeg.
 #pragma once
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -51,6 +52,11 @@ ImageFormat image_format_for(const std::string& path);
 void write_jpeg(const std::string& path, const Image& img, int quality = 95);
 Image read_jpeg(const std::string& path);  // 8-bit RGB; throws ReadError naming the path
 void write_image(const std::string& path, const Image& img);  // by image_format_for(path)
+namespace detail {
+// Closes f, an image written to `tmp`, and renames it to `path`; removes tmp and throws
+// std::runtime_error naming path on failure (full disk, rename).
+void close_and_rename(std::FILE* f, const std::string& tmp, const std::string& path);
+}  // namespace detail
 
 // Convenience: thread_renderer().render(mesh, opt) then write_png.
 void render_png(const RenderMesh& mesh, const FrameOptions& opt, const std::string& path);

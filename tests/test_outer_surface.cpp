@@ -1,7 +1,6 @@
 // analyze's precondition: a closed outer surface. A sheet (open monolayer) has none, labelled or
 // not; a vesicle and an aggregate have one. `analyze` says so instead of measuring protrusions.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <filesystem>
@@ -46,7 +45,8 @@ TEST(OuterSurface, SheetIsOpenVesicleAndAggregateAreClosed) {
   EXPECT_FALSE(su.closed);
   EXPECT_EQ(su.boundary_edges, 0);
   EXPECT_GT(su.two_sided, 0.5);
-  for (const Tissue& t : {vesicle, aggregate, unlabelled(vesicle, d / "v.obj"), unlabelled(aggregate, d / "a.obj")}) {
+  for (const Tissue& t :
+       {vesicle, aggregate, unlabelled(vesicle, d / "v.obj"), unlabelled(aggregate, d / "a.obj")}) {
     const auto c = closure_of(t);
     EXPECT_TRUE(c.closed) << c.reason;
     EXPECT_EQ(c.boundary_edges, 0);
@@ -67,6 +67,7 @@ TEST(OuterSurface, SheetIsOpenVesicleAndAggregateAreClosed) {
   EXPECT_EQ(row_vesicle.substr(row_vesicle.rfind(',') + 1), "closed") << row_vesicle;
   std::stringstream e;
   e << std::ifstream(err).rdbuf();
-  EXPECT_NE(e.str().find("sheet.obj: its outer surface is both sides of one monolayer"), std::string::npos) << e.str();
+  EXPECT_NE(e.str().find("sheet.obj: its outer surface is both sides of one monolayer"), std::string::npos)
+      << e.str();
   fs::remove_all(d);
 }

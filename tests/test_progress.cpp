@@ -2,7 +2,6 @@
 // log file (tested by running the binary with stderr to a file), nothing with --quiet; and a run's
 // frames, which share one colour range and camera.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -72,11 +71,15 @@ TEST(Progress, PlainLinesEveryIntervalWithRateTimeLeftAndError) {
   EXPECT_EQ(count(out, "\r"), 0) << out;
   // The line at wall 12 s: t = 25 of 100 -> 25 %, 60 steps / 12 s = 5 steps/s, time left from
   // the model-time rate: 12 s * 75 / 25 = 36 s; the error estimate as given.
-  EXPECT_NE(out.find("progress: t = 25 / 100 (25%)  cells 210  steps/s 5  elapsed 12 s  left ~36 s  error 2.5e-05\n"),
-            std::string::npos)
+  EXPECT_NE(
+      out.find(
+          "progress: t = 25 / 100 (25%)  cells 210  steps/s 5  elapsed 12 s  left ~36 s  error 2.5e-05\n"),
+      std::string::npos)
       << out;
   // The last line: wall 15 s at t = 30: 15 * 70 / 30 = 35 s left; no error given.
-  EXPECT_NE(out.find("t = 30 / 100 (30%)  cells 220  steps/s 5  elapsed 15 s  left ~35 s\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("t = 30 / 100 (30%)  cells 220  steps/s 5  elapsed 15 s  left ~35 s\n"),
+            std::string::npos)
+      << out;
 }
 
 TEST(Progress, LiveLineOnATerminalAndNothingWhenQuiet) {
@@ -139,19 +142,22 @@ int run_binary(const std::string& args, const fs::path& err) {
 
 TEST(Progress, RunWithStderrToAFilePrintsPlainLines) {
   const fs::path d = tmp_dir();
-  const fs::path scene = d / "s.toml", err = d / "err.txt";
+  const fs::path scene = d / "s.toml", plain = d / "plain.toml", err = d / "err.txt";
   std::ofstream(scene) << kScene;
+  const std::string text = kScene;
+  std::ofstream(plain) << text.substr(0, text.find("[output.frames]"));  // no frames: no OpenGL start-up
   // A tiny interval: a line at every step (3 steps of 1 time unit), none of them a '\r' redraw.
-  ASSERT_EQ(run_binary(scene.string() + " --out " + (d / "a").string() + " --progress-every 0", err), 0) << slurp(err);
+  ASSERT_EQ(run_binary(scene.string() + " --out " + (d / "a").string() + " --progress-every 0", err), 0)
+      << slurp(err);
   const std::string log = slurp(err);
   EXPECT_GE(count(log, "progress: t = "), 3) << log;
   EXPECT_NE(log.find("progress: t = 3 / 3 (100%)  cells "), std::string::npos) << log;
   EXPECT_NE(log.find("left ~0 s"), std::string::npos) << log;
   EXPECT_EQ(log.find('\r'), std::string::npos) << log;
   // The default interval (30 s) leaves the first line and the last; --quiet silences them.
-  ASSERT_EQ(run_binary(scene.string() + " --out " + (d / "b").string(), err), 0);
+  ASSERT_EQ(run_binary(plain.string() + " --out " + (d / "b").string(), err), 0);
   EXPECT_EQ(count(slurp(err), "progress: "), 2) << slurp(err);
-  ASSERT_EQ(run_binary(scene.string() + " --out " + (d / "c").string() + " --quiet", err), 0);
+  ASSERT_EQ(run_binary(plain.string() + " --out " + (d / "c").string() + " --quiet", err), 0);
   EXPECT_EQ(slurp(err).find("progress"), std::string::npos) << slurp(err);
 
   // The run's frames: the pattern changes between t = 0 and t = 3, but the colour bar and its
@@ -166,8 +172,10 @@ TEST(Progress, RunWithStderrToAFilePrintsPlainLines) {
   for (int y = below_time; y < f0.height; ++y)
     for (int x = 0; x < f0.width; ++x) {
       const bool same = std::equal(f0.at(x, y), f0.at(x, y) + 3, f3.at(x, y));
-      if (x < L.bar_x0) scene_differs |= !same;  // the scene ends at bar_x0
-      else bar_same &= same;
+      if (x < L.bar_x0)
+        scene_differs |= !same;  // the scene ends at bar_x0
+      else
+        bar_same &= same;
     }
   EXPECT_TRUE(scene_differs) << "the concentrations did not change: the test shows nothing";
   EXPECT_TRUE(bar_same);

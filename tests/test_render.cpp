@@ -647,7 +647,7 @@ TEST(RenderCli, OutputExtensionChoosesTheFormatOrIsRefused) {
   EXPECT_EQ(slurp(d / "o.JPG").substr(0, 3), std::string("\xFF\xD8\xFF"));
   EXPECT_EQ(run("--cmap viridis -o " + (d / "o.png").string()), 0);
   EXPECT_EQ(slurp(d / "o.png").substr(1, 3), std::string("PNG"));
-  for (const char* bad : {"o.pdf", "o.svg", "o"}) {
+  for (const char* bad : {"o.pdf", "o"}) {  // (every extension is tested in-process above)
     EXPECT_EQ(run(std::string("-o ") + (d / bad).string()), 1) << bad;
     EXPECT_NE(slurp(d / "err.txt").find("supported extensions"), std::string::npos) << slurp(d / "err.txt");
     EXPECT_FALSE(fs::exists(d / bad));

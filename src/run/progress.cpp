@@ -10,10 +10,14 @@ namespace tv {
 std::string human_duration(double s) {
   char b[32];
   if (!std::isfinite(s) || s < 0) return "?";
-  if (s < 90) std::snprintf(b, sizeof b, "%.0f s", s);
-  else if (s < 90 * 60) std::snprintf(b, sizeof b, "%.1f min", s / 60);
-  else if (s < 48 * 3600) std::snprintf(b, sizeof b, "%.1f h", s / 3600);
-  else std::snprintf(b, sizeof b, "%.1f d", s / 86400);
+  if (s < 90)
+    std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 90 * 60)
+    std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  else if (s < 48 * 3600)
+    std::snprintf(b, sizeof b, "%.1f h", s / 3600);
+  else
+    std::snprintf(b, sizeof b, "%.1f d", s / 86400);
   return b;
 }
 
@@ -26,8 +30,9 @@ std::string Progress::line(const ProgressSample& s, double wall) const {
   const double frac = t_end_ > t0_ ? std::clamp((s.t - t0_) / (t_end_ - t0_), 0.0, 1.0) : 1.0;
   const double done = t_end_ > 0 ? std::clamp(s.t / t_end_, 0.0, 1.0) : 1.0;
   char b[256];
-  int n = std::snprintf(b, sizeof b, "t = %.4g / %.4g (%.0f%%)  cells %d  steps/s %.3g  elapsed %s", s.t, t_end_,
-                        100 * done, s.cells, wall > 0 ? s.steps / wall : 0.0, human_duration(wall).c_str());
+  int n =
+      std::snprintf(b, sizeof b, "t = %.4g / %.4g (%.0f%%)  cells %d  steps/s %.3g  elapsed %s", s.t, t_end_,
+                    100 * done, s.cells, wall > 0 ? s.steps / wall : 0.0, human_duration(wall).c_str());
   // Time left from the model-time rate so far (steps may change size; model time is what ends).
   const std::string left = frac > 0 ? human_duration(wall * (1 - frac) / frac) : "?";
   n += std::snprintf(b + n, sizeof b - n, "  left ~%s", left.c_str());
@@ -57,7 +62,9 @@ void Progress::update(const ProgressSample& s, double wall) {
   ++lines_;
 }
 
-void Progress::finish() { finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count()); }
+void Progress::finish() {
+  finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+}
 
 void Progress::finish(double wall) {
   if (opt_.quiet || !opt_.out) return;

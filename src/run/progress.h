@@ -13,8 +13,8 @@ namespace tv {
 
 struct ProgressOptions {
   bool quiet = false;
-  double every_s = 30;            // plain lines: seconds between lines (0: at every update)
-  std::optional<bool> terminal;   // unset: isatty(fileno(out))
+  double every_s = 30;           // plain lines: seconds between lines (0: at every update)
+  std::optional<bool> terminal;  // unset: isatty(fileno(out))
   std::FILE* out = stderr;
 };
 
