@@ -136,7 +136,8 @@ CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& 
     }
     if (x1 > x0 || y1 > y0) {
       const double ex = std::max(x1 - x0, 1e-12), ey = std::max(y1 - y0, 1e-12);
-      const double s = std::min(2.0 / ex, 2.0 / ey) / 1.08;
+      // (the crop fills the view, so zoom applies after it: zoom < 1 leaves a margin, > 1 magnifies)
+      const double s = std::min(2.0 / ex, 2.0 / ey) / 1.08 * cam.zoom;
       const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
       Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
       C(0, 0) = s, C(1, 1) = s, C(0, 3) = -s * cx, C(1, 3) = -s * cy;

@@ -378,6 +378,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       clk.next_output = 0;
       write_outputs(out_n++);
     }
+    progress.update({clk.t, T.num_cells(), steps, std::nullopt});  // a log shows the run has started
     const double eps = 1e-12 * std::max(1.0, t_end);
     while (clk.t < t_end - eps) {
       // next event: output, stage, end
