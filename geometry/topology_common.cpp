@@ -212,7 +212,7 @@ std::string apply_patch(Tissue& t, const std::vector<int>& remove_sorted,
     // replace_cells validates before it touches the map (see network.cpp): nothing to undo.
     return "map_refused";
   }
-  if (check_map && !t.net.check().ok()) {
+  if (check_map && (test_fail_map_check || !t.net.check().ok())) {
     // undo: the new cells sit at remove_sorted, then at the indices appended after them
     std::vector<int> now = remove_sorted;
     const int extra = static_cast<int>(add.size()) - static_cast<int>(remove_sorted.size());

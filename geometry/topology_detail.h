@@ -53,6 +53,11 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
 // face centres, like compute_geometry).
 void loops_volume(const std::vector<Loop>& loops, const Positions& X, double& volume, Vec3& centroid);
 
+// Test-only hook: when true, apply_patch treats the full map check after the operation as
+// failed, so that its undo path ("map_invalid_after") runs on a real operation. Only the
+// tests set it (tests/test_topology_matrix.cpp); it is never true in a run.
+inline bool test_fail_map_check = false;
+
 // Runs replace_cells and, when asked, the full map checker; on any failure restores the old
 // loops (undo) and returns the reason ("" on success). X must already hold new positions;
 // the caller restores X when this fails.

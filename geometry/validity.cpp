@@ -32,6 +32,55 @@ int exact_side_of_plane(const Vec3& o, const Vec3& n, const Vec3& x) {
   return sg == CGAL::POSITIVE ? 1 : (sg == CGAL::NEGATIVE ? -1 : 0);
 }
 
+std::string face_problem(const Compiled& c, const Positions& X, const Geometry& g, int f) {
+  const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+  bool all_collinear = true;
+  const Vec3 p0 = X.col(c.face_vtx[b]);
+  for (int k = 1; k + 1 < n && all_collinear; ++k)
+    if (!CGAL::collinear(P(p0), P(X.col(c.face_vtx[b + k])), P(X.col(c.face_vtx[b + k + 1]))))
+      all_collinear = false;
+  if (all_collinear || !(g.face_area[f] > 0))
+    return "face " + std::to_string(f) + " of cell " + std::to_string(c.face_cell0[f]) +
+           " is degenerate (its vertices are collinear or coincide)";
+  return "";
+}
+
+std::string cell_problem(const Compiled& c, const Positions& X, const Geometry& g, int j, int* face) {
+  if (face) *face = -1;
+  if (!(g.cell_volume[j] > 0))
+    return "cell " + std::to_string(j) + " is inverted (volume " + std::to_string(g.cell_volume[j]) + ")";
+  const Vec3 ctr = g.cell_centroid.col(j);
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p];
+    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    const Vec3 rc = g.face_centre.col(f);
+    for (int k = 0; k < n; ++k) {
+      Vec3 ra = X.col(c.face_vtx[b + k]), rb = X.col(c.face_vtx[b + (k + 1) % n]);
+      if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
+      if (exact_orientation(ctr, rc, ra, rb) <= 0) {
+        if (face) *face = f;
+        return "cell " + std::to_string(j) + " has an inverted fan tetrahedron on face " + std::to_string(f) +
+               " (exact orientation against its centroid)";
+      }
+    }
+  }
+  return "";
+}
+
+ValidityReport check_cells(const Compiled& c, const Positions& X, const Geometry& g, const std::vector<int>& cells) {
+  ValidityReport r;
+  for (int j : cells) {
+    int f = -1;
+    std::string s = cell_problem(c, X, g, j, &f);
+    if (s.empty()) continue;
+    r.valid = false;
+    ++r.inverted_cells;
+    if (r.first_cell < 0) r.first_cell = j, r.first_face = f;
+    if (r.problems.size() < 50) r.problems.push_back(std::move(s));
+  }
+  return r;
+}
+
 ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geometry& g) {
   ValidityReport r;
   auto add = [&](std::string s) {
@@ -44,43 +93,19 @@ ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geome
       return r;  // nothing else is meaningful
     }
   for (int f = 0; f < c.num_faces; ++f) {
-    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
-    bool all_collinear = true;
-    const Vec3 p0 = X.col(c.face_vtx[b]);
-    for (int k = 1; k + 1 < n && all_collinear; ++k)
-      if (!CGAL::collinear(P(p0), P(X.col(c.face_vtx[b + k])), P(X.col(c.face_vtx[b + k + 1]))))
-        all_collinear = false;
-    if (all_collinear || !(g.face_area[f] > 0)) {
-      ++r.degenerate_faces;
-      add("face " + std::to_string(f) + " of cell " + std::to_string(c.face_cell0[f]) +
-          " is degenerate (its vertices are collinear or coincide)");
-    }
+    std::string s = face_problem(c, X, g, f);
+    if (s.empty()) continue;
+    ++r.degenerate_faces;
+    if (r.first_cell < 0) r.first_cell = c.face_cell0[f], r.first_face = f;
+    add(std::move(s));
   }
   for (int j = 0; j < c.num_cells; ++j) {
-    const Vec3 ctr = g.cell_centroid.col(j);
-    bool inverted = !(g.cell_volume[j] > 0);
-    int bad_face = -1;
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1] && bad_face < 0; ++p) {
-      const int f = c.cell_face[p];
-      const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
-      const Vec3 rc = g.face_centre.col(f);
-      for (int k = 0; k < n; ++k) {
-        Vec3 ra = X.col(c.face_vtx[b + k]), rb = X.col(c.face_vtx[b + (k + 1) % n]);
-        if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
-        if (exact_orientation(ctr, rc, ra, rb) <= 0) {
-          bad_face = f;
-          break;
-        }
-      }
-    }
-    if (inverted || bad_face >= 0) {
-      ++r.inverted_cells;
-      if (inverted)
-        add("cell " + std::to_string(j) + " is inverted (volume " + std::to_string(g.cell_volume[j]) + ")");
-      else
-        add("cell " + std::to_string(j) + " has an inverted fan tetrahedron on face " + std::to_string(bad_face) +
-            " (exact orientation against its centroid)");
-    }
+    int f = -1;
+    std::string s = cell_problem(c, X, g, j, &f);
+    if (s.empty()) continue;
+    ++r.inverted_cells;
+    if (r.first_cell < 0) r.first_cell = j, r.first_face = f;
+    add(std::move(s));
   }
   return r;
 }

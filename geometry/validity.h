@@ -13,10 +13,20 @@ struct ValidityReport {
   std::vector<std::string> problems;
   int inverted_cells = 0;
   int degenerate_faces = 0;
+  int first_cell = -1, first_face = -1;  // the first problem's cell and face (-1: none, or not a face)
 };
 
 // Geometric checks only, on the compiled form (cells listed by index).
 ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geometry& g);
+
+// The exact tests of one cell (positive volume, every fan tetrahedron positive): "" when
+// valid, else the problem; *face gets the offending face or -1. check_geometry runs this on
+// every cell, the run's state check (src/run/state_check.h) on some.
+std::string cell_problem(const Compiled& c, const Positions& X, const Geometry& g, int j, int* face = nullptr);
+// The degenerate-face test of face f: "" or the problem.
+std::string face_problem(const Compiled& c, const Positions& X, const Geometry& g, int f);
+// cell_problem on the listed cells only.
+ValidityReport check_cells(const Compiled& c, const Positions& X, const Geometry& g, const std::vector<int>& cells);
 
 // Everything: map invariants + geometry.
 ValidityReport check_tissue(const Tissue& t);

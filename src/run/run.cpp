@@ -27,6 +27,7 @@
 #include "src/mechanics/mechanics.h"
 #include "src/random/random.h"
 #include "src/run/frames.h"
+#include "src/run/state_check.h"
 #include "src/turing/turing.h"
 
 namespace tv {
@@ -369,7 +370,9 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   std::string error;
   long steps = 0;
   int out_n = clk.next_output;
+  run::StateCheck state_check(M.reconnection);  // no invalid state is written (state_check.h)
   try {
+    state_check.initial(T, clk.t);
     if (!cp) {
       clk.next_output = 0;
       write_outputs(out_n++);
@@ -410,6 +413,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
           topology_changed |= (s.ih + s.hi) > 0;
           ++next_reconnect_k;
         }
+        const bool output_due = clk.t >= out_n * every - eps || clk.t >= t_end - eps;
+        topology_changed |= state_check.after_step(T, clk.t, output_due, interval_ops);
         if (topology_changed) {
           if (M.mechanics) M.mechanics->topology_changed(T);
           if (M.turing) M.turing->geometry_changed();
@@ -464,7 +469,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
     << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"divisions\": " << total_ops.divisions
-    << ",\n  \"rejected_by_reason\": {";
+    << ",\n  \"state_check\": " << state_check.json() << ",\n  \"rejected_by_reason\": {";
   {
     bool first = true;
     for (const auto& [k, v] : total_ops.rejected) {

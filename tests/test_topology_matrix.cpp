@@ -1,0 +1,638 @@
+// The topology edge cases as a matrix (issue 11 §5): every refusal reason of I->H, H->I and
+// division asserted by name (docs/topology.md has the table reason -> test), the undo path of
+// the full map check, non-convex and many-faced cells, one virtual cap on an aggregate's
+// surface, the sheet rim, H->I of a surface triangle, and sampled operations on every builder
+// and every tissue in meshes/.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "geometry/builders.h"
+#include "geometry/io.h"
+#include "geometry/topology.h"
+#include "geometry/topology_detail.h"
+#include "topology_fixtures.h"
+
+using namespace tv;
+using namespace tvtest;
+namespace tp = tv::topo;
+namespace td = tv::topo::detail;
+
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
+constexpr bool kSlowBuild = true;  // the sanitizer build is Debug: smaller cases
+#else
+constexpr bool kSlowBuild = false;
+#endif
+
+tp::ReconnectionParams checked() {
+  tp::ReconnectionParams p;
+  p.check_map = true;
+  return p;
+}
+
+Positions to_positions(const std::vector<Vec3>& pts) {
+  Positions X(3, static_cast<Eigen::Index>(pts.size()));
+  for (std::size_t i = 0; i < pts.size(); ++i) X.col(static_cast<Eigen::Index>(i)) = pts[i];
+  return X;
+}
+
+// Everything a refused operation must leave exactly as it was.
+struct Snapshot {
+  Positions X;
+  std::uint64_t version;
+  Compiled c;
+  PolyTissue polys;
+  explicit Snapshot(const Tissue& t) : X(t.X), version(t.topology_version), c(t.topo), polys(t.polygons()) {}
+};
+bool same_compiled(const Compiled& a, const Compiled& b) {
+  return a.num_vertices == b.num_vertices && a.num_faces == b.num_faces && a.num_cells == b.num_cells &&
+         a.face_ptr == b.face_ptr && a.face_vtx == b.face_vtx && a.face_cell0 == b.face_cell0 &&
+         a.face_cell1 == b.face_cell1 && a.face_kind == b.face_kind && a.cell_ptr == b.cell_ptr &&
+         a.cell_face == b.cell_face && a.cell_face_sign == b.cell_face_sign && a.cellv_ptr == b.cellv_ptr &&
+         a.cellv_idx == b.cellv_idx && a.edge_a == b.edge_a && a.edge_b == b.edge_b;
+}
+// Each cell's loops, each rotated to start at its smallest id, sorted: the tissue up to the
+// order in which a cell's faces are stored.
+std::vector<std::vector<std::vector<int>>> canonical(const PolyTissue& p) {
+  std::vector<std::vector<std::vector<int>>> out;
+  for (const auto& cell : p.cells) {
+    std::vector<std::vector<int>> loops;
+    for (auto l : cell) {
+      std::rotate(l.begin(), std::min_element(l.begin(), l.end()), l.end());
+      loops.push_back(l);
+    }
+    std::sort(loops.begin(), loops.end());
+    out.push_back(loops);
+  }
+  return out;
+}
+// Positions equal, the compiled form unchanged, and the map holds the same cells with the same
+// oriented loops (compiled afresh: the same arrays, or with strict = false the same loops in
+// another order: an undo rebuilds a cell's faces, which may change their storage order).
+::testing::AssertionResult unchanged(const Tissue& t, const Snapshot& s, bool strict = true) {
+  if (t.topology_version != s.version) return ::testing::AssertionFailure() << "topology version changed";
+  if (t.X.cols() != s.X.cols() || !(t.X == s.X)) return ::testing::AssertionFailure() << "positions changed";
+  if (!same_compiled(t.topo, s.c)) return ::testing::AssertionFailure() << "compiled form changed";
+  const Compiled again = t.net.compile();
+  if (strict && !same_compiled(again, s.c)) return ::testing::AssertionFailure() << "the map compiles differently";
+  if (canonical(t.polygons()) != canonical(s.polys) || again.num_cells != s.c.num_cells ||
+      again.num_faces != s.c.num_faces || again.num_vertices != s.c.num_vertices)
+    return ::testing::AssertionFailure() << "the map holds other cells";
+  if (!t.net.check().ok()) return ::testing::AssertionFailure() << "the map checker fails";
+  return ::testing::AssertionSuccess();
+}
+
+std::string only_reason(const tp::OpStats& s) {
+  if (s.rejected.size() != 1) return "(" + std::to_string(s.rejected.size()) + " reasons)";
+  return s.rejected.begin()->first;
+}
+
+// U-shaped prism cell (non-convex): outline in the xy-plane, height 1. With split_top the top
+// and bottom are three convex pieces each (16 faces: a many-faced cell), else one U face each.
+PolyTissue u_prism(bool split_top) {
+  const std::vector<Eigen::Vector2d> o = {{0, 0}, {3, 0}, {3, 1}, {3, 3}, {2, 3},
+                                          {2, 1}, {1, 1}, {1, 3}, {0, 3}, {0, 1}};
+  PolyTissue t;
+  const int n = static_cast<int>(o.size());
+  for (double z : {0.0, 1.0})
+    for (auto& p : o) t.points.emplace_back(p.x(), p.y(), z);
+  std::vector<std::vector<int>> faces;
+  auto top = [&](std::vector<int> l) {
+    std::vector<int> up, down;
+    for (int v : l) up.push_back(v + n);
+    faces.push_back(up);
+    for (auto it = l.rbegin(); it != l.rend(); ++it) down.push_back(*it);
+    faces.push_back(down);
+  };
+  if (split_top) {
+    top({0, 1, 2, 5, 6, 9});  // bar (counter-clockwise from above)
+    top({9, 6, 7, 8});        // left arm
+    top({5, 2, 3, 4});        // right arm
+  } else {
+    top({0, 1, 2, 3, 4, 5, 6, 7, 8, 9});
+  }
+  for (int i = 0; i < n; ++i) faces.push_back({i, (i + 1) % n, (i + 1) % n + n, i + n});  // outward sides
+  t.cells.push_back(faces);
+  return t;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- the shared patch check
+
+// Every reason of the shared check (detail::check_patch), which I->H, H->I and division run
+// on their new cells: hand-made loops, each breaking one rule.
+TEST(TopologyMatrix, PatchCheckReasons) {
+  const PolyTissue tet = tetrahedron();
+  Positions X = to_positions(tet.points);
+  const std::vector<td::Loop> good(tet.cells[0].begin(), tet.cells[0].end());
+  EXPECT_EQ(td::check_patch({good}, X), "");
+  {  // three faces
+    std::vector<td::Loop> l(good.begin(), good.begin() + 3);
+    EXPECT_EQ(td::check_patch({l}, X), "cell_too_few_faces");
+  }
+  {  // a 2-gon
+    std::vector<td::Loop> l = good;
+    l[0].resize(2);
+    EXPECT_EQ(td::check_patch({l}, X), "face_too_few_vertices");
+  }
+  {  // a loop visiting a vertex twice
+    std::vector<td::Loop> l = good;
+    l[0] = {l[0][0], l[0][1], l[0][2], l[0][1]};
+    EXPECT_EQ(td::check_patch({l}, X), "face_repeats_vertex");
+  }
+  {  // one face twice: a directed edge used twice
+    std::vector<td::Loop> l = good;
+    l.push_back(l[0]);
+    EXPECT_EQ(td::check_patch({l}, X), "cell_not_closed");
+  }
+  {  // a face missing: open
+    PolyTissue cube = build_cube();
+    std::vector<td::Loop> l(cube.cells[0].begin() + 1, cube.cells[0].end());
+    EXPECT_EQ(td::check_patch({l}, to_positions(cube.points)), "cell_not_closed");
+  }
+  {  // two faces sharing the two disjoint edges 0-1 and 2-3 (closed, Euler characteristic 2)
+    Positions X6 = Positions::Random(3, 6);
+    const std::vector<td::Loop> l = {{0, 1, 2, 3}, {1, 0, 5, 3, 2, 4}, {2, 1, 4}, {0, 3, 5}};
+    EXPECT_EQ(td::check_patch({l}, X6), "faces_share_two_edges");
+  }
+  {  // two tetrahedra as one cell: closed, but Euler characteristic 4
+    PolyTissue two = tet;
+    for (int k = 0; k < 4; ++k) two.points.push_back(tet.points[k] + Vec3(5, 0, 0));
+    std::vector<td::Loop> l = good;
+    for (const auto& f : good) {
+      td::Loop m = f;
+      for (int& v : m) v += 4;
+      l.push_back(m);
+    }
+    EXPECT_EQ(td::check_patch({l}, to_positions(two.points)), "cell_not_sphere");
+  }
+  {  // inside out
+    std::vector<td::Loop> l = good;
+    for (auto& f : l) std::reverse(f.begin(), f.end());
+    EXPECT_EQ(td::check_patch({l}, X), "nonpositive_volume");
+  }
+  {  // a pancake 1 x 1 x 1e-10: the side faces' fan tetrahedra are flatter than the 1e-9 margin
+    PolyTissue cube = build_cube();
+    for (auto& p : cube.points) p.z() *= 1e-10;
+    std::vector<td::Loop> l(cube.cells[0].begin(), cube.cells[0].end());
+    EXPECT_EQ(td::check_patch({l}, to_positions(cube.points)), "flat_fan_tetrahedron");
+  }
+  {  // a U-shaped prism: its volume centroid lies in the notch, outside the cell, so it sees
+    // the notch's walls from behind (a valid polyhedron that is not star-shaped from its centroid)
+    PolyTissue u = u_prism(false);
+    std::vector<td::Loop> l(u.cells[0].begin(), u.cells[0].end());
+    EXPECT_EQ(td::check_patch({l}, to_positions(u.points)), "inverted_fan_tetrahedron");
+  }
+  {  // a face folded over itself: the top of a cube pulled into a deep, narrow tent whose
+    // fan triangles, seen from the centroid, still face outward while two of them face away
+    // from the face's own (Newell) vector
+    PolyTissue cube = build_cube();
+    std::vector<td::Loop> l(cube.cells[0].begin(), cube.cells[0].end());
+    Positions Xc = to_positions(cube.points);
+    // search, deterministic: random moves of the top face's vertices until only the fold test fails
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> N(0, 1);
+    int top = -1;
+    for (std::size_t k = 0; k < l.size(); ++k) {
+      bool all_top = true;
+      for (int v : l[k]) all_top &= Xc(2, v) > 0.5;
+      if (all_top) top = static_cast<int>(k);
+    }
+    ASSERT_GE(top, 0);
+    bool found = false;
+    for (int it = 0; it < 200000 && !found; ++it) {
+      Positions Y = Xc;
+      for (int v : l[top]) Y.col(v) += 0.8 * Vec3(N(rng), N(rng), N(rng));
+      found = td::check_patch({l}, Y) == "folded_face";
+    }
+    EXPECT_TRUE(found) << "no folded face found by the search";
+  }
+}
+
+// ---------------------------------------------------------------- map: refused, and the undo path
+
+TEST(TopologyMatrix, MapRefusedLeavesMapIntact) {
+  Tissue t = Tissue::from_polys(build_block(2, 1, 1));
+  const Snapshot s0(t);
+  // replace cell 0 by a copy of cell 1: the shared face would be claimed twice the same way
+  const td::CellFaces c0 = td::cell_faces(t.topo, 0), c1 = td::cell_faces(t.topo, 1);
+  const std::string why = td::apply_patch(t, {0}, {c1.loops}, {c1.kinds}, {c0.loops}, {c0.kinds}, true);
+  EXPECT_EQ(why, "map_refused");
+  EXPECT_TRUE(unchanged(t, s0));
+}
+
+// The test-only hook makes the full map check after an operation fail: the undo path must give
+// back the map (compiled afresh: identical arrays), the compiled form and the positions.
+TEST(TopologyMatrix, MapInvalidAfterUndoesEveryOperation) {
+  struct Hook {
+    Hook() { td::test_fail_map_check = true; }
+    ~Hook() { td::test_fail_map_check = false; }
+  };
+  {  // I->H
+    Tissue t = Tissue::from_polys(five_cell(0.01));
+    const Snapshot s0(t);
+    tp::OpStats s;
+    {
+      Hook h;
+      EXPECT_FALSE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+    }
+    EXPECT_EQ(s.rejected["ih_map_invalid_after"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0, /*strict=*/false));
+    EXPECT_TRUE(tp::edge_to_triangle(t, 0, 1, checked(), s));  // and it works without the hook
+    EXPECT_TRUE(valid(t));
+  }
+  {  // H->I
+    Tissue t = Tissue::from_polys(five_cell(0.01));
+    tp::OpStats s;
+    ASSERT_TRUE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+    int tri = -1;
+    for (int f = 0; f < t.topo.num_faces; ++f)
+      if (t.topo.face_size(f) == 3 && t.topo.face_cell1[f] >= 0) tri = f;
+    ASSERT_GE(tri, 0);
+    const Snapshot s0(t);
+    {
+      Hook h;
+      EXPECT_FALSE(tp::triangle_to_edge(t, tri, checked(), s));
+    }
+    EXPECT_EQ(s.rejected["hi_map_invalid_after"], 1);
+    EXPECT_TRUE(unchanged(t, s0, /*strict=*/false));
+  }
+  {  // division of the centre of a block (neighbours around the cut edges are rewritten too)
+    Tissue t = Tissue::from_polys(build_block(3, 3, 1));
+    const Snapshot s0(t);
+    const CellState st0 = t.state;
+    tp::OpStats s;
+    tp::DivisionParams dp;
+    dp.check_map = true;
+    {
+      Hook h;
+      EXPECT_FALSE(tp::divide_cell(t, 4, 0.0, dp, s));
+    }
+    EXPECT_EQ(s.rejected["div_map_invalid_after"], 1);
+    EXPECT_TRUE(unchanged(t, s0));
+    EXPECT_EQ(t.state.id, st0.id);
+    EXPECT_EQ(t.net.num_cells(), 9);
+  }
+}
+
+// ---------------------------------------------------------------- reasons of each operation
+
+TEST(TopologyMatrix, ArgumentRefusals) {
+  Tissue t = Tissue::from_polys(five_cell(0.01));
+  const Snapshot s0(t);
+  tp::OpStats s;
+  EXPECT_FALSE(tp::edge_to_triangle(t, 2, 6, checked(), s));  // x_0 - y_1: no edge
+  EXPECT_EQ(s.rejected["ih_no_such_edge"], 1);
+  EXPECT_FALSE(tp::edge_to_triangle(t, 0, 99, checked(), s));
+  EXPECT_EQ(s.rejected["ih_no_such_edge"], 2);
+  EXPECT_FALSE(tp::triangle_to_edge(t, -1, checked(), s));
+  EXPECT_EQ(s.rejected["hi_no_such_face"], 1);
+  EXPECT_FALSE(tp::divide_cell(t, 17, 0, {}, s));
+  EXPECT_EQ(s.rejected["div_no_such_cell"], 1);
+  EXPECT_FALSE(tp::divide_cell_by_plane(t, -1, Vec3::Zero(), Vec3::UnitX(), 0, {}, s));
+  EXPECT_EQ(s.rejected["div_no_such_cell"], 2);
+  EXPECT_FALSE(tp::divide_cell_by_plane(t, 0, Vec3::Zero(), Vec3::Zero(), 0, {}, s));
+  EXPECT_FALSE(tp::divide_cell_by_plane(t, 0, Vec3(NAN, 0, 0), Vec3::UnitX(), 0, {}, s));
+  EXPECT_EQ(s.rejected["div_bad_plane"], 2);
+  EXPECT_TRUE(unchanged(t, s0));
+}
+
+TEST(TopologyMatrix, PlacementRefusals) {
+  {  // I->H: all three side faces in the same direction from the edge (no triangle can be placed)
+    PolyTissue p = five_cell(0.01);
+    for (int i = 0; i < 3; ++i) {
+      p.points[2 + i] = Vec3(1.0 + i, 0, 1);
+      p.points[5 + i] = Vec3(1.0 + i, 0, -1);
+    }
+    Tissue t = Tissue::from_polys(p);
+    const Snapshot s0(t);
+    tp::OpStats s;
+    EXPECT_FALSE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+    EXPECT_EQ(s.rejected["ih_degenerate_placement"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+  }
+  {  // H->I: a triangle whose vertices are collinear has no normal
+    Tissue t = Tissue::from_polys(five_cell(0.01));
+    tp::OpStats s;
+    ASSERT_TRUE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+    int tri = -1;
+    for (int f = 0; f < t.topo.num_faces; ++f)
+      if (t.topo.face_size(f) == 3 && t.topo.face_cell1[f] >= 0) tri = f;
+    ASSERT_GE(tri, 0);
+    const int* v = t.topo.face_vtx.data() + t.topo.face_ptr[tri];
+    t.X.col(v[2]) = 0.5 * (t.X.col(v[0]) + t.X.col(v[1]));
+    const Snapshot s0(t);
+    EXPECT_FALSE(tp::triangle_to_edge(t, tri, checked(), s));
+    EXPECT_EQ(s.rejected["hi_degenerate_placement"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+  }
+}
+
+// The operations' geometric refusals: the new triangle (I->H) or the new edge (H->I) placed far
+// larger than the cells (new_length_factor huge) pokes through the neighbours.
+TEST(TopologyMatrix, GeometricRefusalsThroughOperations) {
+  std::map<std::string, long> seen;
+  for (double factor : {4.0, 10.0, 30.0, 100.0}) {
+    tp::ReconnectionParams p = checked();
+    p.new_length_factor = factor;
+    p.dl_th = 0.05;
+    Tissue t = Tissue::from_polys(five_cell(0.01));
+    const Snapshot s0(t);
+    tp::OpStats s;
+    if (!tp::edge_to_triangle(t, 0, 1, p, s)) {
+      EXPECT_TRUE(unchanged(t, s0));
+    } else {
+      EXPECT_TRUE(valid(t));
+    }
+    for (auto& [k, n] : s.rejected) seen[k] += n;
+    // H->I with the huge new edge on the triangle made at the normal size
+    Tissue u = Tissue::from_polys(five_cell(0.01));
+    tp::OpStats s2;
+    ASSERT_TRUE(tp::edge_to_triangle(u, 0, 1, checked(), s2));
+    int tri = -1;
+    for (int f = 0; f < u.topo.num_faces; ++f)
+      if (u.topo.face_size(f) == 3 && u.topo.face_cell1[f] >= 0) tri = f;
+    const Snapshot s1(u);
+    if (!tp::triangle_to_edge(u, tri, p, s2)) {
+      EXPECT_TRUE(unchanged(u, s1));
+    } else {
+      EXPECT_TRUE(valid(u));
+    }
+    for (auto& [k, n] : s2.rejected) seen[k] += n;
+  }
+  for (auto& [k, n] : seen) std::cout << "[geometric] " << k << " " << n << "\n";
+  EXPECT_GT(seen["ih_inverted_fan_tetrahedron"] + seen["ih_folded_face"] + seen["ih_nonpositive_volume"], 0);
+  EXPECT_GT(seen["hi_inverted_fan_tetrahedron"] + seen["hi_folded_face"] + seen["hi_nonpositive_volume"], 0);
+}
+
+// Non-convex and many-faced cells: a U-shaped prism cut across both arms.
+TEST(TopologyMatrix, NonConvexCellDivision) {
+  tp::DivisionParams dp;
+  dp.check_map = true;
+  {  // one U-shaped top face: the plane y = 2 crosses it four times
+    Tissue t = Tissue::from_polys(u_prism(false));
+    const Snapshot s0(t);
+    tp::OpStats s;
+    EXPECT_FALSE(tp::divide_cell_by_plane(t, 0, Vec3(1.5, 2, 0.5), Vec3(0, 1, 0), 0, dp, s));
+    EXPECT_EQ(s.rejected["div_face_cut_more_than_twice"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+  }
+  {  // top and bottom in three convex pieces (16 faces): every face is cut at most twice, but
+    // the + side is the two arm tips, so the septum is two loops
+    Tissue t = Tissue::from_polys(u_prism(true));
+    ASSERT_EQ(t.topo.cell_face_count(0), 16);
+    const Snapshot s0(t);
+    tp::OpStats s;
+    EXPECT_FALSE(tp::divide_cell_by_plane(t, 0, Vec3(1.5, 2, 0.5), Vec3(0, 1, 0), 0, dp, s));
+    EXPECT_EQ(s.rejected["div_septum_not_simple"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+    // across the bar and the left arm (x = 0.5): one septum, but the larger daughter is
+    // still U-shaped, its centroid in the notch: refused by the fan test, tissue unchanged
+    EXPECT_FALSE(tp::divide_cell_by_plane(t, 0, Vec3(0.5, 1.5, 0.5), Vec3(1, 0, 0), 0, dp, s));
+    EXPECT_EQ(s.rejected["div_inverted_fan_tetrahedron"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+  }
+}
+
+// ---------------------------------------------------------------- at the surface
+
+// An interior edge with one end on an aggregate's surface: one cap is the outside (a single
+// virtual cap). I->H puts the new triangle on the surface; H->I of that surface triangle
+// gives the edge back.
+TEST(TopologyMatrix, AggregateSingleVirtualCapAndSurfaceTriangle) {
+  Tissue t0 = Tissue::from_polys(build_aggregate(60, 3));
+  const Compiled& c = t0.topo;
+  std::vector<char> surf(c.num_vertices, 0);
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.face_cell1[f] < 0)
+      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) surf[c.face_vtx[q]] = 1;
+  int tried = 0, done = 0;
+  std::map<std::string, long> refused;
+  for (int e = 0; e < c.num_edges() && done < 3; ++e) {
+    const int a = c.edge_a[e], b = c.edge_b[e];
+    if (surf[a] == surf[b]) continue;  // exactly one end on the surface
+    // the edge itself is interior: 3 real cells around it
+    bool interior = true;
+    int nfaces = 0;
+    for (int f = 0; f < c.num_faces; ++f)
+      if (td::face_has_edge(c, f, a, b)) {
+        ++nfaces;
+        interior &= c.face_cell1[f] >= 0;
+      }
+    if (!interior || nfaces != 3) continue;
+    ++tried;
+    Tissue t = t0;
+    const Vec3 m = 0.5 * (t.X.col(a) + t.X.col(b)), d = (t.X.col(b) - t.X.col(a)).normalized();
+    t.X.col(a) = m - 0.01 * d;
+    t.X.col(b) = m + 0.01 * d;
+    if (!check_geometry(t.topo, t.X, geom(t)).valid) continue;
+    const auto sig0 = signature(t.topo);
+    const int nf_free0 = static_cast<int>(std::count(t.topo.face_cell1.begin(), t.topo.face_cell1.end(), -1));
+    tp::OpStats s;
+    if (!tp::edge_to_triangle(t, a, b, checked(), s)) {
+      for (auto& [k, n] : s.rejected) refused[k] += n;
+      continue;
+    }
+    ASSERT_TRUE(valid(t));
+    // the new triangle is a free face (between the real cap and the outside)
+    int tri = -1;
+    for (int f = 0; f < t.topo.num_faces; ++f)
+      if (t.topo.face_size(f) == 3 && t.topo.face_cell1[f] < 0)
+        for (int q = t.topo.face_ptr[f]; q < t.topo.face_ptr[f + 1]; ++q)
+          if (t.topo.face_vtx[q] == t.topo.num_vertices - 1) tri = f;
+    ASSERT_GE(tri, 0) << "no surface triangle on the new vertex";
+    EXPECT_EQ(static_cast<int>(std::count(t.topo.face_cell1.begin(), t.topo.face_cell1.end(), -1)), nf_free0 + 1);
+    ASSERT_TRUE(tp::triangle_to_edge(t, tri, checked(), s)) << only_reason(s);
+    EXPECT_TRUE(valid(t));
+    EXPECT_EQ(signature(t.topo), sig0);
+    ++done;
+  }
+  for (auto& [k, n] : refused) std::cout << "[single virtual cap] refused " << k << " " << n << "\n";
+  EXPECT_GT(done, 0) << tried << " candidates tried";
+}
+
+// The sheet's rim: every edge with an end on the rim (a vertex of 2 cells). A rim vertex has
+// 3 edges (2 cells and the outside around it), so Okuda's rewrite does not apply: every one
+// is refused as not 3-valent and leaves the sheet unchanged.
+TEST(TopologyMatrix, SheetRim) {
+  Tissue t0 = Tissue::from_polys(build_sheet(40, 2));
+  const Compiled& c = t0.topo;
+  std::map<std::string, long> reasons;
+  int rim_edges = 0, ok = 0;
+  for (int e = 0; e < c.num_edges(); ++e) {
+    const int a = c.edge_a[e], b = c.edge_b[e];
+    if (c.vertex_cell_count[a] > 2 && c.vertex_cell_count[b] > 2) continue;
+    ++rim_edges;
+    Tissue t = t0;
+    const Snapshot s0(t);
+    tp::OpStats s;
+    if (tp::edge_to_triangle(t, a, b, tp::ReconnectionParams{}, s)) {
+      ++ok;
+      EXPECT_TRUE(valid(t)) << "rim edge " << a << "-" << b;
+    } else {
+      EXPECT_TRUE(unchanged(t, s0)) << only_reason(s);
+      for (auto& [k, n] : s.rejected) reasons[k] += n;
+    }
+    if (rim_edges >= (kSlowBuild ? 20 : 80)) break;
+  }
+  for (auto& [k, n] : reasons) std::cout << "[sheet rim] " << k << " " << n << "\n";
+  ASSERT_GT(rim_edges, 0);
+  EXPECT_EQ(ok, 0);
+  EXPECT_EQ(reasons["ih_not_3_valent"], rim_edges);
+  std::cout << "[sheet rim] " << rim_edges << " edges, " << ok << " done\n";
+}
+
+// ---------------------------------------------------------------- every builder, every mesh
+
+namespace {
+struct Sweep {
+  std::map<std::string, long> reasons;
+  long ih = 0, hi = 0, div = 0;
+};
+
+// Sampled I->H (random edges shrunk below the threshold), H->I (random triangles) and divisions
+// (random cells); every refusal must leave the tissue untouched, every success must leave the
+// cells it touched valid (exact tests), and the whole tissue is checked at the end.
+void sweep(Tissue t, int ops, std::uint64_t seed, Sweep& out) {
+  std::mt19937_64 rng(seed);
+  tp::ReconnectionParams rp;
+  tp::DivisionParams dp;
+  for (int i = 0; i < ops; ++i) {
+    const Snapshot s0(t);
+    tp::OpStats s;
+    bool ok = false;
+    const int kind = static_cast<int>(rng() % 3);
+    if (kind == 0) {
+      const int e = static_cast<int>(rng() % t.topo.num_edges());
+      const int a = t.topo.edge_a[e], b = t.topo.edge_b[e];
+      const Vec3 m = 0.5 * (t.X.col(a) + t.X.col(b)), d = (t.X.col(b) - t.X.col(a)).normalized();
+      const Vec3 xa = t.X.col(a), xb = t.X.col(b);
+      t.X.col(a) = m - 0.015 * d;
+      t.X.col(b) = m + 0.015 * d;
+      // shrinking may already break a neighbour: then leave the edge as it was
+      Geometry g;
+      compute_geometry(t.topo, t.X, g);
+      std::vector<int> cells;
+      for (int j = 0; j < t.topo.num_cells; ++j)
+        for (int q = t.topo.cellv_ptr[j]; q < t.topo.cellv_ptr[j + 1]; ++q)
+          if (t.topo.cellv_idx[q] == a || t.topo.cellv_idx[q] == b) {
+            cells.push_back(j);
+            break;
+          }
+      if (!check_cells(t.topo, t.X, g, cells).valid) {
+        t.X.col(a) = xa;
+        t.X.col(b) = xb;
+        continue;
+      }
+      const Snapshot s1(t);
+      ok = tp::edge_to_triangle(t, a, b, rp, s);
+      out.ih += ok;
+      if (!ok) ASSERT_TRUE(unchanged(t, s1)) << only_reason(s);
+    } else if (kind == 1) {
+      std::vector<int> tris;
+      for (int f = 0; f < t.topo.num_faces; ++f)
+        if (t.topo.face_size(f) == 3) tris.push_back(f);
+      if (tris.empty()) continue;
+      ok = tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
+      out.hi += ok;
+      if (!ok) ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+    } else {
+      ok = tp::divide_cell(t, static_cast<int>(rng() % t.topo.num_cells), 0.0, dp, s);
+      out.div += ok;
+      if (!ok) ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+    }
+    for (auto& [k, n] : s.rejected) out.reasons[k] += n;
+    if (ok) {
+      Geometry g;
+      compute_geometry(t.topo, t.X, g);
+      ASSERT_TRUE(check_geometry(t.topo, t.X, g).valid) << "after operation " << i << " (kind " << kind << ")";
+    }
+  }
+  ASSERT_TRUE(valid(t));
+}
+}  // namespace
+
+TEST(TopologyMatrix, EveryBuilder) {
+  const int n = kSlowBuild ? 30 : 60, ops = kSlowBuild ? 30 : 90;
+  const std::vector<std::pair<std::string, PolyTissue>> tissues = {
+      {"sheet", build_sheet(n, 5)}, {"vesicle", build_vesicle(n, 6)}, {"aggregate", build_aggregate(n, 7)}};
+  for (const auto& [name, p] : tissues) {
+    SCOPED_TRACE(name);
+    Sweep s;
+    sweep(Tissue::from_polys(p), ops, 99, s);
+    std::cout << "[builder " << name << "] I->H " << s.ih << ", H->I " << s.hi << ", divisions " << s.div;
+    for (auto& [k, v] : s.reasons) std::cout << " " << k << "=" << v;
+    std::cout << "\n";
+    EXPECT_GT(s.ih + s.hi + s.div, 0);
+    EXPECT_GT(s.div, 0);
+  }
+}
+
+TEST(TopologyMatrix, EveryMeshInMeshes) {
+  const std::string dir = std::string(TV_SOURCE_DIR) + "/meshes";
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".obj") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 3u);
+  for (const auto& f : files) {
+    SCOPED_TRACE(f);
+    PolyTissue p = import_tissue(f);
+    const bool big = p.num_cells() > 1000;
+    if (big && kSlowBuild) continue;  // the sanitizer build: the 200-cell meshes only
+    Tissue t = Tissue::from_polys(p, f);
+    ASSERT_TRUE(valid(t));
+    Sweep s;
+    sweep(std::move(t), big ? 6 : 45, 17, s);
+    std::cout << "[mesh " << std::filesystem::path(f).filename().string() << "] I->H " << s.ih << ", H->I " << s.hi
+              << ", divisions " << s.div;
+    for (auto& [k, v] : s.reasons) std::cout << " " << k << "=" << v;
+    std::cout << "\n";
+  }
+}
+
+// I->H where one cell is both caps: the five-cell configuration without caps, and one C-shaped
+// cell C that covers the top (at a), runs down outside the wedge S0 and covers the bottom (at
+// b). Combinatorial veto: a cell would share the new triangle with itself.
+TEST(TopologyMatrix, CapsSameCell) {
+  PolyTissue p = five_cell(0.01, /*with_caps=*/false);
+  std::vector<std::vector<int>> c;
+  auto add_reversed = [&](std::vector<int> l) {
+    std::reverse(l.begin(), l.end());
+    c.push_back(l);
+  };
+  // the wedges' top and bottom triangles, and S0's outer quad (the face of a wedge holding
+  // x_0 and x_1 only: vertices 2, 3 on top and 5, 6 below)
+  for (const auto& cell : p.cells)
+    for (const auto& l : cell) {
+      std::set<int> s(l.begin(), l.end());
+      const bool top = l.size() == 3 && s.count(0), bottom = l.size() == 3 && s.count(1);
+      const bool outer0 = s == std::set<int>{2, 3, 5, 6};
+      if (top || bottom || outer0) add_reversed(l);
+    }
+  ASSERT_EQ(c.size(), 7u);
+  // close C with the loop of its unpaired directed edges, reversed
+  std::map<int, int> next;
+  std::set<std::pair<int, int>> directed;
+  for (const auto& l : c)
+    for (std::size_t i = 0; i < l.size(); ++i) directed.insert({l[i], l[(i + 1) % l.size()]});
+  for (auto [u, w] : directed)
+    if (!directed.count({w, u})) next[w] = u;
+  std::vector<int> rest{next.begin()->first};
+  while (next.count(rest.back()) && next[rest.back()] != rest.front() && rest.size() <= next.size())
+    rest.push_back(next[rest.back()]);
+  ASSERT_EQ(rest.size(), next.size());
+  c.push_back(rest);
+  p.cells.push_back(c);
+  Tissue t = Tissue::from_polys(p);
+  ASSERT_TRUE(t.net.check().ok());
+  const Snapshot s0(t);
+  tp::OpStats s;
+  EXPECT_FALSE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+  EXPECT_EQ(s.rejected["ih_caps_same_cell"], 1) << only_reason(s);
+  EXPECT_TRUE(unchanged(t, s0));
+}
