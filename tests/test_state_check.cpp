@@ -2,7 +2,6 @@
 // the repair of a short edge that turned a cell inside out, the stop with a message naming the
 // cell, face and time, and a run's summary reporting the checks.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>

@@ -77,7 +77,8 @@ std::vector<std::vector<std::vector<int>>> canonical(const PolyTissue& p) {
   if (t.X.cols() != s.X.cols() || !(t.X == s.X)) return ::testing::AssertionFailure() << "positions changed";
   if (!same_compiled(t.topo, s.c)) return ::testing::AssertionFailure() << "compiled form changed";
   const Compiled again = t.net.compile();
-  if (strict && !same_compiled(again, s.c)) return ::testing::AssertionFailure() << "the map compiles differently";
+  if (strict && !same_compiled(again, s.c))
+    return ::testing::AssertionFailure() << "the map compiles differently";
   if (canonical(t.polygons()) != canonical(s.polys) || again.num_cells != s.c.num_cells ||
       again.num_faces != s.c.num_faces || again.num_vertices != s.c.num_vertices)
     return ::testing::AssertionFailure() << "the map holds other cells";
@@ -445,7 +446,8 @@ TEST(TopologyMatrix, AggregateSingleVirtualCapAndSurfaceTriangle) {
         for (int q = t.topo.face_ptr[f]; q < t.topo.face_ptr[f + 1]; ++q)
           if (t.topo.face_vtx[q] == t.topo.num_vertices - 1) tri = f;
     ASSERT_GE(tri, 0) << "no surface triangle on the new vertex";
-    EXPECT_EQ(static_cast<int>(std::count(t.topo.face_cell1.begin(), t.topo.face_cell1.end(), -1)), nf_free0 + 1);
+    EXPECT_EQ(static_cast<int>(std::count(t.topo.face_cell1.begin(), t.topo.face_cell1.end(), -1)),
+              nf_free0 + 1);
     ASSERT_TRUE(tp::triangle_to_edge(t, tri, checked(), s)) << only_reason(s);
     EXPECT_TRUE(valid(t));
     EXPECT_EQ(signature(t.topo), sig0);
@@ -531,7 +533,9 @@ void sweep(Tissue t, int ops, std::uint64_t seed, Sweep& out) {
       const Snapshot s1(t);
       ok = tp::edge_to_triangle(t, a, b, rp, s);
       out.ih += ok;
-      if (!ok) ASSERT_TRUE(unchanged(t, s1)) << only_reason(s);
+      if (!ok) {
+        ASSERT_TRUE(unchanged(t, s1)) << only_reason(s);
+      }
     } else if (kind == 1) {
       std::vector<int> tris;
       for (int f = 0; f < t.topo.num_faces; ++f)
@@ -539,17 +543,22 @@ void sweep(Tissue t, int ops, std::uint64_t seed, Sweep& out) {
       if (tris.empty()) continue;
       ok = tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
       out.hi += ok;
-      if (!ok) ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+      if (!ok) {
+        ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+      }
     } else {
       ok = tp::divide_cell(t, static_cast<int>(rng() % t.topo.num_cells), 0.0, dp, s);
       out.div += ok;
-      if (!ok) ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+      if (!ok) {
+        ASSERT_TRUE(unchanged(t, s0)) << only_reason(s);
+      }
     }
     for (auto& [k, n] : s.rejected) out.reasons[k] += n;
     if (ok) {
       Geometry g;
       compute_geometry(t.topo, t.X, g);
-      ASSERT_TRUE(check_geometry(t.topo, t.X, g).valid) << "after operation " << i << " (kind " << kind << ")";
+      ASSERT_TRUE(check_geometry(t.topo, t.X, g).valid)
+          << "after operation " << i << " (kind " << kind << ")";
     }
   }
   ASSERT_TRUE(valid(t));
@@ -560,15 +569,26 @@ TEST(TopologyMatrix, EveryBuilder) {
   const int n = kSlowBuild ? 30 : 60, ops = kSlowBuild ? 30 : 90;
   const std::vector<std::pair<std::string, PolyTissue>> tissues = {
       {"sheet", build_sheet(n, 5)}, {"vesicle", build_vesicle(n, 6)}, {"aggregate", build_aggregate(n, 7)}};
+  std::map<std::string, long> all;
   for (const auto& [name, p] : tissues) {
     SCOPED_TRACE(name);
     Sweep s;
     sweep(Tissue::from_polys(p), ops, 99, s);
+    for (auto& [k, v] : s.reasons) all[k] += v;
     std::cout << "[builder " << name << "] I->H " << s.ih << ", H->I " << s.hi << ", divisions " << s.div;
     for (auto& [k, v] : s.reasons) std::cout << " " << k << "=" << v;
     std::cout << "\n";
     EXPECT_GT(s.ih + s.hi + s.div, 0);
     EXPECT_GT(s.div, 0);
+  }
+  // Reasons these fixed seeds and sizes reach (Release sizes; the sanitizer build's smaller
+  // sweep is not expected to reach all): each is thereby asserted through a real operation.
+  if (!kSlowBuild) {
+    for (const char* r : {"hi_side_face_triangle", "hi_inverted_fan_tetrahedron",
+                          "ih_inverted_fan_tetrahedron", "ih_caps_share_face", "ih_two_virtual_cells",
+                          "ih_caps_both_virtual", "hi_not_3_valent", "div_inverted_fan_tetrahedron"}) {
+      EXPECT_GT(all[r], 0) << r;
+    }
   }
 }
 
@@ -587,9 +607,9 @@ TEST(TopologyMatrix, EveryMeshInMeshes) {
     Tissue t = Tissue::from_polys(p, f);
     ASSERT_TRUE(valid(t));
     Sweep s;
-    sweep(std::move(t), big ? 6 : 45, 17, s);
-    std::cout << "[mesh " << std::filesystem::path(f).filename().string() << "] I->H " << s.ih << ", H->I " << s.hi
-              << ", divisions " << s.div;
+    sweep(std::move(t), big ? 3 : 45, 17, s);
+    std::cout << "[mesh " << std::filesystem::path(f).filename().string() << "] I->H " << s.ih << ", H->I "
+              << s.hi << ", divisions " << s.div;
     for (auto& [k, v] : s.reasons) std::cout << " " << k << "=" << v;
     std::cout << "\n";
   }

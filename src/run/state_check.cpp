@@ -57,8 +57,9 @@ std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
   std::vector<std::pair<double, int>> moved;  // (largest vertex displacement, cell)
   for (int j = 0; j < nc; ++j) {
     const int b = c.cellv_ptr[j], e = c.cellv_ptr[j + 1];
-    bool same = j < old_nc && cellv_ptr_[j + 1] - cellv_ptr_[j] == e - b &&
-                std::equal(c.cellv_idx.begin() + b, c.cellv_idx.begin() + e, cellv_idx_.begin() + cellv_ptr_[j]);
+    bool same =
+        j < old_nc && cellv_ptr_[j + 1] - cellv_ptr_[j] == e - b &&
+        std::equal(c.cellv_idx.begin() + b, c.cellv_idx.begin() + e, cellv_idx_.begin() + cellv_ptr_[j]);
     if (!same) {  // new cell or new vertex list: a topology change touched it
       out.push_back(j);
       continue;
@@ -71,7 +72,8 @@ std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
     moved.emplace_back(d, j);
   }
   const int k = std::min(static_cast<int>(moved.size()), moved_most_count(nc));
-  std::partial_sort(moved.begin(), moved.begin() + k, moved.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  std::partial_sort(moved.begin(), moved.begin() + k, moved.end(),
+                    [](auto& a, auto& b) { return a.first > b.first; });
   for (int i = 0; i < k; ++i) out.push_back(moved[i].second);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -104,7 +106,8 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
       const int f = c.cell_face[p], fb = c.face_ptr[f], n = c.face_size(f);
       double longest = 0;
       for (int k = 0; k < n; ++k)
-        longest = std::max(longest, (T.X.col(c.face_vtx[fb + k]) - T.X.col(c.face_vtx[fb + (k + 1) % n])).norm());
+        longest =
+            std::max(longest, (T.X.col(c.face_vtx[fb + k]) - T.X.col(c.face_vtx[fb + (k + 1) % n])).norm());
       if (n == 3 && longest < th) {
         tri = f;
         break;
@@ -118,15 +121,18 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
       }
     }
     bool done = false;
-    if (tri >= 0) done = topo::triangle_to_edge(T, tri, *repair_, ops);
-    else if (a >= 0) done = topo::edge_to_triangle(T, a, b, *repair_, ops);
+    if (tri >= 0)
+      done = topo::triangle_to_edge(T, tri, *repair_, ops);
+    else if (a >= 0)
+      done = topo::edge_to_triangle(T, a, b, *repair_, ops);
     if (!done) break;
     changed = true;
   }
   // [E] Un-flip: a short edge that the mechanics drove through zero length between two
   // reconnection passes (its faces fold over it) and that reconnection refuses (e.g.
-  // caps_share_face): swapping the positions of its two ends moves each by less than Δl_th
-  // and gives back the orientation it had; kept only when every cell at both ends passes.
+  // caps_share_face): its ends are put back on a segment of the same length and midpoint,
+  // first reversed (the ends swapped), then along each of the six axes; each end moves by at
+  // most the edge's length (< Δl_th). Kept only when every cell at both ends then passes.
   Geometry g;
   compute_geometry(T.topo, T.X, g);
   const Compiled& c = T.topo;
@@ -146,17 +152,29 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
       const int u = c.face_vtx[fb + k], w = c.face_vtx[fb + (k + 1) % n];
       if (!((T.X.col(u) - T.X.col(w)).norm() < th)) continue;
       const std::vector<int> around = cells_at(u, w);
-      const Vec3 xu = T.X.col(u);
-      T.X.col(u) = T.X.col(w);
-      T.X.col(w) = xu;
-      compute_geometry(c, T.X, g);
-      if (check_cells(c, T.X, g, around).valid) {
+      const Vec3 xu = T.X.col(u), xw = T.X.col(w), m = 0.5 * (xu + xw);
+      const double len = (xw - xu).norm();
+      // candidate directions for u -> w: reversed (the ends swapped), then the six axes
+      const Vec3 dirs[7] = {(xu - xw).normalized(), Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(),
+                            -Vec3::UnitY(),         Vec3::UnitZ(), -Vec3::UnitZ()};
+      bool fixed = false;
+      for (const Vec3& d : dirs) {
+        if (!d.allFinite()) continue;
+        T.X.col(u) = m - 0.5 * len * d;
+        T.X.col(w) = m + 0.5 * len * d;
+        compute_geometry(c, T.X, g);
+        if (check_cells(c, T.X, g, around).valid) {
+          fixed = true;
+          break;
+        }
+      }
+      if (fixed) {
         ++stats_.unflips;
         changed = true;
         break;
       }
-      T.X.col(w) = T.X.col(u);
       T.X.col(u) = xu;
+      T.X.col(w) = xw;
       compute_geometry(c, T.X, g);
     }
   }
@@ -213,7 +231,8 @@ std::string StateCheck::json() const {
   return "{\"full_checks\": " + std::to_string(stats_.full_checks) +
          ", \"step_checks\": " + std::to_string(stats_.step_checks) +
          ", \"cells_checked\": " + std::to_string(stats_.cells_checked) +
-         ", \"repairs\": " + std::to_string(stats_.repairs) + ", \"unflips\": " + std::to_string(stats_.unflips) + ", \"full_cpu_s\": " + num(stats_.full_cpu_s) +
+         ", \"repairs\": " + std::to_string(stats_.repairs) +
+         ", \"unflips\": " + std::to_string(stats_.unflips) + ", \"full_cpu_s\": " + num(stats_.full_cpu_s) +
          ", \"step_cpu_s\": " + num(stats_.step_cpu_s) + "}";
 }
 

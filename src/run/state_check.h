@@ -13,8 +13,9 @@
 //   can take: each edge of the cell shorter than the reconnection threshold Δl_th gets I→H,
 //   each triangle of the cell with all edges shorter gets H→I (the operations check their own
 //   result exactly). Still failing: [E] a short edge of the cell (< Δl_th) that the mechanics
-//   drove through zero length (its faces fold over it) gets its two ends' positions swapped,
-//   kept only when every cell at both ends then passes. When the cell still fails, or there
+//   drove through zero length (its faces fold over it) gets its ends put back on a segment of
+//   the same length and midpoint (reversed, else along an axis), kept only when every cell at
+//   both ends then passes. When the cell still fails, or there
 //   is no reconnection module, the run stops: SimulationError naming the cell (index and id),
 //   the face, the time and the test.
 #pragma once
@@ -61,7 +62,7 @@ class StateCheck {
   bool repair_cell(Tissue& T, int cell, topo::OpStats& ops);
   std::optional<topo::ReconnectionParams> repair_;
   StateCheckStats stats_;
-  Positions X_;                      // positions at the last check
+  Positions X_;                             // positions at the last check
   std::vector<int> cellv_ptr_, cellv_idx_;  // cell -> vertices at the last check
 };
 
