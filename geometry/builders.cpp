@@ -37,6 +37,7 @@
 #include "geometry/builders.h"
 #include "geometry/compiled.h"
 #include "geometry/geometry.h"
+#include "geometry/random_stream.h"
 
 namespace tv {
 namespace {
@@ -46,7 +47,7 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 // Uniform double in [0, 1) from the top 53 bits: the same sequence on every platform.
 struct Rng {
   std::mt19937_64 gen;
-  explicit Rng(std::uint64_t seed) : gen(seed) {}
+  explicit Rng(std::mt19937_64 g) : gen(std::move(g)) {}
   double uniform() { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
 };
 
@@ -265,7 +266,7 @@ double polygon_area_centroid(const std::vector<Eigen::Vector2d>& poly, Eigen::Ve
 
 PolyTissue build_sheet(int n, std::uint64_t seed) {
   require_cells(n, 1, "sheet");
-  Rng rng(seed);
+  Rng rng(rnd::stream(seed, "builder.sheet"));
   const double R = std::sqrt(n / M_PI);  // disc of area n: cells of area ~1 before scaling
   const double band = 3.0;                // ~3 cell diameters of generators get a ghost
   std::vector<Eigen::Vector2d> pts(n);
@@ -441,7 +442,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
 
 PolyTissue build_vesicle(int n, std::uint64_t seed) {
   require_cells(n, 4, "vesicle");
-  Rng rng(seed);
+  Rng rng(rnd::stream(seed, "builder.vesicle"));
   std::vector<Vec3> pts(n);
   for (auto& p : pts) {  // uniform on the sphere (Archimedes: z uniform)
     const double z = 2 * rng.uniform() - 1, ph = 2 * M_PI * rng.uniform();
@@ -714,7 +715,7 @@ std::vector<std::vector<std::vector<int>>> merge_outer_faces(const std::vector<s
 
 PolyTissue build_aggregate(int n, std::uint64_t seed) {
   require_cells(n, 1, "aggregate");
-  Rng rng(seed);
+  Rng rng(rnd::stream(seed, "builder.aggregate"));
   const double R = std::cbrt(3.0 * n / (4 * M_PI));  // ball of volume n: cells of volume ~1
   const double band = 3.0;
   std::vector<Vec3> pts;

@@ -1,7 +1,13 @@
 #include "src/checkpoint.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -9,7 +15,44 @@
 
 namespace tv {
 namespace {
-const char* kMagic = "turingvertex-checkpoint 1";
+const char* kMagic = "turingvertex-checkpoint 2";
+const char* kMagicV1 = "turingvertex-checkpoint 1";
+
+// Temporary file, fsync, rename, fsync of the folder (see checkpoint.h). A failure is a
+// SimulationError: the run stops with status "failed" and says which file could not be written.
+void write_durably(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  auto fail = [&](const std::string& what) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw SimulationError(path + ": cannot write the checkpoint (" + what + ": " + err + ")");
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("open " + tmp);
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ::close(fd);
+      fail("write");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail("fsync");
+  }
+  if (::close(fd) != 0) fail("close");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename onto the final name");
+  std::string folder = std::filesystem::path(path).parent_path().string();
+  if (folder.empty()) folder = ".";
+  const int dfd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {  // the rename itself durable; best effort (some file systems refuse)
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
 
 std::string hex(double v) {
   char b[64];
@@ -72,7 +115,7 @@ struct Reader {
 bool is_checkpoint(const std::string& path) {
   std::ifstream f(path);
   std::string first;
-  return f && std::getline(f, first) && first == kMagic;
+  return f && std::getline(f, first) && (first == kMagic || first == kMagicV1);
 }
 
 void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& clock, const std::string& scene) {
@@ -80,7 +123,6 @@ void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& 
   s << kMagic << "\n";
   s << "time " << hex(clock.t) << "\nstep " << clock.step << "\nnext_output " << clock.next_output << " "
     << hex(clock.next_output_t) << "\n";
-  s << "rng " << clock.rng_state << "\n";
   for (const auto& [k, v] : clock.extra) s << "extra " << k << " " << v << "\n";
   s << "next_id " << t.state.next_id << "\n";
   s << "vertices " << t.X.cols() << "\n";
@@ -107,14 +149,15 @@ void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& 
     }
   }
   s << "scene " << std::count(scene.begin(), scene.end(), '\n') + 1 << "\n" << scene << "\nend\n";
-  write_file_atomic(path, s.str());
+  write_durably(path, s.str());
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw ReadError(path + ": cannot open for reading");
   std::string first;
-  if (!std::getline(f, first) || first != kMagic) throw ReadError(path + ":1: not a turingvertex checkpoint");
+  if (!std::getline(f, first) || (first != kMagic && first != kMagicV1))
+    throw ReadError(path + ":1: not a turingvertex checkpoint (or a format this version does not know)");
   Reader r{f, path};
   Checkpoint cp;
   r.expect("time");
@@ -124,8 +167,11 @@ Checkpoint read_checkpoint(const std::string& path) {
   r.expect("next_output");
   cp.clock.next_output = static_cast<int>(r.integer());
   cp.clock.next_output_t = r.real();
-  r.expect("rng");
-  cp.clock.rng_state = r.rest_of_line();
+  cp.clock.format = first == kMagic ? 2 : 1;
+  if (cp.clock.format == 1) {
+    r.expect("rng");
+    cp.clock.rng_state = r.rest_of_line();
+  }
   std::string w = r.word();
   while (w == "extra") {
     const std::string k = r.word();

@@ -1,13 +1,20 @@
 // The scene loop end to end: the run folder, modules left out, bit-identical restart from a
 // checkpoint, and a numerical blow-up reported instead of written out as results.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
-#include "geometry/types.h"
 #include "geometry/geometry.h"
+#include "geometry/types.h"
 #include "src/analysis/analysis.h"
 #include "src/checkpoint.h"
 #include "src/run/run.h"
@@ -136,6 +143,74 @@ void restart_is_bit_identical(const std::string& scene, const std::string& tag) 
 
 TEST(Run, RestartFromCheckpointIsBitIdentical) { restart_is_bit_identical(kCoupled, ""); }
 
+// Restart identity for every mechanics integrator x friction solver and every chemistry
+// integrator, on the growing, dividing, reconnecting vesicle of kCoupled (60 cells): each module
+// saves everything its next step depends on (src/module_state.h). Before the save/load
+// contract, rk (carried step), the iterative solve (warm start) and rk + imex differed.
+struct RestartCase {
+  const char* mechanics;
+  const char* solver;
+  const char* chemistry;
+};
+
+class RestartMatrix : public ::testing::TestWithParam<RestartCase> {};
+
+TEST_P(RestartMatrix, IsBitIdentical) {
+  const RestartCase c = GetParam();
+  std::string scene = kCoupled;
+  scene.replace(
+      scene.find("[mechanics]\n"), 12,
+      std::string("[mechanics]\nintegrator = \"") + c.mechanics + "\"\nsolver = \"" + c.solver + "\"\n");
+  std::string chem = std::string("integrator = \"") + c.chemistry + "\"";
+  if (std::string(c.chemistry) == "ros2") chem += "\ndt = 0.05";
+  if (std::string(c.chemistry) == "euler") chem += "\ndt = 0.002";
+  scene.replace(scene.find("integrator = \"imex\""), 19, chem);
+  const std::string tag = std::string("_") + c.mechanics + "_" + c.solver + "_" + c.chemistry;
+  restart_is_bit_identical(scene, tag);
+  // the checkpoint carries the module state and the streams the restart needed
+  const std::string cp = slurp(fs::temp_directory_path() / ("tv_test_run_" + std::to_string(::getpid())) /
+                               ("full" + tag) / "checkpoint_0001.tvc");
+  for (const char* key : {"mechanics.rk_dt", "turing.time", "rng.growth.noise", "rng.tissue.v_eq"})
+    EXPECT_NE(cp.find(std::string("\nextra ") + key + " "), std::string::npos) << key;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Run, RestartMatrix,
+    ::testing::Values(RestartCase{"euler", "direct", "imex"}, RestartCase{"euler", "iterative", "imex"},
+                      RestartCase{"rk", "direct", "imex"}, RestartCase{"rk", "iterative", "imex"},
+                      RestartCase{"implicit", "direct", "imex"}, RestartCase{"implicit", "iterative", "imex"},
+                      RestartCase{"euler", "direct", "euler"}, RestartCase{"euler", "direct", "imex2"},
+                      RestartCase{"euler", "direct", "ros2"}, RestartCase{"euler", "direct", "split"},
+                      RestartCase{"rk", "iterative", "ros2"}),
+    [](const ::testing::TestParamInfo<RestartCase>& i) {
+      return std::string(i.param.mechanics) + "_" + i.param.solver + "_" + i.param.chemistry;
+    });
+
+// A format-1 checkpoint (one stream shared by every consumer) cannot be continued.
+TEST(Run, FormatOneCheckpointIsNotContinued) {
+  const fs::path a = tmp("v1src"), b = tmp("v1cont");
+  const auto ra = run(kCoupled, a);
+  ASSERT_EQ(ra.exit_code, 0) << ra.error;
+  std::string text = slurp(a / "checkpoint_0001.tvc");
+  // format 1: its magic line, and the one shared stream on an "rng" line after "next_output"
+  text.replace(0, text.find('\n'), "turingvertex-checkpoint 1");
+  const auto after = text.find('\n', text.find("\nnext_output ") + 1) + 1;
+  text.insert(after, "rng 5489\n");
+  const fs::path v1 = tmp("v1.tvc");
+  std::ofstream(v1) << text;
+  ASSERT_EQ(tv::read_checkpoint(v1.string()).clock.format, 1);  // still readable (check, restart = "new")
+  std::string restart = kCoupled;
+  restart.replace(restart.find("kind = \"vesicle\""), 16,
+                  "kind = \"checkpoint\"\npath = \"" + v1.string() + "\"");
+  try {
+    run(restart, b);
+    FAIL() << "a format-1 checkpoint was continued";
+  } catch (const tv::InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("format-1 checkpoint"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("v1.tvc"), std::string::npos) << e.what();
+  }
+}
+
 // The adaptive chemistry integrator keeps its step size in the checkpoint (RunClock::extra).
 TEST(Run, RestartWithAdaptiveChemistryIsBitIdentical) {
   std::string scene = kCoupled;
@@ -200,4 +275,119 @@ TEST(Run, NewExperimentFromCheckpointKeepsConcentrations) {
   ASSERT_EQ(rc.exit_code, 0) << rc.error;
   EXPECT_EQ(slurp(b / "cells_0000.csv"), slurp(c / "cells_0000.csv"));
   EXPECT_NE(slurp(b / "cells_0001.csv"), slurp(c / "cells_0001.csv"));
+}
+
+namespace {
+
+// Starts `TV_BINARY run scene --out dir --quiet` as a child process.
+pid_t spawn_run(const fs::path& scene, const fs::path& dir) {
+  const std::string bin = TV_BINARY, sc = scene.string(), out = dir.string();
+  std::vector<char*> argv = {const_cast<char*>(bin.c_str()),
+                             const_cast<char*>("run"),
+                             const_cast<char*>(sc.c_str()),
+                             const_cast<char*>("--out"),
+                             const_cast<char*>(out.c_str()),
+                             const_cast<char*>("--quiet"),
+                             nullptr};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+bool wait_for(const fs::path& p, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (fs::exists(p)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+// A pattern run that would take hours, writing a checkpoint every 50 steps.
+const char* kEndless = R"(
+[run]
+t_end = 1.0e6
+[tissue]
+kind = "block"
+cells = 16
+[turing]
+integrator = "imex"
+dt = 0.01
+[output]
+every = 0.5
+vtu = false
+cells = false
+adjacency = false
+)";
+
+}  // namespace
+
+// SIGTERM / SIGINT: the run stops at a step boundary, exit code 128 + signal, summary.json
+// says "interrupted" and names the last checkpoint, which is complete.
+TEST(Run, SignalEndsTheRunAsInterrupted) {
+  for (int sig : {SIGTERM, SIGINT}) {
+    const fs::path dir = tmp("signal" + std::to_string(sig)),
+                   scene = tmp("endless" + std::to_string(sig) + ".toml");
+    std::ofstream(scene) << kEndless;
+    const pid_t pid = spawn_run(scene, dir);
+    ASSERT_GT(pid, 0);
+    const bool started = wait_for(dir / "checkpoint_0002.tvc", 60);
+    ::kill(pid, sig);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(started) << "the run wrote no checkpoint";
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of stopping";
+    EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+    const std::string summary = slurp(dir / "summary.json");
+    EXPECT_NE(summary.find("\"status\": \"interrupted\""), std::string::npos) << summary;
+    const auto k = summary.find("\"last_checkpoint\": \"");
+    ASSERT_NE(k, std::string::npos) << summary;
+    const std::string name = summary.substr(k + 20, summary.find('"', k + 20) - (k + 20));
+    EXPECT_EQ(name.rfind("checkpoint_", 0), 0u) << name;
+    EXPECT_NO_THROW(tv::read_checkpoint((dir / name).string())) << name;
+    EXPECT_TRUE(fs::exists(dir / "series.csv"));
+  }
+}
+
+// kill -9 at arbitrary moments of a run that writes checkpoints all the time: every file under
+// a checkpoint's final name is complete (the temporary name is never the final name), and a
+// rewritten checkpoint is replaced whole.
+TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
+  const fs::path scene = tmp("endless9.toml");
+  std::ofstream(scene) << kEndless;
+  int files = 0;
+  fs::path first;
+  for (int trial = 0; trial < 4; ++trial) {
+    const fs::path dir = tmp("kill9_" + std::to_string(trial));
+    if (trial == 0) first = dir;
+    const pid_t pid = spawn_run(scene, dir);
+    ASSERT_GT(pid, 0);
+    ASSERT_TRUE(wait_for(dir / "checkpoint_0001.tvc", 60));
+    std::this_thread::sleep_for(std::chrono::milliseconds(7 * trial + 3));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("checkpoint_", 0) != 0) continue;
+      if (n.find(".tmp.") != std::string::npos) continue;  // an unfinished temporary: allowed
+      ASSERT_EQ(n.size(), std::string("checkpoint_0000.tvc").size()) << n;
+      EXPECT_NO_THROW(tv::read_checkpoint(e.path().string())) << n << " is incomplete";
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 8);
+  // rewriting in place: the old content is replaced whole, no temporary left behind
+  const fs::path d = tmp("rewrite");
+  fs::create_directories(d);
+  const tv::Checkpoint cp = tv::read_checkpoint((first / "checkpoint_0001.tvc").string());
+  tv::write_checkpoint((d / "c.tvc").string(), cp.tissue, cp.clock, "old");
+  tv::write_checkpoint((d / "c.tvc").string(), cp.tissue, cp.clock, "new");
+  EXPECT_EQ(tv::read_checkpoint((d / "c.tvc").string()).scene, "new");
+  EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator{}), 1);
 }

@@ -20,6 +20,7 @@
 #include "src/cli.h"
 #include "src/load.h"
 #include "src/mechanics/mechanics.h"
+#include "src/random/random.h"
 
 namespace {
 
@@ -56,9 +57,8 @@ int run_mechanics_study(const std::vector<std::string>& args) {
 
   tv::Tissue t0 = mesh.empty() ? tv::Tissue::from_polys(tv::build_vesicle(cells, seed)) : tv::load_tissue_file(mesh);
   std::fill(t0.state.v_eq.begin(), t0.state.v_eq.end(), 1.0);
-  std::mt19937_64 rng(seed + 1000);
-  std::uniform_real_distribution<double> u(-perturb, perturb);
-  for (int i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += u(rng);
+  std::mt19937_64 rng = tv::rnd::stream(seed, "study.mechanics.perturb");  // docs/random.md
+  for (int i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += tv::rnd::uniform(rng, -perturb, perturb);
 
   // Returns the wall time; cpu_s gets the process CPU time (robust when the machine is shared).
   double cpu_s = 0;

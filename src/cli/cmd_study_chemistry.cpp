@@ -17,6 +17,7 @@
 #include "src/cli.h"
 #include "src/growth/growth.h"
 #include "src/mechanics/mechanics.h"
+#include "src/random/random.h"
 #include "src/turing/turing.h"
 
 namespace {
@@ -159,7 +160,7 @@ int run_study(const std::vector<std::string>& args) {
           tv::chem::Turing tur(p);
           tur.initialise(t, g, seed);
           if (std::string(start) != "random") {
-            std::mt19937_64 rng(seed);
+            std::mt19937_64 rng = tv::rnd::stream(seed, "study.chemistry.perturb");  // docs/random.md
             for (int j = 0; j < t.num_cells(); ++j)
               for (int s = 0; s < 2; ++s)
                 t.state.m(s, j) = (1 + 1e-3 * (2 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1)) * g.cell_volume[j];
@@ -273,7 +274,7 @@ int run_study(const std::vector<std::string>& args) {
       tv::growth::Params gp;
       gp.hill = 50;
       tv::growth::Growth gr(gp);
-      std::mt19937_64 grng(seed);
+      std::mt19937_64 grng = tv::rnd::stream(seed, "study.chemistry.growth");
       const std::vector<double> v0 = local.state.v_eq;
       for (int k = 0; k < 2000; ++k) gr.advance(local, g, 5e-4, grng);
       double max_dv = 0, min_dv = 1e300;

@@ -85,7 +85,7 @@ Result1D run_continuum1d(const Params1D& p) {
   const int n = p.points;
   const double h = 1.0 / (n - 1);  // grid step in xi
   std::vector<double> A(n), I(n), x(n), work;
-  std::mt19937_64 rng(p.seed);
+  std::mt19937_64 rng = rnd::stream(p.seed, "continuum1d");  // its own stream (docs/random.md)
   for (int i = 0; i < n; ++i) {
     const double xi = i * h, xx = xi * p.length;
     if (p.init == "sin") {

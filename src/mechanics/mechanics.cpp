@@ -102,6 +102,42 @@ void Mechanics::topology_changed(const tv::Tissue& t) {
   topo_owner_ = &t;
 }
 
+void Mechanics::save_state(const tv::Tissue& t, StateMap& out) const {
+  const Impl& m = *impl_;
+  state::put(out, "mechanics.rk_dt", rk_dt_);
+  state::put(out, "mechanics.steps", total_steps_);
+  state::put(out, "mechanics.time", total_time_);
+  const bool current =
+      topo_owner_ == &t && topo_version_ == t.topology_version && op_.num_vertices() == t.num_vertices();
+  out.erase("mechanics.warm_start");
+  out.erase("mechanics.cached_U");
+  out.erase("mechanics.cached_V");
+  if (!current) return;
+  if (solver_ && m.V.cols() == t.num_vertices()) state::put(out, "mechanics.warm_start", m.V);
+  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
+    state::put(out, "mechanics.cached_U", m.cached_U);
+    state::put(out, "mechanics.cached_V", m.cached_V);
+  }
+}
+
+void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
+  ensure_topology(t);
+  Impl& m = *impl_;
+  if (state::get(in, "mechanics.rk_dt", rk_dt_) && !(rk_dt_ > 0))
+    state::bad("mechanics.rk_dt", "must be > 0");
+  state::get(in, "mechanics.steps", total_steps_);
+  state::get(in, "mechanics.time", total_time_);
+  state::get(in, "mechanics.warm_start", m.V, t.num_vertices());
+  double U = 0;
+  if (state::get(in, "mechanics.cached_U", U) &&
+      state::get(in, "mechanics.cached_V", m.cached_V, t.num_vertices())) {
+    m.cache_valid = true;
+    m.cached_U = U;
+    m.cached_X = t.X;
+    m.cached_veq = t.state.v_eq;
+  }
+}
+
 void Mechanics::ensure_topology(const tv::Tissue& t) {
   if (topo_owner_ != &t || topo_version_ != t.topology_version || op_.num_vertices() != t.num_vertices())
     topology_changed(t);

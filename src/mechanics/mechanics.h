@@ -8,6 +8,7 @@
 #include "geometry/tissue.h"
 #include "src/mechanics/energy.h"
 #include "src/mechanics/friction.h"
+#include "src/module_state.h"
 
 namespace tv::mech {
 
@@ -61,6 +62,13 @@ class Mechanics {
   const EnergyModel& model() const { return *model_; }
   EnergyModel& model() { return *model_; }
   const FrictionOperator& friction() const { return op_; }
+
+  // Restart state (src/module_state.h): the rk step carried between calls, the iterative
+  // solver's warm start, the evaluation cached for the state the tissue is in (when still
+  // valid: same positions and v_eq, no topology change since), and the step/time counters.
+  // load_state() after topology_changed(t), before the next advance().
+  void save_state(const tv::Tissue& t, StateMap& out) const;
+  void load_state(const tv::Tissue& t, const StateMap& in);
 
  private:
   struct Impl;

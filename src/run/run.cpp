@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -32,6 +33,32 @@
 namespace tv {
 namespace fs = std::filesystem;
 namespace {
+
+// SIGINT / SIGTERM: the run stops at the next step boundary with status "interrupted" (exit
+// code 128 + signal: 130 for SIGINT, 143 for SIGTERM), naming the last checkpoint written.
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
+
+struct StopSignals {
+  using Handler = void (*)(int);
+  Handler old_int, old_term;
+  StopSignals() {
+    g_signal = 0;
+    old_int = std::signal(SIGINT, on_stop_signal);
+    old_term = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
+
+// Everything the next step depends on beyond the tissue: module state and random streams
+// (src/module_state.h), kept in RunClock::extra.
+template <class M>
+void save_module(const M& m, const Tissue& T, StateMap& out) {
+  if (m) m->save_state(T, out);
+}
 
 std::string fmt17(double v) {
   char b[32];
@@ -195,7 +222,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   const bool fresh_from_checkpoint = cp && sc.text("tissue", "restart") == "new";
   if (fresh_from_checkpoint) cp.reset();
   RunClock clk;
-  std::mt19937_64 rng(static_cast<std::uint64_t>(sc.integer("run", "seed")));
+  // one stream per purpose, derived from run.seed (geometry/random_stream.h, docs/random.md)
+  rnd::Streams streams(static_cast<std::uint64_t>(sc.integer("run", "seed")));
   Modules M;
   const double t_end = sc.real("run", "t_end");
   const double every = sc.real("output", "every");
@@ -223,12 +251,19 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
 
   if (cp) {
     clk = cp->clock;
-    std::istringstream rs(clk.rng_state);
-    rs >> rng;
-    if (M.turing) {
-      M.turing->set_time(clk.t);
-      auto it = clk.extra.find("turing.adaptive_step");
-      if (it != clk.extra.end()) M.turing->set_adaptive_step(std::strtod(it->second.c_str(), nullptr));
+    if (clk.format < 2)
+      throw InvalidInput(sc.text("tissue", "path") +
+                         ": a format-1 checkpoint (one random stream shared by every consumer) cannot be continued "
+                         "under independent streams; use tissue.restart = \"new\" (a new experiment on its tissue), "
+                         "or rerun from the start");
+    try {
+      streams.load_state(clk.extra);
+      if (M.turing) {
+        M.turing->set_time(clk.t);
+        M.turing->load_state(T, clk.extra);
+      }
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(sc.text("tissue", "path") + ": " + e.what());
     }
   } else {
     const bool keep_m = fresh_from_checkpoint && M.turing && T.state.species == M.turing->params_species() &&
@@ -243,10 +278,17 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       if (v_eq == "one") T.state.v_eq[j] = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
       else if (v_eq == "volume") T.state.v_eq[j] = g0.cell_volume[j];
       else if (v_eq == "keep") continue;
-      else T.state.v_eq[j] = v_th / 2 + rnd::uniform01(rng) * v_th / 2;
+      else T.state.v_eq[j] = v_th / 2 + rnd::uniform01(streams.get("tissue.v_eq")) * v_th / 2;
     }
   }
   if (M.mechanics) M.mechanics->topology_changed(T);
+  if (cp && M.mechanics) {
+    try {
+      M.mechanics->load_state(T, clk.extra);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(sc.text("tissue", "path") + ": " + e.what());
+    }
+  }
 
   const bool want_frames = sc.has("output.frames");
   FrameSpec frames;
@@ -262,6 +304,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   const bool tty = ::isatty(2) && !opt.quiet;
   Geometry g;
 
+  std::string last_checkpoint;  // file name of the last checkpoint written by this run
   auto write_outputs = [&](int n) {
     compute_geometry(T.topo, T.X, g);
     const Compiled& c = T.topo;
@@ -348,15 +391,12 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     if (sc.boolean("output", "checkpoint")) {
       clk.next_output = n + 1;
       clk.next_output_t = (n + 1) * every;
-      std::ostringstream rs;
-      rs << rng;
-      clk.rng_state = rs.str();
-      if (M.turing && M.turing->adaptive_step() > 0) {
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "%a", M.turing->adaptive_step());
-        clk.extra["turing.adaptive_step"] = buf;
-      }
-      write_checkpoint(dir + "/" + numbered("checkpoint", n, ".tvc"), T, clk, opt.scene_text);
+      streams.save_state(clk.extra);
+      save_module(M.mechanics, T, clk.extra);
+      save_module(M.turing, T, clk.extra);
+      const std::string name = numbered("checkpoint", n, ".tvc");
+      write_checkpoint(dir + "/" + name, T, clk, opt.scene_text);
+      last_checkpoint = name;
     }
     if (want_frames) {
       std::vector<double> scalar = frame_scalar(frames, T, g, curv);
@@ -367,6 +407,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   };
 
   std::string error;
+  const StopSignals stop_signals;
   long steps = 0;
   int out_n = clk.next_output;
   try {
@@ -376,6 +417,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     }
     const double eps = 1e-12 * std::max(1.0, t_end);
     while (clk.t < t_end - eps) {
+      if (g_signal) break;  // SIGINT / SIGTERM: stop at this step boundary
       // next event: output, stage, end
       double t_next = std::min(t_end, out_n * every);
       for (std::size_t k = 0; k < sc.stages().size(); ++k)
@@ -393,7 +435,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
         if (M.mechanics) M.mechanics->advance(T, h);
         if (M.turing || M.growth) compute_geometry(T.topo, T.X, g);
         if (M.turing) M.turing->advance(T, g, h);
-        if (M.growth) M.growth->advance(T, g, h, rng);
+        if (M.growth) M.growth->advance(T, g, h, streams.get("growth.noise"));
         clk.t = t_next;
         ++steps;
         ++clk.step;
@@ -425,7 +467,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
         for (const auto& a : stg.actions) {
           if (a == "randomise" && M.turing) {
             compute_geometry(T.topo, T.X, g);
-            M.turing->randomise(T, g, rng);
+            M.turing->randomise(T, g, streams.get("stage." + std::to_string(k) + ".randomise"));
           }
         }
         if (M.growth) M.growth->set_params(growth_params(sc));
@@ -451,10 +493,18 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     if (tty) std::fprintf(stderr, "\n");
     std::cerr << "error: " << error << "\n  (outputs up to the last good state are in " << dir << ")\n";
   }
-  if (want_frames && sc.boolean("output.frames", "movie") && error.empty()) make_movie(dir + "/frames", dir + "/movie.mp4");
+  const int stop_signal = g_signal;
+  if (stop_signal && error.empty()) {
+    res.exit_code = 128 + stop_signal;
+    if (tty) std::fprintf(stderr, "\n");
+    std::cerr << "interrupted (signal " << stop_signal << ") at t = " << fmt17(clk.t) << "; last checkpoint: "
+              << (last_checkpoint.empty() ? "none" : dir + "/" + last_checkpoint) << "\n";
+  }
+  if (want_frames && sc.boolean("output.frames", "movie") && error.empty() && !stop_signal) make_movie(dir + "/frames", dir + "/movie.mp4");
   const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
   std::ostringstream s;
-  s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed") << ",\n  \"error\": " << json::str(error)
+  s << "{\n  \"status\": " << json::str(!error.empty() ? "failed" : stop_signal ? "interrupted" : "ok")
+    << ",\n  \"error\": " << json::str(error) << ",\n  \"last_checkpoint\": " << json::str(last_checkpoint)
     << ",\n  \"t\": " << json::num(clk.t) << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
     << ",\n  \"chemistry_steps\": " << (M.turing ? M.turing->total_steps() : 0)
     << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)

@@ -655,6 +655,15 @@ double Turing::time() const { return impl_->time; }
 void Turing::set_time(double t) { impl_->time = t; }
 double Turing::adaptive_step() const { return impl_->ros_h; }
 void Turing::set_adaptive_step(double h) { impl_->ros_h = h; }
+void Turing::save_state(const Tissue&, StateMap& out) const {
+  state::put(out, "turing.time", impl_->time);
+  state::put(out, "turing.adaptive_step", impl_->ros_h);
+}
+void Turing::load_state(const Tissue&, const StateMap& in) {
+  state::get(in, "turing.time", impl_->time);
+  if (state::get(in, "turing.adaptive_step", impl_->ros_h) && !(impl_->ros_h >= 0))
+    state::bad("turing.adaptive_step", "must be >= 0");
+}
 long Turing::total_steps() const { return impl_->total_steps; }
 long Turing::rejected_steps() const { return impl_->ros_rejected; }
 long Turing::solver_iterations() const { return impl_->cg_iterations; }
@@ -740,7 +749,6 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
       if (!seen[j]) throw InvalidInput(path + ": no row for cell id " + std::to_string(t.state.id[j]));
     return;
   }
-  std::mt19937_64 rng(seed);
   if (I.p.init == "constant") {
     const auto ss = I.law->uniform_steady_state();
     for (int s = 0; s < I.ns; ++s) {
@@ -750,6 +758,7 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
     }
     return;
   }
+  std::mt19937_64 rng = rnd::stream(seed, "turing.init");  // its own stream (geometry/random_stream.h)
   randomise(t, g, rng);
 }
 

@@ -30,6 +30,7 @@
 
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "src/module_state.h"
 #include "src/turing/params.h"
 #include "src/turing/reaction.h"
 
@@ -61,6 +62,8 @@ class Turing {
   int species_index(const std::string& name) const;  // -1 when absent
 
   // Sets t.state.species and t.state.m from Params::init (m = rho v with the current volumes).
+  // "uniform" draws from the run seed's own "turing.init" stream (geometry/random_stream.h),
+  // independent of the builders' streams (which made the positions) and of every other consumer.
   void initialise(Tissue& t, std::uint64_t seed);
   void initialise(Tissue& t, const Geometry& g, std::uint64_t seed);
   // The stage action "re-randomise": uniform on [0, 2 mean] per species and cell, m = rho v.
@@ -91,6 +94,11 @@ class Turing {
   // restart state (the run loop keeps it in checkpoints).
   double adaptive_step() const;
   void set_adaptive_step(double h);
+  // Restart state (src/module_state.h): the module time and the ros2 step. Nothing else carries
+  // over between advance() calls (imex2 restarts its BDF2 history with one IMEX Euler step per
+  // call, CG starts from m / v, factorisations are rebuilt bit-identically from the geometry).
+  void save_state(const Tissue& t, StateMap& out) const;
+  void load_state(const Tissue& t, const StateMap& in);
 
  private:
   struct Impl;
