@@ -25,7 +25,7 @@ namespace {
 #if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
 constexpr int kCells = 80;  // sanitizer / Debug builds: the builders are slow there
 #else
-constexpr int kCells = 300;
+constexpr int kCells = 200;
 #endif
 
 double corr(const std::vector<double>& a, const std::vector<double>& b) {

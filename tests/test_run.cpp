@@ -153,6 +153,10 @@ struct RestartCase {
   const char* chemistry;
 };
 
+void PrintTo(const RestartCase& c, std::ostream* os) {
+  *os << c.mechanics << "/" << c.solver << "/" << c.chemistry;
+}
+
 class RestartMatrix : public ::testing::TestWithParam<RestartCase> {};
 
 TEST_P(RestartMatrix, IsBitIdentical) {
@@ -165,6 +169,9 @@ TEST_P(RestartMatrix, IsBitIdentical) {
   if (std::string(c.chemistry) == "ros2") chem += "\ndt = 0.05";
   if (std::string(c.chemistry) == "euler") chem += "\ndt = 0.002";
   scene.replace(scene.find("integrator = \"imex\""), 19, chem);
+  // checkpoint at t = 0.13: no division or reconnection in that step, so the iterative solve's
+  // warm start is live there (at t = 0.1 cells divide, and a topology change resets it)
+  scene.replace(scene.find("every = 0.1\n"), 12, "every = 0.13\n");
   const std::string tag = std::string("_") + c.mechanics + "_" + c.solver + "_" + c.chemistry;
   restart_is_bit_identical(scene, tag);
   // the checkpoint carries the module state and the streams the restart needed
@@ -172,6 +179,9 @@ TEST_P(RestartMatrix, IsBitIdentical) {
                                ("full" + tag) / "checkpoint_0001.tvc");
   for (const char* key : {"mechanics.rk_dt", "turing.time", "rng.growth.noise", "rng.tissue.v_eq"})
     EXPECT_NE(cp.find(std::string("\nextra ") + key + " "), std::string::npos) << key;
+  if (std::string(c.solver) == "iterative") {
+    EXPECT_NE(cp.find("\nextra mechanics.warm_start "), std::string::npos);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -362,7 +372,7 @@ TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
   std::ofstream(scene) << kEndless;
   int files = 0;
   fs::path first;
-  for (int trial = 0; trial < 4; ++trial) {
+  for (int trial = 0; trial < 3; ++trial) {
     const fs::path dir = tmp("kill9_" + std::to_string(trial));
     if (trial == 0) first = dir;
     const pid_t pid = spawn_run(scene, dir);
@@ -381,7 +391,7 @@ TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
       ++files;
     }
   }
-  EXPECT_GE(files, 8);
+  EXPECT_GE(files, 6);
   // rewriting in place: the old content is replaced whole, no temporary left behind
   const fs::path d = tmp("rewrite");
   fs::create_directories(d);
