@@ -377,11 +377,12 @@ TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
     if (trial == 0) first = dir;
     const pid_t pid = spawn_run(scene, dir);
     ASSERT_GT(pid, 0);
-    ASSERT_TRUE(wait_for(dir / "checkpoint_0001.tvc", 60));
+    const bool started = wait_for(dir / "checkpoint_0001.tvc", 60);
     std::this_thread::sleep_for(std::chrono::milliseconds(7 * trial + 3));
-    ::kill(pid, SIGKILL);
+    ::kill(pid, SIGKILL);  // before any assertion: never leave the endless run behind
     int status = 0;
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(started) << "the run wrote no checkpoint";
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string n = e.path().filename().string();
       if (n.rfind("checkpoint_", 0) != 0) continue;
