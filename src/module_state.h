@@ -8,7 +8,8 @@
 // a freshly constructed module has" (e.g. no warm start yet); a key that is present but does not
 // parse is an error naming the key. The run loop keeps the map in RunClock::extra, which the
 // checkpoint writes as "extra <key> <value>" lines. The random streams (src/random/random.h)
-// use the same map with keys "rng.<purpose>".
+// use the same map with keys "rng.<purpose>". Implemented by Mechanics and Turing; Growth has
+// no state beyond its stream ("rng.growth.noise"). The keys in use: docs/random.md.
 #pragma once
 #include <Eigen/Core>
 #include <cmath>
