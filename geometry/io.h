@@ -13,12 +13,37 @@ namespace tv {
 struct ImportOptions {
   // Vertices closer than weld_tolerance * (bounding-box diagonal) are the same vertex.
   double weld_tolerance = 1e-6;
+  // Files whose faces are all triangles (STL, glTF, 3MF, AMF, triangulated OBJ/PLY) get their
+  // polygons back: see merge_triangles. Off: the triangles are the faces.
+  bool merge_triangles = true;
+  double coplanar_degrees = 30;  // two triangles of one face differ in normal by less than this
+  bool obj_through_assimp = false;  // read .obj with assimp instead of the direct reader (tests)
 };
 
-// Reads a tissue file. Throws ReadError (missing, empty, not a mesh) or InvalidInput
-// (non-finite coordinates, open cells, non-manifold edges, a face in three cells,
-// inverted or non-orientable cells, zero cells), each naming the file and the cell/face.
-PolyTissue import_tissue(const std::string& path, const ImportOptions& opt = {});
+// What the import did, for `check` and the run's log.
+struct ImportInfo {
+  std::string reader;    // "obj" (direct) | "assimp"
+  std::string grouping;  // what a cell is in the file: "object (o)", "group (g)", "mesh", "node (mesh)"
+  int cells_read = 0;
+  int triangles_read = 0;    // > 0 when every face was a triangle and merging ran
+  int triangles_merged = 0;  // triangles folded into polygons
+};
+
+// Reads a tissue file: .obj with the direct reader (linear time; the project's convention and
+// common variants), any other format through assimp. Throws ReadError (missing, empty, not a mesh,
+// an OBJ syntax error with its line) or InvalidInput (non-finite coordinates, open cells,
+// non-manifold edges, a face in three cells, inverted or non-orientable cells, zero cells,
+// triangles that cannot be matched), each naming the file and the cell/face.
+PolyTissue import_tissue(const std::string& path, const ImportOptions& opt = {}, ImportInfo* info = nullptr);
+
+// Triangle-only formats triangulate each cell's faces on their own. Merges, within each cell,
+// edge-adjacent triangles that lie on the same neighbouring cell (the one other cell that holds
+// all three vertices) or, on the outer surface, across an edge no other cell holds, and whose
+// normals differ by less than max_angle_deg, back into one polygon (the patch's boundary loop;
+// a patch must be a disc with no inner vertex, else its triangles are kept). Then every face on
+// a neighbour must have its twin in that neighbour: else throws InvalidInput naming both cells.
+// Returns the number of triangles merged.
+int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& source);
 
 // Orients each cell's loops consistently and outward (positive signed volume).
 // Throws InvalidInput naming `source` and the cell when a cell cannot be oriented.
@@ -28,6 +53,16 @@ void orient_cells_outward(PolyTissue& t, const std::string& source);
 // Written to a temporary file, then renamed.
 void export_obj(const std::string& path, const Compiled& c, const Positions& X,
                 const std::vector<std::int64_t>* ids = nullptr);
+
+// Writes through assimp's exporter, `format` as Assimp::Exporter names it ("stl", "stlb", "ply",
+// "plyb", "gltf2", "glb2", "3mf", "obj", ...): one node and mesh per cell (`cell_<id>`), its
+// faces outward, 32-bit coordinates; triangulated by assimp when `triangulate`. The cell
+// `two_materials_cell` (>= 0) is split into two meshes with two materials under its node, as
+// modelling tools do (tests). Throws ReadError when assimp fails.
+void export_assimp(const std::string& path, const std::string& format, const Compiled& c, const Positions& X,
+                   bool triangulate, const std::vector<std::int64_t>* ids = nullptr, int two_materials_cell = -1);
+// assimp's export formats: "id .ext (description)".
+std::vector<std::string> assimp_export_formats();
 
 // Named per-cell scalar fields for VTU cell data.
 using CellFields = std::vector<std::pair<std::string, std::vector<double>>>;

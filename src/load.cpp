@@ -5,6 +5,10 @@
 #include "src/checkpoint.h"
 #include "src/vtu_read.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 namespace tv {
 
 Tissue load_tissue_file(const std::string& path) {
@@ -13,7 +17,7 @@ Tissue load_tissue_file(const std::string& path) {
   return Tissue::from_polys(p, path);
 }
 
-LoadedTissue load_any(const std::string& path) {
+LoadedTissue load_any(const std::string& path, ImportInfo* info) {
   LoadedTissue L;
   if (is_checkpoint(path)) {
     L.tissue = read_checkpoint(path).tissue;
@@ -37,12 +41,49 @@ LoadedTissue load_any(const std::string& path) {
     for (auto& [name, vals] : v.fields) L.fields[name] = std::move(vals);
     L.kind = "vtu";
   } else {
-    L.tissue = load_tissue_file(path);
+    L.tissue = Tissue::from_polys(import_tissue(path, {}, info), path);
     L.kind = "mesh";
   }
   std::vector<double> ids(L.tissue.state.id.begin(), L.tissue.state.id.end());
   L.fields["id"] = ids;
   return L;
+}
+
+void scale_tissue(Tissue& t, double scale, const std::string& source) {
+  if (!(std::isfinite(scale) && scale > 0))
+    throw InvalidInput(source + ": scale must be a finite positive number, got " + std::to_string(scale));
+  if (scale != 1) t.X *= scale;
+}
+
+std::string volume_scale_warning(double mean_volume, double v_ref, const std::string& source) {
+  if (!(mean_volume > 0) || !(v_ref > 0)) return "";
+  const double r = mean_volume / v_ref;
+  if (r >= 0.1 && r <= 10) return "";
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s: mean cell volume %.6g is %.3g x v_ref = %.6g (the model's length unit is v_ref^(1/3)); "
+                "the time step and every rate assume cells of about v_ref: scale the tissue by %.6g "
+                "(tissue.scale / check --scale)",
+                source.c_str(), mean_volume, r, v_ref, std::cbrt(v_ref / mean_volume));
+  return buf;
+}
+
+std::pair<std::string, std::string> joined_check(const Tissue& t, const std::string& source) {
+  const int n = t.topo.num_cells;
+  if (n < 2) return {};
+  std::vector<char> joined(static_cast<std::size_t>(n), 0);
+  for (int f : t.topo.interior_faces) joined[t.topo.face_cell0[f]] = joined[t.topo.face_cell1[f]] = 1;
+  const auto alone = std::count(joined.begin(), joined.end(), 0);
+  if (t.topo.interior_faces.empty())
+    return {source + ": none of its " + std::to_string(n) +
+                " cells shares a face with another: the cells are not joined into a tissue (a shared face "
+                "must be listed in both cells with the same vertices; triangle-only or single-mesh exports lose "
+                "this, see docs/formats.md)",
+            ""};
+  if (alone > 0)
+    return {"", source + ": " + std::to_string(alone) + " of " + std::to_string(n) +
+                    " cells share no face with any other cell (loose cells)"};
+  return {};
 }
 
 }  // namespace tv

@@ -19,6 +19,7 @@
 #include "geometry/io.h"
 #include "geometry/tissue.h"
 #include "geometry/validity.h"
+#include "src/load.h"
 
 using namespace tv;
 
@@ -334,5 +335,19 @@ TEST(Builders, GenerateCommand) {
   EXPECT_EQ(run_cli("generate vesicle --cells 3 -o " + out.string()), 1);
   EXPECT_EQ(run_cli("generate sheet --cells 10 -o /nonexistent_dir_tv/x.obj"), 2);
   EXPECT_EQ(run_cli("generate sheet -o " + out.string()), 2);  // --cells missing
+  // an extension it does not write is refused (before: -o x.stl wrote OBJ text into x.stl)
+  const auto stl = scratch("gen.stl");
+  EXPECT_EQ(run_cli("generate sheet --cells 10 -o " + stl.string()), 2);
+  EXPECT_FALSE(std::filesystem::exists(stl));
+  // the formats it writes come back as the same tissue (glTF/3MF triangulated, merged on import)
+  for (const char* ext : {"glb", "vtu"}) {
+    const auto f = scratch(std::string("gen.") + ext);
+    ASSERT_EQ(run_cli("generate sheet --cells 12 -o " + f.string()), 0) << ext;
+    const Tissue r = load_any(f.string()).tissue;
+    const Tissue s0 = Tissue::from_polys(build_sheet(12, 1));
+    EXPECT_EQ(r.topo.num_cells, 12) << ext;
+    EXPECT_EQ(r.topo.num_faces, s0.topo.num_faces) << ext;
+    EXPECT_EQ(r.topo.interior_faces.size(), s0.topo.interior_faces.size()) << ext;
+  }
   std::filesystem::remove_all(out.parent_path());
 }

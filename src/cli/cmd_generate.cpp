@@ -1,4 +1,5 @@
-// turingvertex generate sheet|vesicle|aggregate --cells N [--seed S] -o FILE.obj
+// turingvertex generate sheet|vesicle|aggregate --cells N [--seed S] -o FILE.{obj,vtu,glb,gltf,3mf}
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 
@@ -11,19 +12,56 @@
 
 namespace {
 
+// What generate writes, by the output's extension: the project's own OBJ and VTU writers, and
+// assimp's exporter for the triangle formats that keep one mesh per cell (import merges the
+// triangles back, docs/formats.md). Other extensions are refused with this list.
+struct OutFormat {
+  const char* ext;
+  const char* assimp_id;  // nullptr: our own writer
+  const char* what;
+};
+const OutFormat kOutFormats[] = {
+    {"obj", nullptr, "OBJ, one object per cell, polygon faces, 17 digits (the project's format)"},
+    {"vtu", nullptr, "VTK XML unstructured grid, one VTK_POLYHEDRON per cell (ParaView)"},
+    {"glb", "glb2", "binary glTF 2, one node per cell, triangulated, 32-bit floats"},
+    {"gltf", "gltf2", "glTF 2 (+ .bin), one node per cell, triangulated, 32-bit floats"},
+    {"3mf", "3mf", "3MF, one object per cell, triangulated, 32-bit floats"},
+};
+
+std::string lower_ext(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string e = path.substr(dot + 1);
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
 int run_generate(const std::vector<std::string>& args) {
-  CLI::App app("Builds an initial tissue (mean cell volume 1) and writes it as OBJ", "generate");
+  CLI::App app("Builds an initial tissue (mean cell volume 1) and writes it (OBJ, VTU, glTF or 3MF by the extension)", "generate");
   std::string kind, out;
   int cells = 0;
   std::uint64_t seed = 1;
   app.add_option("kind", kind, "sheet | vesicle | aggregate")->required();
   app.add_option("--cells", cells, "number of cells (sheet/vesicle: exact; aggregate: exact)")->required();
   app.add_option("--seed", seed, "random seed (same seed, same tissue)");
-  app.add_option("-o,--output", out, "output OBJ file")->required();
+  app.add_option("-o,--output", out, "output file: .obj, .vtu, .glb, .gltf or .3mf (by its extension)")
+      ->required();
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
   if (kind != "sheet" && kind != "vesicle" && kind != "aggregate") {
     std::cerr << "error: generate: unknown tissue kind '" << kind << "' (expected sheet, vesicle or aggregate)\n";
+    return 2;
+  }
+  const std::string ext = lower_ext(out);
+  const OutFormat* fmt = nullptr;
+  for (const auto& f : kOutFormats)
+    if (ext == f.ext) fmt = &f;
+  if (!fmt) {
+    std::cerr << "error: generate: " << out << ": cannot write '." << ext << "' files; supported extensions:\n";
+    for (const auto& f : kOutFormats) std::cerr << "  ." << f.ext << "  " << f.what << "\n";
+    std::cerr << "(STL, PLY and OFF as written by assimp hold one mesh for the whole tissue and would lose its "
+                 "cells)\n";
     return 2;
   }
   const int minimum = kind == "vesicle" ? 4 : 1;
@@ -43,9 +81,18 @@ int run_generate(const std::vector<std::string>& args) {
     std::cerr << "\n";
     return 1;
   }
-  tv::export_obj(out, t.topo, t.X, &t.state.id);  // throws ReadError (exit 2) when unwritable
   tv::Geometry g;
   tv::compute_geometry(t.topo, t.X, g);
+  // each writer throws ReadError (exit 2) when the file cannot be written
+  if (ext == "obj") {
+    tv::export_obj(out, t.topo, t.X, &t.state.id);
+  } else if (ext == "vtu") {
+    std::vector<double> id(t.state.id.begin(), t.state.id.end());
+    std::vector<double> vol(g.cell_volume.data(), g.cell_volume.data() + g.cell_volume.size());
+    tv::export_vtu(out, t.topo, t.X, {{"id", id}, {"volume", vol}});
+  } else {
+    tv::export_assimp(out, fmt->assimp_id, t.topo, t.X, /*triangulate=*/true, &t.state.id);
+  }
   std::printf("%s: %d cells, %d faces, %d vertices, mean volume %.6f -> %s\n", kind.c_str(), t.topo.num_cells,
               t.topo.num_faces, t.topo.num_vertices, g.cell_volume.mean(), out.c_str());
   return 0;

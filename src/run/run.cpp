@@ -90,7 +90,27 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
   } else p = import_tissue(sc.text("tissue", "path"));
+  // tissue.scale multiplies the positions (a mesh in other units, MODEL.md: length unit v_ref^(1/3))
+  const double scale = sc.real("tissue", "scale");
+  for (auto& x : p.points) x *= scale;
   return Tissue::from_polys(p, kind == "mesh" ? sc.text("tissue", "path") : kind);
+}
+
+// Warnings about the initial tissue, printed and kept for summary.json: cells far from v_ref in
+// volume (wrong units), cells that share no face (a tissue that is not joined).
+std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T) {
+  std::vector<std::string> w;
+  Geometry g;
+  compute_geometry(T.topo, T.X, g);
+  const double v_ref = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
+  const std::string src = sc.text("tissue", "kind") == "mesh" ? sc.text("tissue", "path") : "tissue";
+  if (auto s = volume_scale_warning(g.cell_volume.size() ? g.cell_volume.mean() : 0, v_ref, src); !s.empty())
+    w.push_back(s);
+  const auto [problem, warning] = joined_check(T, src);
+  if (!problem.empty()) w.push_back(problem);
+  if (!warning.empty()) w.push_back(warning);
+  for (const auto& s : w) std::cerr << "warning: " << s << "\n";
+  return w;
 }
 
 struct Modules {
@@ -190,6 +210,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
 
   std::optional<Checkpoint> cp;
   Tissue T = make_tissue(sc, cp);
+  const std::vector<std::string> warnings = tissue_warnings(sc, T);
   // tissue.restart = "new": a new experiment on a checkpointed tissue (clock from 0, stages and
   // RNG afresh, concentrations kept); "continue": the checkpoint's run goes on bit-identically.
   const bool fresh_from_checkpoint = cp && sc.text("tissue", "restart") == "new";
@@ -472,7 +493,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       first = false;
     }
   }
-  s << "},\n  \"warnings\": []\n}\n";
+  s << "},\n  \"warnings\": " << json::list(warnings) << "\n}\n";
   write_file_atomic(dir + "/summary.json", s.str());
   res.error = error;
   return res;

@@ -33,6 +33,8 @@ const KeySpec kSchema[] = {
     {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
     {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
     {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
+    {"tissue", "scale", Value::Real, "1", 1e-300, kInf, nullptr,
+     "multiplies every position of the initial tissue (a mesh in other units; not for checkpoints) [E]"},
     {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
      "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
     {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
@@ -312,6 +314,9 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
   for (auto& [name, sec] : s.sections_) fill_section(sec, name);
   // cross-key checks
   const std::string kind = s.text("tissue", "kind");
+  if (kind == "checkpoint" && s.real("tissue", "scale") != 1)
+    throw InvalidInput(source + ": tissue.scale applies to a new tissue, not to kind = \"checkpoint\" (it continues "
+                       "in the checkpoint's own units)");
   if ((kind == "mesh" || kind == "checkpoint") && s.text("tissue", "path").empty())
     throw InvalidInput(source + ": tissue.path is required for tissue.kind = \"" + kind + "\"");
   for (const auto& st : s.stages_)
