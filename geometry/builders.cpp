@@ -20,19 +20,20 @@
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Surface_mesh.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
-#include <CGAL/convex_hull_3.h>
+#include <CGAL/Triangulation_3.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <iterator>
 #include <map>
 #include <random>
 #include <string>
+#include <unordered_map>
 
 #include "geometry/builders.h"
 #include "geometry/compiled.h"
@@ -191,6 +192,7 @@ struct Voronoi2 {
   std::vector<std::vector<Key3>> loops;  // per real generator, CCW, Voronoi vertices by key
   std::vector<Eigen::Vector2d> centre;   // circumcentre of each key, indexed via `id`
   std::map<Key3, int> id;
+  std::vector<std::vector<int>> loop_ids;  // loops as ids (id.at of each key, looked up once)
 };
 
 // Voronoi cells of the first n generators of `pts` (the rest are ghosts).
@@ -224,6 +226,9 @@ Voronoi2 voronoi_2d(const std::vector<Eigen::Vector2d>& pts, int n) {
                                             K::Point_2(pts[k[2]].x(), pts[k[2]].y()));
     V.centre[idx] = Eigen::Vector2d(c.x(), c.y());
   }
+  V.loop_ids.resize(n);
+  for (int i = 0; i < n; ++i)
+    for (const auto& k : V.loops[i]) V.loop_ids[i].push_back(V.id.at(k));
   return V;
 }
 
@@ -280,7 +285,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     if (it == lloyd_iterations) break;
     for (int i = 0; i < n; ++i) {
       std::vector<Eigen::Vector2d> poly;
-      for (const auto& k : V.loops[i]) poly.push_back(V.centre[V.id.at(k)]);
+      for (int k : V.loop_ids[i]) poly.push_back(V.centre[k]);
       Eigen::Vector2d c;
       polygon_area_centroid(poly, c);
       // The rim tangent lines let a cell poke slightly past R at its corners; keep generators inside.
@@ -297,7 +302,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
       owner[i] = i;
       const auto& L = V.loops[i];
       for (std::size_t k = 0; k < L.size(); ++k) {
-        loops[i].push_back(V.id.at(L[k]));
+        loops[i].push_back(V.loop_ids[i][k]);
         const Key3& a = L[k];
         const Key3& b = L[(k + 1) % L.size()];
         std::vector<int> common;
@@ -316,9 +321,9 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
   std::vector<std::vector<int>> polys(n);
   for (int i = 0; i < n; ++i) {
     std::vector<Eigen::Vector2d> poly;
-    for (const auto& k : V.loops[i]) {
-      polys[i].push_back(V.id.at(k));
-      poly.push_back(V.centre[V.id.at(k)]);
+    for (int k : V.loop_ids[i]) {
+      polys[i].push_back(k);
+      poly.push_back(V.centre[k]);
     }
     Eigen::Vector2d c;
     const double a = polygon_area_centroid(poly, c);
@@ -359,56 +364,81 @@ struct SphereVoronoi {
   std::vector<Vec3> vertex;             // unit vectors (circumcentres on the sphere)
 };
 
+using HullVb = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
+using HullTds = CGAL::Triangulation_data_structure_3<HullVb>;
+using HullT3 = CGAL::Triangulation_3<K, HullTds>;
+
+// The output depends on the hull's faces only (each a sorted generator triple and whether that
+// order is outward), not on the order CGAL lists them in, so the same generators give the same
+// diagram whatever the hull's storage order. One sort replaces ordered maps (100 Lloyd
+// iterations at 100 000 cells made them a hot spot).
 SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
   const int n = static_cast<int>(pts.size());
-  using Mesh = CGAL::Surface_mesh<K::Point_3>;
-  std::vector<K::Point_3> in;
+  // The hull as the boundary of a plain (not Delaunay) triangulation: the points are in convex
+  // position, so each insertion only extends the hull; CGAL's quickhull (convex_hull_3) spends
+  // most of its time re-testing points against faces when every point is extreme (100 000
+  // generators: ~1 s per Lloyd iteration). The hull of points in general position is unique,
+  // so the faces are the same; they are oriented outward with the exact orientation predicate
+  // against the generators' centroid, a point strictly inside the hull.
+  std::vector<std::pair<K::Point_3, int>> in;
   in.reserve(n);
-  std::map<std::array<double, 3>, int> index;
+  Vec3 mean = Vec3::Zero();
   for (int i = 0; i < n; ++i) {
-    in.emplace_back(pts[i].x(), pts[i].y(), pts[i].z());
-    index.emplace(std::array<double, 3>{pts[i].x(), pts[i].y(), pts[i].z()}, i);
+    in.emplace_back(K::Point_3(pts[i].x(), pts[i].y(), pts[i].z()), i);
+    mean += pts[i];
   }
-  if (static_cast<int>(index.size()) != n) throw SimulationError("build_vesicle: two generators coincide");
-  Mesh hull;
-  CGAL::convex_hull_3(in.begin(), in.end(), hull);
-  if (static_cast<int>(hull.number_of_vertices()) != n)
-    throw SimulationError("build_vesicle: only " + std::to_string(hull.number_of_vertices()) + " of " +
-                          std::to_string(n) + " generators are on the convex hull");
+  mean /= n;
+  HullT3 tr;
+  tr.insert(in.begin(), in.end());
+  if (static_cast<int>(tr.number_of_vertices()) != n) throw SimulationError("build_vesicle: two generators coincide");
+  if (tr.dimension() < 3) throw SimulationError("build_vesicle: the generators are coplanar");
+  std::vector<HullT3::Cell_handle> outer;
+  tr.incident_cells(tr.infinite_vertex(), std::back_inserter(outer));
+  const K::Point_3 inside(mean.x(), mean.y(), mean.z());
+  std::vector<std::array<int, 3>> hull_faces;
+  hull_faces.reserve(outer.size());
+  std::vector<char> on_hull(n, 0);
+  for (const auto& c : outer) {
+    const int i = c->index(tr.infinite_vertex());
+    std::array<int, 3> f{c->vertex((i + 1) & 3)->info(), c->vertex((i + 2) & 3)->info(), c->vertex((i + 3) & 3)->info()};
+    auto P = [&](int g) { return in[g].first; };
+    if (CGAL::orientation(P(f[0]), P(f[1]), P(f[2]), inside) == CGAL::POSITIVE) std::swap(f[1], f[2]);
+    for (int g : f) on_hull[g] = 1;
+    hull_faces.push_back(f);
+  }
+  const auto hull_vertices = std::count(on_hull.begin(), on_hull.end(), 1);
+  if (hull_vertices != n)
+    throw SimulationError("build_vesicle: only " + std::to_string(hull_vertices) + " of " + std::to_string(n) +
+                          " generators are on the convex hull");
+  const std::size_t nf = hull_faces.size();
   // Around generator a, an outward (counter-clockwise) hull triangle (a, b, c) links b -> c.
-  std::vector<std::vector<std::array<int, 2>>> link(n);
-  std::vector<std::vector<Key3>> link_key(n);
-  std::vector<Key3> keys;
-  std::map<Key3, bool> key_outward;
-  for (auto f : hull.faces()) {
-    std::array<int, 3> v{};
-    int k = 0;
-    for (auto vd : CGAL::vertices_around_face(hull.halfedge(f), hull)) {
-      const auto& p = hull.point(vd);
-      v[k++] = index.at({p.x(), p.y(), p.z()});
-    }
+  std::vector<std::vector<std::array<int, 3>>> link(n);  // (b, c, face)
+  for (auto& l : link) l.reserve(8);
+  std::vector<Key3> keys(nf);
+  std::vector<char> outward(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const std::array<int, 3>& v = hull_faces[f];
     Key3 key = v;
     std::sort(key.begin(), key.end());
-    keys.push_back(key);
+    keys[f] = key;
     // hull loops are outward; the sorted key is outward iff it is an even permutation of v
-    const bool even = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
-    key_outward[key] = even;
-    for (int j = 0; j < 3; ++j) {
-      link[v[j]].push_back({v[(j + 1) % 3], v[(j + 2) % 3]});
-      link_key[v[j]].push_back(key);
-    }
+    outward[f] = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
+    for (int j = 0; j < 3; ++j) link[v[j]].push_back({v[(j + 1) % 3], v[(j + 2) % 3], static_cast<int>(f)});
   }
-  std::sort(keys.begin(), keys.end());
+  // Voronoi vertex ids in the order of the sorted keys
+  std::vector<int> order(nf), id(nf);
+  for (std::size_t f = 0; f < nf; ++f) order[f] = static_cast<int>(f);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return keys[a] < keys[b]; });
   SphereVoronoi V;
-  V.vertex.resize(keys.size());
-  std::map<Key3, int> id;
-  for (std::size_t t = 0; t < keys.size(); ++t) {
-    const Key3& k = keys[t];
-    id.emplace(k, static_cast<int>(t));
+  V.vertex.resize(nf);
+  for (std::size_t t = 0; t < nf; ++t) {
+    const int f = order[t];
+    id[f] = static_cast<int>(t);
+    const Key3& k = keys[f];
     // the circumcentre on the sphere is the hull's outward unit normal (also when a cell is
     // larger than a hemisphere, i.e. the origin is outside the hull)
     Vec3 nrm = (pts[k[1]] - pts[k[0]]).cross(pts[k[2]] - pts[k[0]]);
-    if (!key_outward.at(k)) nrm = -nrm;
+    if (!outward[f]) nrm = -nrm;
     V.vertex[t] = nrm.normalized();
   }
   V.loops.resize(n);
@@ -420,8 +450,10 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
     for (std::size_t e = 1; e < L.size(); ++e)
       if (L[e][0] < L[start][0]) start = e;
     std::size_t e = start;
+    V.loops[a].reserve(L.size());
+    V.across[a].reserve(L.size());
     for (std::size_t guard = 0; guard <= L.size(); ++guard) {
-      V.loops[a].push_back(id.at(link_key[a][e]));
+      V.loops[a].push_back(id[L[e][2]]);
       const int c = L[e][1];
       V.across[a].push_back({c});
       std::size_t nx = L.size();
