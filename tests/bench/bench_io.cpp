@@ -19,9 +19,9 @@ namespace {
 
 void counters(benchmark::State& st, const tv::Tissue& t) {
   st.counters["cells"] = t.topo.num_cells;
-  st.counters["us_per_cell"] = benchmark::Counter(static_cast<double>(t.topo.num_cells) * 1e-6,
-                                                  benchmark::Counter::kIsIterationInvariantRate |
-                                                      benchmark::Counter::kInvert);
+  st.counters["us_per_cell"] =
+      benchmark::Counter(static_cast<double>(t.topo.num_cells) * 1e-6,
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 template <class Build>
@@ -34,9 +34,15 @@ void generate(benchmark::State& st, Build build) {
   counters(st, t);
 }
 
-void BM_GenerateVesicle(benchmark::State& st) { generate(st, [](int n) { return tv::build_vesicle(n, 1); }); }
-void BM_GenerateSheet(benchmark::State& st) { generate(st, [](int n) { return tv::build_sheet(n, 1); }); }
-void BM_GenerateAggregate(benchmark::State& st) { generate(st, [](int n) { return tv::build_aggregate(n, 1); }); }
+void BM_GenerateVesicle(benchmark::State& st) {
+  generate(st, [](int n) { return tv::build_vesicle(n, 1); });
+}
+void BM_GenerateSheet(benchmark::State& st) {
+  generate(st, [](int n) { return tv::build_sheet(n, 1); });
+}
+void BM_GenerateAggregate(benchmark::State& st) {
+  generate(st, [](int n) { return tv::build_aggregate(n, 1); });
+}
 
 // A vesicle written once per (size, format) in the temp folder.
 const std::string& written(int n, const std::string& ext) {
@@ -45,11 +51,14 @@ const std::string& written(int n, const std::string& ext) {
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   const tv::Tissue t = tv::Tissue::from_polys(tv::build_vesicle(n, 1), "bench");
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("tv_bench_io_" + std::to_string(::getpid()) + "_" + std::to_string(n) + "." + ext))
-                               .string();
-  if (ext == "obj") tv::export_obj(path, t.topo, t.X, &t.state.id);
-  else tv::export_assimp(path, "glb2", t.topo, t.X, true, &t.state.id);
+  const std::string path =
+      (std::filesystem::temp_directory_path() /
+       ("tv_bench_io_" + std::to_string(::getpid()) + "_" + std::to_string(n) + "." + ext))
+          .string();
+  if (ext == "obj")
+    tv::export_obj(path, t.topo, t.X, &t.state.id);
+  else
+    tv::export_assimp(path, "glb2", t.topo, t.X, true, &t.state.id);
   return cache.emplace(key, path).first->second;
 }
 
