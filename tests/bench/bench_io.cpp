@@ -19,7 +19,7 @@ namespace {
 
 void counters(benchmark::State& st, const tv::Tissue& t) {
   st.counters["cells"] = t.topo.num_cells;
-  st.counters["us_per_cell"] =
+  st.counters["s_per_Mcell"] =
       benchmark::Counter(static_cast<double>(t.topo.num_cells) * 1e-6,
                          benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
