@@ -524,8 +524,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     res.exit_code = 128 + stop_signal;
     progress.finish();
     std::cerr << "interrupted (signal " << stop_signal << ") at t = " << fmt17(clk.t) << "; last checkpoint: "
-              << (last_checkpoint.empty() ? "none" : dir + "/" + last_checkpoint) << "
-";
+              << (last_checkpoint.empty() ? "none" : dir + "/" + last_checkpoint) << "\n";
   }
   if (want_frames && sc.boolean("output.frames", "movie") && error.empty() && !stop_signal)
     make_movie(dir + "/frames", dir + "/movie.mp4", frames.fps);
