@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "geometry/types.h"
+#include "src/scene/module_params.h"
 #include "src/scene/scene.h"
 
 using tv::scene::Scene;
@@ -99,4 +100,50 @@ TEST(Scene, BadKeysNameKeyAndLine) {
   EXPECT_NE(error_of("[turing\nchi=1\n").find("bad.toml:1"), std::string::npos);  // TOML syntax error with its line
   EXPECT_THROW(Scene::parse("[turing\n", "x.toml"), tv::ReadError);
   EXPECT_THROW(Scene::parse("[turing]\nchi = -1\n", "x.toml"), tv::InvalidInput);
+}
+
+// The schema's defaults are the modules' Params{} values (one place): an empty section gives
+// Params{} back field by field, for every key the scene maps.
+TEST(Scene, DefaultsAreTheModulesParams) {
+  const Scene s = Scene::parse("[mechanics]\n[turing]\n[growth]\n[division]\n", "s.toml");
+  const tv::chem::Params t = tv::scene::turing_params(s), t0{};
+  EXPECT_EQ(t.model, t0.model);
+  EXPECT_EQ(t.chi, t0.chi);
+  EXPECT_EQ(t.gamma, t0.gamma);
+  EXPECT_EQ(t.phi, t0.phi);
+  EXPECT_EQ(t.rho_u, t0.rho_u);
+  EXPECT_EQ(t.dt, t0.dt);
+  EXPECT_EQ(t.dt_unit, t0.dt_unit);
+  EXPECT_EQ(t.integrator, t0.integrator);
+  EXPECT_EQ(t.step_tolerance, t0.step_tolerance);
+  EXPECT_EQ(t.reaction_tolerance, t0.reaction_tolerance);
+  EXPECT_EQ(t.tolerance, t0.tolerance);  // was 1e-6 in the schema and 1e-10 in params.h
+  EXPECT_EQ(t.linear_solver, t0.linear_solver);
+  EXPECT_EQ(t.init, t0.init);
+  EXPECT_EQ(t.init_csv, t0.init_csv);
+  EXPECT_EQ(t.init_mean, t0.init_mean);
+  EXPECT_EQ(t.guard_factor, t0.guard_factor);
+  EXPECT_EQ(t.guard_collapse, t0.guard_collapse);
+  EXPECT_EQ(t.guard_step_change, t0.guard_step_change);
+  EXPECT_EQ(t.error_every, t0.error_every);
+  const tv::mech::Params m = tv::scene::mechanics_params(s), m0{};
+  EXPECT_EQ(m.kv, m0.kv);
+  EXPECT_EQ(m.kappa_s, m0.kappa_s);
+  EXPECT_EQ(m.eta_c, m0.eta_c);
+  EXPECT_EQ(m.dt, m0.dt);
+  EXPECT_EQ(m.solver, m0.solver);
+  EXPECT_EQ(m.integrator, m0.integrator);
+  EXPECT_EQ(m.tolerance, m0.tolerance);
+  EXPECT_EQ(m.energy_rise_tol, m0.energy_rise_tol);
+  EXPECT_EQ(m.error_every, m0.error_every);
+  const tv::growth::Params g = tv::scene::growth_params(s), g0{};
+  EXPECT_EQ(g.mode, g0.mode);
+  EXPECT_EQ(g.tau_cycle, g0.tau_cycle);
+  EXPECT_DOUBLE_EQ(g.tau_sd, g0.tau_sd);  // tau_sd_frac x tau_cycle: one rounding
+  EXPECT_EQ(g.hill, g0.hill);
+  EXPECT_EQ(g.rho_sw, g0.rho_sw);
+  EXPECT_EQ(g.v_ref, g0.v_ref);
+  EXPECT_EQ(g.v_th, g0.v_th);
+  // and --keys prints those same defaults
+  EXPECT_NE(tv::scene::schema_reference().find("tolerance = 1e-10"), std::string::npos);
 }

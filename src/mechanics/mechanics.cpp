@@ -41,6 +41,8 @@ void validate(const Params& p) {
     throw InvalidInput("mechanics.collapse_fraction must be in (0, 1) (got " + num(p.collapse_fraction) + ")");
   if (p.max_iterations < 1)
     throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) + ")");
+  if (p.error_every < 0)
+    throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
   if (p.threads < 1) throw InvalidInput("mechanics.threads must be >= 1 (got " + std::to_string(p.threads) + ")");
   if (p.solver != "direct" && p.solver != "iterative")
     throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
@@ -307,6 +309,21 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
       ++st.force_evaluations;
       const std::string bad = problem(t.X, Un, U);
       if (!bad.empty()) throw fail(bad, h);
+      ++err_steps_;
+      if (p_.error_every > 0 && total_steps_ % p_.error_every == 0) {
+        // Step doubling: two half steps from X0 (one extra force evaluation); the local error of
+        // the full Euler step is 2 |X_full - X_half,half| (Richardson, order 1). The solver's
+        // warm start is kept, so the sample does not change the run.
+        const Eigen::Matrix3Xd warm = m.V;
+        m.Xs = m.X0 + (0.5 * h) * m.k1;
+        m.k3 = m.k1;
+        velocity(t, m.Xs, m.k3);
+        m.Xs += (0.5 * h) * m.k3;
+        const double e = 2 * (t.X - m.Xs).colwise().norm().maxCoeff();
+        m.V = warm;
+        err_sum_ += std::isfinite(e) ? e : INFINITY;
+        ++err_samples_;
+      }
       U = Un;
       m.k1.swap(m.k2);
       done += h;
@@ -335,6 +352,8 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
         const std::string bad = finite ? problem(t.X, Un, U) : "non-finite stage";
         const double grow = finite && ratio > 0 ? 0.9 * std::pow(ratio, -1.0 / 3.0) : 5.0;
         if (bad.empty() && ratio <= 1.0) {
+          err_sum_ += err;
+          ++err_samples_;
           U = Un;
           m.k1.swap(m.k4);
           done += h;
@@ -397,6 +416,23 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   st.energy = U;
   st.max_speed = m.k1.cols() ? m.k1.colwise().norm().maxCoeff() : 0.0;
   return st;
+}
+
+ErrorEstimate Mechanics::error_estimate() const {
+  ErrorEstimate e;
+  e.samples = err_samples_;
+  if (p_.integrator == "rk") {
+    e.absolute = err_sum_;
+    e.method = "rk: sum over accepted steps of the Bogacki-Shampine embedded error (max vertex displacement)";
+  } else if (p_.integrator == "euler" && err_samples_ > 0) {
+    e.absolute = err_sum_ / static_cast<double>(err_samples_) * static_cast<double>(err_steps_);
+    e.method = "euler: step doubling on every " + std::to_string(p_.error_every) +
+               "th step (Richardson, order 1), mean local error x steps (max vertex displacement)";
+  } else {
+    e.absolute = total_steps_ > 0 ? std::numeric_limits<double>::quiet_NaN() : 0;
+    e.method = p_.integrator == "implicit" ? "implicit: not estimated" : "not estimated (no samples)";
+  }
+  return e;
 }
 
 }  // namespace tv::mech

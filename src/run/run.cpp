@@ -27,6 +27,8 @@
 #include "src/mechanics/mechanics.h"
 #include "src/random/random.h"
 #include "src/run/frames.h"
+#include "src/run/report.h"
+#include "src/scene/module_params.h"
 #include "src/turing/turing.h"
 
 namespace tv {
@@ -102,53 +104,9 @@ struct Modules {
   double reconnection_interval = 1;
 };
 
-mech::Params mechanics_params(const scene::Scene& sc) {
-  mech::Params p;
-  p.kv = sc.real("mechanics", "kv");
-  p.kappa_s = sc.real("mechanics", "kappa_s");
-  p.eta_c = sc.real("mechanics", "eta_c");
-  p.dt = sc.real("mechanics", "dt");
-  p.solver = sc.text("mechanics", "solver");
-  p.integrator = sc.text("mechanics", "integrator");
-  p.tolerance = sc.real("mechanics", "tolerance");
-  p.energy_rise_tol = sc.real("mechanics", "energy_rise_tol");
-  mech::validate(p);
-  return p;
-}
-
-chem::Params turing_params(const scene::Scene& sc) {
-  chem::Params p;
-  p.model = sc.text("turing", "model");
-  p.chi = sc.real("turing", "chi");
-  p.gamma = sc.real("turing", "gamma");
-  p.phi = sc.real("turing", "phi");
-  p.rho_u = sc.real("turing", "rho_u");
-  p.dt = sc.real("turing", "dt");
-  p.dt_unit = sc.text("turing", "dt_units") == "gamma" ? "1/gamma" : "time";
-  p.integrator = sc.text("turing", "integrator");
-  p.reaction_tolerance = sc.real("turing", "reaction_tolerance");
-  p.step_tolerance = sc.real("turing", "step_tolerance");
-  p.tolerance = sc.real("turing", "tolerance");
-  p.linear_solver = sc.text("turing", "linear_solver");
-  p.init = sc.text("turing", "init");
-  p.init_csv = sc.text("turing", "init_csv");
-  p.init_mean = {{"A", sc.real("turing", "mean_A")}, {"I", sc.real("turing", "mean_I")}};
-  chem::validate(p);
-  return p;
-}
-
-growth::Params growth_params(const scene::Scene& sc) {
-  growth::Params p;
-  p.mode = sc.text("growth", "mode");
-  p.tau_cycle = sc.real("growth", "tau_cycle");
-  p.tau_sd = sc.real("growth", "tau_sd_frac") * p.tau_cycle;
-  p.hill = sc.real("growth", "hill");
-  p.rho_sw = sc.real("growth", "rho_sw");
-  p.v_ref = sc.real("growth", "v_ref");
-  if (sc.has("division")) p.v_th = sc.real("division", "v_th");
-  growth::validate(p);
-  return p;
-}
+using scene::growth_params;
+using scene::mechanics_params;
+using scene::turing_params;
 
 // A stage's `set` entries and its growth-mode actions, written into the scene.
 void apply_stage_settings(scene::Scene& sc, const scene::Stage& st) {
@@ -262,6 +220,9 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   const bool tty = ::isatty(2) && !opt.quiet;
   Geometry g;
 
+  int last_output = -1;  // the last output written (every guard passed up to it)
+  double last_output_t = 0;
+  double mech_err_carried = 0;  // error estimates of mechanics modules replaced by stages
   auto write_outputs = [&](int n) {
     compute_geometry(T.topo, T.X, g);
     const Compiled& c = T.topo;
@@ -364,6 +325,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       fs::create_directories(dir + "/frames", ec);
       write_frame(frames, T, g, scalar, clk.t, dir + "/frames/" + numbered("frame", n, ".png"));
     }
+    last_output = n;
+    last_output_t = clk.t;
   };
 
   std::string error;
@@ -431,6 +394,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
         if (M.growth) M.growth->set_params(growth_params(sc));
         if (M.turing && !stg.set.empty()) M.turing->set_params(turing_params(sc));
         if (M.mechanics && !stg.set.empty()) {
+          const auto me = M.mechanics->error_estimate();
+          if (std::isfinite(me.absolute)) mech_err_carried += me.absolute;
           M.mechanics = std::make_unique<mech::Mechanics>(mechanics_params(sc));
           M.mechanics->topology_changed(T);
         }
@@ -444,22 +409,29 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
                      100 * frac, T.num_cells(), wall, frac > 0 ? wall * (1 - frac) / frac : 0.0);
       }
     }
-    if (tty) std::fprintf(stderr, "\n");
   } catch (const SimulationError& e) {
     error = e.what();
     res.exit_code = 1;
-    if (tty) std::fprintf(stderr, "\n");
-    std::cerr << "error: " << error << "\n  (outputs up to the last good state are in " << dir << ")\n";
+    std::cerr << (tty ? "\n" : "") << "error: " << error << "\n  (the last trustworthy output: "
+              << (last_output < 0 ? std::string("none") : "number " + std::to_string(last_output) + " at t = " + fmt17(last_output_t))
+              << ", in " << dir << ")\n";
   }
   if (want_frames && sc.boolean("output.frames", "movie") && error.empty()) make_movie(dir + "/frames", dir + "/movie.mp4");
   const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
+  const double cpu_s = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+  const RunErrorEstimate err_est = collect_error_estimate(M.turing.get(), M.mechanics.get(), mech_err_carried);
+  if (!opt.quiet)  // the last progress line: CPU time beside the run's own error estimate
+    std::fprintf(stderr, "%s%s\n", tty ? "\r" : "", final_progress_line(err_est, clk.t, t_end, cpu_s, !error.empty()).c_str());
   std::ostringstream s;
   s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed") << ",\n  \"error\": " << json::str(error)
     << ",\n  \"t\": " << json::num(clk.t) << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
     << ",\n  \"chemistry_steps\": " << (M.turing ? M.turing->total_steps() : 0)
     << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)
     << ",\n  \"chemistry_solver_iterations\": " << (M.turing ? M.turing->solver_iterations() : 0)
-    << ",\n  \"cpu_s\": " << json::num(static_cast<double>(std::clock()) / CLOCKS_PER_SEC)
+    << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err_est)
+    << ",\n  \"last_good_output\": "
+    << (last_output < 0 ? std::string("null")
+                        : "{\"index\": " + std::to_string(last_output) + ", \"t\": " + json::num(last_output_t) + "}")
     << ",\n  \"peak_rss_mb\": " << json::num(peak_rss_mb())
     << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)

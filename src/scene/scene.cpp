@@ -1,12 +1,16 @@
 #include "src/scene/scene.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <toml++/toml.h>
 
 #include "geometry/types.h"
+#include "src/growth/growth.h"
+#include "src/mechanics/mechanics.h"
+#include "src/turing/params.h"
 
 namespace tv::scene {
 namespace {
@@ -17,14 +21,30 @@ struct KeySpec {
   const char* section;
   const char* key;
   Value::Kind kind;
-  const char* def;  // default as text ("" = no default: optional)
+  std::string def;  // default as text ("" = no default: optional)
   double lo, hi;    // range for numbers (inclusive), ignored otherwise
   const char* choices;  // "a|b|c" for text keys with a fixed set, or nullptr
   const char* doc;
 };
 
+// Defaults of the module keys come from the modules' Params{} (one place: tests/test_scene.cpp
+// checks that a scene's defaults give back Params{} exactly).
+std::string D(double x) {  // the shortest text that reads back as exactly x
+  char b[32];
+  for (int prec = 6; prec <= 17; ++prec) {
+    std::snprintf(b, sizeof b, "%.*g", prec, x);
+    if (std::strtod(b, nullptr) == x) break;
+  }
+  return b;
+}
+std::string D(int x) { return std::to_string(x); }
+
 // Every key of every section. Defaults follow MODEL.md §7 ([P]/[T] values); [E] are ours.
-const KeySpec kSchema[] = {
+const std::vector<KeySpec>& schema() {
+  static const chem::Params tp{};
+  static const mech::Params mp{};
+  static const growth::Params gp{};
+  static const std::vector<KeySpec> keys = {
     {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
     {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
     {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
@@ -38,41 +58,51 @@ const KeySpec kSchema[] = {
     {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
      "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and concentrations (clock from 0)"},
 
-    {"mechanics", "kv", Value::Real, "10", 0, kInf, nullptr, "volume elasticity k_v [T]"},
-    {"mechanics", "kappa_s", Value::Real, "0.2", 0, kInf, nullptr, "surface energy kappa_s [P]"},
-    {"mechanics", "eta_c", Value::Real, "0.25", 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
-    {"mechanics", "dt", Value::Real, "0.005", 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
-    {"mechanics", "solver", Value::Text, "direct", 0, 0, "direct|iterative", "friction solve"},
-    {"mechanics", "integrator", Value::Text, "euler", 0, 0, "euler|rk|implicit", "time integrator"},
-    {"mechanics", "energy_rise_tol", Value::Real, "1e-9", 0, kInf, nullptr,
+    {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, nullptr, "volume elasticity k_v [T]"},
+    {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, nullptr, "surface energy kappa_s [P]"},
+    {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
+    {"mechanics", "dt", Value::Real, D(mp.dt), 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
+    {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
+    {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
+    {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, nullptr,
      "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must not rise)"},
-    {"mechanics", "tolerance", Value::Real, "1e-5", 1e-300, kInf, nullptr, "E_th (iterative) / error tolerance (rk)"},
+    {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 1e-300, kInf, nullptr, "E_th (iterative) / error tolerance (rk)"},
+    {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
+     "euler: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
-    {"turing", "model", Value::Text, "gierer-meinhardt", 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
-    {"turing", "chi", Value::Real, "0.1", 1e-300, kInf, nullptr, "spatial characteristic chi = mu_A/mu_I [T]"},
-    {"turing", "gamma", Value::Real, "1", 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
-    {"turing", "phi", Value::Real, "10", 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
-    {"turing", "rho_u", Value::Real, "1", 1e-300, kInf, nullptr, "reference concentration [P]"},
-    {"turing", "dt", Value::Real, "0.0005", 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
-    {"turing", "dt_units", Value::Text, "time", 0, 0, "time|gamma", "dt in model time, or in units of 1/gamma"},
-    {"turing", "integrator", Value::Text, "euler", 0, 0, nullptr, "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
-    {"turing", "step_tolerance", Value::Real, "1e-4", 1e-300, kInf, nullptr, "ros2: local error tolerance per step (dt is then the largest step)"},
-    {"turing", "reaction_tolerance", Value::Real, "1e-6", 1e-300, kInf, nullptr, "split: local error tolerance of the reaction substeps"},
-    {"turing", "tolerance", Value::Real, "1e-6", 1e-300, kInf, nullptr, "relative residual of the CG transport solve"},
-    {"turing", "linear_solver", Value::Text, "cg", 0, 0, "cg|cholesky", "implicit transport solve (imex, imex2)"},
-    {"turing", "init", Value::Text, "uniform", 0, 0, "uniform|constant|csv", "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
-    {"turing", "init_csv", Value::Text, "", 0, 0, nullptr, "per-cell CSV for init = csv"},
-    {"turing", "mean_A", Value::Real, "0.5", 0, kInf, nullptr, "initial mean activator concentration [P]"},
-    {"turing", "mean_I", Value::Real, "0.1", 0, kInf, nullptr, "initial mean inhibitor concentration [P]"},
+    {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
+    {"turing", "chi", Value::Real, D(tp.chi), 1e-300, kInf, nullptr, "spatial characteristic chi = mu_A/mu_I [T]"},
+    {"turing", "gamma", Value::Real, D(tp.gamma), 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
+    {"turing", "phi", Value::Real, D(tp.phi), 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
+    {"turing", "rho_u", Value::Real, D(tp.rho_u), 1e-300, kInf, nullptr, "reference concentration [P]"},
+    {"turing", "dt", Value::Real, D(tp.dt), 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
+    {"turing", "dt_units", Value::Text, tp.dt_unit == "1/gamma" ? "gamma" : "time", 0, 0, "time|gamma", "dt in model time, or in units of 1/gamma"},
+    {"turing", "integrator", Value::Text, tp.integrator, 0, 0, nullptr, "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
+    {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), 1e-300, kInf, nullptr, "ros2: local error tolerance per step (dt is then the largest step)"},
+    {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), 1e-300, kInf, nullptr, "split: local error tolerance of the reaction substeps"},
+    {"turing", "tolerance", Value::Real, D(tp.tolerance), 1e-300, kInf, nullptr, "relative residual of the CG transport solve"},
+    {"turing", "linear_solver", Value::Text, tp.linear_solver, 0, 0, "cg|cholesky", "implicit transport solve (imex, imex2)"},
+    {"turing", "init", Value::Text, tp.init, 0, 0, "uniform|constant|csv", "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
+    {"turing", "init_csv", Value::Text, tp.init_csv, 0, 0, nullptr, "per-cell CSV for init = csv"},
+    {"turing", "mean_A", Value::Real, D(tp.init_mean.at("A")), 0, kInf, nullptr, "initial mean activator concentration [P]"},
+    {"turing", "mean_I", Value::Real, D(tp.init_mean.at("I")), 0, kInf, nullptr, "initial mean inhibitor concentration [P]"},
+    {"turing", "guard_factor", Value::Real, D(tp.guard_factor), 1, kInf, nullptr,
+     "guard: a concentration above guard_factor x max(steady state, initial maximum) stops the run"},
+    {"turing", "guard_collapse", Value::Real, D(tp.guard_collapse), 0, 0.999999, nullptr,
+     "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse onto (0, 0)"},
+    {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), 1e-300, kInf, nullptr,
+     "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) stops the run"},
+    {"turing", "error_every", Value::Integer, D(tp.error_every), 0, 1e9, nullptr,
+     "fixed-step methods: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
-    {"growth", "mode", Value::Text, "activator", 0, 0, "activator|constant|arrested", "growth law"},
-    {"growth", "tau_cycle", Value::Real, "50", 1e-300, kInf, nullptr, "mean cell cycle [T]"},
-    {"growth", "tau_sd_frac", Value::Real, "0.1", 0, 10, nullptr, "s.d. of the cycle / tau_cycle [P]"},
-    {"growth", "hill", Value::Real, "10", 0, 1000, nullptr, "Hill coefficient alpha [T]"},
-    {"growth", "rho_sw", Value::Real, "0.5", 1e-300, kInf, nullptr, "switching concentration [T,P]"},
-    {"growth", "v_ref", Value::Real, "1", 1e-300, kInf, nullptr, "reference volume [P]"},
+    {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
+    {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 1e-300, kInf, nullptr, "mean cell cycle [T]"},
+    {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, nullptr, "s.d. of the cycle / tau_cycle [P]"},
+    {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, nullptr, "Hill coefficient alpha [T]"},
+    {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 1e-300, kInf, nullptr, "switching concentration [T,P]"},
+    {"growth", "v_ref", Value::Real, D(gp.v_ref), 1e-300, kInf, nullptr, "reference volume [P]"},
 
-    {"division", "v_th", Value::Real, "1.3333333333333333", 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
+    {"division", "v_th", Value::Real, D(gp.v_th), 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
 
     {"reconnection", "dl_th", Value::Real, "0.05", 1e-300, kInf, nullptr, "edge threshold dl_th [T]"},
     {"reconnection", "interval", Value::Real, "1", 1e-300, kInf, nullptr, "reconnection interval dt_r [T]"},
@@ -89,13 +119,15 @@ const KeySpec kSchema[] = {
     {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
     {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
     {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr, "assemble frames/movie.mp4 with ffmpeg"},
-};
+  };
+  return keys;
+}
 
 const char* kSectionOrder[] = {"run", "tissue", "mechanics", "turing", "growth", "division", "reconnection",
                                "output", "output.frames"};
 
 const KeySpec* find_key(const std::string& section, const std::string& key) {
-  for (const auto& k : kSchema)
+  for (const auto& k : schema())
     if (section == k.section && key == k.key) return &k;
   return nullptr;
 }
@@ -114,10 +146,10 @@ Value parse_default(const KeySpec& k) {
   Value v;
   v.kind = k.kind;
   switch (k.kind) {
-    case Value::Real: v.real = std::strtod(k.def, nullptr); break;
-    case Value::Integer: v.integer = std::strtol(k.def, nullptr, 10); break;
+    case Value::Real: v.real = std::strtod(k.def.c_str(), nullptr); break;
+    case Value::Integer: v.integer = std::strtol(k.def.c_str(), nullptr, 10); break;
     case Value::Text: v.text = k.def; break;
-    case Value::Boolean: v.boolean = std::string(k.def) == "true"; break;
+    case Value::Boolean: v.boolean = k.def == "true"; break;
   }
   return v;
 }
@@ -167,8 +199,8 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
 }
 
 void fill_section(std::map<std::string, Value>& sec, const std::string& section) {
-  for (const auto& k : kSchema)
-    if (section == k.section && (*k.def || k.kind == Value::Text) && !sec.count(k.key)) sec[k.key] = parse_default(k);
+  for (const auto& k : schema())
+    if (section == k.section && (!k.def.empty() || k.kind == Value::Text) && !sec.count(k.key)) sec[k.key] = parse_default(k);
 }
 
 void read_table(const toml::table& tbl, const std::string& section, const std::string& source,
@@ -200,8 +232,12 @@ cells = 200
 [turing]
 chi = 0.1
 gamma = 1.0
-integrator = "imex"
-dt = 0.01
+# ros2 (adaptive Rosenbrock): accurate from the paper's random start (rho_I uniform on [0, 0.2]),
+# where a fixed explicit reaction step is far past its limit (IMEX at dt = 0.01 gave garbage).
+# dt is its largest step; step_tolerance its local error (figures/numerics/README_chemistry.md).
+integrator = "ros2"
+dt = 1.0
+step_tolerance = 1e-4
 
 [output]
 every = 10.0
@@ -413,12 +449,12 @@ std::string Scene::resolved_toml() const {
 std::string schema_reference() {
   std::ostringstream o;
   std::string last;
-  for (const auto& k : kSchema) {
+  for (const auto& k : schema()) {
     if (last != k.section) {
       o << "\n[" << k.section << "]\n";
       last = k.section;
     }
-    o << "  " << k.key << " = " << (*k.def ? k.def : "(unset)");
+    o << "  " << k.key << " = " << (!k.def.empty() ? k.def : "(unset)");
     if (k.choices) o << "   (" << k.choices << ")";
     o << "   " << k.doc << "\n";
   }

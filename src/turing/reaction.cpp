@@ -1,5 +1,7 @@
 #include "src/turing/reaction.h"
 
+#include <algorithm>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -36,6 +38,16 @@ class GiererMeinhardt final : public ReactionLaw {
     return {};
   }
   std::vector<double> uniform_steady_state() const override { return {rho_u_, rho_u_}; }
+  // (0, 0) attracts every cell whose inhibitor outgrows its activator: a tissue whose activator
+  // falls everywhere far below rho_u has collapsed (no pattern can form from there).
+  PlausibleRange plausible_range(const std::vector<double>& init_max, double factor,
+                                 double collapse_fraction) const override {
+    PlausibleRange r = ReactionLaw::plausible_range(init_max, factor, collapse_fraction);
+    r.collapse_species = 0;
+    r.collapse_level = collapse_fraction * rho_u_;
+    r.trivial_state = "the trivial state (rho_A, rho_I) = (0, 0)";
+    return r;
+  }
 
  private:
   double g_, chi_, phi_, rho_u_;
@@ -98,6 +110,25 @@ class Diffusion final : public ReactionLaw {
   std::vector<std::string> names_;
   std::vector<double> mu_;
 };
+
+}  // namespace
+
+PlausibleRange ReactionLaw::plausible_range(const std::vector<double>& init_max, double factor,
+                                            double collapse_fraction) const {
+  (void)collapse_fraction;
+  const auto ss = uniform_steady_state();
+  PlausibleRange r;
+  const int n = num_species();
+  r.hi.resize(n);
+  for (int s = 0; s < n; ++s) {
+    double ref = s < static_cast<int>(init_max.size()) ? init_max[s] : 0;
+    if (s < static_cast<int>(ss.size())) ref = std::max(ref, ss[s]);
+    r.hi[s] = ref > 0 ? factor * ref : std::numeric_limits<double>::infinity();  // nothing to scale by
+  }
+  return r;
+}
+
+namespace {
 
 std::map<std::string, ReactionFactory>& registry() {
   static std::map<std::string, ReactionFactory> r{

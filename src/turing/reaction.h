@@ -12,6 +12,14 @@
 
 namespace tv::chem {
 
+// What a run's guards accept (ReactionLaw::plausible_range).
+struct PlausibleRange {
+  std::vector<double> hi;      // per species: a concentration above hi[M] in any cell is implausible
+  int collapse_species = -1;   // -1: no collapse test
+  double collapse_level = 0;   // max over cells of that species must stay above this
+  std::string trivial_state;   // for messages, e.g. "(rho_A, rho_I) = (0, 0)"
+};
+
 class ReactionLaw {
  public:
   virtual ~ReactionLaw() = default;
@@ -31,6 +39,13 @@ class ReactionLaw {
   }
   // A uniform steady state, if the law has one (empty otherwise).
   virtual std::vector<double> uniform_steady_state() const { return {}; }
+  // The range a run's concentrations may plausibly reach (the run guards, docs/turing.md):
+  // init_max[M] = the largest initial concentration of species M. The default: no cell above
+  // factor x max(steady state, init_max) per species, no collapse test. A law with a trivial
+  // attractor (Gierer-Meinhardt's (0, 0)) also names the species whose maximum over all cells
+  // must stay above collapse_fraction x its steady state.
+  virtual PlausibleRange plausible_range(const std::vector<double>& init_max, double factor,
+                                         double collapse_fraction) const;
   int num_species() const { return static_cast<int>(species().size()); }
 };
 

@@ -1,5 +1,6 @@
 #include "src/turing/turing.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 #include <Eigen/SparseCore>
@@ -78,6 +79,11 @@ void validate(const Params& p) {
     throw InvalidInput("turing.integrator must be \"euler\", \"imex\", \"imex2\", \"split\" or \"ros2\" (got \"" +
                        p.integrator + "\")");
   require(fin(p.step_tolerance) && p.step_tolerance > 0, "step_tolerance", "> 0", p.step_tolerance);
+  require(fin(p.guard_factor) && p.guard_factor >= 1, "guard_factor", ">= 1", p.guard_factor);
+  require(fin(p.guard_collapse) && p.guard_collapse >= 0 && p.guard_collapse < 1, "guard_collapse", "in [0, 1)",
+          p.guard_collapse);
+  require(fin(p.guard_step_change) && p.guard_step_change > 0, "guard_step_change", "> 0", p.guard_step_change);
+  require(p.error_every >= 0, "error_every", ">= 0", p.error_every);
   require(fin(p.reaction_tolerance) && p.reaction_tolerance > 0, "reaction_tolerance", "> 0", p.reaction_tolerance);
   if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
     throw InvalidInput("turing.linear_solver must be \"cholesky\" or \"cg\" (got \"" + p.linear_solver + "\")");
@@ -155,6 +161,7 @@ struct Turing::Impl {
         same = cached_area[static_cast<Eigen::Index>(i)] == g.face_area[c.interior_faces[i]];
     }
     if (same) return;
+    transport_radius_cache = -1;
     if (t.topology_version != topo_version || c.num_cells != cached_cells) solvers.clear();
     for (auto& [coeff, f] : solvers) f.fresh = false;
     topo_version = t.topology_version;
@@ -508,6 +515,7 @@ struct Turing::Impl {
     double h = ros_h > 0 ? ros_h : std::min(hmax, 1e-3 / std::max(1.0, p.gamma));
     double t = 0;
     long accepted = 0;
+    double step_err = 0;
     while (t < duration) {
       const bool last = h >= duration - t;
       const double hs = last ? duration - t : h;
@@ -553,10 +561,13 @@ struct Turing::Impl {
           // weighted RMS norm (as in CVODE / Hairer-Wanner): local error per entry relative to
           // tol (|m| + v); positivity is guarded separately by rejecting inadmissible steps
           err = 0;
+          step_err = 0;
           for (Eigen::Index j = 0; j < nc; ++j)
             for (int s = 0; s < ns; ++s) {
-              const double e = 0.5 * hs * (k1(s, j) + k2(s, j)) / (tol * (std::abs(m(s, j)) + v[j]));
+              const double d = 0.5 * hs * (k1(s, j) + k2(s, j));
+              const double e = d / (tol * (std::abs(m(s, j)) + v[j]));
               err += e * e;
+              step_err = std::max(step_err, std::abs(d) / v[j]);  // concentration units
             }
           err = std::sqrt(err / static_cast<double>(n));
           ok = std::isfinite(err);
@@ -566,6 +577,8 @@ struct Turing::Impl {
         m = ytmp;
         t = last ? duration : t + hs;
         ++accepted;
+        err_accum += step_err;
+        ++err_steps;
         const double grow = std::min(4.0, 0.8 / std::sqrt(std::max(err, 1e-8)));
         if (!last || hs >= h) h = std::min(hmax, hs * grow);  // a short final step does not shrink h
       } else {
@@ -584,6 +597,272 @@ struct Turing::Impl {
     }
     ros_h = h;
     return accepted;
+  }
+
+  // One step of a fixed-step integrator (euler, imex, imex2, split) on mm. `first`: the first
+  // step of an advance() call (imex2 starts with IMEX Euler). `history`: imex2 keeps its
+  // previous step (false on the error-sample copies).
+  void fixed_step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool first, double t_now,
+                  const std::vector<std::int64_t>& ids, bool history) {
+    concentrations(mm, v);
+    if (p.integrator == "split") {
+      reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
+      implicit_transport(mm, dt, v);
+      reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
+    } else if (p.integrator == "euler") {
+      reactions(v, rate);
+      add_transport(faces, rho, mu, rate);
+      mm += dt * rate;
+    } else if (p.integrator == "imex" || first || !history) {
+      reactions(v, rate);
+      if (p.integrator == "imex2" && history) {
+        prev_m = mm;
+        prev_f = rate;
+      }
+      mm += dt * rate;
+      implicit_transport(mm, dt, v);
+    } else {  // imex2, k >= 1
+      reactions(v, rate);
+      rhs = (4.0 * mm - prev_m + 2 * dt * (2 * rate - prev_f)) / 3.0;
+      prev_m = mm;
+      prev_f = rate;
+      implicit_transport(rhs, 2.0 * dt / 3.0, v);
+      mm = rhs;
+    }
+  }
+
+  // Error sample after a step from m_before to the current state `now` (in the caller's m):
+  // euler, imex, split: step doubling (two half steps on a copy; Richardson for order 1: the
+  // local error of the full step is 2 |m_full - m_half|); imex2: the difference to an IMEX
+  // Euler step from the same state (the first-order method's local error: an upper bound).
+  void sample_error(const Eigen::MatrixXd& now, const Eigen::VectorXd& v, double dt,
+                    const std::vector<std::int64_t>& ids) {
+    const long rs = reaction_substeps;
+    double factor = 2;  // Richardson, order 1: e_full = 2 (m_full - m_half) / (2 - 1)
+    double e = std::numeric_limits<double>::infinity();
+    try {
+      m_copy = m_before;
+      if (p.integrator == "imex2") {
+        fixed_step(m_copy, v, dt, true, 0, ids, false);
+        factor = 1;
+      } else {
+        fixed_step(m_copy, v, 0.5 * dt, true, 0, ids, false);
+        fixed_step(m_copy, v, 0.5 * dt, true, 0, ids, false);
+      }
+      e = 0;
+      for (Eigen::Index j = 0; j < now.cols(); ++j)
+        for (int s = 0; s < ns; ++s) e = std::max(e, factor * std::abs(now(s, j) - m_copy(s, j)) / v[j]);
+      if (!std::isfinite(e)) e = std::numeric_limits<double>::infinity();
+    } catch (const SimulationError&) {
+      // the copy failed where the real step did not: the estimate is "unbounded"
+    }
+    reaction_substeps = rs;
+    err_local_sum += e;
+    ++err_samples;
+  }
+
+  // --- guards and the error estimate (docs/turing.md "Guards", "Error estimate") -------------
+  bool range_ready = false;
+  PlausibleRange range;
+  std::vector<double> scale;  // per species: the concentration scale of the step-change guard
+  Eigen::MatrixXd m_before, m_copy, sample_rate;
+  double err_local_sum = 0;   // fixed-step: sum of the sampled local error estimates
+  long err_samples = 0;
+  long err_fixed_steps = 0;   // fixed-step steps the samples stand for
+  double err_accum = 0;       // ros2: sum of the accepted steps' local error estimates
+  long err_steps = 0;
+  double last_max_rho = 0;
+  std::string last_method;
+  double transport_radius_cache = -1;  // power-iteration |lambda_T| for the cached geometry (-1: none)
+
+  // The plausible range, from the law, the configured initial range and the state at the first
+  // call (so a CSV start or a kept checkpoint state counts too).
+  void prepare_range(const Eigen::MatrixXd& m, const Eigen::VectorXd& v) {
+    if (range_ready) return;
+    std::vector<double> init_max(ns, 0);
+    for (Eigen::Index j = 0; j < m.cols(); ++j)
+      for (int s = 0; s < ns; ++s) init_max[s] = std::max(init_max[s], m(s, j) / v[j]);
+    const auto ss = law->uniform_steady_state();
+    scale.assign(ns, 0);
+    for (int s = 0; s < ns; ++s) {
+      auto it = p.init_mean.find(names[s]);
+      if (it != p.init_mean.end()) {
+        init_max[s] = std::max(init_max[s], (p.init == "uniform" ? 2 : 1) * it->second);
+        scale[s] = it->second;
+      }
+      if (s < static_cast<int>(ss.size())) scale[s] = std::max(scale[s], ss[s]);
+      if (!(scale[s] > 0)) scale[s] = std::max(init_max[s], 1.0);
+    }
+    range = law->plausible_range(init_max, p.guard_factor, p.guard_collapse);
+    range_ready = true;
+  }
+
+  // Spectral radius of the ns x ns reaction Jacobian at rho (exact eigenvalues).
+  double reaction_radius(const double* r, double* J) const {
+    law->jacobian(r, J);
+    if (ns == 1) return std::abs(J[0]);
+    if (ns == 2) {
+      const double tr = J[0] + J[3], det = J[0] * J[3] - J[1] * J[2], disc = 0.25 * tr * tr - det;
+      if (disc >= 0) {
+        const double sq = std::sqrt(disc);
+        return std::max(std::abs(0.5 * tr + sq), std::abs(0.5 * tr - sq));
+      }
+      return std::sqrt(det);  // complex pair: |lambda|^2 = det
+    }
+    Eigen::MatrixXd A(ns, ns);
+    for (int a = 0; a < ns; ++a)
+      for (int b = 0; b < ns; ++b) A(a, b) = J[a * ns + b];
+    return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().cwiseAbs().maxCoeff();
+  }
+
+  // Largest admissible step of the configured fixed-step integrator at the state m.
+  StepLimit limit_at(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, const std::vector<std::int64_t>& ids,
+                     double dt) {
+    StepLimit L;
+    L.limit = std::numeric_limits<double>::infinity();
+    const std::string& in = p.integrator;
+    if (in != "euler" && in != "imex" && in != "imex2") return L;
+    const double C = in == "imex2" ? 4.0 / 3.0 : 2.0;
+    std::vector<double> J(ns * ns), r(ns);
+    double lr = 0;
+    Eigen::Index jr = -1;
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      for (int s = 0; s < ns; ++s) r[s] = m(s, j) / v[j];
+      const double x = reaction_radius(r.data(), J.data());
+      if (!(x <= lr)) {
+        lr = x;
+        jr = j;
+      }
+    }
+    double lt = 0;
+    Eigen::Index jt = -1;
+    if (in == "euler") {
+      // Gershgorin bound of mu V^-1 L (>= its spectral radius); refined by power iteration
+      // (once per geometry) only when the step is near the bound.
+      Eigen::VectorXd ssum = Eigen::VectorXd::Zero(m.cols());
+      for (std::size_t i = 0; i < faces.s.size(); ++i) {
+        ssum[faces.a[i]] += faces.s[i];
+        ssum[faces.b[i]] += faces.s[i];
+      }
+      const double mu_max = mu.empty() ? 0 : *std::max_element(mu.begin(), mu.end());
+      for (Eigen::Index j = 0; j < m.cols(); ++j) {
+        const double x = mu_max * 2 * ssum[j] / v[j];
+        if (x > lt) {
+          lt = x;
+          jt = j;
+        }
+      }
+      if (dt * (lt + lr) > C && lt > 0) {
+        if (transport_radius_cache < 0) {
+          Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(ns * ns, m.cols());
+          transport_radius_cache = 2.0 / power_limit_with(zero, v);
+        }
+        lt = std::min(lt, transport_radius_cache);
+      }
+    }
+    L.lambda = lr + lt;
+    if (L.lambda > 0) L.limit = C / L.lambda;
+    if (lr >= lt && jr >= 0) {
+      L.cell = ids[jr];
+      std::ostringstream w;
+      w << (in == "euler" ? "explicit stability limit" : "reaction stability limit") << " ≈ " << num(L.limit) << " ("
+        << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda) << " from the reaction Jacobian in cell id "
+        << ids[jr] << " where";
+      for (int s = 0; s < ns; ++s) w << " ρ_" << names[s] << " = " << num(m(s, jr) / v[jr]);
+      w << ")";
+      L.what = w.str();
+    } else {
+      L.cell = jt >= 0 ? ids[jt] : -1;
+      std::ostringstream w;
+      w << "explicit stability limit ≈ " << num(L.limit) << " (2/|λ|, |λ| = " << num(L.lambda)
+        << ": transport μ_max = " << num(mu.empty() ? 0 : *std::max_element(mu.begin(), mu.end()))
+        << " on the tissue, fastest in cell id " << L.cell << ")";
+      L.what = w.str();
+    }
+    return L;
+  }
+
+  std::string remedy(double dt, double limit) const {
+    std::ostringstream o;
+    o << "use integrator = \"ros2\" (adaptive; the default scene's choice)";
+    if (std::isfinite(limit) && limit > 0) o << " or dt < " << num(0.5 * limit);
+    else o << " or a smaller dt (now " << num(dt) << ")";
+    return o.str();
+  }
+
+  [[noreturn]] void refuse(const StepLimit& L, double dt, double t_now, long step) const {
+    std::ostringstream msg;
+    msg << "chemistry (" << p.integrator << ") refused the step at t = " << num(t_now) << " (step " << step
+        << "): Δt_m = " << num(dt) << " exceeds its " << L.what << ". Likely cause: "
+        << (L.cell >= 0 && L.lambda > 0 && L.what.find("reaction") != std::string::npos
+                ? "an inhibitor near 0 (the paper's random start) makes the explicit reaction term stiff; "
+                : "")
+        << remedy(dt, L.limit) << ".";
+    throw SimulationError(msg.str());
+  }
+
+  std::string cause_text(double dt, double limit) const {
+    const std::string& in = p.integrator;
+    std::ostringstream o;
+    if (in == "ros2")
+      o << "the adaptive ros2 solution itself left the range (step_tolerance = " << num(p.step_tolerance)
+        << "; tighten it), or the dynamics are real: then raise turing.guard_factor";
+    else if (in == "split")
+      o << "the splitting step Δt_m = " << num(dt)
+        << " is too coarse for the transport/reaction coupling; use integrator = \"ros2\" or a smaller dt";
+    else
+      o << "the fixed step Δt_m = " << num(dt) << " does not resolve the dynamics (" << in
+        << "'s step limit at the last good state ≈ " << num(limit) << "); " << remedy(dt, limit);
+    return o.str();
+  }
+
+  // Range, step-change (fixed-step only) and collapse guards on the state m after a step from
+  // m_before (nullptr: no step-change test). Throws SimulationError naming cell, time, quantity.
+  void guard_state(const Eigen::MatrixXd& m, const Eigen::MatrixXd* before, const Eigen::VectorXd& v,
+                   const std::vector<std::int64_t>& ids, double dt, double limit, double t_now, long step) {
+    const Eigen::Index nc = m.cols();
+    double coll_max = -1;
+    Eigen::Index coll_cell = -1;
+    last_max_rho = 0;
+    for (Eigen::Index j = 0; j < nc; ++j) {
+      for (int s = 0; s < ns; ++s) {
+        const double r = m(s, j) / v[j];
+        last_max_rho = std::max(last_max_rho, r);
+        if (s == range.collapse_species && r > coll_max) {
+          coll_max = r;
+          coll_cell = j;
+        }
+        if (p.guard_factor > 0 && s < static_cast<int>(range.hi.size()) && r > range.hi[s]) {
+          std::ostringstream msg;
+          msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): cell id " << ids[j] << ": ρ_"
+              << names[s] << " = " << num(r) << " left the plausible range (≤ " << num(range.hi[s])
+              << " = turing.guard_factor " << num(p.guard_factor)
+              << " × max(steady state, initial maximum)). Likely cause: " << cause_text(dt, limit) << ".";
+          throw SimulationError(msg.str());
+        }
+        if (before && p.guard_step_change > 0) {
+          const double r0 = (*before)(s, j) / v[j];
+          const double allowed = p.guard_step_change * (std::abs(r0) + scale[s]);
+          if (std::abs(r - r0) > allowed) {
+            std::ostringstream msg;
+            msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): cell id " << ids[j] << ": ρ_"
+                << names[s] << " changed from " << num(r0) << " to " << num(r) << " in one step of Δt_m = " << num(dt)
+                << ", more than " << p.integrator << " can resolve (turing.guard_step_change " << num(p.guard_step_change)
+                << " × (|ρ| + " << num(scale[s]) << ") = " << num(allowed) << "). Likely cause: " << cause_text(dt, limit)
+                << ".";
+            throw SimulationError(msg.str());
+          }
+        }
+      }
+    }
+    if (range.collapse_species >= 0 && nc > 0 && coll_max < range.collapse_level) {
+      std::ostringstream msg;
+      msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): the whole tissue collapsed onto "
+          << range.trivial_state << ": the largest ρ_" << names[range.collapse_species] << " over all cells is "
+          << num(coll_max) << " (cell id " << ids[coll_cell] << "), below turing.guard_collapse "
+          << num(p.guard_collapse) << " × its steady state. Likely cause: " << cause_text(dt, limit) << ".";
+      throw SimulationError(msg.str());
+    }
   }
 
   // Linearised operator y = J x in concentration variables: J = -mu V^-1 L + J_R(rho_ref).
@@ -606,9 +885,12 @@ struct Turing::Impl {
   }
 
   double power_limit(const Eigen::MatrixXd& rho_ref, const Eigen::VectorXd& v) const {
-    const Eigen::MatrixXd jr = reaction_jacobians(rho_ref);
+    return power_limit_with(reaction_jacobians(rho_ref), v);
+  }
+  // 2 / |lambda_max| of -mu V^-1 L + J_R with the per-cell reaction Jacobians jr (ns*ns x nc).
+  double power_limit_with(const Eigen::MatrixXd& jr, const Eigen::VectorXd& v) const {
     std::mt19937_64 rng(12345);
-    Eigen::MatrixXd x(ns, rho_ref.cols()), y;
+    Eigen::MatrixXd x(ns, jr.cols()), y;
     for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = rnd::uniform(rng, -1, 1);
     double lambda = 0;
     for (int it = 0; it < 300; ++it) {
@@ -643,6 +925,7 @@ void Turing::set_params(const Params& p) {
   impl_->p = p;
   impl_->law = std::move(law);
   impl_->mu = impl_->law->transport();
+  impl_->range_ready = false;  // the plausible range follows the new parameters
   geometry_changed();
 }
 const ReactionLaw& Turing::law() const { return *impl_->law; }
@@ -661,6 +944,45 @@ long Turing::solver_iterations() const { return impl_->cg_iterations; }
 void Turing::geometry_changed() {
   impl_->topo_version = std::numeric_limits<std::uint64_t>::max();
   impl_->solvers.clear();
+  impl_->transport_radius_cache = -1;
+}
+
+StepLimit Turing::step_limit(const Tissue& t, const Geometry& g) const {
+  impl_->sync_geometry(t, g);
+  return impl_->limit_at(t.state.m, g.cell_volume, t.state.id, impl_->p.step());
+}
+
+ErrorEstimate Turing::error_estimate() const {
+  const Impl& I = *impl_;
+  ErrorEstimate e;
+  const bool adaptive = I.err_steps > 0;
+  if (adaptive) {
+    e.absolute = I.err_accum;
+    e.samples = I.err_steps;
+    e.method = "ros2: sum over accepted steps of the embedded local error estimate h/2 |k1 + k2| (max over cells)";
+  }
+  if (I.err_samples > 0) {
+    e.absolute += I.err_local_sum / static_cast<double>(I.err_samples) * static_cast<double>(I.err_fixed_steps);
+    e.samples += I.err_samples;
+    const std::string m = I.p.integrator == "imex2"
+                              ? "imex2: difference to an IMEX Euler step on every " + std::to_string(I.p.error_every) +
+                                    "th step (a first-order bound), mean x steps"
+                              : I.p.integrator + ": step doubling on every " + std::to_string(I.p.error_every) +
+                                    "th step (Richardson, order 1), mean local error x steps";
+    e.method = adaptive ? e.method + "; " + m : m;
+  }
+  if (e.samples == 0) {
+    e.method = I.total_steps == 0 ? "no steps" : "not estimated (turing.error_every = 0)";
+    if (I.total_steps > 0) e.absolute = std::numeric_limits<double>::quiet_NaN();
+  }
+  e.relative = I.last_max_rho > 0 ? e.absolute / I.last_max_rho : e.absolute;
+  return e;
+}
+
+void Turing::reset_error_estimate() {
+  Impl& I = *impl_;
+  I.err_local_sum = I.err_accum = 0;
+  I.err_samples = I.err_steps = I.err_fixed_steps = 0;
 }
 
 namespace {
@@ -805,39 +1127,29 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
     st.t = I.time;
     st.dt = duration / static_cast<double>(std::max<long>(1, st.steps));
     st.min_m = nc ? m.minCoeff() : 0;
+    I.prepare_range(m, v);
+    if (I.p.guards) I.guard_state(m, nullptr, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), I.time, I.total_steps);
     return st;
   }
   const double t0 = I.time;
   const long cg0 = I.cg_iterations;
   const long rs0 = I.reaction_substeps;
+  I.prepare_range(m, v);
+  const bool doubling = I.p.error_every > 0;
   for (long k = 0; k < n; ++k) {
-    I.concentrations(m, v);
-    if (I.p.integrator == "split") {
-      I.reaction_substeps += I.react(m, v, 0.5 * dt, I.time, t.state.id);
-      I.implicit_transport(m, dt, v);
-      I.reaction_substeps += I.react(m, v, 0.5 * dt, I.time, t.state.id);
-    } else if (I.p.integrator == "euler") {
-      I.reactions(v, I.rate);
-      add_transport(I.faces, I.rho, I.mu, I.rate);
-      m += dt * I.rate;
-    } else if (I.p.integrator == "imex" || k == 0) {
-      I.reactions(v, I.rate);
-      if (I.p.integrator == "imex2") {
-        I.prev_m = m;
-        I.prev_f = I.rate;
-      }
-      m += dt * I.rate;
-      I.implicit_transport(m, dt, v);
-    } else {  // imex2, k >= 1
-      I.reactions(v, I.rate);
-      I.rhs = (4.0 * m - I.prev_m + 2 * dt * (2 * I.rate - I.prev_f)) / 3.0;
-      I.prev_m = m;
-      I.prev_f = I.rate;
-      I.implicit_transport(I.rhs, 2.0 * dt / 3.0, v);
-      m = I.rhs;
+    // Refuse a step past the method's limit at the current state (before it is taken).
+    StepLimit lim;
+    lim.limit = std::numeric_limits<double>::infinity();
+    if (I.p.guards) {
+      lim = I.limit_at(m, v, t.state.id, dt);
+      if (dt > lim.limit) I.refuse(lim, dt, I.time, I.total_steps + 1);
     }
+    I.m_before = m;
+    I.fixed_step(m, v, dt, k == 0, I.time, t.state.id, true);
     ++I.total_steps;
+    ++I.err_fixed_steps;
     I.time = t0 + dt * static_cast<double>(k + 1);
+    if (doubling && (I.total_steps - 1) % I.p.error_every == 0) I.sample_error(m, v, dt, t.state.id);
 
     // Blow-up detection: non-finite or negative beyond round-off, or outside the law's domain.
     I.cell_rho.resize(I.ns);
@@ -887,10 +1199,11 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
         msg << "Likely cause: the transport step Δt_m = " << num(dt) << " is too large for the state to stay positive; use a smaller dt";
       } else {
         msg << "Likely cause: the explicit reaction step is too large for γ = " << num(I.p.gamma)
-            << " (γ Δt_m = " << num(I.p.gamma * dt) << "); use a smaller dt";
+            << " (γ Δt_m = " << num(I.p.gamma * dt) << "); use integrator = \"ros2\" or a smaller dt";
       }
       throw SimulationError(msg.str());
     }
+    if (I.p.guards) I.guard_state(m, &I.m_before, v, t.state.id, dt, lim.limit, I.time, I.total_steps);
   }
   st.steps = n;
   st.t = I.time;

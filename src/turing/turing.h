@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <string>
 
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
@@ -43,6 +44,22 @@ struct Stats {
   long solver_iterations = 0;  // cg iterations in this call (0 for euler / cholesky)
   long reaction_substeps = 0;  // split: accepted per-cell reaction substeps in this call
   long rejected_steps = 0;     // ros2: rejected steps in this call
+};
+
+// A run's estimate of its own discretisation error (docs/turing.md "Error estimate").
+struct ErrorEstimate {
+  double absolute = 0;  // estimated global error, max over cells and species, in concentration units
+  double relative = 0;  // absolute / the largest concentration of the current state
+  long samples = 0;     // fixed-step: step-doubling samples taken; ros2: accepted steps summed
+  std::string method;   // how it was estimated
+};
+
+// The step limit a fixed-step integrator must respect at a state (Turing::step_limit).
+struct StepLimit {
+  double limit = 0;         // largest admissible step (infinity: none)
+  std::int64_t cell = -1;   // stable id of the cell that sets it (-1: the transport)
+  std::string what;         // e.g. "reaction stability limit 2/|lambda| of the reaction Jacobian"
+  double lambda = 0;        // the eigenvalue bound that sets it
 };
 
 class Turing {
@@ -81,6 +98,16 @@ class Turing {
   double explicit_stability_limit_at_steady_state(const Tissue& t, const Geometry& g) const;
   // A guaranteed-safe bound 2 / (Gershgorin radius) at the current state (<= the estimate).
   double explicit_stability_bound(const Tissue& t, const Geometry& g) const;
+
+  // The largest step the configured fixed-step integrator can take at the current state:
+  // euler 2/(|lambda_T| + |lambda_R|) (transport by Gershgorin, refined by power iteration when
+  // the step is near it; reactions by the exact per-cell eigenvalues), imex 2/|lambda_R|,
+  // imex2 (4/3)/|lambda_R| (SBDF2's explicit interval on the negative real axis); infinity for
+  // split and ros2. advance() refuses a step above it (before the run and before every step).
+  StepLimit step_limit(const Tissue& t, const Geometry& g) const;
+  // The accumulated error estimate since construction (or reset_error_estimate).
+  ErrorEstimate error_estimate() const;
+  void reset_error_estimate();
 
   double time() const;         // module time (sum of advanced durations)
   void set_time(double t);     // e.g. after a checkpoint restart
