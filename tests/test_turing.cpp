@@ -259,6 +259,7 @@ TEST(Turing, BlowUpIsDetectedWithClearMessage) {
   chem::Params p;
   p.gamma = 100;  // mu_I = 1000: Euler's limit ~2.6e-4 < dt = 5e-4
   p.dt = 5e-4;
+  p.guards = false;  // the blow-up itself (the guards refuse this step before it is taken, below)
   chem::Turing tur(p);
   tur.initialise(t, g, 42);
   try {
@@ -270,16 +271,39 @@ TEST(Turing, BlowUpIsDetectedWithClearMessage) {
     EXPECT_NE(msg.find("t = "), std::string::npos) << msg;
     EXPECT_NE(msg.find("step "), std::string::npos) << msg;
     EXPECT_NE(msg.find("exceeds the explicit stability limit"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("imex"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("ros2"), std::string::npos) << msg;
   }
-  // The IMEX integrator at the same step survives the same start and stays positive.
+  // With the guards (the default) the same step is refused before it is run, for Euler and for
+  // IMEX (whose explicit reaction step is past its limit where rho_I starts near 0).
+  for (const char* integ : {"euler", "imex"}) {
+    chem::Params q = p;
+    q.guards = true;
+    q.integrator = integ;
+    chem::Turing guarded(q);
+    guarded.initialise(t, g, 42);
+    const Eigen::MatrixXd m0 = t.state.m;
+    try {
+      guarded.advance(t, g, 1.0);
+      FAIL() << integ << " past its step limit was not refused";
+    } catch (const SimulationError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("refused"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("cell id"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("stability limit"), std::string::npos) << msg;
+    }
+    EXPECT_EQ(t.state.m, m0);
+  }
+  // IMEX below its reaction limit runs and stays positive.
+  p.guards = true;
   p.integrator = "imex";
+  chem::Turing probe(p);
+  probe.initialise(t, g, 42);
+  p.dt = 0.5 * probe.step_limit(t, g).limit;
   chem::Turing imex(p);
   imex.initialise(t, g, 42);
   chem::Stats st;
-  EXPECT_NO_THROW(st = imex.advance(t, g, 1.0));
+  EXPECT_NO_THROW(st = imex.advance(t, g, 0.05));
   EXPECT_GT(st.min_m, 0);
-  EXPECT_EQ(st.steps, 2000);
 }
 
 TEST(Turing, ExhaustedInhibitorIsReported) {
@@ -483,6 +507,7 @@ TEST(Turing, ConjugateGradientsMatchCholesky) {
   Tissue t = distorted_block(5, 4, 2, 0.1, 12);
   const Geometry g = geom(t);
   chem::Params p;
+  p.guards = false;  // the solvers are compared on a step the guards would refuse (reaction limit)
   p.gamma = 100;  // stiff transport: mu_I dt lambda_max ~ 40
   p.integrator = "imex";
   p.linear_solver = "cholesky";
@@ -534,8 +559,8 @@ TEST(Turing, Ros2IsSecondOrder) {
 
 // The extreme case of MODEL.md §4: gamma = 100 from the paper's random start (rho_I uniform on
 // [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
-// dt = 1e-5 (30x below its stability limit); its own error is estimated by Richardson from the
-// run at 2e-5 (first order: err(1e-5) ~ |u(2e-5) - u(1e-5)|). ROS2 must agree with the reference
+// dt = 5e-6 (below the reaction limit 1.4e-5 of this start); its own error is estimated by
+// Richardson from the run at 1e-5 (first order: err(5e-6) ~ |u(1e-5) - u(5e-6)|). ROS2 must agree with the reference
 // within three times that estimate, stay positive, and keep the pattern (max rho_A > 1.5, the
 // uniform state is 1) where IMEX Euler at the paper's 5e-4 falls into the (0, 0) state.
 TEST(Turing, StiffRandomStartAtGamma100) {
@@ -555,15 +580,15 @@ TEST(Turing, StiffRandomStartAtGamma100) {
     for (int j = 0; j < t.num_cells(); ++j) rho.col(j) /= g.cell_volume[j];
     return rho;
   };
-  const Eigen::MatrixXd ref = run("euler", 1e-5), coarse = run("euler", 2e-5);
+  // (Euler at 2e-5 is refused now: the reaction limit at this start is 1.4e-5.)
+  const Eigen::MatrixXd ref = run("euler", 5e-6), coarse = run("euler", 1e-5);
   const double euler_err = (coarse - ref).cwiseAbs().maxCoeff();
   ASSERT_GT(ref.row(0).maxCoeff(), 1.5);  // the reference has a pattern
   const Eigen::MatrixXd ros = run("ros2", 0.05);
   EXPECT_LT((ros - ref).cwiseAbs().maxCoeff(), 3 * euler_err) << "Euler error estimate " << euler_err;
   EXPECT_GE(ros.minCoeff(), 0);
   EXPECT_GT(ros.row(0).maxCoeff(), 1.5);
-  const Eigen::MatrixXd imex = run("imex", 5e-4);
-  EXPECT_LT(imex.row(0).maxCoeff(), 0.1) << "IMEX Euler at 5e-4 no longer collapses: update docs/turing.md";
+  EXPECT_THROW(run("imex", 5e-4), SimulationError);  // refused (it used to collapse onto (0, 0))
   // the splitting scheme stays positive and finite even at a step 100x the explicit limit
   const Eigen::MatrixXd split = run("split", 0.03);
   EXPECT_TRUE(split.allFinite());

@@ -492,6 +492,40 @@ struct Turing::Impl {
     x = xx;
     return bi_r.norm() <= stop && xx.allFinite();
   }
+  // One ROS2 step of size hs from y (no step control) into out; false when a solve fails or the
+  // result is inadmissible. For the error samples; uses the step's work arrays.
+  Eigen::MatrixXd y_before;
+  double ros_sample_sum = 0;
+  long ros_samples = 0;
+  bool ros2_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
+    const double g = 1 + 1 / std::sqrt(2.0);
+    const Eigen::Index nc = y.cols(), n = ns * nc;
+    const bool direct = p.linear_solver == "cholesky" || use_direct;
+    concentrations(y, v);
+    assemble(v, g * hs);
+    if (direct) {
+      if (!lu) return false;
+      lu->factorize(A);
+      if (lu->info() != Eigen::Success) return false;
+    } else {
+      block_jacobi();
+    }
+    reactions(v, ftmp);
+    add_transport(faces, rho, mu, ftmp);
+    k1.resize(ns, nc);
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
+      return false;
+    out = y + hs * k1;
+    if (!admissible(out, v)) return false;
+    full_rate(out, v, ftmp);
+    ftmp -= 2 * k1;
+    k2.resize(ns, nc);
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k2.data(), n)))
+      return false;
+    out = y + (1.5 * hs) * k1 + (0.5 * hs) * k2;
+    return admissible(out, v);
+  }
+
   // Advances m by `duration` with adaptive steps capped at hmax; returns the accepted steps.
   long ros2(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double duration, double hmax, std::uint64_t topo,
             const std::vector<std::int64_t>& ids, long& rejected) {
@@ -574,11 +608,29 @@ struct Turing::Impl {
         }
       }
       if (ok && err <= 1) {
+        if (p.error_every > 0 && err_steps % p.error_every == 0) y_before = m;
         m = ytmp;
         t = last ? duration : t + hs;
         ++accepted;
         err_accum += step_err;
         ++err_steps;
+        if (p.error_every > 0 && (err_steps - 1) % p.error_every == 0) {
+          // Step doubling on a copy: the same step as two halves from the state before it
+          // (Richardson, order 2: the full step's local error is 4/3 |y_h - y_h/2|). The next
+          // step reassembles and refactors anyway, so the run is unchanged.
+          const Eigen::MatrixXd y_full = ytmp;
+          Eigen::MatrixXd half;
+          double e = std::numeric_limits<double>::quiet_NaN();
+          if (ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half)) {
+            e = 0;
+            for (Eigen::Index j = 0; j < nc; ++j)
+              for (int s = 0; s < ns; ++s) e = std::max(e, 4.0 / 3.0 * std::abs(y_full(s, j) - half(s, j)) / v[j]);
+          }
+          if (std::isfinite(e)) {
+            ros_sample_sum += e;
+            ++ros_samples;
+          }
+        }
         const double grow = std::min(4.0, 0.8 / std::sqrt(std::max(err, 1e-8)));
         if (!last || hs >= h) h = std::min(hmax, hs * grow);  // a short final step does not shrink h
       } else {
@@ -611,10 +663,12 @@ struct Turing::Impl {
       reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
     } else if (p.integrator == "euler") {
       reactions(v, rate);
+      if (history && p.guards) check_reaction_increment(rate, v, dt, ids, t_now);
       add_transport(faces, rho, mu, rate);
       mm += dt * rate;
     } else if (p.integrator == "imex" || first || !history) {
       reactions(v, rate);
+      if (history && p.guards) check_reaction_increment(rate, v, dt, ids, t_now);
       if (p.integrator == "imex2" && history) {
         prev_m = mm;
         prev_f = rate;
@@ -623,6 +677,7 @@ struct Turing::Impl {
       implicit_transport(mm, dt, v);
     } else {  // imex2, k >= 1
       reactions(v, rate);
+      if (p.guards) check_reaction_increment(rate, v, dt, ids, t_now);
       rhs = (4.0 * mm - prev_m + 2 * dt * (2 * rate - prev_f)) / 3.0;
       prev_m = mm;
       prev_f = rate;
@@ -816,9 +871,31 @@ struct Turing::Impl {
     return o.str();
   }
 
-  // Range, step-change (fixed-step only) and collapse guards on the state m after a step from
-  // m_before (nullptr: no step-change test). Throws SimulationError naming cell, time, quantity.
-  void guard_state(const Eigen::MatrixXd& m, const Eigen::MatrixXd* before, const Eigen::VectorXd& v,
+  // The explicit reaction increment of a fixed step (euler, imex, imex2; rate = V R at the state
+  // before the step, which is not yet taken): |dt R| > guard_step_change (|rho| + scale) is more
+  // than an explicit step resolves. (Transport is implicit in imex/imex2 and bounded by the
+  // stability limit in euler; split resolves its reactions by substeps.)
+  void check_reaction_increment(const Eigen::MatrixXd& rate_, const Eigen::VectorXd& v, double dt,
+                                const std::vector<std::int64_t>& ids, double t_now) const {
+    for (Eigen::Index j = 0; j < rate_.cols(); ++j)
+      for (int s = 0; s < ns; ++s) {
+        const double inc = dt * rate_(s, j) / v[j], r0 = rho(s, j);
+        const double allowed = p.guard_step_change * (std::abs(r0) + scale[s]);
+        if (!(std::abs(inc) <= allowed)) {
+          std::ostringstream msg;
+          msg << "chemistry guard at t = " << num(t_now) << " (step " << total_steps + 1 << "): cell id " << ids[j]
+              << ": the explicit reaction step would change ρ_" << names[s] << " = " << num(r0) << " by " << num(inc)
+              << " in one step of Δt_m = " << num(dt) << ", more than " << p.integrator
+              << " can resolve (turing.guard_step_change " << num(p.guard_step_change) << " × (|ρ| + " << num(scale[s])
+              << ") = " << num(allowed) << "); the step is not taken. Likely cause: a reaction transient faster than "
+              << "the step; " << remedy(dt, std::numeric_limits<double>::quiet_NaN()) << ".";
+          throw SimulationError(msg.str());
+        }
+      }
+  }
+
+  // Range and collapse guards on the state m. Throws SimulationError naming cell, time, quantity.
+  void guard_state(const Eigen::MatrixXd& m, const Eigen::VectorXd& v,
                    const std::vector<std::int64_t>& ids, double dt, double limit, double t_now, long step) {
     const Eigen::Index nc = m.cols();
     double coll_max = -1;
@@ -839,19 +916,6 @@ struct Turing::Impl {
               << " = turing.guard_factor " << num(p.guard_factor)
               << " × max(steady state, initial maximum)). Likely cause: " << cause_text(dt, limit) << ".";
           throw SimulationError(msg.str());
-        }
-        if (before && p.guard_step_change > 0) {
-          const double r0 = (*before)(s, j) / v[j];
-          const double allowed = p.guard_step_change * (std::abs(r0) + scale[s]);
-          if (std::abs(r - r0) > allowed) {
-            std::ostringstream msg;
-            msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): cell id " << ids[j] << ": ρ_"
-                << names[s] << " changed from " << num(r0) << " to " << num(r) << " in one step of Δt_m = " << num(dt)
-                << ", more than " << p.integrator << " can resolve (turing.guard_step_change " << num(p.guard_step_change)
-                << " × (|ρ| + " << num(scale[s]) << ") = " << num(allowed) << "). Likely cause: " << cause_text(dt, limit)
-                << ".";
-            throw SimulationError(msg.str());
-          }
         }
       }
     }
@@ -956,10 +1020,15 @@ ErrorEstimate Turing::error_estimate() const {
   const Impl& I = *impl_;
   ErrorEstimate e;
   const bool adaptive = I.err_steps > 0;
-  if (adaptive) {
+  if (adaptive && I.ros_samples > 0) {
+    e.absolute = I.ros_sample_sum / static_cast<double>(I.ros_samples) * static_cast<double>(I.err_steps);
+    e.samples = I.ros_samples;
+    e.method = "ros2: step doubling on every " + std::to_string(I.p.error_every) +
+               "th accepted step (Richardson, order 2), mean local error x accepted steps";
+  } else if (adaptive) {  // no samples (error_every = 0): the embedded estimates, an upper bound
     e.absolute = I.err_accum;
     e.samples = I.err_steps;
-    e.method = "ros2: sum over accepted steps of the embedded local error estimate h/2 |k1 + k2| (max over cells)";
+    e.method = "ros2: sum over accepted steps of the embedded first-order estimate h/2 |k1 + k2| (an upper bound)";
   }
   if (I.err_samples > 0) {
     e.absolute += I.err_local_sum / static_cast<double>(I.err_samples) * static_cast<double>(I.err_fixed_steps);
@@ -982,7 +1051,8 @@ ErrorEstimate Turing::error_estimate() const {
 void Turing::reset_error_estimate() {
   Impl& I = *impl_;
   I.err_local_sum = I.err_accum = 0;
-  I.err_samples = I.err_steps = I.err_fixed_steps = 0;
+  I.err_samples = I.err_steps = I.err_fixed_steps = I.ros_samples = 0;
+  I.ros_sample_sum = 0;
 }
 
 namespace {
@@ -1128,7 +1198,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
     st.dt = duration / static_cast<double>(std::max<long>(1, st.steps));
     st.min_m = nc ? m.minCoeff() : 0;
     I.prepare_range(m, v);
-    if (I.p.guards) I.guard_state(m, nullptr, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), I.time, I.total_steps);
+    if (I.p.guards) I.guard_state(m, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), I.time, I.total_steps);
     return st;
   }
   const double t0 = I.time;
@@ -1144,12 +1214,13 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       lim = I.limit_at(m, v, t.state.id, dt);
       if (dt > lim.limit) I.refuse(lim, dt, I.time, I.total_steps + 1);
     }
-    I.m_before = m;
+    const bool sample = doubling && I.total_steps % I.p.error_every == 0;
+    if (sample) I.m_before = m;
     I.fixed_step(m, v, dt, k == 0, I.time, t.state.id, true);
     ++I.total_steps;
     ++I.err_fixed_steps;
     I.time = t0 + dt * static_cast<double>(k + 1);
-    if (doubling && (I.total_steps - 1) % I.p.error_every == 0) I.sample_error(m, v, dt, t.state.id);
+    if (sample) I.sample_error(m, v, dt, t.state.id);
 
     // Blow-up detection: non-finite or negative beyond round-off, or outside the law's domain.
     I.cell_rho.resize(I.ns);
@@ -1203,7 +1274,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       }
       throw SimulationError(msg.str());
     }
-    if (I.p.guards) I.guard_state(m, &I.m_before, v, t.state.id, dt, lim.limit, I.time, I.total_steps);
+    if (I.p.guards) I.guard_state(m, v, t.state.id, dt, lim.limit, I.time, I.total_steps);
   }
   st.steps = n;
   st.t = I.time;
