@@ -22,8 +22,23 @@ int run_run(const std::vector<std::string>& args) {
   app.add_option("--set", sets, "override a key: section.key=value (repeatable)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
-  app.add_flag("--keys", keys, "list every scene key with its default and exit");
+  app.add_flag("--keys", keys,
+               "list every scene key with its default and exit (with SCENE: the values that scene really gets)");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+  if (keys && !path.empty()) {
+    std::string text;
+    if (path == "default") {
+      text = tv::scene::Scene::default_text();
+    } else {
+      std::ifstream f(path);
+      if (!f) throw tv::ReadError(path + ": cannot open scene file");
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    std::cout << tv::scene::Scene::parse(text, path, sets).resolved_toml();
+    return 0;
+  }
   if (keys) {
     std::cout << tv::scene::schema_reference();
     return 0;
