@@ -3,11 +3,9 @@
 // per-step change the method cannot resolve stop the run; every run reports an error estimate;
 // the default scene ends "ok" with a pattern for several seeds.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <Eigen/Eigenvalues>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -201,7 +199,7 @@ TEST_P(DefaultSceneSeed, EndsOkWithAPattern) {
   std::getline(f, header);
   while (std::getline(f, line)) last = line;
   std::vector<std::string> cols, vals;
-  for (std::stringstream a(header), b(last); ; ) {
+  for (std::stringstream a(header), b(last);;) {
     std::string x, y;
     if (!std::getline(a, x, ',') || !std::getline(b, y, ',')) break;
     cols.push_back(x);

@@ -560,8 +560,8 @@ TEST(Turing, Ros2IsSecondOrder) {
 // The extreme case of MODEL.md §4: gamma = 100 from the paper's random start (rho_I uniform on
 // [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
 // dt = 5e-6 (below the reaction limit 1.4e-5 of this start); its own error is estimated by
-// Richardson from the run at 1e-5 (first order: err(5e-6) ~ |u(1e-5) - u(5e-6)|). ROS2 must agree with the reference
-// within three times that estimate, stay positive, and keep the pattern (max rho_A > 1.5, the
+// Richardson from the run at 1e-5 (first order: err(5e-6) ~ |u(1e-5) - u(5e-6)|). ROS2 must agree with the
+// reference within three times that estimate, stay positive, and keep the pattern (max rho_A > 1.5, the
 // uniform state is 1) where IMEX Euler at the paper's 5e-4 falls into the (0, 0) state.
 TEST(Turing, StiffRandomStartAtGamma100) {
   Tissue t = Tissue::from_polys(build_vesicle(200, 1));

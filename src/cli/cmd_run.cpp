@@ -22,8 +22,9 @@ int run_run(const std::vector<std::string>& args) {
   app.add_option("--set", sets, "override a key: section.key=value (repeatable)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
-  app.add_flag("--keys", keys,
-               "list every scene key with its default and exit (with SCENE: the values that scene really gets)");
+  app.add_flag(
+      "--keys", keys,
+      "list every scene key with its default and exit (with SCENE: the values that scene really gets)");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
   if (keys && !path.empty()) {
     std::string text;

@@ -36,8 +36,8 @@ Outcome integrate(tv::Tissue& t, const tv::Geometry& g, const tv::chem::Params& 
   Outcome o;
   tv::chem::Params q = p;
   q.linear_solver = "cholesky";  // exact solves: the study measures the time integrators
-  q.guards = false;    // the study probes where the integrators really fail (docs/turing.md "Guards")
-  q.error_every = 0;   // and times them without the error samples
+  q.guards = false;   // the study probes where the integrators really fail (docs/turing.md "Guards")
+  q.error_every = 0;  // and times them without the error samples
   tv::chem::Turing tur(q);
   t.state.species = tur.law().species();
   t.state.m = m0;

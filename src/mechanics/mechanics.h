@@ -86,9 +86,9 @@ class Mechanics {
   double rk_dt_ = 0;  // the adaptive step carried between calls
   long total_steps_ = 0;
   double total_time_ = 0;
-  double err_sum_ = 0;     // euler: sum of sampled local errors; rk: sum of accepted local errors
-  long err_samples_ = 0;   // euler samples / rk accepted steps
-  long err_steps_ = 0;     // euler steps the samples stand for
+  double err_sum_ = 0;    // euler: sum of sampled local errors; rk: sum of accepted local errors
+  long err_samples_ = 0;  // euler samples / rk accepted steps
+  long err_steps_ = 0;    // euler steps the samples stand for
   void ensure_topology(const tv::Tissue& t);
 };
 

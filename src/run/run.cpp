@@ -413,30 +413,36 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     error = e.what();
     res.exit_code = 1;
     std::cerr << (tty ? "\n" : "") << "error: " << error << "\n  (the last trustworthy output: "
-              << (last_output < 0 ? std::string("none") : "number " + std::to_string(last_output) + " at t = " + fmt17(last_output_t))
+              << (last_output < 0
+                      ? std::string("none")
+                      : "number " + std::to_string(last_output) + " at t = " + fmt17(last_output_t))
               << ", in " << dir << ")\n";
   }
   if (want_frames && sc.boolean("output.frames", "movie") && error.empty()) make_movie(dir + "/frames", dir + "/movie.mp4");
   const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
   const double cpu_s = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
-  const RunErrorEstimate err_est = collect_error_estimate(M.turing.get(), M.mechanics.get(), mech_err_carried);
+  const RunErrorEstimate err_est =
+      collect_error_estimate(M.turing.get(), M.mechanics.get(), mech_err_carried);
   if (!opt.quiet)  // the last progress line: CPU time beside the run's own error estimate
-    std::fprintf(stderr, "%s%s\n", tty ? "\r" : "", final_progress_line(err_est, clk.t, t_end, cpu_s, !error.empty()).c_str());
+    std::fprintf(stderr, "%s%s\n", tty ? "\r" : "",
+                 final_progress_line(err_est, clk.t, t_end, cpu_s, !error.empty()).c_str());
   std::ostringstream s;
-  s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed") << ",\n  \"error\": " << json::str(error)
-    << ",\n  \"t\": " << json::num(clk.t) << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
+  s << "{\n  \"status\": " << json::str(error.empty() ? "ok" : "failed")
+    << ",\n  \"error\": " << json::str(error) << ",\n  \"t\": " << json::num(clk.t)
+    << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
     << ",\n  \"chemistry_steps\": " << (M.turing ? M.turing->total_steps() : 0)
     << ",\n  \"chemistry_rejected\": " << (M.turing ? M.turing->rejected_steps() : 0)
     << ",\n  \"chemistry_solver_iterations\": " << (M.turing ? M.turing->solver_iterations() : 0)
     << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err_est)
     << ",\n  \"last_good_output\": "
-    << (last_output < 0 ? std::string("null")
-                        : "{\"index\": " + std::to_string(last_output) + ", \"t\": " + json::num(last_output_t) + "}")
-    << ",\n  \"peak_rss_mb\": " << json::num(peak_rss_mb())
-    << ",\n  \"outputs\": " << out_n << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
+    << (last_output < 0
+            ? std::string("null")
+            : "{\"index\": " + std::to_string(last_output) + ", \"t\": " + json::num(last_output_t) + "}")
+    << ",\n  \"peak_rss_mb\": " << json::num(peak_rss_mb()) << ",\n  \"outputs\": " << out_n
+    << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
-    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"divisions\": " << total_ops.divisions
-    << ",\n  \"rejected_by_reason\": {";
+    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi
+    << ",\n  \"divisions\": " << total_ops.divisions << ",\n  \"rejected_by_reason\": {";
   {
     bool first = true;
     for (const auto& [k, v] : total_ops.rejected) {

@@ -1,11 +1,12 @@
 #include "src/scene/scene.h"
 
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "geometry/types.h"
 #include "src/growth/growth.h"
@@ -45,80 +46,102 @@ const std::vector<KeySpec>& schema() {
   static const mech::Params mp{};
   static const growth::Params gp{};
   static const std::vector<KeySpec> keys = {
-    {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
-    {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
-    {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
-    {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
+      {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
+      {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
+      {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
+      {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
 
-    {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
-    {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
-    {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
-    {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
-     "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
-    {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
-     "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and concentrations (clock from 0)"},
+      {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint",
+       "initial tissue"},
+      {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
+      {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
+      {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
+       "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a "
+       "checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
+      {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
+       "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and "
+       "concentrations (clock from 0)"},
 
-    {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, nullptr, "volume elasticity k_v [T]"},
-    {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, nullptr, "surface energy kappa_s [P]"},
-    {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
-    {"mechanics", "dt", Value::Real, D(mp.dt), 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
-    {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
-    {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
-    {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, nullptr,
-     "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must not rise)"},
-    {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 1e-300, kInf, nullptr, "E_th (iterative) / error tolerance (rk)"},
-    {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
-     "euler: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
+      {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, nullptr, "volume elasticity k_v [T]"},
+      {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, nullptr, "surface energy kappa_s [P]"},
+      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
+      {"mechanics", "dt", Value::Real, D(mp.dt), 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
+      {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
+      {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
+      {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, nullptr,
+       "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must "
+       "not rise)"},
+      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 1e-300, kInf, nullptr,
+       "E_th (iterative) / error tolerance (rk)"},
+      {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
+       "euler: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
-    {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
-    {"turing", "chi", Value::Real, D(tp.chi), 1e-300, kInf, nullptr, "spatial characteristic chi = mu_A/mu_I [T]"},
-    {"turing", "gamma", Value::Real, D(tp.gamma), 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
-    {"turing", "phi", Value::Real, D(tp.phi), 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
-    {"turing", "rho_u", Value::Real, D(tp.rho_u), 1e-300, kInf, nullptr, "reference concentration [P]"},
-    {"turing", "dt", Value::Real, D(tp.dt), 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
-    {"turing", "dt_units", Value::Text, tp.dt_unit == "1/gamma" ? "gamma" : "time", 0, 0, "time|gamma", "dt in model time, or in units of 1/gamma"},
-    {"turing", "integrator", Value::Text, tp.integrator, 0, 0, nullptr, "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
-    {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), 1e-300, kInf, nullptr, "ros2: local error tolerance per step (dt is then the largest step)"},
-    {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), 1e-300, kInf, nullptr, "split: local error tolerance of the reaction substeps"},
-    {"turing", "tolerance", Value::Real, D(tp.tolerance), 1e-300, kInf, nullptr, "relative residual of the CG transport solve"},
-    {"turing", "linear_solver", Value::Text, tp.linear_solver, 0, 0, "cg|cholesky", "implicit transport solve (imex, imex2)"},
-    {"turing", "init", Value::Text, tp.init, 0, 0, "uniform|constant|csv", "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
-    {"turing", "init_csv", Value::Text, tp.init_csv, 0, 0, nullptr, "per-cell CSV for init = csv"},
-    {"turing", "mean_A", Value::Real, D(tp.init_mean.at("A")), 0, kInf, nullptr, "initial mean activator concentration [P]"},
-    {"turing", "mean_I", Value::Real, D(tp.init_mean.at("I")), 0, kInf, nullptr, "initial mean inhibitor concentration [P]"},
-    {"turing", "guard_factor", Value::Real, D(tp.guard_factor), 1, kInf, nullptr,
-     "guard: a concentration above guard_factor x max(steady state, initial maximum) stops the run"},
-    {"turing", "guard_collapse", Value::Real, D(tp.guard_collapse), 0, 0.999999, nullptr,
-     "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse onto (0, 0)"},
-    {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), 1e-300, kInf, nullptr,
-     "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) stops the run"},
-    {"turing", "error_every", Value::Integer, D(tp.error_every), 0, 1e9, nullptr,
-     "fixed-step methods: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
+      {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
+      {"turing", "chi", Value::Real, D(tp.chi), 1e-300, kInf, nullptr,
+       "spatial characteristic chi = mu_A/mu_I [T]"},
+      {"turing", "gamma", Value::Real, D(tp.gamma), 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
+      {"turing", "phi", Value::Real, D(tp.phi), 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
+      {"turing", "rho_u", Value::Real, D(tp.rho_u), 1e-300, kInf, nullptr, "reference concentration [P]"},
+      {"turing", "dt", Value::Real, D(tp.dt), 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
+      {"turing", "dt_units", Value::Text, tp.dt_unit == "1/gamma" ? "gamma" : "time", 0, 0, "time|gamma",
+       "dt in model time, or in units of 1/gamma"},
+      {"turing", "integrator", Value::Text, tp.integrator, 0, 0, nullptr,
+       "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
+      {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), 1e-300, kInf, nullptr,
+       "ros2: local error tolerance per step (dt is then the largest step)"},
+      {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), 1e-300, kInf, nullptr,
+       "split: local error tolerance of the reaction substeps"},
+      {"turing", "tolerance", Value::Real, D(tp.tolerance), 1e-300, kInf, nullptr,
+       "relative residual of the CG transport solve"},
+      {"turing", "linear_solver", Value::Text, tp.linear_solver, 0, 0, "cg|cholesky",
+       "implicit transport solve (imex, imex2)"},
+      {"turing", "init", Value::Text, tp.init, 0, 0, "uniform|constant|csv",
+       "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
+      {"turing", "init_csv", Value::Text, tp.init_csv, 0, 0, nullptr, "per-cell CSV for init = csv"},
+      {"turing", "mean_A", Value::Real, D(tp.init_mean.at("A")), 0, kInf, nullptr,
+       "initial mean activator concentration [P]"},
+      {"turing", "mean_I", Value::Real, D(tp.init_mean.at("I")), 0, kInf, nullptr,
+       "initial mean inhibitor concentration [P]"},
+      {"turing", "guard_factor", Value::Real, D(tp.guard_factor), 1, kInf, nullptr,
+       "guard: a concentration above guard_factor x max(steady state, initial maximum) stops the run"},
+      {"turing", "guard_collapse", Value::Real, D(tp.guard_collapse), 0, 0.999999, nullptr,
+       "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse onto "
+       "(0, 0)"},
+      {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), 1e-300, kInf, nullptr,
+       "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) stops "
+       "the run"},
+      {"turing", "error_every", Value::Integer, D(tp.error_every), 0, 1e9, nullptr,
+       "fixed-step methods: step-doubling error sample every k-th step (0: off; summary.json "
+       "error_estimate)"},
 
-    {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
-    {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 1e-300, kInf, nullptr, "mean cell cycle [T]"},
-    {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, nullptr, "s.d. of the cycle / tau_cycle [P]"},
-    {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, nullptr, "Hill coefficient alpha [T]"},
-    {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 1e-300, kInf, nullptr, "switching concentration [T,P]"},
-    {"growth", "v_ref", Value::Real, D(gp.v_ref), 1e-300, kInf, nullptr, "reference volume [P]"},
+      {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
+      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 1e-300, kInf, nullptr, "mean cell cycle [T]"},
+      {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, nullptr,
+       "s.d. of the cycle / tau_cycle [P]"},
+      {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, nullptr, "Hill coefficient alpha [T]"},
+      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 1e-300, kInf, nullptr, "switching concentration [T,P]"},
+      {"growth", "v_ref", Value::Real, D(gp.v_ref), 1e-300, kInf, nullptr, "reference volume [P]"},
 
-    {"division", "v_th", Value::Real, D(gp.v_th), 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
+      {"division", "v_th", Value::Real, D(gp.v_th), 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
 
-    {"reconnection", "dl_th", Value::Real, "0.05", 1e-300, kInf, nullptr, "edge threshold dl_th [T]"},
-    {"reconnection", "interval", Value::Real, "1", 1e-300, kInf, nullptr, "reconnection interval dt_r [T]"},
+      {"reconnection", "dl_th", Value::Real, "0.05", 1e-300, kInf, nullptr, "edge threshold dl_th [T]"},
+      {"reconnection", "interval", Value::Real, "1", 1e-300, kInf, nullptr, "reconnection interval dt_r [T]"},
 
-    {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
-    {"output", "every", Value::Real, "1", 1e-300, kInf, nullptr, "output interval (model time)"},
-    {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
-    {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
-    {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
-    {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
+      {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
+      {"output", "every", Value::Real, "1", 1e-300, kInf, nullptr, "output interval (model time)"},
+      {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
+      {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
+      {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
+      {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
 
-    {"output.frames", "every", Value::Real, "", 1e-300, kInf, nullptr, "frame interval (default output.every)"},
-    {"output.frames", "color", Value::Text, "activator", 0, 0, nullptr, "activator|inhibitor|curvature|id|<species>"},
-    {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
-    {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
-    {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr, "assemble frames/movie.mp4 with ffmpeg"},
+      {"output.frames", "every", Value::Real, "", 1e-300, kInf, nullptr,
+       "frame interval (default output.every)"},
+      {"output.frames", "color", Value::Text, "activator", 0, 0, nullptr,
+       "activator|inhibitor|curvature|id|<species>"},
+      {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
+      {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
+      {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr,
+       "assemble frames/movie.mp4 with ffmpeg"},
   };
   return keys;
 }
@@ -146,10 +169,16 @@ Value parse_default(const KeySpec& k) {
   Value v;
   v.kind = k.kind;
   switch (k.kind) {
-    case Value::Real: v.real = std::strtod(k.def.c_str(), nullptr); break;
-    case Value::Integer: v.integer = std::strtol(k.def.c_str(), nullptr, 10); break;
+    case Value::Real:
+      v.real = std::strtod(k.def.c_str(), nullptr);
+      break;
+    case Value::Integer:
+      v.integer = std::strtol(k.def.c_str(), nullptr, 10);
+      break;
     case Value::Text: v.text = k.def; break;
-    case Value::Boolean: v.boolean = k.def == "true"; break;
+    case Value::Boolean:
+      v.boolean = k.def == "true";
+      break;
   }
   return v;
 }
@@ -200,7 +229,8 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
 
 void fill_section(std::map<std::string, Value>& sec, const std::string& section) {
   for (const auto& k : schema())
-    if (section == k.section && (!k.def.empty() || k.kind == Value::Text) && !sec.count(k.key)) sec[k.key] = parse_default(k);
+    if (section == k.section && (!k.def.empty() || k.kind == Value::Text) && !sec.count(k.key))
+      sec[k.key] = parse_default(k);
 }
 
 void read_table(const toml::table& tbl, const std::string& section, const std::string& source,

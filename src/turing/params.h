@@ -35,8 +35,8 @@ struct Params {
   double guard_factor = 100;       // no concentration above factor x max(steady state, initial max)
   double guard_collapse = 1e-3;    // GM: max_j rho_A below this x rho_u is a collapse onto (0, 0)
   double guard_step_change = 0.5;  // fixed-step methods: |change per step| <= this x (|rho| + scale)
-  int error_every = 16;            // fixed-step methods: a step-doubling error sample every k-th step (0: off)
-  bool guards = true;              // false only for numerics studies that probe failures (not a scene key)
+  int error_every = 16;  // fixed-step methods: a step-doubling error sample every k-th step (0: off)
+  bool guards = true;    // false only for numerics studies that probe failures (not a scene key)
 
   std::map<std::string, double> init_mean{{"A", 0.5}, {"I", 0.1}};
   std::string init = "uniform";   // "uniform" on [0, 2 mean] | "constant" (= mean) | "csv"

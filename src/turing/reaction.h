@@ -14,10 +14,10 @@ namespace tv::chem {
 
 // What a run's guards accept (ReactionLaw::plausible_range).
 struct PlausibleRange {
-  std::vector<double> hi;      // per species: a concentration above hi[M] in any cell is implausible
-  int collapse_species = -1;   // -1: no collapse test
-  double collapse_level = 0;   // max over cells of that species must stay above this
-  std::string trivial_state;   // for messages, e.g. "(rho_A, rho_I) = (0, 0)"
+  std::vector<double> hi;     // per species: a concentration above hi[M] in any cell is implausible
+  int collapse_species = -1;  // -1: no collapse test
+  double collapse_level = 0;  // max over cells of that species must stay above this
+  std::string trivial_state;  // for messages, e.g. "(rho_A, rho_I) = (0, 0)"
 };
 
 class ReactionLaw {

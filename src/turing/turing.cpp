@@ -2,8 +2,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
-#include <Eigen/SparseLU>
 #include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -80,9 +80,10 @@ void validate(const Params& p) {
                        p.integrator + "\")");
   require(fin(p.step_tolerance) && p.step_tolerance > 0, "step_tolerance", "> 0", p.step_tolerance);
   require(fin(p.guard_factor) && p.guard_factor >= 1, "guard_factor", ">= 1", p.guard_factor);
-  require(fin(p.guard_collapse) && p.guard_collapse >= 0 && p.guard_collapse < 1, "guard_collapse", "in [0, 1)",
-          p.guard_collapse);
-  require(fin(p.guard_step_change) && p.guard_step_change > 0, "guard_step_change", "> 0", p.guard_step_change);
+  require(fin(p.guard_collapse) && p.guard_collapse >= 0 && p.guard_collapse < 1, "guard_collapse",
+          "in [0, 1)", p.guard_collapse);
+  require(fin(p.guard_step_change) && p.guard_step_change > 0, "guard_step_change", "> 0",
+          p.guard_step_change);
   require(p.error_every >= 0, "error_every", ">= 0", p.error_every);
   require(fin(p.reaction_tolerance) && p.reaction_tolerance > 0, "reaction_tolerance", "> 0", p.reaction_tolerance);
   if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
@@ -513,14 +514,16 @@ struct Turing::Impl {
     reactions(v, ftmp);
     add_transport(faces, rho, mu, ftmp);
     k1.resize(ns, nc);
-    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                  Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
       return false;
     out = y + hs * k1;
     if (!admissible(out, v)) return false;
     full_rate(out, v, ftmp);
     ftmp -= 2 * k1;
     k2.resize(ns, nc);
-    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n), Eigen::Map<Eigen::VectorXd>(k2.data(), n)))
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                  Eigen::Map<Eigen::VectorXd>(k2.data(), n)))
       return false;
     out = y + (1.5 * hs) * k1 + (0.5 * hs) * k2;
     return admissible(out, v);
@@ -621,10 +624,12 @@ struct Turing::Impl {
           const Eigen::MatrixXd y_full = ytmp;
           Eigen::MatrixXd half;
           double e = std::numeric_limits<double>::quiet_NaN();
-          if (ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half)) {
+          if (ros2_trial(y_before, v, 0.5 * hs, half) &&
+              ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half)) {
             e = 0;
             for (Eigen::Index j = 0; j < nc; ++j)
-              for (int s = 0; s < ns; ++s) e = std::max(e, 4.0 / 3.0 * std::abs(y_full(s, j) - half(s, j)) / v[j]);
+              for (int s = 0; s < ns; ++s)
+                e = std::max(e, 4.0 / 3.0 * std::abs(y_full(s, j) - half(s, j)) / v[j]);
           }
           if (std::isfinite(e)) {
             ros_sample_sum += e;
@@ -721,10 +726,10 @@ struct Turing::Impl {
   PlausibleRange range;
   std::vector<double> scale;  // per species: the concentration scale of the step-change guard
   Eigen::MatrixXd m_before, m_copy, sample_rate;
-  double err_local_sum = 0;   // fixed-step: sum of the sampled local error estimates
+  double err_local_sum = 0;  // fixed-step: sum of the sampled local error estimates
   long err_samples = 0;
-  long err_fixed_steps = 0;   // fixed-step steps the samples stand for
-  double err_accum = 0;       // ros2: sum of the accepted steps' local error estimates
+  long err_fixed_steps = 0;  // fixed-step steps the samples stand for
+  double err_accum = 0;      // ros2: sum of the accepted steps' local error estimates
   long err_steps = 0;
   double last_max_rho = 0;
   std::string last_method;
@@ -820,9 +825,9 @@ struct Turing::Impl {
     if (lr >= lt && jr >= 0) {
       L.cell = ids[jr];
       std::ostringstream w;
-      w << (in == "euler" ? "explicit stability limit" : "reaction stability limit") << " ≈ " << num(L.limit) << " ("
-        << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda) << " from the reaction Jacobian in cell id "
-        << ids[jr] << " where";
+      w << (in == "euler" ? "explicit stability limit" : "reaction stability limit") << " ≈ " << num(L.limit)
+        << " (" << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda)
+        << " from the reaction Jacobian in cell id " << ids[jr] << " where";
       for (int s = 0; s < ns; ++s) w << " ρ_" << names[s] << " = " << num(m(s, jr) / v[jr]);
       w << ")";
       L.what = w.str();
@@ -840,8 +845,10 @@ struct Turing::Impl {
   std::string remedy(double dt, double limit) const {
     std::ostringstream o;
     o << "use integrator = \"ros2\" (adaptive; the default scene's choice)";
-    if (std::isfinite(limit) && limit > 0) o << " or dt < " << num(0.5 * limit);
-    else o << " or a smaller dt (now " << num(dt) << ")";
+    if (std::isfinite(limit) && limit > 0)
+      o << " or dt < " << num(0.5 * limit);
+    else
+      o << " or a smaller dt (now " << num(dt) << ")";
     return o.str();
   }
 
@@ -883,11 +890,12 @@ struct Turing::Impl {
         const double allowed = p.guard_step_change * (std::abs(r0) + scale[s]);
         if (!(std::abs(inc) <= allowed)) {
           std::ostringstream msg;
-          msg << "chemistry guard at t = " << num(t_now) << " (step " << total_steps + 1 << "): cell id " << ids[j]
-              << ": the explicit reaction step would change ρ_" << names[s] << " = " << num(r0) << " by " << num(inc)
-              << " in one step of Δt_m = " << num(dt) << ", more than " << p.integrator
-              << " can resolve (turing.guard_step_change " << num(p.guard_step_change) << " × (|ρ| + " << num(scale[s])
-              << ") = " << num(allowed) << "); the step is not taken. Likely cause: a reaction transient faster than "
+          msg << "chemistry guard at t = " << num(t_now) << " (step " << total_steps + 1 << "): cell id "
+              << ids[j] << ": the explicit reaction step would change ρ_" << names[s] << " = " << num(r0)
+              << " by " << num(inc) << " in one step of Δt_m = " << num(dt) << ", more than " << p.integrator
+              << " can resolve (turing.guard_step_change " << num(p.guard_step_change) << " × (|ρ| + "
+              << num(scale[s]) << ") = " << num(allowed)
+              << "); the step is not taken. Likely cause: a reaction transient faster than "
               << "the step; " << remedy(dt, std::numeric_limits<double>::quiet_NaN()) << ".";
           throw SimulationError(msg.str());
         }
@@ -895,8 +903,8 @@ struct Turing::Impl {
   }
 
   // Range and collapse guards on the state m. Throws SimulationError naming cell, time, quantity.
-  void guard_state(const Eigen::MatrixXd& m, const Eigen::VectorXd& v,
-                   const std::vector<std::int64_t>& ids, double dt, double limit, double t_now, long step) {
+  void guard_state(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, const std::vector<std::int64_t>& ids,
+                   double dt, double limit, double t_now, long step) {
     const Eigen::Index nc = m.cols();
     double coll_max = -1;
     Eigen::Index coll_cell = -1;
@@ -911,8 +919,8 @@ struct Turing::Impl {
         }
         if (p.guard_factor > 0 && s < static_cast<int>(range.hi.size()) && r > range.hi[s]) {
           std::ostringstream msg;
-          msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): cell id " << ids[j] << ": ρ_"
-              << names[s] << " = " << num(r) << " left the plausible range (≤ " << num(range.hi[s])
+          msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): cell id " << ids[j]
+              << ": ρ_" << names[s] << " = " << num(r) << " left the plausible range (≤ " << num(range.hi[s])
               << " = turing.guard_factor " << num(p.guard_factor)
               << " × max(steady state, initial maximum)). Likely cause: " << cause_text(dt, limit) << ".";
           throw SimulationError(msg.str());
@@ -921,10 +929,11 @@ struct Turing::Impl {
     }
     if (range.collapse_species >= 0 && nc > 0 && coll_max < range.collapse_level) {
       std::ostringstream msg;
-      msg << "chemistry guard at t = " << num(t_now) << " (step " << step << "): the whole tissue collapsed onto "
-          << range.trivial_state << ": the largest ρ_" << names[range.collapse_species] << " over all cells is "
-          << num(coll_max) << " (cell id " << ids[coll_cell] << "), below turing.guard_collapse "
-          << num(p.guard_collapse) << " × its steady state. Likely cause: " << cause_text(dt, limit) << ".";
+      msg << "chemistry guard at t = " << num(t_now) << " (step " << step
+          << "): the whole tissue collapsed onto " << range.trivial_state << ": the largest ρ_"
+          << names[range.collapse_species] << " over all cells is " << num(coll_max) << " (cell id "
+          << ids[coll_cell] << "), below turing.guard_collapse " << num(p.guard_collapse)
+          << " × its steady state. Likely cause: " << cause_text(dt, limit) << ".";
       throw SimulationError(msg.str());
     }
   }
@@ -1028,16 +1037,19 @@ ErrorEstimate Turing::error_estimate() const {
   } else if (adaptive) {  // no samples (error_every = 0): the embedded estimates, an upper bound
     e.absolute = I.err_accum;
     e.samples = I.err_steps;
-    e.method = "ros2: sum over accepted steps of the embedded first-order estimate h/2 |k1 + k2| (an upper bound)";
+    e.method =
+        "ros2: sum over accepted steps of the embedded first-order estimate h/2 |k1 + k2| (an upper bound)";
   }
   if (I.err_samples > 0) {
-    e.absolute += I.err_local_sum / static_cast<double>(I.err_samples) * static_cast<double>(I.err_fixed_steps);
+    e.absolute +=
+        I.err_local_sum / static_cast<double>(I.err_samples) * static_cast<double>(I.err_fixed_steps);
     e.samples += I.err_samples;
-    const std::string m = I.p.integrator == "imex2"
-                              ? "imex2: difference to an IMEX Euler step on every " + std::to_string(I.p.error_every) +
-                                    "th step (a first-order bound), mean x steps"
-                              : I.p.integrator + ": step doubling on every " + std::to_string(I.p.error_every) +
-                                    "th step (Richardson, order 1), mean local error x steps";
+    const std::string m =
+        I.p.integrator == "imex2"
+            ? "imex2: difference to an IMEX Euler step on every " + std::to_string(I.p.error_every) +
+                  "th step (a first-order bound), mean x steps"
+            : I.p.integrator + ": step doubling on every " + std::to_string(I.p.error_every) +
+                  "th step (Richardson, order 1), mean local error x steps";
     e.method = adaptive ? e.method + "; " + m : m;
   }
   if (e.samples == 0) {
@@ -1198,7 +1210,8 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
     st.dt = duration / static_cast<double>(std::max<long>(1, st.steps));
     st.min_m = nc ? m.minCoeff() : 0;
     I.prepare_range(m, v);
-    if (I.p.guards) I.guard_state(m, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), I.time, I.total_steps);
+    if (I.p.guards)
+      I.guard_state(m, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), I.time, I.total_steps);
     return st;
   }
   const double t0 = I.time;

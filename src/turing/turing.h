@@ -56,10 +56,10 @@ struct ErrorEstimate {
 
 // The step limit a fixed-step integrator must respect at a state (Turing::step_limit).
 struct StepLimit {
-  double limit = 0;         // largest admissible step (infinity: none)
-  std::int64_t cell = -1;   // stable id of the cell that sets it (-1: the transport)
-  std::string what;         // e.g. "reaction stability limit 2/|lambda| of the reaction Jacobian"
-  double lambda = 0;        // the eigenvalue bound that sets it
+  double limit = 0;        // largest admissible step (infinity: none)
+  std::int64_t cell = -1;  // stable id of the cell that sets it (-1: the transport)
+  std::string what;        // e.g. "reaction stability limit 2/|lambda| of the reaction Jacobian"
+  double lambda = 0;       // the eigenvalue bound that sets it
 };
 
 class Turing {
