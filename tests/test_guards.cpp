@@ -8,11 +8,13 @@
 #include <Eigen/Eigenvalues>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "src/mechanics/mechanics.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
 #include "src/turing/turing.h"
@@ -174,6 +176,46 @@ TEST(Guards, StepDoublingEstimateMatchesTrueError) {
     EXPECT_GT(est.absolute, truth / 3) << integ << ": estimate " << est.absolute << ", true " << truth;
     EXPECT_LT(est.absolute, truth * 3) << integ << ": estimate " << est.absolute << ", true " << truth;
   }
+}
+
+// The mechanics' step-doubling estimate (explicit Euler) against its true error (a run at dt/8
+// as reference, Richardson-corrected) and its order; rk's accumulated estimate is reported: a
+// relaxation of a perturbed block with v_eq spread around 1.
+TEST(Guards, MechanicsErrorEstimateMatchesTrueError) {
+  Tissue t0 = Tissue::from_polys(build_block(3, 2, 1));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.05, 0.05), w(0.7, 1.3);
+  for (Eigen::Index i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += u(rng);
+  for (auto& v : t0.state.v_eq) v = w(rng);
+  auto run = [&](const char* integ, double dt, mech::ErrorEstimate* est) {
+    Tissue t = t0;
+    mech::Params p;
+    p.integrator = integ;
+    p.dt = dt;
+    p.rk_tolerance = 1e-7;
+    mech::Mechanics m(p);
+    m.topology_changed(t);
+    m.advance(t, 0.5);
+    if (est) *est = m.error_estimate();
+    return Positions(t.X);
+  };
+  mech::ErrorEstimate est, est_rk;
+  const Positions coarse = run("euler", 0.002, &est), fine = run("euler", 0.002 / 8, nullptr);
+  const double truth = (coarse - fine).colwise().norm().maxCoeff() * 8.0 / 7.0;
+  EXPECT_GT(est.samples, 0);
+  // A stiff, damped relaxation: the early local errors decay, so the sum of local errors is an
+  // upper bound here (measured at dt 0.005: 0.24 against a true 5.9e-4), not a match. Halving
+  // dt must shrink it between first order (x1/2) and the sampled transient's h^2 (x1/4: each
+  // sample stands for the next error_every steps, and the first one dominates; measured 3.3).
+  EXPECT_GT(est.absolute, truth) << "estimate " << est.absolute << ", true " << truth;
+  mech::ErrorEstimate half;
+  run("euler", 0.001, &half);
+  EXPECT_GT(est.absolute / half.absolute, 1.6);
+  EXPECT_LT(est.absolute / half.absolute, 4.4);
+  run("rk", 0.005, &est_rk);
+  EXPECT_GT(est_rk.samples, 0);
+  EXPECT_GT(est_rk.absolute, 0);
+  EXPECT_LT(est_rk.absolute, est.absolute);  // rk at 1e-7 per step is far more accurate
 }
 
 // The main job for several seeds: the default scene ends "ok" with >= 1 spot and a plausible
