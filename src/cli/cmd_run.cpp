@@ -41,8 +41,23 @@ int run_run(const std::vector<std::string>& args) {
                  "same as --set run.progress_every=S (default 30)");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
   app.add_flag("--keys", keys,
-               "list every scene key with its default, choices and meaning, and explain the tags");
+               "list every scene key with its default, choices and meaning, and explain the tags (with SCENE: the "
+               "values that scene really gets)");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+  if (keys && !path.empty()) {
+    std::string text;
+    if (path == "default") {
+      text = tv::scene::Scene::default_text();
+    } else {
+      std::ifstream f(path);
+      if (!f) throw tv::ReadError(path + ": cannot open scene file");
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    std::cout << tv::scene::Scene::parse(text, path, sets).resolved_toml();
+    return 0;
+  }
   if (keys) {
     std::cout << kTagLegend << tv::scene::schema_reference();
     return 0;
