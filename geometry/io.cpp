@@ -24,19 +24,19 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw ReadError(path + ": cannot open for writing");
+    if (!f) throw WriteError(path + ": cannot open for writing");
     f.write(content.data(), static_cast<std::streamsize>(content.size()));
     f.flush();
     if (!f) {
       std::remove(tmp.c_str());
-      throw ReadError(path + ": write failed (disk full?)");
+      throw WriteError(path + ": write failed (disk full?)");
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
-    throw ReadError(path + ": cannot rename the temporary file into place: " + ec.message());
+    throw WriteError(path + ": cannot rename the temporary file into place: " + ec.message());
   }
 }
 
@@ -157,7 +157,13 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt) {
     std::vector<std::vector<int>> faces;
     for (unsigned f = 0; f < m->mNumFaces; ++f) {
       std::vector<int> l;
-      for (unsigned k = 0; k < m->mFaces[f].mNumIndices; ++k) l.push_back(base + static_cast<int>(m->mFaces[f].mIndices[k]));
+      for (unsigned k = 0; k < m->mFaces[f].mNumIndices; ++k) {
+        if (m->mFaces[f].mIndices[k] >= m->mNumVertices)  // not every assimp loader checks
+          throw InvalidInput(path + ": cell " + std::to_string(raw_cells.size()) + " face " +
+                             std::to_string(f) + " uses vertex " + std::to_string(m->mFaces[f].mIndices[k]) +
+                             " of " + std::to_string(m->mNumVertices));
+        l.push_back(base + static_cast<int>(m->mFaces[f].mIndices[k]));
+      }
       faces.push_back(std::move(l));
     }
     raw_cells.push_back(std::move(faces));
@@ -165,12 +171,17 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt) {
   }
   if (raw_cells.empty()) throw InvalidInput(path + ": the file contains no cells (no faces)");
   // weld by position on a hash grid
+  if (!(box.diagonal().norm() < 1e300))
+    throw InvalidInput(path + ": the vertex coordinates span more than 1e300 (a corrupted file?)");
   const double tol = opt.weld_tolerance * std::max(box.diagonal().norm(), 1e-300);
   std::unordered_map<std::uint64_t, std::vector<int>> grid;
+  // grid coordinates from the box corner: at most diagonal / tol = 1 / weld_tolerance, so the
+  // casts cannot overflow (p / tol could, for a tiny box far from the origin)
+  const Vec3 corner = box.min();
   auto cell_of = [&](const Vec3& p, int dx, int dy, int dz) {
-    const auto ix = static_cast<std::int64_t>(std::floor(p.x() / tol)) + dx;
-    const auto iy = static_cast<std::int64_t>(std::floor(p.y() / tol)) + dy;
-    const auto iz = static_cast<std::int64_t>(std::floor(p.z() / tol)) + dz;
+    const auto ix = static_cast<std::int64_t>(std::floor((p.x() - corner.x()) / tol)) + dx;
+    const auto iy = static_cast<std::int64_t>(std::floor((p.y() - corner.y()) / tol)) + dy;
+    const auto iz = static_cast<std::int64_t>(std::floor((p.z() - corner.z()) / tol)) + dz;
     return static_cast<std::uint64_t>(ix * 73856093) ^ static_cast<std::uint64_t>(iy * 19349663) ^
            static_cast<std::uint64_t>(iz * 83492791);
   };

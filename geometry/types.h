@@ -35,6 +35,11 @@ struct ReadError : std::runtime_error {
 struct InvalidInput : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+// Output that cannot be written (a run folder that cannot be created, a full disk): exit code 3.
+// Not "unreadable input": the input was fine, the output side failed.
+struct WriteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 // A simulation that cannot continue (blow-up, inverted cell): exit code 1.
 struct SimulationError : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -20,7 +20,9 @@ RGB diverging(double t) {
 }
 
 RGB categorical(std::int64_t id) {
-  const double h = std::fmod(0.618033988749895 * static_cast<double>(id < 0 ? -id : id), 1.0) * 6.0;
+  // |id| without negating INT64_MIN (signed overflow)
+  const std::uint64_t a = id < 0 ? 0 - static_cast<std::uint64_t>(id) : static_cast<std::uint64_t>(id);
+  const double h = std::fmod(0.618033988749895 * static_cast<double>(a), 1.0) * 6.0;
   const double s = 0.55, v = 0.9;
   const int i = static_cast<int>(h);
   const double f = h - i, p = v * (1 - s), q = v * (1 - s * f), r = v * (1 - s * (1 - f));
@@ -73,7 +75,8 @@ RGB ColorScale::map(double v) const {
       const double m = std::max(std::abs(lo), std::abs(hi));
       return diverging(m > 0 ? v / m : 0.0);
     }
-    case ColorMapKind::Categorical: return categorical(static_cast<std::int64_t>(std::llround(v)));
+    case ColorMapKind::Categorical:  // llround of |v| >= 2^63 is undefined: such an id has no colour
+      return std::abs(v) < 9.2e18 ? categorical(static_cast<std::int64_t>(std::llround(v))) : kNoDataColour;
   }
   return kNoDataColour;
 }

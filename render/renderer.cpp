@@ -291,7 +291,8 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   opt.scale.resolve(mesh.tri_value.data(), mesh.tri_value.data() + mesh.tri_value.size());
 
   // Supersampling factor: as asked, but within the context limits and ~40M samples per colour plane.
-  int ss = std::max(1, opt.supersample);
+  // (clamped first so that width * ss cannot overflow an int, and the loop below stays short)
+  int ss = std::clamp(opt.supersample, 1, std::max(1, impl_->max_size / std::max(opt.width, opt.height)));
   while (ss > 1 && (opt.width * ss > impl_->max_size || opt.height * ss > impl_->max_size ||
                     double(opt.width) * opt.height * ss * ss > 40e6))
     --ss;
@@ -484,14 +485,14 @@ void write_png(const std::string& path, const Image& img) {
     throw std::runtime_error("write_png: bad image for " + path);
   const std::string tmp = path + ".tmp";
   FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write '" + path + "' (cannot open '" + tmp + "')");
+  if (!f) throw WriteError("cannot write '" + path + "' (cannot open '" + tmp + "')");
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info || setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
     std::fclose(f);
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write PNG '" + path + "'");
+    throw WriteError("cannot write PNG '" + path + "'");
   }
   png_init_io(png, f);
   png_set_compression_level(png, 3);  // fast; frames are written often
@@ -503,13 +504,13 @@ void write_png(const std::string& path, const Image& img) {
   png_destroy_write_struct(&png, &info);
   if (std::fclose(f) != 0) {
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "' (disk full?)");
+    throw WriteError("cannot write '" + path + "' (disk full?)");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+    throw WriteError("cannot write '" + path + "': " + ec.message());
   }
 }
 

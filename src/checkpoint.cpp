@@ -1,15 +1,25 @@
 #include "src/checkpoint.h"
 
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <limits>
+#include <set>
 #include <sstream>
 
 #include "geometry/io.h"
+#include "src/random/state_text.h"
 
 namespace tv {
 namespace {
 const char* kMagic = "turingvertex-checkpoint 1";
+constexpr long kMaxOutputs = 100000000;  // output index (int counter, %04d file names)
+constexpr long kMaxSpecies = 64;         // rows of the amount matrix
+constexpr long kMaxFacesPerCell = 100000;
 
 std::string hex(double v) {
   char b[64];
@@ -53,12 +63,32 @@ struct Reader {
     if (end == w.c_str() || *end) fail("not a number: '" + w + "'");
     return v;
   }
+  // A number that must be finite (every stored double is); `what` names it in the message.
+  double finite(const std::string& what) {
+    const double v = real();
+    if (!std::isfinite(v)) invalid(what + " is " + std::to_string(v) + " (must be finite)");
+    return v;
+  }
   long integer() {
     const std::string w = word();
     char* end = nullptr;
+    errno = 0;
     const long v = std::strtol(w.c_str(), &end, 10);
     if (end == w.c_str() || *end) fail("not an integer: '" + w + "'");
+    if (errno == ERANGE) fail("integer out of range: '" + w + "'");
     return v;
+  }
+  // An integer in [lo, hi]; `what` names it.
+  long integer_in(long lo, long hi, const std::string& what) {
+    const long v = integer();
+    if (v < lo || v > hi)
+      invalid(what + " = " + std::to_string(v) + " is out of range [" + std::to_string(lo) + ", " +
+              std::to_string(hi) + "]");
+    return v;
+  }
+  // Understood but invalid (exit code 1), naming the line.
+  [[noreturn]] void invalid(const std::string& what) const {
+    throw InvalidInput(path + ":" + std::to_string(line) + ": " + what);
   }
   std::string rest_of_line() {
     std::string r;
@@ -67,6 +97,19 @@ struct Reader {
     return r;
   }
 };
+
+// Module state stored as "extra KEY VALUE": one line of text; the keys this reader knows are
+// checked for their meaning too.
+void check_extra(const std::string& key, const std::string& value, const Reader& r) {
+  if (value.empty()) r.invalid("extra " + key + " has no value");
+  if (key == "turing.adaptive_step") {
+    char* end = nullptr;
+    const double h = std::strtod(value.c_str(), &end);
+    if (end == value.c_str() || *end || !std::isfinite(h) || h <= 0)
+      r.invalid("extra turing.adaptive_step = '" + value + "' is not a positive finite step");
+  }
+}
+
 }  // namespace
 
 bool is_checkpoint(const std::string& path) {
@@ -115,65 +158,93 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (!f) throw ReadError(path + ": cannot open for reading");
   std::string first;
   if (!std::getline(f, first) || first != kMagic) throw ReadError(path + ":1: not a turingvertex checkpoint");
+  // Every count is bounded by what the file can hold (a number takes at least 2 bytes), so a
+  // corrupted count cannot make the reader allocate more than a few times the file's size.
+  std::error_code ec;
+  const auto fsize = std::filesystem::file_size(path, ec);
+  const long cap =
+      ec ? 1000000000L : static_cast<long>(std::min<std::uintmax_t>(fsize, 4000000000ULL) / 2 + 1);
   Reader r{f, path};
   Checkpoint cp;
   r.expect("time");
-  cp.clock.t = r.real();
+  cp.clock.t = r.finite("time");
+  if (cp.clock.t < 0) r.invalid("time is negative");
   r.expect("step");
-  cp.clock.step = r.integer();
+  cp.clock.step = r.integer_in(0, std::numeric_limits<long>::max() / 2, "step");
   r.expect("next_output");
-  cp.clock.next_output = static_cast<int>(r.integer());
-  cp.clock.next_output_t = r.real();
+  // output numbers go into %04d file names and an int counter: keep far below INT_MAX
+  cp.clock.next_output = static_cast<int>(r.integer_in(0, kMaxOutputs, "next_output"));
+  cp.clock.next_output_t = r.finite("next_output time");
+  if (cp.clock.next_output_t < 0) r.invalid("next_output time is negative");
   r.expect("rng");
   cp.clock.rng_state = r.rest_of_line();
+  if (std::string why; !rnd::parse_mt19937_64(cp.clock.rng_state, &why))
+    r.invalid("rng: not a random-number generator state: " + why);
   std::string w = r.word();
   while (w == "extra") {
     const std::string k = r.word();
     cp.clock.extra[k] = r.rest_of_line();
+    check_extra(k, cp.clock.extra[k], r);
     w = r.word();
   }
   if (w != "next_id") r.fail("expected 'next_id', found '" + w + "'");
-  const long next_id = r.integer();
+  const long next_id = r.integer_in(0, std::numeric_limits<long>::max() / 2, "next_id");
   r.expect("vertices");
-  const long nv = r.integer();
-  if (nv < 0 || nv > 100000000) r.fail("bad vertex count");
+  const long nv = r.integer_in(0, std::min(cap / 3, 100000000L), "vertex count");
   PolyTissue p;
   p.points.resize(nv);
   for (long v = 0; v < nv; ++v)
-    for (int k = 0; k < 3; ++k) p.points[v][k] = r.real();
+    for (int k = 0; k < 3; ++k) p.points[v][k] = r.finite("vertex " + std::to_string(v) + " coordinate");
   r.expect("species");
-  const long ns = r.integer();
+  const long ns = r.integer_in(0, kMaxSpecies, "species count");
   std::vector<std::string> species;
-  for (long k = 0; k < ns; ++k) species.push_back(r.word());
+  for (long k = 0; k < ns; ++k) {
+    species.push_back(r.word());
+    for (long q = 0; q < k; ++q)
+      if (species[q] == species.back()) r.invalid("species '" + species.back() + "' is listed twice");
+  }
   r.expect("cells");
-  const long nc = r.integer();
-  if (nc < 0 || nc > 10000000) r.fail("bad cell count");
+  const long nc = r.integer_in(1, std::min(cap / (4 + ns), 10000000L), "cell count");
   CellState st;
   st.species = species;
   st.resize(static_cast<int>(nc));
   p.cells.resize(nc);
   p.kinds.resize(nc);
+  std::set<std::int64_t> ids;
+  std::int64_t max_id = -1;
   for (long j = 0; j < nc; ++j) {
     r.expect("cell");
-    st.id[j] = r.integer();
-    st.parent[j] = r.integer();
-    st.birth_t[j] = r.real();
-    st.v_eq[j] = r.real();
-    st.lambda_ref[j] = r.real();
-    for (long k = 0; k < ns; ++k) st.m(k, j) = r.real();
-    const long nf = r.integer();
+    const std::string cj = "cell " + std::to_string(j);
+    st.id[j] = r.integer_in(0, std::numeric_limits<long>::max() / 2, cj + " id");
+    if (!ids.insert(st.id[j]).second)
+      r.invalid(cj + " has id " + std::to_string(st.id[j]) + ", used by an earlier cell");
+    max_id = std::max(max_id, st.id[j]);
+    st.parent[j] = r.integer_in(-1, std::numeric_limits<long>::max() / 2, cj + " parent");
+    st.birth_t[j] = r.finite(cj + " birth time");
+    st.v_eq[j] = r.finite(cj + " v_eq");
+    if (st.v_eq[j] < 0) r.invalid(cj + " has a negative v_eq");
+    st.lambda_ref[j] = r.finite(cj + " lambda_ref");
+    for (long k = 0; k < ns; ++k) {
+      st.m(k, j) = r.finite(cj + " amount of " + species[k]);
+      if (st.m(k, j) < 0)
+        r.invalid(cj + " has a negative amount of " + species[k] + " (" + hex(st.m(k, j)) + ")");
+    }
+    const long nf = r.integer_in(4, kMaxFacesPerCell, cj + " face count");
     for (long q = 0; q < nf; ++q) {
       const long kind = r.integer();
       const long n = r.integer();
       if (kind < 0 || kind > 3 || n < 3 || n > 1000) r.fail("bad face record in cell " + std::to_string(j));
       std::vector<int> loop(n);
-      for (long i = 0; i < n; ++i) loop[i] = static_cast<int>(r.integer());
+      for (long i = 0; i < n; ++i) loop[i] = static_cast<int>(r.integer_in(0, nv - 1, cj + " vertex"));
       p.cells[j].push_back(std::move(loop));
       p.kinds[j].push_back(static_cast<FaceKind>(kind));
     }
   }
+  if (next_id <= max_id)
+    r.invalid("next_id = " + std::to_string(next_id) + " is not above the largest cell id " +
+              std::to_string(max_id) + " (new cells would reuse ids)");
   r.expect("scene");
-  const long lines = r.integer();
+  const long lines = r.integer_in(0, cap, "scene line count");
   r.rest_of_line();
   std::string scene, l;
   for (long i = 0; i < lines; ++i) {

@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   } catch (const tv::ReadError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const tv::WriteError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 3;
   } catch (const tv::InvalidInput& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

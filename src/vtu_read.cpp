@@ -1,14 +1,15 @@
 #include "src/vtu_read.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <algorithm>
+#include <fstream>
+#include <limits>
+#include <sstream>
 #include <string_view>
 #include <type_traits>
-#include <fstream>
-#include <sstream>
 
 namespace tv {
 
@@ -42,6 +43,20 @@ std::string_view section(std::string_view doc, const std::string& name, std::str
   return doc.substr(gt + 1, e - gt - 1);
 }
 
+// A non-negative count attribute in [lo, hi] (strict: digits only, no overflow).
+long count_attribute(const std::string& text, const std::string& path, const std::string& what, long lo,
+                     long hi) {
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || end == text.c_str() || *end || errno == ERANGE)
+    throw ReadError(path + ": " + what + " = \"" + text.substr(0, 24) + "\" is not an integer");
+  if (v < lo || v > hi)
+    throw InvalidInput(path + ": " + what + " = " + std::to_string(v) + " is out of range [" +
+                       std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return v;
+}
+
 std::vector<XmlArray> arrays(std::string_view body, const std::string& path) {
   std::vector<XmlArray> out;
   std::size_t pos = 0;
@@ -54,7 +69,8 @@ std::vector<XmlArray> arrays(std::string_view body, const std::string& path) {
     a.type = attribute(tag, "type");
     a.format = attribute(tag, "format");
     const std::string nc = attribute(tag, "NumberOfComponents");
-    a.components = nc.empty() ? 1 : std::atoi(nc.c_str());
+    a.components =
+        nc.empty() ? 1 : count_attribute(nc, path, "array '" + a.name + "' NumberOfComponents", 1, 64);
     if (tag[tag.size() - 2] == '/') {
       pos = gt + 1;
       out.push_back(a);
@@ -85,6 +101,9 @@ std::vector<T> numbers(const XmlArray& a, const std::string& path) {
     if constexpr (std::is_floating_point_v<T>) {
       const double x = std::strtod(p, &end);
       if (end == p) throw ReadError(path + ": array '" + a.name + "' holds a non-number near '" + std::string(p, std::min<std::size_t>(12, std::strlen(p))) + "'");
+      if (!std::isfinite(x))
+        throw InvalidInput(path + ": array '" + a.name + "' value " + std::to_string(v.size()) +
+                           " is not finite");
       v.push_back(static_cast<T>(x));
     } else {
       const long long x = std::strtoll(p, &end, 10);
@@ -123,10 +142,13 @@ VtuTissue read_vtu(const std::string& path) {
   if (piece_tag.empty()) throw ReadError(path + ": no <Piece> in the file");
   if (doc.find("<Piece", doc.find("</Piece>")) != std::string_view::npos)
     throw ReadError(path + ": more than one <Piece>; only single-piece VTU files can be read");
-  const long npts = std::atol(attribute(piece_tag, "NumberOfPoints").c_str());
-  const long ncells = std::atol(attribute(piece_tag, "NumberOfCells").c_str());
-  if (ncells <= 0) throw InvalidInput(path + ": the tissue has no cells (NumberOfCells = " + std::to_string(ncells) + ")");
-  if (npts <= 0) throw InvalidInput(path + ": the tissue has no points");
+  // counts are bounded by what the file can hold (at least 2 characters per number), so a
+  // corrupted count cannot make the reader allocate without bound
+  const long cap = static_cast<long>(std::min<std::size_t>(doc.size() / 2 + 1, 1000000000));
+  const long npts = count_attribute(attribute(piece_tag, "NumberOfPoints"), path, "<Piece> NumberOfPoints", 1,
+                                    std::min(cap / 3, static_cast<long>(std::numeric_limits<int>::max())));
+  const long ncells = count_attribute(attribute(piece_tag, "NumberOfCells"), path, "<Piece> NumberOfCells", 1,
+                                      std::min(cap, static_cast<long>(std::numeric_limits<int>::max())));
 
   const auto pts_arrays = arrays(section(piece, "Points"), path);
   if (pts_arrays.empty()) throw ReadError(path + ": no <Points> array");
@@ -173,11 +195,19 @@ VtuTissue read_vtu(const std::string& path) {
   for (long j = 0; j < ncells; ++j) {
     const long long nf = next(j);
     if (nf < 4) throw InvalidInput(path + ": cell " + std::to_string(j) + " has " + std::to_string(nf) + " faces (a closed cell needs 4 or more)");
+    // each face takes at least 4 more numbers of the stream (its size and 3 vertex ids)
+    if (static_cast<unsigned long long>(nf) > (faces.size() - p) / 4)
+      throw ReadError(path + ": 'faces' of cell " + std::to_string(j) + " declares " + std::to_string(nf) +
+                      " faces, more than the remaining " + std::to_string(faces.size() - p) +
+                      " numbers can hold");
     auto& cell = out.polys.cells[j];
     cell.resize(nf);
     for (long long f = 0; f < nf; ++f) {
       const long long nv = next(j);
       if (nv < 3) throw InvalidInput(path + ": cell " + std::to_string(j) + " face " + std::to_string(f) + " has " + std::to_string(nv) + " vertices");
+      if (static_cast<unsigned long long>(nv) > faces.size() - p)
+        throw ReadError(path + ": 'faces' of cell " + std::to_string(j) + " face " + std::to_string(f) +
+                        " declares " + std::to_string(nv) + " vertices, more than the stream holds");
       for (long long k = 0; k < nv; ++k) {
         const long long v = next(j);
         if (v < 0 || v >= npts)

@@ -332,7 +332,7 @@ TEST(Builders, GenerateCommand) {
   EXPECT_EQ(run_cli("generate blob --cells 50 -o " + out.string()), 2);
   EXPECT_EQ(run_cli("generate sheet --cells 0 -o " + out.string()), 1);
   EXPECT_EQ(run_cli("generate vesicle --cells 3 -o " + out.string()), 1);
-  EXPECT_EQ(run_cli("generate sheet --cells 10 -o /nonexistent_dir_tv/x.obj"), 2);
+  EXPECT_EQ(run_cli("generate sheet --cells 10 -o /nonexistent_dir_tv/x.obj"), 3);  // WriteError
   EXPECT_EQ(run_cli("generate sheet -o " + out.string()), 2);  // --cells missing
   std::filesystem::remove_all(out.parent_path());
 }

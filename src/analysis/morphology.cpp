@@ -9,8 +9,21 @@
 
 namespace tv::analysis {
 
+void validate(const MorphologyParams& p) {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw InvalidInput("morphology: " + what);
+  };
+  need(p.base_quantile >= 0 && p.base_quantile <= 1, "base_quantile (--base-quantile) must be in [0, 1]");
+  need(std::isfinite(p.height_threshold) && p.height_threshold > 0,
+       "height threshold (--height) must be finite and > 0");
+  need(p.min_nodes >= 1, "min_nodes must be >= 1");
+  need(std::isfinite(p.tip_prominence) && p.tip_prominence >= 0, "tip_prominence must be finite and >= 0");
+  need(p.branch_fraction >= 0 && p.branch_fraction <= 1, "branch_fraction must be in [0, 1]");
+}
+
 Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<double>& curvature,
                       const MorphologyParams& p) {
+  validate(p);  // a NaN quantile used to index out of the sorted radii
   Morphology out;
   const std::vector<int> faces = outer_surface_faces(c, g);
   const int n = static_cast<int>(faces.size());
@@ -25,6 +38,9 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
     vol += g.cell_volume[j];
   }
   centre /= vol;
+  if (!centre.allFinite() || !(vol > 0))
+    throw InvalidInput("morphology: the tissue's volume-weighted centre is not finite (total volume " +
+                       std::to_string(vol) + ")");
 
   // nodes: outer-face centres; graph: faces sharing an edge
   std::vector<Eigen::Vector3d> x(n);

@@ -49,6 +49,9 @@ struct Morphology {
 };
 
 // `curvature`: per cell (analysis::mean_curvature), used for the negative-curvature share.
+// Throws InvalidInput when a parameter is out of range or NaN (named in the message).
+void validate(const MorphologyParams& p);
+
 Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<double>& curvature,
                       const MorphologyParams& p = {});
 

@@ -68,9 +68,16 @@ int run_analyze(const std::vector<std::string>& args) {
   tv::analysis::MorphologyParams mp;
   app.add_option("INPUT", inputs, "tissue files or run folders")->required();
   app.add_flag("--json", as_json, "print JSON (with each protrusion) instead of CSV");
-  app.add_option("--threshold", threshold, "spot threshold on the activator concentration (default rho_sw = 0.5)");
-  app.add_option("--height", mp.height_threshold, "protrusion height threshold above the base sphere (default 1)");
-  app.add_option("--base-quantile", mp.base_quantile, "the base sphere is fitted to the nodes at or below this quantile of radial distance (default 0.5)");
+  app.add_option("--threshold", threshold,
+                 "spot threshold on the activator concentration (default rho_sw = 0.5)")
+      ->check(tv::cli::finite_in(0, 1e300));
+  app.add_option("--height", mp.height_threshold,
+                 "protrusion height threshold above the base sphere (default 1)")
+      ->check(tv::cli::finite_in(0, 1e300, true));
+  app.add_option(
+         "--base-quantile", mp.base_quantile,
+         "the base sphere is fitted to the nodes at or below this quantile of radial distance (default 0.5)")
+      ->check(tv::cli::finite_in(0, 1));
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
   std::vector<std::string> files;

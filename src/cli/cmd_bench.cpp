@@ -29,8 +29,9 @@ int run_bench(const std::vector<std::string>& args) {
   bool as_json = false;
   app.add_option("what", what, "geometry | gradient | step")->required()->check(CLI::IsMember({"geometry", "gradient", "step"}));
   app.add_option("MESH", path, "tissue file")->required();
-  app.add_option("--repeat", repeat, "timed repetitions (median reported)")->check(CLI::PositiveNumber);
-  app.add_option("--threads", threads, "threads for the geometry and gradient passes (TBB)")->check(CLI::PositiveNumber);
+  app.add_option("--repeat", repeat, "timed repetitions (median reported)")->check(CLI::Range(1, 1000000));
+  app.add_option("--threads", threads, "threads for the geometry and gradient passes (TBB)")
+      ->check(CLI::Range(1, 1024));
   app.add_option("--solver", solver, "friction solver for `step`: direct | iterative")->check(CLI::IsMember({"direct", "iterative"}));
   app.add_flag("--json", as_json, "print one JSON object");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;

@@ -27,7 +27,7 @@ int run_dispersion(const std::vector<std::string>& args) {
   if (!(dA > 0) || !std::isfinite(dA)) throw tv::InvalidInput("dispersion: --dA must be > 0");
   if (!(dI > 0) || !std::isfinite(dI)) throw tv::InvalidInput("dispersion: --dI must be > 0");
   if (!(kmax > 0) || !std::isfinite(kmax)) throw tv::InvalidInput("dispersion: --kmax must be > 0");
-  if (points < 2) throw tv::InvalidInput("dispersion: --points must be >= 2");
+  if (points < 2 || points > 10000000) throw tv::InvalidInput("dispersion: --points must be in [2, 10^7]");
   std::printf("k,sigma\n");
   for (int i = 0; i < points; ++i) {
     const double k = kmax * i / (points - 1);

@@ -18,6 +18,7 @@ int run_generate(const std::vector<std::string>& args) {
   std::uint64_t seed = 1;
   app.add_option("kind", kind, "sheet | vesicle | aggregate")->required();
   app.add_option("--cells", cells, "number of cells (sheet/vesicle: exact; aggregate: exact)")->required();
+  constexpr int kMaxCells = 10000000;  // the scene's tissue.cells bound
   app.add_option("--seed", seed, "random seed (same seed, same tissue)");
   app.add_option("-o,--output", out, "output OBJ file")->required();
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
@@ -27,6 +28,10 @@ int run_generate(const std::vector<std::string>& args) {
     return 2;
   }
   const int minimum = kind == "vesicle" ? 4 : 1;
+  if (cells > kMaxCells) {
+    std::cerr << "error: generate: --cells must be at most " << kMaxCells << ", got " << cells << "\n";
+    return 1;
+  }
   if (cells < minimum) {
     std::cerr << "error: generate: --cells must be at least " << minimum << " for a " << kind << ", got " << cells
               << "\n";
@@ -43,7 +48,7 @@ int run_generate(const std::vector<std::string>& args) {
     std::cerr << "\n";
     return 1;
   }
-  tv::export_obj(out, t.topo, t.X, &t.state.id);  // throws ReadError (exit 2) when unwritable
+  tv::export_obj(out, t.topo, t.X, &t.state.id);  // throws WriteError (exit 3) when unwritable
   tv::Geometry g;
   tv::compute_geometry(t.topo, t.X, g);
   std::printf("%s: %d cells, %d faces, %d vertices, mean volume %.6f -> %s\n", kind.c_str(), t.topo.num_cells,

@@ -64,9 +64,13 @@ int run_render(const std::vector<std::string>& args) {
   app.add_option("--camera-pos", cam_pos, "camera position x,y,z (overrides --camera-dir)");
   app.add_option("--target", target, "point looked at, x,y,z (default: the tissue's centre)");
   app.add_option("--up", up, "up direction x,y,z (default 0,0,1)");
-  app.add_option("--zoom", zoom, "magnification (> 1 closer)")->capture_default_str();
+  app.add_option("--zoom", zoom, "magnification (> 1 closer)")
+      ->capture_default_str()
+      ->check(tv::cli::finite_in(0, 1e6, true));
   app.add_flag("--ortho", ortho, "orthographic projection (default perspective)");
-  app.add_option("--fov", fov, "perspective field of view in degrees")->capture_default_str();
+  app.add_option("--fov", fov, "perspective field of view in degrees")
+      ->capture_default_str()
+      ->check(tv::cli::finite_in(0, 179, true));
   app.add_option("--clip", clip,
                  "internal view's plane px,py,pz,nx,ny,nz: cells with centroid on the +n side are cut away "
                  "(default: through the centre, facing the camera)");
@@ -74,13 +78,19 @@ int run_render(const std::vector<std::string>& args) {
   app.add_option("--colormap", colormap, "override the colour map: white-red | diverging | categorical");
   app.add_option("--label", label, "colour bar label (default: the field's name)");
   app.add_option("--title", title, "text at the top left");
-  app.add_option("--time", time, "draws 't = T' at the top left");
+  app.add_option("--time", time, "draws 't = T' at the top left")->check(tv::cli::finite_in(-1e300, 1e300));
   app.add_option("--background", background, "background colour r,g,b in [0,1] (default 1,1,1)");
-  app.add_option("--edge-width", edge_width, "outline width in pixels of a 1200-pixel-high image")->capture_default_str();
+  app.add_option("--edge-width", edge_width, "outline width in pixels of a 1200-pixel-high image")
+      ->capture_default_str()
+      ->check(tv::cli::finite_in(0, 1000));
   app.add_flag("--no-edges", no_edges, "do not outline cell faces");
   app.add_flag("--no-colorbar", no_colorbar, "leave the colour bar out");
-  app.add_option("--supersample", supersample, "supersampling factor (1 = off)")->capture_default_str();
-  app.add_option("--msaa", msaa, "multisample count (clamped to the context's maximum)")->capture_default_str();
+  app.add_option("--supersample", supersample, "supersampling factor (1 = off)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
+  app.add_option("--msaa", msaa, "multisample count (clamped to the context's maximum)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   app.add_flag("-q,--quiet", quiet, "no summary line on stderr");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
@@ -186,7 +196,9 @@ int run_movie(const std::vector<std::string>& args) {
   double fps = 10;
   app.add_option("FRAMES", frames, "a glob of PNG frames, quoted, e.g. 'run/frames/*.png' (name order)")->required();
   app.add_option("-o,--output", output, "output MP4")->required();
-  app.add_option("--fps", fps, "frames per second")->capture_default_str();
+  app.add_option("--fps", fps, "frames per second")
+      ->capture_default_str()
+      ->check(tv::cli::finite_in(0, 1000, true));
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
   if (!tv::render::ffmpeg_available()) {
     std::cerr << "error: ffmpeg is not installed (not on PATH); cannot make " << output

@@ -36,20 +36,30 @@ int run_mechanics_study(const std::vector<std::string>& args) {
   std::string mesh, out = "mechanics_study.csv";
   double perturb = 0.05, t_end = 5, kv = 10, ref_tol = 1e-11;
   bool quick = false, quiet = false;
-  app.add_option("--cells", cells, "vesicle cells (ignored with --mesh)");
+  app.add_option("--cells", cells, "vesicle cells (ignored with --mesh)")->check(CLI::Range(4, 1000000));
   app.add_option("--seed", seed, "vesicle and perturbation seed");
   app.add_option("--mesh", mesh, "use this tissue file instead of a vesicle");
-  app.add_option("--perturb", perturb, "vertex perturbation amplitude (uniform in [-a, a] per coordinate)");
-  app.add_option("--t-end", t_end, "model time of the comparison");
-  app.add_option("--kv", kv, "volume elasticity k_v");
-  app.add_option("--ref-tol", ref_tol, "rk tolerance of the reference run");
+  app.add_option("--perturb", perturb, "vertex perturbation amplitude (uniform in [-a, a] per coordinate)")
+      ->check(tv::cli::finite_in(0, 1));
+  app.add_option("--t-end", t_end, "model time of the comparison")->check(tv::cli::finite_in(0, 1e6, true));
+  app.add_option("--kv", kv, "volume elasticity k_v")->check(tv::cli::finite_in(0, 1e12));
+  app.add_option("--ref-tol", ref_tol, "rk tolerance of the reference run")
+      ->check(tv::cli::finite_in(0, 1, true));
   app.add_option("-o,--out", out, "CSV file");
   std::vector<double> euler_dt{0.02, 0.01, 0.005, 0.0025, 0.00125}, iter_dt{0.02, 0.01, 0.005},
       rk_tol{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9}, imp_dt{0.2, 0.1, 0.05, 0.02, 0.01, 0.005};
-  app.add_option("--euler-dt", euler_dt, "explicit Euler steps (direct solver)")->delimiter(',');
-  app.add_option("--iterative-dt", iter_dt, "explicit Euler steps with the iterative solver (E_th = 1e-5)")->delimiter(',');
-  app.add_option("--rk-tol", rk_tol, "rk tolerances (direct solver)")->delimiter(',');
-  app.add_option("--implicit-dt", imp_dt, "linearly implicit Euler steps (direct solver)")->delimiter(',');
+  app.add_option("--euler-dt", euler_dt, "explicit Euler steps (direct solver)")
+      ->delimiter(',')
+      ->check(tv::cli::finite_in(0, 1e3, true));
+  app.add_option("--iterative-dt", iter_dt, "explicit Euler steps with the iterative solver (E_th = 1e-5)")
+      ->delimiter(',')
+      ->check(tv::cli::finite_in(0, 1e3, true));
+  app.add_option("--rk-tol", rk_tol, "rk tolerances (direct solver)")
+      ->delimiter(',')
+      ->check(tv::cli::finite_in(0, 1, true));
+  app.add_option("--implicit-dt", imp_dt, "linearly implicit Euler steps (direct solver)")
+      ->delimiter(',')
+      ->check(tv::cli::finite_in(0, 1e3, true));
   app.add_flag("--quick", quick, "fewer runs (a smoke test)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;

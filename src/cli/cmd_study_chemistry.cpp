@@ -78,7 +78,7 @@ int run_study(const std::vector<std::string>& args) {
   std::uint64_t seed = 1;
   bool quick = false;
   app.add_option("--out", out, "output folder (default figures/numerics)");
-  app.add_option("--cells", cells, "vesicle cells (default 200)");
+  app.add_option("--cells", cells, "vesicle cells (default 200)")->check(CLI::Range(10, 1000000));
   app.add_option("--seed", seed, "builder and initial-value seed (default 1)");
   app.add_flag("--quick", quick, "fewer steps and a cheaper reference (smoke run)");
   if (int rc = tv::cli::parse(app, args); rc >= 0) return rc;

@@ -64,7 +64,7 @@ std::string prepare_dir(const scene::Scene& sc, const RunOptions& opt) {
     }
   }
   fs::create_directories(dir, ec);
-  if (ec) throw ReadError(dir + ": cannot create the run folder: " + ec.message());
+  if (ec) throw WriteError(dir + ": cannot create the run folder: " + ec.message());
   return dir;
 }
 
@@ -171,7 +171,7 @@ struct Series {
   void open(const std::string& path, const std::vector<std::string>& sp) {
     species = sp;
     f.open(path, std::ios::trunc);
-    if (!f) throw ReadError(path + ": cannot open for writing");
+    if (!f) throw WriteError(path + ": cannot open for writing");
     f << "t,cells,vertices,spots,energy";
     for (const auto& s : sp) f << ",conc_" << s << "_mean,conc_" << s << "_min,conc_" << s << "_max";
     f << ",ih,hi,divisions,rejected_ops,wall_s\n";
@@ -445,9 +445,12 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       }
     }
     if (tty) std::fprintf(stderr, "\n");
-  } catch (const SimulationError& e) {
+  } catch (const std::exception& e) {
+    // Any exception inside the loop (a blow-up, growth refusing a value mid-run, an output that
+    // cannot be written) ends the run "failed" with its message, and summary.json is still written.
+    // Exit codes as main() gives them: 3 a write failure, 2 unreadable input, else 1.
     error = e.what();
-    res.exit_code = 1;
+    res.exit_code = dynamic_cast<const WriteError*>(&e) ? 3 : dynamic_cast<const ReadError*>(&e) ? 2 : 1;
     if (tty) std::fprintf(stderr, "\n");
     std::cerr << "error: " << error << "\n  (outputs up to the last good state are in " << dir << ")\n";
   }

@@ -1,5 +1,6 @@
 #include "src/scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -12,6 +13,9 @@ namespace tv::scene {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A lower bound of exactly this value in the schema means "strictly positive" (an exclusive
+// bound at 0): the check is v > 0, and the message says so.
+constexpr double kPositive = 1e-300;
 
 struct KeySpec {
   const char* section;
@@ -28,7 +32,7 @@ const KeySpec kSchema[] = {
     {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
     {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
     {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
-    {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
+    {"run", "dt", Value::Real, "0.005", kPositive, kInf, nullptr, "coupling step: modules exchange state every dt"},
 
     {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint", "initial tissue"},
     {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
@@ -132,11 +136,14 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
       if (auto d = n.value_exact<double>()) v.real = *d;
       else if (auto i = n.value_exact<int64_t>()) v.real = static_cast<double>(*i);
       else throw InvalidInput(loc + ": " + name + " must be a number");
-      if (!std::isfinite(v.real) || v.real < k.lo || v.real > k.hi) {
+      if (const bool gt0 = k.lo == kPositive;
+          !std::isfinite(v.real) || (gt0 ? !(v.real > 0) : v.real < k.lo) || v.real > k.hi) {
         std::ostringstream s;
         s << loc << ": " << name << " = " << v.real << " is out of range: ";
-        if (k.lo == 1e-300) s << "must be > 0";  // the schema's "strictly positive"
-        else s << "must be in [" << k.lo << ", " << k.hi << "]";
+        if (gt0)
+          s << "must be finite and > 0";
+        else
+          s << "must be finite and in [" << k.lo << ", " << k.hi << "]";
         throw InvalidInput(s.str());
       }
       break;
@@ -183,6 +190,36 @@ void read_table(const toml::table& tbl, const std::string& section, const std::s
 }
 
 }  // namespace
+
+// Limits that involve several keys: the run loop advances its clock by run.dt and writes an
+// output every output.every, with a time tolerance of 1e-12 max(1, t_end). A step at or below
+// that tolerance never advances the clock (the run would never end), and more outputs than
+// kMaxOutputs overflow the output counter and the %04d file names.
+static void check_time_limits(const Scene& s, const std::string& where) {
+  constexpr double kMaxOutputs = 1e7;
+  const double t_end = s.real("run", "t_end");
+  const double tiny = 1e-10 * std::max(1.0, t_end);  // 100x the run loop's time tolerance
+  auto need = [&](bool ok, const std::string& what) {
+    if (!ok) throw InvalidInput(where + ": " + what);
+  };
+  auto step = [&](const std::string& sec, const std::string& key) {
+    if (!s.has(sec)) return;
+    const double v = s.real(sec, key);
+    std::ostringstream m;
+    m << sec << "." << key << " = " << v << " is too small for run.t_end = " << t_end
+      << ": a step must exceed 1e-10 max(1, t_end) = " << tiny << " or the clock cannot advance";
+    need(v > tiny, m.str());
+  };
+  step("run", "dt");
+  step("mechanics", "dt");
+  if (s.has("turing") && s.text("turing", "dt_units") == "time") step("turing", "dt");
+  step("reconnection", "interval");
+  const double every = s.real("output", "every");
+  std::ostringstream m;
+  m << "output.every = " << every << " with run.t_end = " << t_end << " asks for " << t_end / every
+    << " outputs (at most " << kMaxOutputs << ")";
+  need(t_end / every <= kMaxOutputs, m.str());
+}
 
 std::string Scene::default_text() {
   return R"(# The built-in default scene: Fig 3a of Okuda et al. 2018 at small scale.
@@ -321,6 +358,7 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
         throw InvalidInput(source + ":" + std::to_string(st.line) + ": stage sets " + q + " but the scene has no [" +
                            sec + "] section");
     }
+  check_time_limits(s, source);
   return s;
 }
 
@@ -354,6 +392,7 @@ void Scene::apply(const Stage& st) {
     const auto dot = q.rfind('.');
     sections_[q.substr(0, dot)][q.substr(dot + 1)] = v;
   }
+  if (!st.set.empty()) check_time_limits(*this, source_ + ":" + std::to_string(st.line) + ": [[stage]] set");
 }
 
 std::vector<std::string> Scene::sections() const {

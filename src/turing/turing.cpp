@@ -289,7 +289,10 @@ struct Turing::Impl {
              const std::vector<std::int64_t>& ids) {
     const double tol = p.reaction_tolerance;
     long substeps = 0;
-    double y[8], k1[8], k2[8], k3[8], k4[8], yt[8], r[8];
+    // work space for any number of species (a fixed double[8] overflowed past 8 species)
+    std::vector<double> work(7 * static_cast<std::size_t>(ns));
+    double *y = work.data(), *k1 = y + ns, *k2 = k1 + ns, *k3 = k2 + ns, *k4 = k3 + ns, *yt = k4 + ns,
+           *r = yt + ns;
     auto f = [&](const double* yy, double vj, double* out) {
       for (int s = 0; s < ns; ++s) r[s] = yy[s] / vj;
       law->rates(r, out);
@@ -722,17 +725,20 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
       };
       double idv = 0;
       parse(id_col, idv);
+      // an id must be an integer before the cast (casting NaN or 1e300 to int64 is undefined)
+      if (!(std::abs(idv) < 9.0e18) || std::trunc(idv) != idv)
+        throw InvalidInput(where + ": id `" + f[id_col] + "` is not an integer cell id");
       const auto id = static_cast<std::int64_t>(idv);
       auto it = index.find(id);
-      if (it == index.end() || static_cast<double>(id) != idv)
-        throw InvalidInput(where + ": no cell with id " + f[id_col] + " in the tissue");
+      if (it == index.end()) throw InvalidInput(where + ": no cell with id " + f[id_col] + " in the tissue");
       if (seen[it->second]) throw InvalidInput(where + ": cell id " + f[id_col] + " appears twice");
       seen[it->second] = 1;
       for (int s = 0; s < I.ns; ++s) {
         double r = 0;
         parse(col[s], r);
         if (!std::isfinite(r) || r < 0)
-          throw InvalidInput(where + ": concentration " + I.names[s] + " = " + f[col[s]] + " must be >= 0");
+          throw InvalidInput(where + ": concentration " + I.names[s] + " = " + f[col[s]] +
+                             " must be finite and >= 0");
         t.state.m(s, it->second) = r * g.cell_volume[it->second];
       }
     }
