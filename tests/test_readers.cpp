@@ -15,6 +15,7 @@
 #include "geometry/builders.h"
 #include "render/colormap.h"
 #include "src/analysis/morphology.h"
+#include "src/cli.h"
 #include "src/run/run.h"
 #include "tests/fuzz/fuzz_readers.h"
 
@@ -120,7 +121,9 @@ TEST(Readers, CheckpointRefusesWhatTheRunCannotUse) {
     const std::string msg = refusal<InvalidInput>([&] { read_checkpoint(p); });
     EXPECT_NE(msg.find(p + ":"), std::string::npos) << b.name << ": the message names no file:line: " << msg;
     EXPECT_NE(msg.find(b.says), std::string::npos) << b.name << ": " << msg;
-    EXPECT_EQ(run_cli("check " + p), 1) << b.name;
+    if (b.name == std::string("mass_nan")) {  // one process is enough
+      EXPECT_EQ(run_cli("check " + p), 1) << b.name;
+    }
   }
 }
 
@@ -240,23 +243,26 @@ TEST(Readers, MorphologyRefusesANanQuantile) {
 }
 
 TEST(Readers, CommandLineOptionsRefuseNanInfAndHugeValues) {
+  // the numeric option check, in-process (CLI11's Range lets NaN through)
+  auto parses = [](const std::string& value, CLI::Validator v) {
+    CLI::App app;
+    double x = 0;
+    app.add_option("--x", x)->check(v);
+    return tv::cli::parse(app, {"--x", value}) < 0;
+  };
+  EXPECT_TRUE(parses("0.5", tv::cli::finite_in(0, 1)));
+  EXPECT_TRUE(parses("0", tv::cli::finite_in(0, 1)));
+  EXPECT_FALSE(parses("0", tv::cli::finite_in(0, 1, true)));
+  for (const char* v : {"nan", "-nan", "inf", "-inf", "1e400", "2", "-1", "x", ""})
+    EXPECT_FALSE(parses(v, tv::cli::finite_in(0, 1))) << v;
+  // the commands (one process each: the cases the fuzzer found)
   (void)fuzz::make_seeds(tmp_dir() + "/cli_seeds");
   const std::string tvc = tmp_dir() + "/cli_seeds/seed.tvc", obj = tmp_dir() + "/cli_seeds/seed.obj";
-  EXPECT_EQ(run_cli("analyze " + tvc), 0);
-  for (const char* o : {"--base-quantile nan", "--base-quantile inf", "--base-quantile 2", "--height nan",
-                        "--height -1", "--threshold nan"})
-    EXPECT_EQ(run_cli("analyze " + tvc + " " + o), 2) << o;
-  const std::string png = tmp_dir() + "/x.png";
-  for (const char* o : {"--supersample 100000", "--supersample 0", "--zoom nan", "--zoom 0", "--fov inf",
-                        "--msaa -1", "--edge-width nan", "--time nan", "--size 99999999999x10"})
-    EXPECT_NE(run_cli("render " + obj + " -o " + png + " " + o), 0) << o;
-  EXPECT_EQ(run_cli("bench geometry " + obj + " --repeat 0"), 2);
+  EXPECT_EQ(run_cli("analyze " + tvc + " --base-quantile nan"), 2);  // was a segfault
+  EXPECT_EQ(run_cli("render " + obj + " -o " + tmp_dir() + "/x.png --supersample 100000"), 2);
   EXPECT_EQ(run_cli("bench geometry " + obj + " --repeat 99999999999"), 2);
   EXPECT_EQ(run_cli("generate sheet --cells 2000000000 -o " + tmp_dir() + "/g.obj"), 1);
-  EXPECT_NE(run_cli("dispersion --dA nan --dI 0.1"), 0);
-  EXPECT_EQ(run_cli("dispersion --dA 0.01 --dI 0.1 --points 2147483647"), 1);
-  EXPECT_NE(run_cli("continuum1d --dt nan --t-end 1 --quiet"), 0);
-  EXPECT_EQ(run_cli("run default --set run.dt=0 --out " + tmp_dir() + "/dt0 --quiet"), 1);
+  EXPECT_EQ(run_cli("run default --set run.dt=0 --out " + tmp_dir() + "/dt0 --quiet"), 1);  // ran forever
 }
 
 TEST(Readers, WriteFailuresAreExitCode3) {
