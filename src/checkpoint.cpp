@@ -178,7 +178,8 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (cp.clock.next_output_t < 0) r.invalid("next_output time is negative");
   r.expect("rng");
   cp.clock.rng_state = r.rest_of_line();
-  if (std::string why; !rnd::parse_mt19937_64(cp.clock.rng_state, &why))
+  // empty: no stream saved (a library caller without one; tests/test_io.cpp writes such files)
+  if (std::string why; !cp.clock.rng_state.empty() && !rnd::parse_mt19937_64(cp.clock.rng_state, &why))
     r.invalid("rng: not a random-number generator state: " + why);
   std::string w = r.word();
   while (w == "extra") {

@@ -127,7 +127,8 @@ inline Outcome load_checkpoint(const std::string& path) {
     need(k.step >= 0, "negative step count");
     need(k.next_output >= 0 && k.next_output <= 100000000, "next_output out of range");
     need(std::isfinite(k.next_output_t) && k.next_output_t >= 0, "next_output time negative or not finite");
-    need(rnd::parse_mt19937_64(k.rng_state).has_value(), "rng state accepted but not parseable");
+    need(k.rng_state.empty() || rnd::parse_mt19937_64(k.rng_state).has_value(),
+         "rng state accepted but not parseable");
   });
 }
 
@@ -144,8 +145,7 @@ inline Outcome load_scene(const std::string& text) {
     auto body = [](const std::string& r) { return r.substr(r.find('\n')); };
     const std::string resolved = s.resolved_toml();
     const scene::Scene again = scene::Scene::parse(resolved, "resolved.toml");
-    need(body(again.resolved_toml()) == body(resolved),
-         "the resolved scene does not round-trip");
+    need(body(again.resolved_toml()) == body(resolved), "the resolved scene does not round-trip");
   });
 }
 
