@@ -190,6 +190,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   }
   if (w != "next_id") r.fail("expected 'next_id', found '" + w + "'");
   const long next_id = r.integer_in(0, std::numeric_limits<long>::max() / 2, "next_id");
+  const int next_id_line = r.line;  // checked against the ids below, reported at its own line
   r.expect("vertices");
   const long nv = r.integer_in(0, std::min(cap / 3, 100000000L), "vertex count");
   PolyTissue p;
@@ -242,8 +243,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     }
   }
   if (next_id <= max_id)
-    r.invalid("next_id = " + std::to_string(next_id) + " is not above the largest cell id " +
-              std::to_string(max_id) + " (new cells would reuse ids)");
+    throw InvalidInput(path + ":" + std::to_string(next_id_line) + ": next_id = " + std::to_string(next_id) +
+                       " is not above the largest cell id " + std::to_string(max_id) +
+                       " (new cells would reuse ids)");
   r.expect("scene");
   const long lines = r.integer_in(0, cap, "scene line count");
   r.rest_of_line();
