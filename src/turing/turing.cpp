@@ -740,6 +740,9 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
           throw InvalidInput(where + ": concentration " + I.names[s] + " = " + f[col[s]] +
                              " must be finite and >= 0");
         t.state.m(s, it->second) = r * g.cell_volume[it->second];
+        if (!std::isfinite(t.state.m(s, it->second)))  // found by the fuzzer: 1.8e308 x volume
+          throw InvalidInput(where + ": concentration " + I.names[s] + " = " + f[col[s]] +
+                             " overflows when multiplied by the cell volume");
       }
     }
     for (int j = 0; j < nc; ++j)
