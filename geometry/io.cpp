@@ -30,19 +30,19 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw ReadError(path + ": cannot open for writing");
+    if (!f) throw WriteError(path + ": cannot open for writing");
     f.write(content.data(), static_cast<std::streamsize>(content.size()));
     f.flush();
     if (!f) {
       std::remove(tmp.c_str());
-      throw ReadError(path + ": write failed (disk full?)");
+      throw WriteError(path + ": write failed (disk full?)");
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
-    throw ReadError(path + ": cannot rename the temporary file into place: " + ec.message());
+    throw WriteError(path + ": cannot rename the temporary file into place: " + ec.message());
   }
 }
 
@@ -302,7 +302,13 @@ RawMesh read_assimp(const std::string& path) {
     }
     for (unsigned f = 0; f < me->mNumFaces; ++f) {
       std::vector<int> l;
-      for (unsigned k = 0; k < me->mFaces[f].mNumIndices; ++k) l.push_back(base + static_cast<int>(me->mFaces[f].mIndices[k]));
+      for (unsigned k = 0; k < me->mFaces[f].mNumIndices; ++k) {
+        if (me->mFaces[f].mIndices[k] >= me->mNumVertices)  // not every assimp loader checks
+          throw InvalidInput(path + ": mesh '" + std::string(me->mName.C_Str()) + "' face " + std::to_string(f) +
+                             " uses vertex " + std::to_string(me->mFaces[f].mIndices[k]) + " of " +
+                             std::to_string(me->mNumVertices));
+        l.push_back(base + static_cast<int>(me->mFaces[f].mIndices[k]));
+      }
       faces.push_back(std::move(l));
     }
   };
@@ -566,13 +572,18 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, Impo
     }
   }
   // weld by position on a hash grid
+  if (!(box.diagonal().norm() < 1e300))
+    throw InvalidInput(path + ": the vertex coordinates span more than 1e300 (a corrupted file?)");
   const double tol = opt.weld_tolerance * std::max(box.diagonal().norm(), 1e-300);
   std::unordered_map<std::uint64_t, std::vector<int>> grid;
   grid.reserve(raw.pts.size());
+  // grid coordinates from the box corner: at most diagonal / tol = 1 / weld_tolerance, so the
+  // casts cannot overflow (p / tol could, for a tiny box far from the origin)
+  const Vec3 corner = box.min();
   auto cell_of = [&](const Vec3& p, int dx, int dy, int dz) {
-    const auto ix = static_cast<std::int64_t>(std::floor(p.x() / tol)) + dx;
-    const auto iy = static_cast<std::int64_t>(std::floor(p.y() / tol)) + dy;
-    const auto iz = static_cast<std::int64_t>(std::floor(p.z() / tol)) + dz;
+    const auto ix = static_cast<std::int64_t>(std::floor((p.x() - corner.x()) / tol)) + dx;
+    const auto iy = static_cast<std::int64_t>(std::floor((p.y() - corner.y()) / tol)) + dy;
+    const auto iz = static_cast<std::int64_t>(std::floor((p.z() - corner.z()) / tol)) + dz;
     return static_cast<std::uint64_t>(ix * 73856093) ^ static_cast<std::uint64_t>(iy * 19349663) ^
            static_cast<std::uint64_t>(iz * 83492791);
   };
@@ -786,11 +797,11 @@ void export_assimp(const std::string& path, const std::string& format, const Com
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   if (ex.Export(sc.get(), format, tmp, triangulate ? aiProcess_Triangulate : 0u) != AI_SUCCESS) {
     std::remove(tmp.c_str());
-    throw ReadError(path + ": assimp could not write format '" + format + "': " + ex.GetErrorString());
+    throw WriteError(path + ": assimp could not write format '" + format + "': " + ex.GetErrorString());
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw ReadError(path + ": cannot rename the temporary file into place: " + ec.message());
+  if (ec) throw WriteError(path + ": cannot rename the temporary file into place: " + ec.message());
 }
 
 std::vector<std::string> assimp_export_formats() {

@@ -38,13 +38,13 @@ namespace detail {
 void close_and_rename(std::FILE* f, const std::string& tmp, const std::string& path) {
   if (std::fclose(f) != 0) {
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "' (disk full?)");
+    throw WriteError("cannot write '" + path + "' (disk full?)");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+    throw WriteError("cannot write '" + path + "': " + ec.message());
   }
 }
 }  // namespace detail
@@ -69,7 +69,7 @@ void write_jpeg(const std::string& path, const Image& img, int quality) {
     throw InvalidInput("cannot write '" + path + "': JPEG images are at most 65500 pixels per side");
   const std::string tmp = path + ".tmp";
   FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write '" + path + "' (cannot open '" + tmp + "')");
+  if (!f) throw WriteError("cannot write '" + path + "' (cannot open '" + tmp + "')");
   jpeg_compress_struct cinfo{};
   JpegError err;
   cinfo.err = jpeg_std_error(&err.mgr);
@@ -78,7 +78,7 @@ void write_jpeg(const std::string& path, const Image& img, int quality) {
     jpeg_destroy_compress(&cinfo);
     std::fclose(f);
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write JPEG '" + path + "': " + err.message);
+    throw WriteError("cannot write JPEG '" + path + "': " + err.message);
   }
   jpeg_create_compress(&cinfo);
   jpeg_stdio_dest(&cinfo, f);

@@ -123,6 +123,7 @@ TEST(IO, CheckpointRoundTripIsExact) {
   a.state.species = {"A", "I"};
   a.state.init(a.topo.num_cells);
   a.state.m.setRandom();
+  a.state.m = a.state.m.cwiseAbs();  // amounts are >= 0 (checkpoints with negative ones are refused)
   a.state.v_eq[1] = 1.0 / 3.0;
   RunClock clk;
   clk.t = 0.1 + 0.2;  // not representable in decimal: must round-trip exactly

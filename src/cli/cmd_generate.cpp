@@ -44,6 +44,7 @@ int run_generate(const std::vector<std::string>& args) {
   std::uint64_t seed = 1;
   app.add_option("kind", kind, "sheet | vesicle | aggregate")->required();
   app.add_option("--cells", cells, "number of cells (sheet/vesicle: exact; aggregate: exact)")->required();
+  constexpr int kMaxCells = 10000000;  // the scene's tissue.cells bound
   app.add_option("--seed", seed, "random seed (same seed, same tissue)");
   app.add_option("-o,--output", out, "output file: .obj, .vtu, .glb, .gltf or .3mf (by its extension)")
       ->required();
@@ -65,6 +66,10 @@ int run_generate(const std::vector<std::string>& args) {
     return 2;
   }
   const int minimum = kind == "vesicle" ? 4 : 1;
+  if (cells > kMaxCells) {
+    std::cerr << "error: generate: --cells must be at most " << kMaxCells << ", got " << cells << "\n";
+    return 1;
+  }
   if (cells < minimum) {
     std::cerr << "error: generate: --cells must be at least " << minimum << " for a " << kind << ", got " << cells
               << "\n";
@@ -83,7 +88,7 @@ int run_generate(const std::vector<std::string>& args) {
   }
   tv::Geometry g;
   tv::compute_geometry(t.topo, t.X, g);
-  // each writer throws ReadError (exit 2) when the file cannot be written
+  // each writer throws WriteError (exit 3) when the file cannot be written
   if (ext == "obj") {
     tv::export_obj(out, t.topo, t.X, &t.state.id);
   } else if (ext == "vtu") {

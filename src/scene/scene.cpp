@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +18,9 @@ namespace tv::scene {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A lower bound of exactly this value in the schema means "strictly positive" (an exclusive
+// bound at 0): the check is v > 0, and the message says so.
+constexpr double kPositive = 1e-300;
 
 struct KeySpec {
   const char* section;
@@ -49,7 +53,7 @@ const std::vector<KeySpec>& schema() {
       {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
       {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
       {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
-      {"run", "dt", Value::Real, "0.005", 0, kInf, nullptr, "coupling step: modules exchange state every dt"},
+      {"run", "dt", Value::Real, "0.005", kPositive, kInf, nullptr, "coupling step: modules exchange state every dt"},
       {"run", "progress_every", Value::Real, "30", 0, kInf, nullptr,
        "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM)"},
 
@@ -57,7 +61,7 @@ const std::vector<KeySpec>& schema() {
        "initial tissue"},
       {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
       {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
-      {"tissue", "scale", Value::Real, "1", 1e-300, kInf, nullptr,
+      {"tissue", "scale", Value::Real, "1", kPositive, kInf, nullptr,
        "multiplies every position of the initial tissue (a mesh in other units; not for checkpoints) [E]"},
       {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
        "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a "
@@ -68,34 +72,34 @@ const std::vector<KeySpec>& schema() {
 
       {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, nullptr, "volume elasticity k_v [T]"},
       {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, nullptr, "surface energy kappa_s [P]"},
-      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 1e-300, kInf, nullptr, "friction per cell eta_c [P]"},
-      {"mechanics", "dt", Value::Real, D(mp.dt), 1e-300, kInf, nullptr, "mechanics step dt_v [T]"},
+      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), kPositive, kInf, nullptr, "friction per cell eta_c [P]"},
+      {"mechanics", "dt", Value::Real, D(mp.dt), kPositive, kInf, nullptr, "mechanics step dt_v [T]"},
       {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
       {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
       {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, nullptr,
        "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must "
        "not rise)"},
-      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 1e-300, kInf, nullptr,
+      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), kPositive, kInf, nullptr,
        "E_th (iterative) / error tolerance (rk)"},
       {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
        "euler: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
       {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
-      {"turing", "chi", Value::Real, D(tp.chi), 1e-300, kInf, nullptr,
+      {"turing", "chi", Value::Real, D(tp.chi), kPositive, kInf, nullptr,
        "spatial characteristic chi = mu_A/mu_I [T]"},
-      {"turing", "gamma", Value::Real, D(tp.gamma), 1e-300, kInf, nullptr, "reaction rate gamma [T]"},
-      {"turing", "phi", Value::Real, D(tp.phi), 1e-300, kInf, nullptr, "inhibitor transport / gamma [T]"},
-      {"turing", "rho_u", Value::Real, D(tp.rho_u), 1e-300, kInf, nullptr, "reference concentration [P]"},
-      {"turing", "dt", Value::Real, D(tp.dt), 1e-300, kInf, nullptr, "chemistry step dt_m [T]"},
+      {"turing", "gamma", Value::Real, D(tp.gamma), kPositive, kInf, nullptr, "reaction rate gamma [T]"},
+      {"turing", "phi", Value::Real, D(tp.phi), kPositive, kInf, nullptr, "inhibitor transport / gamma [T]"},
+      {"turing", "rho_u", Value::Real, D(tp.rho_u), kPositive, kInf, nullptr, "reference concentration [P]"},
+      {"turing", "dt", Value::Real, D(tp.dt), kPositive, kInf, nullptr, "chemistry step dt_m [T]"},
       {"turing", "dt_units", Value::Text, tp.dt_unit == "1/gamma" ? "gamma" : "time", 0, 0, "time|gamma",
        "dt in model time, or in units of 1/gamma"},
       {"turing", "integrator", Value::Text, tp.integrator, 0, 0, nullptr,
        "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
-      {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), 1e-300, kInf, nullptr,
+      {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), kPositive, kInf, nullptr,
        "ros2: local error tolerance per step (dt is then the largest step)"},
-      {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), 1e-300, kInf, nullptr,
+      {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), kPositive, kInf, nullptr,
        "split: local error tolerance of the reaction substeps"},
-      {"turing", "tolerance", Value::Real, D(tp.tolerance), 1e-300, kInf, nullptr,
+      {"turing", "tolerance", Value::Real, D(tp.tolerance), kPositive, kInf, nullptr,
        "relative residual of the CG transport solve"},
       {"turing", "linear_solver", Value::Text, tp.linear_solver, 0, 0, "cg|cholesky",
        "implicit transport solve (imex, imex2)"},
@@ -111,7 +115,7 @@ const std::vector<KeySpec>& schema() {
       {"turing", "guard_collapse", Value::Real, D(tp.guard_collapse), 0, 0.999999, nullptr,
        "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse onto "
        "(0, 0)"},
-      {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), 1e-300, kInf, nullptr,
+      {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), kPositive, kInf, nullptr,
        "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) stops "
        "the run"},
       {"turing", "error_every", Value::Integer, D(tp.error_every), 0, 1e9, nullptr,
@@ -119,26 +123,26 @@ const std::vector<KeySpec>& schema() {
        "error_estimate)"},
 
       {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
-      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 1e-300, kInf, nullptr, "mean cell cycle [T]"},
+      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), kPositive, kInf, nullptr, "mean cell cycle [T]"},
       {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, nullptr,
        "s.d. of the cycle / tau_cycle [P]"},
       {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, nullptr, "Hill coefficient alpha [T]"},
-      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 1e-300, kInf, nullptr, "switching concentration [T,P]"},
-      {"growth", "v_ref", Value::Real, D(gp.v_ref), 1e-300, kInf, nullptr, "reference volume [P]"},
+      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), kPositive, kInf, nullptr, "switching concentration [T,P]"},
+      {"growth", "v_ref", Value::Real, D(gp.v_ref), kPositive, kInf, nullptr, "reference volume [P]"},
 
-      {"division", "v_th", Value::Real, D(gp.v_th), 1e-300, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
+      {"division", "v_th", Value::Real, D(gp.v_th), kPositive, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
 
-      {"reconnection", "dl_th", Value::Real, "0.05", 1e-300, kInf, nullptr, "edge threshold dl_th [T]"},
-      {"reconnection", "interval", Value::Real, "1", 1e-300, kInf, nullptr, "reconnection interval dt_r [T]"},
+      {"reconnection", "dl_th", Value::Real, "0.05", kPositive, kInf, nullptr, "edge threshold dl_th [T]"},
+      {"reconnection", "interval", Value::Real, "1", kPositive, kInf, nullptr, "reconnection interval dt_r [T]"},
 
       {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
-      {"output", "every", Value::Real, "1", 1e-300, kInf, nullptr, "output interval (model time)"},
+      {"output", "every", Value::Real, "1", kPositive, kInf, nullptr, "output interval (model time)"},
       {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
       {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
       {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
       {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
 
-      {"output.frames", "every", Value::Real, "", 1e-300, kInf, nullptr,
+      {"output.frames", "every", Value::Real, "", kPositive, kInf, nullptr,
        "frame interval (default output.every)"},
       {"output.frames", "color", Value::Text, "activator", 0, 0, nullptr,
        "activator|inhibitor|curvature|id|<species>"},
@@ -210,11 +214,14 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
       if (auto d = n.value_exact<double>()) v.real = *d;
       else if (auto i = n.value_exact<int64_t>()) v.real = static_cast<double>(*i);
       else throw InvalidInput(loc + ": " + name + " must be a number");
-      if (!std::isfinite(v.real) || v.real < k.lo || v.real > k.hi) {
+      if (const bool gt0 = k.lo == kPositive;
+          !std::isfinite(v.real) || (gt0 ? !(v.real > 0) : v.real < k.lo) || v.real > k.hi) {
         std::ostringstream s;
         s << loc << ": " << name << " = " << v.real << " is out of range: ";
-        if (k.lo == 1e-300) s << "must be > 0";  // the schema's "strictly positive"
-        else s << "must be in [" << k.lo << ", " << k.hi << "]";
+        if (gt0)
+          s << "must be finite and > 0";
+        else
+          s << "must be finite and in [" << k.lo << ", " << k.hi << "]";
         throw InvalidInput(s.str());
       }
       break;
@@ -262,6 +269,36 @@ void read_table(const toml::table& tbl, const std::string& section, const std::s
 }
 
 }  // namespace
+
+// Limits that involve several keys: the run loop advances its clock by run.dt and writes an
+// output every output.every, with a time tolerance of 1e-12 max(1, t_end). A step at or below
+// that tolerance never advances the clock (the run would never end), and more outputs than
+// kMaxOutputs overflow the output counter and the %04d file names.
+static void check_time_limits(const Scene& s, const std::string& where) {
+  constexpr double kMaxOutputs = 1e7;
+  const double t_end = s.real("run", "t_end");
+  const double tiny = 1e-10 * std::max(1.0, t_end);  // 100x the run loop's time tolerance
+  auto need = [&](bool ok, const std::string& what) {
+    if (!ok) throw InvalidInput(where + ": " + what);
+  };
+  auto step = [&](const std::string& sec, const std::string& key) {
+    if (!s.has(sec)) return;
+    const double v = s.real(sec, key);
+    std::ostringstream m;
+    m << sec << "." << key << " = " << v << " is too small for run.t_end = " << t_end
+      << ": a step must exceed 1e-10 max(1, t_end) = " << tiny << " or the clock cannot advance";
+    need(v > tiny, m.str());
+  };
+  step("run", "dt");
+  step("mechanics", "dt");
+  if (s.has("turing") && s.text("turing", "dt_units") == "time") step("turing", "dt");
+  step("reconnection", "interval");
+  const double every = s.real("output", "every");
+  std::ostringstream m;
+  m << "output.every = " << every << " with run.t_end = " << t_end << " asks for " << t_end / every
+    << " outputs (at most " << kMaxOutputs << ")";
+  need(t_end / every <= kMaxOutputs, m.str());
+}
 
 std::string Scene::default_text() {
   return R"(# The built-in default scene: Fig 3a of Okuda et al. 2018 at small scale.
@@ -407,6 +444,7 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
         throw InvalidInput(source + ":" + std::to_string(st.line) + ": stage sets " + q + " but the scene has no [" +
                            sec + "] section");
     }
+  check_time_limits(s, source);
   return s;
 }
 
@@ -440,6 +478,7 @@ void Scene::apply(const Stage& st) {
     const auto dot = q.rfind('.');
     sections_[q.substr(0, dot)][q.substr(dot + 1)] = v;
   }
+  if (!st.set.empty()) check_time_limits(*this, source_ + ":" + std::to_string(st.line) + ": [[stage]] set");
 }
 
 std::vector<std::string> Scene::sections() const {
