@@ -96,7 +96,7 @@ void canonical_start(std::vector<int>& loop) {
 
 // Relaxed Voronoi diagrams still have a few nearly degenerate vertices (four generators almost
 // cocircular, five almost cospherical) joined by tiny edges, which would trip the reconnection
-// threshold at the first step (MODEL.md: dl_th = 0.05) or the vertex welding of an OBJ round
+// threshold at the first step (docs/model.md: dl_th = 0.05) or the vertex welding of an OBJ round
 // trip. A shorter Delaunay edge has a longer dual: for every edge shorter than `min_len`, pull
 // the real generators of its dual simplex 10 % towards their centroid (by the mean pull when a
 // generator is in several short edges). Returns false when no

@@ -1,4 +1,4 @@
-// One geometry pass over the compiled form, with Okuda's conventions (MODEL.md §2):
+// One geometry pass over the compiled form, with Okuda's conventions (docs/model.md §2):
 //  - face centre r_a = sum_l l_ab (r_a + r_b)/2 / sum_l l_ab (length-weighted edge midpoints)
 //  - a face is the fan of triangles (r_alpha, r_a, r_b) over its edges
 //  - face area = sum of fan triangle areas; face vector = sum of fan (r_a-r_alpha)x(r_b-r_alpha)/2

@@ -1,4 +1,4 @@
-// Topology changes of the cell network (MODEL.md §5-§6): Okuda's reversible reconnection
+// Topology changes of the cell network (docs/model.md §5-§6): Okuda's reversible reconnection
 // (I->H: a short edge becomes a triangle; H->I: a small triangle becomes an edge) and cell
 // division by a plane. Every operation computes new polygon loops for the few cells it
 // touches, checks them (combinatorial vetoes, then exact-predicate geometry), and only then
@@ -28,7 +28,7 @@ struct ReconnectionParams {
   double dl_th = 0.05;  // Δl_th: I->H when an edge is shorter, H->I when a triangle's longest edge is
   // [E] The new edge of H->I and the longest edge of the new triangle of I->H are
   // new_length_factor * dl_th: a little above the trigger so that an operation is not undone
-  // by the next pass before the mechanics moved anything (hysteresis). 1.0 is MODEL.md's value.
+  // by the next pass before the mechanics moved anything (hysteresis). 1.0 is docs/model.md's value.
   double new_length_factor = 1.05;
   // Run the full map checker (CellNetwork::check, O(map)) after every operation and undo the
   // operation when it fails. On in debug builds; the local checks always run.
@@ -80,7 +80,7 @@ bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats&
 bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& normal, double now,
                           const DivisionParams& p, OpStats& stats);
 
-// The division plane of MODEL.md §5: volume centroid of the cell, and the principal axis of
+// The division plane of docs/model.md §5: volume centroid of the cell, and the principal axis of
 // the covariance of its vertices; for a monolayer cell (it has Apical and Basal faces) the
 // apico-basal axis is projected out first.
 Vec3 cell_volume_centroid(const Tissue& t, int cell);

@@ -1,4 +1,4 @@
-// Cell division by a plane (MODEL.md §5) as a loop rewrite: classify the cell's vertices
+// Cell division by a plane (docs/model.md §5) as a loop rewrite: classify the cell's vertices
 // with exact predicates, put a new vertex on every cut edge (the faces of the neighbours
 // around that edge gain it too), split the cut faces, close each daughter with the septum.
 #include <Eigen/Eigenvalues>

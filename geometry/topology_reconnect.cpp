@@ -1,4 +1,4 @@
-// Okuda's reversible network reconnection (MODEL.md §6): I->H and H->I as loop rewrites.
+// Okuda's reversible network reconnection (docs/model.md §6): I->H and H->I as loop rewrites.
 //
 // I->H on edge (a, b): side faces F_i (they contain a-b) lose b and a becomes p_i; in every
 // other face a ... u, a, w ... becomes u, p(u), p(w), w where p(x) is the p of the side face

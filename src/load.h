@@ -1,5 +1,5 @@
 // Loading a tissue for the command line: a checkpoint, or a mesh file through assimp
-// (any format in the INTERFACE.md convention).
+// (any format in the docs/interface.md convention).
 #pragma once
 #include <map>
 #include <string>

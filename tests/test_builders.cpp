@@ -154,7 +154,7 @@ double shortest_edge(const Tissue& t, const std::vector<char>* skip = nullptr) {
   return m;
 }
 
-// MODEL.md's reconnection threshold: an initial tissue should not start with edges below it.
+// docs/model.md's reconnection threshold: an initial tissue should not start with edges below it.
 constexpr double kReconnectionThreshold = 0.05;
 
 int run_cli(const std::string& args) {

@@ -1,4 +1,4 @@
-// Growth (MODEL.md §5): Hill coupling, modes, and the inverse-Gaussian cycle-time distribution.
+// Growth (docs/model.md §5): Hill coupling, modes, and the inverse-Gaussian cycle-time distribution.
 #include <gtest/gtest.h>
 
 #include <cmath>

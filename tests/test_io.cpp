@@ -1,5 +1,5 @@
 // Import/export round trips and every bad-input case of the foundation issue, through the
-// library and through the `turingvertex check` command (exit codes per INTERFACE.md).
+// library and through the `turingvertex check` command (exit codes per docs/interface.md).
 #include <gtest/gtest.h>
 
 #include <cstdio>

@@ -72,7 +72,7 @@ TEST(Reconnection, EdgeToTriangleOnFiveCells) {
   ASSERT_TRUE(tp::edge_to_triangle(t, 0, 1, checked(), s)) << s.rejected.begin()->first;
   EXPECT_EQ(s.ih, 1);
   EXPECT_TRUE(valid(t));
-  // MODEL.md §6 counts: V +1, E +2, F +1, C 0
+  // docs/model.md §6 counts: V +1, E +2, F +1, C 0
   EXPECT_EQ(t.topo.num_vertices, V0 + 1);
   EXPECT_EQ(t.topo.num_edges(), E0 + 2);
   EXPECT_EQ(t.topo.num_faces, F0 + 1);

@@ -114,7 +114,7 @@ TEST(Turing, UniformSteadyStateIsFixedPoint) {
     }
 }
 
-// MODEL.md §4: with uniform volumes, a perturbation along an eigenvector u of L (L u = l u) and the
+// docs/model.md §4: with uniform volumes, a perturbation along an eigenvector u of L (L u = l u) and the
 // unstable eigenvector e of J - l diag(chi phi, phi) grows like exp(gamma sigma(l) t).
 TEST(Turing, LinearModeGrowsAtDispersionRate) {
   Tissue t = Tissue::from_polys(build_block(8, 8, 1));  // unit cubes: v = 1, s = 1
@@ -557,7 +557,7 @@ TEST(Turing, Ros2IsSecondOrder) {
   EXPECT_LT(a6, a3 / 10) << a3 << " " << a6;
 }
 
-// The extreme case of MODEL.md §4: gamma = 100 from the paper's random start (rho_I uniform on
+// The extreme case of docs/model.md §4: gamma = 100 from the paper's random start (rho_I uniform on
 // [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
 // dt = 5e-6 (below the reaction limit 1.4e-5 of this start); its own error is estimated by
 // Richardson from the run at 1e-5 (first order: err(5e-6) ~ |u(1e-5) - u(5e-6)|). ROS2 must agree with the

@@ -38,7 +38,7 @@ inline void orient_outward(PolyTissue& t) {
   }
 }
 
-// MODEL.md §6's minimal configuration: edge a=(0,0,h) - b=(0,0,-h), three wedge side cells
+// docs/model.md §6's minimal configuration: edge a=(0,0,h) - b=(0,0,-h), three wedge side cells
 // S_i around it, cap T (a tetrahedron above a) and cap B (below b).
 // Vertex ids: a=0, b=1, x_i = 2+i (top rim), y_i = 5+i (bottom rim). Cells: S0,S1,S2, T=3, B=4.
 // with_caps = false drops T and B (both caps are then the outside).

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Fig 5: thick (chi = 0.1, gamma = 1) against thin (chi = 0.01, gamma = 100) protrusions at equal
 growth time: median protrusion diameter and length, and the thick/thin diameter ratio (the paper
-expects ~1.8, MODEL.md §4). Median over all protrusions (tubes and not yet tubes alike: at 3 cycles
+expects ~1.8, docs/model.md §4). Median over all protrusions (tubes and not yet tubes alike: at 3 cycles
 few have length >= diameter). usage: measure.py BINARY RUNS_DIR OUT.json"""
 import json, os, statistics, subprocess, sys
 

@@ -10,7 +10,7 @@
 namespace {
 
 int run_check(const std::vector<std::string>& args) {
-  CLI::App app{"Import a tissue file (any assimp format in the INTERFACE.md convention, a VTU written by turingvertex, "
+  CLI::App app{"Import a tissue file (any assimp format in the docs/interface.md convention, a VTU written by turingvertex, "
                "or a checkpoint), "
                "print its counts (shared faces among them) and validity. Exit 0 valid, 1 invalid, 2 unreadable. "
                "Warns when the mean cell volume is outside [0.1, 10] v_ref (v_ref = 1).",
@@ -46,7 +46,7 @@ int run_check(const std::vector<std::string>& args) {
       vmax = g.cell_volume.maxCoeff();
       vmean = g.cell_volume.mean();
     }
-    // the model's unit volume v_ref = 1 (MODEL.md); a scene may set growth.v_ref otherwise
+    // the model's unit volume v_ref = 1 (docs/model.md); a scene may set growth.v_ref otherwise
     if (const std::string w = tv::volume_scale_warning(vmean, 1.0, path); !w.empty()) warnings.push_back(w);
     const auto [problem, warning] = tv::joined_check(t, path);
     if (!problem.empty()) problems.push_back(problem);

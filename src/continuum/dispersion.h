@@ -2,7 +2,7 @@
 // unit gamma, at the uniform state rho_A = rho_I = rho_u:
 //   d/dt (a, i) = (J - q diag(d_A, d_I)) (a, i),  J = [[1, -1], [2, -1]],  q = k^2
 // (J does not depend on rho_u). On the cell network q is an eigenvalue of the area-weighted
-// Laplacian (uniform volumes), with d_A = chi phi, d_I = phi (MODEL.md §4).
+// Laplacian (uniform volumes), with d_A = chi phi, d_I = phi (docs/model.md §4).
 #pragma once
 #include <array>
 

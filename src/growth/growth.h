@@ -1,4 +1,4 @@
-// Cell growth (MODEL.md §5, Eqs 7-8): dv_eq,j/dt = lambda_j v_ref with
+// Cell growth (docs/model.md §5, Eqs 7-8): dv_eq,j/dt = lambda_j v_ref with
 //   lambda_j = H(rho_Aj) lambda_ref,j ("activator"),  lambda_ref,j ("constant"),  0 ("arrested"),
 //   H(rho) = rho^alpha / (rho_sw^alpha + rho^alpha).
 // lambda_ref is white noise around a drift, so v_eq / v_ref is Brownian motion with drift nu and

@@ -1,4 +1,4 @@
-// Energy terms of the vertex model (MODEL.md §3, Eq 3) as composable objects, after tyssue's
+// Energy terms of the vertex model (docs/model.md §3, Eq 3) as composable objects, after tyssue's
 // effectors: each term reads the geometry of the compiled form and adds its energy and its
 // partial derivatives with respect to geometric quantities (cell volumes, cell areas, face
 // areas, face volumes, or vertex positions directly) to an adjoint. One shared backward pass

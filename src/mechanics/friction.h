@@ -1,4 +1,4 @@
-// Okuda's viscous friction (MODEL.md §3, Eqs 1 and 4):
+// Okuda's viscous friction (docs/model.md §3, Eqs 1 and 4):
 //   eta_i (dr_i/dt - V_f,i) = F_i,  eta_i = N_i eta_c,  V_f,i = mean over the cells at i of the
 //   cell velocity, cell velocity = mean of its vertices' velocities.
 // Written as M rdot = F with M = eta_c sum_j (diag(1_j) - 1_j 1_j^T / n_j): symmetric positive

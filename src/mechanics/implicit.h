@@ -1,4 +1,4 @@
-// The linear system of the linearly implicit Euler step (MODEL.md §3 dynamics, stiff option):
+// The linear system of the linearly implicit Euler step (docs/model.md §3 dynamics, stiff option):
 //   (M/h + H) dX = F,  H = sum_j w_j g_j g_j^T  (g_j = grad v_j, w_j = k_v / v_eq,j^2:
 //   the Gauss-Newton part of the volume term's Hessian).
 // Both M = eta_c (D - B W B^T) and H are low rank beyond the diagonal D = diag(N_i), so the

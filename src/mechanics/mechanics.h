@@ -1,5 +1,5 @@
 // The mechanics module: energy terms + viscous friction + a time integrator + blow-up
-// detection (MODEL.md §3). The scene loop calls topology_changed() after each recompile and
+// detection (docs/model.md §3). The scene loop calls topology_changed() after each recompile and
 // advance() once per mechanics interval; everything runs on the compiled flat form.
 #pragma once
 #include <memory>

@@ -121,7 +121,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
   } else p = import_tissue(sc.text("tissue", "path"));
-  // tissue.scale multiplies the positions (a mesh in other units, MODEL.md: length unit v_ref^(1/3))
+  // tissue.scale multiplies the positions (a mesh in other units, docs/model.md: length unit v_ref^(1/3))
   const double scale = sc.real("tissue", "scale");
   for (auto& x : p.points) x *= scale;
   return Tissue::from_polys(p, kind == "mesh" ? sc.text("tissue", "path") : kind);

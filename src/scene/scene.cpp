@@ -44,7 +44,7 @@ std::string D(double x) {  // the shortest text that reads back as exactly x
 }
 std::string D(int x) { return std::to_string(x); }
 
-// Every key of every section. Defaults follow MODEL.md §7 ([P]/[T] values); [E] are ours.
+// Every key of every section. Defaults follow docs/model.md §7 ([P]/[T] values); [E] are ours.
 const std::vector<KeySpec>& schema() {
   static const chem::Params tp{};
   static const mech::Params mp{};

@@ -1,5 +1,5 @@
 // Scenes: a TOML file whose sections switch modules on. The schema below is the single list of
-// every key with its type, default (MODEL.md's values) and range; unknown keys, wrong types and
+// every key with its type, default (docs/model.md's values) and range; unknown keys, wrong types and
 // out-of-range values are errors naming the key and the file line.
 #pragma once
 #include <map>

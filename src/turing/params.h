@@ -1,4 +1,4 @@
-// Parameters of the discrete Turing module (MODEL.md §4, scene section [turing]).
+// Parameters of the discrete Turing module (docs/model.md §4, scene section [turing]).
 #pragma once
 #include <map>
 #include <string>
@@ -17,7 +17,7 @@ struct Params {
   std::map<std::string, double> mu;  // "diffusion" model: transport rate per species (default 1)
 
   double dt = 5e-4;               // chemistry step Delta t_m
-  std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (MODEL.md §4 note)
+  std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (docs/model.md §4 note)
   // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2) | "split" (Strang splitting:
   // reactions per cell with step control, transport by backward Euler) | "ros2" (adaptive
   // Rosenbrock on the whole system; for stiff reactions, gamma >= 100)

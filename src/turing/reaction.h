@@ -1,6 +1,6 @@
 // Reaction laws of the discrete Turing module, chosen by name. A law gives its species,
 // each species' transport rate mu_M, and per cell the reaction part v_j R_M(rho_j) of
-// dm_Mj/dt (MODEL.md §4). The transport code never looks inside a law: a new law is a
+// dm_Mj/dt (docs/model.md §4). The transport code never looks inside a law: a new law is a
 // new class plus one register_reaction call.
 #pragma once
 #include <functional>

@@ -1,4 +1,4 @@
-// The discrete Turing module (MODEL.md §4, Eqs 2, 9, 10) on the compiled cell network:
+// The discrete Turing module (docs/model.md §4, Eqs 2, 9, 10) on the compiled cell network:
 //   dm_Mj/dt = mu_M sum_k (m_Mk/v_k - m_Mj/v_j) s_jk + v_j R_M(m_j / v_j),
 // s_jk = area of the interior faces between cells j and k, v_j = cell volume. The state is
 // molecule numbers t.state.m (#species x #cells), so growth of v dilutes concentration.
