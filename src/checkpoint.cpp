@@ -146,8 +146,13 @@ void check_extra(const std::string& key, const std::string& value, const Reader&
   if (key == "turing.adaptive_step") {
     char* end = nullptr;
     const double h = std::strtod(value.c_str(), &end);
-    if (end == value.c_str() || *end || !std::isfinite(h) || h <= 0)
-      r.invalid("extra turing.adaptive_step = '" + value + "' is not a positive finite step");
+    if (end == value.c_str() || *end || !std::isfinite(h) || h < 0)  // 0: no adaptive step taken yet
+      r.invalid("extra turing.adaptive_step = '" + value + "' is not a finite step >= 0");
+  }
+  // a random stream's state (docs/random.md): refused here already, not only when a run continues it
+  if (key.rfind("rng.", 0) == 0) {
+    if (std::string why; !rnd::parse_mt19937_64(value, &why))
+      r.invalid("extra " + key + ": not a random-number generator state: " + why);
   }
 }
 

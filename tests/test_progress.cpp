@@ -121,7 +121,7 @@ seed = 2
 kind = "sheet"
 cells = 40
 [turing]
-integrator = "imex"
+integrator = "ros2"
 dt = 0.05
 [output]
 every = 1

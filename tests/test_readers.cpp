@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <random>
+#include <sstream>
 
 #include "geometry/builders.h"
 #include "render/colormap.h"
@@ -101,10 +103,15 @@ TEST(Readers, CheckpointRefusesWhatTheRunCannotUse) {
        "next_id = 0 is not above the largest cell id 7"},
       {"duplicate_id", [](CheckpointCase& c) { c.t.state.id[5] = c.t.state.id[1]; },
        "cell 5 has id 1, used by an earlier cell"},
-      {"rng_garbage", [](CheckpointCase& c) { c.clk.rng_state = "hello 12 13"; },
-       "rng: not a random-number generator state"},
+      // format 2: every random stream is an "extra rng.<purpose>" line (docs/random.md)
+      {"rng_garbage", [](CheckpointCase& c) { c.clk.extra["rng.turing.init"] = "hello 12 13"; },
+       "rng.turing.init: not a random-number generator state"},
       {"rng_short",
-       [](CheckpointCase& c) { c.clk.rng_state = c.clk.rng_state.substr(0, c.clk.rng_state.size() / 2); },
+       [](CheckpointCase& c) {
+         std::ostringstream o;
+         o << std::mt19937_64(5489);
+         c.clk.extra["rng.growth.noise"] = o.str().substr(0, o.str().size() / 2);
+       },
        "an mt19937_64 state has 313 words"},
       {"next_output_int_max", [](CheckpointCase& c) { c.clk.next_output = INT_MAX; },
        "next_output = 2147483647 is out of range"},

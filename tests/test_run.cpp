@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -205,7 +206,9 @@ TEST(Run, FormatOneCheckpointIsNotContinued) {
   // format 1: its magic line, and the one shared stream on an "rng" line after "next_output"
   text.replace(0, text.find('\n'), "turingvertex-checkpoint 1");
   const auto after = text.find('\n', text.find("\nnext_output ") + 1) + 1;
-  text.insert(after, "rng 5489\n");
+  std::ostringstream shared;  // a valid mt19937_64 state, as format 1 wrote it
+  shared << std::mt19937_64(5489);
+  text.insert(after, "rng " + shared.str() + "\n");
   const fs::path v1 = tmp("v1.tvc");
   std::ofstream(v1) << text;
   ASSERT_EQ(tv::read_checkpoint(v1.string()).clock.format, 1);  // still readable (check, restart = "new")

@@ -573,7 +573,8 @@ TEST(TopologyMatrix, EveryBuilder) {
   for (const auto& [name, p] : tissues) {
     SCOPED_TRACE(name);
     Sweep s;
-    sweep(Tissue::from_polys(p), ops, 99, s);
+    // two sweep seeds: one random sweep of 90 operations reaches most reasons, not always all
+    for (const unsigned sweep_seed : {99u, 100u}) sweep(Tissue::from_polys(p), ops, sweep_seed, s);
     for (auto& [k, v] : s.reasons) all[k] += v;
     std::cout << "[builder " << name << "] I->H " << s.ih << ", H->I " << s.hi << ", divisions " << s.div;
     for (auto& [k, v] : s.reasons) std::cout << " " << k << "=" << v;
