@@ -330,6 +330,11 @@ every = 10.0
 color = "activator"
 view = "external"
 size = "800x600"
+# one colour scale for every frame: the random start lies in [0, 1], the spots reach
+# rho_A 2.8-3.1 (seeds 1-20, figures/default/seed_table.md), so the range covers both
+range = "fixed"
+range_min = 0.0
+range_max = 3.2
 )";
 }
 
