@@ -310,11 +310,19 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   for (int k = 0; k < 3; ++k)
     for (int x : ctx.slots_at_vertex(P3[k])) all_slots.push_back(x);
   {
-    std::vector<int> uniq = all_slots;
-    std::sort(uniq.begin(), uniq.end());
-    uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
-    const std::string v = virtual_veto(uniq, false);
-    if (!v.empty()) return v;
+    // H->I has one virtual-cell veto only: two different virtual cells at the site. A virtual
+    // cell in two roles needs no veto of its own (there is no "hi_virtual_cell_twice"): once
+    // the checks below pass, every triangle edge has exactly 3 faces and one side slot other
+    // than T and B, and every vertex P_k has exactly 4 slots, among them T, B, side[k-1] and
+    // side[k] (each a slot of a face at P_k; the side slots differ from T and B by
+    // construction). With side[k-1] != side[k] (side_cells_not_distinct) these are the 4 slots,
+    // all distinct, so each slot of the site, virtual or not, has exactly one role. (This code
+    // used to run the shared virtual_veto on the deduplicated slots, where its
+    // "virtual_cell_twice" branch, n >= 2 with one distinct virtual cell, could never fire.)
+    std::set<int> virt;
+    for (int x : all_slots)
+      if (is_virtual(x)) virt.insert(x);
+    if (virt.size() >= 2) return "two_virtual_cells";
   }
   if (!valence_ok) return "not_3_valent";
   for (int k = 0; k < 3; ++k) {

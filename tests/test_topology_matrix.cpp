@@ -657,3 +657,84 @@ TEST(TopologyMatrix, CapsSameCell) {
   EXPECT_EQ(s.rejected["ih_caps_same_cell"], 1) << only_reason(s);
   EXPECT_TRUE(unchanged(t, s0));
 }
+
+// I->H where the outside is at both ends of the edge but not a cap alone at a: the five-cell
+// configuration without caps, and a tetrahedron T' standing on the top triangle (a x_0 x_1) of
+// the wedge S0 only. The faces around a-b are interior (S0, S1, S2); at a the slots beyond them
+// are T' and the outside, at b the outside: one virtual cell in two slots.
+TEST(TopologyMatrix, IHVirtualCellTwice) {
+  PolyTissue p = five_cell(0.01, /*with_caps=*/false);
+  const Vec3 a = p.points[0], x0 = p.points[2], x1 = p.points[3];
+  const Vec3 centre = (a + x0 + x1) / 3.0;
+  Vec3 n = (x0 - a).cross(x1 - a).normalized();
+  if (n.z() < 0) n = -n;  // away from the wedges (they lie below their top triangles)
+  p.points.push_back(centre + 0.3 * n);
+  const int apex = static_cast<int>(p.points.size()) - 1;
+  p.cells.push_back({{0, 2, 3}, {0, 2, apex}, {2, 3, apex}, {3, 0, apex}});
+  orient_outward(p);
+  Tissue t = Tissue::from_polys(p);
+  ASSERT_TRUE(valid(t));
+  const std::vector<int> comp = td::surface_components(t.topo);
+  ASSERT_EQ(*std::max_element(comp.begin(), comp.end()), 0) << "one virtual cell expected";
+  const Snapshot s0(t);
+  tp::OpStats s;
+  EXPECT_FALSE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+  EXPECT_EQ(s.rejected["ih_virtual_cell_twice"], 1) << only_reason(s);
+  EXPECT_TRUE(unchanged(t, s0));
+}
+
+namespace {
+// A closed shell with a lumen, made of 14 tetrahedra: the outer regular tetrahedron P_0..P_3
+// and the inner one Q_i = -s P_i (Q_i sits under the outer face opposite P_i). Cells: 4 face
+// tetrahedra (outer face i, Q_i), 6 edge tetrahedra (P_j P_k, Q_i Q_l for the two faces at the
+// edge) and 4 vertex tetrahedra (P_j, the three Q_i, i != j). Free faces: the 4 outer faces
+// (the outside) and the 4 inner faces (the lumen).
+PolyTissue tetra_shell(double s) {
+  PolyTissue t;
+  const Vec3 P[4] = {Vec3(1, 1, 1), Vec3(1, -1, -1), Vec3(-1, 1, -1), Vec3(-1, -1, 1)};
+  for (const Vec3& v : P) t.points.push_back(v);
+  for (const Vec3& v : P) t.points.push_back(-s * v);
+  auto tet = [&](int a, int b, int c, int d) {
+    t.cells.push_back({{a, b, c}, {a, b, d}, {a, c, d}, {b, c, d}});
+  };
+  auto Q = [](int i) { return 4 + i; };
+  for (int i = 0; i < 4; ++i) {
+    std::vector<int> o;
+    for (int j = 0; j < 4; ++j)
+      if (j != i) o.push_back(j);
+    tet(o[0], o[1], o[2], Q(i));        // face tetrahedron
+    tet(i, Q(o[0]), Q(o[1]), Q(o[2]));  // vertex tetrahedron of P_i
+  }
+  for (int j = 0; j < 4; ++j)
+    for (int k = j + 1; k < 4; ++k) {
+      std::vector<int> il;
+      for (int m = 0; m < 4; ++m)
+        if (m != j && m != k) il.push_back(m);
+      tet(j, k, Q(il[0]), Q(il[1]));  // edge tetrahedron
+    }
+  orient_outward(t);
+  return t;
+}
+}  // namespace
+
+// H->I of a triangle through the wall of a shell: the face (P_0 P_1 Q_2) between a face and an
+// edge tetrahedron has two vertices on the outside and one on the lumen: two virtual cells.
+TEST(TopologyMatrix, HITwoVirtualCells) {
+  Tissue t = Tissue::from_polys(tetra_shell(0.3));
+  ASSERT_TRUE(valid(t));
+  const std::vector<int> comp = td::surface_components(t.topo);
+  ASSERT_EQ(*std::max_element(comp.begin(), comp.end()), 1) << "outside and lumen expected";
+  int tri = -1;
+  for (int f = 0; f < t.topo.num_faces; ++f) {
+    const int* v = t.topo.face_vtx.data() + t.topo.face_ptr[f];
+    std::set<int> s(v, v + t.topo.face_size(f));
+    if (s == std::set<int>{0, 1, 4 + 2}) tri = f;
+  }
+  ASSERT_GE(tri, 0);
+  ASSERT_GE(t.topo.face_cell1[tri], 0);  // an interior face
+  const Snapshot s0(t);
+  tp::OpStats s;
+  EXPECT_FALSE(tp::triangle_to_edge(t, tri, checked(), s));
+  EXPECT_EQ(s.rejected["hi_two_virtual_cells"], 1) << only_reason(s);
+  EXPECT_TRUE(unchanged(t, s0));
+}
