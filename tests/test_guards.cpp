@@ -181,12 +181,18 @@ TEST(Guards, StepDoublingEstimateMatchesTrueError) {
 // The mechanics' step-doubling estimate (explicit Euler) against its true error (a run at dt/8
 // as reference, Richardson-corrected) and its order; rk's accumulated estimate is reported: a
 // relaxation of a perturbed block with v_eq spread around 1.
-TEST(Guards, MechanicsErrorEstimateMatchesTrueError) {
+// The 6-cell block of the mechanics error tests: positions jittered by +-0.05, v_eq in 0.7..1.3.
+static Tissue perturbed_block() {
   Tissue t0 = Tissue::from_polys(build_block(3, 2, 1));
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-0.05, 0.05), w(0.7, 1.3);
   for (Eigen::Index i = 0; i < t0.X.size(); ++i) t0.X.data()[i] += u(rng);
   for (auto& v : t0.state.v_eq) v = w(rng);
+  return t0;
+}
+
+TEST(Guards, MechanicsErrorEstimateMatchesTrueError) {
+  const Tissue t0 = perturbed_block();
   auto run = [&](const char* integ, double dt, mech::ErrorEstimate* est) {
     Tissue t = t0;
     mech::Params p;
@@ -216,6 +222,62 @@ TEST(Guards, MechanicsErrorEstimateMatchesTrueError) {
   EXPECT_GT(est_rk.samples, 0);
   EXPECT_GT(est_rk.absolute, 0);
   EXPECT_LT(est_rk.absolute, est.absolute);  // rk at 1e-7 per step is far more accurate
+}
+
+// The implicit integrator's step-doubling estimate on the same perturbed block. The reference is
+// rk at rk_tolerance 1e-11 per step (its error, <= 1e-11 x steps, is far below the implicit
+// errors compared).
+TEST(Guards, ImplicitErrorEstimateMatchesTrueError) {
+  const Tissue t0 = perturbed_block();
+  auto params = [](const char* integ, double dt, int every) {
+    mech::Params p;
+    p.integrator = integ;
+    p.dt = dt;
+    p.rk_tolerance = 1e-11;
+    p.error_every = every;
+    return p;
+  };
+  auto run = [&](Tissue& t, const mech::Params& p, double duration, mech::ErrorEstimate* est = nullptr) {
+    mech::Mechanics m(p);
+    m.topology_changed(t);
+    m.advance(t, duration);
+    if (est) *est = m.error_estimate();
+  };
+  // One step's local error, at the start (fast transient) and after 0.1 (slow relaxation): the
+  // Richardson estimate 2|X_h - X_h/2,h/2| matched the true local error to 1-6 % (measured
+  // ratios 0.94 and 0.97; dt 0.02: 0.90, 0.91; dt 0.001: 0.985, 0.994).
+  for (double t_start : {0.0, 0.1}) {
+    Tissue t = t0;
+    if (t_start > 0) run(t, params("rk", 0.001, 16), t_start);
+    Tissue ti = t;
+    const double dt = 0.005;
+    run(t, params("rk", 0.001, 16), dt);
+    mech::ErrorEstimate one;
+    run(ti, params("implicit", dt, 1), dt, &one);
+    const double local = (ti.X - t.X).colwise().norm().maxCoeff();
+    EXPECT_EQ(one.samples, 1);
+    EXPECT_NE(one.method.find("implicit: step doubling"), std::string::npos) << one.method;
+    EXPECT_GT(one.absolute / local, 0.8)
+        << "t0 " << t_start << ": estimate " << one.absolute << ", true " << local;
+    EXPECT_LT(one.absolute / local, 1.25)
+        << "t0 " << t_start << ": estimate " << one.absolute << ", true " << local;
+  }
+  // The global estimate (mean sampled local error x steps, default error_every = 16) over 0.5:
+  // like euler's, an upper bound on this stiff damped relaxation, since the early local errors
+  // are damped out (measured dt 0.01: 0.194 against a true 3.6e-4, 541x; every step sampled:
+  // 0.036, 100x). The sampling must not change the trajectory: bit-identical to error_every = 0.
+  Tissue ref = t0, a = t0, b = t0;
+  run(ref, params("rk", 0.001, 16), 0.5);
+  mech::ErrorEstimate est, off;
+  run(a, params("implicit", 0.01, 16), 0.5, &est);
+  run(b, params("implicit", 0.01, 0), 0.5, &off);
+  const double truth = (a.X - ref.X).colwise().norm().maxCoeff();
+  EXPECT_EQ(est.samples, 4);  // steps 0, 16, 32, 48 of 50
+  EXPECT_GT(est.absolute, truth) << "estimate " << est.absolute << ", true " << truth;
+  EXPECT_LT(est.absolute, 2000 * truth) << "estimate " << est.absolute << ", true " << truth;
+  EXPECT_TRUE(a.X == b.X) << "the error samples changed the implicit trajectory";
+  EXPECT_EQ(off.samples, 0);
+  EXPECT_TRUE(std::isnan(off.absolute));
 }
 
 // The main job for several seeds: the default scene ends "ok" with >= 1 spot and a plausible

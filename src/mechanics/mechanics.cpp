@@ -332,6 +332,19 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
                            num(total_time_ + h) + "): " + what + "; likely cause: " + cause);
   };
 
+  // Step doubling (euler, implicit): every error_every-th accepted step is sampled; the full step's
+  // local error is 2 |X_full - X_half,half| (Richardson, order 1: the two half steps carry half
+  // the full step's error), accumulated as mean sample x steps in error_estimate().
+  auto sample_due = [&] {
+    ++err_steps_;
+    return p_.error_every > 0 && total_steps_ % p_.error_every == 0;
+  };
+  auto record_sample = [&](const Positions& full, const Positions& half2) {
+    const double e = 2 * (full - half2).colwise().norm().maxCoeff();
+    err_sum_ += std::isfinite(e) ? e : INFINITY;
+    ++err_samples_;
+  };
+
   double done = 0;
   const double eps = 1e-12 * std::max(1.0, duration);
   while (duration - done > eps) {
@@ -345,20 +358,16 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
       ++st.force_evaluations;
       const std::string bad = problem(t.X, Un, U);
       if (!bad.empty()) throw fail(bad, h);
-      ++err_steps_;
-      if (p_.error_every > 0 && total_steps_ % p_.error_every == 0) {
-        // Step doubling: two half steps from X0 (one extra force evaluation); the local error of
-        // the full Euler step is 2 |X_full - X_half,half| (Richardson, order 1). The solver's
-        // warm start is kept, so the sample does not change the run.
+      if (sample_due()) {
+        // Two half steps from X0 (one extra force evaluation). The solver's warm start is kept,
+        // so the sample does not change the run.
         const Eigen::Matrix3Xd warm = m.V;
         m.Xs = m.X0 + (0.5 * h) * m.k1;
         m.k3 = m.k1;
         velocity(t, m.Xs, m.k3);
         m.Xs += (0.5 * h) * m.k3;
-        const double e = 2 * (t.X - m.Xs).colwise().norm().maxCoeff();
         m.V = warm;
-        err_sum_ += std::isfinite(e) ? e : INFINITY;
-        ++err_samples_;
+        record_sample(t.X, m.Xs);
       }
       U = Un;
       m.k1.swap(m.k2);
@@ -425,6 +434,25 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
         ++st.force_evaluations;
         const std::string bad = problem(t.X, Un, U);
         if (bad.empty()) {
+          if (sample_due()) {
+            // Two half steps from X0: the first reuses F and H at X0, the second re-evaluates them
+            // at the midpoint (one extra gradient, two extra factorisations). Everything this
+            // touches (m.g, G, F, w, vol_grad, the implicit system's values, factor and scratch)
+            // is rebuilt from scratch before its next use on the main path, so the run is
+            // unchanged. A failed half step makes the sample (and the estimate) infinite.
+            bool ok = m.implicit.solve(op_, m.vol_grad, m.w, 0.5 * h, m.F, m.k2);
+            m.Xs = m.X0 + m.k2;
+            if (ok) {
+              model_->energy_and_gradient(c, m.Xs, t.state.v_eq, m.g, m.G);
+              m.F = -m.G;
+              ok = model_->volume_stiffness(c, m.Xs, t.state.v_eq, m.g, m.w);
+              cell_volume_gradients(c, m.Xs, m.g, m.vol_grad);
+              ok = ok && m.implicit.solve(op_, m.vol_grad, m.w, 0.5 * h, m.F, m.k3);
+              if (ok) m.Xs += m.k3;
+            }
+            if (!ok) m.Xs.setConstant(std::numeric_limits<double>::quiet_NaN());
+            record_sample(t.X, m.Xs);
+          }
           U = Un;
           done += h;
           st.last_dt = h;
@@ -460,13 +488,13 @@ ErrorEstimate Mechanics::error_estimate() const {
   if (p_.integrator == "rk") {
     e.absolute = err_sum_;
     e.method = "rk: sum over accepted steps of the Bogacki-Shampine embedded error (max vertex displacement)";
-  } else if (p_.integrator == "euler" && err_samples_ > 0) {
+  } else if (err_samples_ > 0) {  // euler, implicit
     e.absolute = err_sum_ / static_cast<double>(err_samples_) * static_cast<double>(err_steps_);
-    e.method = "euler: step doubling on every " + std::to_string(p_.error_every) +
+    e.method = p_.integrator + ": step doubling on every " + std::to_string(p_.error_every) +
                "th step (Richardson, order 1), mean local error x steps (max vertex displacement)";
   } else {
     e.absolute = total_steps_ > 0 ? std::numeric_limits<double>::quiet_NaN() : 0;
-    e.method = p_.integrator == "implicit" ? "implicit: not estimated" : "not estimated (no samples)";
+    e.method = p_.integrator + ": not estimated (no samples)";
   }
   return e;
 }

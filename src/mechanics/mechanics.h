@@ -25,13 +25,13 @@ struct Params {
   bool check_energy = true;          // v_eq is fixed during advance(): a gradient flow, U must not rise
   double collapse_fraction = 0.05;   // v_j < fraction * v_eq,j triggers the exact inversion check
   int threads = 1;                   // gradient threads (TBB)
-  int error_every = 16;              // euler: a step-doubling error sample every k-th step (0: off)
+  int error_every = 16;              // euler, implicit: a step-doubling error sample every k-th step (0: off)
 };
 
 // The mechanics' estimate of its own discretisation error (docs/mechanics.md).
 struct ErrorEstimate {
   double absolute = 0;  // estimated global error of the vertex positions (max over vertices, length units)
-  long samples = 0;     // euler: step-doubling samples; rk: accepted steps summed
+  long samples = 0;     // euler, implicit: step-doubling samples; rk: accepted steps summed
   std::string method;
 };
 
@@ -71,7 +71,7 @@ class Mechanics {
   EnergyModel& model() { return *model_; }
   const FrictionOperator& friction() const { return op_; }
   // Accumulated since construction: rk the sum of the accepted steps' embedded error estimates;
-  // euler step doubling on every error_every-th step (Richardson, order 1), mean x steps.
+  // euler and implicit step doubling on every error_every-th step (Richardson, order 1), mean x steps.
   ErrorEstimate error_estimate() const;
 
   // Restart state (src/module_state.h): the rk step carried between calls, the iterative
@@ -94,9 +94,9 @@ class Mechanics {
   double rk_dt_ = 0;  // the adaptive step carried between calls
   long total_steps_ = 0;
   double total_time_ = 0;
-  double err_sum_ = 0;    // euler: sum of sampled local errors; rk: sum of accepted local errors
-  long err_samples_ = 0;  // euler samples / rk accepted steps
-  long err_steps_ = 0;    // euler steps the samples stand for
+  double err_sum_ = 0;    // euler/implicit: sum of sampled local errors; rk: sum of accepted local errors
+  long err_samples_ = 0;  // euler/implicit samples / rk accepted steps
+  long err_steps_ = 0;    // euler/implicit steps the samples stand for
   void ensure_topology(const tv::Tissue& t);
 };
 

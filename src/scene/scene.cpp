@@ -82,7 +82,7 @@ const std::vector<KeySpec>& schema() {
       {"mechanics", "tolerance", Value::Real, D(mp.tolerance), kPositive, kInf, nullptr,
        "E_th (iterative) / error tolerance (rk)"},
       {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
-       "euler: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
+       "euler, implicit: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
       {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
       {"turing", "chi", Value::Real, D(tp.chi), kPositive, kInf, nullptr,
