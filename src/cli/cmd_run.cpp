@@ -44,18 +44,17 @@ int run_run(const std::vector<std::string>& args) {
                "list every scene key with its default, choices and meaning, and explain the tags (with SCENE: the "
                "values that scene really gets)");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+  // the scene's text: the built-in default scene, or the file at `path`
+  auto scene_text = [&] {
+    if (path == "default") return tv::scene::Scene::default_text();
+    std::ifstream f(path);
+    if (!f) throw tv::ReadError(path + ": cannot open scene file");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
   if (keys && !path.empty()) {
-    std::string text;
-    if (path == "default") {
-      text = tv::scene::Scene::default_text();
-    } else {
-      std::ifstream f(path);
-      if (!f) throw tv::ReadError(path + ": cannot open scene file");
-      std::stringstream ss;
-      ss << f.rdbuf();
-      text = ss.str();
-    }
-    std::cout << tv::scene::Scene::parse(text, path, sets).resolved_toml();
+    std::cout << tv::scene::Scene::parse(scene_text(), path, sets).resolved_toml();
     return 0;
   }
   if (keys) {
@@ -66,17 +65,8 @@ int run_run(const std::vector<std::string>& args) {
     std::cerr << "error: run needs a SCENE file (or 'default'); see turingvertex run --help\n";
     return 2;
   }
-  std::string text;
-  if (path == "default") {
-    text = tv::scene::Scene::default_text();
-    path = "<default scene>";
-  } else {
-    std::ifstream f(path);
-    if (!f) throw tv::ReadError(path + ": cannot open scene file");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    text = ss.str();
-  }
+  const std::string text = scene_text();
+  if (path == "default") path = "<default scene>";
   if (!progress_every.empty()) sets.push_back("run.progress_every=" + progress_every);
   tv::scene::Scene sc = tv::scene::Scene::parse(text, path, sets);
   tv::RunOptions opt;
