@@ -97,6 +97,17 @@ find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(TV_PYTHON3)
   add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
 endif()
+# The same sweep through the cluster engines, for real: Snakemake (-j 2) and a one-node SLURM
+# (slurmctld + slurmd + munge started by the script). Exit 77 = the engine is not installed.
+foreach(engine Snakemake Slurm)
+  if(engine STREQUAL "Snakemake")
+    set(_script ${CMAKE_SOURCE_DIR}/scripts/test_snakemake.sh)
+  else()
+    set(_script ${CMAKE_SOURCE_DIR}/scripts/slurm_local_test.sh)
+  endif()
+  add_test(NAME Sweep.${engine} COMMAND bash ${_script} $<TARGET_FILE:turingvertex>)
+  set_tests_properties(Sweep.${engine} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
 
 if(TV_BENCH)
   find_package(benchmark QUIET)

@@ -10,6 +10,11 @@ PACKAGES=(build-essential cmake ninja-build pkg-config ccache
           libcgal-dev libeigen3-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
           libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev fonts-dejavu-core
           ffmpeg python3-matplotlib)
+# The test suite's extra tools (scripts/test.sh sets TV_TEST_TOOLS=1): the cluster engines that
+# the sweep tests run for real (Snakemake, a one-node SLURM with munge).
+if [ "${TV_TEST_TOOLS:-0}" = "1" ]; then
+  PACKAGES+=(snakemake slurm-wlm munge)
+fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

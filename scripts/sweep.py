@@ -395,7 +395,7 @@ def read_csv(path):
 
 
 def write_csv(path, rows):
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=CSV_COLUMNS, extrasaction="ignore")
         w.writeheader()
@@ -469,17 +469,22 @@ def main(argv=None):
             print(f"{j.name}\t{shlex.join(j.cmd)}")
         return 0
     if a.status:
-        rows = []
-        for j in jobs:
+        def status_row(j):
             s = read_summary(j)
-            st = s.get("status", "?") if isinstance(s, dict) else "not run"
-            r = Result(j.name, st)
+            r = Result(j.name, s.get("status", "?") if isinstance(s, dict) else "not run")
             if isinstance(s, dict):
-                for c in ("wall_s", "cpu_s"):
+                for c, f in (("wall_s", ".2f"), ("cpu_s", ".2f"), ("peak_rss_mb", ".1f")):
                     if isinstance(s.get(c), (int, float)):
-                        setattr(r, c, f"{s[c]:.2f}")
-            rows.append(r.row())
+                        setattr(r, c, format(s[c], f))
+                r.note = str(s.get("error") or "")
+            return r.row()
+        rows = [status_row(j) for j in jobs]
         print_table(rows)
+        if sw.out.is_dir():
+            # the same OUT/sweep.csv that a local sweep writes, here from every job's summary.json
+            # (a cluster array's tasks each rewrite it when they finish; os.replace keeps it whole)
+            write_csv(sw.out / "sweep.csv", [status_row(j) for j in sw.jobs])
+            print(f"\ntable: {sw.out / 'sweep.csv'}")
         return 0 if all(r["status"] == "ok" for r in rows) else 1
 
     todo = [j for j in jobs if a.force or not is_done(j)]

@@ -2,6 +2,7 @@
 # Builds and runs the whole test suite. TV_SANITIZE=1 builds with ASan+UBSan in build-asan/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+export TV_TEST_TOOLS=1
 if [ "${TV_SANITIZE:-0}" = "1" ]; then
   BUILD_TYPE=Debug scripts/setup.sh build-asan -DTV_SANITIZE=ON -DTV_BENCH=OFF
   cd build-asan

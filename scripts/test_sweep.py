@@ -196,6 +196,12 @@ class SweepTest(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertEqual(self.starts(), [])
         self.assertIn("failed", r.stdout)
+        # ... and rewrites OUT/sweep.csv from them (what a SLURM array's tasks rely on)
+        (self.out / "sweep.csv").unlink()
+        r = self.run_sweep("--status", "--only", "x2_y1")
+        st = {x["name"]: (x["status"], x["cpu_s"]) for x in self.rows()}
+        self.assertEqual(st, {"x0.5_y1": ("ok", "0.25"), "x0.5_yfoo": ("ok", "0.25"),
+                              "x2_y1": ("ok", "0.25"), "x2_yfoo": ("failed", "")})
 
     def test_stale_summary_is_removed_before_a_rerun(self):
         self.assertEqual(self.run_sweep("--only", "x0.5_y1").returncode, 0)
