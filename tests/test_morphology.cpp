@@ -11,33 +11,14 @@
 #include "geometry/tissue.h"
 #include "src/analysis/analysis.h"
 #include "src/analysis/morphology.h"
+#include "tests/synthetic_shapes.h"
 
 using namespace tv;
 
 namespace {
 
-struct Bump {
-  Eigen::Vector3d dir;
-  double height, width;  // width: angular s.d. (radians)
-};
-
-// Moves every vertex radially by sum_b height_b exp(-theta_b^2 / (2 width_b^2)).
-Tissue bumped_vesicle(const std::vector<Bump>& bumps) {
-  static const Tissue base = Tissue::from_polys(build_vesicle(500, 3));  // built once (~0.7 s)
-  Tissue t = base;
-  Eigen::Vector3d c = t.X.rowwise().mean();
-  for (Eigen::Index i = 0; i < t.X.cols(); ++i) {
-    const Eigen::Vector3d d = t.X.col(i) - c;
-    const Eigen::Vector3d u = d.normalized();
-    double dr = 0;
-    for (const auto& b : bumps) {
-      const double th = std::acos(std::clamp(u.dot(b.dir.normalized()), -1.0, 1.0));
-      dr += b.height * std::exp(-th * th / (2 * b.width * b.width));
-    }
-    t.X.col(i) = c + d + dr * u;
-  }
-  return t;
-}
+using shapes::Bump;
+using shapes::bumped_vesicle;
 
 analysis::Morphology measure(const Tissue& t) {
   Geometry g;

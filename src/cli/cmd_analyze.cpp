@@ -8,6 +8,7 @@
 
 #include "geometry/geometry.h"
 #include "src/analysis/analysis.h"
+#include "src/analysis/classify.h"
 #include "src/analysis/morphology.h"
 #include "src/checkpoint.h"
 #include "src/cli.h"
@@ -25,9 +26,11 @@ struct Row {
   tv::analysis::Spots spots;
   tv::analysis::Morphology morph;
   tv::analysis::OuterSurface surface;  // not closed: the morphology measures are not taken
+  tv::analysis::Classification cls;    // the paper's category (closed surfaces only)
 };
 
-Row analyse(const std::string& path, double threshold, const tv::analysis::MorphologyParams& mp) {
+Row analyse(const std::string& path, double threshold, const tv::analysis::MorphologyParams& mp,
+            const tv::analysis::ClassifyParams& cp) {
   Row row;
   row.file = path;
   tv::LoadedTissue lt;
@@ -55,22 +58,25 @@ Row analyse(const std::string& path, double threshold, const tv::analysis::Morph
   if (!conc.empty()) row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
   row.surface = tv::analysis::outer_surface_closure(T.topo, g);
   if (!row.surface.closed) {
-    std::fprintf(stderr,
-                 "note: %s: %s; protrusions, undulation and the base sphere are measured only on a closed outer "
-                 "surface (vesicle, aggregate), so they are left empty\n",
-                 path.c_str(), row.surface.reason.c_str());
+    std::fprintf(
+        stderr,
+        "note: %s: %s; protrusions, undulation and the base sphere are measured only on a closed outer "
+        "surface (vesicle, aggregate), so they are left empty\n",
+        path.c_str(), row.surface.reason.c_str());
     return row;
   }
   const auto curv = tv::analysis::mean_curvature(T.topo, T.X, g);
   row.morph = tv::analysis::morphology(T.topo, g, curv, mp);
+  row.cls = tv::analysis::classify(row.morph, cp);
   return row;
 }
 
 int run_analyze(const std::vector<std::string>& args) {
-  CLI::App app{"Spot and morphology measures of tissues: checkpoints, VTU or meshes, or a run folder (every "
-               "checkpoint_NNNN.tvc in it, in order). Prints CSV (one row per input) or, with --json, a JSON list "
-               "with every protrusion. Measures: figures/README.md.",
-               "turingvertex analyze"};
+  CLI::App app{
+      "Spot and morphology measures of tissues: checkpoints, VTU or meshes, or a run folder (every "
+      "checkpoint_NNNN.tvc in it, in order). Prints CSV (one row per input) or, with --json, a JSON list "
+      "with every protrusion. Measures: figures/README.md.",
+      "turingvertex analyze"};
   std::vector<std::string> inputs;
   bool as_json = false;
   double threshold = 0.5;
@@ -87,7 +93,18 @@ int run_analyze(const std::vector<std::string>& args) {
          "--base-quantile", mp.base_quantile,
          "the base sphere is fitted to the nodes at or below this quantile of radial distance (default 0.5)")
       ->check(tv::cli::finite_in(0, 1));
+  tv::analysis::ClassifyParams cp;
+  app.add_option("--min-length", cp.min_length,
+                 "class: a protrusion at least this high is a tube or a rounded protrusion (default 2)")
+      ->check(tv::cli::finite_in(0, 1e300));
+  app.add_option("--thick-diameter", cp.thick_diameter,
+                 "class: tubes with this median diameter or more are thick (default 6)")
+      ->check(tv::cli::finite_in(0, 1e300, true));
+  app.add_option("--undulation-min", cp.undulation_min,
+                 "class: undulation index at or above this is an undulation (default 0.015)")
+      ->check(tv::cli::finite_in(0, 1e300, true));
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+  tv::analysis::validate(cp);
 
   std::vector<std::string> files;
   for (const auto& in : inputs) {
@@ -95,11 +112,13 @@ int run_analyze(const std::vector<std::string>& args) {
       std::vector<std::string> cps;
       for (const auto& e : fs::directory_iterator(in)) {
         const std::string name = e.path().filename().string();
-        if (name.rfind("checkpoint_", 0) == 0 && e.path().extension() == ".tvc") cps.push_back(e.path().string());
+        if (name.rfind("checkpoint_", 0) == 0 && e.path().extension() == ".tvc")
+          cps.push_back(e.path().string());
       }
       std::sort(cps.begin(), cps.end());
       if (cps.empty()) {
-        std::cerr << "error: " << in << ": no checkpoint_NNNN.tvc in this folder (was output.checkpoint off?)\n";
+        std::cerr << "error: " << in
+                  << ": no checkpoint_NNNN.tvc in this folder (was output.checkpoint off?)\n";
         return 2;
       }
       files.insert(files.end(), cps.begin(), cps.end());
@@ -109,7 +128,7 @@ int run_analyze(const std::vector<std::string>& args) {
   }
   // Unreadable (ReadError, exit 2) and invalid (InvalidInput, exit 1) inputs are reported by main().
   std::vector<Row> rows;
-  for (const auto& f : files) rows.push_back(analyse(f, threshold, mp));
+  for (const auto& f : files) rows.push_back(analyse(f, threshold, mp, cp));
   namespace json = tv::json;
   if (as_json) {
     std::ostringstream s;
@@ -122,51 +141,59 @@ int run_analyze(const std::vector<std::string>& args) {
       for (std::size_t k = 0; k < r.spots.sizes.size(); ++k) s << (k ? ", " : "") << r.spots.sizes[k];
       s << "], \"outer_surface\": " << json::str(r.surface.closed ? "closed" : "open");
       if (!r.surface.closed) {
-        s << ", \"outer_surface_note\": " << json::str(r.surface.reason) << ", \"surface_nodes\": " << r.surface.faces
+        s << ", \"outer_surface_note\": " << json::str(r.surface.reason)
+          << ", \"surface_nodes\": " << r.surface.faces
           << ", \"base_radius\": null, \"mean_radius\": null, \"undulation\": null, "
              "\"negative_curvature_fraction\": null, \"branched\": null, \"mean_tube_diameter\": null, "
-             "\"max_length\": null, \"protrusions\": null}"
+             "\"max_length\": null, \"class\": null, \"class_reason\": null, \"protrusions\": null}"
           << (i + 1 < rows.size() ? "," : "") << "\n";
         continue;
       }
       s << ", \"surface_nodes\": " << m.surface_nodes << ", \"base_radius\": " << json::num(m.base_radius)
-        << ", \"mean_radius\": " << json::num(m.mean_radius) << ", \"undulation\": " << json::num(m.undulation)
+        << ", \"mean_radius\": " << json::num(m.mean_radius)
+        << ", \"undulation\": " << json::num(m.undulation)
         << ", \"negative_curvature_fraction\": " << json::num(m.negative_curvature_fraction)
         << ", \"branched\": " << m.branched << ", \"mean_tube_diameter\": " << json::num(m.mean_diameter)
-        << ", \"max_length\": " << json::num(m.max_length) << ", \"protrusions\": [";
+        << ", \"max_length\": " << json::num(m.max_length)
+        << ", \"class\": " << json::str(tv::analysis::class_name(r.cls.cls))
+        << ", \"class_reason\": " << json::str(r.cls.reason) << ", \"protrusions\": [";
       for (std::size_t k = 0; k < m.protrusions.size(); ++k) {
         const auto& p = m.protrusions[k];
         s << (k ? ", " : "") << "{\"nodes\": " << p.nodes << ", \"length\": " << json::num(p.length)
           << ", \"diameter\": " << json::num(p.diameter) << ", \"aspect\": " << json::num(p.aspect)
-          << ", \"tips\": " << p.tips << ", \"axis\": [" << json::num(p.axis.x()) << ", " << json::num(p.axis.y())
-          << ", " << json::num(p.axis.z()) << "]}";
+          << ", \"tips\": " << p.tips << ", \"axis\": [" << json::num(p.axis.x()) << ", "
+          << json::num(p.axis.y()) << ", " << json::num(p.axis.z()) << "]}";
       }
       s << "]}" << (i + 1 < rows.size() ? "," : "") << "\n";
     }
     s << "]\n";
     std::cout << s.str();
   } else {
-    std::printf("file,t,cells,spots,mean_spot_size,protrusions,tubes,branched,max_length,mean_tube_diameter,"
-                "undulation,negative_curvature_fraction,base_radius,mean_radius,outer_surface\n");
+    std::printf(
+        "file,t,cells,spots,mean_spot_size,protrusions,tubes,branched,max_length,mean_tube_diameter,"
+        "undulation,negative_curvature_fraction,base_radius,mean_radius,class,outer_surface\n");
     for (const Row& r : rows) {
       const auto& m = r.morph;
       double mean_spot = 0;
       for (int k : r.spots.sizes) mean_spot += k;
       if (r.spots.count) mean_spot /= r.spots.count;
       if (!r.surface.closed) {  // morphology columns empty: no closed surface to measure against
-        std::printf("%s,%.10g,%d,%d,%.6g,,,,,,,,,,open\n", r.file.c_str(), r.t, r.cells, r.spots.count, mean_spot);
+        std::printf("%s,%.10g,%d,%d,%.6g,,,,,,,,,,,open\n", r.file.c_str(), r.t, r.cells, r.spots.count,
+                    mean_spot);
         continue;
       }
       int tubes = 0;
       for (const auto& p : m.protrusions) tubes += p.aspect >= 1;
-      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,closed\n", r.file.c_str(), r.t, r.cells,
-                  r.spots.count, mean_spot, m.protrusions.size(), tubes, m.branched, m.max_length, m.mean_diameter,
-                  m.undulation, m.negative_curvature_fraction, m.base_radius, m.mean_radius);
+      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,closed\n", r.file.c_str(),
+                  r.t, r.cells, r.spots.count, mean_spot, m.protrusions.size(), tubes, m.branched,
+                  m.max_length, m.mean_diameter, m.undulation, m.negative_curvature_fraction, m.base_radius,
+                  m.mean_radius, tv::analysis::class_name(r.cls.cls));
     }
   }
   return 0;
 }
 
-const tv::cli::Registrar reg("analyze", "spot and morphology measures of tissues or run folders", run_analyze);
+const tv::cli::Registrar reg("analyze", "spot and morphology measures of tissues or run folders",
+                             run_analyze);
 
 }  // namespace
