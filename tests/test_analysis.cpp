@@ -1,6 +1,7 @@
 // Spot counting and the surface mean curvature, against hand-countable and analytic cases.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "geometry/builders.h"
@@ -24,6 +25,30 @@ TEST(Analysis, SpotsAreConnectedComponents) {
   EXPECT_EQ(s.label[0], s.label[4]);
   EXPECT_NE(s.label[0], s.label[10]);
   EXPECT_EQ(s.label[15], -1);
+}
+
+// Interior cells have no face on the tissue surface: of a 3 x 3 x 3 block only the centre one.
+// A builder sheet's rim cells carry a lateral surface face; its apical and basal faces do not count.
+TEST(Analysis, SpotPlacementInteriorAndRim) {
+  const Tissue block = Tissue::from_polys(build_block(3, 3, 3));
+  std::vector<double> a(27, 0.0);
+  a[13] = a[0] = 1.0;  // the centre (index (1 * 3 + 1) * 3 + 1) and a corner
+  const auto p = analysis::spot_placement(block.topo, a, 0.5);
+  EXPECT_EQ(p.active, 2);
+  EXPECT_EQ(p.interior, 1);
+  EXPECT_EQ(p.cells, 27);
+  EXPECT_EQ(p.cells_interior, 1);
+  EXPECT_EQ(p.rim, 1);  // a 3-deep block labels every face lateral: the corner is "rim", the centre not
+  Tissue unlabelled = block;
+  std::fill(unlabelled.topo.face_kind.begin(), unlabelled.topo.face_kind.end(), FaceKind::Unknown);
+  EXPECT_EQ(analysis::spot_placement(unlabelled.topo, a, 0.5).rim, -1);  // no labels: rim not known
+  const Tissue sheet = Tissue::from_polys(build_sheet(60, 1));
+  const auto q = analysis::spot_placement(sheet.topo, std::vector<double>(sheet.num_cells(), 1.0), 0.5);
+  EXPECT_EQ(q.active, sheet.num_cells());
+  EXPECT_EQ(q.interior, 0);  // a monolayer: every cell is on the surface
+  EXPECT_GT(q.rim, 0);
+  EXPECT_LT(q.rim, q.active);  // the sheet has cells off its rim
+  EXPECT_EQ(q.rim, q.cells_rim);
 }
 
 TEST(Analysis, FlatSheetHasZeroCurvature) {

@@ -7,6 +7,30 @@
 
 namespace tv::analysis {
 
+SpotPlacement spot_placement(const Compiled& c, const std::vector<double>& conc, double threshold) {
+  SpotPlacement p;
+  const bool labelled =
+      std::any_of(c.face_kind.begin(), c.face_kind.end(), [](FaceKind k) { return k != FaceKind::Unknown; });
+  for (int j = 0; j < c.num_cells; ++j) {
+    bool surface = false, rim = false;
+    for (int k = c.cell_ptr[j]; k < c.cell_ptr[j + 1]; ++k) {
+      const int f = c.cell_face[k];
+      if (!c.is_surface_face(f)) continue;
+      surface = true;
+      rim = rim || c.face_kind[f] == FaceKind::Lateral;
+    }
+    ++p.cells;
+    p.cells_interior += !surface;
+    p.cells_rim += rim;
+    if (!(conc[j] > threshold)) continue;
+    ++p.active;
+    p.interior += !surface;
+    p.rim += rim;
+  }
+  if (!labelled) p.rim = p.cells_rim = -1;
+  return p;
+}
+
 Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold) {
   Spots s;
   const int n = c.num_cells;
@@ -66,7 +90,8 @@ namespace {
 // Without apical labels (imported meshes, VTU), the outer surface is taken as the connected
 // component (faces joined by shared edges) of the tissue surface with the largest area: for a
 // vesicle that is the outer sphere, not the lumen's.
-std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g, const std::vector<int>& faces) {
+std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g,
+                                           const std::vector<int>& faces) {
   const int n = static_cast<int>(faces.size());
   const auto nb = face_edge_neighbours(c, faces);
   std::vector<int> comp(n, -1);
@@ -153,7 +178,8 @@ std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, co
   std::vector<double> area(np, 0.0);
   std::unordered_map<std::uint64_t, int> edge_count;
   for (const auto& t : tris) {
-    const Vec3 a = g.face_centre.col(outer[t[0]]), b = g.face_centre.col(outer[t[1]]), d = g.face_centre.col(outer[t[2]]);
+    const Vec3 a = g.face_centre.col(outer[t[0]]), b = g.face_centre.col(outer[t[1]]),
+               d = g.face_centre.col(outer[t[2]]);
     const double A = 0.5 * (b - a).cross(d - a).norm();
     if (!(A > 0)) continue;
     const Vec3 P[3] = {a, b, d};

@@ -8,13 +8,25 @@ namespace tv::analysis {
 
 struct Spots {
   int count = 0;
-  std::vector<int> sizes;   // cells per spot, descending
-  std::vector<int> label;   // per cell: spot index, or -1
+  std::vector<int> sizes;  // cells per spot, descending
+  std::vector<int> label;  // per cell: spot index, or -1
 };
 
 // Connected components of the cells with concentration > threshold on the cell adjacency
 // graph (cells sharing a face).
 Spots find_spots(const Compiled& c, const std::vector<double>& conc, double threshold);
+
+// Where the active cells (concentration > threshold) sit: inside the tissue (no face on the
+// tissue surface: a 3D spot inside an aggregate) or on the rim of an open sheet (a surface face
+// labelled lateral: the sheet's edge, not its apical or basal side). `rim` is -1 when no face of
+// the tissue is labelled (an imported mesh), since the rim is then not known.
+struct SpotPlacement {
+  int active = 0;
+  int interior = 0;
+  int rim = 0;
+  int cells = 0, cells_interior = 0, cells_rim = 0;  // the same over all cells (the baseline)
+};
+SpotPlacement spot_placement(const Compiled& c, const std::vector<double>& conc, double threshold);
 
 // For a list of faces: per face (index into `faces`) the faces of the list sharing an edge with it.
 std::vector<std::vector<int>> face_edge_neighbours(const Compiled& c, const std::vector<int>& faces);

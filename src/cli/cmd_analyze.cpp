@@ -1,10 +1,12 @@
 // turingvertex analyze INPUT... : spots and morphology measures (src/analysis/morphology.h) of
 // tissues (checkpoints, VTU, meshes) or of every checkpoint in a run folder, as CSV or JSON.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <utility>
 
 #include "geometry/geometry.h"
 #include "src/analysis/analysis.h"
@@ -24,6 +26,7 @@ struct Row {
   double t = 0;
   int cells = 0;
   tv::analysis::Spots spots;
+  tv::analysis::SpotPlacement placement;
   tv::analysis::Morphology morph;
   tv::analysis::OuterSurface surface;  // not closed: the morphology measures are not taken
   tv::analysis::Classification cls;    // the paper's category (closed surfaces only)
@@ -55,7 +58,10 @@ Row analyse(const std::string& path, double threshold, const tv::analysis::Morph
   } else if (lt.fields.count("conc_A")) {
     conc = lt.fields.at("conc_A");
   }
-  if (!conc.empty()) row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
+  if (!conc.empty()) {
+    row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
+    row.placement = tv::analysis::spot_placement(T.topo, conc, threshold);
+  }
   row.surface = tv::analysis::outer_surface_closure(T.topo, g);
   if (!row.surface.closed) {
     std::fprintf(
@@ -69,6 +75,22 @@ Row analyse(const std::string& path, double threshold, const tv::analysis::Morph
   row.morph = tv::analysis::morphology(T.topo, g, curv, mp);
   row.cls = tv::analysis::classify(row.morph, cp);
   return row;
+}
+
+// Shares of the active cells inside the tissue and on a sheet's rim, as text ("" / null when
+// there is no active cell, or for the rim when the tissue has no face labels).
+// Shares of the active cells inside the tissue and on a sheet's rim, then the same over all
+// cells (the baseline to compare with), as text ("" when there is no cell to count, or for the
+// rim when the tissue has no face labels).
+std::array<std::string, 4> placement_shares(const tv::analysis::SpotPlacement& p) {
+  auto share = [](int k, int n) {
+    if (n <= 0 || k < 0) return std::string();
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g", double(k) / n);
+    return std::string(b);
+  };
+  return {share(p.interior, p.active), share(p.rim, p.active), share(p.cells_interior, p.cells),
+          share(p.cells_rim, p.cells)};
 }
 
 int run_analyze(const std::vector<std::string>& args) {
@@ -139,7 +161,12 @@ int run_analyze(const std::vector<std::string>& args) {
       s << "  {\"file\": " << json::str(r.file) << ", \"t\": " << json::num(r.t) << ", \"cells\": " << r.cells
         << ", \"spots\": " << r.spots.count << ", \"spot_sizes\": [";
       for (std::size_t k = 0; k < r.spots.sizes.size(); ++k) s << (k ? ", " : "") << r.spots.sizes[k];
-      s << "], \"outer_surface\": " << json::str(r.surface.closed ? "closed" : "open");
+      const auto sh = placement_shares(r.placement);
+      auto val = [](const std::string& v) { return v.empty() ? std::string("null") : v; };
+      s << "], \"active_cells\": " << r.placement.active << ", \"active_interior_share\": " << val(sh[0])
+        << ", \"active_rim_share\": " << val(sh[1]) << ", \"interior_share_all\": " << val(sh[2])
+        << ", \"rim_share_all\": " << val(sh[3])
+        << ", \"outer_surface\": " << json::str(r.surface.closed ? "closed" : "open");
       if (!r.surface.closed) {
         s << ", \"outer_surface_note\": " << json::str(r.surface.reason)
           << ", \"surface_nodes\": " << r.surface.faces
@@ -170,24 +197,28 @@ int run_analyze(const std::vector<std::string>& args) {
     std::cout << s.str();
   } else {
     std::printf(
-        "file,t,cells,spots,mean_spot_size,protrusions,tubes,branched,max_length,mean_tube_diameter,"
+        "file,t,cells,spots,mean_spot_size,active_cells,interior_share,rim_share,interior_share_all,rim_"
+        "share_all,"
+        "protrusions,tubes,branched,"
+        "max_length,mean_tube_diameter,"
         "undulation,negative_curvature_fraction,base_radius,mean_radius,class,outer_surface\n");
     for (const Row& r : rows) {
       const auto& m = r.morph;
       double mean_spot = 0;
       for (int k : r.spots.sizes) mean_spot += k;
       if (r.spots.count) mean_spot /= r.spots.count;
+      const auto sh = placement_shares(r.placement);
+      std::printf("%s,%.10g,%d,%d,%.6g,%d,%s,%s,%s,%s,", r.file.c_str(), r.t, r.cells, r.spots.count,
+                  mean_spot, r.placement.active, sh[0].c_str(), sh[1].c_str(), sh[2].c_str(), sh[3].c_str());
       if (!r.surface.closed) {  // morphology columns empty: no closed surface to measure against
-        std::printf("%s,%.10g,%d,%d,%.6g,,,,,,,,,,,open\n", r.file.c_str(), r.t, r.cells, r.spots.count,
-                    mean_spot);
+        std::printf(",,,,,,,,,,open\n");
         continue;
       }
       int tubes = 0;
       for (const auto& p : m.protrusions) tubes += p.aspect >= 1;
-      std::printf("%s,%.10g,%d,%d,%.6g,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,closed\n", r.file.c_str(),
-                  r.t, r.cells, r.spots.count, mean_spot, m.protrusions.size(), tubes, m.branched,
-                  m.max_length, m.mean_diameter, m.undulation, m.negative_curvature_fraction, m.base_radius,
-                  m.mean_radius, tv::analysis::class_name(r.cls.cls));
+      std::printf("%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,closed\n", m.protrusions.size(), tubes,
+                  m.branched, m.max_length, m.mean_diameter, m.undulation, m.negative_curvature_fraction,
+                  m.base_radius, m.mean_radius, tv::analysis::class_name(r.cls.cls));
     }
   }
   return 0;
