@@ -87,6 +87,26 @@ Mechanics::Mechanics(const Params& p) : p_(p), impl_(std::make_unique<Impl>()) {
 
 Mechanics::~Mechanics() = default;
 
+void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
+  validate(p);
+  const bool model_same = p.kv == p_.kv && p.kappa_s == p_.kappa_s && p.threads == p_.threads;
+  const bool friction_same = p.eta_c == p_.eta_c && p.solver == p_.solver && p.integrator == p_.integrator &&
+                             p.tolerance == p_.tolerance && p.max_iterations == p_.max_iterations;
+  p_ = p;
+  rk_dt_ = std::clamp(rk_dt_, p_.dt_min, p_.dt_max);
+  if (!model_same) {
+    model_ = make_model(p_);
+    model_->topology_changed(t.topo);
+    impl_->cache_valid = false;  // the cached energy and velocities were for the old terms
+    impl_->implicit_ready = false;
+  }
+  if (!friction_same) {
+    if (p_.solver == "iterative") solver_ = std::make_unique<IterativeFrictionSolver>(p_.tolerance, p_.max_iterations);
+    else solver_.reset();
+    topology_changed(t);
+  }
+}
+
 void Mechanics::topology_changed(const tv::Tissue& t) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);

@@ -53,6 +53,11 @@ class Mechanics {
   explicit Mechanics(const Params& p);
   ~Mechanics();
   const Params& params() const { return p_; }
+  // New parameters between stages, in place: the energy model is rebuilt only when its terms
+  // changed, the friction operator and solvers only when friction or solver settings changed;
+  // the adaptive step (clamped to [dt_min, dt_max]), warm start, counters and error estimate
+  // carry over. Validated (throws tv::InvalidInput).
+  void set_params(const Params& p, const tv::Tissue& t);
 
   // Rebuilds everything that depends on topology (friction operator and factor, corner maps).
   void topology_changed(const tv::Tissue& t);
