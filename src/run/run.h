@@ -7,10 +7,12 @@
 namespace tv {
 
 struct RunOptions {
-  std::string out_dir;     // --out (empty: output.dir or runs/<run.name>)
-  bool quiet = false;      // no progress on stderr
-  bool overwrite = false;  // allow writing into a non-empty explicit --out folder
-  std::string scene_text;  // the scene text as given (kept in checkpoints)
+  std::string out_dir;         // --out (empty: output.dir or runs/<run.name>)
+  bool quiet = false;          // no progress on stderr
+  bool overwrite = false;      // allow writing into a non-empty explicit --out folder
+  std::string scene_text;      // the scene text as given (kept in checkpoints)
+  bool write_files = true;     // false: no run folder, nothing written (Simulation, Python out=None)
+  bool catch_signals = false;  // SIGINT/SIGTERM stop the run at a step boundary (run_scene sets it)
 };
 
 struct RunResult {

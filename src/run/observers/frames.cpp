@@ -1,0 +1,38 @@
+// frames/frame_NNNN.png ([output.frames]) and, at a run's good end, movie.mp4 (output.frames.movie).
+#include "src/run/frames.h"
+
+#include <filesystem>
+
+#include "src/run/observer.h"
+
+namespace tv::run {
+namespace {
+
+class FramesObserver final : public Observer {
+ public:
+  FramesObserver(std::string dir, FrameSpec spec, bool movie)
+      : dir_(std::move(dir)), spec_(std::move(spec)), movie_(movie) {}
+  void write(const Output& o) override {
+    std::vector<double> scalar = frame_scalar(spec_, o.T, o.g, o.curvature());
+    std::error_code ec;
+    std::filesystem::create_directories(dir_ + "/frames", ec);
+    write_frame(spec_, o.T, o.g, scalar, o.t, dir_ + "/frames/" + numbered("frame", o.n, ".png"));
+  }
+  void finish(bool ok) override {
+    if (movie_ && ok) make_movie(dir_ + "/frames", dir_ + "/movie.mp4", spec_.fps);
+  }
+
+ private:
+  std::string dir_;
+  FrameSpec spec_;
+  bool movie_;
+};
+
+}  // namespace
+
+std::unique_ptr<Observer> make_frames_observer(const ObserverSetup& s) {
+  if (!s.sc.has("output.frames")) return nullptr;
+  return std::make_unique<FramesObserver>(s.dir, frame_spec(s.sc), s.sc.boolean("output.frames", "movie"));
+}
+
+}  // namespace tv::run

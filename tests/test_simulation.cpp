@@ -1,0 +1,228 @@
+// The steppable run (src/run/simulation.h): stepping in pieces gives the CLI run's outputs bit
+// for bit; concentrations per cell by species; a run without files; a stage that changes the
+// mechanics' settings keeps its adaptive step (issue 12).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "src/checkpoint.h"
+#include "src/run/run.h"
+#include "src/run/simulation.h"
+#include "src/scene/scene.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tmp(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("tv_test_sim_" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+tv::RunOptions options(const fs::path& out) {
+  tv::RunOptions o;
+  o.out_dir = out.string();
+  o.quiet = true;
+  return o;
+}
+
+// Every module (mechanics, turing, growth, division, reconnection) on a small vesicle.
+const char* kScene = R"(
+[run]
+t_end = 0.2
+seed = 11
+[tissue]
+kind = "vesicle"
+cells = 40
+[mechanics]
+[turing]
+integrator = "imex"
+[growth]
+mode = "constant"
+tau_cycle = 1.0
+[division]
+[reconnection]
+interval = 0.05
+[output]
+every = 0.1
+)";
+
+// series.csv without its last column (wall time).
+std::string series_without_wall(const std::string& s) {
+  std::istringstream in(s);
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+// summary.json without its timing lines (cpu_s, wall_s, peak_rss_mb, state_check's cpu times).
+std::string summary_without_timing(const std::string& s) {
+  std::istringstream in(s);
+  std::string line, out;
+  while (std::getline(in, line))
+    if (line.find("cpu_s") == std::string::npos && line.find("wall_s") == std::string::npos &&
+        line.find("peak_rss_mb") == std::string::npos)
+      out += line + "\n";
+  return out;
+}
+
+// One column of a cells_*.csv, as written (%.17g: round-trips).
+std::vector<double> column(const std::string& csv, const std::string& name) {
+  std::istringstream in(csv);
+  std::string line, cell;
+  std::getline(in, line);
+  int col = -1, k = 0;
+  std::istringstream h(line);
+  while (std::getline(h, cell, ',')) {
+    if (cell == name) col = k;
+    ++k;
+  }
+  std::vector<double> v;
+  if (col < 0) return v;
+  while (std::getline(in, line)) {
+    std::istringstream r(line);
+    for (int i = 0; i <= col; ++i) std::getline(r, cell, ',');
+    v.push_back(std::strtod(cell.c_str(), nullptr));
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST(Simulation, SteppedInPiecesIsBitIdenticalToOneRun) {
+  const fs::path a = tmp("one"), b = tmp("pieces");
+  tv::scene::Scene sa = tv::scene::Scene::parse(kScene, "s.toml");
+  const tv::RunResult ra = tv::run_scene(sa, options(a));
+  ASSERT_EQ(ra.exit_code, 0) << ra.error;
+
+  tv::Simulation sim(tv::scene::Scene::parse(kScene, "s.toml"), options(b));
+  EXPECT_EQ(sim.time(), 0.0);
+  for (double t : {0.0123, 0.05, 0.1, 0.1371}) {
+    ASSERT_TRUE(sim.advance_to(t));
+    EXPECT_GE(sim.time(), t - 1e-12);
+    EXPECT_LT(sim.time(), t + 0.005 + 1e-12);  // whole coupling steps (run.dt = 0.005) only
+  }
+  ASSERT_TRUE(sim.step());
+  while (sim.step()) {
+  }
+  EXPECT_EQ(sim.status(), "ok");
+  // the concentrations by species are those the cells file has (cell order, m / v)
+  const std::vector<double> conc_a = sim.concentration("A");
+  EXPECT_EQ(conc_a, column(slurp(b / "cells_0002.csv"), "conc_A"));
+  EXPECT_EQ(static_cast<int>(conc_a.size()), sim.tissue().num_cells());
+  const tv::RunResult rb = sim.finish();
+  ASSERT_EQ(rb.exit_code, 0) << rb.error;
+
+  // the scene divided and reconnected: topology changes are part of what is compared
+  const std::string summary = slurp(a / "summary.json");
+  EXPECT_EQ(summary.find("\"divisions\": 0,"), std::string::npos) << summary;
+  for (const char* f :
+       {"cells_0000.csv", "cells_0001.csv", "cells_0002.csv", "adjacency_0002.csv", "tissue_0002.vtu",
+        "tissue.pvd", "checkpoint_0001.tvc", "checkpoint_0002.tvc", "scene.toml"})
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  EXPECT_GT(slurp(a / "checkpoint_0002.tvc").size(), 1000u);
+  EXPECT_EQ(series_without_wall(slurp(a / "series.csv")), series_without_wall(slurp(b / "series.csv")));
+  EXPECT_EQ(summary_without_timing(summary), summary_without_timing(slurp(b / "summary.json")));
+}
+
+TEST(Simulation, ConcentrationsBySpeciesWithClearErrors) {
+  tv::RunOptions o;
+  o.quiet = true;
+  o.write_files = false;
+  tv::Simulation sim(tv::scene::Scene::parse(
+                         "[run]\nt_end = 0.1\n[tissue]\nkind = \"block\"\ncells = 9\n[turing]\n", "s.toml"),
+                     o);
+  EXPECT_EQ(sim.dir(), "");
+  const int n = sim.tissue().num_cells();
+  std::vector<double> c(n);
+  for (int j = 0; j < n; ++j) c[j] = 0.25 + 0.125 * j;
+  sim.set_concentration("I", c);
+  const std::vector<double> back = sim.concentration("I");
+  ASSERT_EQ(back.size(), c.size());
+  // stored as amounts m = c v and read back as m / v: two roundings, at most 2 ulp apart
+  for (int j = 0; j < n; ++j) EXPECT_NEAR(back[j], c[j], 4e-16 * c[j]) << j;
+  try {
+    (void)sim.concentration("Z");
+    FAIL() << "an unknown species was accepted";
+  } catch (const tv::InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown species 'Z' (the tissue has: A, I)"), std::string::npos)
+        << e.what();
+  }
+  try {
+    sim.set_concentration("A", std::vector<double>(n + 1, 1.0));
+    FAIL() << "a vector of the wrong length was accepted";
+  } catch (const tv::InvalidInput& e) {
+    EXPECT_NE(
+        std::string(e.what()).find(std::to_string(n + 1) + " values for " + std::to_string(n) + " cells"),
+        std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(sim.set_concentration("A", std::vector<double>(n, -1.0)), tv::InvalidInput);
+  while (sim.step()) {
+  }
+  EXPECT_EQ(sim.status(), "ok");
+  EXPECT_EQ(sim.finish().exit_code, 0);
+}
+
+// A run that writes no files, checkpointed by hand at an output time, continues as the CLI run
+// from its own checkpoint: the same tissue, state and streams.
+TEST(Simulation, HandCheckpointWithoutFilesContinuesTheRun) {
+  const fs::path a = tmp("ref"), cp = tmp("hand.tvc");
+  tv::scene::Scene sa = tv::scene::Scene::parse(kScene, "s.toml");
+  ASSERT_EQ(tv::run_scene(sa, options(a)).exit_code, 0);
+  tv::RunOptions o;
+  o.quiet = true;
+  o.write_files = false;
+  tv::Simulation sim(tv::scene::Scene::parse(kScene, "s.toml"), o);
+  ASSERT_TRUE(sim.advance_to(0.1));
+  EXPECT_DOUBLE_EQ(sim.time(), 0.1);
+  sim.checkpoint(cp.string());
+  const tv::Checkpoint mine = tv::read_checkpoint(cp.string());
+  const tv::Checkpoint cli = tv::read_checkpoint((a / "checkpoint_0001.tvc").string());
+  EXPECT_EQ(mine.clock.t, cli.clock.t);
+  EXPECT_EQ(mine.clock.next_output, cli.clock.next_output);
+  EXPECT_EQ(mine.clock.extra, cli.clock.extra);
+  EXPECT_TRUE(mine.tissue.X == cli.tissue.X);
+  EXPECT_TRUE(mine.tissue.state.m == cli.tissue.state.m);
+  EXPECT_EQ(mine.tissue.state.v_eq, cli.tissue.state.v_eq);
+}
+
+// A stage whose `set` leaves the mechanics' values as they are changes nothing: the mechanics is
+// updated in place (before: rebuilt, which reset the rk step and dropped its caches).
+TEST(Simulation, MechanicsStageUpdatesInPlace) {
+  const std::string base = R"(
+[run]
+t_end = 0.2
+[tissue]
+kind = "vesicle"
+cells = 30
+v_eq = "volume"
+[mechanics]
+integrator = "rk"
+kv = 12.0
+[output]
+every = 0.2
+vtu = false
+)";
+  const fs::path a = tmp("nostage"), b = tmp("stage");
+  tv::scene::Scene sa = tv::scene::Scene::parse(base, "a.toml");
+  ASSERT_EQ(tv::run_scene(sa, options(a)).exit_code, 0);
+  tv::scene::Scene sb =
+      tv::scene::Scene::parse(base + "[[stage]]\nt = 0.1\n[stage.set]\n\"mechanics.kv\" = 12.0\n", "b.toml");
+  ASSERT_EQ(tv::run_scene(sb, options(b)).exit_code, 0);
+  EXPECT_EQ(slurp(a / "cells_0001.csv"), slurp(b / "cells_0001.csv"));
+  // the mechanics did move the cells over the run (the comparison is not of a resting state)
+  EXPECT_NE(column(slurp(a / "cells_0000.csv"), "cx"), column(slurp(a / "cells_0001.csv"), "cx"));
+}
