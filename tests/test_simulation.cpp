@@ -8,7 +8,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "geometry/builders.h"
 #include "src/checkpoint.h"
+#include "src/mechanics/mechanics.h"
+#include "src/module_state.h"
 #include "src/run/run.h"
 #include "src/run/simulation.h"
 #include "src/scene/scene.h"
@@ -199,30 +202,55 @@ TEST(Simulation, HandCheckpointWithoutFilesContinuesTheRun) {
   EXPECT_EQ(mine.tissue.state.v_eq, cli.tissue.state.v_eq);
 }
 
-// A stage whose `set` leaves the mechanics' values as they are changes nothing: the mechanics is
-// updated in place (before: rebuilt, which reset the rk step and dropped its caches).
+// A stage that changes the mechanics' settings updates it in place (before: a new Mechanics,
+// which reset the rk step to mechanics.dt and dropped caches, counters and the error estimate).
 TEST(Simulation, MechanicsStageUpdatesInPlace) {
-  const std::string base = R"(
-[run]
-t_end = 0.2
-[tissue]
-kind = "vesicle"
-cells = 30
-v_eq = "volume"
-[mechanics]
-integrator = "rk"
-kv = 12.0
-[output]
-every = 0.2
-vtu = false
-)";
-  const fs::path a = tmp("nostage"), b = tmp("stage");
-  tv::scene::Scene sa = tv::scene::Scene::parse(base, "a.toml");
-  ASSERT_EQ(tv::run_scene(sa, options(a)).exit_code, 0);
-  tv::scene::Scene sb =
-      tv::scene::Scene::parse(base + "[[stage]]\nt = 0.1\n[stage.set]\n\"mechanics.kv\" = 12.0\n", "b.toml");
-  ASSERT_EQ(tv::run_scene(sb, options(b)).exit_code, 0);
-  EXPECT_EQ(slurp(a / "cells_0001.csv"), slurp(b / "cells_0001.csv"));
-  // the mechanics did move the cells over the run (the comparison is not of a resting state)
-  EXPECT_NE(column(slurp(a / "cells_0000.csv"), "cx"), column(slurp(a / "cells_0001.csv"), "cx"));
+  tv::Tissue t = tv::Tissue::from_polys(tv::build_vesicle(30, 1));
+  for (auto& v : t.state.v_eq) v = 1.3;  // far from rest: the rk step adapts
+  tv::mech::Params p;
+  p.integrator = "rk";
+  tv::mech::Mechanics m(p);
+  m.topology_changed(t);
+  m.advance(t, 0.3);
+  tv::StateMap before, after;
+  m.save_state(t, before);
+  ASSERT_NE(before.at("mechanics.rk_dt"), tv::state::hex(p.dt));  // the step has adapted
+  const auto err_before = m.error_estimate();
+  ASSERT_GT(err_before.samples, 0);
+  p.kv = 12;
+  m.set_params(p, t);
+  EXPECT_EQ(m.params().kv, 12);
+  m.save_state(t, after);
+  EXPECT_EQ(after.at("mechanics.rk_dt"), before.at("mechanics.rk_dt"));
+  EXPECT_EQ(after.at("mechanics.steps"), before.at("mechanics.steps"));
+  EXPECT_EQ(m.error_estimate().samples, err_before.samples);
+  // the new energy is in force: the same as a mechanics built with kv = 12
+  tv::mech::Mechanics fresh(p);
+  fresh.topology_changed(t);
+  EXPECT_EQ(m.energy(t), fresh.energy(t));
+  tv::mech::Mechanics old(tv::mech::Params{});  // kv = 10
+  old.topology_changed(t);
+  EXPECT_NE(m.energy(t), old.energy(t));
+  m.advance(t, 0.05);
+  EXPECT_TRUE(t.X.allFinite());
+  p.kv = -1;
+  EXPECT_THROW(m.set_params(p, t), tv::InvalidInput);
+}
+
+// A run whose stage changes mechanics.kv: the stage is taken and the run goes on.
+TEST(Simulation, StageChangingMechanicsRuns) {
+  tv::scene::Scene sc = tv::scene::Scene::parse(
+      "[run]\nt_end = 0.1\n[tissue]\nkind = \"vesicle\"\ncells = 30\n[mechanics]\nintegrator = \"rk\"\n"
+      "[output]\nevery = 0.1\n[[stage]]\nt = 0.05\n[stage.set]\n\"mechanics.kv\" = 12.0\n",
+      "s.toml");
+  tv::RunOptions o;
+  o.quiet = true;
+  o.write_files = false;
+  tv::Simulation sim(sc, o);
+  ASSERT_TRUE(sim.advance_to(0.05));
+  EXPECT_EQ(sim.scene().real("mechanics", "kv"), 12.0);  // taken with the step that reached t = 0.05
+  while (sim.step()) {
+  }
+  EXPECT_EQ(sim.status(), "ok");
+  EXPECT_EQ(sim.finish().exit_code, 0);
 }
