@@ -254,3 +254,25 @@ TEST(Simulation, StageChangingMechanicsRuns) {
   EXPECT_EQ(sim.status(), "ok");
   EXPECT_EQ(sim.finish().exit_code, 0);
 }
+
+// A blow-up inside step() is kept, not thrown: step() says false, status() "failed", and finish()
+// writes summary.json with the error and exit code 1, as the CLI run does.
+TEST(Simulation, BlowUpEndsTheRunFailed) {
+  const fs::path out = tmp("blowup");
+  // gamma = 100, phi = 10: mu_I = 1000, explicit Euler at dt_m = 5e-3 is far past its limit
+  tv::Simulation sim(tv::scene::Scene::parse("[run]\nt_end = 1.0\n[tissue]\nkind = \"block\"\ncells = 16\n"
+                                             "[turing]\ngamma = 100.0\nintegrator = \"euler\"\ndt = 0.005\n"
+                                             "[output]\nevery = 0.5\n",
+                                             "s.toml"),
+                     options(out));
+  EXPECT_EQ(sim.status(), "running");
+  EXPECT_FALSE(sim.step());
+  EXPECT_EQ(sim.status(), "failed");
+  EXPECT_FALSE(sim.error().empty());
+  EXPECT_FALSE(sim.step());  // stays ended
+  const tv::RunResult r = sim.finish();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.error, sim.error());
+  EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"failed\""), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "cells_0001.csv"));
+}
