@@ -276,3 +276,23 @@ TEST(Simulation, BlowUpEndsTheRunFailed) {
   EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"failed\""), std::string::npos);
   EXPECT_FALSE(fs::exists(out / "cells_0001.csv"));
 }
+
+// An error before the first step (here an unreadable tissue file) leaves a summary.json saying
+// "failed" with the message in the run folder it prepared; a refused --out folder is untouched.
+TEST(Simulation, SetupErrorLeavesAFailedSummary) {
+  const fs::path out = tmp("setup_error");
+  const std::string scene = "[run]\nt_end = 1.0\n[tissue]\nkind = \"mesh\"\npath = \"" +
+                            (out.parent_path() / "no_such_mesh.obj").string() + "\"\n";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(out)));
+  const std::string s = slurp(out / "summary.json");
+  EXPECT_NE(s.find("\"status\": \"failed\""), std::string::npos) << s;
+  EXPECT_NE(s.find("no_such_mesh.obj"), std::string::npos) << s;
+  EXPECT_NE(s.find("\"failed_in\": \"setup\""), std::string::npos) << s;
+
+  const fs::path busy = tmp("busy");
+  fs::create_directories(busy);
+  std::ofstream(busy / "keep.txt") << "mine";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(busy)));
+  EXPECT_FALSE(fs::exists(busy / "summary.json"));
+  EXPECT_EQ(slurp(busy / "keep.txt"), "mine");
+}

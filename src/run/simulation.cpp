@@ -341,8 +341,25 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
 
 Simulation::Simulation(scene::Scene sc, RunOptions opt)
     : s_(std::make_unique<State>(std::move(sc), std::move(opt))) {
-  s_->setup();
-  s_->begin();
+  try {
+    s_->setup();
+    s_->begin();
+  } catch (const std::exception& e) {
+    // An error before the first step (an unreadable tissue, a refused setting) still leaves a
+    // summary.json in a run folder this run prepared, so a sweep or a script sees why it failed;
+    // a folder the run did not prepare (refused --out) is left untouched. The error propagates.
+    if (!s_->dir.empty()) {
+      std::ostringstream j;
+      j << "{\n  \"status\": \"failed\",\n  \"error\": " << json::str(e.what())
+        << ",\n  \"failed_in\": \"setup\",\n  \"last_checkpoint\": \"\",\n  \"t\": null,\n  \"outputs\": 0,\n"
+        << "  \"last_good_output\": null\n}\n";
+      try {
+        write_file_atomic(s_->dir + "/summary.json", j.str());
+      } catch (const std::exception&) {  // the original error matters more than this one
+      }
+    }
+    throw;
+  }
 }
 
 Simulation::~Simulation() = default;
