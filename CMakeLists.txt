@@ -38,6 +38,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
 find_package(Freetype REQUIRED)
 find_package(JPEG REQUIRED)
+find_package(ZLIB REQUIRED)  # compressed VTU (vtkZLibDataCompressor), geometry/io.cpp and src/vtu_read.cpp
 find_package(CLI11 QUIET)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
@@ -45,7 +46,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 file(GLOB_RECURSE TV_GEOMETRY_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/geometry/*.cpp)
 add_library(tvgeometry STATIC ${TV_GEOMETRY_SRC})
 target_include_directories(tvgeometry PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
+target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB)
 # CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
 
 # render/: OSMesa figures from a plain render mesh, never CGAL.
@@ -61,7 +62,7 @@ list(REMOVE_ITEM TV_SIM_SRC ${CMAKE_SOURCE_DIR}/src/main.cpp)
 list(FILTER TV_SIM_SRC EXCLUDE REGEX "/src/cli/")
 add_library(tvsim STATIC ${TV_SIM_SRC})
 target_include_directories(tvsim PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(tvsim PUBLIC tvgeometry tvrender Eigen3::Eigen PkgConfig::TOMLPP)
+target_link_libraries(tvsim PUBLIC tvgeometry tvrender Eigen3::Eigen PkgConfig::TOMLPP PRIVATE ZLIB::ZLIB)
 if(TBB_FOUND)
   target_link_libraries(tvsim PUBLIC TBB::tbb)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)

@@ -9,7 +9,14 @@
 #include <assimp/scene.h>
 #include <unistd.h>
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <charconv>
 #include <cctype>
 #include <string_view>
@@ -679,49 +686,159 @@ void export_obj(const std::string& path, const Compiled& c, const Positions& X,
   write_file_atomic(path, s.str());
 }
 
-void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "<?xml version=\"1.0\"?>\n"
-       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
-       "<UnstructuredGrid>\n<Piece NumberOfPoints=\""
-    << X.cols() << "\" NumberOfCells=\"" << c.num_cells << "\">\n";
-  s << "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (int v = 0; v < X.cols(); ++v) s << X(0, v) << " " << X(1, v) << " " << X(2, v) << "\n";
-  s << "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (int v : c.cellv_idx) s << v << " ";
-  s << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (int j = 0; j < c.num_cells; ++j) s << c.cellv_ptr[j + 1] << " ";
-  s << "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
-  for (int j = 0; j < c.num_cells; ++j) s << "42 ";
-  s << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"faces\" format=\"ascii\">\n";
-  std::vector<long> faceoffsets;
-  long count = 0;
-  for (int j = 0; j < c.num_cells; ++j) {
-    s << c.cell_face_count(j);
-    ++count;
+namespace {
+
+// The arrays of one VTU file: ASCII text inline, or binary in the appended section, each array
+// compressed as vtkZLibDataCompressor does (UInt64 header: block count, block size, size of the
+// last block (0: full), compressed size of each block; then the zlib streams).
+class VtuArrays {
+ public:
+  explicit VtuArrays(bool ascii) : ascii_(ascii) {}
+
+  template <class T>
+  void add(std::ostringstream& xml, const char* type, const std::string& name, int components,
+           const std::vector<T>& v, const char* extra = "") {
+    xml << "<DataArray type=\"" << type << "\" Name=\"" << name << "\"";
+    if (components != 1) xml << " NumberOfComponents=\"" << components << "\"";
+    xml << extra;
+    if (ascii_) {
+      xml << " format=\"ascii\">\n";
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        if constexpr (std::is_same_v<T, std::uint8_t>)
+          xml << static_cast<int>(v[k]);
+        else
+          xml << v[k];
+        xml << ((k + 1) % 12 == 0 ? '\n' : ' ');
+      }
+      xml << "\n</DataArray>\n";
+      return;
+    }
+    xml << " format=\"appended\" offset=\"" << appended_.size() << "\"/>\n";
+    compress(reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T));
+  }
+  const std::string& appended() const { return appended_; }
+
+ private:
+  void put64(std::uint64_t x) {
+    unsigned char b[8];
+    std::memcpy(b, &x, 8);
+    appended_.append(reinterpret_cast<const char*>(b), 8);
+  }
+  void compress(const unsigned char* data, std::size_t n) {
+    constexpr std::size_t kBlock = 32768;  // VTK's default block size
+    const std::size_t nb = (n + kBlock - 1) / kBlock;
+    std::vector<std::string> blocks(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      const std::size_t len = std::min(kBlock, n - k * kBlock);
+      uLongf out = compressBound(static_cast<uLong>(len));
+      blocks[k].resize(out);
+      if (compress2(reinterpret_cast<Bytef*>(blocks[k].data()), &out, data + k * kBlock, static_cast<uLong>(len),
+                    kLevel) != Z_OK)
+        throw WriteError("zlib could not compress a VTU array");
+      blocks[k].resize(out);
+    }
+    put64(nb);
+    put64(kBlock);
+    put64(n % kBlock);
+    for (const auto& b : blocks) put64(b.size());
+    for (const auto& b : blocks) appended_ += b;
+  }
+  static constexpr int kLevel = 5;  // vtkZLibDataCompressor's default level
+  bool ascii_;
+  std::string appended_;
+};
+
+}  // namespace
+
+void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
+                const VtuOptions& opt) {
+  static_assert(std::endian::native == std::endian::little, "the binary VTU writer assumes a little-endian host");
+  const int nc = c.num_cells;
+  for (const auto& [name, vals] : fields)
+    if (static_cast<int>(vals.size()) != nc)
+      throw WriteError(path + ": cell field '" + name + "' has " + std::to_string(vals.size()) + " values for " +
+                       std::to_string(nc) + " cells");
+  // cells in ascending order of their vertex count (stable): meshio 5 files polyhedra into blocks
+  // by vertex count in order of first appearance but their cell data in ascending order
+  std::vector<int> order(static_cast<std::size_t>(nc)), slot(static_cast<std::size_t>(nc));
+  for (int j = 0; j < nc; ++j) order[j] = j;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return c.cellv_ptr[a + 1] - c.cellv_ptr[a] < c.cellv_ptr[b + 1] - c.cellv_ptr[b];
+  });
+  for (int k = 0; k < nc; ++k) slot[order[k]] = k;
+
+  std::vector<std::int64_t> conn, offsets, faces, faceoffsets;
+  std::vector<std::uint8_t> types(static_cast<std::size_t>(nc), 42);
+  for (int j : order) {
+    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) conn.push_back(c.cellv_idx[p]);
+    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    faces.push_back(c.cell_face_count(j));
     for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
       const int f = c.cell_face[p];
       const int b = c.face_ptr[f], e = c.face_ptr[f + 1];
-      s << " " << (e - b);
+      faces.push_back(e - b);
       if (c.cell_face_sign[p] > 0)
-        for (int q = b; q < e; ++q) s << " " << c.face_vtx[q];
+        for (int q = b; q < e; ++q) faces.push_back(c.face_vtx[q]);
       else
-        for (int q = e - 1; q >= b; --q) s << " " << c.face_vtx[q];
-      count += 1 + (e - b);
+        for (int q = e - 1; q >= b; --q) faces.push_back(c.face_vtx[q]);
     }
-    s << "\n";
-    faceoffsets.push_back(count);
+    faceoffsets.push_back(static_cast<std::int64_t>(faces.size()));
   }
-  s << "</DataArray>\n<DataArray type=\"Int64\" Name=\"faceoffsets\" format=\"ascii\">\n";
-  for (long o : faceoffsets) s << o << " ";
-  s << "\n</DataArray>\n</Cells>\n<CellData>\n";
-  for (const auto& [name, vals] : fields) {
-    s << "<DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
-    for (double v : vals) s << v << " ";
-    s << "\n</DataArray>\n";
+  // neighbours: the cells sharing a face, as ids (or file positions without ids), ascending
+  std::vector<std::vector<std::int64_t>> nb(static_cast<std::size_t>(nc));
+  auto name_of = [&](int j) -> std::int64_t { return opt.ids ? (*opt.ids)[j] : slot[j]; };
+  for (int f : c.interior_faces) {
+    nb[c.face_cell0[f]].push_back(name_of(c.face_cell1[f]));
+    nb[c.face_cell1[f]].push_back(name_of(c.face_cell0[f]));
   }
-  s << "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+  std::size_t width = 1;
+  for (auto& l : nb) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    width = std::max(width, l.size());
+  }
+  std::vector<std::int32_t> nb_count;
+  std::vector<std::int64_t> nb_padded;
+  for (int j : order) {
+    nb_count.push_back(static_cast<std::int32_t>(nb[j].size()));
+    for (std::size_t k = 0; k < width; ++k) nb_padded.push_back(k < nb[j].size() ? nb[j][k] : -1);
+  }
+  std::vector<double> pts(3 * static_cast<std::size_t>(X.cols()));
+  for (int v = 0; v < X.cols(); ++v)
+    for (int d = 0; d < 3; ++d) pts[3 * v + d] = X(d, v);
+
+  VtuArrays A(opt.ascii);
+  std::ostringstream s;
+  s.precision(17);
+  s << "<?xml version=\"1.0\"?>\n"
+       "<!-- turingvertex tissue: one VTK_POLYHEDRON per cell; volume_convention = 1: the cell volume "
+       "(array 'volume') is the sum of fans around length-weighted face centres (docs/outputs.md), "
+       "not VTK's own polyhedron volume -->\n"
+       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\""
+    << (opt.ascii ? "" : " compressor=\"vtkZLibDataCompressor\"") << ">\n<UnstructuredGrid>\n<FieldData>\n";
+  A.add(s, "Int32", "volume_convention", 1, std::vector<std::int32_t>{1}, " NumberOfTuples=\"1\"");
+  s << "</FieldData>\n<Piece NumberOfPoints=\"" << X.cols() << "\" NumberOfCells=\"" << nc << "\">\n<Points>\n";
+  A.add(s, "Float64", "Points", 3, pts);
+  s << "</Points>\n<Cells>\n";
+  A.add(s, "Int64", "connectivity", 1, conn);
+  A.add(s, "Int64", "offsets", 1, offsets);
+  A.add(s, "UInt8", "types", 1, types);
+  A.add(s, "Int64", "faces", 1, faces);
+  A.add(s, "Int64", "faceoffsets", 1, faceoffsets);
+  s << "</Cells>\n<CellData>\n";
+  auto permuted = [&](const auto& v) {
+    std::remove_cvref_t<decltype(v)> out;
+    for (int j : order) out.push_back(v[j]);
+    return out;
+  };
+  for (const auto& [name, vals] : fields) A.add(s, "Float64", name, 1, permuted(vals));
+  if (opt.parent) A.add(s, "Int64", "parent", 1, permuted(*opt.parent));
+  if (opt.birth_t) A.add(s, "Float64", "birth_t", 1, permuted(*opt.birth_t));
+  A.add(s, "Int32", "neighbour_count", 1, nb_count);
+  A.add(s, "Int64", "neighbours", static_cast<int>(width), nb_padded);
+  s << "</CellData>\n</Piece>\n</UnstructuredGrid>\n";
+  if (!opt.ascii) s << "<AppendedData encoding=\"raw\">\n_" << A.appended() << "\n</AppendedData>\n";
+  s << "</VTKFile>\n";
   write_file_atomic(path, s.str());
 }
 

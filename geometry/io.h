@@ -67,9 +67,27 @@ std::vector<std::string> assimp_export_formats();
 // Named per-cell scalar fields for VTU cell data.
 using CellFields = std::vector<std::pair<std::string, std::vector<double>>>;
 
+// How export_vtu writes (docs/outputs.md, tissue_NNNN.vtu).
+struct VtuOptions {
+  // false: binary, appended raw, zlib-compressed (vtkZLibDataCompressor, UInt64 headers): what
+  // ParaView saves by default. true: every array as ASCII text (output.vtu_format = "ascii").
+  bool ascii = false;
+  // Stable cell ids, used for `neighbours` (else the cell index), and the `parent` and `birth_t`
+  // cell arrays, each written when given (#C values).
+  const std::vector<std::int64_t>* ids = nullptr;
+  const std::vector<std::int64_t>* parent = nullptr;
+  const std::vector<double>* birth_t = nullptr;
+};
+
 // VTU export: VTK XML unstructured grid, one VTK_POLYHEDRON (42) per cell with faces and
-// faceoffsets, cell data from `fields`. Written to a temporary file, then renamed.
-void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields);
+// faceoffsets; cell data: `fields` (Float64), then `parent`, `birth_t` when given, then
+// `neighbour_count` and `neighbours` (padded with -1 to the largest count); field data
+// `volume_convention` = 1 (the fan around length-weighted face centres, model.md §2). Cells are
+// written in ascending order of their vertex count (stable), which meshio 5 needs to read mixed
+// polyhedra; the `id` array, not the position, follows a cell. Written to a temporary file, then
+// renamed.
+void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
+                const VtuOptions& opt = {});
 
 // Writes `content` to path atomically (temporary name in the same folder, then rename).
 void write_file_atomic(const std::string& path, const std::string& content);

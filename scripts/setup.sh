@@ -8,7 +8,7 @@ shift || true
 
 PACKAGES=(build-essential cmake ninja-build pkg-config ccache
           libcgal-dev libeigen3-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
-          libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev fonts-dejavu-core
+          libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev zlib1g-dev fonts-dejavu-core
           ffmpeg python3-matplotlib)
 missing=()
 for p in "${PACKAGES[@]}"; do

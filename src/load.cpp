@@ -11,9 +11,13 @@
 
 namespace tv {
 
+PolyTissue import_any(const std::string& path) {
+  return is_vtk_path(path) ? read_vtk_any(path).polys : import_tissue(path);
+}
+
 Tissue load_tissue_file(const std::string& path) {
   if (is_checkpoint(path)) return read_checkpoint(path).tissue;
-  PolyTissue p = import_tissue(path);
+  PolyTissue p = import_any(path);
   return Tissue::from_polys(p, path);
 }
 
@@ -35,8 +39,8 @@ LoadedTissue load_any(const std::string& path, ImportInfo* info) {
       L.fields["conc_" + s.species[k]] = c;
     }
     L.fields["v_eq"] = s.v_eq;
-  } else if (path.size() > 4 && path.substr(path.size() - 4) == ".vtu") {
-    VtuTissue v = read_vtu(path);
+  } else if (is_vtk_path(path)) {
+    VtuTissue v = read_vtk_any(path);
     L.tissue = Tissue::from_polys(v.polys, path);
     for (auto& [name, vals] : v.fields) L.fields[name] = std::move(vals);
     L.kind = "vtu";

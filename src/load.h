@@ -10,6 +10,9 @@
 
 namespace tv {
 
+// A mesh file's polygons: .vtu / .vtk (VTK XML or legacy, src/vtu_read.h), else import_tissue.
+PolyTissue import_any(const std::string& path);
+
 // Imports `path` and builds the network. Throws ReadError / InvalidInput naming the file.
 Tissue load_tissue_file(const std::string& path);
 

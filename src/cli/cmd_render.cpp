@@ -135,8 +135,8 @@ int run_render(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   tv::CellFields fields;
   tv::Tissue tissue = [&] {
-    if (ends_with_ci(input, ".vtu")) {
-      tv::VtuTissue v = tv::read_vtu(input);
+    if (ends_with_ci(input, ".vtu") || ends_with_ci(input, ".vtk")) {
+      tv::VtuTissue v = tv::read_vtk_any(input);
       fields = std::move(v.fields);
       return tv::Tissue::from_polys(v.polys, input);
     }

@@ -120,7 +120,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
   else if (kind == "block") {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
-  } else p = import_tissue(sc.text("tissue", "path"));
+  } else p = import_any(sc.text("tissue", "path"));
   // tissue.scale multiplies the positions (a mesh in other units, docs/model.md: length unit v_ref^(1/3))
   const double scale = sc.real("tissue", "scale");
   for (auto& x : p.points) x *= scale;
@@ -369,7 +369,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       }
       fields.emplace_back("curvature", curv);
       const std::string name = numbered("tissue", n, ".vtu");
-      export_vtu(dir + "/" + name, c, T.X, fields);
+      export_vtu(dir + "/" + name, c, T.X, fields, {sc.text("output", "vtu_format") == "ascii", &st.id, &st.parent, &st.birth_t});
       pvd_entries += "<DataSet timestep=\"" + fmt17(clk.t) + "\" file=\"" + name + "\"/>\n";
       write_file_atomic(dir + "/tissue.pvd",
                         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n<Collection>\n" +

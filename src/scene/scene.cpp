@@ -140,6 +140,8 @@ const std::vector<KeySpec>& schema() {
       {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
       {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
       {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
+      {"output", "vtu_format", Value::Text, "binary", 0, 0, "binary|ascii",
+       "VTU arrays: zlib-compressed binary, appended (ParaView's default), or ASCII text"},
       {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
 
       {"output.frames", "every", Value::Real, "", kPositive, kInf, nullptr,
