@@ -732,8 +732,8 @@ class VtuArrays {
       const std::size_t len = std::min(kBlock, n - k * kBlock);
       uLongf out = compressBound(static_cast<uLong>(len));
       blocks[k].resize(out);
-      if (compress2(reinterpret_cast<Bytef*>(blocks[k].data()), &out, data + k * kBlock, static_cast<uLong>(len),
-                    kLevel) != Z_OK)
+      if (compress2(reinterpret_cast<Bytef*>(blocks[k].data()), &out, data + k * kBlock,
+                    static_cast<uLong>(len), kLevel) != Z_OK)
         throw WriteError("zlib could not compress a VTU array");
       blocks[k].resize(out);
     }
@@ -752,12 +752,13 @@ class VtuArrays {
 
 void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
                 const VtuOptions& opt) {
-  static_assert(std::endian::native == std::endian::little, "the binary VTU writer assumes a little-endian host");
+  static_assert(std::endian::native == std::endian::little,
+                "the binary VTU writer assumes a little-endian host");
   const int nc = c.num_cells;
   for (const auto& [name, vals] : fields)
     if (static_cast<int>(vals.size()) != nc)
-      throw WriteError(path + ": cell field '" + name + "' has " + std::to_string(vals.size()) + " values for " +
-                       std::to_string(nc) + " cells");
+      throw WriteError(path + ": cell field '" + name + "' has " + std::to_string(vals.size()) +
+                       " values for " + std::to_string(nc) + " cells");
   // cells in ascending order of their vertex count (stable): meshio 5 files polyhedra into blocks
   // by vertex count in order of first appearance but their cell data in ascending order
   std::vector<int> order(static_cast<std::size_t>(nc)), slot(static_cast<std::size_t>(nc));
@@ -817,7 +818,8 @@ void export_vtu(const std::string& path, const Compiled& c, const Positions& X, 
        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\""
     << (opt.ascii ? "" : " compressor=\"vtkZLibDataCompressor\"") << ">\n<UnstructuredGrid>\n<FieldData>\n";
   A.add(s, "Int32", "volume_convention", 1, std::vector<std::int32_t>{1}, " NumberOfTuples=\"1\"");
-  s << "</FieldData>\n<Piece NumberOfPoints=\"" << X.cols() << "\" NumberOfCells=\"" << nc << "\">\n<Points>\n";
+  s << "</FieldData>\n<Piece NumberOfPoints=\"" << X.cols() << "\" NumberOfCells=\"" << nc
+    << "\">\n<Points>\n";
   A.add(s, "Float64", "Points", 3, pts);
   s << "</Points>\n<Cells>\n";
   A.add(s, "Int64", "connectivity", 1, conn);

@@ -33,8 +33,8 @@ std::string slurp_file(const std::string& path) {
 // Binary numbers: the VTK scalar types, either byte order.
 
 struct NumType {
-  int size = 0;         // bytes per value
-  char kind = 0;        // 'i' signed, 'u' unsigned, 'f' floating point
+  int size = 0;   // bytes per value
+  char kind = 0;  // 'i' signed, 'u' unsigned, 'f' floating point
   bool known() const { return size > 0; }
 };
 
@@ -86,8 +86,9 @@ T load_value(const unsigned char* p, NumType t, bool big, bool& ok) {
     v = static_cast<long long>(u);
   } else {
     const int bits = 8 * t.size;
-    v = bits == 64 ? static_cast<long long>(u)
-                   : static_cast<long long>((u ^ (1ULL << (bits - 1))) - (1ULL << (bits - 1)));  // sign-extend
+    v = bits == 64
+            ? static_cast<long long>(u)
+            : static_cast<long long>((u ^ (1ULL << (bits - 1))) - (1ULL << (bits - 1)));  // sign-extend
   }
   return static_cast<T>(v);
 }
@@ -228,9 +229,9 @@ class Base64 {
 // The file-wide settings of an XML VTK file.
 struct XmlFile {
   std::string path;
-  bool big = false;      // byte_order="BigEndian"
-  int header = 4;        // header_type UInt32 (default) or UInt64
-  bool zlib = false;     // compressor="vtkZLibDataCompressor"
+  bool big = false;           // byte_order="BigEndian"
+  int header = 4;             // header_type UInt32 (default) or UInt64
+  bool zlib = false;          // compressor="vtkZLibDataCompressor"
   std::string_view appended;  // appended data after its '_' (raw bytes or base64 text)
   bool appended_base64 = false;
   bool has_appended = false;
@@ -295,13 +296,14 @@ std::string payload(const XmlArray& a, const XmlFile& f, Need need) {
   }
   const std::uint64_t nb = word(need(h, "its compression header"), 0);
   if (nb > f.max_bytes / h)
-    throw ReadError(what + " declares " + std::to_string(nb) + " compressed blocks, more than the file can hold");
+    throw ReadError(what + " declares " + std::to_string(nb) +
+                    " compressed blocks, more than the file can hold");
   const std::size_t head = static_cast<std::size_t>((3 + nb) * h);
   const unsigned char* p = need(head, "its table of " + std::to_string(nb) + " compressed blocks");
   const std::uint64_t bs = word(p, 1), last = word(p, 2);
   if (nb > 0 && (bs == 0 || last > bs || bs > f.max_bytes))
-    throw ReadError(what + ": corrupt compression header (block size " + std::to_string(bs) + ", last block " +
-                    std::to_string(last) + ")");
+    throw ReadError(what + ": corrupt compression header (block size " + std::to_string(bs) +
+                    ", last block " + std::to_string(last) + ")");
   const std::uint64_t total = nb == 0 ? 0 : (nb - 1) * bs + (last ? last : bs);
   std::uint64_t csum = 0;
   for (std::uint64_t k = 0; k < nb; ++k) {
@@ -309,7 +311,8 @@ std::string payload(const XmlArray& a, const XmlFile& f, Need need) {
     if (csum > f.max_bytes) throw ReadError(what + ": compressed blocks larger than the file");
   }
   if (total > f.max_bytes)
-    throw ReadError(what + " declares " + std::to_string(total) + " uncompressed bytes, more than zlib can make of the file");
+    throw ReadError(what + " declares " + std::to_string(total) +
+                    " uncompressed bytes, more than zlib can make of the file");
   p = need(head + csum, std::to_string(csum) + " bytes of compressed data");
   std::string out(total, '\0');
   std::uint64_t at = head, to = 0;
@@ -350,7 +353,8 @@ std::string binary_bytes(const XmlArray& a, const XmlFile& f) {
     return payload(a, f, [&](std::size_t n, const std::string& part) {
       if (static_cast<std::size_t>(a.offset) > f.appended.size() ||
           n > f.appended.size() - static_cast<std::size_t>(a.offset))
-        throw ReadError(what + " (appended raw, offset " + std::to_string(a.offset) + ") ends before " + part);
+        throw ReadError(what + " (appended raw, offset " + std::to_string(a.offset) + ") ends before " +
+                        part);
       return reinterpret_cast<const unsigned char*>(f.appended.data()) + a.offset;
     });
   } catch (const std::invalid_argument& e) {
@@ -364,19 +368,21 @@ std::vector<T> numbers(const XmlArray& a, const XmlFile& f) {
   std::vector<T> v;
   const NumType t = xml_type(a.type);
   if (!t.known())
-    throw ReadError(path + ": array '" + a.name + "' has type '" + a.type + "', not a number type VTK writes");
+    throw ReadError(path + ": array '" + a.name + "' has type '" + a.type +
+                    "', not a number type VTK writes");
   if (a.format != "ascii") {
     const std::string b = binary_bytes(a, f);
     if (b.size() % t.size)
-      throw ReadError(path + ": array '" + a.name + "' holds " + std::to_string(b.size()) + " bytes, not a multiple of " +
-                      std::to_string(t.size) + " (" + a.type + ")");
+      throw ReadError(path + ": array '" + a.name + "' holds " + std::to_string(b.size()) +
+                      " bytes, not a multiple of " + std::to_string(t.size) + " (" + a.type + ")");
     v.reserve(b.size() / t.size);
     const auto* p = reinterpret_cast<const unsigned char*>(b.data());
     for (std::size_t k = 0; k < b.size() / t.size; ++k) {
       bool ok = true;
       const T x = load_value<T>(p + k * t.size, t, f.big, ok);
       if (!ok)
-        throw ReadError(path + ": array '" + a.name + "' value " + std::to_string(k) + " is not an integer in range");
+        throw ReadError(path + ": array '" + a.name + "' value " + std::to_string(k) +
+                        " is not an integer in range");
       if constexpr (std::is_floating_point_v<T>)
         if (!std::isfinite(x))
           throw InvalidInput(path + ": array '" + a.name + "' value " + std::to_string(k) + " is not finite");
@@ -397,7 +403,8 @@ std::vector<T> numbers(const XmlArray& a, const XmlFile& f) {
         throw ReadError(path + ": array '" + a.name + "' holds a non-number near '" +
                         std::string(p, std::min<std::size_t>(12, std::strlen(p))) + "'");
       if (!std::isfinite(x))
-        throw InvalidInput(path + ": array '" + a.name + "' value " + std::to_string(v.size()) + " is not finite");
+        throw InvalidInput(path + ": array '" + a.name + "' value " + std::to_string(v.size()) +
+                           " is not finite");
       v.push_back(static_cast<T>(x));
     } else {
       const long long x = std::strtoll(p, &end, 10);
@@ -453,7 +460,8 @@ void assemble(VtuTissue& out, const std::string& path, const std::vector<double>
     // each face takes at least 4 more numbers of the stream (its size and 3 vertex ids)
     if (static_cast<unsigned long long>(nf) > (faces.size() - p) / 4)
       throw ReadError(path + ": 'faces' of cell " + std::to_string(j) + " declares " + std::to_string(nf) +
-                      " faces, more than the remaining " + std::to_string(faces.size() - p) + " numbers can hold");
+                      " faces, more than the remaining " + std::to_string(faces.size() - p) +
+                      " numbers can hold");
     auto& cell = out.polys.cells[j];
     cell.resize(nf);
     for (long long f = 0; f < nf; ++f) {
@@ -467,17 +475,19 @@ void assemble(VtuTissue& out, const std::string& path, const std::vector<double>
       for (long long k = 0; k < nv; ++k) {
         const long long v = next(j);
         if (v < 0 || v >= npts)
-          throw InvalidInput(path + ": cell " + std::to_string(j) + " face " + std::to_string(f) + " uses point " +
-                             std::to_string(v) + " (there are " + std::to_string(npts) + ")");
+          throw InvalidInput(path + ": cell " + std::to_string(j) + " face " + std::to_string(f) +
+                             " uses point " + std::to_string(v) + " (there are " + std::to_string(npts) +
+                             ")");
         cell[f].push_back(static_cast<int>(v));
       }
     }
     if (faceoff && (*faceoff)[j] != static_cast<long long>(p))
-      throw ReadError(path + ": 'faceoffsets' of cell " + std::to_string(j) + " is " + std::to_string((*faceoff)[j]) +
-                      " but its faces end at " + std::to_string(p));
+      throw ReadError(path + ": 'faceoffsets' of cell " + std::to_string(j) + " is " +
+                      std::to_string((*faceoff)[j]) + " but its faces end at " + std::to_string(p));
   }
   if (p != faces.size())
-    throw ReadError(path + ": the face stream has " + std::to_string(faces.size() - p) + " numbers after the last cell");
+    throw ReadError(path + ": the face stream has " + std::to_string(faces.size() - p) +
+                    " numbers after the last cell");
   orient_cells_outward(out.polys, path);
 }
 
@@ -520,8 +530,9 @@ VtuTissue read_vtu(const std::string& path) {
   if (compressor == "vtkZLibDataCompressor")
     f.zlib = true;
   else if (!compressor.empty())
-    throw ReadError(path + ": compressor '" + compressor +
-                    "' cannot be read (only vtkZLibDataCompressor; in ParaView save with Compressor Type ZLib or None)");
+    throw ReadError(
+        path + ": compressor '" + compressor +
+        "' cannot be read (only vtkZLibDataCompressor; in ParaView save with Compressor Type ZLib or None)");
   // zlib inflates at most ~1032:1, so no array decodes to more than this
   f.max_bytes = (f.zlib ? 1100 : 1) * doc_s.size() + 64;
 
@@ -542,7 +553,8 @@ VtuTissue read_vtu(const std::string& path) {
   const auto pts_arrays = arrays(section(piece, "Points"), path);
   if (pts_arrays.empty()) throw ReadError(path + ": no <Points> array");
   if (pts_arrays[0].components != 3)
-    throw ReadError(path + ": <Points> has " + std::to_string(pts_arrays[0].components) + " components, not 3");
+    throw ReadError(path + ": <Points> has " + std::to_string(pts_arrays[0].components) +
+                    " components, not 3");
   const auto coords = numbers<double>(pts_arrays[0], f);
 
   const auto cell_arrays = arrays(section(piece, "Cells"), path);
@@ -552,12 +564,13 @@ VtuTissue read_vtu(const std::string& path) {
   if (!types_a) throw ReadError(path + ": <Cells> has no 'types' array");
   const auto types = numbers<long long>(*types_a, f);
   if (static_cast<long>(types.size()) != ncells)
-    throw ReadError(path + ": 'types' has " + std::to_string(types.size()) + " entries for " + std::to_string(ncells) +
-                    " cells");
+    throw ReadError(path + ": 'types' has " + std::to_string(types.size()) + " entries for " +
+                    std::to_string(ncells) + " cells");
   if (!faces_a) {
     if (named(cell_arrays, "polyhedron_to_faces"))
-      throw ReadError(path + ": polyhedra in VTK 9.4's layout (polyhedron_to_faces, face_connectivity) cannot be "
-                             "read; save with ParaView <= 5.12 or meshio");
+      throw ReadError(path +
+                      ": polyhedra in VTK 9.4's layout (polyhedron_to_faces, face_connectivity) cannot be "
+                      "read; save with ParaView <= 5.12 or meshio");
     for (long j = 0; j < ncells; ++j)
       if (types[j] != 42)
         throw ReadError(path + ": cell " + std::to_string(j) + " has VTK type " + std::to_string(types[j]) +
@@ -617,7 +630,9 @@ class Legacy {
   [[noreturn]] void fail(const std::string& what) const {
     throw ReadError(path_ + ":" + std::to_string(line()) + ": " + what);
   }
-  int line() const { return 1 + static_cast<int>(std::count(s_.begin(), s_.begin() + std::min(pos_, s_.size()), '\n')); }
+  int line() const {
+    return 1 + static_cast<int>(std::count(s_.begin(), s_.begin() + std::min(pos_, s_.size()), '\n'));
+  }
   bool at_end() {
     skip_space();
     return pos_ >= s_.size();
@@ -646,8 +661,10 @@ class Legacy {
     errno = 0;
     char* end = nullptr;
     const long long v = std::strtoll(w.c_str(), &end, 10);
-    if (end == w.c_str() || *end || errno == ERANGE) fail(what + " '" + w.substr(0, 24) + "' is not an integer");
-    if (v < 0 || v > hi) fail(what + " " + std::to_string(v) + " is out of range [0, " + std::to_string(hi) + "]");
+    if (end == w.c_str() || *end || errno == ERANGE)
+      fail(what + " '" + w.substr(0, 24) + "' is not an integer");
+    if (v < 0 || v > hi)
+      fail(what + " " + std::to_string(v) + " is out of range [0, " + std::to_string(hi) + "]");
     return v;
   }
   // n values of `type`, ASCII words or (binary) big-endian bytes after the current line.
@@ -663,10 +680,12 @@ class Legacy {
       const auto nl = s_.find('\n', pos_);
       if (nl == std::string::npos) fail(what + ": no data after its line");
       pos_ = nl + 1;
-      if (n * t.size > s_.size() - pos_) fail(what + ": the file ends inside its " + std::to_string(n) + " binary values");
+      if (n * t.size > s_.size() - pos_)
+        fail(what + ": the file ends inside its " + std::to_string(n) + " binary values");
       for (std::size_t k = 0; k < n; ++k) {
         bool ok = true;
-        const T x = load_value<T>(reinterpret_cast<const unsigned char*>(s_.data()) + pos_ + k * t.size, t, true, ok);
+        const T x =
+            load_value<T>(reinterpret_cast<const unsigned char*>(s_.data()) + pos_ + k * t.size, t, true, ok);
         if (!ok) fail(what + " value " + std::to_string(k) + " is not an integer in range");
         v.push_back(x);
       }
@@ -683,7 +702,8 @@ class Legacy {
         v.push_back(x);
       } else {
         const long long x = std::strtoll(w.c_str(), &end, 10);
-        if (end == w.c_str() || *end || errno == ERANGE) fail(what + " holds a non-integer '" + w.substr(0, 24) + "'");
+        if (end == w.c_str() || *end || errno == ERANGE)
+          fail(what + " holds a non-integer '" + w.substr(0, 24) + "'");
         v.push_back(x);
       }
     }
@@ -725,7 +745,8 @@ class Legacy {
 VtuTissue read_vtk_legacy(const std::string& path) {
   Legacy L(path, slurp_file(path));
   const std::string magic = L.line_text();
-  if (magic.rfind("# vtk DataFile", 0) != 0) throw ReadError(path + ": not a legacy VTK file (no '# vtk DataFile' line)");
+  if (magic.rfind("# vtk DataFile", 0) != 0)
+    throw ReadError(path + ": not a legacy VTK file (no '# vtk DataFile' line)");
   L.line_text();  // title
   const std::string enc = L.keyword();
   if (enc == "BINARY")
@@ -734,7 +755,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
     L.fail("expected ASCII or BINARY, found '" + enc.substr(0, 24) + "'");
   if (L.keyword() != "DATASET") L.fail("expected DATASET");
   const std::string ds = L.keyword();
-  if (ds != "UNSTRUCTURED_GRID") L.fail("DATASET " + ds + " is not UNSTRUCTURED_GRID (a tissue is a grid of polyhedra)");
+  if (ds != "UNSTRUCTURED_GRID")
+    L.fail("DATASET " + ds + " is not UNSTRUCTURED_GRID (a tissue is a grid of polyhedra)");
   const long long big = std::numeric_limits<int>::max();
   long long npts = -1;
   std::vector<double> coords;
@@ -749,8 +771,10 @@ VtuTissue read_vtk_legacy(const std::string& path) {
       if (k == "CELL_DATA" || k == "POINT_DATA") {
         const long long m = L.count(k, big);
         const bool cells = k == "CELL_DATA";
-        if (cells && m != ncells) L.fail("CELL_DATA " + std::to_string(m) + " for " + std::to_string(ncells) + " cells");
-        if (!cells && m != npts) L.fail("POINT_DATA " + std::to_string(m) + " for " + std::to_string(npts) + " points");
+        if (cells && m != ncells)
+          L.fail("CELL_DATA " + std::to_string(m) + " for " + std::to_string(ncells) + " cells");
+        if (!cells && m != npts)
+          L.fail("POINT_DATA " + std::to_string(m) + " for " + std::to_string(npts) + " points");
         n = m;
         keep = cells;
         continue;
@@ -766,7 +790,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
           next = L.word();
         }
         std::transform(next.begin(), next.end(), next.begin(), [](char c) { return std::toupper(c); });
-        if (next != "LOOKUP_TABLE") L.fail("SCALARS " + name + ": expected LOOKUP_TABLE, found '" + next + "'");
+        if (next != "LOOKUP_TABLE")
+          L.fail("SCALARS " + name + ": expected LOOKUP_TABLE, found '" + next + "'");
         L.word();  // its name
         auto v = L.values<double>(static_cast<std::size_t>(n * nc), type, "SCALARS " + name);
         if (keep && nc == 1) out.fields.emplace_back(name, std::move(v));
@@ -794,7 +819,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
       } else if (k == "METADATA") {
         L.fail("METADATA in an unexpected place");
       } else {
-        L.fail("attribute '" + k.substr(0, 24) + "' cannot be read (SCALARS, VECTORS, NORMALS, TENSORS and FIELD can)");
+        L.fail("attribute '" + k.substr(0, 24) +
+               "' cannot be read (SCALARS, VECTORS, NORMALS, TENSORS and FIELD can)");
       }
     }
   };
@@ -816,7 +842,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
         ncells = a - 1;
         for (long long j = 0; j <= ncells; ++j)
           if (cell_offsets[j] < (j ? cell_offsets[j - 1] : 0) || cell_offsets[j] > b)
-            L.fail("OFFSETS entry " + std::to_string(j) + " = " + std::to_string(cell_offsets[j]) + " is out of order");
+            L.fail("OFFSETS entry " + std::to_string(j) + " = " + std::to_string(cell_offsets[j]) +
+                   " is out of order");
         if (cell_offsets[0] != 0 || cell_offsets[ncells] != b) L.fail("OFFSETS do not span CONNECTIVITY");
       } else {  // up to 4.2: CELLS n size, then per cell its count and ids
         ncells = a;
@@ -830,7 +857,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
           p += 1 + flat[p];
           cell_offsets.push_back(static_cast<long long>(cell_conn.size()));
         }
-        if (p != flat.size()) L.fail("CELLS: " + std::to_string(flat.size() - p) + " numbers after the last cell");
+        if (p != flat.size())
+          L.fail("CELLS: " + std::to_string(flat.size() - p) + " numbers after the last cell");
       }
       have_cells = true;
       L.skip_metadata();
@@ -840,8 +868,10 @@ VtuTissue read_vtk_legacy(const std::string& path) {
     } else if (k == "CELL_DATA" || k == "POINT_DATA") {
       if (!have_cells || npts < 0) L.fail(k + " before POINTS and CELLS");
       const long long n = L.count(k, big);
-      if (k == "CELL_DATA" && n != ncells) L.fail("CELL_DATA " + std::to_string(n) + " for " + std::to_string(ncells) + " cells");
-      if (k == "POINT_DATA" && n != npts) L.fail("POINT_DATA " + std::to_string(n) + " for " + std::to_string(npts) + " points");
+      if (k == "CELL_DATA" && n != ncells)
+        L.fail("CELL_DATA " + std::to_string(n) + " for " + std::to_string(ncells) + " cells");
+      if (k == "POINT_DATA" && n != npts)
+        L.fail("POINT_DATA " + std::to_string(n) + " for " + std::to_string(npts) + " points");
       attributes(n, k == "CELL_DATA");
     } else if (k == "FIELD") {  // dataset field data (e.g. TimeValue): read and dropped
       L.word();
@@ -860,8 +890,8 @@ VtuTissue read_vtk_legacy(const std::string& path) {
   if (npts < 1) throw InvalidInput(path + ": no POINTS");
   if (!have_cells || ncells < 1) throw InvalidInput(path + ": no CELLS");
   if (static_cast<long long>(types.size()) != ncells)
-    throw ReadError(path + ": CELL_TYPES has " + std::to_string(types.size()) + " entries for " + std::to_string(ncells) +
-                    " cells");
+    throw ReadError(path + ": CELL_TYPES has " + std::to_string(types.size()) + " entries for " +
+                    std::to_string(ncells) + " cells");
   // a polyhedron's connectivity in the legacy format is its face stream
   std::vector<long long> faces(cell_conn.begin(), cell_conn.end());
   std::vector<long long> faceoff(cell_offsets.begin() + 1, cell_offsets.end());
@@ -885,7 +915,8 @@ VtuTissue read_vtk_any(const std::string& path) {
   if (!in) throw ReadError("cannot open '" + path + "'");
   char head[14] = {};
   in.read(head, sizeof head);
-  if (std::string_view(head, static_cast<std::size_t>(in.gcount())) == "# vtk DataFile") return read_vtk_legacy(path);
+  if (std::string_view(head, static_cast<std::size_t>(in.gcount())) == "# vtk DataFile")
+    return read_vtk_legacy(path);
   return read_vtu(path);
 }
 

@@ -455,7 +455,7 @@ size = "64x48"
   const std::string vtu = slurp(dir / "tissue_0000.vtu");
   const auto cd = vtu.find("<CellData>");
   ASSERT_NE(cd, std::string::npos);
-  const std::string cell_data = vtu.substr(cd);
+  const std::string cell_data = vtu.substr(cd, vtu.find("</CellData>") - cd);  // not the appended bytes
   const std::regex name(R"re(Name="([^"]+)")re");
   for (auto it = std::sregex_iterator(cell_data.begin(), cell_data.end(), name); it != std::sregex_iterator();
        ++it)

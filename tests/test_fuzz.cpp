@@ -60,7 +60,8 @@ struct Reader {
 
 Reader reader(const std::string& name) {
   if (name == "obj") return {name, ".obj", fuzz::load_obj};
-  if (name == "vtu") return {name, ".vtu", fuzz::load_vtu};
+  if (name == "vtu" || name == "vtu_binary") return {name, ".vtu", fuzz::load_vtu};
+  if (name == "vtk") return {name, ".vtk", fuzz::load_vtu};
   if (name == "checkpoint") return {name, ".tvc", fuzz::load_checkpoint};
   if (name == "scene")
     return {name, ".toml", [](const std::string& p) { return fuzz::load_scene(fuzz::read_text(p)); }};
@@ -71,6 +72,8 @@ std::string seed_text(const std::string& name) {
   const fuzz::Seeds& s = seeds();
   if (name == "obj") return s.obj;
   if (name == "vtu") return s.vtu;
+  if (name == "vtu_binary") return s.vtu_binary;
+  if (name == "vtk") return s.vtk_legacy;
   if (name == "checkpoint") return s.checkpoint;
   if (name == "scene") return s.scene;
   return s.csv;
@@ -155,6 +158,8 @@ void replay(const std::string& kind, const std::string& name) {
 
 TEST(Fuzz, ObjImport) { fuzz_reader("obj"); }
 TEST(Fuzz, Vtu) { fuzz_reader("vtu"); }
+TEST(Fuzz, VtuBinary) { fuzz_reader("vtu_binary"); }
+TEST(Fuzz, VtkLegacy) { fuzz_reader("vtk"); }
 TEST(Fuzz, Checkpoint) { fuzz_reader("checkpoint"); }
 TEST(Fuzz, Scene) { fuzz_reader("scene"); }
 TEST(Fuzz, InitCsv) { fuzz_reader("csv"); }

@@ -105,7 +105,7 @@ TEST(IO, ImportOrientsInwardCellOutward) {
 TEST(IO, VtuIsWellFormed) {
   Tissue a = Tissue::from_polys(build_block(2, 1, 1));
   const std::string path = (tmpdir() / "t.vtu").string();
-  export_vtu(path, a.topo, a.X, {{"volume", {1.0, 1.0}}});
+  export_vtu(path, a.topo, a.X, {{"volume", {1.0, 1.0}}}, {true});
   std::ifstream f(path);
   std::stringstream ss;
   ss << f.rdbuf();

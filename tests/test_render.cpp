@@ -335,10 +335,10 @@ TEST(VtuRead, RoundTripOfExportVtu) {
   for (int j = 0; j < t.num_cells(); ++j) a[j] = 0.1 * j + 1.0 / 3.0, id[j] = j;
   const fs::path d = temp_dir();
   const std::string path = (d / "t.vtu").string();
-  export_vtu(path, t.topo, t.X, {{"conc_A", a}, {"id", id}});
+  export_vtu(path, t.topo, t.X, {{"conc_A", a}, {"id", id}}, {true});  // ASCII: the text is edited below
   const VtuTissue v = read_vtu(path);
   ASSERT_EQ(v.polys.num_cells(), static_cast<std::size_t>(t.num_cells()));
-  ASSERT_EQ(v.fields.size(), 2u);
+  ASSERT_EQ(v.fields.size(), 3u);  // and neighbour_count
   EXPECT_EQ(v.fields[0].first, "conc_A");
   EXPECT_EQ(v.fields[0].second, a);  // %.17g is exact
   Tissue back = Tissue::from_polys(v.polys, path);

@@ -369,7 +369,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       }
       fields.emplace_back("curvature", curv);
       const std::string name = numbered("tissue", n, ".vtu");
-      export_vtu(dir + "/" + name, c, T.X, fields, {sc.text("output", "vtu_format") == "ascii", &st.id, &st.parent, &st.birth_t});
+      export_vtu(dir + "/" + name, c, T.X, fields,
+                 {sc.text("output", "vtu_format") == "ascii", &st.id, &st.parent, &st.birth_t});
       pvd_entries += "<DataSet timestep=\"" + fmt17(clk.t) + "\" file=\"" + name + "\"/>\n";
       write_file_atomic(dir + "/tissue.pvd",
                         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n<Collection>\n" +

@@ -107,7 +107,7 @@ inline Outcome load_obj(const std::string& path) {
 
 inline Outcome load_vtu(const std::string& path) {
   return guarded([&] {
-    const VtuTissue v = read_vtu(path);
+    const VtuTissue v = read_vtk_any(path);
     const Tissue t = Tissue::from_polys(v.polys, path);
     check_tissue_invariants(t);
     for (const auto& [name, vals] : v.fields) {
@@ -166,6 +166,8 @@ inline Outcome load_csv(const std::string& path, const Tissue& base) {
 struct Seeds {
   Tissue tissue;  // a small vesicle, concentrations set
   std::string obj, vtu, checkpoint, scene, csv;
+  std::string vtu_binary;  // the same VTU, zlib-compressed appended (export_vtu's default)
+  std::string vtk_legacy;  // ParaView 5.11's legacy binary .vtk of a 6-cell aggregate (tests/data/vtk)
 };
 
 inline Seeds make_seeds(const std::string& dir) {
@@ -187,7 +189,8 @@ inline Seeds make_seeds(const std::string& dir) {
   std::vector<double> a(t.num_cells());
   for (int j = 0; j < t.num_cells(); ++j) a[j] = t.state.m(0, j) / g.cell_volume[j];
   fields.emplace_back("conc_A", a);
-  export_vtu(dir + "/seed.vtu", t.topo, t.X, fields);
+  export_vtu(dir + "/seed.vtu", t.topo, t.X, fields, {true});
+  export_vtu(dir + "/seed_binary.vtu", t.topo, t.X, fields);
   RunClock clk;
   clk.t = 2.5;
   clk.step = 500;
@@ -207,6 +210,8 @@ inline Seeds make_seeds(const std::string& dir) {
   write_text(dir + "/seed.csv", csv.str());
   s.obj = read_text(dir + "/seed.obj");
   s.vtu = read_text(dir + "/seed.vtu");
+  s.vtu_binary = read_text(dir + "/seed_binary.vtu");
+  s.vtk_legacy = read_text(std::string(TV_SOURCE_DIR) + "/tests/data/vtk/paraview_legacy_binary.vtk");
   s.checkpoint = read_text(dir + "/seed.tvc");
   s.scene =
       scene::Scene::default_text() +
