@@ -917,6 +917,15 @@ VtuTissue read_vtk_any(const std::string& path) {
   in.read(head, sizeof head);
   if (std::string_view(head, static_cast<std::size_t>(in.gcount())) == "# vtk DataFile")
     return read_vtk_legacy(path);
+  std::string e = path.substr(path.size() >= 4 ? path.size() - 4 : 0);
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (e == ".vtk") {  // legacy by its name; XML only when it says so
+    char more[4096] = {};
+    in.read(more, sizeof more);
+    if (std::string_view(more, static_cast<std::size_t>(in.gcount())).find("<VTKFile") ==
+        std::string_view::npos)
+      throw ReadError(path + ": not a VTK file (no '# vtk DataFile' first line, no <VTKFile> element)");
+  }
   return read_vtu(path);
 }
 

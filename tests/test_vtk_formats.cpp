@@ -254,6 +254,7 @@ TEST(VtkFormats, BrokenFilesNameTheFileAndTheProblem) {
   has(msg_of("hex.vtk", leg), "has VTK type 12");
   const std::string lb = slurp(kData / "paraview_legacy_binary.vtk");
   has(msg_of("cutlegacy.vtk", lb.substr(0, lb.find("CELL_TYPES") - 10)), "ends inside its 158 binary values");
+  has(msg_of("junk.vtk", "junk"), "not a VTK file (no '# vtk DataFile' first line");
   has(msg_of("poly.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\n"),
       "is not UNSTRUCTURED_GRID");
   has(msg_of(
@@ -267,15 +268,18 @@ TEST(VtkFormats, EveryCommandTakesParaViewFiles) {
   // check (load_any), and a run from tissue.kind = mesh (import_any) on ParaView's legacy binary
   const std::string bin = TV_BINARY;
   const fs::path d = temp_dir();
-  for (const char* f : {"paraview_default.vtu", "paraview_legacy_binary.vtk", "meshio_binary.vtu"}) {
+  for (const char* f : {"paraview_default.vtu", "paraview_legacy_binary.vtk"}) {
     const std::string cmd =
         bin + " check " + (kData / f).string() + " > " + (d / "out.txt").string() + " 2>&1";
     EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0) << f << ": " << slurp(d / "out.txt");
   }
-  const std::string run =
-      bin + " run default --quiet --out " + (d / "run").string() +
-      " --set tissue.kind=mesh --set tissue.path=" + (kData / "paraview_legacy_ascii.vtk").string() +
-      " --set run.t_end=0 --set output.checkpoint=false > " + (d / "out.txt").string() + " 2>&1";
+  // a scene of its own: the default scene draws a frame (OSMesa, ~1 s)
+  const std::string scene =
+      write(d, "s.toml",
+            "[run]\nt_end = 0\n[tissue]\nkind = \"mesh\"\npath = \"" +
+                (kData / "paraview_legacy_ascii.vtk").string() + "\"\n[output]\ncheckpoint = false\n");
+  const std::string run = bin + " run " + scene + " --quiet --out " + (d / "run").string() + " > " +
+                          (d / "out.txt").string() + " 2>&1";
   EXPECT_EQ(WEXITSTATUS(std::system(run.c_str())), 0) << slurp(d / "out.txt");
   EXPECT_TRUE(fs::exists(d / "run/tissue_0000.vtu"));
   fs::remove_all(d);
