@@ -138,10 +138,21 @@ def main():
         report["paraview_reads_ours"][p] = {"cells": s["cells"], "types": s["types"], "faces": s["faces"],
                                             "arrays": s["arrays"],
                                             "max_rel_volume_difference": max(rel) if rel else None}
-        report["meshio_reads_ours"][p] = meshio_summary(p)
+        report["meshio_reads_ours"][p] = m = meshio_summary(p)
+        # both tools find our 6 polyhedra, the same faces per cell, and the run's arrays
+        assert s["cells"] == m["cells"] == 6 and s["types"] == [42], (p, s, m)
+        assert s["faces"] == m["faces"], (p, s["faces"], m["faces"])
+        if p.startswith("run_"):
+            for a in ("parent", "birth_t", "neighbour_count", "neighbours", "volume"):
+                assert a in s["arrays"] and a in m["arrays"], (p, a)
+        assert m["field_data"] == ["volume_convention"], m
     with tempfile.TemporaryDirectory() as d:
         run([tv, "generate", "vesicle", "--cells", "100", "--seed", "1", "-o", f"{d}/vesicle.vtu"])
         s = pv("-", d, "read", f"{d}/vesicle.vtu")[f"{d}/vesicle.vtu"]
+        # mixed polyhedra (cells of several vertex counts): what meshio 5 could not read before
+        m = meshio_summary(f"{d}/vesicle.vtu")
+        assert s["cells"] == m["cells"] == 100 and len(m["blocks"]) > 1 and s["faces"] == m["faces"], m
+        report["meshio_reads_vesicle100_blocks"] = m["blocks"]
         rel = [(a - b) / b for a, b in zip(s["vtk_volume"], s["volume"])]
         report["vesicle100_vtk_minus_ours_relative"] = {"min": min(rel), "max": max(rel),
                                                          "mean": sum(rel) / len(rel)}
