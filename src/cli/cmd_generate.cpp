@@ -94,7 +94,7 @@ int run_generate(const std::vector<std::string>& args) {
   } else if (ext == "vtu") {
     std::vector<double> id(t.state.id.begin(), t.state.id.end());
     std::vector<double> vol(g.cell_volume.data(), g.cell_volume.data() + g.cell_volume.size());
-    tv::export_vtu(out, t.topo, t.X, {{"id", id}, {"volume", vol}});
+    tv::export_vtu(out, t.topo, t.X, {{"id", id}, {"volume", vol}}, {false, &t.state.id});  // neighbours as ids
   } else {
     tv::export_assimp(out, fmt->assimp_id, t.topo, t.X, /*triangulate=*/true, &t.state.id);
   }
