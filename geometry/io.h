@@ -72,7 +72,7 @@ struct VtuOptions {
   // false: binary, appended raw, zlib-compressed (vtkZLibDataCompressor, UInt64 headers): what
   // ParaView saves by default. true: every array as ASCII text (output.vtu_format = "ascii").
   bool ascii = false;
-  // Stable cell ids, used for `neighbours` (else the cell index), and the `parent` and `birth_t`
+  // Stable cell ids, used for `neighbours` (else the cells' positions in the file), and the `parent` and `birth_t`
   // cell arrays, each written when given (#C values).
   const std::vector<std::int64_t>* ids = nullptr;
   const std::vector<std::int64_t>* parent = nullptr;
