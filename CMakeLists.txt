@@ -41,12 +41,19 @@ find_package(JPEG REQUIRED)
 find_package(CLI11 QUIET)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
+# geometry/ hot passes: the geometry pass and its cache, in a target of their own that never sees
+# CGAL's compile flags (CGAL's exact kernels need -frounding-math; the hot code must not get it).
+set(TV_GEOMETRY_PASS_SRC ${CMAKE_SOURCE_DIR}/geometry/geometry.cpp ${CMAKE_SOURCE_DIR}/geometry/geometry_cache.cpp)
+add_library(tvgeometrypass STATIC ${TV_GEOMETRY_PASS_SRC})
+target_include_directories(tvgeometrypass PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(tvgeometrypass PUBLIC Eigen3::Eigen)
+
 # geometry/: the cell network (CGAL lives only in these .cpp files), builders, import/export.
 file(GLOB_RECURSE TV_GEOMETRY_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/geometry/*.cpp)
+list(REMOVE_ITEM TV_GEOMETRY_SRC ${TV_GEOMETRY_PASS_SRC})
 add_library(tvgeometry STATIC ${TV_GEOMETRY_SRC})
 target_include_directories(tvgeometry PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
-# CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
+target_link_libraries(tvgeometry PUBLIC tvgeometrypass Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
 
 # render/: OSMesa figures from a plain render mesh, never CGAL.
 file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)

@@ -1,7 +1,10 @@
 #include "geometry/compiled.h"
 
+#include "geometry/edge_key.h"
+
 #include <algorithm>
 #include <map>
+#include <tuple>
 #include <unordered_map>
 
 namespace tv {
@@ -31,9 +34,7 @@ void finish_compiled(Compiled& c) {
   for (int f = 0; f < c.num_faces; ++f) {
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
     for (int k = 0; k < n; ++k) {
-      std::uint64_t a = c.face_vtx[b + k], d = c.face_vtx[b + (k + 1) % n];
-      if (a > d) std::swap(a, d);
-      keys.push_back((a << 32) | d);
+      keys.push_back(undirected_edge_key(c.face_vtx[b + k], c.face_vtx[b + (k + 1) % n]));
     }
   }
   std::sort(keys.begin(), keys.end());
@@ -41,8 +42,7 @@ void finish_compiled(Compiled& c) {
   c.edge_a.resize(keys.size());
   c.edge_b.resize(keys.size());
   for (std::size_t e = 0; e < keys.size(); ++e) {
-    c.edge_a[e] = static_cast<int>(keys[e] >> 32);
-    c.edge_b[e] = static_cast<int>(keys[e] & 0xffffffffu);
+    std::tie(c.edge_a[e], c.edge_b[e]) = edge_key_ends(keys[e]);
   }
   c.interior_faces.clear();
   for (int f = 0; f < c.num_faces; ++f)

@@ -18,13 +18,16 @@ Vec3 face_centre(const Compiled& c, const Positions& X, int f) {
   return length_weighted_centre(c.face_ptr[f + 1] - c.face_ptr[f], [&](int k) { return Vec3(X.col(v[k])); });
 }
 
-void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
+void compute_geometry(const Compiled& c, const Positions& X, Geometry& g, unsigned what) {
+  what = geometry_closure(what);
+  if (!what) return;
   const int nf = c.num_faces, nc = c.num_cells;
   g.resize(nf, nc);
+  const bool centroids = what & kCellCentroids;
   // Per-face first moment of the fan tetrahedra (origin, r_alpha, r_a, r_b), outward for cell0.
   // A per-thread scratch buffer, so that a pass allocates nothing once sizes are stable.
   thread_local Eigen::Matrix3Xd face_moment;
-  if (face_moment.cols() != nf) face_moment.resize(3, nf);
+  if (centroids && face_moment.cols() != nf) face_moment.resize(3, nf);
   const int* fv = c.face_vtx.data();
   for (int f = 0; f < nf; ++f) {
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
@@ -37,16 +40,18 @@ void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
       const Vec3 cr = (ra - rc).cross(rb - rc);
       vec += 0.5 * cr;
       area += 0.5 * cr.norm();
-      const double v6 = rc.dot(ra.cross(rb)) / 6.0;
-      vol += v6;
-      mom += v6 * 0.25 * (rc + ra + rb);
+      if (centroids)
+        add_fan_tetrahedron(rc, ra, rb, vol, mom);
+      else
+        vol += fan_tetrahedron_volume(rc, ra, rb);
     }
     g.face_centre.col(f) = rc;
     g.face_vector.col(f) = vec;
     g.face_area[f] = area;
     g.face_volume[f] = vol;
-    face_moment.col(f) = mom;
+    if (centroids) face_moment.col(f) = mom;
   }
+  if (!(what & kCellGeometry)) return;
   for (int j = 0; j < nc; ++j) {
     double v = 0, s = 0;
     Vec3 m = Vec3::Zero();
@@ -54,13 +59,37 @@ void compute_geometry(const Compiled& c, const Positions& X, Geometry& g) {
       const int f = c.cell_face[p];
       const double sg = c.cell_face_sign[p];
       v += sg * g.face_volume[f];
-      m += sg * face_moment.col(f);
+      if (centroids) m += sg * face_moment.col(f);
       s += g.face_area[f];
     }
     g.cell_volume[j] = v;
     g.cell_area[j] = s;
-    g.cell_centroid.col(j) = v != 0 ? Vec3(m / v) : cell_vertex_mean(c, X, j);
+    if (centroids) g.cell_centroid.col(j) = v != 0 ? Vec3(m / v) : cell_vertex_mean(c, X, j);
   }
+}
+
+void loops_volume(const std::vector<std::vector<int>>& loops, const Positions& X, double& volume, Vec3& centroid) {
+  const Vec3 o = X.col(loops.front().front());  // local origin: keeps round-off relative to the cell
+  double v = 0;
+  Vec3 m = Vec3::Zero();
+  for (const auto& l : loops) {
+    const int n = static_cast<int>(l.size());
+    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); }) - o;
+    for (int k = 0; k < n; ++k)
+      add_fan_tetrahedron(rc, Vec3(X.col(l[k]) - o), Vec3(X.col(l[k + 1 == n ? 0 : k + 1]) - o), v, m);
+  }
+  volume = v;
+  centroid = (v != 0 ? Vec3(m / v) : Vec3::Zero()) + o;
+}
+
+std::pair<int, int> apical_basal_faces(const Compiled& c, int cell) {
+  int ap = -1, ba = -1;
+  for (int p = c.cell_ptr[cell]; p < c.cell_ptr[cell + 1]; ++p) {
+    const int f = c.cell_face[p];
+    if (c.face_kind[f] == FaceKind::Apical) ap = f;
+    if (c.face_kind[f] == FaceKind::Basal) ba = f;
+  }
+  return {ap, ba};
 }
 
 Vec3 cell_vertex_mean(const Compiled& c, const Positions& X, int cell) {
@@ -71,12 +100,7 @@ Vec3 cell_vertex_mean(const Compiled& c, const Positions& X, int cell) {
 }
 
 Vec3 apico_basal_axis(const Compiled& c, const Geometry& g, int cell) {
-  int ap = -1, ba = -1;
-  for (int p = c.cell_ptr[cell]; p < c.cell_ptr[cell + 1]; ++p) {
-    const int f = c.cell_face[p];
-    if (c.face_kind[f] == FaceKind::Apical) ap = f;
-    if (c.face_kind[f] == FaceKind::Basal) ba = f;
-  }
+  const auto [ap, ba] = apical_basal_faces(c, cell);
   if (ap < 0 || ba < 0) return Vec3::Zero();
   return g.face_centre.col(ap) - g.face_centre.col(ba);
 }

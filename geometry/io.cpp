@@ -1,5 +1,6 @@
 #include "geometry/io.h"
 
+#include "geometry/edge_key.h"
 #include "geometry/geometry.h"
 
 #include <Eigen/Geometry>
@@ -46,24 +47,6 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
 }
 
-namespace {
-
-std::uint64_t ekey(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
-double loop_signed_volume(const std::vector<Vec3>& P, const std::vector<std::vector<int>>& faces) {
-  double v = 0;
-  for (const auto& l : faces) {
-    const int n = static_cast<int>(l.size());
-    const Vec3 c = length_weighted_centre(n, [&](int k) { return P[l[k]]; });
-    for (int k = 0; k < n; ++k) v += c.dot(P[l[k]].cross(P[l[(k + 1) % n]])) / 6.0;
-  }
-  return v;
-}
-
-}  // namespace
-
 void orient_cells_outward(PolyTissue& t, const std::string& source) {
   for (std::size_t j = 0; j < t.cells.size(); ++j) {
     auto& faces = t.cells[j];
@@ -82,11 +65,11 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       const auto& l = faces[k];
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
-        inc[ekey(std::min(a, b), std::max(a, b))].emplace_back(static_cast<int>(k), a < b);
+        inc[undirected_edge_key(a, b)].emplace_back(static_cast<int>(k), a < b);
       }
     }
     for (const auto& [key, list] : inc) {
-      const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+      const auto [a, b] = edge_key_ends(key);
       if (list.size() == 1)
         throw InvalidInput(who + " is not closed: edge " + std::to_string(a) + "-" + std::to_string(b) +
                            " belongs to only one of its faces");
@@ -105,7 +88,7 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
         const bool dir_k = (a < b) != (flip[k] == 1);
-        for (auto [o, dir] : inc[ekey(std::min(a, b), std::max(a, b))]) {
+        for (auto [o, dir] : inc[undirected_edge_key(a, b)]) {
           if (o == k) continue;
           const int want = (dir == dir_k) ? 1 : 0;  // neighbours must run the edge the other way
           if (flip[o] < 0) {
@@ -121,7 +104,10 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       if (flip[k] < 0) throw InvalidInput(who + " is not connected: its faces form more than one surface");
       if (flip[k] == 1) std::reverse(faces[k].begin(), faces[k].end());
     }
-    const double v = loop_signed_volume(t.points, faces);
+    double v;
+    Vec3 centroid;
+    loops_volume(faces, Eigen::Map<const Positions>(t.points.front().data(), 3, static_cast<Eigen::Index>(t.points.size())),
+                 v, centroid);
     if (v < 0)
       for (auto& l : faces) std::reverse(l.begin(), l.end());
   }
@@ -423,7 +409,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
     for (int k = 0; k < m; ++k)
       for (int i = 0; i < 3; ++i) {
         const int a = F[k][i], b = F[k][(i + 1) % 3];
-        auto& e = edges[ekey(std::min(a, b), std::max(a, b))];
+        auto& e = edges[undirected_edge_key(a, b)];
         if (e[0] < 2) e[1 + e[0]] = k;
         ++e[0];
       }
@@ -433,7 +419,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
       if (e[0] != 2) continue;  // open or non-manifold: orient_cells_outward reports it
       const int t1 = e[1], t2 = e[2];
       if (label[t1] != label[t2] || label[t1] == -2) continue;
-      const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+      const auto [a, b] = edge_key_ends(key);
       // on the outer surface, an edge that another cell also has is a real edge between faces
       if (label[t1] == -1 && other_with_all(j, {a, b}) != -1) continue;
       if (normal[t1].dot(normal[t2]) < cos_tol && !normal[t1].isZero() && !normal[t2].isZero()) continue;
@@ -457,7 +443,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
         for (int k : g)
           for (int i = 0; i < 3; ++i) {
             const int a = F[k][i], b = F[k][(i + 1) % 3];
-            ++count[ekey(std::min(a, b), std::max(a, b))];
+            ++count[undirected_edge_key(a, b)];
           }
         std::unordered_map<int, std::array<int, 2>> nb;
         bool disc = true;
@@ -465,7 +451,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
         for (const auto& [key, c] : count) {
           if (c != 1) continue;
           ++nboundary;
-          const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+          const auto [a, b] = edge_key_ends(key);
           for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
             auto [it, fresh] = nb.try_emplace(x, std::array<int, 2>{y, -1});
             if (!fresh) {
@@ -479,7 +465,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
           int a = -1, b = -1;
           for (int i = 0; i < 3 && a < 0; ++i) {
             const int x = F[g[0]][i], y = F[g[0]][(i + 1) % 3];
-            if (count[ekey(std::min(x, y), std::max(x, y))] == 1) a = x, b = y;
+            if (count[undirected_edge_key(x, y)] == 1) a = x, b = y;
           }
           if (a >= 0) {
             loop.push_back(a);

@@ -2,6 +2,8 @@
 // includes CGAL's map headers.
 #include "geometry/network.h"
 
+#include "geometry/edge_key.h"
+
 #include <CGAL/Combinatorial_map.h>
 
 #include <algorithm>
@@ -30,11 +32,6 @@ struct Items {
 using CMap = CGAL::Combinatorial_map<3, Items>;
 using Dart = CMap::Dart_handle;
 using DartC = CMap::Dart_const_handle;
-
-std::uint64_t edge_key(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-         static_cast<std::uint32_t>(b);
-}
 
 std::string loop_str(const std::vector<int>& l) {
   std::ostringstream s;
@@ -88,7 +85,7 @@ struct CellNetwork::Impl {
       }
     }
     for (auto& [key, d] : directed) {
-      const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+      const auto [a, b] = edge_key_ends(key);
       auto it = directed.find(edge_key(b, a));
       if (it == directed.end()) {
         throw InvalidInput(source + ": cell " + std::to_string(cell) + " is not closed: edge " +
@@ -338,7 +335,7 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
           throw InvalidInput(who + ": edge used twice in the same direction");
     }
     for (const auto& [key, one] : directed)
-      if (!directed.count(edge_key(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32))))
+      if (!directed.count(reversed_edge_key(key)))
         throw InvalidInput(who + " is not closed");
   }
   // Faces that will be open once the cells are removed: the neighbours' faces that face them

@@ -3,6 +3,7 @@
 #pragma once
 #include <string>
 
+#include "geometry/geometry_cache.h"
 #include "geometry/network.h"
 
 namespace tv {
@@ -32,6 +33,8 @@ struct Tissue {
   Compiled topo;
   CellState state;
   std::uint64_t topology_version = 0;  // bumped by every recompile
+  // The geometry of the current state, shared by every module (geometry/geometry_cache.h).
+  mutable GeometryCache geometry_cache;
 
   // Builds the map from polygon lists and compiles; initial cell state with v_eq = 1.
   static Tissue from_polys(const PolyTissue& t, const std::string& source = "tissue");
@@ -40,6 +43,12 @@ struct Tissue {
   int num_cells() const { return topo.num_cells; }
   int num_vertices() const { return static_cast<int>(X.cols()); }
   PolyTissue polygons() const { return net.polygons(X); }
+  // The geometry at the current positions and topology with at least `what` and the quantities
+  // required from geometry_cache: one pass per state, however many modules read it. The
+  // reference's values change with the next change of X or of the topology.
+  const Geometry& geometry(unsigned what = kAllGeometry) const {
+    return geometry_cache.get(topo, topology_version, X, what);
+  }
 };
 
 }  // namespace tv

@@ -5,6 +5,8 @@
 #include <set>
 #include <unordered_map>
 
+#include "geometry/edge_key.h"
+#include "geometry/geometry.h"
 #include "geometry/topology_detail.h"
 #include "geometry/validity.h"
 
@@ -78,9 +80,7 @@ std::vector<int> surface_components(const Compiled& c) {
     if (c.face_cell1[f] >= 0) continue;
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
     for (int k = 0; k < n; ++k) {
-      std::uint64_t x = c.face_vtx[b + k], y = c.face_vtx[b + (k + 1) % n];
-      if (x > y) std::swap(x, y);
-      edge_face.emplace_back((x << 32) | y, f);
+      edge_face.emplace_back(undirected_edge_key(c.face_vtx[b + k], c.face_vtx[b + (k + 1) % n]), f);
     }
   }
   std::sort(edge_face.begin(), edge_face.end());
@@ -97,40 +97,6 @@ std::vector<int> surface_components(const Compiled& c) {
   return comp;
 }
 
-namespace {
-Vec3 loop_centre(const Loop& l, const Positions& X) {
-  Vec3 acc = Vec3::Zero(), mean = Vec3::Zero();
-  double L = 0;
-  const int n = static_cast<int>(l.size());
-  for (int k = 0; k < n; ++k) {
-    const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
-    const double len = (rb - ra).norm();
-    acc += 0.5 * len * (ra + rb);
-    L += len;
-    mean += ra;
-  }
-  return L > 0 ? Vec3(acc / L) : Vec3(mean / n);
-}
-}  // namespace
-
-void loops_volume(const std::vector<Loop>& loops, const Positions& X, double& volume, Vec3& centroid) {
-  const Vec3 o = X.col(loops.front().front());  // local origin: keeps round-off relative to the cell
-  double v = 0;
-  Vec3 m = Vec3::Zero();
-  for (const Loop& l : loops) {
-    const Vec3 rc = loop_centre(l, X) - o;
-    const int n = static_cast<int>(l.size());
-    for (int k = 0; k < n; ++k) {
-      const Vec3 ra = X.col(l[k]) - o, rb = X.col(l[(k + 1) % n]) - o;
-      const double v6 = rc.dot(ra.cross(rb)) / 6.0;
-      v += v6;
-      m += v6 * 0.25 * (rc + ra + rb);
-    }
-  }
-  volume = v;
-  centroid = (v != 0 ? Vec3(m / v) : Vec3::Zero()) + o;
-}
-
 std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Positions& X) {
   for (const auto& loops : cells) {
     if (loops.size() < 4) return "cell_too_few_faces";
@@ -143,17 +109,17 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
       std::sort(s.begin(), s.end());
       if (std::adjacent_find(s.begin(), s.end()) != s.end()) return "face_repeats_vertex";
       for (std::size_t i = 0; i < l.size(); ++i) {
-        const std::uint64_t a = static_cast<std::uint32_t>(l[i]), b = static_cast<std::uint32_t>(l[(i + 1) % l.size()]);
-        if (!directed.emplace((a << 32) | b, static_cast<int>(k)).second) return "cell_not_closed";
+        if (!directed.emplace(edge_key(l[i], l[(i + 1) % l.size()]), static_cast<int>(k)).second)
+          return "cell_not_closed";
         verts.insert(l[i]);
       }
     }
     std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;  // face pair -> shared edges
     for (const auto& [key, fa] : directed) {
-      const std::uint64_t a = key >> 32, b = key & 0xffffffffu;
-      auto it = directed.find((b << 32) | a);
+      const auto [a, b] = edge_key_ends(key);
+      auto it = directed.find(reversed_edge_key(key));
       if (it == directed.end()) return "cell_not_closed";
-      if (a < b) shared[{std::min(fa, it->second), std::max(fa, it->second)}].emplace_back(int(a), int(b));
+      if (a < b) shared[{std::min(fa, it->second), std::max(fa, it->second)}].emplace_back(a, b);
     }
     // Two faces may share a chain of edges only when it is one old edge subdivided: its inner
     // vertices lie in these two faces only (a neighbour's edge that gained a division vertex,
@@ -181,8 +147,8 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
     loops_volume(loops, X, vol, ctr);
     if (!(vol > 0) || !ctr.allFinite()) return "nonpositive_volume";
     for (const Loop& l : loops) {
-      const Vec3 rc = loop_centre(l, X);
       const int n = static_cast<int>(l.size());
+      const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
       Vec3 N = Vec3::Zero();
       for (int k = 0; k < n; ++k) N += (X.col(l[k]) - rc).cross(X.col(l[(k + 1) % n]) - rc);
       for (int k = 0; k < n; ++k) {

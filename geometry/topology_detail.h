@@ -49,9 +49,7 @@ inline std::pair<int, int> face_slots(const Compiled& c, const std::vector<int>&
 // folded over itself). Returns "" when valid, else the reason.
 std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Positions& X);
 
-// Volume and volume centroid of one cell given by outward loops (Okuda's fan, length-weighted
-// face centres, like compute_geometry).
-void loops_volume(const std::vector<Loop>& loops, const Positions& X, double& volume, Vec3& centroid);
+// (a cell's volume from its loops: tv::loops_volume in geometry/geometry.h)
 
 // Test-only hook: when true, apply_patch treats the full map check after the operation as
 // failed, so that its undo path ("map_invalid_after") runs on a real operation. Only the

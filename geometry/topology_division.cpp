@@ -7,6 +7,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "geometry/edge_key.h"
 #include "geometry/geometry.h"
 #include "geometry/topology_detail.h"
 #include "geometry/validity.h"
@@ -15,18 +16,13 @@ namespace tv::topo {
 namespace {
 using namespace detail;
 
-std::uint64_t ukey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
 // Inserts the new vertex of every cut edge between its two ends.
 Loop insert_cut_vertices(const Loop& l, const std::unordered_map<std::uint64_t, int>& cut) {
   Loop m;
   const int n = static_cast<int>(l.size());
   for (int i = 0; i < n; ++i) {
     m.push_back(l[i]);
-    auto it = cut.find(ukey(l[i], l[(i + 1) % n]));
+    auto it = cut.find(undirected_edge_key(l[i], l[(i + 1) % n]));
     if (it != cut.end()) m.push_back(it->second);
   }
   return m;
@@ -71,12 +67,7 @@ Vec3 division_normal(const Tissue& t, int cell) {
     C += d * d.transpose();
   }
   // apico-basal axis from the labelled faces (monolayer); aggregates have none
-  int ap = -1, ba = -1;
-  for (int q = c.cell_ptr[cell]; q < c.cell_ptr[cell + 1]; ++q) {
-    const int f = c.cell_face[q];
-    if (c.face_kind[f] == FaceKind::Apical) ap = f;
-    if (c.face_kind[f] == FaceKind::Basal) ba = f;
-  }
+  const auto [ap, ba] = apical_basal_faces(c, cell);
   if (ap >= 0 && ba >= 0) {
     Vec3 ab = face_centre(c, t.X, ap) - face_centre(c, t.X, ba);
     if (ab.norm() > 0) {
@@ -119,13 +110,13 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
   for (const Loop& l : mother.loops)
     for (std::size_t i = 0; i < l.size(); ++i) {
       const int u = l[i], w = l[(i + 1) % l.size()];
-      if (side[u] == side[w] || cut.count(ukey(u, w))) continue;
+      if (side[u] == side[w] || cut.count(undirected_edge_key(u, w))) continue;
       const Vec3 xu = t.X.col(u), xw = t.X.col(w);
       const double du = normal.dot(xu - point), dw = normal.dot(xw - point);
       double s = (du != dw) ? du / (du - dw) : 0.5;
       if (!std::isfinite(s)) s = 0.5;
       s = std::clamp(s, tmin, 1.0 - tmin);
-      cut[ukey(u, w)] = nv0 + static_cast<int>(new_pos.size());
+      cut[undirected_edge_key(u, w)] = nv0 + static_cast<int>(new_pos.size());
       new_pos.push_back(xu + s * (xw - xu));
       cut_edges.emplace_back(u, w);
     }
@@ -169,15 +160,12 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
   }
   // septum: the + daughter's open boundary, reversed, must be one simple loop
   std::unordered_map<std::uint64_t, char> directed;
-  auto dkey = [](int a, int b) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-  };
   for (const Loop& l : dplus)
-    for (std::size_t i = 0; i < l.size(); ++i) directed[dkey(l[i], l[(i + 1) % l.size()])] = 1;
+    for (std::size_t i = 0; i < l.size(); ++i) directed[edge_key(l[i], l[(i + 1) % l.size()])] = 1;
   std::unordered_map<int, int> next;  // septum direction for the + daughter
   for (const auto& [key, one] : directed) {
-    const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
-    if (directed.count(dkey(b, a))) continue;
+    const auto [a, b] = edge_key_ends(key);
+    if (directed.count(edge_key(b, a))) continue;
     if (!next.emplace(b, a).second) return refuse("septum_not_simple");
   }
   if (next.size() < 3) return refuse("septum_not_simple");

@@ -1,5 +1,7 @@
 #include "src/analysis/analysis.h"
 
+#include "geometry/edge_key.h"
+
 #include <algorithm>
 #include <array>
 #include <functional>
@@ -46,9 +48,7 @@ std::vector<std::vector<int>> face_edge_neighbours(const Compiled& c, const std:
   for (int i = 0; i < n; ++i) {
     const int f = faces[i], b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
     for (int q = 0; q < k; ++q) {
-      std::uint64_t a = c.face_vtx[b + q], d = c.face_vtx[b + (q + 1) % k];
-      if (a > d) std::swap(a, d);
-      auto [it, fresh] = first.emplace((a << 32) | d, i);
+      auto [it, fresh] = first.emplace(undirected_edge_key(c.face_vtx[b + q], c.face_vtx[b + (q + 1) % k]), i);
       if (!fresh && it->second != i) {
         nb[i].push_back(it->second);
         nb[it->second].push_back(i);
@@ -114,9 +114,7 @@ std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, co
   const int np = static_cast<int>(outer.size());
   // Dual mesh: one node per outer face (its centre); around each surface vertex whose ring of
   // outer faces is complete, the ring of face centres is fan-triangulated.
-  auto key = [](int a, int b) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-  };
+  const auto key = edge_key;
   std::unordered_map<std::uint64_t, int> face_of_edge;  // directed edge a->b of an outer loop -> node
   std::unordered_map<int, std::vector<int>> faces_at;   // tissue vertex -> nodes
   auto succ = [&](int node, int v) {
@@ -164,14 +162,12 @@ std::vector<double> mean_curvature(const Compiled& c, const Positions& /*X*/, co
       lap[t[i]] += 0.5 * cot * (P[j] - P[i]);
       lap[t[j]] += 0.5 * cot * (P[i] - P[j]);
       area[t[k]] += A / 3;
-      std::uint64_t e0 = t[i], e1 = t[j];
-      if (e0 > e1) std::swap(e0, e1);
-      ++edge_count[(e0 << 32) | e1];
+      ++edge_count[undirected_edge_key(t[i], t[j])];
     }
   }
   std::vector<char> boundary(np, 0);
   for (const auto& [e, n] : edge_count)
-    if (n == 1) boundary[e >> 32] = boundary[e & 0xffffffffu] = 1;
+    if (n == 1) boundary[edge_key_ends(e).first] = boundary[edge_key_ends(e).second] = 1;
   std::vector<double> H(c.num_cells, 0.0), w(c.num_cells, 0.0);
   for (int i = 0; i < np; ++i) {
     if (boundary[i] || !(area[i] > 0)) continue;

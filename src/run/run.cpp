@@ -131,8 +131,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
 // volume (wrong units), cells that share no face (a tissue that is not joined).
 std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T) {
   std::vector<std::string> w;
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry();
   const double v_ref = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
   const std::string src = sc.text("tissue", "kind") == "mesh" ? sc.text("tissue", "path") : "tissue";
   if (auto s = volume_scale_warning(g.cell_volume.size() ? g.cell_volume.mean() : 0, v_ref, src); !s.empty())
@@ -252,8 +251,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
     if (M.turing && !keep_m) M.turing->initialise(T, static_cast<std::uint64_t>(sc.integer("run", "seed")));
     std::string v_eq = sc.text("tissue", "v_eq");
     if (v_eq == "auto") v_eq = M.growth ? "cycle" : (fresh_from_checkpoint ? "keep" : "one");
-    Geometry g0;
-    compute_geometry(T.topo, T.X, g0);
+    const Geometry& g0 = T.geometry(kCellGeometry);
     const double v_th = sc.has("division") ? sc.real("division", "v_th") : 4.0 / 3.0;
     for (int j = 0; j < T.num_cells(); ++j) {
       if (v_eq == "one") T.state.v_eq[j] = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
@@ -286,14 +284,13 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   popt.quiet = opt.quiet;
   popt.every_s = sc.real("run", "progress_every");
   Progress progress(popt, clk.t, t_end);
-  Geometry g;
 
   std::string last_checkpoint;  // file name of the last checkpoint written by this run
   int last_output = -1;  // the last output written (every guard passed up to it)
   double last_output_t = 0;
   double mech_err_carried = 0;  // error estimates of mechanics modules replaced by stages
   auto write_outputs = [&](int n) {
-    compute_geometry(T.topo, T.X, g);
+    const Geometry& g = T.geometry();
     const Compiled& c = T.topo;
     const CellState& st = T.state;
     const int nc = c.num_cells, ns = static_cast<int>(st.species.size());
@@ -425,9 +422,8 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       const double h = t_next - clk.t;
       if (h > eps) {
         if (M.mechanics) M.mechanics->advance(T, h);
-        if (M.turing || M.growth) compute_geometry(T.topo, T.X, g);
-        if (M.turing) M.turing->advance(T, g, h);
-        if (M.growth) M.growth->advance(T, g, h, streams.get("growth.noise"));
+        if (M.turing) M.turing->advance(T, T.geometry(kFaceGeometry | kCellGeometry), h);
+        if (M.growth) M.growth->advance(T, T.geometry(kCellGeometry), h, streams.get("growth.noise"));
         clk.t = t_next;
         ++steps;
         ++clk.step;
@@ -460,8 +456,7 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
         apply_stage_settings(sc, stg);
         for (const auto& a : stg.actions) {
           if (a == "randomise" && M.turing) {
-            compute_geometry(T.topo, T.X, g);
-            M.turing->randomise(T, g, streams.get("stage." + std::to_string(k) + ".randomise"));
+            M.turing->randomise(T, T.geometry(kCellGeometry), streams.get("stage." + std::to_string(k) + ".randomise"));
           }
         }
         if (M.growth) M.growth->set_params(growth_params(sc));

@@ -80,10 +80,18 @@ std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
   return out;
 }
 
+StateCheck::~StateCheck() {
+  if (required_on_) required_on_->geometry_cache.unrequire(kAllGeometry);
+}
+
 void StateCheck::initial(const Tissue& T, double t) {
   Timer tm{stats_.full_cpu_s};
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  if (required_on_ != &T) {
+    if (required_on_) required_on_->geometry_cache.unrequire(kAllGeometry);
+    T.geometry_cache.require(kAllGeometry);
+    required_on_ = &T;
+  }
+  const Geometry& g = T.geometry();
   const ValidityReport r = check_geometry(T.topo, T.X, g);
   ++stats_.full_checks;
   stats_.cells_checked += T.topo.num_cells;
@@ -184,14 +192,13 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
 
 bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) {
   Timer tm{full ? stats_.full_cpu_s : stats_.step_cpu_s};
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry* g = &T.geometry();
   std::vector<int> cells;
   ValidityReport r;
   if (full) {
     ++stats_.full_checks;
     stats_.cells_checked += T.topo.num_cells;
-    r = check_geometry(T.topo, T.X, g);
+    r = check_geometry(T.topo, T.X, *g);
   } else {
     ++stats_.step_checks;
     cells = cells_to_check(T);
@@ -200,7 +207,7 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
       if (!T.X.col(j).allFinite())
         throw SimulationError("state check at t = " + num(t) + ": vertex " + std::to_string(j) +
                               " has a non-finite coordinate");
-    r = check_cells(T.topo, T.X, g, cells);
+    r = check_cells(T.topo, T.X, *g, cells);
   }
   bool changed = false;
   if (!r.valid) {
@@ -208,11 +215,11 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
     // name, but all are repaired or reported)
     std::vector<int> bad;
     for (int j = 0; j < T.topo.num_cells; ++j)
-      if (!cell_problem(T.topo, T.X, g, j).empty()) bad.push_back(j);
+      if (!cell_problem(T.topo, T.X, *g, j).empty()) bad.push_back(j);
     if (bad.empty() && r.first_cell >= 0) bad.push_back(r.first_cell);  // a degenerate face only
     for (int j : bad) changed |= repair_cell(T, j, ops);
-    if (changed) compute_geometry(T.topo, T.X, g);
-    const ValidityReport r2 = full || changed ? check_geometry(T.topo, T.X, g) : r;
+    if (changed) g = &T.geometry();
+    const ValidityReport r2 = full || changed ? check_geometry(T.topo, T.X, *g) : r;
     if (!r2.valid) {
       const int j = r2.first_cell;
       std::string what = r2.problems.empty() ? std::string("?") : r2.problems.front();

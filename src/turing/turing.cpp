@@ -1094,9 +1094,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 }  // namespace
 
 void Turing::initialise(Tissue& t, std::uint64_t seed) {
-  Geometry g;
-  compute_geometry(t.topo, t.X, g);
-  initialise(t, g, seed);
+  initialise(t, t.geometry(kFaceGeometry | kCellGeometry), seed);
 }
 
 void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {

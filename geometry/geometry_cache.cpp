@@ -1,0 +1,57 @@
+#include "geometry/geometry_cache.h"
+
+#include <cstring>
+
+namespace tv {
+
+namespace {
+constexpr std::array<unsigned, 3> kBits = {kFaceGeometry, kCellGeometry, kCellCentroids};
+}
+
+void GeometryCache::require(unsigned what) {
+  for (std::size_t i = 0; i < kBits.size(); ++i)
+    if (what & kBits[i]) ++count_[i];
+}
+
+void GeometryCache::unrequire(unsigned what) {
+  for (std::size_t i = 0; i < kBits.size(); ++i)
+    if ((what & kBits[i]) && count_[i] > 0) --count_[i];  // saturating: a destructor may call it
+}
+
+unsigned GeometryCache::required() const {
+  unsigned r = 0;
+  for (std::size_t i = 0; i < kBits.size(); ++i)
+    if (count_[i] > 0) r |= kBits[i];
+  return geometry_closure(r);
+}
+
+bool GeometryCache::same_state(const Compiled& c, std::uint64_t topology_version, const Positions& X) const {
+  return have_ != 0 && version_ == topology_version && faces_ == c.num_faces && cells_ == c.num_cells &&
+         X_.cols() == X.cols() &&
+         (X.size() == 0 || std::memcmp(X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
+}
+
+bool GeometryCache::current(const Compiled& c, std::uint64_t topology_version, const Positions& X,
+                            unsigned what) const {
+  const unsigned need = geometry_closure(what) | required();
+  return (have_ & need) == need && same_state(c, topology_version, X);
+}
+
+const Geometry& GeometryCache::get(const Compiled& c, std::uint64_t topology_version, const Positions& X,
+                                   unsigned what) {
+  const unsigned need = geometry_closure(what) | required();
+  const bool same = same_state(c, topology_version, X);
+  if (same && (have_ & need) == need) return g_;
+  // one pass for everything needed now (and what the stored geometry had, if still current)
+  const unsigned pass = need | (same ? have_ : 0u);
+  compute_geometry(c, X, g_, pass);
+  have_ = pass;
+  version_ = topology_version;
+  faces_ = c.num_faces;
+  cells_ = c.num_cells;
+  X_ = X;
+  ++passes_;
+  return g_;
+}
+
+}  // namespace tv

@@ -1,0 +1,48 @@
+// The geometry of a tissue's current state, computed at most once per state and shared by every
+// module (after geometry-central's require/unrequire): a module that reads a quantity on every
+// step requires it for as long as it does, so that the one pass computes it alongside the others;
+// a one-off reader names what it needs when it asks. The cache is stale after any change of the
+// positions (compared bit for bit with the positions it was computed at, so no writer has to
+// remember to invalidate it) or of the topology (the tissue's topology_version).
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "geometry/geometry.h"
+
+namespace tv {
+
+class GeometryCache {
+ public:
+  // Counted per quantity: require(q) twice needs unrequire(q) twice (unrequire of a quantity
+  // not required does nothing).
+  void require(unsigned what);
+  void unrequire(unsigned what);
+  // The quantities required now (closed under dependencies).
+  unsigned required() const;
+
+  // The geometry of (c, X) holding at least `what` and every required quantity. Runs one pass
+  // when the cache is stale or lacks one of them, otherwise returns the stored one. The reference
+  // stays valid for the cache's lifetime; its values change with the next pass.
+  const Geometry& get(const Compiled& c, std::uint64_t topology_version, const Positions& X,
+                      unsigned what = kAllGeometry);
+  // True when get(c, version, X, what) would not run a pass.
+  bool current(const Compiled& c, std::uint64_t topology_version, const Positions& X,
+               unsigned what = kAllGeometry) const;
+  // Forgets the stored geometry (the next get() runs a pass).
+  void invalidate() { have_ = 0; }
+  // Passes run so far (for tests and the run's summary).
+  long passes() const { return passes_; }
+
+ private:
+  bool same_state(const Compiled& c, std::uint64_t topology_version, const Positions& X) const;
+  Geometry g_;
+  unsigned have_ = 0;  // quantities g_ holds for the state below
+  std::uint64_t version_ = 0;
+  int faces_ = -1, cells_ = -1;
+  Positions X_;
+  std::array<int, 3> count_{};  // require counts of kFaceGeometry, kCellGeometry, kCellCentroids
+  long passes_ = 0;
+};
+
+}  // namespace tv
