@@ -16,24 +16,53 @@ void GeometryAdjoint::reset(const Compiled& c) {
   uses_vertex_terms = false;
 }
 
-void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry& g, int threads) {
+namespace {
+
+// What the forward pass computes per face corner k (the edge k -> k+1 of a face loop, in
+// face_vtx order) that the backward pass needs again: the edge length l_k, the unit normal of
+// the fan triangle (c, r_k, r_k+1) (zero where that triangle is degenerate), and per face the
+// perimeter L = sum_k l_k (the face centre's own sums, in its order: the backward pass gets the
+// same numbers it used to recompute, bit for bit).
+struct CornerGeometry {
+  Eigen::VectorXd edge_length;  // face_vtx.size()
+  Eigen::Matrix3Xd fan_normal;  // 3 x face_vtx.size()
+  Eigen::VectorXd perimeter;    // #F
+  void resize(const Compiled& c) {
+    const Eigen::Index nk = static_cast<Eigen::Index>(c.face_vtx.size());
+    if (edge_length.size() != nk) {
+      edge_length.resize(nk);
+      fan_normal.resize(3, nk);
+    }
+    if (perimeter.size() != c.num_faces) perimeter.resize(c.num_faces);
+  }
+};
+
+inline Vec3 unit_or_zero(const Vec3& v, double norm) { return norm > 0 ? Vec3(v / norm) : Vec3::Zero(); }
+
+// The forward pass (compute_mechanics_geometry), with the corner quantities when `corners`.
+void forward_pass(const Compiled& c, const Positions& X, Geometry& g, int threads, CornerGeometry* corners) {
   const int nf = c.num_faces, nc = c.num_cells;
   g.resize(nf, nc);
   const int* fv = c.face_vtx.data();
   const int* fp = c.face_ptr.data();
+  if (corners) corners->resize(c);
   parallel_range(nf, threads, [&](int f0, int f1) {
     for (int f = f0; f < f1; ++f) {
       const int b = fp[f], n = fp[f + 1] - b;
-      const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
+      double* len = corners ? corners->edge_length.data() + b : nullptr;
+      const Vec3 rc = length_weighted_centre(
+          n, [&](int k) { return Vec3(X.col(fv[b + k])); }, len, corners ? &corners->perimeter[f] : nullptr);
       Vec3 vec = Vec3::Zero(), rr = Vec3::Zero();
       double area = 0;
       for (int k = 0; k < n; ++k) {
         const Vec3 ra = X.col(fv[b + k]);
         const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
         const Vec3 cr = (ra - rc).cross(rb - rc);
+        const double crn = cr.norm();
         vec += cr;
-        area += cr.norm();
+        area += crn;
         rr += ra.cross(rb);
+        if (corners) corners->fan_normal.col(b + k) = unit_or_zero(cr, crn);
       }
       g.face_centre.col(f) = rc;
       g.face_vector.col(f) = 0.5 * vec;
@@ -55,16 +84,16 @@ void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry&
   });
 }
 
-namespace {
-
 // Gradient of a*A_f + b*V_f with respect to the face's vertices, written to out[0..n).
 // A_f = sum_k |(r_k - c) x (r_k+1 - c)| / 2, V_f = sum_k c.(r_k x r_k+1) / 6, and
 // c = sum_k l_k m_k / L (length-weighted edge midpoints): the explicit dependence on the
 // vertices is taken first, then dU/dc is pushed back through c (through the midpoints
-// and through the edge lengths, dl_k = e_k.(dr_k+1 - dr_k)).
-template <class Out>
+// and through the edge lengths, dl_k = e_k.(dr_k+1 - dr_k)). The edge lengths l_k, their sum L
+// and the unit fan normals n_k (used only when a != 0) are the forward pass's own numbers
+// (CornerGeometry), so no square root or normal is computed again here.
+template <class Normal, class Out>
 inline void face_corner_gradient(const Positions& X, const int* loop, int n, const Vec3& c, double a, double b,
-                                 Out&& out) {
+                                 const double* len, double L, Normal&& normal, Out&& out) {
   for (int k = 0; k < n; ++k) out(k).setZero();
   Vec3 gc = Vec3::Zero();
   const double b6 = b / 6.0, a2 = 0.5 * a;
@@ -79,21 +108,15 @@ inline void face_corner_gradient(const Positions& X, const int* loop, int n, con
       gc += b6 * rk.cross(rk1);
     }
     if (a != 0) {
+      const Vec3 nh = normal(k);  // zero for a degenerate fan triangle: no contribution
       const Vec3 p = rk - c, q = rk1 - c;
-      const Vec3 u = p.cross(q);
-      const double un = u.norm();
-      if (un > 0) {
-        const Vec3 nh = u / un;
-        const Vec3 dp = a2 * q.cross(nh), dq = a2 * nh.cross(p);
-        out(k) += dp;
-        out(k1) += dq;
-        gc -= dp + dq;
-      }
+      const Vec3 dp = a2 * q.cross(nh), dq = a2 * nh.cross(p);
+      out(k) += dp;
+      out(k1) += dq;
+      gc -= dp + dq;
     }
   }
   // Push dU/dc back to the vertices.
-  double L = 0;
-  for (int k = 0; k < n; ++k) L += (X.col(loop[k + 1 == n ? 0 : k + 1]) - X.col(loop[k])).norm();
   if (L > 0) {
     const double invL = 1.0 / L;
     for (int k = 0; k < n; ++k) {
@@ -101,7 +124,7 @@ inline void face_corner_gradient(const Positions& X, const int* loop, int n, con
       const Vec3 rk = X.col(loop[k]);
       const Vec3 rk1 = X.col(loop[k1]);
       const Vec3 d = rk1 - rk;
-      const double l = d.norm();
+      const double l = len[k];
       const Vec3 mid_part = (0.5 * l * invL) * gc;
       out(k) += mid_part;
       out(k1) += mid_part;
@@ -116,20 +139,10 @@ inline void face_corner_gradient(const Positions& X, const int* loop, int n, con
   }
 }
 
-}  // namespace
-
-void CornerMap::build(const Compiled& c) {
-  const int nv = c.num_vertices;
-  ptr.assign(nv + 1, 0);
-  for (int v : c.face_vtx) ++ptr[v + 1];
-  for (int v = 0; v < nv; ++v) ptr[v + 1] += ptr[v];
-  idx.resize(c.face_vtx.size());
-  std::vector<int> fill(ptr.begin(), ptr.end() - 1);
-  for (int k = 0; k < static_cast<int>(c.face_vtx.size()); ++k) idx[fill[c.face_vtx[k]]++] = k;
-}
-
-void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, const GeometryAdjoint& adj,
-                   const CornerMap& corners, Eigen::Matrix3Xd& corner, Eigen::Matrix3Xd& G, int threads) {
+// backpropagate() with the forward pass's corner quantities at the same X.
+void backpropagate_with(const Compiled& c, const Positions& X, const Geometry& g, const CornerGeometry& cg,
+                        const GeometryAdjoint& adj, const CornerMap& corners, Eigen::Matrix3Xd& corner,
+                        Eigen::Matrix3Xd& G, int threads) {
   const int nf = c.num_faces, nv = c.num_vertices;
   corner.resize(3, static_cast<Eigen::Index>(c.face_vtx.size()));
   const int* fv = c.face_vtx.data();
@@ -147,8 +160,9 @@ void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, con
         b += adj.d_face_volume[f];
       }
       const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
-      face_corner_gradient(X, fv + beg, n, g.face_centre.col(f), a, b,
-                           [&](int k) { return corner.col(beg + k); });
+      face_corner_gradient(
+          X, fv + beg, n, g.face_centre.col(f), a, b, cg.edge_length.data() + beg, cg.perimeter[f],
+          [&](int k) { return Vec3(cg.fan_normal.col(beg + k)); }, [&](int k) { return corner.col(beg + k); });
     }
   });
   G.resize(3, nv);
@@ -162,10 +176,48 @@ void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, con
   });
 }
 
+}  // namespace
+
+void compute_mechanics_geometry(const Compiled& c, const Positions& X, Geometry& g, int threads) {
+  forward_pass(c, X, g, threads, nullptr);
+}
+
+void CornerMap::build(const Compiled& c) {
+  const int nv = c.num_vertices;
+  ptr.assign(nv + 1, 0);
+  for (int v : c.face_vtx) ++ptr[v + 1];
+  for (int v = 0; v < nv; ++v) ptr[v + 1] += ptr[v];
+  idx.resize(c.face_vtx.size());
+  std::vector<int> fill(ptr.begin(), ptr.end() - 1);
+  for (int k = 0; k < static_cast<int>(c.face_vtx.size()); ++k) idx[fill[c.face_vtx[k]]++] = k;
+}
+
+void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, const GeometryAdjoint& adj,
+                   const CornerMap& corners, Eigen::Matrix3Xd& corner, Eigen::Matrix3Xd& G, int threads) {
+  // the corner quantities from g's face centres (EnergyModel takes them from its forward pass)
+  CornerGeometry cg;
+  cg.resize(c);
+  const int* fv = c.face_vtx.data();
+  parallel_range(c.num_faces, threads, [&](int f0, int f1) {
+    for (int f = f0; f < f1; ++f) {
+      const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+      length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); }, cg.edge_length.data() + b,
+                             &cg.perimeter[f]);
+      const Vec3 rc = g.face_centre.col(f);
+      for (int k = 0; k < n; ++k) {
+        const Vec3 cr = (X.col(fv[b + k]) - rc).cross(X.col(fv[b + (k + 1 == n ? 0 : k + 1)]) - rc);
+        cg.fan_normal.col(b + k) = unit_or_zero(cr, cr.norm());
+      }
+    }
+  });
+  backpropagate_with(c, X, g, cg, adj, corners, corner, G, threads);
+}
+
 void cell_volume_gradients(const Compiled& c, const Positions& X, const Geometry& g, Eigen::Matrix3Xd& out) {
   out.setZero(3, static_cast<Eigen::Index>(c.cellv_idx.size()));
   std::vector<int> slot(c.num_vertices, -1);
   Eigen::Matrix3Xd local;
+  std::vector<double> len;
   for (int j = 0; j < c.num_cells; ++j) {
     const int vb = c.cellv_ptr[j], ve = c.cellv_ptr[j + 1];
     for (int p = vb; p < ve; ++p) slot[c.cellv_idx[p]] = p;
@@ -173,8 +225,14 @@ void cell_volume_gradients(const Compiled& c, const Positions& X, const Geometry
       const int f = c.cell_face[q];
       const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
       local.resize(3, n);
-      face_corner_gradient(X, c.face_vtx.data() + beg, n, g.face_centre.col(f), 0.0,
-                           static_cast<double>(c.cell_face_sign[q]), [&](int k) { return local.col(k); });
+      // the volume only (a = 0): no fan normals; the lengths as the face centre takes them
+      const int* loop = c.face_vtx.data() + beg;
+      len.resize(n);
+      double L = 0;
+      length_weighted_centre(n, [&](int k) { return Vec3(X.col(loop[k])); }, len.data(), &L);
+      face_corner_gradient(
+          X, loop, n, g.face_centre.col(f), 0.0, static_cast<double>(c.cell_face_sign[q]), len.data(), L,
+          [](int) { return Vec3::Zero(); }, [&](int k) { return local.col(k); });
       for (int k = 0; k < n; ++k) out.col(slot[c.face_vtx[beg + k]]) += local.col(k);
     }
     for (int p = vb; p < ve; ++p) slot[c.cellv_idx[p]] = -1;
@@ -234,12 +292,14 @@ double EnergyModel::energy_and_gradient(const Compiled& c, const Positions& X, c
                                         Geometry& g, Eigen::Matrix3Xd& grad) {
   if (corners_for_nnz_ != static_cast<int>(c.face_vtx.size()) || corners_for_nv_ != c.num_vertices)
     topology_changed(c);
-  compute_mechanics_geometry(c, X, g, threads_);
+  // the forward pass's corner quantities, consumed by the backward pass of this same call
+  thread_local CornerGeometry cg;
+  forward_pass(c, X, g, threads_, &cg);
   adj_.reset(c);
   const TermContext ctx{c, X, g, v_eq};
   double e = 0;
   for (const auto& t : terms_) e += t->accumulate(ctx, adj_);
-  backpropagate(c, X, g, adj_, corners_, corner_scratch_, grad, threads_);
+  backpropagate_with(c, X, g, cg, adj_, corners_, corner_scratch_, grad, threads_);
   return e;
 }
 
