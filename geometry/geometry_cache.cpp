@@ -28,7 +28,8 @@ unsigned GeometryCache::required() const {
 bool GeometryCache::same_state(const Compiled& c, std::uint64_t topology_version, const Positions& X) const {
   return have_ != 0 && version_ == topology_version && faces_ == c.num_faces && cells_ == c.num_cells &&
          X_.cols() == X.cols() &&
-         (X.size() == 0 || std::memcmp(X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
+         (X.size() == 0 ||
+          std::memcmp(X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
 }
 
 bool GeometryCache::current(const Compiled& c, std::uint64_t topology_version, const Positions& X,
