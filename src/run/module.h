@@ -21,27 +21,18 @@
 
 namespace tv::run {
 
-// What a module sees during a coupling step. geometry() is computed on first use after the
-// positions or the topology changed (one pass shared by the modules that need it).
+// What a module sees during a coupling step. geometry() is the tissue's cache (geometry/
+// geometry_cache.h): computed once per state, on first use after the positions or the topology
+// changed, and shared by the modules, the state check and the outputs.
 class StepContext {
  public:
-  StepContext(Tissue& T, Geometry& g, rnd::Streams& streams, topo::OpStats& ops)
-      : T(T), streams(streams), ops(ops), g_(g) {}
+  StepContext(Tissue& T, rnd::Streams& streams, topo::OpStats& ops) : T(T), streams(streams), ops(ops) {}
   Tissue& T;
   rnd::Streams& streams;
   topo::OpStats& ops;  // topology operations since the last output
   double t = 0;        // model time: the step's start in advance(), its end in change_topology()
   double eps = 0;      // the run's time tolerance (1e-12 max(1, t_end))
-  const Geometry& geometry() {
-    if (!valid_) compute_geometry(T.topo, T.X, g_);
-    valid_ = true;
-    return g_;
-  }
-  void positions_changed() { valid_ = false; }
-
- private:
-  Geometry& g_;
-  bool valid_ = false;
+  const Geometry& geometry() { return T.geometry(); }
 };
 
 // How a fresh run starts (no checkpoint continued).

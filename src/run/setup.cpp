@@ -73,8 +73,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
 
 std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T) {
   std::vector<std::string> w;
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   const double v_ref = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
   const std::string src = sc.text("tissue", "kind") == "mesh" ? sc.text("tissue", "path") : "tissue";
   if (auto s = volume_scale_warning(g.cell_volume.size() ? g.cell_volume.mean() : 0, v_ref, src); !s.empty())

@@ -75,7 +75,6 @@ struct Simulation::State final : run::RunAccess {
   topo::OpStats interval_ops, total_ops;
   std::optional<Progress> progress;
   std::optional<run::StateCheck> state_check;  // no invalid state is written (state_check.h)
-  Geometry g;
   std::string last_checkpoint;  // file name of the last checkpoint written by this run
   int last_output = -1;         // the last output written (every guard passed up to it)
   double last_output_t = 0;
@@ -175,8 +174,7 @@ void Simulation::State::start_fresh(bool from_checkpoint) {
     m->initialise(T, {static_cast<std::uint64_t>(sc.integer("run", "seed")), from_checkpoint});
   std::string v_eq = sc.text("tissue", "v_eq");
   if (v_eq == "auto") v_eq = sc.has("growth") ? "cycle" : (from_checkpoint ? "keep" : "one");
-  Geometry g0;
-  compute_geometry(T.topo, T.X, g0);
+  const Geometry& g0 = T.geometry(kCellGeometry);
   const double v_th = sc.has("division") ? sc.real("division", "v_th") : 4.0 / 3.0;
   for (int j = 0; j < T.num_cells(); ++j) {
     if (v_eq == "one")
@@ -217,7 +215,7 @@ double Simulation::State::next_event() const {
 // The modules over [clk.t, t_next], then the topology operations and the state check.
 void Simulation::State::coupling_step(double t_next) {
   const double h = t_next - clk.t;
-  run::StepContext c(T, g, streams, interval_ops);
+  run::StepContext c(T, streams, interval_ops);
   c.t = clk.t;
   c.eps = eps;
   for (const auto& m : modules) m->advance(c, h);
@@ -241,7 +239,7 @@ void Simulation::State::run_stages() {
     if (stage_done[k] || sc.stages()[k].t > clk.t + eps) continue;
     const scene::Stage& stg = sc.stages()[k];
     run::apply_stage_settings(sc, stg);
-    run::StepContext c(T, g, streams, interval_ops);
+    run::StepContext c(T, streams, interval_ops);
     c.t = clk.t;
     c.eps = eps;
     for (const auto& m : modules) m->stage(c, sc, stg, k);
@@ -254,8 +252,7 @@ void Simulation::State::write_outputs(int n) {
   total_ops += interval_ops;
   interval_ops = topo::OpStats{};
   if (!observers.empty()) {
-    compute_geometry(T.topo, T.X, g);
-    run::Output o(n, clk.t, T, g, *this);
+    run::Output o(n, clk.t, T, T.geometry(), *this);
     for (const auto& m : modules)
       if (auto e = m->energy(T)) o.energy = e;
     o.ops = ops;
@@ -433,8 +430,7 @@ int species_row(const Tissue& T, const std::string& species) {
 std::vector<double> Simulation::concentration(const std::string& species) const {
   const Tissue& T = s_->T;
   const int k = species_row(T, species);
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   std::vector<double> c(T.num_cells());
   for (int j = 0; j < T.num_cells(); ++j) c[j] = T.state.m(k, j) / g.cell_volume[j];
   return c;
@@ -450,8 +446,7 @@ void Simulation::set_concentration(const std::string& species, const std::vector
     if (!std::isfinite(c[j]) || c[j] < 0)
       throw InvalidInput("set_concentration('" + species + "'): value " + fmt17(c[j]) + " for cell " +
                          std::to_string(j) + " (must be finite and >= 0)");
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   for (int j = 0; j < T.num_cells(); ++j) T.state.m(k, j) = c[j] * g.cell_volume[j];
 }
 
