@@ -3,6 +3,12 @@
 // (gradient + friction solve, explicit Euler) on the user's tissue. v_eq = 1 for every cell
 // (the builders' mean volume, and what a scene starting from a mesh uses), so the volume term
 // is active. Prints the median of N timed repetitions after one untimed warm-up.
+//
+// turingvertex bench coupled MESH [--steps N] [--growth both|growth|arrested] [--set k=v] [--threads T]
+// Times the scene loop's coupled step (mechanics + GM chemistry + growth + division +
+// reconnection + the state check, with the paper's steps) for N steps with activator growth
+// and then N steps with growth arrested, from the same state, in one process: CPU (all threads)
+// and wall per step, and per phase.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,33 +20,110 @@
 #include "src/json.h"
 #include "src/load.h"
 #include "src/mechanics/mechanics.h"
-#ifdef TV_HAVE_TBB
-#include <tbb/global_control.h>
-#endif
+#include "src/mechanics/parallel.h"
+#include "src/run/coupled_bench.h"
 
 namespace {
 
+// ---- bench coupled: the scene loop's coupled step, with growth and with growth arrested ----
+int run_coupled_bench(const std::string& path, long steps, int threads, const std::string& modes,
+                      const std::vector<std::string>& sets, bool as_json) {
+  const tv::Tissue start = tv::load_tissue_file(path);
+  struct CoupledResult {
+    std::string mode;
+    std::unique_ptr<tv::run::CoupledBench> b;
+    int cells0 = 0;
+    long vertices0 = 0;
+  };
+  std::vector<CoupledResult> res;
+  for (const std::string m : {"activator", "arrested"}) {
+    if (modes != "both" && (modes == "growth") != (m == "activator")) continue;
+    CoupledResult r{m, std::make_unique<tv::run::CoupledBench>(start, tv::run::coupled_bench_scene(m, sets, threads))};
+    r.cells0 = r.b->tissue().num_cells();
+    r.vertices0 = r.b->tissue().X.cols();
+    for (long s = 0; s < steps; ++s) r.b->step();
+    res.push_back(std::move(r));
+  }
+  using Phase = tv::run::Phase;
+  auto ms = [&](const Phase& p) { return std::make_pair(1e3 * p.cpu / steps, 1e3 * p.wall / steps); };
+  if (as_json) {
+    std::cout << "{\"what\":\"coupled\",\"mesh\":" << tv::json::str(path) << ",\"threads\":" << threads
+              << ",\"steps\":" << steps << ",\"modes\":[";
+    for (std::size_t k = 0; k < res.size(); ++k) {
+      const auto& r = *res[k].b;
+      std::cout << (k ? "," : "") << "{\"growth\":" << tv::json::str(res[k].mode)
+                << ",\"cells_start\":" << res[k].cells0 << ",\"cells_end\":" << r.tissue().num_cells()
+                << ",\"vertices_start\":" << res[k].vertices0 << ",\"vertices_end\":" << r.tissue().X.cols()
+                << ",\"divisions\":" << r.ops.divisions << ",\"ih\":" << r.ops.ih << ",\"hi\":" << r.ops.hi
+                << ",\"topology_changes\":" << r.topology_changes << ",\"setup_cpu_s\":" << tv::json::num(r.setup_cpu);
+      const std::pair<const char*, const Phase*> phases[] = {{"step", &r.total},
+                                                              {"mechanics", &r.mechanics},
+                                                              {"chemistry", &r.chemistry},
+                                                              {"growth", &r.growth},
+                                                              {"topology", &r.topology}};
+      for (const auto& [name, p] : phases) {
+        const auto [c, w] = ms(*p);
+        std::cout << ",\"" << name << "_cpu_ms\":" << tv::json::num(c) << ",\"" << name
+                  << "_wall_ms\":" << tv::json::num(w);
+      }
+      std::cout << ",\"step_cpu_us_per_cell\":"
+                << tv::json::num(1e6 * r.total.cpu / steps / (0.5 * (res[k].cells0 + r.tissue().num_cells())))
+                << "}";
+    }
+    std::cout << "]";
+    if (res.size() == 2)
+      std::cout << ",\"growth_over_arrested_cpu\":" << tv::json::num(res[0].b->total.cpu / res[1].b->total.cpu)
+                << ",\"growth_over_arrested_wall\":" << tv::json::num(res[0].b->total.wall / res[1].b->total.wall);
+    std::cout << "}\n";
+    return 0;
+  }
+  std::printf("coupled step on %s: %ld steps per mode, %d thread(s)\n", path.c_str(), steps, threads);
+  std::printf("%-10s %7s %7s %5s %5s %5s | %9s %9s | %9s %9s %9s %9s (CPU ms per step)\n", "growth", "cells0",
+              "cells1", "div", "ih", "hi", "cpu ms", "wall ms", "mech", "chem", "growth", "topology");
+  for (const auto& rr : res) {
+    const auto& r = *rr.b;
+    std::printf("%-10s %7d %7d %5ld %5ld %5ld | %9.3f %9.3f | %9.3f %9.3f %9.3f %9.3f\n", rr.mode.c_str(), rr.cells0,
+                r.tissue().num_cells(), r.ops.divisions, r.ops.ih, r.ops.hi, ms(r.total).first, ms(r.total).second,
+                ms(r.mechanics).first, ms(r.chemistry).first, ms(r.growth).first, ms(r.topology).first);
+  }
+  if (res.size() == 2)
+    std::printf("growth / arrested: %.3f (CPU), %.3f (wall)\n", res[0].b->total.cpu / res[1].b->total.cpu,
+                res[0].b->total.wall / res[1].b->total.wall);
+  return 0;
+}
+
 int run_bench(const std::vector<std::string>& args) {
-  CLI::App app{"Time one geometry pass, one energy+gradient evaluation, or one full mechanics step "
-               "(gradient + friction solve) on a tissue file; prints the median over --repeat runs.",
+  CLI::App app{"Time one geometry pass, one energy+gradient evaluation or one full mechanics step (median over "
+               "--repeat runs), or the coupled step with growth and with growth arrested (`coupled`), on a tissue file.",
                "turingvertex bench"};
-  std::string what, path, solver = "direct";
+  std::string what, path, solver = "direct", growth_modes = "both";
   int repeat = 20, threads = 1;
+  long steps = 200;
+  std::vector<std::string> sets;
   bool as_json = false;
-  app.add_option("what", what, "geometry | gradient | step")->required()->check(CLI::IsMember({"geometry", "gradient", "step"}));
+  app.add_option("what", what, "geometry | gradient | step | coupled")
+      ->required()
+      ->check(CLI::IsMember({"geometry", "gradient", "step", "coupled"}));
   app.add_option("MESH", path, "tissue file")->required();
   app.add_option("--repeat", repeat, "timed repetitions (median reported)")->check(CLI::Range(1, 1000000));
-  app.add_option("--threads", threads, "threads for the geometry and gradient passes (TBB)")
-      ->check(CLI::Range(1, 1024));
+  app.add_option("--threads", threads,
+                 "threads (TBB) for the geometry, gradient, chemistry and friction passes, 0 = all cores")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--steps", steps, "`coupled`: coupling steps per growth mode (run.dt each)")
+      ->check(CLI::Range(1L, 100000000L));
+  app.add_option("--growth", growth_modes, "`coupled`: both | growth (activator) | arrested")
+      ->check(CLI::IsMember({"both", "growth", "arrested"}));
+  app.add_option("--set", sets, "`coupled`: override a scene key, section.key=value (repeatable)");
   app.add_option("--solver", solver, "friction solver for `step`: direct | iterative")->check(CLI::IsMember({"direct", "iterative"}));
   app.add_flag("--json", as_json, "print one JSON object");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
-#ifdef TV_HAVE_TBB
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-#else
+#ifndef TV_HAVE_TBB
   if (threads > 1) std::cerr << "warning: built without TBB; --threads ignored\n";
 #endif
+  threads = tv::mech::resolve_threads(threads);
+  const tv::mech::ThreadLimit limit(threads);
+  if (what == "coupled") return run_coupled_bench(path, steps, threads, growth_modes, sets, as_json);
   tv::Tissue t = tv::load_tissue_file(path);
   std::fill(t.state.v_eq.begin(), t.state.v_eq.end(), 1.0);
 
@@ -93,6 +176,8 @@ int run_bench(const std::vector<std::string>& args) {
   return 0;
 }
 
-const tv::cli::Registrar reg("bench", "times geometry, energy+gradient or one mechanics step on a tissue", run_bench);
+const tv::cli::Registrar reg("bench",
+                             "times geometry, energy+gradient, one mechanics step or the coupled step on a tissue",
+                             run_bench);
 
 }  // namespace

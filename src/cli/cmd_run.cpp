@@ -39,6 +39,10 @@ int run_run(const std::vector<std::string>& args) {
   app.add_option("--progress-every", progress_every,
                  "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM); "
                  "same as --set run.progress_every=S (default 30)");
+  std::string threads;
+  app.add_option("--threads", threads,
+                 "threads (TBB) for geometry, gradient, chemistry and the friction solve, 0 = all cores; same as "
+                 "--set run.threads=N (results do not depend on it)");
   app.add_flag("--overwrite", overwrite, "allow writing into a non-empty --out folder");
   app.add_flag("--keys", keys,
                "list every scene key with its default, choices and meaning, and explain the tags (with SCENE: the "
@@ -68,6 +72,7 @@ int run_run(const std::vector<std::string>& args) {
   const std::string text = scene_text();
   if (path == "default") path = "<default scene>";
   if (!progress_every.empty()) sets.push_back("run.progress_every=" + progress_every);
+  if (!threads.empty()) sets.push_back("run.threads=" + threads);
   tv::scene::Scene sc = tv::scene::Scene::parse(text, path, sets);
   tv::RunOptions opt;
   opt.out_dir = out;

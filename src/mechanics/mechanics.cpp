@@ -8,6 +8,7 @@
 
 #include "geometry/validity.h"
 #include "src/mechanics/implicit.h"
+#include "src/mechanics/parallel.h"
 
 namespace tv::mech {
 
@@ -43,7 +44,7 @@ void validate(const Params& p) {
     throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) + ")");
   if (p.error_every < 0)
     throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
-  if (p.threads < 1) throw InvalidInput("mechanics.threads must be >= 1 (got " + std::to_string(p.threads) + ")");
+  if (p.threads < 0) throw InvalidInput("run.threads must be >= 0 (got " + std::to_string(p.threads) + ")");
   if (p.solver != "direct" && p.solver != "iterative")
     throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
   if (p.integrator != "euler" && p.integrator != "rk" && p.integrator != "implicit")
@@ -55,7 +56,7 @@ std::unique_ptr<EnergyModel> make_model(const Params& p) {
   auto m = std::make_unique<EnergyModel>();
   m->add(std::make_unique<VolumeElasticity>(p.kv));
   if (p.kappa_s != 0) m->add(std::make_unique<SurfaceTension>(p.kappa_s));
-  m->set_threads(p.threads);
+  m->set_threads(resolve_threads(p.threads));
   return m;
 }
 

@@ -24,7 +24,7 @@ struct Params {
   double energy_rise_tol = 1e-9;     // relative: U_new > U_old (1 + tol) + tol is "energy rising"
   bool check_energy = true;          // v_eq is fixed during advance(): a gradient flow, U must not rise
   double collapse_fraction = 0.05;   // v_j < fraction * v_eq,j triggers the exact inversion check
-  int threads = 1;                   // gradient threads (TBB)
+  int threads = 1;                   // geometry / gradient / solve threads (TBB), 0 = all cores (run.threads)
   int error_every = 16;              // euler, implicit: a step-doubling error sample every k-th step (0: off)
 };
 

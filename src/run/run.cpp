@@ -26,6 +26,7 @@
 #include "src/json.h"
 #include "src/load.h"
 #include "src/mechanics/mechanics.h"
+#include "src/mechanics/parallel.h"
 #include "src/random/random.h"
 #include "src/run/frames.h"
 #include "src/run/progress.h"
@@ -190,6 +191,8 @@ struct Series {
 RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
   using clock = std::chrono::steady_clock;
   const auto wall0 = clock::now();
+  // run.threads: TBB's worker limit for the whole run (results do not depend on it)
+  const mech::ThreadLimit thread_limit(static_cast<int>(sc.integer("run", "threads")));
   RunResult res;
   res.dir = prepare_dir(sc, opt);
   const std::string dir = res.dir;

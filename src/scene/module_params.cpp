@@ -13,6 +13,7 @@ mech::Params mechanics_params(const Scene& sc) {
   p.tolerance = sc.real("mechanics", "tolerance");
   p.energy_rise_tol = sc.real("mechanics", "energy_rise_tol");
   p.error_every = static_cast<int>(sc.integer("mechanics", "error_every"));
+  p.threads = static_cast<int>(sc.integer("run", "threads"));  // a run setting, not a model parameter
   mech::validate(p);
   return p;
 }

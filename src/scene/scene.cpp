@@ -56,6 +56,8 @@ const std::vector<KeySpec>& schema() {
       {"run", "dt", Value::Real, "0.005", kPositive, kInf, nullptr, "coupling step: modules exchange state every dt"},
       {"run", "progress_every", Value::Real, "30", 0, kInf, nullptr,
        "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM)"},
+      {"run", "threads", Value::Integer, "0", 0, 1024, nullptr,
+       "threads for geometry, gradient, chemistry and the friction solve (0 = all cores); results do not depend on it"},
 
       {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint",
        "initial tissue"},
