@@ -1,9 +1,12 @@
 #include "src/mechanics/friction.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <unordered_map>
 
 #include "geometry/types.h"
+#include "src/mechanics/parallel.h"
 
 namespace tv::mech {
 
@@ -132,19 +135,85 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
     }
   }
   std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<std::size_t>(nc) + 5 * idx.size());
   for (int j = 0; j < nc; ++j) trip.emplace_back(j, j, is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]));
   for (int i = 0; i < nv; ++i)
     for (int a = vptr[i]; a < vptr[i + 1]; ++a)
       for (int b = vptr[i]; b < vptr[i + 1]; ++b) {
         const int j = vcell[a], k = vcell[b];
-        if (!is_pinned[j] && !is_pinned[k]) trip.emplace_back(j, k, -1.0 / N[i]);
+        if (j >= k && !is_pinned[j] && !is_pinned[k]) trip.emplace_back(j, k, -1.0 / N[i]);  // lower triangle
       }
   Eigen::SparseMatrix<double> S(nc, nc);
   S.setFromTriplets(trip.begin(), trip.end());
-  ldlt_.compute(S);
+
+  // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
+  const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
+  bool fresh = !have_ids || pos_ids_.empty();
+  std::vector<int> pos(nc);
+  if (!fresh) {
+    std::unordered_map<std::int64_t, int> old_pos;
+    old_pos.reserve(pos_ids_.size());
+    for (int k = 0; k < static_cast<int>(pos_ids_.size()); ++k) old_pos.emplace(pos_ids_[k], k);
+    // key: the cell's old position, else its mother's (daughters beside their mother), else last
+    std::vector<std::pair<std::pair<long, std::int64_t>, int>> key(nc);
+    int unknown = 0;
+    for (int j = 0; j < nc; ++j) {
+      long k = -1;
+      if (auto it = old_pos.find(ids_[j]); it != old_pos.end()) k = it->second;
+      else if (auto ip = old_pos.find(parents_[j]); ip != old_pos.end()) k = ip->second;
+      else {
+        k = static_cast<long>(pos_ids_.size());
+        ++unknown;
+      }
+      key[j] = {{k, ids_[j]}, j};
+    }
+    if (2 * unknown > nc) fresh = true;
+    else {
+      std::sort(key.begin(), key.end());
+      for (int r = 0; r < nc; ++r) pos[key[r].second] = r;
+    }
+  }
+  if (fresh) {
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> pinv;
+    const Eigen::SparseMatrix<double> C = S.selfadjointView<Eigen::Lower>();  // full pattern, as Eigen does
+    Eigen::AMDOrdering<int>()(C, pinv);
+    const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P = pinv.inverse();
+    for (int j = 0; j < nc; ++j) pos[j] = P.indices()[j];
+  }
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P(nc);
+  for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
+  Eigen::SparseMatrix<double> Sp(nc, nc);
+  Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
+  Sp.makeCompressed();
+  const bool same_pattern = !fresh && pos == pos_ && Sp.rows() == Sp_.rows() && Sp.nonZeros() == Sp_.nonZeros() &&
+                            std::equal(Sp.outerIndexPtr(), Sp.outerIndexPtr() + nc + 1, Sp_.outerIndexPtr()) &&
+                            std::equal(Sp.innerIndexPtr(), Sp.innerIndexPtr() + Sp.nonZeros(), Sp_.innerIndexPtr());
+  if (same_pattern) {
+    ++counts_.numeric_only;
+  } else {
+    ldlt_.analyzePattern(Sp);
+    ++(fresh ? counts_.orderings : counts_.symbolic);
+  }
+  ldlt_.factorize(Sp);
   if (ldlt_.info() != Eigen::Success)
     throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" + std::to_string(nc) +
                           " cells)");
+  const double fill_per_cell = static_cast<double>(factor_nonzeros()) / std::max(1, nc);
+  if (fresh) fresh_fill_ = fill_per_cell;
+  Sp_ = std::move(Sp);
+  pos_ = std::move(pos);
+  pos_ids_.clear();
+  if (have_ids) {
+    pos_ids_.resize(nc);
+    for (int j = 0; j < nc; ++j) pos_ids_[pos_[j]] = ids_[j];
+  }
+  // too much fill with the kept order: the next change takes a fresh ordering
+  if (!fresh && fill_per_cell > refresh_fill * fresh_fill_) pos_ids_.clear();
+}
+
+void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id, const std::vector<std::int64_t>& parent) {
+  ids_ = id;
+  parents_ = parent;
 }
 
 long DirectFrictionSolver::factor_nonzeros() const {
@@ -160,14 +229,30 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
   Fp_ = F;
   op.project_force(Fp_);
   for (int i = 0; i < nv; ++i) Fp_.col(i) *= inv_eta;  // F / eta_c
-  rhs_.setZero(nc, 3);
-  for (int j = 0; j < nc; ++j) {
-    Eigen::Vector3d s = Eigen::Vector3d::Zero();
-    for (int p = ptr[j]; p < ptr[j + 1]; ++p) s += Fp_.col(idx[p]) / N[idx[p]];
-    rhs_.row(j) = s.transpose();
-  }
+  rhs_.resize(nc, 3);
+  parallel_range(nc, threads_, [&](int j0, int j1) {
+    for (int j = j0; j < j1; ++j) {
+      Eigen::Vector3d s = Eigen::Vector3d::Zero();
+      for (int p = ptr[j]; p < ptr[j + 1]; ++p) s += Fp_.col(idx[p]) / N[idx[p]];
+      rhs_.row(j) = s.transpose();
+    }
+  });
   for (int j : pinned_cells_) rhs_.row(j).setZero();
-  sol_ = ldlt_.solve(rhs_);
+  // one column at a time (Eigen's sparse triangular solves treat columns independently anyway)
+  sol_.resize(nc, 3);
+  rhs_p_.resize(nc, 3);
+  for (int j = 0; j < nc; ++j) rhs_p_.row(pos_[j]) = rhs_.row(j);
+  sol_p_.resize(nc, 3);
+  auto solve_column = [&](int k) { sol_p_.col(k) = ldlt_.solve(rhs_p_.col(k)); };
+#ifdef TV_HAVE_TBB
+  if (threads_ > 1) {
+    tbb::parallel_for(0, 3, solve_column);
+  } else
+#endif
+  {
+    for (int k = 0; k < 3; ++k) solve_column(k);
+  }
+  for (int j = 0; j < nc; ++j) sol_.row(j) = sol_p_.row(pos_[j]);
   V = Fp_;
   for (int j = 0; j < nc; ++j) {
     const Eigen::Vector3d u = sol_.row(j).transpose();

@@ -12,6 +12,7 @@
 #pragma once
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -72,17 +73,48 @@ class FrictionSolver {
 // (M itself is dense within each cell, and its LDL^T fills in badly). One cell per connected
 // tissue is pinned (the constant null space of S), F is projected onto the range of M, and
 // the result is shifted into the gauge. Factorised once per topology.
+//
+// Across topology changes the fill-reducing ordering is kept (docs/mechanics.md): the cells are
+// ordered once by AMD; after a division or a reconnection the surviving cells keep their
+// positions (matched by cell id, set_cell_ids) and the daughters take their mother's, so only
+// the cheap symbolic pass (elimination tree, column counts) and the numeric factorisation are
+// redone; an unchanged pattern is re-factorised numerically only. A fresh AMD ordering is
+// taken when the factor has grown by more than `refresh_fill` per cell since the last one, when
+// most cells are unknown, or without ids. The solve is exact either way (an LDL^T of the same
+// S, only the elimination order differs): results change at round-off level only.
 class DirectFrictionSolver final : public FrictionSolver {
  public:
+  // Stable cell ids (Tissue::state.id) and their parents (state.parent), compiled order, for
+  // the next topology_changed(); without them every topology change takes a fresh ordering.
+  void set_cell_ids(const std::vector<std::int64_t>& id, const std::vector<std::int64_t>& parent);
   void topology_changed(const FrictionOperator& op) override;
   int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
   std::string name() const override { return "direct"; }
   long factor_nonzeros() const;
+  // > 1: the right-hand side per cell and the three coordinates' triangular solves in parallel
+  // (each column is solved alone whatever the count, so the result does not depend on it).
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  // What the factorisations since construction took (bench, tests).
+  struct Counts {
+    long orderings = 0;       // fresh AMD orderings (with symbolic analysis)
+    long symbolic = 0;        // symbolic analyses with the kept ordering
+    long numeric_only = 0;    // unchanged pattern: numeric factorisation only
+  };
+  const Counts& counts() const { return counts_; }
+  double refresh_fill = 1.2;  // fresh ordering when factor nnz per cell exceeds this x the last fresh one
 
  private:
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+  int threads_ = 1;
+  Counts counts_;
+  // LDL^T of P S P^T in the kept order (P: cell -> position, pos_), stored as its upper triangle
+  // exactly as Eigen's own AMD path stores it (so the first factorisation is Eigen's, bit for bit).
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> ldlt_;
+  Eigen::SparseMatrix<double> Sp_;  // P S P^T, upper triangle (its pattern decides numeric-only)
+  std::vector<int> pos_;            // elimination position of each cell
+  std::vector<std::int64_t> ids_, parents_, pos_ids_;  // ids given; ids in elimination order
+  double fresh_fill_ = 0;           // factor nnz per cell after the last fresh ordering
   std::vector<int> pinned_cells_;
-  Eigen::MatrixXd rhs_, sol_;
+  Eigen::MatrixXd rhs_, sol_, rhs_p_, sol_p_;
   Eigen::Matrix3Xd Fp_;
 };
 

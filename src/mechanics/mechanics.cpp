@@ -92,7 +92,11 @@ void Mechanics::topology_changed(const tv::Tissue& t) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);
   if (!solver_ || p_.integrator == "implicit" || p_.solver == "direct") {
-    direct_ = std::make_unique<DirectFrictionSolver>();
+    if (!direct_) {
+      direct_ = std::make_unique<DirectFrictionSolver>();
+      direct_->set_threads(model_->threads());
+    }
+    direct_->set_cell_ids(t.state.id, t.state.parent);
     direct_->topology_changed(op_);
   } else {
     direct_.reset();
@@ -185,6 +189,7 @@ double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) 
   ensure_topology(t);
   if (!direct_) {
     direct_ = std::make_unique<DirectFrictionSolver>();
+    direct_->set_threads(model_->threads());
     direct_->topology_changed(op_);
   }
   Impl& m = *impl_;

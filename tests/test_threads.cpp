@@ -1,0 +1,127 @@
+// run.threads / --threads: the coupled step (mechanics geometry, gradient and friction solve,
+// chemistry, growth, divisions, reconnection) gives bit-identical results for 1 and 2 threads,
+// because every parallel pass writes disjoint slots and sums in a fixed order (parallel.h).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "geometry/builders.h"
+#include "geometry/tissue.h"
+#include "src/mechanics/parallel.h"
+#include "src/run/coupled_bench.h"
+#include "src/run/run.h"
+#include "src/scene/scene.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+#if defined(TV_SANITIZE) || !defined(NDEBUG)
+constexpr int kSteps = 8;
+#else
+constexpr int kSteps = 30;
+#endif
+
+template <class A>
+bool same_bits(const A& a, const A& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(*a.data()) * a.size()) == 0;
+}
+
+struct Outcome {
+  tv::Tissue T;
+  long divisions = 0, reconnections = 0;
+};
+
+Outcome coupled(const tv::Tissue& start, int threads) {
+  const tv::mech::ThreadLimit limit(threads);
+  // fast growth (a cycle of 1) and a reconnection pass every 10 steps, so that divisions and
+  // reconnections happen within a few steps
+  tv::run::CoupledBench b(start, tv::run::coupled_bench_scene("activator",
+                                                              {"growth.tau_cycle=1",
+                                                               "reconnection.interval=0.05", "reconnection.dl_th=0.1"},
+                                                              threads));
+  for (int s = 0; s < kSteps; ++s) b.step();
+  return {b.tissue(), b.ops.divisions, b.ops.ih + b.ops.hi};
+}
+
+TEST(Threads, CoupledStepsBitIdenticalForOneAndTwoThreads) {
+  const tv::Tissue start = tv::Tissue::from_polys(tv::build_vesicle(300, 3));
+  ASSERT_GT(start.topo.num_faces, 2 * 512);  // the passes really split (parallel.h: grain 512)
+  const Outcome one = coupled(start, 1), two = coupled(start, 2);
+  EXPECT_GT(one.divisions, 0);  // the run went through topology changes
+  EXPECT_EQ(one.divisions, two.divisions);
+  EXPECT_EQ(one.reconnections, two.reconnections);
+  ASSERT_EQ(one.T.num_cells(), two.T.num_cells());
+  EXPECT_EQ(one.T.topo.face_vtx, two.T.topo.face_vtx);
+  EXPECT_EQ(one.T.topo.cell_face, two.T.topo.cell_face);
+  EXPECT_TRUE(same_bits(one.T.X, two.T.X));
+  EXPECT_TRUE(same_bits(one.T.state.m, two.T.state.m));
+  EXPECT_EQ(one.T.state.v_eq, two.T.state.v_eq);  // exact: operator== on doubles
+  EXPECT_NE(start.X.cols(), one.T.X.cols());
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// series.csv without its last column (wall_s, the wall clock)
+std::string series_without_wall(const fs::path& p) {
+  std::istringstream in(slurp(p));
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+// The run command end to end: run.threads = 1 and 2 write the same series and cell tables.
+TEST(Threads, RunOutputsBitIdenticalForOneAndTwoThreads) {
+  const fs::path base = fs::temp_directory_path() / ("tv_test_threads_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  const std::string text = std::string(R"(
+[run]
+t_end = )") + (kSteps >= 30 ? "0.1" : "0.03") + R"(
+seed = 5
+[tissue]
+kind = "vesicle"
+cells = 300
+[mechanics]
+[turing]
+init = "constant"
+[growth]
+tau_cycle = 1.0
+[division]
+[reconnection]
+interval = 0.05
+dl_th = 0.1
+[output]
+every = 0.05
+)";
+  for (int threads : {1, 2}) {
+    tv::scene::Scene sc = tv::scene::Scene::parse(text, "threads.toml", {"run.threads=" + std::to_string(threads)});
+    tv::RunOptions o;
+    o.out_dir = (base / std::to_string(threads)).string();
+    o.quiet = true;
+    o.scene_text = text;
+    const tv::RunResult r = tv::run_scene(sc, o);
+    ASSERT_EQ(r.exit_code, 0) << r.error;
+  }
+  const std::string s1 = series_without_wall(base / "1" / "series.csv");
+  EXPECT_EQ(s1, series_without_wall(base / "2" / "series.csv"));
+  EXPECT_GT(std::count(s1.begin(), s1.end(), '\n'), 2);
+  int tables = 0;
+  for (const auto& e : fs::directory_iterator(base / "1"))
+    if (e.path().filename().string().rfind("cells_", 0) == 0) {
+      ++tables;
+      EXPECT_EQ(slurp(e.path()), slurp(base / "2" / e.path().filename())) << e.path().filename();
+    }
+  EXPECT_GE(tables, 2);
+  fs::remove_all(base);
+}
+
+}  // namespace
