@@ -40,10 +40,10 @@ Outcome coupled(const tv::Tissue& start, int threads) {
   const tv::mech::ThreadLimit limit(threads);
   // fast growth (a cycle of 1) and a reconnection pass every 10 steps, so that divisions and
   // reconnections happen within a few steps
-  tv::run::CoupledBench b(start, tv::run::coupled_bench_scene("activator",
-                                                              {"growth.tau_cycle=1",
-                                                               "reconnection.interval=0.05", "reconnection.dl_th=0.1"},
-                                                              threads));
+  tv::run::CoupledBench b(
+      start, tv::run::coupled_bench_scene(
+                 "activator", {"growth.tau_cycle=1", "reconnection.interval=0.05", "reconnection.dl_th=0.1"},
+                 threads));
   for (int s = 0; s < kSteps; ++s) b.step();
   return {b.tissue(), b.ops.divisions, b.ops.ih + b.ops.hi};
 }
@@ -85,7 +85,8 @@ TEST(Threads, RunOutputsBitIdenticalForOneAndTwoThreads) {
   fs::remove_all(base);
   const std::string text = std::string(R"(
 [run]
-t_end = )") + (kSteps >= 30 ? "0.1" : "0.03") + R"(
+t_end = )") + (kSteps >= 30 ? "0.1" : "0.03") +
+                           R"(
 seed = 5
 [tissue]
 kind = "vesicle"
@@ -103,7 +104,8 @@ dl_th = 0.1
 every = 0.05
 )";
   for (int threads : {1, 2}) {
-    tv::scene::Scene sc = tv::scene::Scene::parse(text, "threads.toml", {"run.threads=" + std::to_string(threads)});
+    tv::scene::Scene sc =
+        tv::scene::Scene::parse(text, "threads.toml", {"run.threads=" + std::to_string(threads)});
     tv::RunOptions o;
     o.out_dir = (base / std::to_string(threads)).string();
     o.quiet = true;

@@ -65,7 +65,8 @@ void timed(Phase& ph, F&& f) {
 }
 }  // namespace
 
-CoupledBench::CoupledBench(const Tissue& start, const scene::Scene& sc) : T_(start), impl_(std::make_unique<Impl>(sc)) {
+CoupledBench::CoupledBench(const Tissue& start, const scene::Scene& sc)
+    : T_(start), impl_(std::make_unique<Impl>(sc)) {
   Impl& m = *impl_;
   m.chem.initialise(T_, static_cast<std::uint64_t>(sc.integer("run", "seed")));
   const double v_th = m.division.v_th;
@@ -91,7 +92,8 @@ void CoupledBench::step() {
     m.t += m.dt;
     timed(topology, [&] {
       bool changed = false;
-      for (int cell : m.growth.cells_to_divide(T_)) changed |= topo::divide_cell(T_, cell, m.t, m.division, ops);
+      for (int cell : m.growth.cells_to_divide(T_))
+        changed |= topo::divide_cell(T_, cell, m.t, m.division, ops);
       const double eps = 1e-12 * std::max(1.0, m.t);
       if (m.t >= m.next_reconnect_k * m.interval - eps) {
         const topo::OpStats o = topo::reconnect_pass(T_, m.reconnection);

@@ -29,7 +29,8 @@ void BM_CoupledStep(benchmark::State& state) {
   const bool grow = state.range(1) != 0;
   const int threads = static_cast<int>(state.range(2));
   const tv::mech::ThreadLimit limit(threads);
-  tv::run::CoupledBench b(vesicle(n), tv::run::coupled_bench_scene(grow ? "activator" : "arrested", {}, threads));
+  tv::run::CoupledBench b(vesicle(n),
+                          tv::run::coupled_bench_scene(grow ? "activator" : "arrested", {}, threads));
   for (auto _ : state) {
     b.step();
     benchmark::DoNotOptimize(b.tissue().X.data());
