@@ -99,3 +99,36 @@ TEST(FrictionReuse, FillGuardTakesAFreshOrdering) {
 }
 
 }  // namespace
+
+namespace {
+
+// The kept ordering travels in checkpoints (Mechanics::save_state): restoring it re-factorises in
+// exactly that order (same velocities bit for bit); malformed or foreign text is refused.
+TEST(FrictionReuse, SavedOrderingRestoresTheSameFactorisation) {
+  using namespace tv;
+  using namespace tv::mech;
+  Tissue t = Tissue::from_polys(build_vesicle(200, 2));
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  DirectFrictionSolver a;
+  a.set_cell_ids(t.state.id, t.state.parent);
+  a.topology_changed(op);
+  topo::OpStats ops;
+  ASSERT_TRUE(topo::divide_cell(t, 7, 0.0, {}, ops));
+  op.build(t.topo, 0.25);
+  a.set_cell_ids(t.state.id, t.state.parent);
+  a.topology_changed(op);  // kept order, not what a fresh solver would take
+  DirectFrictionSolver b;
+  b.set_cell_ids(t.state.id, t.state.parent);
+  b.topology_changed(op);  // fresh AMD
+  b.restore_ordering(a.ordering_state(), op);
+  Eigen::Matrix3Xd F = Eigen::Matrix3Xd::Random(3, t.X.cols()), Va, Vb;
+  a.solve(op, F, Va);
+  b.solve(op, F, Vb);
+  EXPECT_TRUE(Va == Vb);
+  EXPECT_EQ(a.ordering_state(), b.ordering_state());
+  EXPECT_THROW(b.restore_ordering("garbage", op), InvalidInput);
+  EXPECT_THROW(b.restore_ordering("0x1p+0 0 1 2 3", op), InvalidInput);  // not the tissue's cells
+}
+
+}  // namespace

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <numeric>
+#include <sstream>
 #include <unordered_map>
 
 #include "geometry/types.h"
@@ -148,7 +151,7 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
 
   // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
-  bool fresh = !have_ids || pos_ids_.empty();
+  bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
   std::vector<int> pos(nc);
   if (!fresh) {
     std::unordered_map<std::int64_t, int> old_pos;
@@ -208,7 +211,44 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
     for (int j = 0; j < nc; ++j) pos_ids_[pos_[j]] = ids_[j];
   }
   // too much fill with the kept order: the next change takes a fresh ordering
-  if (!fresh && fill_per_cell > refresh_fill * fresh_fill_) pos_ids_.clear();
+  next_fresh_ = !fresh && fill_per_cell > refresh_fill * fresh_fill_;
+}
+
+std::string DirectFrictionSolver::ordering_state() const {
+  if (pos_ids_.empty()) return "";
+  std::string s;
+  char b[40];
+  std::snprintf(b, sizeof b, "%a %d", fresh_fill_, next_fresh_ ? 1 : 0);
+  s += b;
+  for (std::int64_t id : pos_ids_) s += " " + std::to_string(id);
+  return s;
+}
+
+void DirectFrictionSolver::restore_ordering(const std::string& text, const FrictionOperator& op) {
+  const std::string key = "checkpoint state mechanics.friction_order";
+  std::istringstream in(text);
+  std::string ff;
+  int nf = 0;
+  if (!(in >> ff >> nf) || (nf != 0 && nf != 1)) throw InvalidInput(key + ": malformed header");
+  char* end = nullptr;
+  const double fill = std::strtod(ff.c_str(), &end);
+  if (end == ff.c_str() || *end || !(fill >= 0)) throw InvalidInput(key + ": malformed fill '" + ff + "'");
+  std::vector<std::int64_t> order;
+  order.reserve(ids_.size());
+  std::int64_t id = 0;
+  while (in >> id) order.push_back(id);
+  if (!in.eof()) throw InvalidInput(key + ": malformed cell id");
+  std::vector<std::int64_t> a = order, b = ids_;
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  if (a != b || static_cast<int>(order.size()) != op.num_cells())
+    throw InvalidInput(key + ": names " + std::to_string(order.size()) + " cells, not the tissue's " +
+                       std::to_string(op.num_cells()));
+  pos_ids_ = std::move(order);
+  next_fresh_ = false;
+  topology_changed(op);  // every cell known: exactly the saved order
+  fresh_fill_ = fill;
+  next_fresh_ = nf == 1;
 }
 
 void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id, const std::vector<std::int64_t>& parent) {

@@ -91,6 +91,12 @@ class DirectFrictionSolver final : public FrictionSolver {
   int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
   std::string name() const override { return "direct"; }
   long factor_nonzeros() const;
+  // The kept ordering as text (restart state: the elimination order depends on the run's
+  // history, so a checkpoint carries it for a bit-identical continuation); empty without one.
+  std::string ordering_state() const;
+  // Re-factorises the current topology (op, after set_cell_ids) in the saved order. Throws
+  // tv::InvalidInput when the text is malformed or names other cells than the tissue's.
+  void restore_ordering(const std::string& text, const FrictionOperator& op);
   // > 1: the right-hand side per cell and the three coordinates' triangular solves in parallel
   // (each column is solved alone whatever the count, so the result does not depend on it).
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
@@ -113,6 +119,7 @@ class DirectFrictionSolver final : public FrictionSolver {
   std::vector<int> pos_;            // elimination position of each cell
   std::vector<std::int64_t> ids_, parents_, pos_ids_;  // ids given; ids in elimination order
   double fresh_fill_ = 0;           // factor nnz per cell after the last fresh ordering
+  bool next_fresh_ = false;         // the fill guard tripped: the next change takes a fresh ordering
   std::vector<int> pinned_cells_;
   Eigen::MatrixXd rhs_, sol_, rhs_p_, sol_p_;
   Eigen::Matrix3Xd Fp_;

@@ -119,7 +119,11 @@ void Mechanics::save_state(const tv::Tissue& t, StateMap& out) const {
   out.erase("mechanics.warm_start");
   out.erase("mechanics.cached_U");
   out.erase("mechanics.cached_V");
+  out.erase("mechanics.friction_order");
   if (!current) return;
+  // the direct solver's elimination order depends on the run's history (friction.h)
+  if (direct_)
+    if (const std::string o = direct_->ordering_state(); !o.empty()) out["mechanics.friction_order"] = o;
   if (solver_ && m.V.cols() == t.num_vertices()) state::put(out, "mechanics.warm_start", m.V);
   if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
     state::put(out, "mechanics.cached_U", m.cached_U);
@@ -135,6 +139,10 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   state::get(in, "mechanics.steps", total_steps_);
   state::get(in, "mechanics.time", total_time_);
   state::get(in, "mechanics.warm_start", m.V, t.num_vertices());
+  if (const auto it = in.find("mechanics.friction_order"); it != in.end() && direct_) {
+    direct_->set_cell_ids(t.state.id, t.state.parent);
+    direct_->restore_ordering(it->second, op_);
+  }
   double U = 0;
   if (state::get(in, "mechanics.cached_U", U) &&
       state::get(in, "mechanics.cached_V", m.cached_V, t.num_vertices())) {
