@@ -16,6 +16,7 @@
 #include "geometry/io.h"
 #include "src/checkpoint.h"
 #include "src/json.h"
+#include "src/mechanics/parallel.h"
 #include "src/random/random.h"
 #include "src/run/module.h"
 #include "src/run/observer.h"
@@ -75,6 +76,8 @@ struct Simulation::State final : run::RunAccess {
   topo::OpStats interval_ops, total_ops;
   std::optional<Progress> progress;
   std::optional<run::StateCheck> state_check;  // no invalid state is written (state_check.h)
+  // run.threads: TBB's worker limit while this run exists (results do not depend on it)
+  std::unique_ptr<mech::ThreadLimit> thread_limit;
   std::string last_checkpoint;  // file name of the last checkpoint written by this run
   int last_output = -1;         // the last output written (every guard passed up to it)
   double last_output_t = 0;
@@ -104,6 +107,7 @@ struct Simulation::State final : run::RunAccess {
 };
 
 void Simulation::State::setup() {
+  thread_limit = std::make_unique<mech::ThreadLimit>(static_cast<int>(sc.integer("run", "threads")));
   if (opt.scene_text.empty()) opt.scene_text = sc.resolved_toml();
   if (opt.write_files) {
     dir = run::prepare_dir(sc, opt);
