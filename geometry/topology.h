@@ -11,6 +11,8 @@
 #pragma once
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "geometry/tissue.h"
 
@@ -37,6 +39,7 @@ struct ReconnectionParams {
 
 struct OpStats {
   long ih = 0, hi = 0, divisions = 0;
+  long sliver = 0;  // of hi: sliver H->I of a short edge I->H refused (docs/topology.md)
   std::map<std::string, long> rejected;  // by reason
   long deferred = 0;  // candidates skipped because a neighbour changed earlier in the same pass
   long rejected_total() const;
@@ -48,6 +51,17 @@ struct OpStats {
 // shorter than dl_th (H->I). A candidate touching a cell already changed in this pass is
 // deferred to the next pass. Recompiles t when anything changed. Returns counts.
 OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p);
+
+// Reconnection between the fixed passes (docs/topology.md, "Reconnection at threshold
+// crossings"): the edges of `c` that, from X0 to X1, fell below a level of the ladder
+// level, level/2, level/4, ... that they were not below at X0 (crossed it, or, already short
+// and refused, halved again). Depends on the two states only, so a restarted run finds the
+// same edges at the same steps.
+std::vector<std::pair<int, int>> edges_crossing(const Compiled& c, const Positions& X0, const Positions& X1,
+                                                double level);
+// A pass restricted to `edges` (vertex pairs; each shorter than dl_th gets what a pass gives
+// it) and to the triangles holding one of them (H->I when every edge is shorter than dl_th).
+OpStats reconnect_edges(Tissue& t, const ReconnectionParams& p, const std::vector<std::pair<int, int>>& edges);
 
 struct DivisionParams {
   double v_th = 4.0 / 3.0;  // daughters get v_eq = v_th / 2
@@ -67,6 +81,10 @@ bool divide_cell(Tissue& t, int cell, double now, const DivisionParams& p, OpSta
 bool edge_to_triangle(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats);
 // H->I on the triangular face `face` (compiled face index).
 bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats& stats);
+// A short edge as a pass treats it: I->H; when that is refused as caps_share_face or
+// side_face_triangle, the sliver H->I of a triangular face holding the edge (the new edge at
+// the short edge's midpoint). Counts like a pass; true when the topology changed.
+bool resolve_short_edge(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats);
 
 // Divides `cell` by the plane through `point` with normal `normal`.
 // Degenerate planes, the stated rule ([E], a symbolic perturbation): a vertex exactly on the

@@ -19,6 +19,7 @@ long OpStats::rejected_total() const {
 OpStats& OpStats::operator+=(const OpStats& o) {
   ih += o.ih;
   hi += o.hi;
+  sliver += o.sliver;
   divisions += o.divisions;
   deferred += o.deferred;
   for (const auto& [k, v] : o.rejected) rejected[k] += v;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 
 #include "geometry/geometry.h"
@@ -282,7 +283,9 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
 }
 
 // H->I on triangle `f`. Returns "" on success, else the reason.
-std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p) {
+// `at`: where the new edge's midpoint goes (default: the triangle's centroid).
+std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p,
+                                 const Vec3* at = nullptr) {
   const Compiled& c = ctx.c;
   if (f < 0 || f >= c.num_faces) return "no_such_face";
   if (c.face_size(f) != 3) return "not_a_triangle";
@@ -342,7 +345,7 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   undo.save(A);
   undo.save(Bv);
   const Vec3 q0 = t.X.col(P3[0]), q1 = t.X.col(P3[1]), q2 = t.X.col(P3[2]);
-  const Vec3 ctr = (q0 + q1 + q2) / 3.0;
+  const Vec3 ctr = at ? *at : (q0 + q1 + q2) / 3.0;
   Vec3 n = (q1 - q0).cross(q2 - q0);  // outward from T
   if (!(n.norm() > 0)) return "degenerate_placement";
   n.normalize();
@@ -421,6 +424,70 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   return finish(t, ctx, P, undo, p.check_map);
 }
 
+// The H->I of a triangular face holding the short edge a-b (docs/topology.md, "Sliver H->I"):
+// a sliver (a-b its only edge shorter than dl_th) becomes an edge placed at the midpoint of
+// a-b; a small triangle (every edge short) gets the ordinary H->I at its centroid. Smallest
+// triangle first. nullopt: no such triangle; "" done (sliver: whether it was a sliver); else
+// the last refusal reason.
+std::optional<std::string> try_sliver(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p,
+                                      bool& sliver) {
+  const Compiled& c = ctx.c;
+  if (a == b || a < 0 || b < 0 || a >= c.num_vertices || b >= c.num_vertices) return std::nullopt;
+  const double th2 = p.dl_th * p.dl_th;
+  std::vector<std::tuple<double, int, bool>> tris;  // (area, face, every edge short)
+  for (int f : ctx.faces_of_edge(a, b)) {
+    if (c.face_size(f) != 3) continue;
+    const int* v = c.face_vtx.data() + c.face_ptr[f];
+    int n_short = 0;  // edges shorter than dl_th (a-b is one)
+    for (int k = 0; k < 3; ++k) n_short += (t.X.col(v[k]) - t.X.col(v[(k + 1) % 3])).squaredNorm() < th2;
+    // small (every edge short): the ordinary H->I; a sliver: a-b is its only short edge. A
+    // triangle with two short edges is neither (the triangle an I->H just made is one: its
+    // longest edge is new_length_factor dl_th, the others may be shorter) and stays.
+    if (n_short == 2) continue;
+    const Vec3 q0 = t.X.col(v[0]), q1 = t.X.col(v[1]), q2 = t.X.col(v[2]);
+    tris.emplace_back(0.5 * (q1 - q0).cross(q2 - q0).norm(), f, n_short == 3);
+  }
+  if (tris.empty()) return std::nullopt;
+  std::sort(tris.begin(), tris.end());
+  const Vec3 mid = 0.5 * (t.X.col(a) + t.X.col(b));
+  std::string why;
+  for (const auto& [area, f, small] : tris) {
+    // a small triangle (every edge short): the ordinary H->I, at its centroid
+    why = try_triangle_to_edge(t, ctx, f, p, small ? nullptr : &mid);
+    sliver = !small;
+    if (why.empty() || why == "deferred") return why;
+  }
+  return why;
+}
+
+// I->H of a short edge, else (refused as caps_share_face or side_face_triangle: the edge is
+// the second half of a rearrangement whose first half made a triangle) its sliver H->I.
+// Counts into s; returns true when the topology changed.
+bool short_edge(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p, OpStats& s) {
+  const std::string why = try_edge_to_triangle(t, ctx, a, b, p);
+  if (why.empty()) {
+    ++s.ih;
+    return true;
+  }
+  if (why == "caps_share_face" || why == "side_face_triangle") {
+    bool sliver = false;
+    const std::optional<std::string> w2 = try_sliver(t, ctx, a, b, p, sliver);
+    if (w2 && w2->empty()) {
+      ++s.hi;
+      s.sliver += sliver;
+      return true;
+    }
+    if (w2 && *w2 == "deferred") {
+      ++s.deferred;
+      return false;
+    }
+    if (w2) s.reject("sliver_" + *w2);
+  }
+  if (why == "deferred") ++s.deferred;
+  else s.reject("ih_" + why);
+  return false;
+}
+
 void finish_standalone(Tissue& t) {
   t.recompile();
   compact_vertices(t);
@@ -452,7 +519,22 @@ bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats&
   return true;
 }
 
-OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
+bool resolve_short_edge(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats) {
+  Context ctx(t.topo);
+  if (!short_edge(t, ctx, edge_a, edge_b, p, stats)) return false;
+  finish_standalone(t);
+  return true;
+}
+
+namespace {
+using EdgeSet = std::set<std::pair<int, int>>;  // (smaller id, larger id)
+bool in_set(const EdgeSet* only, int a, int b) {
+  return !only || only->count({std::min(a, b), std::max(a, b)});
+}
+
+// A pass over every edge and triangle, or (only != null) over the listed edges and the
+// triangles holding one of them.
+OpStats pass(Tissue& t, const ReconnectionParams& p, const EdgeSet* only) {
   OpStats s;
   const double th2 = p.dl_th * p.dl_th;
   auto count = [&s](const std::string& why, long& done, const char* prefix) {
@@ -468,13 +550,15 @@ OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
     const Compiled& c = t.topo;
     for (int e = 0; e < c.num_edges(); ++e) {
       const int a = c.edge_a[e], b = c.edge_b[e];
-      if ((t.X.col(a) - t.X.col(b)).squaredNorm() >= th2) continue;
+      if ((t.X.col(a) - t.X.col(b)).squaredNorm() >= th2 || !in_set(only, a, b)) continue;
       if (!ctx) ctx.emplace(c);
-      count(try_edge_to_triangle(t, *ctx, a, b, p), s.ih, "ih_");
+      short_edge(t, *ctx, a, b, p, s);
     }
     if (ctx) dirty = std::move(ctx->dirty);
   }
-  if (s.ih > 0) t.recompile();  // the triangle phase sees the new triangles, but not their cells
+  // the triangle phase sees the new triangles (and the edges of sliver H->I), not their cells
+  if (s.ih + s.hi > 0) t.recompile();
+  const long hi_edge_phase = s.hi;
   {
     std::optional<Context> ctx;
     const Compiled& c = t.topo;
@@ -484,6 +568,7 @@ OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
       double l2 = 0;
       for (int k = 0; k < 3; ++k) l2 = std::max(l2, (t.X.col(v[k]) - t.X.col(v[(k + 1) % 3])).squaredNorm());
       if (l2 >= th2) continue;
+      if (only && !in_set(only, v[0], v[1]) && !in_set(only, v[1], v[2]) && !in_set(only, v[2], v[0])) continue;
       if (!ctx) {
         ctx.emplace(c);
         if (!dirty.empty()) ctx->dirty = dirty;
@@ -491,11 +576,38 @@ OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) {
       count(try_triangle_to_edge(t, *ctx, f, p), s.hi, "hi_");
     }
   }
-  if (s.hi > 0) {
-    t.recompile();
-    compact_vertices(t);
-  }
+  if (s.hi > hi_edge_phase) t.recompile();
+  if (s.hi > 0) compact_vertices(t);  // each H->I left one vertex id unused
   return s;
+}
+}  // namespace
+
+OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) { return pass(t, p, nullptr); }
+
+OpStats reconnect_edges(Tissue& t, const ReconnectionParams& p, const std::vector<std::pair<int, int>>& edges) {
+  EdgeSet only;
+  for (auto [a, b] : edges) only.insert({std::min(a, b), std::max(a, b)});
+  return pass(t, p, &only);
+}
+
+std::vector<std::pair<int, int>> edges_crossing(const Compiled& c, const Positions& X0, const Positions& X1,
+                                                double level) {
+  std::vector<std::pair<int, int>> out;
+  if (X0.cols() != X1.cols() || X1.cols() < c.num_vertices) return out;
+  const double th2 = level * level;
+  // level 0: l >= dl_th; level k >= 1: dl_th / 2^(k-1) > l >= dl_th / 2^k (a zero length: the top)
+  auto level_of = [th2](double l2) {
+    int k = 0;
+    for (double b = th2; l2 < b && k < 64; b *= 0.25) ++k;
+    return k;
+  };
+  for (int e = 0; e < c.num_edges(); ++e) {
+    const int a = c.edge_a[e], b = c.edge_b[e];
+    const double l2 = (X1.col(a) - X1.col(b)).squaredNorm();
+    if (l2 >= th2) continue;
+    if (level_of(l2) > level_of((X0.col(a) - X0.col(b)).squaredNorm())) out.emplace_back(a, b);
+  }
+  return out;
 }
 
 int compact_vertices(Tissue& t) {

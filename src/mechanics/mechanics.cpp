@@ -465,6 +465,25 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     }
     ++st.steps;
     ++total_steps_;
+    std::vector<std::pair<int, int>> crossing;
+    if (p_.reconnect) crossing = topo::edges_crossing(c, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
+    if (!crossing.empty()) {
+      // Edges crossed the level in this step: reconnect them now (Params::reconnect).
+      const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
+      crossing_ops_ += ops;
+      ++st.reconnection_passes;
+      if (ops.ih + ops.hi > 0) {
+        // A new network: its operators, and U and the velocity there. The energy check of the
+        // next step compares with this U (a reconnection may change U; the flow after it may not).
+        topology_changed(t);
+        m.k1.resize(3, 0);
+        U = velocity(t, t.X, m.k1);
+        ++st.force_evaluations;
+        if (!t.X.allFinite() || !std::isfinite(U))
+          throw SimulationError("mechanics: step " + std::to_string(total_steps_) + " (t = " +
+                                num(total_time_ + done) + "): non-finite energy after a reconnection");
+      }
+    }
   }
   total_time_ += duration;
   if (p_.integrator == "implicit" && st.steps > 0) {
@@ -480,6 +499,12 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   st.energy = U;
   st.max_speed = m.k1.cols() ? m.k1.colwise().norm().maxCoeff() : 0.0;
   return st;
+}
+
+topo::OpStats Mechanics::take_reconnection_ops() {
+  topo::OpStats out;
+  std::swap(out, crossing_ops_);
+  return out;
 }
 
 ErrorEstimate Mechanics::error_estimate() const {

@@ -3,9 +3,11 @@
 // advance() once per mechanics interval; everything runs on the compiled flat form.
 #pragma once
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "geometry/tissue.h"
+#include "geometry/topology.h"
 #include "src/mechanics/energy.h"
 #include "src/mechanics/friction.h"
 #include "src/module_state.h"
@@ -26,6 +28,13 @@ struct Params {
   double collapse_fraction = 0.05;   // v_j < fraction * v_eq,j triggers the exact inversion check
   int threads = 1;                   // gradient threads (TBB)
   int error_every = 16;              // euler, implicit: a step-doubling error sample every k-th step (0: off)
+  // Reconnection at threshold crossings (scene: [reconnection] on_crossing, docs/topology.md):
+  // when set, after every accepted step in which an edge crossed dl_th (or, already short,
+  // halved again: topo::edge_crossed_threshold) a reconnection pass runs at once, inside the
+  // step sequence, instead of waiting for the next fixed pass. The energy check restarts from
+  // the new network. The passes' counts: take_reconnection_ops().
+  std::optional<topo::ReconnectionParams> reconnect;
+  double reconnect_level = 1;  // the ladder starts at reconnect_level * dl_th (in (0, 1])
 };
 
 // The mechanics' estimate of its own discretisation error (docs/mechanics.md).
@@ -41,6 +50,7 @@ void validate(const Params& p);
 struct StepStats {
   long steps = 0;           // accepted steps
   long rejected = 0;        // rejected rk / implicit attempts
+  long reconnection_passes = 0;  // passes at threshold crossings (Params::reconnect)
   long force_evaluations = 0;
   long solver_iterations = 0;  // iterative solver: total iterations (direct: one per solve)
   double max_speed = 0;     // max vertex speed |rdot_i| at the end of the call
@@ -73,6 +83,9 @@ class Mechanics {
   // Accumulated since construction: rk the sum of the accepted steps' embedded error estimates;
   // euler and implicit step doubling on every error_every-th step (Richardson, order 1), mean x steps.
   ErrorEstimate error_estimate() const;
+  // The operations of the passes at threshold crossings since the last call (then reset), and
+  // whether any of them changed the topology (the caller tells the other modules).
+  topo::OpStats take_reconnection_ops();
 
   // Restart state (src/module_state.h): the rk step carried between calls, the iterative
   // solver's warm start, the evaluation cached for the state the tissue is in (when still
@@ -97,6 +110,7 @@ class Mechanics {
   double err_sum_ = 0;    // euler/implicit: sum of sampled local errors; rk: sum of accepted local errors
   long err_samples_ = 0;  // euler/implicit samples / rk accepted steps
   long err_steps_ = 0;    // euler/implicit steps the samples stand for
+  topo::OpStats crossing_ops_;  // since the last take_reconnection_ops()
   void ensure_topology(const tv::Tissue& t);
 };
 

@@ -424,14 +424,19 @@ RunResult run_scene(scene::Scene& sc, const RunOptions& opt) {
       }
       const double h = t_next - clk.t;
       if (h > eps) {
-        if (M.mechanics) M.mechanics->advance(T, h);
+        bool topology_changed = false;
+        if (M.mechanics) {
+          M.mechanics->advance(T, h);
+          const topo::OpStats s = M.mechanics->take_reconnection_ops();  // passes at threshold crossings
+          interval_ops += s;
+          topology_changed = s.ih + s.hi > 0;
+        }
         if (M.turing || M.growth) compute_geometry(T.topo, T.X, g);
         if (M.turing) M.turing->advance(T, g, h);
         if (M.growth) M.growth->advance(T, g, h, streams.get("growth.noise"));
         clk.t = t_next;
         ++steps;
         ++clk.step;
-        bool topology_changed = false;
         if (M.division && M.growth) {
           for (int cell : M.growth->cells_to_divide(T))
             topology_changed |= topo::divide_cell(T, cell, clk.t, *M.division, interval_ops);

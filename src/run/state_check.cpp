@@ -124,7 +124,7 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
     if (tri >= 0)
       done = topo::triangle_to_edge(T, tri, *repair_, ops);
     else if (a >= 0)
-      done = topo::edge_to_triangle(T, a, b, *repair_, ops);
+      done = topo::resolve_short_edge(T, a, b, *repair_, ops);
     if (!done) break;
     changed = true;
   }

@@ -13,6 +13,10 @@ mech::Params mechanics_params(const Scene& sc) {
   p.tolerance = sc.real("mechanics", "tolerance");
   p.energy_rise_tol = sc.real("mechanics", "energy_rise_tol");
   p.error_every = static_cast<int>(sc.integer("mechanics", "error_every"));
+  if (sc.has("reconnection") && sc.real("reconnection", "crossing") > 0) {
+    p.reconnect = topo::ReconnectionParams{sc.real("reconnection", "dl_th")};
+    p.reconnect_level = sc.real("reconnection", "crossing");
+  }
   mech::validate(p);
   return p;
 }

@@ -134,6 +134,9 @@ const std::vector<KeySpec>& schema() {
 
       {"reconnection", "dl_th", Value::Real, "0.05", kPositive, kInf, nullptr, "edge threshold dl_th [T]"},
       {"reconnection", "interval", Value::Real, "1", kPositive, kInf, nullptr, "reconnection interval dt_r [T]"},
+      {"reconnection", "crossing", Value::Real, "0.5", 0, 1, nullptr,
+       "between passes, an edge falling below crossing x dl_th (or halving again) is reconnected at "
+       "that mechanics step (0: off) [E]"},
 
       {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
       {"output", "every", Value::Real, "1", kPositive, kInf, nullptr, "output interval (model time)"},
