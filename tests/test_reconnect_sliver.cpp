@@ -1,0 +1,146 @@
+// The vanishing-edge case of growth runs (issue 13, docs/topology.md "Sliver H->I"): in a
+// monolayer a lateral face between cells 1 and 2 shrinks at its apical and its basal edge. The
+// apical I->H makes the caps 3 and 4 share a triangle and leaves the lateral face 1|2 a triangle
+// over the basal edge; the basal edge's own I->H is then refused (caps_share_face: 3 and 4
+// already share a face). Before the sliver H->I the pass refused it for ever and the mechanics
+// drove it through zero length. Now the pass turns the thin triangle 1|2 into an edge at the
+// basal edge: the rearrangement is complete (3|4 one quad face, 1 and 2 no longer neighbours).
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "geometry/builders.h"
+#include "geometry/geometry.h"
+#include "geometry/topology.h"
+#include "geometry/validity.h"
+
+using namespace tv;
+namespace tp = tv::topo;
+
+namespace {
+
+bool all_valid(const Tissue& t) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  return t.net.check().ok() && check_geometry(t.topo, t.X, g).valid;
+}
+
+// Moves the ends of edge u-w onto a segment of length `len` about its midpoint.
+void shrink(Tissue& t, int u, int w, double len) {
+  const Vec3 m = 0.5 * (t.X.col(u) + t.X.col(w)), d = (t.X.col(w) - t.X.col(u)).normalized();
+  t.X.col(u) = m - 0.5 * len * d;
+  t.X.col(w) = m + 0.5 * len * d;
+}
+
+// Faces shared by cells i and j.
+std::vector<int> shared_faces(const Compiled& c, int i, int j) {
+  std::vector<int> out;
+  for (int f : c.interior_faces)
+    if ((c.face_cell0[f] == i && c.face_cell1[f] == j) || (c.face_cell0[f] == j && c.face_cell1[f] == i))
+      out.push_back(f);
+  return out;
+}
+
+bool in_kind(const Compiled& c, int v, FaceKind k) {
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.face_kind[f] == k)
+      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q)
+        if (c.face_vtx[q] == v) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(ReconnectSliver, MonolayerRearrangementCompletes) {
+  const Tissue t0 = Tissue::from_polys(build_sheet(60, 3));
+  ASSERT_TRUE(all_valid(t0));
+  const double len = 0.02;  // < dl_th = 0.05
+  tp::ReconnectionParams rp;
+  rp.check_map = true;
+  int done = 0;
+  for (int f0 : t0.topo.interior_faces) {
+    if (done >= 3) break;
+    const Compiled& c0 = t0.topo;
+    if (c0.face_kind[f0] != FaceKind::Lateral || c0.face_size(f0) != 4) continue;
+    // the lateral quad's apical edge (a, b) and basal edge (a2, b2)
+    const int* v = c0.face_vtx.data() + c0.face_ptr[f0];
+    int a = -1, b = -1, a2 = -1, b2 = -1;
+    for (int k = 0; k < 4; ++k) {
+      const int u = v[k], w = v[(k + 1) % 4];
+      if (in_kind(c0, u, FaceKind::Apical) && in_kind(c0, w, FaceKind::Apical)) a = u, b = w;
+      if (in_kind(c0, u, FaceKind::Basal) && in_kind(c0, w, FaceKind::Basal)) a2 = u, b2 = w;
+    }
+    if (a < 0 || a2 < 0) continue;
+    const int c1 = c0.face_cell0[f0], c2 = c0.face_cell1[f0];
+    Tissue t = t0;
+    shrink(t, a, b, len);
+    tp::OpStats s1;
+    if (!all_valid(t) || !tp::edge_to_triangle(t, a, b, rp, s1)) continue;  // the rim, or a bent site
+    // the caps: the cells sharing the new triangle (I->H reuses the ids a and b for two of its
+    // three vertices)
+    std::set<int> caps;
+    for (int f : t.topo.interior_faces) {
+      if (t.topo.face_size(f) != 3) continue;
+      const int* q = t.topo.face_vtx.data() + t.topo.face_ptr[f];
+      const std::set<int> vs(q, q + 3);
+      if (vs.count(a) && vs.count(b)) caps = {t.topo.face_cell0[f], t.topo.face_cell1[f]};
+    }
+    ASSERT_EQ(caps.size(), 2u);
+    const int c3 = *caps.begin(), c4 = *caps.rbegin();
+    ASSERT_EQ(shared_faces(t.topo, c1, c2).size(), 1u);
+    ASSERT_EQ(t.topo.face_size(shared_faces(t.topo, c1, c2)[0]), 3) << "1|2 is now a triangle over the basal edge";
+    shrink(t, a2, b2, len);
+    if (!all_valid(t)) continue;
+    {
+      // the basal edge's I->H alone: refused, the caps already share the triangle
+      Tissue u = t;
+      tp::OpStats s;
+      EXPECT_FALSE(tp::edge_to_triangle(u, a2, b2, rp, s));
+      EXPECT_EQ(s.rejected["ih_caps_share_face"], 1);
+    }
+    const tp::OpStats s2 = tp::reconnect_pass(t, rp);
+    EXPECT_EQ(s2.sliver, 1);
+    EXPECT_EQ(s2.hi, 1);
+    EXPECT_EQ(s2.ih, 0);
+    EXPECT_TRUE(all_valid(t));
+    EXPECT_TRUE(shared_faces(t.topo, c1, c2).empty()) << "1 and 2 are no longer neighbours";
+    const std::vector<int> f34 = shared_faces(t.topo, c3, c4);
+    ASSERT_EQ(f34.size(), 1u);
+    EXPECT_EQ(t.topo.face_size(f34[0]), 4) << "3|4 is one lateral quad from the apical to the basal side";
+    EXPECT_EQ(t.num_vertices(), t0.num_vertices()) << "a rearrangement keeps the vertex count";
+    // the new basal edge sits at the old basal edge's midpoint, new_length_factor * dl_th long
+    bool found = false;
+    for (int e = 0; e < t.topo.num_edges(); ++e) {
+      const Vec3 p = t.X.col(t.topo.edge_a[e]), q = t.X.col(t.topo.edge_b[e]);
+      if ((0.5 * (p + q) - 0.5 * (t0.X.col(a2) + t0.X.col(b2))).norm() < 1e-9) {
+        EXPECT_NEAR((p - q).norm(), rp.new_length_factor * rp.dl_th, 1e-12);
+        found = true;
+      }
+    }
+    EXPECT_TRUE(found);
+    ++done;
+  }
+  EXPECT_GE(done, 1) << "no interior lateral face of the sheet took both halves";
+}
+
+// The trigger of the passes inside the mechanics: a crossing of a level of the ladder.
+TEST(ReconnectSliver, EdgesCrossingTheLadder) {
+  Tissue t = Tissue::from_polys(build_sheet(20, 1));
+  const int a = t.topo.edge_a[0], b = t.topo.edge_b[0];
+  auto at = [&](double len) {
+    Tissue u = t;
+    shrink(u, a, b, len);
+    return u.X;
+  };
+  const double th = 0.05;
+  auto crosses = [&](double l0, double l1) { return !tp::edges_crossing(t.topo, at(l0), at(l1), th).empty(); };
+  EXPECT_TRUE(crosses(0.06, 0.04));     // crossed th
+  EXPECT_FALSE(crosses(0.04, 0.03));    // below th, same level [th/2, th)
+  EXPECT_TRUE(crosses(0.03, 0.02));     // below th/2
+  EXPECT_TRUE(crosses(0.02, 1e-6));     // many levels at once
+  EXPECT_FALSE(crosses(0.04, 0.06));    // growing
+  EXPECT_FALSE(crosses(0.001, 0.001));  // not moving
+  const auto e = tp::edges_crossing(t.topo, at(0.06), at(0.04), th);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(std::min(e[0].first, e[0].second), std::min(a, b));
+}
