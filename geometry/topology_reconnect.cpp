@@ -483,8 +483,10 @@ bool short_edge(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams&
     }
     if (w2) s.reject("sliver_" + *w2);
   }
-  if (why == "deferred") ++s.deferred;
-  else s.reject("ih_" + why);
+  if (why == "deferred")
+    ++s.deferred;
+  else
+    s.reject("ih_" + why);
   return false;
 }
 
@@ -568,7 +570,8 @@ OpStats pass(Tissue& t, const ReconnectionParams& p, const EdgeSet* only) {
       double l2 = 0;
       for (int k = 0; k < 3; ++k) l2 = std::max(l2, (t.X.col(v[k]) - t.X.col(v[(k + 1) % 3])).squaredNorm());
       if (l2 >= th2) continue;
-      if (only && !in_set(only, v[0], v[1]) && !in_set(only, v[1], v[2]) && !in_set(only, v[2], v[0])) continue;
+      if (only && !in_set(only, v[0], v[1]) && !in_set(only, v[1], v[2]) && !in_set(only, v[2], v[0]))
+        continue;
       if (!ctx) {
         ctx.emplace(c);
         if (!dirty.empty()) ctx->dirty = dirty;
@@ -584,7 +587,8 @@ OpStats pass(Tissue& t, const ReconnectionParams& p, const EdgeSet* only) {
 
 OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p) { return pass(t, p, nullptr); }
 
-OpStats reconnect_edges(Tissue& t, const ReconnectionParams& p, const std::vector<std::pair<int, int>>& edges) {
+OpStats reconnect_edges(Tissue& t, const ReconnectionParams& p,
+                        const std::vector<std::pair<int, int>>& edges) {
   EdgeSet only;
   for (auto [a, b] : edges) only.insert({std::min(a, b), std::max(a, b)});
   return pass(t, p, &only);

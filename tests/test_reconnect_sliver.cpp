@@ -88,7 +88,8 @@ TEST(ReconnectSliver, MonolayerRearrangementCompletes) {
     ASSERT_EQ(caps.size(), 2u);
     const int c3 = *caps.begin(), c4 = *caps.rbegin();
     ASSERT_EQ(shared_faces(t.topo, c1, c2).size(), 1u);
-    ASSERT_EQ(t.topo.face_size(shared_faces(t.topo, c1, c2)[0]), 3) << "1|2 is now a triangle over the basal edge";
+    ASSERT_EQ(t.topo.face_size(shared_faces(t.topo, c1, c2)[0]), 3)
+        << "1|2 is now a triangle over the basal edge";
     shrink(t, a2, b2, len);
     if (!all_valid(t)) continue;
     {
@@ -133,7 +134,9 @@ TEST(ReconnectSliver, EdgesCrossingTheLadder) {
     return u.X;
   };
   const double th = 0.05;
-  auto crosses = [&](double l0, double l1) { return !tp::edges_crossing(t.topo, at(l0), at(l1), th).empty(); };
+  auto crosses = [&](double l0, double l1) {
+    return !tp::edges_crossing(t.topo, at(l0), at(l1), th).empty();
+  };
   EXPECT_TRUE(crosses(0.06, 0.04));     // crossed th
   EXPECT_FALSE(crosses(0.04, 0.03));    // below th, same level [th/2, th)
   EXPECT_TRUE(crosses(0.03, 0.02));     // below th/2
