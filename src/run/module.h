@@ -32,6 +32,9 @@ class StepContext {
   topo::OpStats& ops;  // topology operations since the last output
   double t = 0;        // model time: the step's start in advance(), its end in change_topology()
   double eps = 0;      // the run's time tolerance (1e-12 max(1, t_end))
+  // Set by a module whose advance() changed the network (mechanics reconnecting an edge that
+  // crossed the threshold inside its steps): the loop tells the other modules before they advance.
+  bool topology_changed = false;
   const Geometry& geometry() { return T.geometry(); }
 };
 

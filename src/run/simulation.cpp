@@ -222,12 +222,20 @@ void Simulation::State::coupling_step(double t_next) {
   run::StepContext c(T, streams, interval_ops);
   c.t = clk.t;
   c.eps = eps;
-  for (const auto& m : modules) m->advance(c, h);
+  bool topology_changed = false;
+  for (const auto& m : modules) {
+    m->advance(c, h);
+    if (c.topology_changed) {  // changed inside the step: the modules after it must know now
+      c.topology_changed = false;
+      topology_changed = true;
+      for (const auto& o : modules)
+        if (o != m) o->topology_changed(T);
+    }
+  }
   clk.t = t_next;
   ++steps;
   ++clk.step;
   c.t = clk.t;
-  bool topology_changed = false;
   for (const auto& m : modules) topology_changed |= m->change_topology(c);
   topology_changed |= state_check->after_step(T, clk.t, output_due(), interval_ops);
   if (topology_changed)
