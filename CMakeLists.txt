@@ -67,6 +67,31 @@ if(TBB_FOUND)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)
 endif()
 
+# The Python package (docs/python.md): pybind11 over the three libraries, built into
+# build/python/turingvertex. On when pybind11 and Debian's Python (with headers) are found. A
+# static library linked into a shared module must be position-independent, so with TV_PYTHON the
+# libraries are compiled with -fPIC (their cost on the step benchmarks: docs/python.md).
+if(EXISTS /usr/bin/python3 AND NOT DEFINED Python_EXECUTABLE)
+  # Debian's interpreter, not one first on PATH (pyenv): its numpy, pandas and pytest are the ones used.
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the turingvertex module")
+endif()
+find_package(Python 3.8 COMPONENTS Interpreter Development.Module QUIET)
+set(TV_PYTHON_DEFAULT OFF)
+if(Python_FOUND)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(pybind11_FOUND)
+    set(TV_PYTHON_DEFAULT ON)
+  endif()
+endif()
+option(TV_PYTHON "Build the Python package turingvertex (pybind11)" ${TV_PYTHON_DEFAULT})
+if(TV_PYTHON)
+  if(NOT (Python_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "TV_PYTHON=ON needs Python 3 with its headers (python3-dev) and pybind11 (pybind11-dev)")
+  endif()
+  set_target_properties(tvgeometry tvrender tvsim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # The command line: each src/cli/cmd_*.cpp registers one command.
 file(GLOB TV_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 # `turingvertex --version`: the project version above and the git commit, written at every build
@@ -96,6 +121,15 @@ gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(TV_PYTHON3)
   add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
+endif()
+
+if(TV_PYTHON)
+  add_subdirectory(python)
+else()
+  # Say so in the suite instead of passing silently: the Python tests need the module.
+  add_test(NAME Python.NotBuilt COMMAND ${CMAKE_COMMAND} -E echo
+           "Python tests skipped: the module was not built (TV_PYTHON=OFF; needs python3-dev and pybind11-dev)")
+  set_tests_properties(Python.NotBuilt PROPERTIES SKIP_REGULAR_EXPRESSION "Python tests skipped")
 endif()
 
 if(TV_BENCH)
