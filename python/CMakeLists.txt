@@ -29,6 +29,16 @@ add_custom_target(tv_python ALL DEPENDS ${TV_PY_COPIES} tv_python_core)
 
 # pytest files, one ctest entry each (ctest -j runs them in parallel). Each test sets its own
 # environment: the module from this build, the program for the CLI comparisons.
+set(TV_PY_TEST_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TV_BINARY=$<TARGET_FILE:turingvertex>;TV_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;TV_REQUIRE_MODULE=1;MPLBACKEND=Agg")
+if(TV_SANITIZE)
+  # An ASan-built module in an uninstrumented interpreter: the ASan runtime must be loaded first
+  # (LD_PRELOAD), and the interpreter's own allocations alive at exit are not leaks of ours
+  # (detect_leaks=0; the C++ suite keeps LeakSanitizer on). Checked: an out-of-bounds read in the
+  # module is reported, numpy and pandas load.
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE TV_LIBASAN
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND TV_PY_TEST_ENV "LD_PRELOAD=${TV_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0" "TV_SANITIZE=1")
+endif()
 file(GLOB TV_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/python/test_*.py)
 foreach(t ${TV_PY_TESTS})
   get_filename_component(name ${t} NAME_WE)
@@ -36,6 +46,6 @@ foreach(t ${TV_PY_TESTS})
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider --durations=3 ${t}
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(Python.${name} PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TV_BINARY=$<TARGET_FILE:turingvertex>;TV_SOURCE_DIR=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;TV_REQUIRE_MODULE=1;MPLBACKEND=Agg"
+    ENVIRONMENT "${TV_PY_TEST_ENV}"
     TIMEOUT 300)
 endforeach()

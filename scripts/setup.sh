@@ -9,7 +9,9 @@ shift || true
 PACKAGES=(build-essential cmake ninja-build pkg-config ccache
           libcgal-dev libeigen3-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
           libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev fonts-dejavu-core
-          ffmpeg python3-matplotlib)
+          ffmpeg python3-matplotlib
+          python3-dev pybind11-dev python3-numpy python3-pandas python3-pil python3-pytest
+          python3-nbclient python3-nbformat python3-ipykernel)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
