@@ -12,6 +12,11 @@ PACKAGES=(build-essential cmake ninja-build pkg-config ccache
           ffmpeg python3-matplotlib
           python3-dev pybind11-dev python3-numpy python3-pandas python3-pil python3-pytest
           python3-nbclient python3-nbformat python3-ipykernel)
+# The test suite's extra tools (scripts/test.sh sets TV_TEST_TOOLS=1): the cluster engines that
+# the sweep tests run for real (Snakemake, a one-node SLURM with munge).
+if [ "${TV_TEST_TOOLS:-0}" = "1" ]; then
+  PACKAGES+=(snakemake slurm-wlm munge)
+fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
