@@ -2,7 +2,7 @@
 counts its activator spots over time, plots them with matplotlib and renders frames.
 
 usage (from the repository root, after scripts/setup.sh):
-    PYTHONPATH=build/python /usr/bin/python3 examples/grow_vesicle.py [OUT_DIR]
+    PYTHONPATH=build/python /usr/bin/python3 examples/grow_vesicle.py [OUT_DIR] [--t-end T]
 
 Writes OUT_DIR (default runs/grow_vesicle_py): the run folder (series.csv, cells_NNNN.csv,
 summary.json, ...), spots.png (spots and cells against time) and frame_t*.png. The same scene
@@ -10,7 +10,6 @@ run by `turingvertex run` gives the same numbers bit for bit. About 3 s on one c
 """
 
 import os
-import sys
 
 import matplotlib
 
@@ -31,13 +30,13 @@ SCENE = {
     "reconnection": {},
     "output": {"every": 1.0, "vtu": False},
 }
-FRAME_TIMES = [0.0, 4.0, 8.0]
 
 
-def main(out):
+def main(out, t_end=8.0):
+    SCENE["run"]["t_end"] = t_end
     frames = []
     with tv.Simulation(SCENE, out=out, overwrite=True) as sim:
-        for t in FRAME_TIMES:
+        for t in (0.0, t_end / 2, t_end):  # three frames
             sim.advance(t)
             # one colour range for every frame, so that the frames can be compared
             frames.append((sim.time, tv.render(sim, color="activator", range=(0, 3), size=(480, 360))))
@@ -63,4 +62,10 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else os.path.join("runs", "grow_vesicle_py"))
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", nargs="?", default=os.path.join("runs", "grow_vesicle_py"), help="run folder")
+    ap.add_argument("--t-end", type=float, default=8.0, help="model time to grow to (default 8)")
+    a = ap.parse_args()
+    main(a.out, a.t_end)

@@ -10,6 +10,12 @@ import sys
 
 import pytest
 
+# Absolute module paths, so that subprocesses (the example script, the notebook's kernel) that run
+# in another directory import the same build.
+if os.environ.get("PYTHONPATH"):
+    os.environ["PYTHONPATH"] = os.pathsep.join(os.path.abspath(p) for p in os.environ["PYTHONPATH"].split(os.pathsep) if p)
+    sys.path[:0] = [p for p in os.environ["PYTHONPATH"].split(os.pathsep) if p not in sys.path]
+
 SOURCE_DIR = os.environ.get("TV_SOURCE_DIR", os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..")))
 BINARY = os.environ.get("TV_BINARY", os.path.join(SOURCE_DIR, "build", "turingvertex"))
 

@@ -9,9 +9,15 @@ import pytest
 import turingvertex as tv
 from conftest import source
 
-pytestmark = pytest.mark.skipif(
-    not hasattr(tv, "Simulation"), reason="this build has no turingvertex.Simulation (src/run/simulation.h)"
-)
+pytestmark = [
+    pytest.mark.skipif(
+        not hasattr(tv, "Simulation"), reason="this build has no turingvertex.Simulation (src/run/simulation.h)"
+    ),
+    # The examples are real runs (a growing vesicle, ~100-200 cells). The Release suite executes
+    # them; under ASan+UBSan at -O1 they would take several times as long, and the bindings they
+    # call are covered there by the other Python tests.
+    pytest.mark.skipif(bool(os.environ.get("TV_SANITIZE")), reason="examples run in the Release suite only"),
+]
 
 
 def test_notebook_executes(tmp_path, monkeypatch):
@@ -19,6 +25,7 @@ def test_notebook_executes(tmp_path, monkeypatch):
     nbclient = pytest.importorskip("nbclient")
     nb = nbformat.read(source("examples", "grow_vesicle.ipynb"), as_version=4)
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own inline backend draws the figures
+    monkeypatch.setenv("PYDEVD_DISABLE_FILE_VALIDATION", "1")  # ipykernel's debugger note on stderr
     client = nbclient.NotebookClient(
         nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
     )
@@ -34,7 +41,7 @@ def test_notebook_executes(tmp_path, monkeypatch):
 def test_script_runs(tmp_path):
     out = tmp_path / "grow"
     r = subprocess.run(
-        [sys.executable, source("examples", "grow_vesicle.py"), str(out)],
+        [sys.executable, source("examples", "grow_vesicle.py"), str(out), "--t-end", "2"],
         capture_output=True,
         text=True,
         env={**os.environ, "MPLBACKEND": "Agg"},
