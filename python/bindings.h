@@ -53,7 +53,9 @@ inline py::array_t<double> vec_array(const double* p, py::ssize_t n) {
   std::copy(p, p + n, a.mutable_data());
   return a;
 }
-inline py::array_t<double> vec_array(const std::vector<double>& v) { return vec_array(v.data(), static_cast<py::ssize_t>(v.size())); }
+inline py::array_t<double> vec_array(const std::vector<double>& v) {
+  return vec_array(v.data(), static_cast<py::ssize_t>(v.size()));
+}
 inline py::array_t<std::int64_t> id_array(const std::vector<std::int64_t>& v) {
   py::array_t<std::int64_t> a(static_cast<py::ssize_t>(v.size()));
   std::copy(v.begin(), v.end(), a.mutable_data());

@@ -1,7 +1,8 @@
 // turingvertex._core._Simulation: the library's steppable run (src/run/simulation.h) for Python.
 // turingvertex.Simulation (_simulation.py) wraps it with scene handling and docstrings.
-#include "python/bindings.h"
 #include "src/run/simulation.h"
+
+#include "python/bindings.h"
 
 namespace py = pybind11;
 
@@ -31,8 +32,9 @@ py::dict result_dict(const tv::RunResult& r) {
 
 void bind_simulation(py::module_& m) {
   py::class_<PySimulation>(m, "_Simulation", "The library's tv::Simulation; use turingvertex.Simulation.")
-      .def(py::init([](const std::string& text, const std::string& source, const std::optional<std::string>& out,
-                       const std::vector<std::string>& overrides, bool quiet, bool overwrite) {
+      .def(py::init([](const std::string& text, const std::string& source,
+                       const std::optional<std::string>& out, const std::vector<std::string>& overrides,
+                       bool quiet, bool overwrite) {
              auto p = std::make_unique<PySimulation>();
              p->source = source;
              tv::scene::Scene sc = tv::scene::Scene::parse(text, source, overrides);
@@ -66,7 +68,8 @@ void bind_simulation(py::module_& m) {
       .def_property_readonly("status", [](PySimulation& p) { return p.get().status(); })
       .def_property_readonly("error", [](PySimulation& p) { return p.get().error(); })
       .def_property_readonly("dir", [](PySimulation& p) { return p.get().dir(); })
-      .def_property_readonly("resolved_scene", [](PySimulation& p) { return p.get().scene().resolved_toml(); })
+      .def_property_readonly("resolved_scene",
+                             [](PySimulation& p) { return p.get().scene().resolved_toml(); })
       .def("tissue",
            [](PySimulation& p) {
              tv::Simulation& s = p.get();
@@ -74,24 +77,30 @@ void bind_simulation(py::module_& m) {
              t->time = s.time();
              return t;
            })
-      .def("concentration",
-           [](PySimulation& p, const std::string& species) { return vec_array(p.get().concentration(species)); },
-           py::arg("species"))
-      .def("set_concentration",
-           [](PySimulation& p, const std::string& species,
-              const py::array_t<double, py::array::c_style | py::array::forcecast>& c) {
-             if (c.ndim() != 1)
-               throw tv::InvalidInput("set_concentration('" + species + "'): expected one value per cell (a 1-D array)");
-             p.get().set_concentration(species, std::vector<double>(c.data(), c.data() + c.shape(0)));
-           },
-           py::arg("species"), py::arg("values"))
-      .def("checkpoint",
-           [](PySimulation& p, const std::string& path) {
-             tv::Simulation& s = p.get();
-             py::gil_scoped_release nogil;
-             s.checkpoint(path);
-           },
-           py::arg("path"))
+      .def(
+          "concentration",
+          [](PySimulation& p, const std::string& species) {
+            return vec_array(p.get().concentration(species));
+          },
+          py::arg("species"))
+      .def(
+          "set_concentration",
+          [](PySimulation& p, const std::string& species,
+             const py::array_t<double, py::array::c_style | py::array::forcecast>& c) {
+            if (c.ndim() != 1)
+              throw tv::InvalidInput("set_concentration('" + species +
+                                     "'): expected one value per cell (a 1-D array)");
+            p.get().set_concentration(species, std::vector<double>(c.data(), c.data() + c.shape(0)));
+          },
+          py::arg("species"), py::arg("values"))
+      .def(
+          "checkpoint",
+          [](PySimulation& p, const std::string& path) {
+            tv::Simulation& s = p.get();
+            py::gil_scoped_release nogil;
+            s.checkpoint(path);
+          },
+          py::arg("path"))
       .def("finish",
            [](PySimulation& p) {
              tv::Simulation& s = p.get();

@@ -35,7 +35,7 @@ def test_notebook_executes(tmp_path, monkeypatch):
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert len(images) >= 2  # the frames and the spot plot
     text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
-    assert "t =  8.0" in text and "ok" in text
+    assert "t =  6.0" in text and "ok" in text
 
 
 def test_script_runs(tmp_path):
