@@ -254,3 +254,45 @@ TEST(Simulation, StageChangingMechanicsRuns) {
   EXPECT_EQ(sim.status(), "ok");
   EXPECT_EQ(sim.finish().exit_code, 0);
 }
+
+// A blow-up inside step() is kept, not thrown: step() says false, status() "failed", and finish()
+// writes summary.json with the error and exit code 1, as the CLI run does.
+TEST(Simulation, BlowUpEndsTheRunFailed) {
+  const fs::path out = tmp("blowup");
+  // gamma = 100, phi = 10: mu_I = 1000, explicit Euler at dt_m = 5e-3 is far past its limit
+  tv::Simulation sim(tv::scene::Scene::parse("[run]\nt_end = 1.0\n[tissue]\nkind = \"block\"\ncells = 16\n"
+                                             "[turing]\ngamma = 100.0\nintegrator = \"euler\"\ndt = 0.005\n"
+                                             "[output]\nevery = 0.5\n",
+                                             "s.toml"),
+                     options(out));
+  EXPECT_EQ(sim.status(), "running");
+  EXPECT_FALSE(sim.step());
+  EXPECT_EQ(sim.status(), "failed");
+  EXPECT_FALSE(sim.error().empty());
+  EXPECT_FALSE(sim.step());  // stays ended
+  const tv::RunResult r = sim.finish();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.error, sim.error());
+  EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"failed\""), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "cells_0001.csv"));
+}
+
+// An error before the first step (here an unreadable tissue file) leaves a summary.json saying
+// "failed" with the message in the run folder it prepared; a refused --out folder is untouched.
+TEST(Simulation, SetupErrorLeavesAFailedSummary) {
+  const fs::path out = tmp("setup_error");
+  const std::string scene = "[run]\nt_end = 1.0\n[tissue]\nkind = \"mesh\"\npath = \"" +
+                            (out.parent_path() / "no_such_mesh.obj").string() + "\"\n";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(out)));
+  const std::string s = slurp(out / "summary.json");
+  EXPECT_NE(s.find("\"status\": \"failed\""), std::string::npos) << s;
+  EXPECT_NE(s.find("no_such_mesh.obj"), std::string::npos) << s;
+  EXPECT_NE(s.find("\"failed_in\": \"setup\""), std::string::npos) << s;
+
+  const fs::path busy = tmp("busy");
+  fs::create_directories(busy);
+  std::ofstream(busy / "keep.txt") << "mine";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(busy)));
+  EXPECT_FALSE(fs::exists(busy / "summary.json"));
+  EXPECT_EQ(slurp(busy / "keep.txt"), "mine");
+}
