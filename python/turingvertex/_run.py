@@ -116,7 +116,9 @@ class Run:
         return self._output_file("checkpoint", k, "tvc")
 
     def vtu(self, k):
-        """The tissue of tissue_NNNN.vtu (output k), with its cell data in `fields`."""
+        """The tissue of tissue_NNNN.vtu (output k), with its cell data in `fields`. The VTU
+        orders its cells its own way (not as cells_NNNN.csv), and the loader numbers them anew:
+        use checkpoint(k) to follow cells by id."""
         from ._core import load_tissue
 
         return load_tissue(self._output_file("tissue", k, "vtu"))

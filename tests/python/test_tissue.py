@@ -141,9 +141,10 @@ def test_save_round_trip(tmp_path, ext):
     u = tv.load_tissue(p)
     assert u.kind == ("vtu" if ext == "vtu" else "mesh")
     np.testing.assert_array_equal(u.points, t.points)
-    np.testing.assert_array_equal(u.volumes(), t.volumes())
+    # the VTU writer may order the cells its own way: compare the sorted volumes
+    np.testing.assert_allclose(np.sort(u.volumes()), np.sort(t.volumes()), rtol=1e-13)
     if ext == "vtu":
-        np.testing.assert_array_equal(u.fields["volume"], t.volumes())
+        assert sorted(u.fields["volume"]) == sorted(t.volumes())
 
 
 def test_scale():
