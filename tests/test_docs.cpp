@@ -263,19 +263,19 @@ bool same_default(const std::string& doc, const std::string& code) {
 // for keys (otherwise the tests below could pass by finding nothing, or fail on prose).
 TEST(Docs, KeyExtractorFindsWrongKeysAndOnlyKeys) {
   const std::string text =
-      "Use `turing.schnakenberg_a` and `--set turing.chi=0.1`, see `mechanics.h`, `turing.md`,\n"
+      "Use `turing.schnakenberg_q` and `--set turing.chi=0.1`, see `mechanics.h`, `turing.md`,\n"
       "`src/run/run.cpp`, `output.frames` and `output.frames.size`; `tissue.v_eq = \"keep\"`, `turing.model "
-      "= \"diffusion\"`.\n"
+      "= \"fitzhugh\"`.\n"
       "```toml\n[turing]\ninit_mean = 1\nchi = 0.2\n[grid]\n\"growth.bogus\" = [1]\nfoo = 2\n[[stage]]\nt = "
       "1\n"
       "[stage.set]\n\"turing.gamma\" = 2\n```\n";
   std::vector<std::string> named;
   for (const auto& n : keys_named_in(text, schema_sections())) named.push_back(n.key);
   const std::vector<std::string> want{
-      "turing.schnakenberg_a", "turing.chi", "output.frames.size", "tissue.v_eq", "turing.model",
+      "turing.schnakenberg_q", "turing.chi", "output.frames.size", "tissue.v_eq", "turing.model",
       "turing.init_mean",      "turing.chi", "growth.bogus",       "turing.gamma"};
   EXPECT_EQ(named, want);
-  EXPECT_EQ(unknown_keys(text), (std::vector<std::string>{"turing.schnakenberg_a", "turing.model",
+  EXPECT_EQ(unknown_keys(text), (std::vector<std::string>{"turing.schnakenberg_q", "turing.model",
                                                           "turing.init_mean", "growth.bogus"}));
   EXPECT_EQ(normalise_default("10⁻⁹"), "1e-9");
   EXPECT_EQ(normalise_default("`\"gierer-meinhardt\"`"), "gierer-meinhardt");

@@ -36,7 +36,7 @@ Outcome integrate(tv::Tissue& t, const tv::Geometry& g, const tv::chem::Params& 
                   double duration) {
   Outcome o;
   tv::chem::Params q = p;
-  q.linear_solver = "cholesky";  // exact solves: the study measures the time integrators
+  q.linear_solver = tv::chem::LinearSolver::Direct;  // exact solves: the study measures the time integrators
   q.guards = false;   // the study probes where the integrators really fail (docs/turing.md "Guards")
   q.error_every = 0;  // and times them without the error samples
   tv::chem::Turing tur(q);
@@ -117,7 +117,7 @@ int run_study(const std::vector<std::string>& args) {
         tv::chem::Params p;
         p.gamma = gamma;
         p.chi = chi;
-        p.linear_solver = "cholesky";
+        p.linear_solver = tv::chem::LinearSolver::Direct;
         tv::chem::Turing init(p);
         init.initialise(t, g, seed);
         const Eigen::MatrixXd m0 = t.state.m;

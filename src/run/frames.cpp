@@ -15,6 +15,7 @@ FrameSpec frame_spec(const scene::Scene& sc) {
   const std::string where = sc.source() + ": " + S + ".";
   FrameSpec f;
   f.color = sc.text(S, "color");
+  if (f.color == "activator" && sc.text("output", "species") != "A") f.color = sc.text("output", "species");
   int w = 0, h = 0;
   parse_image_size(sc.text(S, "size"), w, h, where + "size");
   f.options.width = w;

@@ -1,5 +1,9 @@
 #include "src/scene/module_params.h"
 
+#include <algorithm>
+
+#include "src/turing/reaction.h"
+
 namespace tv::scene {
 
 mech::Params mechanics_params(const Scene& sc) {
@@ -17,27 +21,28 @@ mech::Params mechanics_params(const Scene& sc) {
   return p;
 }
 
+namespace {
+// Every key of `t` the scene's `section` holds (given or defaulted) into p.
+template <class P>
+void read_table(const Scene& sc, const char* section, const param::Table<P>& t, P& p) {
+  for (const auto& k : t)
+    if (sc.has_key(section, k.name)) k.set(p, sc.value(section, k.name));
+}
+}  // namespace
+
 chem::Params turing_params(const Scene& sc) {
   chem::Params p;
-  p.model = sc.text("turing", "model");
-  p.chi = sc.real("turing", "chi");
-  p.gamma = sc.real("turing", "gamma");
-  p.phi = sc.real("turing", "phi");
-  p.rho_u = sc.real("turing", "rho_u");
-  p.dt = sc.real("turing", "dt");
-  p.dt_unit = sc.text("turing", "dt_units") == "gamma" ? "1/gamma" : "time";
-  p.integrator = sc.text("turing", "integrator");
-  p.reaction_tolerance = sc.real("turing", "reaction_tolerance");
-  p.step_tolerance = sc.real("turing", "step_tolerance");
-  p.tolerance = sc.real("turing", "tolerance");
-  p.linear_solver = sc.text("turing", "linear_solver");
-  p.init = sc.text("turing", "init");
-  p.init_csv = sc.text("turing", "init_csv");
-  p.init_mean = {{"A", sc.real("turing", "mean_A")}, {"I", sc.real("turing", "mean_I")}};
-  p.guard_factor = sc.real("turing", "guard_factor");
-  p.guard_collapse = sc.real("turing", "guard_collapse");
-  p.guard_step_change = sc.real("turing", "guard_step_change");
-  p.error_every = static_cast<int>(sc.integer("turing", "error_every"));
+  p.init_mean.clear();
+  read_table(sc, "turing", chem::param_table(), p);
+  for (const auto& e : chem::reaction_entries())
+    if (e.name == p.model) read_table(sc, "turing", e.keys, p);
+  // mean_<species> of species other than the declared A and I
+  for (const auto& [key, v] : sc.section("turing"))
+    if (key.rfind("mean_", 0) == 0 && key != "mean_A" && key != "mean_I") p.init_mean[key.substr(5)] = v.real;
+  // the declared means (defaulted in every scene) only for a law that has those species
+  const auto species = chem::make_reaction(p)->species();
+  for (const char* s : {"A", "I"})
+    if (std::find(species.begin(), species.end(), s) == species.end()) p.init_mean.erase(s);
   chem::validate(p);
   return p;
 }
@@ -50,6 +55,7 @@ growth::Params growth_params(const Scene& sc) {
   p.hill = sc.real("growth", "hill");
   p.rho_sw = sc.real("growth", "rho_sw");
   p.v_ref = sc.real("growth", "v_ref");
+  p.species = sc.text("growth", "species");
   if (sc.has("division")) p.v_th = sc.real("division", "v_th");
   growth::validate(p);
   return p;

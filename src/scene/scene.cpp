@@ -13,56 +13,82 @@
 #include "src/growth/growth.h"
 #include "src/mechanics/mechanics.h"
 #include "src/turing/params.h"
+#include "src/turing/reaction.h"
 
 namespace tv::scene {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// A lower bound of exactly this value in the schema means "strictly positive" (an exclusive
-// bound at 0): the check is v > 0, and the message says so.
-constexpr double kPositive = 1e-300;
 
 struct KeySpec {
-  const char* section;
-  const char* key;
+  KeySpec(std::string s, std::string k, Value::Kind kd, std::string d, double l, double h, std::string c,
+          std::string doc_, bool open = false, std::string al = "")
+      : section(std::move(s)),
+        key(std::move(k)),
+        kind(kd),
+        def(std::move(d)),
+        lo(l),
+        hi(h),
+        choices(std::move(c)),
+        doc(std::move(doc_)),
+        open_lo(open),
+        aliases(std::move(al)) {}
+  std::string section;
+  std::string key;
   Value::Kind kind;
   std::string def;  // default as text ("" = no default: optional)
   double lo, hi;    // range for numbers (inclusive), ignored otherwise
-  const char* choices;  // "a|b|c" for text keys with a fixed set, or nullptr
-  const char* doc;
+  std::string choices;  // "a|b|c" for text keys with a fixed set, or ""
+  std::string doc;
+  bool open_lo = false;  // the range excludes lo ("> 0")
+  std::string aliases;   // "a|b": older names still accepted (docs/model.md says which are deprecated)
 };
+
+// A module's parameter table (src/param_table.h) as schema entries of `section`.
+template <class P>
+void add_table(std::vector<KeySpec>& out, const char* section, const param::Table<P>& t) {
+  static const P defaults{};
+  for (const auto& k : t) {
+    std::string choices, aliases;
+    for (const auto& c : k.choices) choices += (choices.empty() ? "" : "|") + c;
+    for (const auto& c : k.aliases) aliases += (aliases.empty() ? "" : "|") + c;
+    out.push_back({section, k.name, k.kind, k.get(defaults), k.range.lo, k.range.hi, choices, k.doc,
+                   k.range.open_lo, aliases});
+  }
+}
+
+// turing.model's choices: the registered reaction laws (src/turing/reaction.h).
+std::string law_choices() {
+  std::string c;
+  for (const auto& n : chem::reaction_names()) c += (c.empty() ? "" : "|") + n;
+  return c;
+}
 
 // Defaults of the module keys come from the modules' Params{} (one place: tests/test_scene.cpp
 // checks that a scene's defaults give back Params{} exactly).
-std::string D(double x) {  // the shortest text that reads back as exactly x
-  char b[32];
-  for (int prec = 6; prec <= 17; ++prec) {
-    std::snprintf(b, sizeof b, "%.*g", prec, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
-}
+std::string D(double x) { return param::shortest(x); }
 std::string D(int x) { return std::to_string(x); }
 
 // Every key of every section. Defaults follow docs/model.md §7 ([P]/[T] values); [E] are ours.
-const std::vector<KeySpec>& schema() {
-  static const chem::Params tp{};
+std::vector<KeySpec> build_schema() {
   static const mech::Params mp{};
   static const growth::Params gp{};
-  static const std::vector<KeySpec> keys = {
-      {"run", "t_end", Value::Real, "10", 0, kInf, nullptr, "end time (model units; 1 cycle = tau_cycle)"},
-      {"run", "seed", Value::Integer, "1", 0, 9.2e18, nullptr, "seed of every random draw"},
-      {"run", "name", Value::Text, "run", 0, 0, nullptr, "name of the run (default folder runs/<name>)"},
-      {"run", "dt", Value::Real, "0.005", kPositive, kInf, nullptr, "coupling step: modules exchange state every dt"},
-      {"run", "progress_every", Value::Real, "30", 0, kInf, nullptr,
+  std::vector<KeySpec> keys = {
+      {"run", "t_end", Value::Real, "10", 0, kInf, "", "end time (model units; 1 cycle = tau_cycle)"},
+      {"run", "seed", Value::Integer, "1", 0, 9.2e18, "", "seed of every random draw"},
+      {"run", "name", Value::Text, "run", 0, 0, "", "name of the run (default folder runs/<name>)"},
+      {"run", "dt", Value::Real, "0.005", 0, kInf, "", "coupling step: modules exchange state every dt",
+       true},
+      {"run", "progress_every", Value::Real, "30", 0, kInf, "",
        "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM)"},
 
       {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint",
        "initial tissue"},
-      {"tissue", "cells", Value::Integer, "200", 1, 1e7, nullptr, "number of cells for builders"},
-      {"tissue", "path", Value::Text, "", 0, 0, nullptr, "file for kind = mesh | checkpoint"},
-      {"tissue", "scale", Value::Real, "1", kPositive, kInf, nullptr,
-       "multiplies every position of the initial tissue (a mesh in other units; not for checkpoints) [E]"},
+      {"tissue", "cells", Value::Integer, "200", 1, 1e7, "", "number of cells for builders"},
+      {"tissue", "path", Value::Text, "", 0, 0, "", "file for kind = mesh | checkpoint"},
+      {"tissue", "scale", Value::Real, "1", 0, kInf, "",
+       "multiplies every position of the initial tissue (a mesh in other units; not for checkpoints) [E]",
+       true},
       {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
        "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a "
        "checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
@@ -70,110 +96,100 @@ const std::vector<KeySpec>& schema() {
        "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and "
        "concentrations (clock from 0)"},
 
-      {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, nullptr, "volume elasticity k_v [T]"},
-      {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, nullptr, "surface energy kappa_s [P]"},
-      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), kPositive, kInf, nullptr, "friction per cell eta_c [P]"},
-      {"mechanics", "dt", Value::Real, D(mp.dt), kPositive, kInf, nullptr, "mechanics step dt_v [T]"},
+      {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, "", "volume elasticity k_v [T]"},
+      {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, "", "surface energy kappa_s [P]"},
+      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 0, kInf, "", "friction per cell eta_c [P]", true},
+      {"mechanics", "dt", Value::Real, D(mp.dt), 0, kInf, "", "mechanics step dt_v [T]", true},
       {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
       {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
-      {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, nullptr,
+      {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, "",
        "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must "
        "not rise)"},
-      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), kPositive, kInf, nullptr,
-       "E_th (iterative) / error tolerance (rk)"},
-      {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, nullptr,
+      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 0, kInf, "",
+       "E_th (iterative) / error tolerance (rk)", true},
+      {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, "",
        "euler, implicit: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
 
-      {"turing", "model", Value::Text, tp.model, 0, 0, "gierer-meinhardt|schnakenberg", "reaction law"},
-      {"turing", "chi", Value::Real, D(tp.chi), kPositive, kInf, nullptr,
-       "spatial characteristic chi = mu_A/mu_I [T]"},
-      {"turing", "gamma", Value::Real, D(tp.gamma), kPositive, kInf, nullptr, "reaction rate gamma [T]"},
-      {"turing", "phi", Value::Real, D(tp.phi), kPositive, kInf, nullptr, "inhibitor transport / gamma [T]"},
-      {"turing", "rho_u", Value::Real, D(tp.rho_u), kPositive, kInf, nullptr, "reference concentration [P]"},
-      {"turing", "dt", Value::Real, D(tp.dt), kPositive, kInf, nullptr, "chemistry step dt_m [T]"},
-      {"turing", "dt_units", Value::Text, tp.dt_unit == "1/gamma" ? "gamma" : "time", 0, 0, "time|gamma",
-       "dt in model time, or in units of 1/gamma"},
-      {"turing", "integrator", Value::Text, tp.integrator, 0, 0, nullptr,
-       "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"},
-      {"turing", "step_tolerance", Value::Real, D(tp.step_tolerance), kPositive, kInf, nullptr,
-       "ros2: local error tolerance per step (dt is then the largest step)"},
-      {"turing", "reaction_tolerance", Value::Real, D(tp.reaction_tolerance), kPositive, kInf, nullptr,
-       "split: local error tolerance of the reaction substeps"},
-      {"turing", "tolerance", Value::Real, D(tp.tolerance), kPositive, kInf, nullptr,
-       "relative residual of the CG transport solve"},
-      {"turing", "linear_solver", Value::Text, tp.linear_solver, 0, 0, "cg|cholesky",
-       "implicit transport solve (imex, imex2)"},
-      {"turing", "init", Value::Text, tp.init, 0, 0, "uniform|constant|csv",
-       "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"},
-      {"turing", "init_csv", Value::Text, tp.init_csv, 0, 0, nullptr, "per-cell CSV for init = csv"},
-      {"turing", "mean_A", Value::Real, D(tp.init_mean.at("A")), 0, kInf, nullptr,
-       "initial mean activator concentration [P]"},
-      {"turing", "mean_I", Value::Real, D(tp.init_mean.at("I")), 0, kInf, nullptr,
-       "initial mean inhibitor concentration [P]"},
-      {"turing", "guard_factor", Value::Real, D(tp.guard_factor), 1, kInf, nullptr,
-       "guard: a concentration above guard_factor x max(steady state, initial maximum) stops the run"},
-      {"turing", "guard_collapse", Value::Real, D(tp.guard_collapse), 0, 0.999999, nullptr,
-       "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse onto "
-       "(0, 0)"},
-      {"turing", "guard_step_change", Value::Real, D(tp.guard_step_change), kPositive, kInf, nullptr,
-       "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) stops "
-       "the run"},
-      {"turing", "error_every", Value::Integer, D(tp.error_every), 0, 1e9, nullptr,
-       "fixed-step methods: step-doubling error sample every k-th step (0: off; summary.json "
-       "error_estimate)"},
-
       {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
-      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), kPositive, kInf, nullptr, "mean cell cycle [T]"},
-      {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, nullptr,
+      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 0, kInf, "", "mean cell cycle [T]", true},
+      {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, "",
        "s.d. of the cycle / tau_cycle [P]"},
-      {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, nullptr, "Hill coefficient alpha [T]"},
-      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), kPositive, kInf, nullptr, "switching concentration [T,P]"},
-      {"growth", "v_ref", Value::Real, D(gp.v_ref), kPositive, kInf, nullptr, "reference volume [P]"},
+      {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, "", "Hill coefficient alpha [T]"},
+      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 0, kInf, "", "switching concentration [T,P]", true},
+      {"growth", "v_ref", Value::Real, D(gp.v_ref), 0, kInf, "", "reference volume [P]", true},
+      {"growth", "species", Value::Text, gp.species, 0, 0, "",
+       "species whose concentration drives mode = activator"},
 
-      {"division", "v_th", Value::Real, D(gp.v_th), kPositive, kInf, nullptr, "division volume (4/3 v_ref) [P]"},
+      {"division", "v_th", Value::Real, D(gp.v_th), 0, kInf, "", "division volume (4/3 v_ref) [P]", true},
 
-      {"reconnection", "dl_th", Value::Real, "0.05", kPositive, kInf, nullptr, "edge threshold dl_th [T]"},
-      {"reconnection", "interval", Value::Real, "1", kPositive, kInf, nullptr, "reconnection interval dt_r [T]"},
+      {"reconnection", "dl_th", Value::Real, "0.05", 0, kInf, "", "edge threshold dl_th [T]", true},
+      {"reconnection", "interval", Value::Real, "1", 0, kInf, "", "reconnection interval dt_r [T]", true},
 
-      {"output", "dir", Value::Text, "", 0, 0, nullptr, "run folder (default runs/<run.name>)"},
-      {"output", "every", Value::Real, "1", kPositive, kInf, nullptr, "output interval (model time)"},
-      {"output", "cells", Value::Boolean, "true", 0, 0, nullptr, "write cells_NNNN.csv"},
-      {"output", "adjacency", Value::Boolean, "true", 0, 0, nullptr, "write adjacency_NNNN.csv"},
-      {"output", "vtu", Value::Boolean, "true", 0, 0, nullptr, "write tissue_NNNN.vtu + tissue.pvd"},
-      {"output", "checkpoint", Value::Boolean, "true", 0, 0, nullptr, "write checkpoint_NNNN.tvc"},
+      {"output", "dir", Value::Text, "", 0, 0, "", "run folder (default runs/<run.name>)"},
+      {"output", "every", Value::Real, "1", 0, kInf, "", "output interval (model time)", true},
+      {"output", "cells", Value::Boolean, "true", 0, 0, "", "write cells_NNNN.csv"},
+      {"output", "adjacency", Value::Boolean, "true", 0, 0, "", "write adjacency_NNNN.csv"},
+      {"output", "species", Value::Text, "A", 0, 0, "",
+       "species whose spots series.csv counts and output.frames.color = activator shows"},
+      {"output", "vtu", Value::Boolean, "true", 0, 0, "", "write tissue_NNNN.vtu + tissue.pvd"},
+      {"output", "checkpoint", Value::Boolean, "true", 0, 0, "", "write checkpoint_NNNN.tvc"},
 
-      {"output.frames", "every", Value::Real, "", kPositive, kInf, nullptr,
-       "frame interval (default output.every)"},
-      {"output.frames", "color", Value::Text, "activator", 0, 0, nullptr,
+      {"output.frames", "every", Value::Real, "", 0, kInf, "", "frame interval (default output.every)", true},
+      {"output.frames", "color", Value::Text, "activator", 0, 0, "",
        "activator|inhibitor|curvature|id|<species>"},
       {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
-      {"output.frames", "size", Value::Text, "800x600", 0, 0, nullptr, "WxH pixels"},
-      {"output.frames", "movie", Value::Boolean, "false", 0, 0, nullptr,
-       "assemble frames/movie.mp4 with ffmpeg"},
-      {"output.frames", "fps", Value::Real, "10", 1e-3, 1000, nullptr, "movie frames per second"},
-      {"output.frames", "cmap", Value::Text, "", 0, 0, nullptr,
+      {"output.frames", "size", Value::Text, "800x600", 0, 0, "", "WxH pixels"},
+      {"output.frames", "movie", Value::Boolean, "false", 0, 0, "", "assemble frames/movie.mp4 with ffmpeg"},
+      {"output.frames", "fps", Value::Real, "10", 1e-3, 1000, "", "movie frames per second"},
+      {"output.frames", "cmap", Value::Text, "", 0, 0, "",
        "colour map: white-red|viridis|cividis|magma|diverging|categorical (default: the field's own)"},
       {"output.frames", "range", Value::Text, "first", 0, 0, "first|fixed|auto",
-       "colour range: the first frame's, kept (first); range_min..range_max (fixed); every frame its own (auto)"},
-      {"output.frames", "range_min", Value::Real, "", -kInf, kInf, nullptr,
+       "colour range: the first frame's, kept (first); range_min..range_max (fixed); every frame its own "
+       "(auto)"},
+      {"output.frames", "range_min", Value::Real, "", -kInf, kInf, "",
        "low end of the colour range (range = fixed)"},
-      {"output.frames", "range_max", Value::Real, "", -kInf, kInf, nullptr,
+      {"output.frames", "range_max", Value::Real, "", -kInf, kInf, "",
        "high end of the colour range (range = fixed)"},
       {"output.frames", "camera", Value::Text, "first", 0, 0, "first|auto",
-       "the first frame's camera, kept (first), or every frame framed anew (auto: the view zooms as the tissue grows)"},
-      {"output.frames", "zoom", Value::Real, "1", 1e-3, 1e3, nullptr,
+       "the first frame's camera, kept (first), or every frame framed anew (auto: the view zooms as the "
+       "tissue grows)"},
+      {"output.frames", "zoom", Value::Real, "1", 1e-3, 1e3, "",
        "camera magnification (< 1 leaves room for growth)"},
   };
+  // the module tables, in section order after [mechanics]
+  std::vector<KeySpec> turing;
+  add_table(turing, "turing", chem::param_table());
+  for (auto& k : turing)
+    if (k.key == "model") k.choices = law_choices();
+  for (const auto& e : chem::reaction_entries()) add_table(turing, "turing", e.keys);
+  const auto at =
+      std::find_if(keys.begin(), keys.end(), [](const KeySpec& k) { return k.section == "growth"; });
+  keys.insert(at, turing.begin(), turing.end());
+  return keys;
+}
+
+// Rebuilt when a reaction law is registered (its keys and name join [turing]).
+const std::vector<KeySpec>& schema() {
+  static std::vector<KeySpec> keys;
+  static int generation = -1;
+  if (generation != chem::reaction_generation()) {
+    keys = build_schema();
+    generation = chem::reaction_generation();
+  }
   return keys;
 }
 
 const char* kSectionOrder[] = {"run", "tissue", "mechanics", "turing", "growth", "division", "reconnection",
                                "output", "output.frames"};
 
-const KeySpec* find_key(const std::string& section, const std::string& key) {
+// turing.mean_<species>: the initial mean of any species a law has (mean_A, mean_I are declared).
+std::optional<KeySpec> find_key(const std::string& section, const std::string& key) {
   for (const auto& k : schema())
-    if (section == k.section && key == k.key) return &k;
-  return nullptr;
+    if (section == k.section && key == k.key) return k;
+  if (section == "turing" && key.size() > 5 && key.rfind("mean_", 0) == 0)
+    return KeySpec("turing", key, Value::Real, "", 0, kInf, "",
+                   "initial mean concentration of species " + key.substr(5));
+  return std::nullopt;
 }
 bool known_section(const std::string& s) {
   for (const char* n : kSectionOrder)
@@ -206,7 +222,7 @@ Value parse_default(const KeySpec& k) {
 
 // Converts and range-checks a TOML node against the schema; `loc` names the file line.
 Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
-  const std::string name = std::string(k.section) + "." + k.key;
+  const std::string name = k.section + "." + k.key;
   Value v;
   v.kind = k.kind;
   switch (k.kind) {
@@ -214,14 +230,13 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
       if (auto d = n.value_exact<double>()) v.real = *d;
       else if (auto i = n.value_exact<int64_t>()) v.real = static_cast<double>(*i);
       else throw InvalidInput(loc + ": " + name + " must be a number");
-      if (const bool gt0 = k.lo == kPositive;
-          !std::isfinite(v.real) || (gt0 ? !(v.real > 0) : v.real < k.lo) || v.real > k.hi) {
+      if (!std::isfinite(v.real) || (k.open_lo ? !(v.real > k.lo) : v.real < k.lo) || v.real > k.hi) {
         std::ostringstream s;
         s << loc << ": " << name << " = " << v.real << " is out of range: ";
-        if (gt0)
-          s << "must be finite and > 0";
+        if (k.open_lo && k.hi == kInf)
+          s << "must be finite and > " << k.lo;
         else
-          s << "must be finite and in [" << k.lo << ", " << k.hi << "]";
+          s << "must be finite and in " << (k.open_lo ? "(" : "[") << k.lo << ", " << k.hi << "]";
         throw InvalidInput(s.str());
       }
       break;
@@ -237,8 +252,8 @@ Value convert(const KeySpec& k, const toml::node& n, const std::string& loc) {
     case Value::Text:
       if (auto t = n.value_exact<std::string>()) v.text = *t;
       else throw InvalidInput(loc + ": " + name + " must be a string");
-      if (k.choices) {
-        const std::string c = std::string("|") + k.choices + "|";
+      if (!k.choices.empty()) {
+        const std::string c = "|" + k.choices + "|" + k.aliases + "|";
         if (c.find("|" + v.text + "|") == std::string::npos)
           throw InvalidInput(loc + ": " + name + " = \"" + v.text + "\" is not one of " + k.choices);
       }
@@ -262,7 +277,7 @@ void read_table(const toml::table& tbl, const std::string& section, const std::s
   for (const auto& [key, node] : tbl) {
     const std::string k(key.str());
     if (node.is_table() && known_section(section + "." + k)) continue;  // nested section, read separately
-    const KeySpec* spec = find_key(section, k);
+    const auto spec = find_key(section, k);
     if (!spec) throw InvalidInput(where(source, node) + ": unknown key '" + k + "' in [" + section + "]");
     out[k] = convert(*spec, node, where(source, node));
   }
@@ -391,7 +406,8 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
             for (const auto& [qk, qn] : *t) {
               const std::string q(qk.str());
               const auto dot = q.rfind('.');
-              const KeySpec* spec = dot == std::string::npos ? nullptr : find_key(q.substr(0, dot), q.substr(dot + 1));
+              const auto spec =
+                  dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
               if (!spec) throw InvalidInput(where(source, qn) + ": stage.set: unknown key '" + q + "'");
               stg.set[q] = convert(*spec, qn, where(source, qn));
             }
@@ -419,7 +435,7 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
     if (eq == std::string::npos) throw InvalidInput("--set " + o + ": expected section.key=value");
     const std::string q = o.substr(0, eq), val = o.substr(eq + 1);
     const auto dot = q.rfind('.');
-    const KeySpec* spec = dot == std::string::npos ? nullptr : find_key(q.substr(0, dot), q.substr(dot + 1));
+    const auto spec = dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
     if (!spec) throw InvalidInput("--set " + o + ": unknown key '" + q + "'");
     toml::table parsed;
     try {
@@ -476,6 +492,14 @@ const std::string& Scene::text(const std::string& section, const std::string& ke
 }
 bool Scene::boolean(const std::string& section, const std::string& key) const {
   return get(sections_, section, key).boolean;
+}
+const Value& Scene::value(const std::string& section, const std::string& key) const {
+  return get(sections_, section, key);
+}
+const std::map<std::string, Value>& Scene::section(const std::string& name) const {
+  static const std::map<std::string, Value> none;
+  const auto s = sections_.find(name);
+  return s == sections_.end() ? none : s->second;
 }
 
 void Scene::apply(const Stage& st) {
@@ -549,7 +573,7 @@ std::string schema_reference() {
       last = k.section;
     }
     o << "  " << k.key << " = " << (!k.def.empty() ? k.def : "(unset)");
-    if (k.choices) o << "   (" << k.choices << ")";
+    if (!k.choices.empty()) o << "   (" << k.choices << ")";
     o << "   " << k.doc << "\n";
   }
   return o.str();

@@ -7,16 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "src/param_table.h"
+
 namespace tv::scene {
 
-// One typed value of a scene key.
-struct Value {
-  enum Kind { Real, Integer, Text, Boolean } kind = Real;
-  double real = 0;
-  long integer = 0;
-  std::string text;
-  bool boolean = false;
-};
+using Value = param::Value;  // one typed value of a scene key (src/param_table.h)
 
 struct Stage {
   double t = 0;                                 // model time at which it acts
@@ -45,6 +40,9 @@ class Scene {
   long integer(const std::string& section, const std::string& key) const;
   const std::string& text(const std::string& section, const std::string& key) const;
   bool boolean(const std::string& section, const std::string& key) const;
+  const Value& value(const std::string& section, const std::string& key) const;
+  // Every key a present section holds (given or defaulted); empty for an absent section.
+  const std::map<std::string, Value>& section(const std::string& name) const;
   const std::vector<Stage>& stages() const { return stages_; }
   const std::string& source() const { return source_; }
 

@@ -1,35 +1,75 @@
-// Parameters of the discrete Turing module (docs/model.md §4, scene section [turing]).
+// Parameters of the discrete Turing module (docs/model.md §4, scene section [turing]). The
+// defaults are the member initialisers below; param_table() declares each scene key once
+// (range, unit, doc, choices) and is what the schema, `run --keys` and validate() read.
 #pragma once
 #include <map>
 #include <string>
 
+#include "src/param_table.h"
+
+namespace tv::chem {
+
+// "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2) | "split" (Strang splitting:
+// reactions per cell with step control, transport by backward Euler) | "ros2" (adaptive
+// Rosenbrock on the whole system; for stiff reactions, gamma >= 100)
+enum class Integrator { Euler, Imex, Imex2, Split, Ros2 };
+// Linear solver of the implicit steps: "iterative" (imex, imex2, split: Jacobi-preconditioned
+// conjugate gradients, warm-started, matrix-free; ros2: BiCGSTAB, falling back to sparse LU when
+// it stalls) or "direct" (imex, imex2, split: sparse LDL^T refactored when the geometry changes;
+// ros2: sparse LU). The old names "cg" (= iterative) and "cholesky" (= direct) are still accepted.
+enum class LinearSolver { Iterative, Direct };
+enum class InitKind { Uniform, Constant, Csv };  // uniform on [0, 2 mean] | = mean | a CSV
+enum class DtUnit { Time, Gamma };               // dt in model time, or in units of 1/gamma
+
+}  // namespace tv::chem
+
+namespace tv::param {
+template <>
+struct ChoiceNames<chem::Integrator> {
+  static constexpr const char* names[] = {"euler", "imex", "imex2", "split", "ros2"};
+  static constexpr std::pair<const char*, chem::Integrator> aliases[] = {{nullptr, {}}};
+};
+template <>
+struct ChoiceNames<chem::LinearSolver> {
+  static constexpr const char* names[] = {"iterative", "direct"};
+  static constexpr std::pair<const char*, chem::LinearSolver> aliases[] = {
+      {"cg", chem::LinearSolver::Iterative}, {"cholesky", chem::LinearSolver::Direct}};  // deprecated
+};
+template <>
+struct ChoiceNames<chem::InitKind> {
+  static constexpr const char* names[] = {"uniform", "constant", "csv"};
+  static constexpr std::pair<const char*, chem::InitKind> aliases[] = {{nullptr, {}}};
+};
+template <>
+struct ChoiceNames<chem::DtUnit> {
+  static constexpr const char* names[] = {"time", "gamma"};
+  static constexpr std::pair<const char*, chem::DtUnit> aliases[] = {{"1/gamma", chem::DtUnit::Gamma}};
+};
+}  // namespace tv::param
+
 namespace tv::chem {
 
 struct Params {
-  // Reaction law by name: "gierer-meinhardt" (species A, I), "schnakenberg" (species A, I),
-  // "diffusion" (pure transport, species = the keys of init_mean, mu from `mu`).
+  // Reaction law by name: any law registered in src/turing/reaction.h (its scene keys are its
+  // own table, ReactionEntry::keys, stored in `law`). Built in: "gierer-meinhardt" (species A, I),
+  // "schnakenberg" (A, I), "diffusion" (pure transport, species = the keys of init_mean, mu from `mu`).
   std::string model = "gierer-meinhardt";
-  double chi = 0.1;    // mu_A / mu_I
-  double gamma = 1;    // reaction rate
-  double phi = 10;     // inhibitor transport / gamma
-  double rho_u = 1;    // reference concentration (GM)
-  double schnakenberg_a = 0.1, schnakenberg_b = 0.9;  // Schnakenberg feed constants
-  std::map<std::string, double> mu;  // "diffusion" model: transport rate per species (default 1)
+  double chi = 0.1;                   // mu_A / mu_I
+  double gamma = 1;                   // reaction rate
+  double phi = 10;                    // inhibitor transport / gamma
+  double rho_u = 1;                   // reference concentration (GM)
+  std::map<std::string, double> law;  // the law's own parameters by key name (unset: its default)
+  std::map<std::string, double> mu;   // "diffusion" model: transport rate per species (default 1)
 
-  double dt = 5e-4;               // chemistry step Delta t_m
-  std::string dt_unit = "time";   // "time", or "1/gamma": the step is dt / gamma (docs/model.md §4 note)
-  // "euler" (paper) | "imex" (IMEX Euler) | "imex2" (IMEX BDF2) | "split" (Strang splitting:
-  // reactions per cell with step control, transport by backward Euler) | "ros2" (adaptive
-  // Rosenbrock on the whole system; for stiff reactions, gamma >= 100)
-  std::string integrator = "euler";
+  double dt = 5e-4;                              // chemistry step Delta t_m
+  param::Choice<DtUnit> dt_unit = DtUnit::Time;  // Gamma: the step is dt / gamma (docs/model.md §4)
+  param::Choice<Integrator> integrator = Integrator::Euler;
   double step_tolerance = 1e-4;      // ros2: local error per step, relative to |m| + v
   double reaction_tolerance = 1e-6;  // split: local error per reaction substep, relative to |m| + v
-  // Linear solver of the implicit transport (imex, imex2): "cholesky" (sparse LDL^T, refactored
-  // when the geometry changes) or "cg" (Jacobi-preconditioned conjugate gradients, warm-started,
-  // matrix-free; cheaper when the geometry moves every call). Both conserve total m to round-off.
-  // Default cg: ~30x cheaper than refactoring when the geometry moves every call (tv_bench).
-  std::string linear_solver = "cg";
-  double tolerance = 1e-10;       // cg: stop at |r| <= max(tolerance |r_0|, 1e-14 |rhs|) (2-norms)
+  // Default iterative: ~30x cheaper than refactoring when the geometry moves every call (tv_bench).
+  // Both conserve total m to round-off.
+  param::Choice<LinearSolver> linear_solver = LinearSolver::Iterative;
+  double tolerance = 1e-10;  // iterative: stop at |r| <= max(tolerance |r_0|, 1e-14 |rhs|) (2-norms)
 
   // Run guards (docs/turing.md "Guards"): a tripped guard throws tv::SimulationError.
   double guard_factor = 100;       // no concentration above factor x max(steady state, initial max)
@@ -38,13 +78,20 @@ struct Params {
   int error_every = 16;  // fixed-step methods: a step-doubling error sample every k-th step (0: off)
   bool guards = true;    // false only for numerics studies that probe failures (not a scene key)
 
+  // Initial mean per species: scene keys mean_<species> (mean_A, mean_I declared in the table;
+  // any other species' mean_<name> is accepted for the laws that have it).
   std::map<std::string, double> init_mean{{"A", 0.5}, {"I", 0.1}};
-  std::string init = "uniform";   // "uniform" on [0, 2 mean] | "constant" (= mean) | "csv"
-  std::string init_csv;           // per-cell concentrations: header `id,<species>...` (see docs/turing.md)
+  param::Choice<InitKind> init = InitKind::Uniform;
+  std::string init_csv;  // per-cell concentrations: header `id,<species>...` (see docs/turing.md)
 
   // The step actually used (dt_unit applied).
-  double step() const { return dt_unit == "1/gamma" ? dt / gamma : dt; }
+  double step() const { return dt_unit == DtUnit::Gamma ? dt / gamma : dt; }
+  // The law's parameter `key` (its registered default when unset).
+  double law_param(const std::string& key) const;
 };
+
+// The [turing] keys (mean_A, mean_I included; a law's own keys are in its ReactionEntry).
+const param::Table<Params>& param_table();
 
 // Throws tv::InvalidInput naming the key, e.g. "turing.chi must be > 0 (got -1)".
 void validate(const Params& p);

@@ -1,6 +1,7 @@
 #include "src/turing/reaction.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -61,7 +62,11 @@ class GiererMeinhardt final : public ReactionLaw {
 class Schnakenberg final : public ReactionLaw {
  public:
   explicit Schnakenberg(const Params& p)
-      : g_(p.gamma), chi_(p.chi), phi_(p.phi), a_(p.schnakenberg_a), b_(p.schnakenberg_b) {}
+      : g_(p.gamma),
+        chi_(p.chi),
+        phi_(p.phi),
+        a_(p.law_param("schnakenberg_a")),
+        b_(p.law_param("schnakenberg_b")) {}
   std::string name() const override { return "schnakenberg"; }
   std::vector<std::string> species() const override { return {"A", "I"}; }
   std::vector<double> transport() const override { return {g_ * chi_ * phi_, g_ * phi_}; }
@@ -128,35 +133,104 @@ PlausibleRange ReactionLaw::plausible_range(const std::vector<double>& init_max,
   return r;
 }
 
+// The built-in laws (their classes above); a law in its own file defines law_<name>() there.
+ReactionEntry law_gierer_meinhardt() {
+  return {"gierer-meinhardt", {}, [](const Params& p) { return std::make_unique<GiererMeinhardt>(p); }};
+}
+ReactionEntry law_schnakenberg() {
+  return {
+      "schnakenberg",
+      {law_key("schnakenberg_a", 0.1, param::positive(), "1", "schnakenberg: feed a of the activator [E]"),
+       law_key("schnakenberg_b", 0.9, param::positive(), "1", "schnakenberg: feed b of the substrate [E]")},
+      [](const Params& p) { return std::make_unique<Schnakenberg>(p); }};
+}
+ReactionEntry law_diffusion() {
+  return {"diffusion", {}, [](const Params& p) { return std::make_unique<Diffusion>(p); }};
+}
+
+// The registered laws: one name per law in this list (each defines ReactionEntry law_<name>()).
+#define TV_REACTION_LAWS(X) X(gierer_meinhardt) X(schnakenberg) X(diffusion)
+
+#define TV_DECLARE_LAW(n) ReactionEntry law_##n();
+TV_REACTION_LAWS(TV_DECLARE_LAW)
+#undef TV_DECLARE_LAW
+
 namespace {
 
-std::map<std::string, ReactionFactory>& registry() {
-  static std::map<std::string, ReactionFactory> r{
-      {"gierer-meinhardt", [](const Params& p) { return std::make_unique<GiererMeinhardt>(p); }},
-      {"schnakenberg", [](const Params& p) { return std::make_unique<Schnakenberg>(p); }},
-      {"diffusion", [](const Params& p) { return std::make_unique<Diffusion>(p); }},
-  };
+struct Registry {
+  std::vector<ReactionEntry> entries;  // sorted by name
+  int generation = 0;
+  void add(ReactionEntry e) {
+    auto it = std::find_if(entries.begin(), entries.end(),
+                           [&](const ReactionEntry& x) { return x.name == e.name; });
+    if (it != entries.end())
+      *it = std::move(e);
+    else
+      entries.push_back(std::move(e));
+    std::sort(entries.begin(), entries.end(),
+              [](const ReactionEntry& a, const ReactionEntry& b) { return a.name < b.name; });
+    ++generation;
+  }
+};
+
+Registry& registry() {
+  static Registry r = [] {
+    Registry x;
+#define TV_ADD_LAW(n) x.add(law_##n());
+    TV_REACTION_LAWS(TV_ADD_LAW)
+#undef TV_ADD_LAW
+    return x;
+  }();
   return r;
 }
 
 }  // namespace
 
-void register_reaction(const std::string& name, ReactionFactory factory) { registry()[name] = std::move(factory); }
+param::Key<Params> law_key(const char* name, double def, param::Range r, const char* unit, const char* doc) {
+  const std::string key = name;
+  param::Key<Params> k{key, param::Value::Real, r, unit, doc, {}, {}, nullptr, nullptr, nullptr};
+  k.get = [def, key](const Params& p) {
+    auto it = p.law.find(key);
+    return param::shortest(it == p.law.end() ? def : it->second);
+  };
+  k.set = [key](Params& p, const param::Value& v) {
+    p.law[key] = v.kind == param::Value::Integer ? static_cast<double>(v.integer) : v.real;
+  };
+  k.problem = [def, key, r](const Params& p) {
+    auto it = p.law.find(key);
+    return r.contains(it == p.law.end() ? def : it->second) ? std::string() : "must be " + r.text();
+  };
+  return k;
+}
+
+double Params::law_param(const std::string& key) const {
+  if (auto it = law.find(key); it != law.end()) return it->second;
+  for (const auto& e : registry().entries)
+    for (const auto& k : e.keys)
+      if (k.name == key) return std::strtod(k.get(*this).c_str(), nullptr);
+  throw InvalidInput("turing." + key + ": no registered reaction law has this parameter");
+}
+
+void register_reaction(ReactionEntry entry) { registry().add(std::move(entry)); }
+void register_reaction(const std::string& name, ReactionFactory factory) {
+  register_reaction(ReactionEntry{name, {}, std::move(factory)});
+}
+
+const std::vector<ReactionEntry>& reaction_entries() { return registry().entries; }
+int reaction_generation() { return registry().generation; }
 
 std::vector<std::string> reaction_names() {
   std::vector<std::string> names;
-  for (const auto& [n, f] : registry()) names.push_back(n);
+  for (const auto& e : registry().entries) names.push_back(e.name);
   return names;
 }
 
 std::unique_ptr<ReactionLaw> make_reaction(const Params& p) {
-  auto it = registry().find(p.model);
-  if (it == registry().end()) {
-    std::string known;
-    for (const auto& n : reaction_names()) known += (known.empty() ? "" : ", ") + ("\"" + n + "\"");
-    throw InvalidInput("turing.model: unknown reaction law \"" + p.model + "\" (known: " + known + ")");
-  }
-  return it->second(p);
+  for (const auto& e : registry().entries)
+    if (e.name == p.model) return e.make(p);
+  std::string known;
+  for (const auto& n : reaction_names()) known += (known.empty() ? "" : ", ") + ("\"" + n + "\"");
+  throw InvalidInput("turing.model: unknown reaction law \"" + p.model + "\" (known: " + known + ")");
 }
 
 }  // namespace tv::chem

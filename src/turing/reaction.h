@@ -51,10 +51,27 @@ class ReactionLaw {
 
 using ReactionFactory = std::function<std::unique_ptr<ReactionLaw>(const Params&)>;
 
-// Adds a law under `name` (replacing any law of that name).
-void register_reaction(const std::string& name, ReactionFactory factory);
+// A law as registered: its name (the scene's turing.model), its own scene keys (in [turing],
+// each a real bound to Params::law, e.g. "brusselator_a"; read with Params::law_param) and
+// its factory. A new law is one file defining `ReactionEntry law_<name>()` plus its name in
+// TV_REACTION_LAWS (src/turing/reaction.cpp).
+struct ReactionEntry {
+  std::string name;
+  param::Table<Params> keys;
+  ReactionFactory make;
+};
+
+// One of a law's own keys: a real stored in Params::law[name] (default `def`).
+param::Key<Params> law_key(const char* name, double def, param::Range r, const char* unit, const char* doc);
+
+// Adds a law (replacing any law of that name); its keys become [turing] scene keys.
+void register_reaction(ReactionEntry entry);
+void register_reaction(const std::string& name, ReactionFactory factory);  // a law without keys
 // Names of the registered laws, sorted.
 std::vector<std::string> reaction_names();
+// The registered laws (sorted by name), and a counter that changes with every registration.
+const std::vector<ReactionEntry>& reaction_entries();
+int reaction_generation();
 // Builds the law p.model; throws tv::InvalidInput listing the known names.
 std::unique_ptr<ReactionLaw> make_reaction(const Params& p);
 

@@ -63,36 +63,72 @@ void add_transport(const FaceList& fl, const Eigen::MatrixXd& rho, const std::ve
 
 }  // namespace
 
+const param::Table<Params>& param_table() {
+  using namespace param;
+  // mean_<species>: bound to init_mean[species] (absent = the law's steady state)
+  auto mean = [](const char* key, const char* species, const char* doc) {
+    Key<Params> k{key, Value::Real, at_least(0), "N/L^3", doc, {}, {}, nullptr, nullptr, nullptr};
+    const std::string s = species;
+    k.get = [s](const Params& p) {
+      auto it = p.init_mean.find(s);
+      return it == p.init_mean.end() ? std::string() : shortest(it->second);
+    };
+    k.set = [s](Params& p, const Value& v) {
+      p.init_mean[s] = v.kind == Value::Integer ? double(v.integer) : v.real;
+    };
+    k.problem = [s](const Params&) { return std::string(); };  // validate() checks every init_mean entry
+    return k;
+  };
+  static const Table<Params> t = {
+      text<Params>("model", &Params::model, "reaction law"),
+      real<Params>("chi", &Params::chi, positive(), "1", "spatial characteristic chi = mu_A/mu_I [T]"),
+      real<Params>("gamma", &Params::gamma, positive(), "1/T", "reaction rate gamma [T]"),
+      real<Params>("phi", &Params::phi, positive(), "L", "inhibitor transport / gamma [T]"),
+      real<Params>("rho_u", &Params::rho_u, positive(), "N/L^3", "reference concentration [P]"),
+      real<Params>("dt", &Params::dt, positive(), "T", "chemistry step dt_m [T]"),
+      choice<Params>("dt_units", &Params::dt_unit, "dt in model time, or in units of 1/gamma"),
+      choice<Params>(
+          "integrator", &Params::integrator,
+          "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"),
+      real<Params>("step_tolerance", &Params::step_tolerance, positive(), "1",
+                   "ros2: local error tolerance per step (dt is then the largest step)"),
+      real<Params>("reaction_tolerance", &Params::reaction_tolerance, positive(), "1",
+                   "split: local error tolerance of the reaction substeps"),
+      real<Params>("tolerance", &Params::tolerance, positive(), "1",
+                   "relative residual of the iterative transport solve (CG; BiCGSTAB for ros2)"),
+      choice<Params>(
+          "linear_solver", &Params::linear_solver,
+          "implicit transport solve: iterative (CG; ros2: BiCGSTAB) or direct (LDL^T; ros2: sparse LU); "
+          "cg and cholesky are deprecated names of iterative and direct"),
+      choice<Params>("init", &Params::init,
+                     "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"),
+      text<Params>("init_csv", &Params::init_csv, "per-cell CSV for init = csv"),
+      mean("mean_A", "A", "initial mean activator concentration [P]"),
+      mean("mean_I", "I", "initial mean inhibitor concentration [P]"),
+      real<Params>(
+          "guard_factor", &Params::guard_factor, at_least(1), "1",
+          "guard: a concentration above guard_factor x max(steady state, initial maximum) stops the run"),
+      real<Params>(
+          "guard_collapse", &Params::guard_collapse, between(0, 0.999999), "1",
+          "guard (gierer-meinhardt): max over cells of rho_A below guard_collapse x rho_u is a collapse "
+          "onto (0, 0)"),
+      real<Params>(
+          "guard_step_change", &Params::guard_step_change, positive(), "1",
+          "guard (euler, imex, imex2, split): |change of rho in one step| above this x (|rho| + scale) "
+          "stops the run"),
+      integer<Params>("error_every", &Params::error_every, between(0, 1e9), "1",
+                      "fixed-step methods: step-doubling error sample every k-th step (0: off; summary.json "
+                      "error_estimate)"),
+  };
+  return t;
+}
+
 void validate(const Params& p) {
   auto fin = [](double x) { return std::isfinite(x); };
-  require(fin(p.chi) && p.chi > 0, "chi", "> 0", p.chi);
-  require(fin(p.gamma) && p.gamma > 0, "gamma", "> 0", p.gamma);
-  require(fin(p.phi) && p.phi > 0, "phi", "> 0", p.phi);
-  require(fin(p.rho_u) && p.rho_u > 0, "rho_u", "> 0", p.rho_u);
-  require(fin(p.dt) && p.dt > 0, "dt", "> 0", p.dt);
-  require(fin(p.tolerance) && p.tolerance > 0, "tolerance", "> 0", p.tolerance);
-  require(fin(p.schnakenberg_a) && p.schnakenberg_a > 0, "schnakenberg_a", "> 0", p.schnakenberg_a);
-  require(fin(p.schnakenberg_b) && p.schnakenberg_b > 0, "schnakenberg_b", "> 0", p.schnakenberg_b);
+  param::check(param_table(), p, "turing");
+  for (const auto& e : reaction_entries()) param::check(e.keys, p, "turing");
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
-  if (p.integrator != "euler" && p.integrator != "imex" && p.integrator != "imex2" && p.integrator != "split" &&
-      p.integrator != "ros2")
-    throw InvalidInput("turing.integrator must be \"euler\", \"imex\", \"imex2\", \"split\" or \"ros2\" (got \"" +
-                       p.integrator + "\")");
-  require(fin(p.step_tolerance) && p.step_tolerance > 0, "step_tolerance", "> 0", p.step_tolerance);
-  require(fin(p.guard_factor) && p.guard_factor >= 1, "guard_factor", ">= 1", p.guard_factor);
-  require(fin(p.guard_collapse) && p.guard_collapse >= 0 && p.guard_collapse < 1, "guard_collapse",
-          "in [0, 1)", p.guard_collapse);
-  require(fin(p.guard_step_change) && p.guard_step_change > 0, "guard_step_change", "> 0",
-          p.guard_step_change);
-  require(p.error_every >= 0, "error_every", ">= 0", p.error_every);
-  require(fin(p.reaction_tolerance) && p.reaction_tolerance > 0, "reaction_tolerance", "> 0", p.reaction_tolerance);
-  if (p.linear_solver != "cholesky" && p.linear_solver != "cg")
-    throw InvalidInput("turing.linear_solver must be \"cholesky\" or \"cg\" (got \"" + p.linear_solver + "\")");
-  if (p.dt_unit != "time" && p.dt_unit != "1/gamma")
-    throw InvalidInput("turing.dt_unit must be \"time\" or \"1/gamma\" (got \"" + p.dt_unit + "\")");
-  if (p.init != "uniform" && p.init != "constant" && p.init != "csv")
-    throw InvalidInput("turing.init must be \"uniform\", \"constant\" or \"csv\" (got \"" + p.init + "\")");
-  if (p.init == "csv" && p.init_csv.empty())
+  if (p.init == InitKind::Csv && p.init_csv.empty())
     throw InvalidInput("turing.init = \"csv\" needs turing.init_csv (a per-cell concentration file)");
   const auto law = make_reaction(p);  // throws on an unknown model
   const auto names = law->species();
@@ -170,7 +206,7 @@ struct Turing::Impl {
     cached_volume = g.cell_volume;
     faces.build(c, g);
     cached_area = Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
-    if (p.integrator != "euler" && p.linear_solver == "cholesky") {
+    if (p.integrator != Integrator::Euler && p.linear_solver == LinearSolver::Direct) {
       std::vector<Eigen::Triplet<double>> trip;
       trip.reserve(4 * faces.s.size() + c.num_cells);
       for (int j = 0; j < c.num_cells; ++j) trip.emplace_back(j, j, 0.0);
@@ -272,7 +308,7 @@ struct Turing::Impl {
     for (int s = 0; s < ns; ++s) {
       if (mu[s] == 0) continue;  // (V) rho = rhs: m unchanged
       col_in = rhs_m.row(s).transpose();
-      if (p.linear_solver == "cg") {
+      if (p.linear_solver == LinearSolver::Iterative) {
         col_out = col_in.cwiseQuotient(v);  // warm start: no transport
         solve_cg(c_dt * mu[s], v, col_in, col_out);
       } else {
@@ -446,12 +482,12 @@ struct Turing::Impl {
         z[j * ns + a] = acc;
       }
   }
-  // Solves A x = b: sparse LU (linear_solver = "cholesky", the direct choice) or right-
-  // preconditioned BiCGSTAB ("cg", the iterative choice) to |r| <= 1e-12 |b|. False when it fails.
+  // Solves A x = b: sparse LU (linear_solver = "direct") or right-
+  // preconditioned BiCGSTAB (linear_solver = "iterative") to |r| <= 1e-12 |b|. False when it fails.
   Eigen::VectorXd bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
   template <class In, class Out>
   bool linsolve(const In& b, Out x) {
-    if (p.linear_solver == "cholesky" || use_direct) {
+    if (p.linear_solver == LinearSolver::Direct || use_direct) {
       x = lu->solve(b);
       return lu->info() == Eigen::Success;
     }
@@ -504,7 +540,7 @@ struct Turing::Impl {
   bool ros2_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
     const double g = 1 + 1 / std::sqrt(2.0);
     const Eigen::Index nc = y.cols(), n = ns * nc;
-    const bool direct = p.linear_solver == "cholesky" || use_direct;
+    const bool direct = p.linear_solver == LinearSolver::Direct || use_direct;
     concentrations(y, v);
     assemble(v, g * hs);
     if (direct) {
@@ -538,7 +574,7 @@ struct Turing::Impl {
     const double g = 1 + 1 / std::sqrt(2.0), tol = p.step_tolerance;
     const Eigen::Index nc = m.cols(), n = ns * nc;
     if (topo != lu_topo || static_cast<int>(nc) != lu_cells) use_direct = false;  // retry BiCGSTAB
-    bool direct = p.linear_solver == "cholesky" || use_direct;
+    bool direct = p.linear_solver == LinearSolver::Direct || use_direct;
     // The LU's ordering is computed once per topology, on the pattern of A (the same for every c).
     auto ensure_lu = [&](bool have_A) {
       if (lu && topo == lu_topo && static_cast<int>(nc) == lu_cells) return;
@@ -665,19 +701,19 @@ struct Turing::Impl {
   void fixed_step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool first, double t_now,
                   const std::vector<std::int64_t>& ids, bool history) {
     concentrations(mm, v);
-    if (p.integrator == "split") {
+    if (p.integrator == Integrator::Split) {
       reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
       implicit_transport(mm, dt, v);
       reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
-    } else if (p.integrator == "euler") {
+    } else if (p.integrator == Integrator::Euler) {
       reactions(v, rate);
       if (history && p.guards) check_reaction_increment(rate, v, dt, ids, t_now);
       add_transport(faces, rho, mu, rate);
       mm += dt * rate;
-    } else if (p.integrator == "imex" || first || !history) {
+    } else if (p.integrator == Integrator::Imex || first || !history) {
       reactions(v, rate);
       if (history && p.guards) check_reaction_increment(rate, v, dt, ids, t_now);
-      if (p.integrator == "imex2" && history) {
+      if (p.integrator == Integrator::Imex2 && history) {
         prev_m = mm;
         prev_f = rate;
       }
@@ -705,7 +741,7 @@ struct Turing::Impl {
     double e = std::numeric_limits<double>::infinity();
     try {
       m_copy = m_before;
-      if (p.integrator == "imex2") {
+      if (p.integrator == Integrator::Imex2) {
         fixed_step(m_copy, v, dt, true, 0, ids, false);
         factor = 1;
       } else {
@@ -750,7 +786,7 @@ struct Turing::Impl {
     for (int s = 0; s < ns; ++s) {
       auto it = p.init_mean.find(names[s]);
       if (it != p.init_mean.end()) {
-        init_max[s] = std::max(init_max[s], (p.init == "uniform" ? 2 : 1) * it->second);
+        init_max[s] = std::max(init_max[s], (p.init == InitKind::Uniform ? 2 : 1) * it->second);
         scale[s] = it->second;
       }
       if (s < static_cast<int>(ss.size())) scale[s] = std::max(scale[s], ss[s]);
@@ -783,9 +819,9 @@ struct Turing::Impl {
                      double dt) {
     StepLimit L;
     L.limit = std::numeric_limits<double>::infinity();
-    const std::string& in = p.integrator;
-    if (in != "euler" && in != "imex" && in != "imex2") return L;
-    const double C = in == "imex2" ? 4.0 / 3.0 : 2.0;
+    const param::Choice<Integrator>& in = p.integrator;
+    if (in != Integrator::Euler && in != Integrator::Imex && in != Integrator::Imex2) return L;
+    const double C = in == Integrator::Imex2 ? 4.0 / 3.0 : 2.0;
     std::vector<double> J(ns * ns), r(ns);
     double lr = 0;
     Eigen::Index jr = -1;
@@ -799,7 +835,7 @@ struct Turing::Impl {
     }
     double lt = 0;
     Eigen::Index jt = -1;
-    if (in == "euler") {
+    if (in == Integrator::Euler) {
       // Gershgorin bound of mu V^-1 L (>= its spectral radius); refined by power iteration
       // (once per geometry) only when the step is near the bound.
       Eigen::VectorXd ssum = Eigen::VectorXd::Zero(m.cols());
@@ -828,8 +864,8 @@ struct Turing::Impl {
     if (lr >= lt && jr >= 0) {
       L.cell = ids[jr];
       std::ostringstream w;
-      w << (in == "euler" ? "explicit stability limit" : "reaction stability limit") << " ≈ " << num(L.limit)
-        << " (" << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda)
+      w << (in == Integrator::Euler ? "explicit stability limit" : "reaction stability limit") << " ≈ "
+        << num(L.limit) << " (" << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda)
         << " from the reaction Jacobian in cell id " << ids[jr] << " where";
       for (int s = 0; s < ns; ++s) w << " ρ_" << names[s] << " = " << num(m(s, jr) / v[jr]);
       w << ")";
@@ -867,12 +903,12 @@ struct Turing::Impl {
   }
 
   std::string cause_text(double dt, double limit) const {
-    const std::string& in = p.integrator;
+    const param::Choice<Integrator>& in = p.integrator;
     std::ostringstream o;
-    if (in == "ros2")
+    if (in == Integrator::Ros2)
       o << "the adaptive ros2 solution itself left the range (step_tolerance = " << num(p.step_tolerance)
         << "; tighten it), or the dynamics are real: then raise turing.guard_factor";
-    else if (in == "split")
+    else if (in == Integrator::Split)
       o << "the splitting step Δt_m = " << num(dt)
         << " is too coarse for the transport/reaction coupling; use integrator = \"ros2\" or a smaller dt";
     else
@@ -1057,10 +1093,10 @@ ErrorEstimate Turing::error_estimate() const {
         I.err_local_sum / static_cast<double>(I.err_samples) * static_cast<double>(I.err_fixed_steps);
     e.samples += I.err_samples;
     const std::string m =
-        I.p.integrator == "imex2"
+        I.p.integrator == Integrator::Imex2
             ? "imex2: difference to an IMEX Euler step on every " + std::to_string(I.p.error_every) +
                   "th step (a first-order bound), mean x steps"
-            : I.p.integrator + ": step doubling on every " + std::to_string(I.p.error_every) +
+            : I.p.integrator.name() + ": step doubling on every " + std::to_string(I.p.error_every) +
                   "th step (Richardson, order 1), mean local error x steps";
     e.method = adaptive ? e.method + "; " + m : m;
   }
@@ -1104,7 +1140,7 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
   const int nc = t.num_cells();
   t.state.species = I.names;
   t.state.m.resize(I.ns, nc);
-  if (I.p.init == "csv") {
+  if (I.p.init == InitKind::Csv) {
     const std::string& path = I.p.init_csv;
     std::ifstream in(path);
     if (!in) throw ReadError(path + ": cannot open the initial concentration file (turing.init_csv)");
@@ -1162,7 +1198,7 @@ void Turing::initialise(Tissue& t, const Geometry& g, std::uint64_t seed) {
       if (!seen[j]) throw InvalidInput(path + ": no row for cell id " + std::to_string(t.state.id[j]));
     return;
   }
-  if (I.p.init == "constant") {
+  if (I.p.init == InitKind::Constant) {
     const auto ss = I.law->uniform_steady_state();
     for (int s = 0; s < I.ns; ++s) {
       auto it = I.p.init_mean.find(I.names[s]);
@@ -1215,7 +1251,7 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
   const Eigen::VectorXd& v = g.cell_volume;
   Eigen::MatrixXd& m = t.state.m;
 
-  if (I.p.integrator == "ros2") {
+  if (I.p.integrator == Integrator::Ros2) {
     long rejected = 0;
     const long it0 = I.cg_iterations;
     st.steps = I.ros2(m, v, duration, h, t.topology_version, t.state.id, rejected);
@@ -1290,14 +1326,14 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
           << " of this call): cell id " << t.state.id[j] << ": " << problem << ". ";
       const double limit = explicit_stability_limit_at_steady_state(t, g);
       const double mu_max = *std::max_element(I.mu.begin(), I.mu.end());
-      if (I.p.integrator == "euler" && dt > limit) {
+      if (I.p.integrator == Integrator::Euler && dt > limit) {
         msg << "Likely cause: Δt_m = " << num(dt) << " exceeds the explicit stability limit ≈ " << num(limit)
             << " for γφ = " << num(mu_max) << " (use integrator = \"ros2\" or \"imex\", or dt < " << num(limit) << ")";
-      } else if (I.p.integrator == "euler") {
+      } else if (I.p.integrator == Integrator::Euler) {
         msg << "Likely cause: the reactions themselves diverge (Δt_m = " << num(dt)
             << " is below the transport stability limit ≈ " << num(limit)
             << "); initial inhibitor near 0 makes m_A^2/m_I explode: use a smaller dt or raise init_mean.I";
-      } else if (I.p.integrator == "split") {
+      } else if (I.p.integrator == Integrator::Split) {
         msg << "Likely cause: the transport step Δt_m = " << num(dt) << " is too large for the state to stay positive; use a smaller dt";
       } else {
         msg << "Likely cause: the explicit reaction step is too large for γ = " << num(I.p.gamma)

@@ -37,7 +37,7 @@ void BM_ChemStep(benchmark::State& state) {
   Fixture& f = vesicle(static_cast<int>(state.range(0)));
   tv::chem::Params p;
   p.integrator = kNames[state.range(1)];
-  p.linear_solver = state.range(1) == 3 ? "cg" : "cholesky";
+  p.linear_solver = state.range(1) == 3 ? "iterative" : "direct";
   p.gamma = 1;
   p.dt = 5e-4;
   const bool moving = state.range(2) != 0;
@@ -52,7 +52,7 @@ void BM_ChemStep(benchmark::State& state) {
   }
   state.counters["cells"] = f.t.num_cells();
   state.counters["steps_per_iter"] = steps;
-  state.SetLabel(p.integrator + (state.range(1) == 3 ? "/cg" : "") + (moving ? " moving" : " fixed"));
+  state.SetLabel(p.integrator.name() + (state.range(1) == 3 ? "/cg" : "") + (moving ? " moving" : " fixed"));
 }
 BENCHMARK(BM_ChemStep)
     ->ArgsProduct({{2000, 4000}, {0, 1, 2, 3}, {0, 1}})

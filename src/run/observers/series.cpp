@@ -1,5 +1,6 @@
 // series.csv: one row per output (time, size, spots, energy, concentration statistics,
 // topology operations since the last row, wall time).
+#include <algorithm>
 #include <fstream>
 
 #include "src/analysis/analysis.h"
@@ -10,8 +11,12 @@ namespace {
 
 class SeriesObserver final : public Observer {
  public:
-  SeriesObserver(std::string path, std::vector<std::string> species, double spot_threshold)
-      : path_(std::move(path)), species_(std::move(species)), threshold_(spot_threshold) {}
+  SeriesObserver(std::string path, std::vector<std::string> species, std::string spot_species,
+                 double spot_threshold)
+      : path_(std::move(path)),
+        species_(std::move(species)),
+        spot_species_(std::move(spot_species)),
+        threshold_(spot_threshold) {}
 
   void begin() override {
     f_.open(path_, std::ios::trunc);
@@ -35,13 +40,13 @@ class SeriesObserver final : public Observer {
   }
 
  private:
-  // Spots of the activator: species "A" (Gierer-Meinhardt, Schnakenberg), else the first species.
+  // Spots of output.species (default "A": the activator of the built-in laws), else the first species.
   int spots(const Output& o) const {
     const auto& species = o.T.state.species;
     if (species.empty()) return 0;
     int row = 0;
     for (int k = 0; k < static_cast<int>(species.size()); ++k)
-      if (species[k] == "A") row = k;
+      if (species[k] == spot_species_) row = k;
     const int nc = o.T.num_cells();
     std::vector<double> a(nc);
     for (int j = 0; j < nc; ++j) a[j] = o.conc()(row, j);  // conc is column-major: rows are strided
@@ -49,6 +54,7 @@ class SeriesObserver final : public Observer {
   }
   std::string path_;
   std::vector<std::string> species_;
+  std::string spot_species_;
   double threshold_;
   std::ofstream f_;
 };
@@ -57,7 +63,11 @@ class SeriesObserver final : public Observer {
 
 std::unique_ptr<Observer> make_series_observer(const ObserverSetup& s) {
   const double thr = s.sc.has("growth") ? s.sc.real("growth", "rho_sw") : 0.5;
-  return std::make_unique<SeriesObserver>(s.dir + "/series.csv", s.T.state.species, thr);
+  const std::string& spot = s.sc.text("output", "species");
+  const auto& sp = s.T.state.species;
+  if (spot != "A" && std::find(sp.begin(), sp.end(), spot) == sp.end())
+    throw InvalidInput(s.sc.source() + ": output.species = \"" + spot + "\" is not a species of the run");
+  return std::make_unique<SeriesObserver>(s.dir + "/series.csv", sp, spot, thr);
 }
 
 }  // namespace tv::run
