@@ -419,8 +419,8 @@ TEST(Turing, ValidationNamesTheKey) {
   p.dt = 0;
   EXPECT_EQ(message(p), "turing.dt must be > 0 (got 0)");
   p = {};
-  p.model = "brusselator";
-  EXPECT_NE(message(p).find("unknown reaction law \"brusselator\""), std::string::npos);
+  p.model = "oregonator";
+  EXPECT_NE(message(p).find("unknown reaction law \"oregonator\""), std::string::npos);
   p = {};
   p.integrator = "rk4";
   EXPECT_NE(message(p).find("turing.integrator"), std::string::npos);

@@ -149,7 +149,7 @@ ReactionEntry law_diffusion() {
 }
 
 // The registered laws: one name per law in this list (each defines ReactionEntry law_<name>()).
-#define TV_REACTION_LAWS(X) X(gierer_meinhardt) X(schnakenberg) X(diffusion)
+#define TV_REACTION_LAWS(X) X(gierer_meinhardt) X(schnakenberg) X(diffusion) X(brusselator)
 
 #define TV_DECLARE_LAW(n) ReactionEntry law_##n();
 TV_REACTION_LAWS(TV_DECLARE_LAW)
