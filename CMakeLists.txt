@@ -97,7 +97,7 @@ if(TV_PYTHON)
   if(NOT (Python_FOUND AND pybind11_FOUND))
     message(FATAL_ERROR "TV_PYTHON=ON needs Python 3 with its headers (python3-dev) and pybind11 (pybind11-dev)")
   endif()
-  set_target_properties(tvgeometry tvrender tvsim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(tvgeometrypass tvgeometry tvrender tvsim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 
 # The command line: each src/cli/cmd_*.cpp registers one command.
