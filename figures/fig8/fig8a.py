@@ -80,7 +80,7 @@ def write_tables(rows):
             m, h = interval([x[key] for x in ok]) if ok else (float("nan"), float("nan"))
             cols.append(f"{m:.3g} ± {h:.2g}")
             stats[(chi, key)] = (m, h)
-        cols[0] += " (" + ", ".join(x["spots"] for x in ok) + ")"
+        cols[0] += " (" + ", ".join(str(x["spots"]) for x in ok) + ")"
         lines.append(f"| {chi:g} | {len(ok)}/{len(r)} | " + " | ".join(cols) + " |")
     lines += ["", "| claim (paper, Fig 8a) | between | measured | verdict |", "|---|---|---|---|"]
     for lo, hi in zip(chis, chis[1:]):
