@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 namespace tv {
@@ -44,6 +45,35 @@ LoadedTissue load_any(const std::string& path, ImportInfo* info) {
     L.tissue = Tissue::from_polys(v.polys, path);
     for (auto& [name, vals] : v.fields) L.fields[name] = std::move(vals);
     L.kind = "vtu";
+    // A run's VTU (or ParaView's copy of it) carries the cells' stable ids, parents and birth
+    // times: adopt them when they are what they claim (integers, ids distinct and >= 0), so that
+    // `render --color id`, analysis and Python see the run's ids, not the file's cell order.
+    CellState& st = L.tissue.state;
+    const auto f = [&](const char* name) -> const std::vector<double>* {
+      auto it = L.fields.find(name);
+      return it != L.fields.end() && static_cast<int>(it->second.size()) == st.size() ? &it->second : nullptr;
+    };
+    if (const auto* id = f("id")) {
+      std::vector<std::int64_t> ids(id->size());
+      bool ok = true;
+      for (std::size_t j = 0; j < id->size() && ok; ++j) {
+        ok = std::isfinite((*id)[j]) && (*id)[j] >= 0 && (*id)[j] < 9e15 && (*id)[j] == std::floor((*id)[j]);
+        if (ok) ids[j] = static_cast<std::int64_t>((*id)[j]);
+      }
+      std::vector<std::int64_t> sorted = ids;
+      std::sort(sorted.begin(), sorted.end());
+      ok = ok && std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
+      if (ok) {
+        for (std::size_t j = 0; j < ids.size(); ++j) st.id[j] = ids[j];
+        st.next_id = sorted.empty() ? 0 : sorted.back() + 1;
+        const auto* par = f("parent");
+        const auto* bt = f("birth_t");
+        if (par && std::all_of(par->begin(), par->end(), [](double x) { return x >= -1 && x == std::floor(x); }))
+          for (std::size_t j = 0; j < ids.size(); ++j) st.parent[j] = static_cast<std::int64_t>((*par)[j]);
+        if (bt && std::all_of(bt->begin(), bt->end(), [](double x) { return std::isfinite(x); }))
+          for (std::size_t j = 0; j < ids.size(); ++j) st.birth_t[j] = (*bt)[j];
+      }
+    }
   } else {
     L.tissue = Tissue::from_polys(import_tissue(path, {}, info), path);
     L.kind = "mesh";

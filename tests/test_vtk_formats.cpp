@@ -284,3 +284,38 @@ TEST(VtkFormats, EveryCommandTakesParaViewFiles) {
   EXPECT_TRUE(fs::exists(d / "run/tissue_0000.vtu"));
   fs::remove_all(d);
 }
+
+// A run's VTU carries the cells' stable ids, parents and birth times: reading it back gives the
+// tissue those (not the file's cell order); ids that are not distinct integers are not adopted.
+TEST(VtkFormats, ReadingARunsVtuKeepsItsCellIds) {
+  const fs::path d = temp_dir();
+  Tissue t = Tissue::from_polys(build_block(3, 2, 1));  // six equal cubes: the writer keeps their order
+  const int n = t.num_cells();
+  std::vector<std::int64_t> id(n), parent(n);
+  std::vector<double> birth(n);
+  for (int j = 0; j < n; ++j) id[j] = 100 + 3 * j, parent[j] = j == 0 ? -1 : 7, birth[j] = 0.25 * j;
+  for (bool ascii : {false, true}) {
+    SCOPED_TRACE(ascii ? "ascii" : "binary");
+    const std::string path = (d / (ascii ? "ids_a.vtu" : "ids_b.vtu")).string();
+    CellFields fields;
+    fields.emplace_back("id", std::vector<double>(id.begin(), id.end()));
+    export_vtu(path, t.topo, t.X, fields, {ascii, &id, &parent, &birth});
+    const LoadedTissue L = load_any(path);
+    ASSERT_EQ(L.tissue.num_cells(), n);
+    for (int j = 0; j < n; ++j) {
+      EXPECT_EQ(L.tissue.state.id[j], id[j]);
+      EXPECT_EQ(L.tissue.state.parent[j], parent[j]);
+      EXPECT_EQ(L.tissue.state.birth_t[j], birth[j]);
+      EXPECT_EQ(L.fields.at("id")[j], static_cast<double>(id[j]));
+    }
+    EXPECT_EQ(L.tissue.state.next_id, id.back() + 1);  // a new cell would get a fresh id
+  }
+  // duplicated ids: not ids; the tissue numbers its cells itself
+  const std::string dup = (d / "dup.vtu").string();
+  CellFields fields;
+  fields.emplace_back("id", std::vector<double>(n, 5.0));
+  export_vtu(dup, t.topo, t.X, fields, {true, nullptr, nullptr, nullptr});
+  const LoadedTissue L = load_any(dup);
+  for (int j = 0; j < n; ++j) EXPECT_EQ(L.tissue.state.id[j], j);
+  fs::remove_all(d);
+}
