@@ -261,6 +261,12 @@ TEST(Check, ValidBlockJson) {
   EXPECT_NE(r.out.find("\"cells\":4,"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"valid\":true"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"volume_mean\":1"), std::string::npos) << r.out;
+  // every key once (volume_min and volume_mean were written twice)
+  for (const char* key : {"\"volume_min\":", "\"volume_mean\":", "\"volume_max\":", "\"cells\":"}) {
+    const auto first = r.out.find(key);
+    ASSERT_NE(first, std::string::npos) << key;
+    EXPECT_EQ(r.out.find(key, first + 1), std::string::npos) << key << " twice in " << r.out;
+  }
 }
 
 // ---- the direct OBJ reader: the project's convention and common variants ----

@@ -56,7 +56,6 @@ int run_check(const std::vector<std::string>& args) {
   if (as_json) {
     std::cout << "{\"cells\":" << (built ? t.topo.num_cells : 0) << ",\"faces\":" << (built ? t.topo.num_faces : 0)
               << ",\"edges\":" << (built ? t.topo.num_edges() : 0) << ",\"vertices\":" << (built ? t.X.cols() : 0)
-              << ",\"volume_min\":" << tv::json::num(vmin) << ",\"volume_mean\":" << tv::json::num(vmean)
               << ",\"shared_faces\":" << (built ? t.topo.interior_faces.size() : 0)
               << ",\"triangles_merged\":" << info.triangles_merged << ",\"volume_min\":" << tv::json::num(vmin)
               << ",\"volume_mean\":" << tv::json::num(vmean) << ",\"volume_max\":" << tv::json::num(vmax)
