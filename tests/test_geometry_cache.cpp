@@ -76,21 +76,19 @@ TEST(GeometryCache, ComputesWhatIsAskedPlusWhatIsRequired) {
   EXPECT_EQ(t.geometry_cache.required(), 0u);
 }
 
-TEST(GeometryCache, StateCheckRequiresEverythingAndReadsTheSharedPass) {
+TEST(GeometryCache, StateCheckReadsTheSharedPass) {
   Tissue t = Tissue::from_polys(build_aggregate(30, 5));
-  {
-    run::StateCheck sc(std::nullopt);
-    sc.initial(t, 0.0);
-    EXPECT_EQ(t.geometry_cache.required(), kAllGeometry);
-    // a module's pass after the step (volumes only asked) serves the check: one pass in all
-    t.X(2, 5) += 1e-4;
-    const long p0 = t.geometry_cache.passes();
-    t.geometry(kCellGeometry);
-    topo::OpStats ops;
-    EXPECT_FALSE(sc.after_step(t, 1.0, true, ops));
-    EXPECT_EQ(t.geometry_cache.passes(), p0 + 1);
-  }
-  EXPECT_EQ(t.geometry_cache.required(), 0u);  // released with the check
+  run::StateCheck sc(std::nullopt);
+  sc.initial(t, 0.0);
+  EXPECT_EQ(t.geometry_cache.required(), 0u);  // the check holds nothing on the tissue
+  // the modules' pass after the step (all quantities, as run::StepContext asks) serves the
+  // check: one pass in all
+  t.X(2, 5) += 1e-4;
+  const long p0 = t.geometry_cache.passes();
+  t.geometry();
+  topo::OpStats ops;
+  EXPECT_FALSE(sc.after_step(t, 1.0, true, ops));
+  EXPECT_EQ(t.geometry_cache.passes(), p0 + 1);
 }
 
 TEST(GeometryHelpers, EdgeKeys) {

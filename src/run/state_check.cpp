@@ -80,17 +80,8 @@ std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
   return out;
 }
 
-StateCheck::~StateCheck() {
-  if (required_on_) required_on_->geometry_cache.unrequire(kAllGeometry);
-}
-
 void StateCheck::initial(const Tissue& T, double t) {
   Timer tm{stats_.full_cpu_s};
-  if (required_on_ != &T) {
-    if (required_on_) required_on_->geometry_cache.unrequire(kAllGeometry);
-    T.geometry_cache.require(kAllGeometry);
-    required_on_ = &T;
-  }
   const Geometry& g = T.geometry();
   const ValidityReport r = check_geometry(T.topo, T.X, g);
   ++stats_.full_checks;

@@ -37,15 +37,12 @@ class StateCheck {
  public:
   // repair: the reconnection parameters when the run reconnects (repairs use them), else none.
   explicit StateCheck(std::optional<topo::ReconnectionParams> repair) : repair_(std::move(repair)) {}
-  // Releases the geometry initial() required from the tissue's cache.
-  ~StateCheck();
-  StateCheck(const StateCheck&) = delete;
-  StateCheck& operator=(const StateCheck&) = delete;
 
   // The whole tissue, without repair (a state the run was given: a builder's, an imported
-  // mesh, a checkpoint). Throws SimulationError when invalid. Remembers the state. Requires
-  // every geometric quantity from T's geometry cache (the checks read them after every step)
-  // until this check is destroyed: T must outlive it.
+  // mesh, a checkpoint). Throws SimulationError when invalid. Remembers the state. Reads the
+  // tissue's geometry cache (all quantities); the run loop's modules ask for all of them too
+  // (run::StepContext::geometry), so the check reuses their pass. It keeps no pointer to T (an
+  // earlier require/unrequire on T's cache outlived T in a test: ASan, stack-use-after-scope).
   void initial(const Tissue& T, double t);
 
   // After a coupling step. full = an output follows: check every cell. Otherwise the cells
@@ -67,7 +64,6 @@ class StateCheck {
   void remember(const Tissue& T);
   bool repair_cell(Tissue& T, int cell, topo::OpStats& ops);
   std::optional<topo::ReconnectionParams> repair_;
-  const Tissue* required_on_ = nullptr;  // the tissue whose geometry cache initial() required
   StateCheckStats stats_;
   Positions X_;                             // positions at the last check
   std::vector<int> cellv_ptr_, cellv_idx_;  // cell -> vertices at the last check
