@@ -16,7 +16,6 @@ usage: /usr/bin/python3 figures/fig3/seeds.py [--seeds 5] [--bin build/turingver
 import argparse
 import csv
 import json
-import math
 import os
 import statistics
 import subprocess
@@ -26,18 +25,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
-
-# two-sided 95 % Student t quantiles for n - 1 degrees of freedom
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26, 10: 2.23}
-
-
-def interval(values):
-    n = len(values)
-    m = statistics.fmean(values)
-    if n < 2:
-        return m, float("nan")
-    return m, T95.get(n - 1, 1.96) * statistics.stdev(values) / math.sqrt(n)
-
+from stats import interval  # noqa: E402
 
 # (label, scene file, extra --set): the paper's two tissues, and a bigger aggregate for Fig 3b
 SCENES = [("sheet", "sheet", []), ("aggregate", "aggregate", []),

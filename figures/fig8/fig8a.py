@@ -15,9 +15,7 @@ Cost (CPU, this machine): chi 0.01 ~1-2 min per run; chi 0.001 ~5-10 min; chi 0.
 import argparse
 import csv
 import json
-import math
 import os
-import statistics
 import subprocess
 import sys
 
@@ -25,19 +23,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
+from stats import interval  # noqa: E402
 
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26, 10: 2.23}
 CSV = os.path.join(HERE, "fig8a_replicates.csv")
 COLUMNS = ["chi", "gamma", "seed", "cells", "t", "status", "spots", "mean_spot_size", "fraction_above",
            "rho_A_max", "error_estimate", "cpu_s"]
-
-
-def interval(values):
-    v = [float(x) for x in values]
-    m = statistics.fmean(v)
-    if len(v) < 2:
-        return m, float("nan")
-    return m, T95.get(len(v) - 1, 1.96) * statistics.stdev(v) / math.sqrt(len(v))
 
 
 def run_one(a, chi, seed):
