@@ -2,7 +2,7 @@
 # Integration test of scripts/sweep_slurm.sh under a real SLURM: starts munge (if not running),
 # a one-node slurmctld + slurmd from a private slurm.conf in a temporary folder (this machine is
 # the only node, all its cores), submits a 2-point sweep of a 40-cell sheet with the real
-# turingvertex binary, waits for the array, and checks what a user gets:
+# turingvertex binary (base scene tests/scenes/tiny_sheet.toml), waits for the array, and checks what a user gets:
 #   - both jobs "ok" in OUT/sweep.csv (written by the tasks, no accounting), CPU/peak memory in logs;
 #   - SLURM's own output under OUT/slurm/, nothing new in the checkout;
 #   - a relative sweep path and binary given from another folder still resolve (TV_ROOT case);
@@ -84,21 +84,7 @@ sinfo -h -o %t | grep -q idle || { echo "error: the local node did not come up";
 
 # a 2-point sweep, submitted from another folder with relative paths
 mkdir -p "$tmp/work"
-cat > "$tmp/work/tiny.toml" <<'EOF'
-[run]
-name = "tiny"
-t_end = 4.0
-seed = 1
-[tissue]
-kind = "sheet"
-cells = 40
-[turing]
-integrator = "ros2"
-dt = 1.0
-[output]
-every = 2.0
-vtu = false
-EOF
+cp "$root/tests/scenes/tiny_sheet.toml" "$tmp/work/tiny.toml"
 cat > "$tmp/work/sweep.toml" <<EOF
 base = "tiny.toml"
 out = "$tmp/out"

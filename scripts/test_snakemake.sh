@@ -10,21 +10,7 @@ command -v snakemake >/dev/null || { echo "SKIP: snakemake not installed (apt-ge
 [ -x "$bin" ] || { echo "error: $bin is not built" >&2; exit 2; }
 tmp=$(mktemp -d /tmp/tv_snakemake.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
-cat > "$tmp/tiny.toml" <<'EOF'
-[run]
-name = "tiny"
-t_end = 4.0
-seed = 1
-[tissue]
-kind = "sheet"
-cells = 40
-[turing]
-integrator = "ros2"
-dt = 1.0
-[output]
-every = 2.0
-vtu = false
-EOF
+cp "$root/tests/scenes/tiny_sheet.toml" "$tmp/tiny.toml"
 cat > "$tmp/sweep.toml" <<EOF
 base = "tiny.toml"
 out = "$tmp/out"
