@@ -20,6 +20,7 @@
 
 #include "src/run/run.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -27,12 +28,7 @@ namespace {
 
 const fs::path kSource = TV_SOURCE_DIR;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;

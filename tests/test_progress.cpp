@@ -12,6 +12,7 @@
 #include "render/camera.h"
 #include "render/renderer.h"
 #include "src/run/progress.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 using namespace tv;
@@ -24,12 +25,7 @@ fs::path tmp_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 // What a Progress wrote to a temporary file.
 std::string captured(std::FILE* f) {

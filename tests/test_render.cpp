@@ -21,6 +21,7 @@
 #include "src/run/frames.h"
 #include "src/scene/scene.h"
 #include "src/vtu_read.h"
+#include "tests/test_files.h"
 
 using namespace tv;
 using namespace tv::render;
@@ -40,10 +41,7 @@ fs::path temp_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using tv::test::slurp;
 
 // A 2x2x1 block of unit cubes with values 0, 0.25, 0.6, 1 by the cell's (x, y) position,
 // seen straight from above (+z) in orthographic projection, colour range [0, 1].

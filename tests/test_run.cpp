@@ -20,6 +20,7 @@
 #include "src/checkpoint.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -32,12 +33,7 @@ fs::path tmp(const std::string& name) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 tv::RunResult run(const std::string& text, const fs::path& out) {
   tv::scene::Scene sc = tv::scene::Scene::parse(text, "test.toml");

@@ -15,6 +15,7 @@
 #include "src/run/run.h"
 #include "src/run/simulation.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -27,12 +28,7 @@ fs::path tmp(const std::string& name) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 tv::RunOptions options(const fs::path& out) {
   tv::RunOptions o;

@@ -15,6 +15,7 @@
 #include "src/run/coupled_bench.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -64,12 +65,7 @@ TEST(Threads, CoupledStepsBitIdenticalForOneAndTwoThreads) {
   EXPECT_NE(start.X.cols(), one.T.X.cols());
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 // series.csv without its last column (wall_s, the wall clock)
 std::string series_without_wall(const fs::path& p) {

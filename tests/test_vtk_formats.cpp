@@ -18,6 +18,7 @@
 #include "geometry/tissue.h"
 #include "src/load.h"
 #include "src/vtu_read.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 using namespace tv;
@@ -26,12 +27,7 @@ namespace {
 
 const fs::path kData = fs::path(TV_SOURCE_DIR) / "tests/data/vtk";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 fs::path temp_dir() {
   const fs::path d = fs::temp_directory_path() / ("tv_vtk_" + std::to_string(::getpid()));
