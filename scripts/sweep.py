@@ -15,8 +15,9 @@ A sweep file names a base scene and a grid (docs/sweeps.md):
     "output.every" = 10.0
 
 Each job is named from its grid values (chi0.01_gamma100) and runs
-    build/turingvertex run BASE --out OUT/NAME --overwrite --quiet --set k=v ...
-with OMP_NUM_THREADS=1 and TV_THREADS=1, output to OUT/NAME.log. A job whose
+    build/turingvertex run BASE --out OUT/NAME --overwrite --quiet --set run.threads=1 --set k=v ...
+(run.threads=1 unless the sweep sets run.threads itself: the jobs, not the threads, fill the
+cores) with OMP_NUM_THREADS=1, output to OUT/NAME.log. A job whose
 OUT/NAME/summary.json says "status": "ok" is skipped unless --force, so rerunning the same
 command resumes an interrupted sweep. At the end a table (name, status, exit, wall s, CPU s,
 peak RSS MB) is printed and written to OUT/sweep.csv. Exit 0 when every job is ok or skipped,
@@ -46,7 +47,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_BINARY = ROOT / "build" / "turingvertex"
-THREAD_ENV = {"OMP_NUM_THREADS": "1", "TV_THREADS": "1"}
+THREAD_ENV = {"OMP_NUM_THREADS": "1"}
 CSV_COLUMNS = ["name", "status", "exit_code", "wall_s", "cpu_s", "peak_rss_mb"]
 
 
@@ -179,6 +180,8 @@ def load_sweep(path, binary=None):
         sets = job_fixed + [(k, toml_literal(v, k)) for k, v in zip(grid, combo)]
         outdir = out / name
         cmd = [binary, "run", str(base), "--out", str(outdir), "--overwrite", "--quiet"]
+        if not any(k == "run.threads" for k, _ in sets):
+            cmd += ["--set", "run.threads=1"]  # one thread per job: a run uses all cores by default
         for k, v in sets:
             cmd += ["--set", f"{k}={v}"]
         sw.jobs.append(Job(i, name, sets, cmd, outdir))

@@ -94,7 +94,7 @@ mkdir -p "$(dirname "$out")"
 rm -f "$out/summary.json"  # a stale "ok" must not survive a rerun that dies
 echo "job $i $name on $(hostname): $cmd"
 echo "\$ $cmd" > "$log"
-export OMP_NUM_THREADS=1 TV_THREADS=1
+export OMP_NUM_THREADS=1
 start=$(date +%s)
 rc=0
 "${args[@]}" >> "$log" 2>&1 || rc=$?

@@ -34,7 +34,7 @@ done
 name=$(basename "$out")
 mkdir -p "$out"
 printf '%s\n' "$@" > "$out/args.txt"
-echo "threads $OMP_NUM_THREADS $TV_THREADS" >> "$out/args.txt"
+echo "threads $OMP_NUM_THREADS" >> "$out/args.txt"
 echo "fake stdout for $name"
 echo "fake stderr for $name" >&2
 [ -n "$FAKE_TRACE" ] && echo "start $name $(date +%s.%N)" >> "$FAKE_TRACE"
@@ -124,10 +124,26 @@ class SweepTest(unittest.TestCase):
         self.assertIn("--overwrite", cmd)
         self.assertIn("--quiet", cmd)
         sets = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--set"]
-        self.assertEqual(sets, ["output.every=10.0", "a.x=0.5", "b.y=foo"])
+        # one thread per job unless the sweep says otherwise (next test)
+        self.assertEqual(sets, ["run.threads=1", "output.every=10.0", "a.x=0.5", "b.y=foo"])
         # stable: the same list again, and the module gives the same names
         self.assertEqual(self.run_sweep("--list").stdout, r.stdout)
         self.assertEqual([j.name for j in sweep.load_sweep(self.sweep).jobs], NAMES)
+
+    def test_sweep_that_sets_threads_keeps_them(self):
+        self.sweep = self.write_sweep("threads.toml", f"""
+            base = "base.toml"
+            out = "{self.out}"
+            [grid]
+            "a.x" = [0.5]
+            [set]
+            "run.threads" = 2
+            """)
+        r = self.run_sweep("--list")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        cmd = shlex.split(r.stdout.splitlines()[0].split("\t")[1])
+        sets = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--set"]
+        self.assertEqual(sets, ["run.threads=2", "a.x=0.5"])
 
     def test_dry_run_runs_nothing(self):
         r = self.run_sweep("--dry-run")
@@ -160,12 +176,14 @@ class SweepTest(unittest.TestCase):
             level += d
             peak = max(peak, level)
         self.assertEqual(peak, 2)
-        # logs hold the command and both streams; threads limited through the environment
+        # logs hold the command and both streams; one thread per job (run.threads, OMP env)
         log = (self.out / "x0.5_y1.log").read_text()
         self.assertIn("fake stdout for x0.5_y1", log)
         self.assertIn("fake stderr for x0.5_y1", log)
         self.assertTrue(log.startswith("$ " + str(self.fake)))
-        self.assertIn("threads 1 1", (self.out / "x0.5_y1" / "args.txt").read_text())
+        args = (self.out / "x0.5_y1" / "args.txt").read_text().splitlines()
+        self.assertIn("threads 1", args)
+        self.assertIn("run.threads=1", args)
         for name in ["x0.5_y1", "x0.5_yfoo", "x2_y1", "x2_yfoo"]:
             self.assertIn(name, r.stdout)  # the table
 
