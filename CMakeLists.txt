@@ -41,17 +41,21 @@ find_package(JPEG REQUIRED)
 find_package(CLI11 QUIET)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
+# Each target includes only from its room (cmake/rooms.cmake): render/ cannot include src/,
+# geometry/ cannot include src/ or render/.
+include(cmake/rooms.cmake)
+
 # geometry/: the cell network (CGAL lives only in these .cpp files), builders, import/export.
 file(GLOB_RECURSE TV_GEOMETRY_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/geometry/*.cpp)
 add_library(tvgeometry STATIC ${TV_GEOMETRY_SRC})
-target_include_directories(tvgeometry PUBLIC ${CMAKE_SOURCE_DIR})
+tv_room(tvgeometry geometry)
 target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
 # CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
 
 # render/: OSMesa figures from a plain render mesh, never CGAL.
 file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)
 add_library(tvrender STATIC ${TV_RENDER_SRC})
-target_include_directories(tvrender PUBLIC ${CMAKE_SOURCE_DIR})
+tv_room(tvrender render geometry/types.h)
 target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
 
 # src/: the simulation library (everything but the command line).
@@ -60,7 +64,7 @@ file(GLOB_RECURSE TV_SIM_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM TV_SIM_SRC ${CMAKE_SOURCE_DIR}/src/main.cpp)
 list(FILTER TV_SIM_SRC EXCLUDE REGEX "/src/cli/")
 add_library(tvsim STATIC ${TV_SIM_SRC})
-target_include_directories(tvsim PUBLIC ${CMAKE_SOURCE_DIR})
+tv_room(tvsim geometry src render)
 target_link_libraries(tvsim PUBLIC tvgeometry tvrender Eigen3::Eigen PkgConfig::TOMLPP)
 if(TBB_FOUND)
   target_link_libraries(tvsim PUBLIC TBB::tbb)
@@ -82,16 +86,21 @@ add_custom_target(tv_version
 add_executable(turingvertex ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_CLI_SRC} ${TV_VERSION_CPP})
 add_dependencies(turingvertex tv_version)
 target_link_libraries(turingvertex PRIVATE tvsim)
+tv_room(turingvertex geometry src render)
 install(TARGETS turingvertex RUNTIME DESTINATION bin)
 
 enable_testing()
 file(GLOB TV_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(tv_tests ${TV_TEST_SRC})
 target_link_libraries(tv_tests PRIVATE tvsim GTest::gtest GTest::gtest_main)
+tv_room(tv_tests geometry render src tests)
 target_compile_definitions(tv_tests PRIVATE TV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TV_BINARY="$<TARGET_FILE:turingvertex>")
 add_dependencies(tv_tests turingvertex)
 include(GoogleTest)
 gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The include rooms hold: probes compiled with the targets' real flags (cmake/check_rooms.cmake).
+add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
+                                  -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
 # The sweep tool's own tests (scripts/sweep.py, stdlib Python >= 3.11 for tomllib).
 find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(TV_PYTHON3)
@@ -116,6 +125,7 @@ if(TV_BENCH)
     if(TV_BENCH_SRC)
       add_executable(tv_bench ${TV_BENCH_SRC})
       target_link_libraries(tv_bench PRIVATE tvsim benchmark::benchmark benchmark::benchmark_main)
+      tv_room(tv_bench geometry render src tests)
     endif()
   endif()
 endif()
