@@ -9,6 +9,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 option(TV_SANITIZE "Build with ASan+UBSan" OFF)
 option(TV_BENCH "Build Google Benchmark targets" ON)
+# OFF: no OSMesa, PNG, JPEG or FreeType; the program has no `render` command and refuses a scene
+# with [output.frames] by name. The simulation library (tvsim) never needs the renderer.
+option(TV_RENDER "Build the renderer: frames of a run ([output.frames]) and turingvertex render" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -34,10 +37,12 @@ find_package(assimp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(TBB QUIET)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-find_package(PNG REQUIRED)
-find_package(Freetype REQUIRED)
-find_package(JPEG REQUIRED)
+if(TV_RENDER)
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  find_package(PNG REQUIRED)
+  find_package(Freetype REQUIRED)
+  find_package(JPEG REQUIRED)
+endif()
 find_package(CLI11 QUIET)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
@@ -52,27 +57,48 @@ tv_room(tvgeometry geometry)
 target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
 # CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
 
-# render/: OSMesa figures from a plain render mesh, never CGAL.
-file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)
-add_library(tvrender STATIC ${TV_RENDER_SRC})
-tv_room(tvrender render geometry/types.h)
-target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
+# render/: OSMesa figures from a plain render mesh, never CGAL (sees geometry/types.h only).
+if(TV_RENDER)
+  file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)
+  add_library(tvrender STATIC ${TV_RENDER_SRC})
+  tv_room(tvrender render geometry/types.h)
+  target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
+endif()
 
 # src/: the simulation library (everything but the command line).
-# (every src/**/*.cpp except main.cpp and the command files under src/cli/)
+# (every src/**/*.cpp except main.cpp, the command files under src/cli/ and tvframes' files)
+# The sources of src/ that draw with render/: the frames observer and its helpers (tvframes).
+set(TV_FRAMES_SRC
+    ${CMAKE_SOURCE_DIR}/src/render_extract.cpp
+    ${CMAKE_SOURCE_DIR}/src/run/frames.cpp
+    ${CMAKE_SOURCE_DIR}/src/run/observers/frames.cpp)
 file(GLOB_RECURSE TV_SIM_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM TV_SIM_SRC ${CMAKE_SOURCE_DIR}/src/main.cpp)
+list(REMOVE_ITEM TV_SIM_SRC ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_FRAMES_SRC})
 list(FILTER TV_SIM_SRC EXCLUDE REGEX "/src/cli/")
 add_library(tvsim STATIC ${TV_SIM_SRC})
-tv_room(tvsim geometry src render)
-target_link_libraries(tvsim PUBLIC tvgeometry tvrender Eigen3::Eigen PkgConfig::TOMLPP)
+tv_room(tvsim geometry src)
+target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP)
 if(TBB_FOUND)
   target_link_libraries(tvsim PUBLIC TBB::tbb)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)
 endif()
 
+# tvframes: frames of a run and the render mesh of a tissue (src/ code that draws with render/).
+# An OBJECT library, so that its objects are always linked in: src/run/observers/frames.cpp
+# registers the frames observer at start-up (tv::run::frames_observer_maker). The program and
+# the tests link it; tvsim does not.
+if(TV_RENDER)
+  add_library(tvframes OBJECT ${TV_FRAMES_SRC})
+  tv_room(tvframes geometry src render)
+  target_link_libraries(tvframes PUBLIC tvsim tvrender)
+endif()
+
 # The command line: each src/cli/cmd_*.cpp registers one command.
 file(GLOB TV_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
+if(NOT TV_RENDER)
+  list(REMOVE_ITEM TV_CLI_SRC ${CMAKE_SOURCE_DIR}/src/cli/cmd_render.cpp)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/main.cpp PROPERTIES COMPILE_DEFINITIONS TV_NO_RENDER=1)
+endif()
 # `turingvertex --version`: the project version above and the git commit, written at every build
 # into one small generated source that only the program compiles; it is rewritten (and rebuilt)
 # only when the commit or the version changes, so nothing else recompiles and ccache is untouched.
@@ -85,14 +111,24 @@ add_custom_target(tv_version
   VERBATIM)
 add_executable(turingvertex ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_CLI_SRC} ${TV_VERSION_CPP})
 add_dependencies(turingvertex tv_version)
-target_link_libraries(turingvertex PRIVATE tvsim)
-tv_room(turingvertex geometry src render)
+if(TV_RENDER)
+  target_link_libraries(turingvertex PRIVATE tvframes tvsim)
+  tv_room(turingvertex geometry src render)
+else()
+  target_link_libraries(turingvertex PRIVATE tvsim)
+  tv_room(turingvertex geometry src)
+endif()
 install(TARGETS turingvertex RUNTIME DESTINATION bin)
 
 enable_testing()
+# The suite checks frames and the render command: it needs the renderer.
+if(NOT TV_RENDER)
+  message(STATUS "TV_RENDER=OFF: the tests and benchmarks (which check frames) are not built")
+  return()
+endif()
 file(GLOB TV_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
 add_executable(tv_tests ${TV_TEST_SRC})
-target_link_libraries(tv_tests PRIVATE tvsim GTest::gtest GTest::gtest_main)
+target_link_libraries(tv_tests PRIVATE tvframes tvsim GTest::gtest GTest::gtest_main)
 tv_room(tv_tests geometry render src tests)
 target_compile_definitions(tv_tests PRIVATE TV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TV_BINARY="$<TARGET_FILE:turingvertex>")
 add_dependencies(tv_tests turingvertex)
@@ -100,6 +136,7 @@ include(GoogleTest)
 gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # The include rooms hold: probes compiled with the targets' real flags (cmake/check_rooms.cmake).
 add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
+                                  -DTV_RENDER=${TV_RENDER}
                                   -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
 # The sweep tool's own tests (scripts/sweep.py, stdlib Python >= 3.11 for tomllib).
 find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -124,7 +161,7 @@ if(TV_BENCH)
     file(GLOB TV_BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
     if(TV_BENCH_SRC)
       add_executable(tv_bench ${TV_BENCH_SRC})
-      target_link_libraries(tv_bench PRIVATE tvsim benchmark::benchmark benchmark::benchmark_main)
+      target_link_libraries(tv_bench PRIVATE tvframes tvsim benchmark::benchmark benchmark::benchmark_main)
       tv_room(tv_bench geometry render src tests)
     endif()
   endif()

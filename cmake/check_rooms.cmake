@@ -10,14 +10,19 @@ set(PROBES
     "geometry/geometry.cpp|geometry/tissue.h|allow"
     "geometry/geometry.cpp|src/run/run.h|deny"
     "geometry/geometry.cpp|render/renderer.h|deny"
-    "render/renderer.cpp|render/renderer.h|allow"
-    "render/renderer.cpp|geometry/types.h|allow"
-    "render/renderer.cpp|geometry/tissue.h|deny"
-    "render/renderer.cpp|src/scene/scene.h|deny"
     "src/run/run.cpp|src/run/run.h|allow"
-    "src/run/run.cpp|geometry/tissue.h|allow")
-if(EXISTS ${SRC}/src/run/frames.cpp AND TV_RENDER)
-  list(APPEND PROBES "src/run/frames.cpp|render/renderer.h|allow" "src/run/frames.cpp|src/run/frames.h|allow")
+    "src/run/run.cpp|geometry/tissue.h|allow"
+    "src/run/run.cpp|render/renderer.h|deny"
+    "src/run/run.cpp|src/run/frames.h|deny")
+# tvrender and tvframes (src/ code that may draw), built with TV_RENDER=ON.
+if(TV_RENDER)
+  list(APPEND PROBES
+       "render/renderer.cpp|render/renderer.h|allow"
+       "render/renderer.cpp|geometry/types.h|allow"
+       "render/renderer.cpp|geometry/tissue.h|deny"
+       "render/renderer.cpp|src/scene/scene.h|deny"
+       "src/run/frames.cpp|render/renderer.h|allow"
+       "src/run/frames.cpp|src/run/frames.h|allow")
 endif()
 
 file(READ ${BUILD}/compile_commands.json db)

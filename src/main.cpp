@@ -46,6 +46,12 @@ int main(int argc, char** argv) {
   auto& reg = tv::cli::registry();
   auto it = reg.find(argv[1]);
   if (it == reg.end()) {
+#ifdef TV_NO_RENDER
+    if (std::string(argv[1]) == "render") {
+      std::cerr << "turingvertex: this program was built without the renderer (CMake option TV_RENDER=OFF)\n";
+      return 2;
+    }
+#endif
     std::cerr << "turingvertex: unknown command '" << argv[1] << "' (see turingvertex --help)\n";
     return 2;
   }

@@ -12,6 +12,7 @@
 #include "src/checkpoint.h"
 #include "src/mechanics/mechanics.h"
 #include "src/module_state.h"
+#include "src/run/observer.h"
 #include "src/run/run.h"
 #include "src/run/simulation.h"
 #include "src/scene/scene.h"
@@ -275,4 +276,26 @@ TEST(Simulation, BlowUpEndsTheRunFailed) {
   EXPECT_EQ(r.error, sim.error());
   EXPECT_NE(slurp(out / "summary.json").find("\"status\": \"failed\""), std::string::npos);
   EXPECT_FALSE(fs::exists(out / "cells_0001.csv"));
+}
+
+// The renderer is optional (CMake option TV_RENDER): the frames observer is registered by the
+// tvframes library, which tv_tests links. Without it, a scene asking for frames is refused by
+// name, before any output is written.
+TEST(Simulation, FramesWithoutTheRendererAreRefusedByName) {
+  tv::run::ObserverMaker& maker = tv::run::frames_observer_maker();
+  const tv::run::ObserverMaker saved = maker;
+  ASSERT_NE(saved, nullptr) << "tvframes is linked but did not register the frames observer";
+  maker = nullptr;
+  std::string message;
+  try {
+    tv::Simulation sim(tv::scene::Scene::parse("[run]\nt_end = 0.01\n[tissue]\nkind = \"block\"\ncells = 8\n"
+                                               "[output.frames]\nsize = \"64x48\"\n",
+                                               "frames.toml"),
+                       options(tmp("noframes")));
+  } catch (const tv::InvalidInput& e) {
+    message = e.what();
+  }
+  maker = saved;
+  EXPECT_NE(message.find("frames.toml: [output.frames]"), std::string::npos) << message;
+  EXPECT_NE(message.find("TV_RENDER"), std::string::npos) << message;
 }

@@ -82,4 +82,11 @@ class Observer {
 // The observers a scene asks for, in registration order.
 std::vector<std::unique_ptr<Observer>> build_observers(const ObserverSetup& s);
 
+// frames/*.png needs the renderer, which is not part of this library: the frames observer lives
+// in tvframes (CMake option TV_RENDER), whose src/run/observers/frames.cpp sets this maker when
+// it is linked in. Unset (a program built with TV_RENDER=OFF), a scene with [output.frames] is
+// refused with a message saying so.
+using ObserverMaker = std::unique_ptr<Observer> (*)(const ObserverSetup&);
+ObserverMaker& frames_observer_maker();
+
 }  // namespace tv::run

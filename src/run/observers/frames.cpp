@@ -28,11 +28,14 @@ class FramesObserver final : public Observer {
   bool movie_;
 };
 
-}  // namespace
-
-std::unique_ptr<Observer> make_frames_observer(const ObserverSetup& s) {
-  if (!s.sc.has("output.frames")) return nullptr;
+// Called by make_frames_observer (registry.cpp) when the scene has [output.frames].
+std::unique_ptr<Observer> make_rendered_frames(const ObserverSetup& s) {
   return std::make_unique<FramesObserver>(s.dir, frame_spec(s.sc), s.sc.boolean("output.frames", "movie"));
 }
+
+// Linking this file (the tvframes object library) makes frames available to the run.
+[[maybe_unused]] const bool registered = (frames_observer_maker() = &make_rendered_frames, true);
+
+}  // namespace
 
 }  // namespace tv::run

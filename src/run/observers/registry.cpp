@@ -20,6 +20,20 @@ std::vector<std::unique_ptr<Observer>> build_observers(const ObserverSetup& s) {
   return out;
 }
 
+ObserverMaker& frames_observer_maker() {
+  static ObserverMaker maker = nullptr;
+  return maker;
+}
+
+std::unique_ptr<Observer> make_frames_observer(const ObserverSetup& s) {
+  if (!s.sc.has("output.frames")) return nullptr;
+  if (!frames_observer_maker())
+    throw InvalidInput(s.sc.source() +
+                       ": [output.frames] asks for frames, but this program was built without the renderer "
+                       "(CMake option TV_RENDER=OFF); remove [output.frames] or rebuild with -DTV_RENDER=ON");
+  return frames_observer_maker()(s);
+}
+
 const Eigen::MatrixXd& Output::conc() const {
   if (!conc_) {
     const int nc = T.num_cells(), ns = static_cast<int>(T.state.species.size());
