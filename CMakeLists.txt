@@ -8,6 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 option(TV_SANITIZE "Build with ASan+UBSan" OFF)
+option(TV_TESTS "Build the test suite (tv_tests, GoogleTest) and register the ctest tests" ON)
 option(TV_BENCH "Build Google Benchmark targets" ON)
 # OFF: no OSMesa, PNG, JPEG or FreeType; the program has no `render` command and refuses a scene
 # with [output.frames] by name. The simulation library (tvsim) never needs the renderer.
@@ -34,7 +35,6 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 find_package(CGAL REQUIRED)
 find_package(assimp REQUIRED)
-find_package(GTest REQUIRED)
 find_package(TBB QUIET)
 find_package(PkgConfig REQUIRED)
 if(TV_RENDER)
@@ -43,38 +43,139 @@ if(TV_RENDER)
   find_package(Freetype REQUIRED)
   find_package(JPEG REQUIRED)
 endif()
-find_package(CLI11 QUIET)
+find_package(CLI11 REQUIRED)  # header-only; the command line (src/cli.h)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+if(TV_TESTS)
+  find_package(GTest REQUIRED)
+endif()
 
 # Each target includes only from its room (cmake/rooms.cmake): render/ cannot include src/,
 # geometry/ cannot include src/ or render/.
 include(cmake/rooms.cmake)
 
+# ---- Sources: one sorted list per target; adding a source is one line in one list ------------
+# (cmake/sources.cmake: a .cpp under geometry/, render/, src/ or tests/ in no list fails.)
+include(cmake/sources.cmake)
 # geometry/: the cell network (CGAL lives only in these .cpp files), builders, import/export.
-file(GLOB_RECURSE TV_GEOMETRY_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/geometry/*.cpp)
+tv_sources(TV_GEOMETRY_SRC
+    geometry/builders.cpp
+    geometry/builders_simple.cpp
+    geometry/compiled.cpp
+    geometry/geometry.cpp
+    geometry/io.cpp
+    geometry/network.cpp
+    geometry/tissue.cpp
+    geometry/topology_common.cpp
+    geometry/topology_division.cpp
+    geometry/topology_reconnect.cpp
+    geometry/validity.cpp)
+# render/: OSMesa figures from a plain render mesh, never CGAL.
+tv_sources(TV_RENDER_SRC
+    render/camera.cpp
+    render/colormap.cpp
+    render/font.cpp
+    render/image_io.cpp
+    render/movie.cpp
+    render/renderer.cpp)
+# src/: the simulation library, everything but the command line and what draws.
+tv_sources(TV_SIM_SRC
+    src/analysis/analysis.cpp
+    src/analysis/classify.cpp
+    src/analysis/morphology.cpp
+    src/checkpoint.cpp
+    src/continuum/continuum1d.cpp
+    src/continuum/dispersion.cpp
+    src/growth/growth.cpp
+    src/load.cpp
+    src/mechanics/energy.cpp
+    src/mechanics/friction.cpp
+    src/mechanics/implicit.cpp
+    src/mechanics/mechanics.cpp
+    src/run/modules/division.cpp
+    src/run/modules/growth.cpp
+    src/run/modules/mechanics.cpp
+    src/run/modules/reconnection.cpp
+    src/run/modules/registry.cpp
+    src/run/modules/turing.cpp
+    src/run/observers/adjacency.cpp
+    src/run/observers/cells.cpp
+    src/run/observers/checkpoint.cpp
+    src/run/observers/registry.cpp
+    src/run/observers/series.cpp
+    src/run/observers/vtu.cpp
+    src/run/progress.cpp
+    src/run/report.cpp
+    src/run/run.cpp
+    src/run/setup.cpp
+    src/run/simulation.cpp
+    src/run/state_check.cpp
+    src/scene/module_params.cpp
+    src/scene/scene.cpp
+    src/turing/reaction.cpp
+    src/turing/turing.cpp
+    src/vtu_read.cpp)
+# src/ code that draws with render/: frames of a run and the render mesh of a tissue (tvframes).
+tv_sources(TV_FRAMES_SRC
+    src/render_extract.cpp
+    src/run/frames.cpp
+    src/run/observers/frames.cpp)
+# The program: main() and one file per command (each src/cli/cmd_*.cpp registers itself).
+tv_sources(TV_CLI_SRC
+    src/cli/cmd_analyze.cpp
+    src/cli/cmd_bench.cpp
+    src/cli/cmd_check.cpp
+    src/cli/cmd_continuum1d.cpp
+    src/cli/cmd_dispersion.cpp
+    src/cli/cmd_generate.cpp
+    src/cli/cmd_run.cpp
+    src/cli/cmd_study.cpp
+    src/cli/cmd_study_chemistry.cpp
+    src/main.cpp)
+# The program's commands that draw (TV_RENDER).
+tv_sources(TV_CLI_RENDER_SRC
+    src/cli/cmd_render.cpp)
+tv_sources(TV_TEST_SRC
+    tests/lsan_suppressions.cpp
+    tests/test_analysis.cpp
+    tests/test_builders.cpp
+    tests/test_classify.cpp
+    tests/test_continuum.cpp
+    tests/test_docs.cpp
+    tests/test_fuzz.cpp
+    tests/test_geometry.cpp
+    tests/test_growth.cpp
+    tests/test_guards.cpp
+    tests/test_io.cpp
+    tests/test_mechanics.cpp
+    tests/test_morphology.cpp
+    tests/test_outer_surface.cpp
+    tests/test_progress.cpp
+    tests/test_random.cpp
+    tests/test_readers.cpp
+    tests/test_render.cpp
+    tests/test_run.cpp
+    tests/test_scene.cpp
+    tests/test_simulation.cpp
+    tests/test_state_check.cpp
+    tests/test_topology.cpp
+    tests/test_topology_matrix.cpp
+    tests/test_turing.cpp)
+tv_sources(TV_BENCH_SRC
+    tests/bench/bench_coupled.cpp
+    tests/bench/bench_geometry.cpp
+    tests/bench/bench_io.cpp
+    tests/bench/bench_mechanics.cpp
+    tests/bench/bench_render.cpp
+    tests/bench/bench_topology.cpp
+    tests/bench/bench_turing.cpp)
+tv_check_source_lists(geometry render src tests)
+
+# ---- Libraries ---------------------------------------------------------------------------------
 add_library(tvgeometry STATIC ${TV_GEOMETRY_SRC})
 tv_room(tvgeometry geometry)
 target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
 # CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
 
-# render/: OSMesa figures from a plain render mesh, never CGAL (sees geometry/types.h only).
-if(TV_RENDER)
-  file(GLOB_RECURSE TV_RENDER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/render/*.cpp)
-  add_library(tvrender STATIC ${TV_RENDER_SRC})
-  tv_room(tvrender render geometry/types.h)
-  target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
-endif()
-
-# src/: the simulation library (everything but the command line).
-# (every src/**/*.cpp except main.cpp, the command files under src/cli/ and tvframes' files)
-# The sources of src/ that draw with render/: the frames observer and its helpers (tvframes).
-set(TV_FRAMES_SRC
-    ${CMAKE_SOURCE_DIR}/src/render_extract.cpp
-    ${CMAKE_SOURCE_DIR}/src/run/frames.cpp
-    ${CMAKE_SOURCE_DIR}/src/run/observers/frames.cpp)
-file(GLOB_RECURSE TV_SIM_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM TV_SIM_SRC ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_FRAMES_SRC})
-list(FILTER TV_SIM_SRC EXCLUDE REGEX "/src/cli/")
 add_library(tvsim STATIC ${TV_SIM_SRC})
 tv_room(tvsim geometry src)
 target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP)
@@ -83,22 +184,19 @@ if(TBB_FOUND)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)
 endif()
 
-# tvframes: frames of a run and the render mesh of a tissue (src/ code that draws with render/).
-# An OBJECT library, so that its objects are always linked in: src/run/observers/frames.cpp
-# registers the frames observer at start-up (tv::run::frames_observer_maker). The program and
-# the tests link it; tvsim does not.
 if(TV_RENDER)
+  add_library(tvrender STATIC ${TV_RENDER_SRC})
+  tv_room(tvrender render geometry/types.h)
+  target_link_libraries(tvrender PUBLIC Eigen3::Eigen PRIVATE PkgConfig::OSMESA PNG::PNG Freetype::Freetype JPEG::JPEG)
+  # An OBJECT library, so that its objects are always linked in: src/run/observers/frames.cpp
+  # registers the frames observer at start-up (tv::run::frames_observer_maker). The program and
+  # the tests link it; tvsim does not.
   add_library(tvframes OBJECT ${TV_FRAMES_SRC})
   tv_room(tvframes geometry src render)
   target_link_libraries(tvframes PUBLIC tvsim tvrender)
 endif()
 
-# The command line: each src/cli/cmd_*.cpp registers one command.
-file(GLOB TV_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
-if(NOT TV_RENDER)
-  list(REMOVE_ITEM TV_CLI_SRC ${CMAKE_SOURCE_DIR}/src/cli/cmd_render.cpp)
-  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/main.cpp PROPERTIES COMPILE_DEFINITIONS TV_NO_RENDER=1)
-endif()
+# ---- The program -------------------------------------------------------------------------------
 # `turingvertex --version`: the project version above and the git commit, written at every build
 # into one small generated source that only the program compiles; it is rewritten (and rebuilt)
 # only when the commit or the version changes, so nothing else recompiles and ccache is untouched.
@@ -109,60 +207,61 @@ add_custom_target(tv_version
   BYPRODUCTS ${TV_VERSION_CPP}
   COMMENT "git commit for --version"
   VERBATIM)
-add_executable(turingvertex ${CMAKE_SOURCE_DIR}/src/main.cpp ${TV_CLI_SRC} ${TV_VERSION_CPP})
+add_executable(turingvertex ${TV_CLI_SRC} ${TV_VERSION_CPP})
 add_dependencies(turingvertex tv_version)
+target_link_libraries(turingvertex PRIVATE tvsim CLI11::CLI11)
 if(TV_RENDER)
-  target_link_libraries(turingvertex PRIVATE tvframes tvsim)
+  target_sources(turingvertex PRIVATE ${TV_CLI_RENDER_SRC})
+  target_link_libraries(turingvertex PRIVATE tvframes)
   tv_room(turingvertex geometry src render)
 else()
-  target_link_libraries(turingvertex PRIVATE tvsim)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/main.cpp PROPERTIES COMPILE_DEFINITIONS TV_NO_RENDER=1)
   tv_room(turingvertex geometry src)
 endif()
 install(TARGETS turingvertex RUNTIME DESTINATION bin)
 
-enable_testing()
-# The suite checks frames and the render command: it needs the renderer.
-if(NOT TV_RENDER)
-  message(STATUS "TV_RENDER=OFF: the tests and benchmarks (which check frames) are not built")
-  return()
-endif()
-file(GLOB TV_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
-add_executable(tv_tests ${TV_TEST_SRC})
-target_link_libraries(tv_tests PRIVATE tvframes tvsim GTest::gtest GTest::gtest_main)
-tv_room(tv_tests geometry render src tests)
-target_compile_definitions(tv_tests PRIVATE TV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TV_BINARY="$<TARGET_FILE:turingvertex>")
-add_dependencies(tv_tests turingvertex)
-include(GoogleTest)
-gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-# The include rooms hold: probes compiled with the targets' real flags (cmake/check_rooms.cmake).
-add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
-                                  -DTV_RENDER=${TV_RENDER}
-                                  -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
-# The sweep tool's own tests (scripts/sweep.py, stdlib Python >= 3.11 for tomllib).
-find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(TV_PYTHON3)
-  add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
-endif()
-# The same sweep through the cluster engines, for real: Snakemake (-j 2) and a one-node SLURM
-# (slurmctld + slurmd + munge started by the script). Exit 77 = the engine is not installed.
-foreach(engine Snakemake Slurm)
-  if(engine STREQUAL "Snakemake")
-    set(_script ${CMAKE_SOURCE_DIR}/scripts/test_snakemake.sh)
-  else()
-    set(_script ${CMAKE_SOURCE_DIR}/scripts/slurm_local_test.sh)
+# ---- Tests -------------------------------------------------------------------------------------
+if(TV_TESTS AND NOT TV_RENDER)
+  message(STATUS "TV_RENDER=OFF: the test suite (which checks frames) is not built")
+elseif(TV_TESTS)
+  enable_testing()
+  add_executable(tv_tests ${TV_TEST_SRC})
+  target_link_libraries(tv_tests PRIVATE tvframes tvsim CLI11::CLI11 GTest::gtest GTest::gtest_main)
+  tv_room(tv_tests geometry render src tests)
+  target_compile_definitions(tv_tests PRIVATE TV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TV_BINARY="$<TARGET_FILE:turingvertex>")
+  add_dependencies(tv_tests turingvertex)
+  include(GoogleTest)
+  gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # The include rooms hold: probes compiled with the targets' real flags (cmake/check_rooms.cmake).
+  add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
+                                    -DTV_RENDER=${TV_RENDER} -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
+  # No .cpp is left out of the source lists, also one added since the last configure.
+  add_test(NAME Build.SourceLists COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}
+                                          -DLISTED=${CMAKE_BINARY_DIR}/listed_sources.txt
+                                          "-DFOLDERS=${TV_SOURCE_FOLDERS}" -P ${CMAKE_SOURCE_DIR}/cmake/sources.cmake)
+  # The sweep tool's own tests (scripts/sweep.py, stdlib Python >= 3.11 for tomllib).
+  find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(TV_PYTHON3)
+    add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
   endif()
-  add_test(NAME Sweep.${engine} COMMAND bash ${_script} $<TARGET_FILE:turingvertex>)
-  set_tests_properties(Sweep.${engine} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
-endforeach()
+  # The same sweep through the cluster engines, for real: Snakemake (-j 2) and a one-node SLURM
+  # (slurmctld + slurmd + munge started by the script). Exit 77 = the engine is not installed.
+  foreach(engine Snakemake Slurm)
+    if(engine STREQUAL "Snakemake")
+      set(_script ${CMAKE_SOURCE_DIR}/scripts/test_snakemake.sh)
+    else()
+      set(_script ${CMAKE_SOURCE_DIR}/scripts/slurm_local_test.sh)
+    endif()
+    add_test(NAME Sweep.${engine} COMMAND bash ${_script} $<TARGET_FILE:turingvertex>)
+    set_tests_properties(Sweep.${engine} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
+endif()
 
-if(TV_BENCH)
+if(TV_BENCH AND TV_RENDER)
   find_package(benchmark QUIET)
   if(benchmark_FOUND)
-    file(GLOB TV_BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
-    if(TV_BENCH_SRC)
-      add_executable(tv_bench ${TV_BENCH_SRC})
-      target_link_libraries(tv_bench PRIVATE tvframes tvsim benchmark::benchmark benchmark::benchmark_main)
-      tv_room(tv_bench geometry render src tests)
-    endif()
+    add_executable(tv_bench ${TV_BENCH_SRC})
+    target_link_libraries(tv_bench PRIVATE tvframes tvsim benchmark::benchmark benchmark::benchmark_main)
+    tv_room(tv_bench geometry render src tests)
   endif()
 endif()

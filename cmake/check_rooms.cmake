@@ -6,6 +6,7 @@
 #
 # cmake -DBUILD=<build dir> -DSRC=<source dir> -P check_rooms.cmake
 # Probes: "<source file>|<header>|<allow|deny>".
+cmake_policy(VERSION 3.20)
 set(PROBES
     "geometry/geometry.cpp|geometry/tissue.h|allow"
     "geometry/geometry.cpp|src/run/run.h|deny"
