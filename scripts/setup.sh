@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs turingvertex's Debian packages when missing, then configures and builds.
-# usage: scripts/setup.sh [BUILD_DIR] [extra cmake args...]
+# usage: [BUILD_TYPE=Release] [TARGETS="t1 t2"] scripts/setup.sh [BUILD_DIR] [-DOPTION=VALUE...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${1:-build}
@@ -28,8 +28,39 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 export CCACHE_BASEDIR="$PWD"
-if [ ! -f "$BUILD_DIR/build.ninja" ]; then
-  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "$@" >/dev/null
+BUILD_TYPE=${BUILD_TYPE:-Release}
+# Configure when the build dir is new, or when BUILD_TYPE or a -DNAME=VALUE argument differs from
+# the value cached in it (any other argument, e.g. -U or -Wno-dev, always reconfigures). An
+# option not given keeps its cached value. CMake's output is shown when it fails.
+cached() {  # the value of cache entry $1 in BUILD_DIR/CMakeCache.txt, empty when absent
+  sed -n "s/^$1:[A-Za-z]*=//p" "$BUILD_DIR/CMakeCache.txt" 2>/dev/null | head -n 1
+}
+why=""
+if [ ! -f "$BUILD_DIR/build.ninja" ] || [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+  why="new build dir"
+else
+  [ "$(cached CMAKE_BUILD_TYPE)" = "$BUILD_TYPE" ] || why="CMAKE_BUILD_TYPE $(cached CMAKE_BUILD_TYPE) -> $BUILD_TYPE"
+  for a in "$@"; do
+    case "$a" in
+      -D?*=*)
+        name=${a#-D}
+        value=${name#*=}
+        name=${name%%=*}
+        name=${name%%:*}  # -DNAME:TYPE=VALUE
+        [ "$(cached "$name")" = "$value" ] || why="${why:+$why, }$name $(cached "$name") -> $value" ;;
+      *) why="${why:+$why, }argument $a" ;;
+    esac
+  done
+fi
+if [ -n "$why" ]; then
+  echo "setup.sh: configuring $BUILD_DIR ($why)" >&2
+  mkdir -p "$BUILD_DIR"
+  log="$BUILD_DIR/cmake-configure.log"
+  if ! cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" "$@" >"$log" 2>&1; then
+    cat "$log" >&2
+    echo "setup.sh: cmake failed configuring $BUILD_DIR (log above, also in $log)" >&2
+    exit 1
+  fi
 fi
 if [ -n "${TARGETS:-}" ]; then
   cmake --build "$BUILD_DIR" -j"$(nproc)" --target ${TARGETS}
