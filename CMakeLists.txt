@@ -19,7 +19,13 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-add_compile_options(-Wall -Wextra -Wpedantic)
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
+# CI (.ci/run) turns warnings into errors; off by default so that a newer compiler's new warning
+# does not stop a user's build.
+option(TV_WERROR "Treat warnings as errors" OFF)
+if(TV_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 false positive on std::string concatenation at -O2/-O3 (GCC bug 105329)
   add_compile_options(-Wno-restrict)

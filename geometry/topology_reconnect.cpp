@@ -368,7 +368,7 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
     for (std::size_t k = 0; k < cf.loops.size(); ++k) {
       if (cf.faces[k] == f) continue;  // the triangle goes
       const Loop& l = cf.loops[k];
-      const int n = static_cast<int>(l.size());
+      const int ln = static_cast<int>(l.size());
       int count = 0;
       for (int v : l) count += pset.count(v);
       Loop m;
@@ -376,24 +376,24 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
         m = l;
       } else if (count == 2) {  // T|S or B|S face: its p-p edge becomes A or Bv
         int first = -1;
-        for (int i = 0; i < n; ++i)
-          if (pset.count(l[i]) && pset.count(l[(i + 1) % n])) first = i;
+        for (int i = 0; i < ln; ++i)
+          if (pset.count(l[i]) && pset.count(l[(i + 1) % ln])) first = i;
         if (first < 0) {
           bad = "inconsistent_neighbourhood";
         } else {
           const int rep = ctx.face_has_slot(cf.faces[k], T) ? A : Bv;
-          for (int i = 0; i < n; ++i)
+          for (int i = 0; i < ln; ++i)
             if (i == first) m.push_back(rep);
-            else if (i != (first + 1) % n) m.push_back(l[i]);
+            else if (i != (first + 1) % ln) m.push_back(l[i]);
         }
       } else if (count == 1) {  // F_k between two side cells: p_k becomes the new edge
-        for (int i = 0; i < n; ++i) {
+        for (int i = 0; i < ln; ++i) {
           const int v = l[i];
           if (!pset.count(v)) {
             m.push_back(v);
             continue;
           }
-          const int u = l[(i + n - 1) % n];
+          const int u = l[(i + ln - 1) % ln];
           if (on_T_side.count(u)) {
             m.push_back(A);
             m.push_back(Bv);

@@ -280,7 +280,7 @@ TEST(Simulation, BlowUpEndsTheRunFailed) {
 
 // The renderer is optional (CMake option TV_RENDER): the frames observer is registered by the
 // tvframes library, which tv_tests links. Without it, a scene asking for frames is refused by
-// name, before any output is written.
+// name, before the first output.
 TEST(Simulation, FramesWithoutTheRendererAreRefusedByName) {
   tv::run::ObserverMaker& maker = tv::run::frames_observer_maker();
   const tv::run::ObserverMaker saved = maker;

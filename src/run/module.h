@@ -25,8 +25,8 @@ namespace tv::run {
 // positions or the topology changed (one pass shared by the modules that need it).
 class StepContext {
  public:
-  StepContext(Tissue& T, Geometry& g, rnd::Streams& streams, topo::OpStats& ops)
-      : T(T), streams(streams), ops(ops), g_(g) {}
+  StepContext(Tissue& tissue, Geometry& g, rnd::Streams& rng, topo::OpStats& op_stats)
+      : T(tissue), streams(rng), ops(op_stats), g_(g) {}
   Tissue& T;
   rnd::Streams& streams;
   topo::OpStats& ops;  // topology operations since the last output

@@ -43,8 +43,8 @@ class RunAccess {
 // One output: the state at time t, with what several observers share computed once.
 class Output {
  public:
-  Output(int n, double t, const Tissue& T, const Geometry& g, RunAccess& run)
-      : n(n), t(t), T(T), g(g), run(run) {}
+  Output(int number, double time, const Tissue& tissue, const Geometry& geometry, RunAccess& access)
+      : n(number), t(time), T(tissue), g(geometry), run(access) {}
   int n;     // the output's number (file suffix)
   double t;  // model time
   const Tissue& T;
