@@ -125,7 +125,7 @@ void expect_obj_round_trip(const PolyTissue& p, const std::string& name) {
   // cells matched by their vertex sets, then the same pairs of cells share a face
   auto cell_key = [](const Compiled& c, int j, const std::function<int(int)>& map) {
     std::vector<int> k;
-    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) k.push_back(map(c.cellv_idx[p]));
+    for (int i = c.cellv_ptr[j]; i < c.cellv_ptr[j + 1]; ++i) k.push_back(map(c.cellv_idx[i]));
     std::sort(k.begin(), k.end());
     return k;
   };

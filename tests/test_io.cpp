@@ -405,7 +405,7 @@ TEST_P(TriangleFormats, RecoveredFromAssimpExport) {
 INSTANTIATE_TEST_SUITE_P(IO, TriangleFormats,
                          ::testing::Values(std::pair{"glb2", "glb"}, std::pair{"gltf2", "gltf"},
                                            std::pair{"obj", "obj"}, std::pair{"3mf", "3mf"}),
-                         [](const auto& info) { return std::string(info.param.first); });
+                         [](const auto& param_info) { return std::string(param_info.param.first); });
 
 TEST(TriangleFormats, TwoMaterialsInOneCell) {
   const Tissue a = Tissue::from_polys(build_block(2, 2, 1));
