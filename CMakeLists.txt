@@ -49,6 +49,7 @@ if(TV_RENDER)
   find_package(Freetype REQUIRED)
   find_package(JPEG REQUIRED)
 endif()
+find_package(ZLIB REQUIRED)  # compressed VTU (vtkZLibDataCompressor), geometry/io.cpp and src/vtu_read.cpp
 find_package(CLI11 REQUIRED)  # header-only; the command line (src/cli.h)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 if(TV_TESTS)
@@ -60,14 +61,17 @@ endif()
 include(cmake/rooms.cmake)
 
 # ---- Sources: one sorted list per target; adding a source is one line in one list ------------
-# (cmake/sources.cmake: a .cpp under geometry/, render/, src/ or tests/ in no list fails.)
+# (cmake/sources.cmake: a .cpp under geometry/, python/, render/, src/ or tests/ in no list fails.)
 include(cmake/sources.cmake)
+# geometry/ hot passes: the geometry pass and its cache (tvgeometrypass, never CGAL's flags).
+tv_sources(TV_GEOMETRY_PASS_SRC
+    geometry/geometry.cpp
+    geometry/geometry_cache.cpp)
 # geometry/: the cell network (CGAL lives only in these .cpp files), builders, import/export.
 tv_sources(TV_GEOMETRY_SRC
     geometry/builders.cpp
     geometry/builders_simple.cpp
     geometry/compiled.cpp
-    geometry/geometry.cpp
     geometry/io.cpp
     geometry/network.cpp
     geometry/tissue.cpp
@@ -97,6 +101,7 @@ tv_sources(TV_SIM_SRC
     src/mechanics/friction.cpp
     src/mechanics/implicit.cpp
     src/mechanics/mechanics.cpp
+    src/run/coupled_bench.cpp
     src/run/modules/division.cpp
     src/run/modules/growth.cpp
     src/run/modules/mechanics.cpp
@@ -117,6 +122,7 @@ tv_sources(TV_SIM_SRC
     src/run/state_check.cpp
     src/scene/module_params.cpp
     src/scene/scene.cpp
+    src/turing/brusselator.cpp
     src/turing/reaction.cpp
     src/turing/turing.cpp
     src/vtu_read.cpp)
@@ -143,12 +149,15 @@ tv_sources(TV_CLI_RENDER_SRC
 tv_sources(TV_TEST_SRC
     tests/lsan_suppressions.cpp
     tests/test_analysis.cpp
+    tests/test_brusselator.cpp
     tests/test_builders.cpp
     tests/test_classify.cpp
     tests/test_continuum.cpp
     tests/test_docs.cpp
+    tests/test_friction_reuse.cpp
     tests/test_fuzz.cpp
     tests/test_geometry.cpp
+    tests/test_geometry_cache.cpp
     tests/test_growth.cpp
     tests/test_guards.cpp
     tests/test_io.cpp
@@ -158,33 +167,46 @@ tv_sources(TV_TEST_SRC
     tests/test_progress.cpp
     tests/test_random.cpp
     tests/test_readers.cpp
+    tests/test_reconnect_sliver.cpp
     tests/test_render.cpp
     tests/test_run.cpp
     tests/test_scene.cpp
     tests/test_simulation.cpp
     tests/test_state_check.cpp
+    tests/test_threads.cpp
     tests/test_topology.cpp
     tests/test_topology_matrix.cpp
-    tests/test_turing.cpp)
+    tests/test_turing.cpp
+    tests/test_vtk_formats.cpp)
 tv_sources(TV_BENCH_SRC
     tests/bench/bench_coupled.cpp
+    tests/bench/bench_friction.cpp
     tests/bench/bench_geometry.cpp
     tests/bench/bench_io.cpp
     tests/bench/bench_mechanics.cpp
     tests/bench/bench_render.cpp
     tests/bench/bench_topology.cpp
     tests/bench/bench_turing.cpp)
-tv_check_source_lists(geometry render src tests)
+# The Python module turingvertex._core (python/CMakeLists.txt, TV_PYTHON).
+tv_sources(TV_PYTHON_SRC
+    python/bindings.cpp
+    python/simulation.cpp)
+tv_check_source_lists(geometry python render src tests)
 
 # ---- Libraries ---------------------------------------------------------------------------------
+# The geometry pass and its cache, in a target of their own that never sees CGAL's compile flags
+# (CGAL's exact kernels need -frounding-math; the hot code must not get it).
+add_library(tvgeometrypass STATIC ${TV_GEOMETRY_PASS_SRC})
+tv_room(tvgeometrypass geometry)
+target_link_libraries(tvgeometrypass PUBLIC Eigen3::Eigen)
+
 add_library(tvgeometry STATIC ${TV_GEOMETRY_SRC})
 tv_room(tvgeometry geometry)
-target_link_libraries(tvgeometry PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp)
-# CGAL's exact kernels need correct rounding; keep -frounding-math off the hot code elsewhere.
+target_link_libraries(tvgeometry PUBLIC tvgeometrypass Eigen3::Eigen PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB)
 
 add_library(tvsim STATIC ${TV_SIM_SRC})
 tv_room(tvsim geometry src)
-target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP)
+target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP PRIVATE ZLIB::ZLIB)
 if(TBB_FOUND)
   target_link_libraries(tvsim PUBLIC TBB::tbb)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)
@@ -200,6 +222,37 @@ if(TV_RENDER)
   add_library(tvframes OBJECT ${TV_FRAMES_SRC})
   tv_room(tvframes geometry src render)
   target_link_libraries(tvframes PUBLIC tvsim tvrender)
+endif()
+
+# The Python package (docs/python.md): pybind11 over the libraries (it draws: tvframes), built into
+# build/python/turingvertex. On when pybind11 and Debian's Python (with headers) are found and the
+# renderer is built. A static library linked into a shared module must be position-independent,
+# so with TV_PYTHON the libraries are compiled with -fPIC (their cost on the step benchmarks:
+# docs/python.md).
+if(EXISTS /usr/bin/python3 AND NOT DEFINED Python_EXECUTABLE)
+  # Debian's interpreter, not one first on PATH (pyenv): its numpy, pandas and pytest are the ones used.
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the turingvertex module")
+endif()
+set(TV_PYTHON_DEFAULT OFF)
+if(TV_RENDER)
+  find_package(Python 3.8 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.6 CONFIG QUIET)
+    if(pybind11_FOUND)
+      set(TV_PYTHON_DEFAULT ON)
+    endif()
+  endif()
+endif()
+option(TV_PYTHON "Build the Python package turingvertex (pybind11)" ${TV_PYTHON_DEFAULT})
+if(TV_PYTHON AND NOT TV_RENDER)
+  message(FATAL_ERROR "TV_PYTHON=ON needs TV_RENDER=ON (turingvertex.render draws with tvrender)")
+endif()
+if(TV_PYTHON)
+  if(NOT (Python_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "TV_PYTHON=ON needs Python 3 with its headers (python3-dev) and pybind11 (pybind11-dev)")
+  endif()
+  set_target_properties(tvgeometrypass tvgeometry tvrender tvsim tvframes PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 
 # ---- The program -------------------------------------------------------------------------------
@@ -239,8 +292,14 @@ elseif(TV_TESTS)
   include(GoogleTest)
   gtest_discover_tests(tv_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   # The include rooms hold: probes compiled with the targets' real flags (cmake/check_rooms.cmake).
+  if(TV_PYTHON AND NOT TV_SANITIZE)
+    set(TV_PYTHON_MODULE ON)
+  else()
+    set(TV_PYTHON_MODULE OFF)
+  endif()
   add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
-                                    -DTV_RENDER=${TV_RENDER} -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
+                                    -DTV_RENDER=${TV_RENDER} -DTV_PYTHON_MODULE=${TV_PYTHON_MODULE}
+                                    -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
   # No .cpp is left out of the source lists, also one added since the last configure.
   add_test(NAME Build.SourceLists COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}
                                           -DLISTED=${CMAKE_BINARY_DIR}/listed_sources.txt
@@ -261,6 +320,26 @@ elseif(TV_TESTS)
     add_test(NAME Sweep.${engine} COMMAND bash ${_script} $<TARGET_FILE:turingvertex>)
     set_tests_properties(Sweep.${engine} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   endforeach()
+
+  if(TV_PYTHON AND TV_SANITIZE)
+    # Not in the sanitizer build: an ASan-built module loaded into Debian's uninstrumented Python
+    # (LD_PRELOAD libasan) died without a report when a C++ exception crossed into Python
+    # (tests/python/test_tissue.py, from_polygons refusing bad input). The Release suite runs the
+    # Python tests; the C++ suite covers the same library under ASan+UBSan.
+    add_test(NAME Python.NotInSanitizerBuild COMMAND ${CMAKE_COMMAND} -E echo
+             "Python tests skipped in the sanitizer build (see CMakeLists.txt); the Release suite runs them")
+    set_tests_properties(Python.NotInSanitizerBuild PROPERTIES SKIP_REGULAR_EXPRESSION "Python tests skipped")
+  elseif(NOT TV_PYTHON)
+    # Say so in the suite instead of passing silently: the Python tests need the module.
+    add_test(NAME Python.NotBuilt COMMAND ${CMAKE_COMMAND} -E echo
+             "Python tests skipped: the module was not built (TV_PYTHON=OFF; needs python3-dev and pybind11-dev)")
+    set_tests_properties(Python.NotBuilt PROPERTIES SKIP_REGULAR_EXPRESSION "Python tests skipped")
+  endif()
+endif()
+
+# The module itself (python/CMakeLists.txt; its tests when TV_TESTS and not TV_SANITIZE).
+if(TV_PYTHON AND NOT TV_SANITIZE)
+  add_subdirectory(python)
 endif()
 
 if(TV_BENCH AND TV_RENDER)

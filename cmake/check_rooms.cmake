@@ -4,13 +4,15 @@
 # A forbidden header must fail with "not found"; an allowed one (the control, so that the probe
 # itself is known to work) must preprocess cleanly.
 #
-# cmake -DBUILD=<build dir> -DSRC=<source dir> -P check_rooms.cmake
+# cmake -DBUILD=<build dir> -DSRC=<source dir> [-DTV_RENDER=ON] [-DTV_PYTHON_MODULE=ON] -P check_rooms.cmake
 # Probes: "<source file>|<header>|<allow|deny>".
 cmake_policy(VERSION 3.20)
 set(PROBES
     "geometry/geometry.cpp|geometry/tissue.h|allow"
     "geometry/geometry.cpp|src/run/run.h|deny"
     "geometry/geometry.cpp|render/renderer.h|deny"
+    "geometry/geometry_cache.cpp|src/run/run.h|deny"
+    "geometry/network.cpp|python/bindings.h|deny"
     "src/run/run.cpp|src/run/run.h|allow"
     "src/run/run.cpp|geometry/tissue.h|allow"
     "src/run/run.cpp|render/renderer.h|deny"
@@ -24,6 +26,14 @@ if(TV_RENDER)
        "render/renderer.cpp|src/scene/scene.h|deny"
        "src/run/frames.cpp|render/renderer.h|allow"
        "src/run/frames.cpp|src/run/frames.h|allow")
+endif()
+# The Python module (python/), when it is built (TV_PYTHON, not with TV_SANITIZE).
+if(TV_PYTHON_MODULE)
+  list(APPEND PROBES
+       "python/bindings.cpp|python/bindings.h|allow"
+       "python/bindings.cpp|src/run/simulation.h|allow"
+       "python/bindings.cpp|render/renderer.h|allow"
+       "python/bindings.cpp|tests/test_files.h|deny")
 endif()
 
 file(READ ${BUILD}/compile_commands.json db)

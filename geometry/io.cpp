@@ -1,5 +1,6 @@
 #include "geometry/io.h"
 
+#include "geometry/edge_key.h"
 #include "geometry/geometry.h"
 
 #include <Eigen/Geometry>
@@ -9,7 +10,14 @@
 #include <assimp/scene.h>
 #include <unistd.h>
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <charconv>
 #include <cctype>
 #include <string_view>
@@ -46,24 +54,6 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
 }
 
-namespace {
-
-std::uint64_t ekey(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
-double loop_signed_volume(const std::vector<Vec3>& P, const std::vector<std::vector<int>>& faces) {
-  double v = 0;
-  for (const auto& l : faces) {
-    const int n = static_cast<int>(l.size());
-    const Vec3 c = length_weighted_centre(n, [&](int k) { return P[l[k]]; });
-    for (int k = 0; k < n; ++k) v += c.dot(P[l[k]].cross(P[l[(k + 1) % n]])) / 6.0;
-  }
-  return v;
-}
-
-}  // namespace
-
 void orient_cells_outward(PolyTissue& t, const std::string& source) {
   for (std::size_t j = 0; j < t.cells.size(); ++j) {
     auto& faces = t.cells[j];
@@ -82,11 +72,11 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       const auto& l = faces[k];
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
-        inc[ekey(std::min(a, b), std::max(a, b))].emplace_back(static_cast<int>(k), a < b);
+        inc[undirected_edge_key(a, b)].emplace_back(static_cast<int>(k), a < b);
       }
     }
     for (const auto& [key, list] : inc) {
-      const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+      const auto [a, b] = edge_key_ends(key);
       if (list.size() == 1)
         throw InvalidInput(who + " is not closed: edge " + std::to_string(a) + "-" + std::to_string(b) +
                            " belongs to only one of its faces");
@@ -105,7 +95,7 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
         const bool dir_k = (a < b) != (flip[k] == 1);
-        for (auto [o, dir] : inc[ekey(std::min(a, b), std::max(a, b))]) {
+        for (auto [o, dir] : inc[undirected_edge_key(a, b)]) {
           if (o == k) continue;
           const int want = (dir == dir_k) ? 1 : 0;  // neighbours must run the edge the other way
           if (flip[o] < 0) {
@@ -121,7 +111,10 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
       if (flip[k] < 0) throw InvalidInput(who + " is not connected: its faces form more than one surface");
       if (flip[k] == 1) std::reverse(faces[k].begin(), faces[k].end());
     }
-    const double v = loop_signed_volume(t.points, faces);
+    double v;
+    Vec3 centroid;
+    loops_volume(faces, Eigen::Map<const Positions>(t.points.front().data(), 3, static_cast<Eigen::Index>(t.points.size())),
+                 v, centroid);
     if (v < 0)
       for (auto& l : faces) std::reverse(l.begin(), l.end());
   }
@@ -423,7 +416,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
     for (int k = 0; k < m; ++k)
       for (int i = 0; i < 3; ++i) {
         const int a = F[k][i], b = F[k][(i + 1) % 3];
-        auto& e = edges[ekey(std::min(a, b), std::max(a, b))];
+        auto& e = edges[undirected_edge_key(a, b)];
         if (e[0] < 2) e[1 + e[0]] = k;
         ++e[0];
       }
@@ -433,7 +426,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
       if (e[0] != 2) continue;  // open or non-manifold: orient_cells_outward reports it
       const int t1 = e[1], t2 = e[2];
       if (label[t1] != label[t2] || label[t1] == -2) continue;
-      const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+      const auto [a, b] = edge_key_ends(key);
       // on the outer surface, an edge that another cell also has is a real edge between faces
       if (label[t1] == -1 && other_with_all(j, {a, b}) != -1) continue;
       if (normal[t1].dot(normal[t2]) < cos_tol && !normal[t1].isZero() && !normal[t2].isZero()) continue;
@@ -457,7 +450,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
         for (int k : g)
           for (int i = 0; i < 3; ++i) {
             const int a = F[k][i], b = F[k][(i + 1) % 3];
-            ++count[ekey(std::min(a, b), std::max(a, b))];
+            ++count[undirected_edge_key(a, b)];
           }
         std::unordered_map<int, std::array<int, 2>> nb;
         bool disc = true;
@@ -465,7 +458,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
         for (const auto& [key, c] : count) {
           if (c != 1) continue;
           ++nboundary;
-          const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+          const auto [a, b] = edge_key_ends(key);
           for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
             auto [it, fresh] = nb.try_emplace(x, std::array<int, 2>{y, -1});
             if (!fresh) {
@@ -479,7 +472,7 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
           int a = -1, b = -1;
           for (int i = 0; i < 3 && a < 0; ++i) {
             const int x = F[g[0]][i], y = F[g[0]][(i + 1) % 3];
-            if (count[ekey(std::min(x, y), std::max(x, y))] == 1) a = x, b = y;
+            if (count[undirected_edge_key(x, y)] == 1) a = x, b = y;
           }
           if (a >= 0) {
             loop.push_back(a);
@@ -679,49 +672,161 @@ void export_obj(const std::string& path, const Compiled& c, const Positions& X,
   write_file_atomic(path, s.str());
 }
 
-void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "<?xml version=\"1.0\"?>\n"
-       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
-       "<UnstructuredGrid>\n<Piece NumberOfPoints=\""
-    << X.cols() << "\" NumberOfCells=\"" << c.num_cells << "\">\n";
-  s << "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (int v = 0; v < X.cols(); ++v) s << X(0, v) << " " << X(1, v) << " " << X(2, v) << "\n";
-  s << "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (int v : c.cellv_idx) s << v << " ";
-  s << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (int j = 0; j < c.num_cells; ++j) s << c.cellv_ptr[j + 1] << " ";
-  s << "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
-  for (int j = 0; j < c.num_cells; ++j) s << "42 ";
-  s << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"faces\" format=\"ascii\">\n";
-  std::vector<long> faceoffsets;
-  long count = 0;
-  for (int j = 0; j < c.num_cells; ++j) {
-    s << c.cell_face_count(j);
-    ++count;
+namespace {
+
+// The arrays of one VTU file: ASCII text inline, or binary in the appended section, each array
+// compressed as vtkZLibDataCompressor does (UInt64 header: block count, block size, size of the
+// last block (0: full), compressed size of each block; then the zlib streams).
+class VtuArrays {
+ public:
+  explicit VtuArrays(bool ascii) : ascii_(ascii) {}
+
+  template <class T>
+  void add(std::ostringstream& xml, const char* type, const std::string& name, int components,
+           const std::vector<T>& v, const char* extra = "") {
+    xml << "<DataArray type=\"" << type << "\" Name=\"" << name << "\"";
+    if (components != 1) xml << " NumberOfComponents=\"" << components << "\"";
+    xml << extra;
+    if (ascii_) {
+      xml << " format=\"ascii\">\n";
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        if constexpr (std::is_same_v<T, std::uint8_t>)
+          xml << static_cast<int>(v[k]);
+        else
+          xml << v[k];
+        xml << ((k + 1) % 12 == 0 ? '\n' : ' ');
+      }
+      xml << "\n</DataArray>\n";
+      return;
+    }
+    xml << " format=\"appended\" offset=\"" << appended_.size() << "\"/>\n";
+    compress(reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T));
+  }
+  const std::string& appended() const { return appended_; }
+
+ private:
+  void put64(std::uint64_t x) {
+    unsigned char b[8];
+    std::memcpy(b, &x, 8);
+    appended_.append(reinterpret_cast<const char*>(b), 8);
+  }
+  void compress(const unsigned char* data, std::size_t n) {
+    constexpr std::size_t kBlock = 32768;  // VTK's default block size
+    const std::size_t nb = (n + kBlock - 1) / kBlock;
+    std::vector<std::string> blocks(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      const std::size_t len = std::min(kBlock, n - k * kBlock);
+      uLongf out = compressBound(static_cast<uLong>(len));
+      blocks[k].resize(out);
+      if (compress2(reinterpret_cast<Bytef*>(blocks[k].data()), &out, data + k * kBlock,
+                    static_cast<uLong>(len), kLevel) != Z_OK)
+        throw WriteError("zlib could not compress a VTU array");
+      blocks[k].resize(out);
+    }
+    put64(nb);
+    put64(kBlock);
+    put64(n % kBlock);
+    for (const auto& b : blocks) put64(b.size());
+    for (const auto& b : blocks) appended_ += b;
+  }
+  static constexpr int kLevel = 5;  // vtkZLibDataCompressor's default level
+  bool ascii_;
+  std::string appended_;
+};
+
+}  // namespace
+
+void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
+                const VtuOptions& opt) {
+  static_assert(std::endian::native == std::endian::little,
+                "the binary VTU writer assumes a little-endian host");
+  const int nc = c.num_cells;
+  for (const auto& [name, vals] : fields)
+    if (static_cast<int>(vals.size()) != nc)
+      throw WriteError(path + ": cell field '" + name + "' has " + std::to_string(vals.size()) +
+                       " values for " + std::to_string(nc) + " cells");
+  // cells in ascending order of their vertex count (stable): meshio 5 files polyhedra into blocks
+  // by vertex count in order of first appearance but their cell data in ascending order
+  std::vector<int> order(static_cast<std::size_t>(nc)), slot(static_cast<std::size_t>(nc));
+  for (int j = 0; j < nc; ++j) order[j] = j;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return c.cellv_ptr[a + 1] - c.cellv_ptr[a] < c.cellv_ptr[b + 1] - c.cellv_ptr[b];
+  });
+  for (int k = 0; k < nc; ++k) slot[order[k]] = k;
+
+  std::vector<std::int64_t> conn, offsets, faces, faceoffsets;
+  std::vector<std::uint8_t> types(static_cast<std::size_t>(nc), 42);
+  for (int j : order) {
+    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) conn.push_back(c.cellv_idx[p]);
+    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    faces.push_back(c.cell_face_count(j));
     for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
       const int f = c.cell_face[p];
       const int b = c.face_ptr[f], e = c.face_ptr[f + 1];
-      s << " " << (e - b);
+      faces.push_back(e - b);
       if (c.cell_face_sign[p] > 0)
-        for (int q = b; q < e; ++q) s << " " << c.face_vtx[q];
+        for (int q = b; q < e; ++q) faces.push_back(c.face_vtx[q]);
       else
-        for (int q = e - 1; q >= b; --q) s << " " << c.face_vtx[q];
-      count += 1 + (e - b);
+        for (int q = e - 1; q >= b; --q) faces.push_back(c.face_vtx[q]);
     }
-    s << "\n";
-    faceoffsets.push_back(count);
+    faceoffsets.push_back(static_cast<std::int64_t>(faces.size()));
   }
-  s << "</DataArray>\n<DataArray type=\"Int64\" Name=\"faceoffsets\" format=\"ascii\">\n";
-  for (long o : faceoffsets) s << o << " ";
-  s << "\n</DataArray>\n</Cells>\n<CellData>\n";
-  for (const auto& [name, vals] : fields) {
-    s << "<DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
-    for (double v : vals) s << v << " ";
-    s << "\n</DataArray>\n";
+  // neighbours: the cells sharing a face, as ids (or file positions without ids), ascending
+  std::vector<std::vector<std::int64_t>> nb(static_cast<std::size_t>(nc));
+  auto name_of = [&](int j) -> std::int64_t { return opt.ids ? (*opt.ids)[j] : slot[j]; };
+  for (int f : c.interior_faces) {
+    nb[c.face_cell0[f]].push_back(name_of(c.face_cell1[f]));
+    nb[c.face_cell1[f]].push_back(name_of(c.face_cell0[f]));
   }
-  s << "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+  std::size_t width = 1;
+  for (auto& l : nb) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    width = std::max(width, l.size());
+  }
+  std::vector<std::int32_t> nb_count;
+  std::vector<std::int64_t> nb_padded;
+  for (int j : order) {
+    nb_count.push_back(static_cast<std::int32_t>(nb[j].size()));
+    for (std::size_t k = 0; k < width; ++k) nb_padded.push_back(k < nb[j].size() ? nb[j][k] : -1);
+  }
+  std::vector<double> pts(3 * static_cast<std::size_t>(X.cols()));
+  for (int v = 0; v < X.cols(); ++v)
+    for (int d = 0; d < 3; ++d) pts[3 * v + d] = X(d, v);
+
+  VtuArrays A(opt.ascii);
+  std::ostringstream s;
+  s.precision(17);
+  s << "<?xml version=\"1.0\"?>\n"
+       "<!-- turingvertex tissue: one VTK_POLYHEDRON per cell; volume_convention = 1: the cell volume "
+       "(array 'volume') is the sum of fans around length-weighted face centres (docs/outputs.md), "
+       "not VTK's own polyhedron volume -->\n"
+       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\""
+    << (opt.ascii ? "" : " compressor=\"vtkZLibDataCompressor\"") << ">\n<UnstructuredGrid>\n<FieldData>\n";
+  A.add(s, "Int32", "volume_convention", 1, std::vector<std::int32_t>{1}, " NumberOfTuples=\"1\"");
+  s << "</FieldData>\n<Piece NumberOfPoints=\"" << X.cols() << "\" NumberOfCells=\"" << nc
+    << "\">\n<Points>\n";
+  A.add(s, "Float64", "Points", 3, pts);
+  s << "</Points>\n<Cells>\n";
+  A.add(s, "Int64", "connectivity", 1, conn);
+  A.add(s, "Int64", "offsets", 1, offsets);
+  A.add(s, "UInt8", "types", 1, types);
+  A.add(s, "Int64", "faces", 1, faces);
+  A.add(s, "Int64", "faceoffsets", 1, faceoffsets);
+  s << "</Cells>\n<CellData>\n";
+  auto permuted = [&](const auto& v) {
+    std::remove_cvref_t<decltype(v)> out;
+    for (int j : order) out.push_back(v[j]);
+    return out;
+  };
+  for (const auto& [name, vals] : fields) A.add(s, "Float64", name, 1, permuted(vals));
+  if (opt.parent) A.add(s, "Int64", "parent", 1, permuted(*opt.parent));
+  if (opt.birth_t) A.add(s, "Float64", "birth_t", 1, permuted(*opt.birth_t));
+  A.add(s, "Int32", "neighbour_count", 1, nb_count);
+  A.add(s, "Int64", "neighbours", static_cast<int>(width), nb_padded);
+  s << "</CellData>\n</Piece>\n</UnstructuredGrid>\n";
+  if (!opt.ascii) s << "<AppendedData encoding=\"raw\">\n_" << A.appended() << "\n</AppendedData>\n";
+  s << "</VTKFile>\n";
   write_file_atomic(path, s.str());
 }
 

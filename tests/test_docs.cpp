@@ -20,6 +20,7 @@
 
 #include "src/run/run.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -27,12 +28,7 @@ namespace {
 
 const fs::path kSource = TV_SOURCE_DIR;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
@@ -263,19 +259,19 @@ bool same_default(const std::string& doc, const std::string& code) {
 // for keys (otherwise the tests below could pass by finding nothing, or fail on prose).
 TEST(Docs, KeyExtractorFindsWrongKeysAndOnlyKeys) {
   const std::string text =
-      "Use `turing.schnakenberg_a` and `--set turing.chi=0.1`, see `mechanics.h`, `turing.md`,\n"
+      "Use `turing.schnakenberg_q` and `--set turing.chi=0.1`, see `mechanics.h`, `turing.md`,\n"
       "`src/run/run.cpp`, `output.frames` and `output.frames.size`; `tissue.v_eq = \"keep\"`, `turing.model "
-      "= \"diffusion\"`.\n"
+      "= \"fitzhugh\"`.\n"
       "```toml\n[turing]\ninit_mean = 1\nchi = 0.2\n[grid]\n\"growth.bogus\" = [1]\nfoo = 2\n[[stage]]\nt = "
       "1\n"
       "[stage.set]\n\"turing.gamma\" = 2\n```\n";
   std::vector<std::string> named;
   for (const auto& n : keys_named_in(text, schema_sections())) named.push_back(n.key);
   const std::vector<std::string> want{
-      "turing.schnakenberg_a", "turing.chi", "output.frames.size", "tissue.v_eq", "turing.model",
+      "turing.schnakenberg_q", "turing.chi", "output.frames.size", "tissue.v_eq", "turing.model",
       "turing.init_mean",      "turing.chi", "growth.bogus",       "turing.gamma"};
   EXPECT_EQ(named, want);
-  EXPECT_EQ(unknown_keys(text), (std::vector<std::string>{"turing.schnakenberg_a", "turing.model",
+  EXPECT_EQ(unknown_keys(text), (std::vector<std::string>{"turing.schnakenberg_q", "turing.model",
                                                           "turing.init_mean", "growth.bogus"}));
   EXPECT_EQ(normalise_default("10⁻⁹"), "1e-9");
   EXPECT_EQ(normalise_default("`\"gierer-meinhardt\"`"), "gierer-meinhardt");
@@ -455,7 +451,7 @@ size = "64x48"
   const std::string vtu = slurp(dir / "tissue_0000.vtu");
   const auto cd = vtu.find("<CellData>");
   ASSERT_NE(cd, std::string::npos);
-  const std::string cell_data = vtu.substr(cd);
+  const std::string cell_data = vtu.substr(cd, vtu.find("</CellData>") - cd);  // not the appended bytes
   const std::regex name(R"re(Name="([^"]+)")re");
   for (auto it = std::sregex_iterator(cell_data.begin(), cell_data.end(), name); it != std::sregex_iterator();
        ++it)

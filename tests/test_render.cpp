@@ -21,6 +21,7 @@
 #include "src/run/frames.h"
 #include "src/scene/scene.h"
 #include "src/vtu_read.h"
+#include "tests/test_files.h"
 
 using namespace tv;
 using namespace tv::render;
@@ -40,10 +41,7 @@ fs::path temp_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using tv::test::slurp;
 
 // A 2x2x1 block of unit cubes with values 0, 0.25, 0.6, 1 by the cell's (x, y) position,
 // seen straight from above (+z) in orthographic projection, colour range [0, 1].
@@ -335,10 +333,10 @@ TEST(VtuRead, RoundTripOfExportVtu) {
   for (int j = 0; j < t.num_cells(); ++j) a[j] = 0.1 * j + 1.0 / 3.0, id[j] = j;
   const fs::path d = temp_dir();
   const std::string path = (d / "t.vtu").string();
-  export_vtu(path, t.topo, t.X, {{"conc_A", a}, {"id", id}});
+  export_vtu(path, t.topo, t.X, {{"conc_A", a}, {"id", id}}, {true});  // ASCII: the text is edited below
   const VtuTissue v = read_vtu(path);
   ASSERT_EQ(v.polys.num_cells(), static_cast<std::size_t>(t.num_cells()));
-  ASSERT_EQ(v.fields.size(), 2u);
+  ASSERT_EQ(v.fields.size(), 3u);  // and neighbour_count
   EXPECT_EQ(v.fields[0].first, "conc_A");
   EXPECT_EQ(v.fields[0].second, a);  // %.17g is exact
   Tissue back = Tissue::from_polys(v.polys, path);

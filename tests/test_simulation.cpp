@@ -16,6 +16,7 @@
 #include "src/run/run.h"
 #include "src/run/simulation.h"
 #include "src/scene/scene.h"
+#include "tests/test_files.h"
 
 namespace fs = std::filesystem;
 
@@ -28,12 +29,7 @@ fs::path tmp(const std::string& name) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tv::test::slurp;
 
 tv::RunOptions options(const fs::path& out) {
   tv::RunOptions o;
@@ -298,4 +294,24 @@ TEST(Simulation, FramesWithoutTheRendererAreRefusedByName) {
   maker = saved;
   EXPECT_NE(message.find("frames.toml: [output.frames]"), std::string::npos) << message;
   EXPECT_NE(message.find("TV_RENDER"), std::string::npos) << message;
+}
+
+// An error before the first step (here an unreadable tissue file) leaves a summary.json saying
+// "failed" with the message in the run folder it prepared; a refused --out folder is untouched.
+TEST(Simulation, SetupErrorLeavesAFailedSummary) {
+  const fs::path out = tmp("setup_error");
+  const std::string scene = "[run]\nt_end = 1.0\n[tissue]\nkind = \"mesh\"\npath = \"" +
+                            (out.parent_path() / "no_such_mesh.obj").string() + "\"\n";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(out)));
+  const std::string s = slurp(out / "summary.json");
+  EXPECT_NE(s.find("\"status\": \"failed\""), std::string::npos) << s;
+  EXPECT_NE(s.find("no_such_mesh.obj"), std::string::npos) << s;
+  EXPECT_NE(s.find("\"failed_in\": \"setup\""), std::string::npos) << s;
+
+  const fs::path busy = tmp("busy");
+  fs::create_directories(busy);
+  std::ofstream(busy / "keep.txt") << "mine";
+  EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(busy)));
+  EXPECT_FALSE(fs::exists(busy / "summary.json"));
+  EXPECT_EQ(slurp(busy / "keep.txt"), "mine");
 }

@@ -8,6 +8,7 @@
 
 #include "geometry/validity.h"
 #include "src/mechanics/implicit.h"
+#include "src/mechanics/parallel.h"
 
 namespace tv::mech {
 
@@ -43,7 +44,7 @@ void validate(const Params& p) {
     throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) + ")");
   if (p.error_every < 0)
     throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
-  if (p.threads < 1) throw InvalidInput("mechanics.threads must be >= 1 (got " + std::to_string(p.threads) + ")");
+  if (p.threads < 0) throw InvalidInput("run.threads must be >= 0 (got " + std::to_string(p.threads) + ")");
   if (p.solver != "direct" && p.solver != "iterative")
     throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
   if (p.integrator != "euler" && p.integrator != "rk" && p.integrator != "implicit")
@@ -55,7 +56,7 @@ std::unique_ptr<EnergyModel> make_model(const Params& p) {
   auto m = std::make_unique<EnergyModel>();
   m->add(std::make_unique<VolumeElasticity>(p.kv));
   if (p.kappa_s != 0) m->add(std::make_unique<SurfaceTension>(p.kappa_s));
-  m->set_threads(p.threads);
+  m->set_threads(resolve_threads(p.threads));
   return m;
 }
 
@@ -111,7 +112,11 @@ void Mechanics::topology_changed(const tv::Tissue& t) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);
   if (!solver_ || p_.integrator == "implicit" || p_.solver == "direct") {
-    direct_ = std::make_unique<DirectFrictionSolver>();
+    if (!direct_) {
+      direct_ = std::make_unique<DirectFrictionSolver>();
+      direct_->set_threads(model_->threads());
+    }
+    direct_->set_cell_ids(t.state.id, t.state.parent);
     direct_->topology_changed(op_);
   } else {
     direct_.reset();
@@ -134,7 +139,11 @@ void Mechanics::save_state(const tv::Tissue& t, StateMap& out) const {
   out.erase("mechanics.warm_start");
   out.erase("mechanics.cached_U");
   out.erase("mechanics.cached_V");
+  out.erase("mechanics.friction_order");
   if (!current) return;
+  // the direct solver's elimination order depends on the run's history (friction.h)
+  if (direct_)
+    if (const std::string o = direct_->ordering_state(); !o.empty()) out["mechanics.friction_order"] = o;
   if (solver_ && m.V.cols() == t.num_vertices()) state::put(out, "mechanics.warm_start", m.V);
   if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
     state::put(out, "mechanics.cached_U", m.cached_U);
@@ -150,6 +159,10 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   state::get(in, "mechanics.steps", total_steps_);
   state::get(in, "mechanics.time", total_time_);
   state::get(in, "mechanics.warm_start", m.V, t.num_vertices());
+  if (const auto it = in.find("mechanics.friction_order"); it != in.end() && direct_) {
+    direct_->set_cell_ids(t.state.id, t.state.parent);
+    direct_->restore_ordering(it->second, op_);
+  }
   double U = 0;
   if (state::get(in, "mechanics.cached_U", U) &&
       state::get(in, "mechanics.cached_V", m.cached_V, t.num_vertices())) {
@@ -204,6 +217,7 @@ double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) 
   ensure_topology(t);
   if (!direct_) {
     direct_ = std::make_unique<DirectFrictionSolver>();
+    direct_->set_threads(model_->threads());
     direct_->topology_changed(op_);
   }
   Impl& m = *impl_;
@@ -485,6 +499,25 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     }
     ++st.steps;
     ++total_steps_;
+    std::vector<std::pair<int, int>> crossing;
+    if (p_.reconnect) crossing = topo::edges_crossing(c, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
+    if (!crossing.empty()) {
+      // Edges crossed the level in this step: reconnect them now (Params::reconnect).
+      const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
+      crossing_ops_ += ops;
+      ++st.reconnection_passes;
+      if (ops.ih + ops.hi > 0) {
+        // A new network: its operators, and U and the velocity there. The energy check of the
+        // next step compares with this U (a reconnection may change U; the flow after it may not).
+        topology_changed(t);
+        m.k1.resize(3, 0);
+        U = velocity(t, t.X, m.k1);
+        ++st.force_evaluations;
+        if (!t.X.allFinite() || !std::isfinite(U))
+          throw SimulationError("mechanics: step " + std::to_string(total_steps_) + " (t = " +
+                                num(total_time_ + done) + "): non-finite energy after a reconnection");
+      }
+    }
   }
   total_time_ += duration;
   if (p_.integrator == "implicit" && st.steps > 0) {
@@ -500,6 +533,12 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   st.energy = U;
   st.max_speed = m.k1.cols() ? m.k1.colwise().norm().maxCoeff() : 0.0;
   return st;
+}
+
+topo::OpStats Mechanics::take_reconnection_ops() {
+  topo::OpStats out;
+  std::swap(out, crossing_ops_);
+  return out;
 }
 
 ErrorEstimate Mechanics::error_estimate() const {

@@ -21,27 +21,22 @@
 
 namespace tv::run {
 
-// What a module sees during a coupling step. geometry() is computed on first use after the
-// positions or the topology changed (one pass shared by the modules that need it).
+// What a module sees during a coupling step. geometry() is the tissue's cache (geometry/
+// geometry_cache.h): computed once per state, on first use after the positions or the topology
+// changed, and shared by the modules, the state check and the outputs.
 class StepContext {
  public:
-  StepContext(Tissue& tissue, Geometry& g, rnd::Streams& rng, topo::OpStats& op_stats)
-      : T(tissue), streams(rng), ops(op_stats), g_(g) {}
+  StepContext(Tissue& tissue, rnd::Streams& rng, topo::OpStats& op_stats)
+      : T(tissue), streams(rng), ops(op_stats) {}
   Tissue& T;
   rnd::Streams& streams;
   topo::OpStats& ops;  // topology operations since the last output
   double t = 0;        // model time: the step's start in advance(), its end in change_topology()
   double eps = 0;      // the run's time tolerance (1e-12 max(1, t_end))
-  const Geometry& geometry() {
-    if (!valid_) compute_geometry(T.topo, T.X, g_);
-    valid_ = true;
-    return g_;
-  }
-  void positions_changed() { valid_ = false; }
-
- private:
-  Geometry& g_;
-  bool valid_ = false;
+  // Set by a module whose advance() changed the network (mechanics reconnecting an edge that
+  // crossed the threshold inside its steps): the loop tells the other modules before they advance.
+  bool topology_changed = false;
+  const Geometry& geometry() { return T.geometry(); }
 };
 
 // How a fresh run starts (no checkpoint continued).

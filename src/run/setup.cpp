@@ -64,7 +64,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
   } else
-    p = import_tissue(sc.text("tissue", "path"));
+    p = import_any(sc.text("tissue", "path"));
   // tissue.scale multiplies the positions (a mesh in other units, docs/model.md: length unit v_ref^(1/3))
   const double scale = sc.real("tissue", "scale");
   for (auto& x : p.points) x *= scale;
@@ -73,8 +73,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
 
 std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T) {
   std::vector<std::string> w;
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   const double v_ref = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
   const std::string src = sc.text("tissue", "kind") == "mesh" ? sc.text("tissue", "path") : "tissue";
   if (auto s = volume_scale_warning(g.cell_volume.size() ? g.cell_volume.mean() : 0, v_ref, src); !s.empty())

@@ -16,6 +16,7 @@
 #include "geometry/io.h"
 #include "src/checkpoint.h"
 #include "src/json.h"
+#include "src/mechanics/parallel.h"
 #include "src/random/random.h"
 #include "src/run/module.h"
 #include "src/run/observer.h"
@@ -75,7 +76,8 @@ struct Simulation::State final : run::RunAccess {
   topo::OpStats interval_ops, total_ops;
   std::optional<Progress> progress;
   std::optional<run::StateCheck> state_check;  // no invalid state is written (state_check.h)
-  Geometry g;
+  // run.threads: TBB's worker limit while this run exists (results do not depend on it)
+  std::unique_ptr<mech::ThreadLimit> thread_limit;
   std::string last_checkpoint;  // file name of the last checkpoint written by this run
   int last_output = -1;         // the last output written (every guard passed up to it)
   double last_output_t = 0;
@@ -105,6 +107,7 @@ struct Simulation::State final : run::RunAccess {
 };
 
 void Simulation::State::setup() {
+  thread_limit = std::make_unique<mech::ThreadLimit>(static_cast<int>(sc.integer("run", "threads")));
   if (opt.scene_text.empty()) opt.scene_text = sc.resolved_toml();
   if (opt.write_files) {
     dir = run::prepare_dir(sc, opt);
@@ -175,8 +178,7 @@ void Simulation::State::start_fresh(bool from_checkpoint) {
     m->initialise(T, {static_cast<std::uint64_t>(sc.integer("run", "seed")), from_checkpoint});
   std::string v_eq = sc.text("tissue", "v_eq");
   if (v_eq == "auto") v_eq = sc.has("growth") ? "cycle" : (from_checkpoint ? "keep" : "one");
-  Geometry g0;
-  compute_geometry(T.topo, T.X, g0);
+  const Geometry& g0 = T.geometry(kCellGeometry);
   const double v_th = sc.has("division") ? sc.real("division", "v_th") : 4.0 / 3.0;
   for (int j = 0; j < T.num_cells(); ++j) {
     if (v_eq == "one")
@@ -217,15 +219,23 @@ double Simulation::State::next_event() const {
 // The modules over [clk.t, t_next], then the topology operations and the state check.
 void Simulation::State::coupling_step(double t_next) {
   const double h = t_next - clk.t;
-  run::StepContext c(T, g, streams, interval_ops);
+  run::StepContext c(T, streams, interval_ops);
   c.t = clk.t;
   c.eps = eps;
-  for (const auto& m : modules) m->advance(c, h);
+  bool topology_changed = false;
+  for (const auto& m : modules) {
+    m->advance(c, h);
+    if (c.topology_changed) {  // changed inside the step: the modules after it must know now
+      c.topology_changed = false;
+      topology_changed = true;
+      for (const auto& o : modules)
+        if (o != m) o->topology_changed(T);
+    }
+  }
   clk.t = t_next;
   ++steps;
   ++clk.step;
   c.t = clk.t;
-  bool topology_changed = false;
   for (const auto& m : modules) topology_changed |= m->change_topology(c);
   topology_changed |= state_check->after_step(T, clk.t, output_due(), interval_ops);
   if (topology_changed)
@@ -241,7 +251,7 @@ void Simulation::State::run_stages() {
     if (stage_done[k] || sc.stages()[k].t > clk.t + eps) continue;
     const scene::Stage& stg = sc.stages()[k];
     run::apply_stage_settings(sc, stg);
-    run::StepContext c(T, g, streams, interval_ops);
+    run::StepContext c(T, streams, interval_ops);
     c.t = clk.t;
     c.eps = eps;
     for (const auto& m : modules) m->stage(c, sc, stg, k);
@@ -254,8 +264,7 @@ void Simulation::State::write_outputs(int n) {
   total_ops += interval_ops;
   interval_ops = topo::OpStats{};
   if (!observers.empty()) {
-    compute_geometry(T.topo, T.X, g);
-    run::Output o(n, clk.t, T, g, *this);
+    run::Output o(n, clk.t, T, T.geometry(), *this);
     for (const auto& m : modules)
       if (auto e = m->energy(T)) o.energy = e;
     o.ops = ops;
@@ -341,8 +350,25 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
 
 Simulation::Simulation(scene::Scene sc, RunOptions opt)
     : s_(std::make_unique<State>(std::move(sc), std::move(opt))) {
-  s_->setup();
-  s_->begin();
+  try {
+    s_->setup();
+    s_->begin();
+  } catch (const std::exception& e) {
+    // An error before the first step (an unreadable tissue, a refused setting) still leaves a
+    // summary.json in a run folder this run prepared, so a sweep or a script sees why it failed;
+    // a folder the run did not prepare (refused --out) is left untouched. The error propagates.
+    if (!s_->dir.empty()) {
+      std::ostringstream j;
+      j << "{\n  \"status\": \"failed\",\n  \"error\": " << json::str(e.what())
+        << ",\n  \"failed_in\": \"setup\",\n  \"last_checkpoint\": \"\",\n  \"t\": null,\n  \"outputs\": 0,\n"
+        << "  \"last_good_output\": null\n}\n";
+      try {
+        write_file_atomic(s_->dir + "/summary.json", j.str());
+      } catch (const std::exception&) {  // the original error matters more than this one
+      }
+    }
+    throw;
+  }
 }
 
 Simulation::~Simulation() = default;
@@ -416,8 +442,7 @@ int species_row(const Tissue& T, const std::string& species) {
 std::vector<double> Simulation::concentration(const std::string& species) const {
   const Tissue& T = s_->T;
   const int k = species_row(T, species);
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   std::vector<double> c(T.num_cells());
   for (int j = 0; j < T.num_cells(); ++j) c[j] = T.state.m(k, j) / g.cell_volume[j];
   return c;
@@ -433,8 +458,7 @@ void Simulation::set_concentration(const std::string& species, const std::vector
     if (!std::isfinite(c[j]) || c[j] < 0)
       throw InvalidInput("set_concentration('" + species + "'): value " + fmt17(c[j]) + " for cell " +
                          std::to_string(j) + " (must be finite and >= 0)");
-  Geometry g;
-  compute_geometry(T.topo, T.X, g);
+  const Geometry& g = T.geometry(kCellGeometry);
   for (int j = 0; j < T.num_cells(); ++j) T.state.m(k, j) = c[j] * g.cell_volume[j];
 }
 

@@ -39,7 +39,10 @@ class StateCheck {
   explicit StateCheck(std::optional<topo::ReconnectionParams> repair) : repair_(std::move(repair)) {}
 
   // The whole tissue, without repair (a state the run was given: a builder's, an imported
-  // mesh, a checkpoint). Throws SimulationError when invalid. Remembers the state.
+  // mesh, a checkpoint). Throws SimulationError when invalid. Remembers the state. Reads the
+  // tissue's geometry cache (all quantities); the run loop's modules ask for all of them too
+  // (run::StepContext::geometry), so the check reuses their pass. It keeps no pointer to T (an
+  // earlier require/unrequire on T's cache outlived T in a test: ASan, stack-use-after-scope).
   void initial(const Tissue& T, double t);
 
   // After a coupling step. full = an output follows: check every cell. Otherwise the cells

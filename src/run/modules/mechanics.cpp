@@ -17,7 +17,9 @@ class MechanicsModule final : public Module {
   void load_state(const Tissue& T, const StateMap& in, double) override { m_.load_state(T, in); }
   void advance(StepContext& c, double h) override {
     m_.advance(c.T, h);
-    c.positions_changed();
+    const topo::OpStats s = m_.take_reconnection_ops();  // reconnections at threshold crossings
+    c.ops += s;
+    if (s.ih + s.hi > 0) c.topology_changed = true;
   }
   void stage(StepContext& c, const scene::Scene& sc, const scene::Stage& st, std::size_t) override {
     if (!st.set.empty()) m_.set_params(scene::mechanics_params(sc), c.T);

@@ -8,7 +8,7 @@ namespace {
 
 class VtuObserver final : public Observer {
  public:
-  explicit VtuObserver(std::string dir) : dir_(std::move(dir)) {}
+  VtuObserver(std::string dir, bool ascii) : dir_(std::move(dir)), ascii_(ascii) {}
   void write(const Output& o) override {
     const CellState& st = o.T.state;
     const Eigen::MatrixXd& conc = o.conc();
@@ -27,7 +27,7 @@ class VtuObserver final : public Observer {
     }
     fields.emplace_back("curvature", o.curvature());
     const std::string name = numbered("tissue", o.n, ".vtu");
-    export_vtu(dir_ + "/" + name, o.T.topo, o.T.X, fields);
+    export_vtu(dir_ + "/" + name, o.T.topo, o.T.X, fields, {ascii_, &st.id, &st.parent, &st.birth_t});
     entries_ += "<DataSet timestep=\"" + fmt17(o.t) + "\" file=\"" + name + "\"/>\n";
     write_file_atomic(
         dir_ + "/tissue.pvd",
@@ -37,6 +37,7 @@ class VtuObserver final : public Observer {
 
  private:
   std::string dir_;
+  bool ascii_;           // output.vtu_format = "ascii" (default: zlib-compressed binary)
   std::string entries_;  // the collection's <DataSet> lines so far
 };
 
@@ -44,7 +45,7 @@ class VtuObserver final : public Observer {
 
 std::unique_ptr<Observer> make_vtu_observer(const ObserverSetup& s) {
   if (!s.sc.boolean("output", "vtu")) return nullptr;
-  return std::make_unique<VtuObserver>(s.dir);
+  return std::make_unique<VtuObserver>(s.dir, s.sc.text("output", "vtu_format") == "ascii");
 }
 
 }  // namespace tv::run
