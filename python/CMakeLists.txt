@@ -1,19 +1,18 @@
 # The Python package turingvertex (docs/python.md): the compiled part turingvertex._core (pybind11
-# over tvsim, tvgeometry, tvrender) and the pure-Python modules beside it, assembled in
+# over tvsim, tvgeometry, tvrender, tvframes) and the pure-Python modules beside it, assembled in
 # build/python/turingvertex so that PYTHONPATH=build/python imports it.
 set(TV_PY_OUT ${CMAKE_BINARY_DIR}/python/turingvertex)
 
 # No LTO for this thin layer (pybind11 adds it by default): it only slows the link.
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-pybind11_add_module(tv_python_core MODULE ${CMAKE_CURRENT_SOURCE_DIR}/bindings.cpp)
+# Sources: TV_PYTHON_SRC, listed in the top CMakeLists.txt with the others (cmake/sources.cmake).
+pybind11_add_module(tv_python_core MODULE ${TV_PYTHON_SRC})
 set_target_properties(tv_python_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${TV_PY_OUT})
-target_link_libraries(tv_python_core PRIVATE tvsim)
-target_compile_definitions(tv_python_core PRIVATE TV_VERSION_STRING="${PROJECT_VERSION}")
-# The steppable run (turingvertex.Simulation) once the library has it.
-if(EXISTS ${CMAKE_SOURCE_DIR}/src/run/simulation.h)
-  target_sources(tv_python_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/simulation.cpp)
-  target_compile_definitions(tv_python_core PRIVATE TV_HAVE_SIMULATION=1)
-endif()
+# tvframes: the render mesh of a tissue (src/render_extract.cpp) and the frames observer of a run.
+target_link_libraries(tv_python_core PRIVATE tvframes tvsim)
+# Its room (cmake/rooms.cmake): its own folder and the library headers it binds.
+tv_room(tv_python_core geometry python render src)
+target_compile_definitions(tv_python_core PRIVATE TV_VERSION_STRING="${PROJECT_VERSION}" TV_HAVE_SIMULATION=1)
 
 # The pure-Python modules, copied next to _core (re-copied when they change).
 file(GLOB TV_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/turingvertex/*.py)

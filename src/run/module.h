@@ -26,7 +26,8 @@ namespace tv::run {
 // changed, and shared by the modules, the state check and the outputs.
 class StepContext {
  public:
-  StepContext(Tissue& T, rnd::Streams& streams, topo::OpStats& ops) : T(T), streams(streams), ops(ops) {}
+  StepContext(Tissue& tissue, rnd::Streams& rng, topo::OpStats& op_stats)
+      : T(tissue), streams(rng), ops(op_stats) {}
   Tissue& T;
   rnd::Streams& streams;
   topo::OpStats& ops;  // topology operations since the last output

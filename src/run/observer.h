@@ -43,8 +43,8 @@ class RunAccess {
 // One output: the state at time t, with what several observers share computed once.
 class Output {
  public:
-  Output(int n, double t, const Tissue& T, const Geometry& g, RunAccess& run)
-      : n(n), t(t), T(T), g(g), run(run) {}
+  Output(int number, double time, const Tissue& tissue, const Geometry& geometry, RunAccess& access)
+      : n(number), t(time), T(tissue), g(geometry), run(access) {}
   int n;     // the output's number (file suffix)
   double t;  // model time
   const Tissue& T;
@@ -81,5 +81,12 @@ class Observer {
 
 // The observers a scene asks for, in registration order.
 std::vector<std::unique_ptr<Observer>> build_observers(const ObserverSetup& s);
+
+// frames/*.png needs the renderer, which is not part of this library: the frames observer lives
+// in tvframes (CMake option TV_RENDER), whose src/run/observers/frames.cpp sets this maker when
+// it is linked in. Unset (a program built with TV_RENDER=OFF), a scene with [output.frames] is
+// refused with a message saying so.
+using ObserverMaker = std::unique_ptr<Observer> (*)(const ObserverSetup&);
+ObserverMaker& frames_observer_maker();
 
 }  // namespace tv::run

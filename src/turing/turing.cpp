@@ -207,19 +207,19 @@ struct Turing::Impl {
     faces.build(c, g);
     cached_area = Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
     if (p.integrator != Integrator::Euler && p.linear_solver == LinearSolver::Direct) {
-      std::vector<Eigen::Triplet<double>> trip;
-      trip.reserve(4 * faces.s.size() + c.num_cells);
-      for (int j = 0; j < c.num_cells; ++j) trip.emplace_back(j, j, 0.0);
+      std::vector<Eigen::Triplet<double>> triplets;
+      triplets.reserve(4 * faces.s.size() + c.num_cells);
+      for (int j = 0; j < c.num_cells; ++j) triplets.emplace_back(j, j, 0.0);
       for (std::size_t i = 0; i < faces.s.size(); ++i) {
         const int a = faces.a[i], b = faces.b[i];
         const double s = faces.s[i];
-        trip.emplace_back(a, a, s);
-        trip.emplace_back(b, b, s);
-        trip.emplace_back(a, b, -s);
-        trip.emplace_back(b, a, -s);
+        triplets.emplace_back(a, a, s);
+        triplets.emplace_back(b, b, s);
+        triplets.emplace_back(a, b, -s);
+        triplets.emplace_back(b, a, -s);
       }
       lap.resize(c.num_cells, c.num_cells);
-      lap.setFromTriplets(trip.begin(), trip.end());
+      lap.setFromTriplets(triplets.begin(), triplets.end());
       lap.makeCompressed();
     }
   }
@@ -227,13 +227,13 @@ struct Turing::Impl {
   Solver& solver(double coeff) {
     Factor& f = solvers[coeff];
     if (f.solver && f.fresh) return *f.solver;
-    Eigen::SparseMatrix<double> A = coeff * lap;
-    A.diagonal() += cached_volume;
+    Eigen::SparseMatrix<double> Op = coeff * lap;
+    Op.diagonal() += cached_volume;
     if (!f.solver) {
       f.solver = std::make_unique<Solver>();
-      f.solver->analyzePattern(A);
+      f.solver->analyzePattern(Op);
     }
-    f.solver->factorize(A);
+    f.solver->factorize(Op);
     if (f.solver->info() != Eigen::Success)
       throw SimulationError("chemistry: the implicit transport matrix could not be factored (a cell volume <= 0?)");
     f.fresh = true;
@@ -335,7 +335,7 @@ struct Turing::Impl {
     long substeps = 0;
     // work space for any number of species (a fixed double[8] overflowed past 8 species)
     std::vector<double> work(7 * static_cast<std::size_t>(ns));
-    double *y = work.data(), *k1 = y + ns, *k2 = k1 + ns, *k3 = k2 + ns, *k4 = k3 + ns, *yt = k4 + ns,
+    double *y = work.data(), *q1 = y + ns, *q2 = q1 + ns, *q3 = q2 + ns, *q4 = q3 + ns, *yt = q4 + ns,
            *r = yt + ns;
     auto f = [&](const double* yy, double vj, double* out) {
       for (int s = 0; s < ns; ++s) r[s] = yy[s] / vj;
@@ -346,18 +346,18 @@ struct Turing::Impl {
       const double vj = v[j];
       for (int s = 0; s < ns; ++s) y[s] = m(s, j);
       double t = 0, h = dt;
-      f(y, vj, k1);
+      f(y, vj, q1);
       long local = 0;
       while (t < dt) {
         if (++local > 1000000)
           throw SimulationError("chemistry (split) at t = " + num(t_now) + ": cell id " + std::to_string(ids[j]) +
                                 " needed more than 10^6 reaction substeps (a reaction blowing up?)");
         h = std::min(h, dt - t);
-        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.5 * h * k1[s];
-        f(yt, vj, k2);
-        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.75 * h * k2[s];
-        f(yt, vj, k3);
-        for (int s = 0; s < ns; ++s) yt[s] = y[s] + h * (2.0 / 9 * k1[s] + 1.0 / 3 * k2[s] + 4.0 / 9 * k3[s]);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.5 * h * q1[s];
+        f(yt, vj, q2);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + 0.75 * h * q2[s];
+        f(yt, vj, q3);
+        for (int s = 0; s < ns; ++s) yt[s] = y[s] + h * (2.0 / 9 * q1[s] + 1.0 / 3 * q2[s] + 4.0 / 9 * q3[s]);
         bool ok = true;
         for (int s = 0; s < ns; ++s) ok = ok && std::isfinite(yt[s]) && yt[s] >= 0;
         double err = 0;
@@ -366,9 +366,9 @@ struct Turing::Impl {
           ok = law->domain_problem(r).empty();
         }
         if (ok) {
-          f(yt, vj, k4);
+          f(yt, vj, q4);
           for (int s = 0; s < ns; ++s) {
-            const double e = h * (-5.0 / 72 * k1[s] + 1.0 / 12 * k2[s] + 1.0 / 9 * k3[s] - 1.0 / 8 * k4[s]);
+            const double e = h * (-5.0 / 72 * q1[s] + 1.0 / 12 * q2[s] + 1.0 / 9 * q3[s] - 1.0 / 8 * q4[s]);
             err = std::max(err, std::abs(e) / (tol * (std::abs(y[s]) + vj)));
           }
           ok = std::isfinite(err);
@@ -377,7 +377,7 @@ struct Turing::Impl {
           t = (dt - t - h <= 1e-14 * dt) ? dt : t + h;
           for (int s = 0; s < ns; ++s) {
             y[s] = yt[s];
-            k1[s] = k4[s];
+            q1[s] = q4[s];
           }
           ++substeps;
           h *= std::min(5.0, 0.9 * std::cbrt(1 / std::max(err, 1e-12)));
@@ -608,14 +608,14 @@ struct Turing::Impl {
       // stiff transport it stalls (1e6 iterations and 650 rejected steps for 2 time units on the
       // 2525-cell Fig 4 vesicle at gamma = 100, against 18 LU steps in 1 s). On the first
       // failure the sparse LU takes over until the topology changes.
-      auto solve_or_switch = [&](auto&& rhs, auto&& out) {
-        if (linsolve(rhs, out)) return true;
+      auto solve_or_switch = [&](auto&& src, auto&& out) {
+        if (linsolve(src, out)) return true;
         if (direct) return false;
         use_direct = direct = true;
         ensure_lu(true);
         lu->factorize(A);
         if (lu->info() != Eigen::Success) return false;
-        return linsolve(rhs, out);
+        return linsolve(src, out);
       };
       double err = std::numeric_limits<double>::infinity();
       if (ok) {
@@ -808,10 +808,10 @@ struct Turing::Impl {
       }
       return std::sqrt(det);  // complex pair: |lambda|^2 = det
     }
-    Eigen::MatrixXd A(ns, ns);
+    Eigen::MatrixXd Jm(ns, ns);
     for (int a = 0; a < ns; ++a)
-      for (int b = 0; b < ns; ++b) A(a, b) = J[a * ns + b];
-    return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().cwiseAbs().maxCoeff();
+      for (int b = 0; b < ns; ++b) Jm(a, b) = J[a * ns + b];
+    return Eigen::EigenSolver<Eigen::MatrixXd>(Jm, false).eigenvalues().cwiseAbs().maxCoeff();
   }
 
   // Largest admissible step of the configured fixed-step integrator at the state m.
@@ -824,13 +824,13 @@ struct Turing::Impl {
     const double C = in == Integrator::Imex2 ? 4.0 / 3.0 : 2.0;
     std::vector<double> J(ns * ns), r(ns);
     double lr = 0;
-    Eigen::Index jr = -1;
+    Eigen::Index jrc = -1;
     for (Eigen::Index j = 0; j < m.cols(); ++j) {
       for (int s = 0; s < ns; ++s) r[s] = m(s, j) / v[j];
       const double x = reaction_radius(r.data(), J.data());
       if (!(x <= lr)) {
         lr = x;
-        jr = j;
+        jrc = j;
       }
     }
     double lt = 0;
@@ -861,13 +861,13 @@ struct Turing::Impl {
     }
     L.lambda = lr + lt;
     if (L.lambda > 0) L.limit = C / L.lambda;
-    if (lr >= lt && jr >= 0) {
-      L.cell = ids[jr];
+    if (lr >= lt && jrc >= 0) {
+      L.cell = ids[jrc];
       std::ostringstream w;
       w << (in == Integrator::Euler ? "explicit stability limit" : "reaction stability limit") << " ≈ "
         << num(L.limit) << " (" << (C == 2.0 ? "2" : "4/3") << "/|λ|, |λ| = " << num(L.lambda)
-        << " from the reaction Jacobian in cell id " << ids[jr] << " where";
-      for (int s = 0; s < ns; ++s) w << " ρ_" << names[s] << " = " << num(m(s, jr) / v[jr]);
+        << " from the reaction Jacobian in cell id " << ids[jrc] << " where";
+      for (int s = 0; s < ns; ++s) w << " ρ_" << names[s] << " = " << num(m(s, jrc) / v[jrc]);
       w << ")";
       L.what = w.str();
     } else {
@@ -978,36 +978,36 @@ struct Turing::Impl {
   }
 
   // Linearised operator y = J x in concentration variables: J = -mu V^-1 L + J_R(rho_ref).
-  void apply_jacobian(const Eigen::MatrixXd& jr, const Eigen::VectorXd& v, const Eigen::MatrixXd& x,
+  void apply_jacobian(const Eigen::MatrixXd& jac, const Eigen::VectorXd& v, const Eigen::MatrixXd& x,
                       Eigen::MatrixXd& y) const {
     y = Eigen::MatrixXd::Zero(x.rows(), x.cols());
     add_transport(faces, x, mu, y);
     for (Eigen::Index j = 0; j < x.cols(); ++j) {
       y.col(j) /= v[j];
-      const double* J = jr.col(j).data();
+      const double* J = jac.col(j).data();
       for (int a = 0; a < ns; ++a)
         for (int b = 0; b < ns; ++b) y(a, j) += J[a * ns + b] * x(b, j);
     }
   }
 
   Eigen::MatrixXd reaction_jacobians(const Eigen::MatrixXd& rho_ref) const {
-    Eigen::MatrixXd jr(ns * ns, rho_ref.cols());
-    for (Eigen::Index j = 0; j < rho_ref.cols(); ++j) law->jacobian(rho_ref.col(j).data(), jr.col(j).data());
-    return jr;
+    Eigen::MatrixXd jac(ns * ns, rho_ref.cols());
+    for (Eigen::Index j = 0; j < rho_ref.cols(); ++j) law->jacobian(rho_ref.col(j).data(), jac.col(j).data());
+    return jac;
   }
 
   double power_limit(const Eigen::MatrixXd& rho_ref, const Eigen::VectorXd& v) const {
     return power_limit_with(reaction_jacobians(rho_ref), v);
   }
-  // 2 / |lambda_max| of -mu V^-1 L + J_R with the per-cell reaction Jacobians jr (ns*ns x nc).
-  double power_limit_with(const Eigen::MatrixXd& jr, const Eigen::VectorXd& v) const {
+  // 2 / |lambda_max| of -mu V^-1 L + J_R with the per-cell reaction Jacobians jac (ns*ns x nc).
+  double power_limit_with(const Eigen::MatrixXd& jac, const Eigen::VectorXd& v) const {
     std::mt19937_64 rng(12345);
-    Eigen::MatrixXd x(ns, jr.cols()), y;
+    Eigen::MatrixXd x(ns, jac.cols()), y;
     for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = rnd::uniform(rng, -1, 1);
     double lambda = 0;
     for (int it = 0; it < 300; ++it) {
       x /= x.norm();
-      apply_jacobian(jr, v, x, y);
+      apply_jacobian(jac, v, x, y);
       lambda = y.norm();
       if (!(lambda > 0)) return std::numeric_limits<double>::infinity();
       x = y;
