@@ -115,7 +115,13 @@ std::vector<int> FrictionOperator::pinned_vertices() const {
   return pinned;
 }
 
-void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
+namespace {
+
+using Perm = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+
+// The cell matrix S (lower triangle) with one cell per connected tissue pinned (its row and
+// column replaced by 1 on the diagonal); `pinned` gets those cells.
+Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::vector<int>& pinned) {
   const int nc = op.num_cells(), nv = op.num_vertices();
   const auto& ptr = op.cellv_ptr();
   const auto& idx = op.cellv_idx();
@@ -128,12 +134,12 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   for (int j = 0; j < nc; ++j)
     for (int p = ptr[j]; p < ptr[j + 1]; ++p) vcell[fill[idx[p]]++] = j;
   // One pinned cell per connected tissue.
-  pinned_cells_.assign(op.num_components(), -1);
+  pinned.assign(op.num_components(), -1);
   std::vector<char> is_pinned(nc, 0);
   for (int j = 0; j < nc; ++j) {
     const int k = op.component()[idx[ptr[j]]];
-    if (pinned_cells_[k] < 0) {
-      pinned_cells_[k] = j;
+    if (pinned[k] < 0) {
+      pinned[k] = j;
       is_pinned[j] = 1;
     }
   }
@@ -148,50 +154,72 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
       }
   Eigen::SparseMatrix<double> S(nc, nc);
   S.setFromTriplets(trip.begin(), trip.end());
+  return S;
+}
 
+// The kept elimination order: each cell at its old position (pos_ids: ids in elimination
+// order), else beside its mother, else last. False (pos untouched) when more than half of the
+// cells are unknown.
+bool kept_order(const std::vector<std::int64_t>& ids, const std::vector<std::int64_t>& parents,
+                const std::vector<std::int64_t>& pos_ids, std::vector<int>& pos) {
+  const int nc = static_cast<int>(ids.size());
+  std::unordered_map<std::int64_t, int> old_pos;
+  old_pos.reserve(pos_ids.size());
+  for (int k = 0; k < static_cast<int>(pos_ids.size()); ++k) old_pos.emplace(pos_ids[k], k);
+  // key: the cell's old position, else its mother's (daughters beside their mother), else last
+  std::vector<std::pair<std::pair<long, std::int64_t>, int>> key(nc);
+  int unknown = 0;
+  for (int j = 0; j < nc; ++j) {
+    long k = -1;
+    if (auto it = old_pos.find(ids[j]); it != old_pos.end())
+      k = it->second;
+    else if (auto ip = old_pos.find(parents[j]); ip != old_pos.end())
+      k = ip->second;
+    else {
+      k = static_cast<long>(pos_ids.size());
+      ++unknown;
+    }
+    key[j] = {{k, ids[j]}, j};
+  }
+  if (2 * unknown > nc) return false;
+  std::sort(key.begin(), key.end());
+  for (int r = 0; r < nc; ++r) pos[key[r].second] = r;
+  return true;
+}
+
+// A fresh AMD ordering of S (lower triangle), as Eigen's own AMD path takes it.
+void amd_order(const Eigen::SparseMatrix<double>& S, std::vector<int>& pos) {
+  Perm pinv;
+  const Eigen::SparseMatrix<double> C = S.selfadjointView<Eigen::Lower>();  // full pattern, as Eigen does
+  Eigen::AMDOrdering<int>()(C, pinv);
+  const Perm P = pinv.inverse();
+  for (int j = 0; j < static_cast<int>(pos.size()); ++j) pos[j] = P.indices()[j];
+}
+
+bool same_pattern(const Eigen::SparseMatrix<double>& a, const Eigen::SparseMatrix<double>& b) {
+  const auto n = a.outerSize();
+  return a.rows() == b.rows() && a.nonZeros() == b.nonZeros() &&
+         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + n + 1, b.outerIndexPtr()) &&
+         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
+}
+
+}  // namespace
+
+void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
+  const int nc = op.num_cells();
+  const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
   // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
-  bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
   std::vector<int> pos(nc);
-  if (!fresh) {
-    std::unordered_map<std::int64_t, int> old_pos;
-    old_pos.reserve(pos_ids_.size());
-    for (int k = 0; k < static_cast<int>(pos_ids_.size()); ++k) old_pos.emplace(pos_ids_[k], k);
-    // key: the cell's old position, else its mother's (daughters beside their mother), else last
-    std::vector<std::pair<std::pair<long, std::int64_t>, int>> key(nc);
-    int unknown = 0;
-    for (int j = 0; j < nc; ++j) {
-      long k = -1;
-      if (auto it = old_pos.find(ids_[j]); it != old_pos.end()) k = it->second;
-      else if (auto ip = old_pos.find(parents_[j]); ip != old_pos.end()) k = ip->second;
-      else {
-        k = static_cast<long>(pos_ids_.size());
-        ++unknown;
-      }
-      key[j] = {{k, ids_[j]}, j};
-    }
-    if (2 * unknown > nc) fresh = true;
-    else {
-      std::sort(key.begin(), key.end());
-      for (int r = 0; r < nc; ++r) pos[key[r].second] = r;
-    }
-  }
-  if (fresh) {
-    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> pinv;
-    const Eigen::SparseMatrix<double> C = S.selfadjointView<Eigen::Lower>();  // full pattern, as Eigen does
-    Eigen::AMDOrdering<int>()(C, pinv);
-    const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P = pinv.inverse();
-    for (int j = 0; j < nc; ++j) pos[j] = P.indices()[j];
-  }
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P(nc);
+  bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
+  if (!fresh) fresh = !kept_order(ids_, parents_, pos_ids_, pos);
+  if (fresh) amd_order(S, pos);
+  Perm P(nc);
   for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
   Eigen::SparseMatrix<double> Sp(nc, nc);
   Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
   Sp.makeCompressed();
-  const bool same_pattern = !fresh && pos == pos_ && Sp.rows() == Sp_.rows() && Sp.nonZeros() == Sp_.nonZeros() &&
-                            std::equal(Sp.outerIndexPtr(), Sp.outerIndexPtr() + nc + 1, Sp_.outerIndexPtr()) &&
-                            std::equal(Sp.innerIndexPtr(), Sp.innerIndexPtr() + Sp.nonZeros(), Sp_.innerIndexPtr());
-  if (same_pattern) {
+  if (!fresh && pos == pos_ && same_pattern(Sp, Sp_)) {
     ++counts_.numeric_only;
   } else {
     ldlt_.analyzePattern(Sp);
@@ -199,8 +227,8 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   }
   ldlt_.factorize(Sp);
   if (ldlt_.info() != Eigen::Success)
-    throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" + std::to_string(nc) +
-                          " cells)");
+    throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" +
+                          std::to_string(nc) + " cells)");
   const double fill_per_cell = static_cast<double>(factor_nonzeros()) / std::max(1, nc);
   if (fresh) fresh_fill_ = fill_per_cell;
   Sp_ = std::move(Sp);
@@ -251,7 +279,8 @@ void DirectFrictionSolver::restore_ordering(const std::string& text, const Frict
   next_fresh_ = nf == 1;
 }
 
-void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id, const std::vector<std::int64_t>& parent) {
+void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id,
+                                        const std::vector<std::int64_t>& parent) {
   ids_ = id;
   parents_ = parent;
 }
@@ -321,7 +350,8 @@ long VertexLdltFrictionSolver::factor_nonzeros() const {
   return static_cast<long>(ldlt_.matrixL().nestedExpression().nonZeros());
 }
 
-int VertexLdltFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
+int VertexLdltFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F,
+                                    Eigen::Matrix3Xd& V) {
   Eigen::Matrix3Xd Fp = F;
   op.project_force(Fp);
   rhs_ = Fp.transpose();
@@ -332,7 +362,8 @@ int VertexLdltFrictionSolver::solve(const FrictionOperator& op, const Eigen::Mat
   return 1;
 }
 
-int IterativeFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
+int IterativeFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F,
+                                   Eigen::Matrix3Xd& V) {
   const int nv = op.num_vertices();
   if (V.cols() != nv) V.setZero(3, nv);
   Eigen::VectorXd inv_eta(nv);

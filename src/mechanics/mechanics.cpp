@@ -8,6 +8,7 @@
 
 #include "geometry/validity.h"
 #include "src/mechanics/implicit.h"
+#include "src/mechanics/integrators.h"
 #include "src/mechanics/parallel.h"
 
 namespace tv::mech {
@@ -39,17 +40,19 @@ void validate(const Params& p) {
   positive("dt_max", p.dt_max);
   non_negative("energy_rise_tol", p.energy_rise_tol);
   if (!(p.collapse_fraction > 0 && p.collapse_fraction < 1))
-    throw InvalidInput("mechanics.collapse_fraction must be in (0, 1) (got " + num(p.collapse_fraction) + ")");
+    throw InvalidInput("mechanics.collapse_fraction must be in (0, 1) (got " + num(p.collapse_fraction) +
+                       ")");
   if (p.max_iterations < 1)
-    throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) + ")");
+    throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) +
+                       ")");
   if (p.error_every < 0)
     throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
   if (p.threads < 0) throw InvalidInput("run.threads must be >= 0 (got " + std::to_string(p.threads) + ")");
   if (p.solver != "direct" && p.solver != "iterative")
     throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
   if (p.integrator != "euler" && p.integrator != "rk" && p.integrator != "implicit")
-    throw InvalidInput("mechanics.integrator must be \"euler\", \"rk\" or \"implicit\" (got \"" + p.integrator +
-                       "\")");
+    throw InvalidInput("mechanics.integrator must be \"euler\", \"rk\" or \"implicit\" (got \"" +
+                       p.integrator + "\")");
 }
 
 std::unique_ptr<EnergyModel> make_model(const Params& p) {
@@ -60,21 +63,16 @@ std::unique_ptr<EnergyModel> make_model(const Params& p) {
   return m;
 }
 
-// Scratch and the linearly implicit system, kept between calls.
+// The evaluation cache, the warm start and the step loop's scratch, kept between calls.
 struct Mechanics::Impl {
-  Geometry g;
-  Eigen::Matrix3Xd G, F, V, X0, k1, k2, k3, k4, Xs, E;
+  StepScratch s;
+  Eigen::Matrix3Xd V;  // the iterative solver's warm start
   // Cache of the last evaluation (U, V at cached_X with cached_veq).
   bool cache_valid = false;
   Positions cached_X;
   std::vector<double> cached_veq;
   double cached_U = 0;
   Eigen::Matrix3Xd cached_V;
-  // Linearly implicit Euler (Woodbury form, see implicit.h).
-  LinearlyImplicitSystem implicit;
-  bool implicit_ready = false;
-  Eigen::Matrix3Xd vol_grad;
-  Eigen::VectorXd w;
   long solver_iterations = 0;
 };
 
@@ -83,6 +81,7 @@ Mechanics::Mechanics(const Params& p) : p_(p), impl_(std::make_unique<Impl>()) {
   model_ = make_model(p_);
   if (p_.solver == "iterative")
     solver_ = std::make_unique<IterativeFrictionSolver>(p_.tolerance, p_.max_iterations);
+  integrator_ = make_integrator(integrator_kind(p_.integrator));
   rk_dt_ = p_.dt;
 }
 
@@ -95,15 +94,19 @@ void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
                              p.tolerance == p_.tolerance && p.max_iterations == p_.max_iterations;
   p_ = p;
   rk_dt_ = std::clamp(rk_dt_, p_.dt_min, p_.dt_max);
+  if (const IntegratorKind k = integrator_kind(p_.integrator); k != integrator_->kind())
+    integrator_ = make_integrator(k);
   if (!model_same) {
     model_ = make_model(p_);
     model_->topology_changed(t.topo);
     impl_->cache_valid = false;  // the cached energy and velocities were for the old terms
-    impl_->implicit_ready = false;
+    integrator_->invalidate();
   }
   if (!friction_same) {
-    if (p_.solver == "iterative") solver_ = std::make_unique<IterativeFrictionSolver>(p_.tolerance, p_.max_iterations);
-    else solver_.reset();
+    if (p_.solver == "iterative")
+      solver_ = std::make_unique<IterativeFrictionSolver>(p_.tolerance, p_.max_iterations);
+    else
+      solver_.reset();
     topology_changed(t);
   }
 }
@@ -111,7 +114,8 @@ void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
 void Mechanics::topology_changed(const tv::Tissue& t) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);
-  if (!solver_ || p_.integrator == "implicit" || p_.solver == "direct") {
+  // the direct solver: the friction solve itself, or the implicit step's and the stability estimate's
+  if (!solver_ || integrator_->kind() == IntegratorKind::Implicit) {
     if (!direct_) {
       direct_ = std::make_unique<DirectFrictionSolver>();
       direct_->set_threads(model_->threads());
@@ -123,7 +127,7 @@ void Mechanics::topology_changed(const tv::Tissue& t) {
   }
   if (solver_) solver_->topology_changed(op_);
   impl_->cache_valid = false;
-  impl_->implicit_ready = false;
+  integrator_->invalidate();
   impl_->V.resize(3, 0);
   topo_version_ = t.topology_version;
   topo_owner_ = &t;
@@ -191,24 +195,25 @@ double Mechanics::energy(const tv::Tissue& t) const {
 }
 
 double Mechanics::energy_and_gradient(const tv::Tissue& t, Eigen::Matrix3Xd& grad) {
-  return model_->energy_and_gradient(t.topo, t.X, t.state.v_eq, impl_->g, grad);
+  return model_->energy_and_gradient(t.topo, t.X, t.state.v_eq, impl_->s.g, grad);
 }
 
 double Mechanics::velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V) {
   ensure_topology(t);
   Impl& m = *impl_;
-  const double U = model_->energy_and_gradient(t.topo, X, t.state.v_eq, m.g, m.G);
-  m.F = -m.G;
-  if (!m.F.allFinite()) {
+  StepScratch& s = m.s;
+  const double U = model_->energy_and_gradient(t.topo, X, t.state.v_eq, s.g, s.G);
+  s.F = -s.G;
+  if (!s.F.allFinite()) {
     V.setConstant(3, X.cols(), std::numeric_limits<double>::quiet_NaN());
     return U;
   }
   if (solver_) {
     if (V.cols() != X.cols()) V = m.V.cols() == X.cols() ? m.V : Eigen::Matrix3Xd::Zero(3, X.cols());
-    m.solver_iterations += solver_->solve(op_, m.F, V);
+    m.solver_iterations += solver_->solve(op_, s.F, V);
     m.V = V;  // warm start of the next solve
   } else {
-    m.solver_iterations += direct_->solve(op_, m.F, V);
+    m.solver_iterations += direct_->solve(op_, s.F, V);
   }
   return U;
 }
@@ -220,7 +225,7 @@ double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) 
     direct_->set_threads(model_->threads());
     direct_->topology_changed(op_);
   }
-  Impl& m = *impl_;
+  StepScratch& m = impl_->s;
   compute_mechanics_geometry(t.topo, t.X, m.g);
   if (!model_->volume_stiffness(t.topo, t.X, t.state.v_eq, m.g, m.w)) return INFINITY;
   cell_volume_gradients(t.topo, t.X, m.g, m.vol_grad);
@@ -229,9 +234,11 @@ double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) 
     y.setZero(3, x.cols());
     for (int j = 0; j < c.num_cells; ++j) {
       double s = 0;
-      for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) s += m.vol_grad.col(p).dot(x.col(c.cellv_idx[p]));
+      for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p)
+        s += m.vol_grad.col(p).dot(x.col(c.cellv_idx[p]));
       s *= m.w[j];
-      for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) y.col(c.cellv_idx[p]) += s * m.vol_grad.col(p);
+      for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p)
+        y.col(c.cellv_idx[p]) += s * m.vol_grad.col(p);
     }
   };
   // Power iteration for H x = lambda M x, started from a fixed pseudo-random vector.
@@ -292,236 +299,136 @@ std::string cell_name(const tv::Tissue& t, int j) {
 
 }  // namespace
 
+std::string Mechanics::trial_problem(const tv::Tissue& t, const Positions& Xn, double Un, double Uold) const {
+  const Compiled& c = t.topo;
+  const StepScratch& m = impl_->s;
+  for (int i = 0; i < Xn.cols(); ++i)
+    if (!Xn.col(i).allFinite())
+      return "vertex " + std::to_string(i) + " of " + cell_name(t, cell_of_vertex(c, i)) +
+             " has a non-finite position";
+  int worst = -1;
+  double worst_ratio = INFINITY;
+  for (int j = 0; j < c.num_cells; ++j) {
+    const double r = m.g.cell_volume[j] / t.state.v_eq[j];
+    if (!(r >= worst_ratio)) {
+      worst_ratio = r;
+      worst = j;
+    }
+  }
+  if (!(worst_ratio > 0))
+    return cell_name(t, worst) + " is inverted (volume " + num(m.g.cell_volume[worst]) + ")";
+  if (worst_ratio < p_.collapse_fraction) {
+    // A collapsing cell: now pay for the exact orientation test.
+    Geometry full;
+    compute_geometry(c, Xn, full);
+    const ValidityReport rep = check_geometry(c, Xn, full);
+    if (rep.inverted_cells > 0 || rep.degenerate_faces > 0)
+      return cell_name(t, worst) + " collapsed to volume " + num(m.g.cell_volume[worst]) +
+             " and the exact check fails: " + (rep.problems.empty() ? "" : rep.problems.front());
+  }
+  if (!std::isfinite(Un)) return "the energy is not finite";
+  if (p_.check_energy && Un > Uold + p_.energy_rise_tol * (std::abs(Uold) + 1.0))
+    return "the energy rose from " + num(Uold) + " to " + num(Un) + " (by " + num(Un - Uold) + ", " +
+           num((Un - Uold) / (std::abs(Uold) + 1.0)) + " relative) in a pure relaxation (v_eq fixed); " +
+           cell_name(t, most_moved_cell(c, m.X0, Xn)) + " moved most";
+  return "";
+}
+
+SimulationError Mechanics::step_failure(tv::Tissue& t, const std::string& what, double h) {
+  t.X = impl_->s.X0;  // leave the last valid state
+  impl_->cache_valid = false;
+  std::string cause;
+  const double lim = explicit_stability_limit(t);
+  const bool euler = integrator_->kind() == IntegratorKind::Euler;
+  if (euler && h > 0.9 * lim)
+    cause = "dt_v = " + num(h) + " exceeds the explicit stability limit ~ " + num(lim) +
+            " for k_v = " + num(p_.kv) + " (use integrator = \"implicit\" or \"rk\", or dt < " +
+            num(0.5 * lim) + ")";
+  else if (euler)
+    cause = "dt_v = " + num(h) + " is below the estimated explicit stability limit ~ " + num(lim) +
+            ": the tissue is probably tangled or the energy terms are inconsistent";
+  else
+    cause = std::string("the ") + integrator_->name() +
+            " integrator could not find a valid step above dt_min = " + num(p_.dt_min) +
+            " (explicit stability limit ~ " + num(lim) + ")";
+  return SimulationError("mechanics: step " + std::to_string(total_steps_ + 1) +
+                         " (t = " + num(total_time_ + h) + "): " + what + "; likely cause: " + cause);
+}
+
+// U and V (into k1) at the current state, reusing the last evaluation when X and v_eq are unchanged.
+double Mechanics::start_state(const tv::Tissue& t, StepStats& st) {
+  Impl& m = *impl_;
+  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
+    m.s.k1 = m.cached_V;
+    return m.cached_U;
+  }
+  m.s.k1 = m.V;
+  const double U = velocity(t, t.X, m.s.k1);
+  ++st.force_evaluations;
+  if (!t.X.allFinite() || !std::isfinite(U))
+    throw SimulationError("mechanics: step " + std::to_string(total_steps_) + " (t = " + num(total_time_) +
+                          "): the tissue given to the mechanics already has non-finite positions or energy");
+  return U;
+}
+
+// Reconnection at threshold crossings (Params::reconnect) after an accepted step from X0 to t.X;
+// `done`: the time advanced in this call. After a topology change U and k1 are re-evaluated
+// (the energy check of the next step compares with this U: a reconnection may change U; the
+// flow after it may not).
+void Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U) {
+  if (!p_.reconnect) return;
+  StepScratch& m = impl_->s;
+  const auto crossing = topo::edges_crossing(t.topo, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
+  if (crossing.empty()) return;
+  const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
+  crossing_ops_ += ops;
+  ++st.reconnection_passes;
+  if (ops.ih + ops.hi == 0) return;
+  topology_changed(t);
+  m.k1.resize(3, 0);
+  U = velocity(t, t.X, m.k1);
+  ++st.force_evaluations;
+  if (!t.X.allFinite() || !std::isfinite(U))
+    throw SimulationError("mechanics: step " + std::to_string(total_steps_) +
+                          " (t = " + num(total_time_ + done) + "): non-finite energy after a reconnection");
+}
+
 StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   ensure_topology(t);
   if (!(duration >= 0) || !std::isfinite(duration))
     throw InvalidInput("mechanics: advance() needs a finite duration >= 0 (got " + num(duration) + ")");
   Impl& m = *impl_;
-  const Compiled& c = t.topo;
   StepStats st;
   const long iterations_before = m.solver_iterations;
-
-  // U and V at the current state, reusing the last evaluation when X and v_eq are unchanged.
-  double U;
-  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
-    U = m.cached_U;
-    m.k1 = m.cached_V;
-  } else {
-    m.k1 = m.V;
-    U = velocity(t, t.X, m.k1);
-    ++st.force_evaluations;
-    if (!t.X.allFinite() || !std::isfinite(U))
-      throw SimulationError("mechanics: step " + std::to_string(total_steps_) + " (t = " + num(total_time_) +
-                            "): the tissue given to the mechanics already has non-finite positions or energy");
-  }
-
-  // Checks a trial state (positions Xn, energy Un, geometry in m.g at Xn); returns "" when valid.
-  auto problem = [&](const Positions& Xn, double Un, double Uold) -> std::string {
-    for (int i = 0; i < Xn.cols(); ++i)
-      if (!Xn.col(i).allFinite())
-        return "vertex " + std::to_string(i) + " of " + cell_name(t, cell_of_vertex(c, i)) +
-               " has a non-finite position";
-    int worst = -1;
-    double worst_ratio = INFINITY;
-    for (int j = 0; j < c.num_cells; ++j) {
-      const double r = m.g.cell_volume[j] / t.state.v_eq[j];
-      if (!(r >= worst_ratio)) {
-        worst_ratio = r;
-        worst = j;
-      }
-    }
-    if (!(worst_ratio > 0))
-      return cell_name(t, worst) + " is inverted (volume " + num(m.g.cell_volume[worst]) + ")";
-    if (worst_ratio < p_.collapse_fraction) {
-      // A collapsing cell: now pay for the exact orientation test.
-      Geometry full;
-      compute_geometry(c, Xn, full);
-      const ValidityReport rep = check_geometry(c, Xn, full);
-      if (rep.inverted_cells > 0 || rep.degenerate_faces > 0)
-        return cell_name(t, worst) + " collapsed to volume " + num(m.g.cell_volume[worst]) +
-               " and the exact check fails: " + (rep.problems.empty() ? "" : rep.problems.front());
-    }
-    if (!std::isfinite(Un)) return "the energy is not finite";
-    if (p_.check_energy && Un > Uold + p_.energy_rise_tol * (std::abs(Uold) + 1.0))
-      return "the energy rose from " + num(Uold) + " to " + num(Un) + " (by " + num(Un - Uold) + ", " +
-             num((Un - Uold) / (std::abs(Uold) + 1.0)) + " relative) in a pure relaxation (v_eq fixed); " +
-             cell_name(t, most_moved_cell(c, m.X0, Xn)) + " moved most";
-    return "";
-  };
-  auto fail = [&](const std::string& what, double h) -> SimulationError {
-    t.X = m.X0;  // leave the last valid state
-    m.cache_valid = false;
-    std::string cause;
-    const double lim = explicit_stability_limit(t);
-    if (p_.integrator == "euler" && h > 0.9 * lim)
-      cause = "dt_v = " + num(h) + " exceeds the explicit stability limit ~ " + num(lim) + " for k_v = " +
-              num(p_.kv) + " (use integrator = \"implicit\" or \"rk\", or dt < " + num(0.5 * lim) + ")";
-    else if (p_.integrator == "euler")
-      cause = "dt_v = " + num(h) + " is below the estimated explicit stability limit ~ " + num(lim) +
-              ": the tissue is probably tangled or the energy terms are inconsistent";
-    else
-      cause = "the " + p_.integrator + " integrator could not find a valid step above dt_min = " +
-              num(p_.dt_min) + " (explicit stability limit ~ " + num(lim) + ")";
-    return SimulationError("mechanics: step " + std::to_string(total_steps_ + 1) + " (t = " +
-                           num(total_time_ + h) + "): " + what + "; likely cause: " + cause);
-  };
-
-  // Step doubling (euler, implicit): every error_every-th accepted step is sampled; the full step's
-  // local error is 2 |X_full - X_half,half| (Richardson, order 1: the two half steps carry half
-  // the full step's error), accumulated as mean sample x steps in error_estimate().
-  auto sample_due = [&] {
-    ++err_steps_;
-    return p_.error_every > 0 && total_steps_ % p_.error_every == 0;
-  };
-  auto record_sample = [&](const Positions& full, const Positions& half2) {
-    const double e = 2 * (full - half2).colwise().norm().maxCoeff();
-    err_sum_ += std::isfinite(e) ? e : INFINITY;
-    ++err_samples_;
-  };
-
+  double U = start_state(t, st);
+  StepEnv env{
+      t,
+      p_,
+      *model_,
+      op_,
+      m.s,
+      m.V,
+      st,
+      err_,
+      rk_dt_,
+      total_steps_,
+      [this, &t](const Positions& X, Eigen::Matrix3Xd& V) { return velocity(t, X, V); },
+      [this, &t](const Positions& Xn, double Un, double Uold) { return trial_problem(t, Xn, Un, Uold); },
+      [this, &t](const std::string& what, double h) { return step_failure(t, what, h); }};
   double done = 0;
   const double eps = 1e-12 * std::max(1.0, duration);
   while (duration - done > eps) {
-    const double remaining = duration - done;
-    m.X0 = t.X;
-    if (p_.integrator == "euler") {
-      const double h = std::min(p_.dt, remaining);
-      t.X = m.X0 + h * m.k1;
-      m.k2 = m.k1;
-      const double Un = velocity(t, t.X, m.k2);
-      ++st.force_evaluations;
-      const std::string bad = problem(t.X, Un, U);
-      if (!bad.empty()) throw fail(bad, h);
-      if (sample_due()) {
-        // Two half steps from X0 (one extra force evaluation). The solver's warm start is kept,
-        // so the sample does not change the run.
-        const Eigen::Matrix3Xd warm = m.V;
-        m.Xs = m.X0 + (0.5 * h) * m.k1;
-        m.k3 = m.k1;
-        velocity(t, m.Xs, m.k3);
-        m.Xs += (0.5 * h) * m.k3;
-        m.V = warm;
-        record_sample(t.X, m.Xs);
-      }
-      U = Un;
-      m.k1.swap(m.k2);
-      done += h;
-      st.last_dt = h;
-    } else if (p_.integrator == "rk") {
-      // Bogacki-Shampine 3(2), first same as last; error = max vertex displacement error.
-      const double tol = p_.rk_tolerance > 0 ? p_.rk_tolerance : p_.tolerance;
-      const bool truncated = remaining < rk_dt_;
-      double h = truncated ? remaining : rk_dt_;
-      for (;;) {
-        if (h < p_.dt_min) throw fail("the adaptive step fell below dt_min", h);
-        m.Xs = m.X0 + (0.5 * h) * m.k1;
-        m.k2 = m.k1;
-        velocity(t, m.Xs, m.k2);
-        m.Xs = m.X0 + (0.75 * h) * m.k2;
-        m.k3 = m.k2;
-        velocity(t, m.Xs, m.k3);
-        t.X = m.X0 + h * ((2.0 / 9.0) * m.k1 + (1.0 / 3.0) * m.k2 + (4.0 / 9.0) * m.k3);
-        m.k4 = m.k3;
-        const double Un = velocity(t, t.X, m.k4);
-        st.force_evaluations += 3;
-        m.E = h * ((-5.0 / 72.0) * m.k1 + (1.0 / 12.0) * m.k2 + (1.0 / 9.0) * m.k3 - 0.125 * m.k4);
-        const double err = m.E.colwise().norm().maxCoeff();
-        const double ratio = err / tol;
-        const bool finite = std::isfinite(ratio);
-        const std::string bad = finite ? problem(t.X, Un, U) : "non-finite stage";
-        const double grow = finite && ratio > 0 ? 0.9 * std::pow(ratio, -1.0 / 3.0) : 5.0;
-        if (bad.empty() && ratio <= 1.0) {
-          err_sum_ += err;
-          ++err_samples_;
-          U = Un;
-          m.k1.swap(m.k4);
-          done += h;
-          st.last_dt = h;
-          // A step cut short to end the call must not shrink the carried step.
-          const double next = std::min(p_.dt_max, h * std::clamp(grow, 0.2, 5.0));
-          if (!truncated || next < rk_dt_) rk_dt_ = next;
-          break;
-        }
-        ++st.rejected;
-        h *= bad.empty() ? std::clamp(grow, 0.1, 0.9) : 0.25;
-        rk_dt_ = std::min(rk_dt_, h);
-        t.X = m.X0;
-      }
-    } else {  // implicit
-      double h = std::min(p_.dt, remaining);
-      for (;;) {
-        if (h < p_.dt_min) throw fail("the implicit step fell below dt_min", h);
-        // F and the Gauss-Newton volume Hessian at X0.
-        model_->energy_and_gradient(c, m.X0, t.state.v_eq, m.g, m.G);
-        m.F = -m.G;
-        model_->volume_stiffness(c, m.X0, t.state.v_eq, m.g, m.w);
-        cell_volume_gradients(c, m.X0, m.g, m.vol_grad);
-        if (!m.implicit_ready) {
-          m.implicit.topology_changed(op_);
-          m.implicit_ready = true;
-        }
-        if (!m.implicit.solve(op_, m.vol_grad, m.w, h, m.F, m.E))
-          throw fail("the linearly implicit system could not be solved", h);
-        t.X = m.X0 + m.E;
-        // Only the energy at the trial state: the next step's gradient is taken at X0 anyway.
-        const double Un = model_->energy(c, t.X, t.state.v_eq, m.g);
-        ++st.force_evaluations;
-        const std::string bad = problem(t.X, Un, U);
-        if (bad.empty()) {
-          if (sample_due()) {
-            // Two half steps from X0: the first reuses F and H at X0, the second re-evaluates them
-            // at the midpoint (one extra gradient, two extra factorisations). Everything this
-            // touches (m.g, G, F, w, vol_grad, the implicit system's values, factor and scratch)
-            // is rebuilt from scratch before its next use on the main path, so the run is
-            // unchanged. A failed half step makes the sample (and the estimate) infinite.
-            bool ok = m.implicit.solve(op_, m.vol_grad, m.w, 0.5 * h, m.F, m.k2);
-            m.Xs = m.X0 + m.k2;
-            if (ok) {
-              model_->energy_and_gradient(c, m.Xs, t.state.v_eq, m.g, m.G);
-              m.F = -m.G;
-              ok = model_->volume_stiffness(c, m.Xs, t.state.v_eq, m.g, m.w);
-              cell_volume_gradients(c, m.Xs, m.g, m.vol_grad);
-              ok = ok && m.implicit.solve(op_, m.vol_grad, m.w, 0.5 * h, m.F, m.k3);
-              if (ok) m.Xs += m.k3;
-            }
-            if (!ok) m.Xs.setConstant(std::numeric_limits<double>::quiet_NaN());
-            record_sample(t.X, m.Xs);
-          }
-          U = Un;
-          done += h;
-          st.last_dt = h;
-          break;
-        }
-        ++st.rejected;
-        h *= 0.5;
-        t.X = m.X0;
-      }
-    }
+    m.s.X0 = t.X;
+    const double h = integrator_->step(env, duration - done, U);
+    done += h;
+    st.last_dt = h;
     ++st.steps;
     ++total_steps_;
-    std::vector<std::pair<int, int>> crossing;
-    if (p_.reconnect) crossing = topo::edges_crossing(c, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
-    if (!crossing.empty()) {
-      // Edges crossed the level in this step: reconnect them now (Params::reconnect).
-      const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
-      crossing_ops_ += ops;
-      ++st.reconnection_passes;
-      if (ops.ih + ops.hi > 0) {
-        // A new network: its operators, and U and the velocity there. The energy check of the
-        // next step compares with this U (a reconnection may change U; the flow after it may not).
-        topology_changed(t);
-        m.k1.resize(3, 0);
-        U = velocity(t, t.X, m.k1);
-        ++st.force_evaluations;
-        if (!t.X.allFinite() || !std::isfinite(U))
-          throw SimulationError("mechanics: step " + std::to_string(total_steps_) + " (t = " +
-                                num(total_time_ + done) + "): non-finite energy after a reconnection");
-      }
-    }
+    reconnect_crossings(t, st, done, U);
   }
   total_time_ += duration;
-  if (p_.integrator == "implicit" && st.steps > 0) {
-    U = velocity(t, t.X, m.k1);
+  if (integrator_->velocity_is_lazy() && st.steps > 0) {
+    U = velocity(t, t.X, m.s.k1);
     ++st.force_evaluations;
   }
   st.solver_iterations = m.solver_iterations - iterations_before;
@@ -529,9 +436,9 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   m.cached_X = t.X;
   m.cached_veq = t.state.v_eq;
   m.cached_U = U;
-  m.cached_V = m.k1;
+  m.cached_V = m.s.k1;
   st.energy = U;
-  st.max_speed = m.k1.cols() ? m.k1.colwise().norm().maxCoeff() : 0.0;
+  st.max_speed = m.s.k1.cols() ? m.s.k1.colwise().norm().maxCoeff() : 0.0;
   return st;
 }
 
@@ -542,20 +449,7 @@ topo::OpStats Mechanics::take_reconnection_ops() {
 }
 
 ErrorEstimate Mechanics::error_estimate() const {
-  ErrorEstimate e;
-  e.samples = err_samples_;
-  if (p_.integrator == "rk") {
-    e.absolute = err_sum_;
-    e.method = "rk: sum over accepted steps of the Bogacki-Shampine embedded error (max vertex displacement)";
-  } else if (err_samples_ > 0) {  // euler, implicit
-    e.absolute = err_sum_ / static_cast<double>(err_samples_) * static_cast<double>(err_steps_);
-    e.method = p_.integrator + ": step doubling on every " + std::to_string(p_.error_every) +
-               "th step (Richardson, order 1), mean local error x steps (max vertex displacement)";
-  } else {
-    e.absolute = total_steps_ > 0 ? std::numeric_limits<double>::quiet_NaN() : 0;
-    e.method = p_.integrator + ": not estimated (no samples)";
-  }
-  return e;
+  return integrator_->estimate(err_, total_steps_, p_.error_every);
 }
 
 }  // namespace tv::mech

@@ -10,6 +10,7 @@
 #include "geometry/topology.h"
 #include "src/mechanics/energy.h"
 #include "src/mechanics/friction.h"
+#include "src/mechanics/integrators.h"
 #include "src/module_state.h"
 
 namespace tv::mech {
@@ -106,17 +107,20 @@ class Mechanics {
   FrictionOperator op_;
   std::unique_ptr<FrictionSolver> solver_;
   std::unique_ptr<DirectFrictionSolver> direct_;  // also used by the implicit integrator
+  std::unique_ptr<Integrator> integrator_;        // chosen once from p_.integrator (integrators.h)
   std::unique_ptr<Impl> impl_;
   std::uint64_t topo_version_ = ~0ull;
   const void* topo_owner_ = nullptr;
   double rk_dt_ = 0;  // the adaptive step carried between calls
   long total_steps_ = 0;
   double total_time_ = 0;
-  double err_sum_ = 0;    // euler/implicit: sum of sampled local errors; rk: sum of accepted local errors
-  long err_samples_ = 0;  // euler/implicit samples / rk accepted steps
-  long err_steps_ = 0;    // euler/implicit steps the samples stand for
+  ErrorSums err_;
   topo::OpStats crossing_ops_;  // since the last take_reconnection_ops()
   void ensure_topology(const tv::Tissue& t);
+  double start_state(const tv::Tissue& t, StepStats& st);
+  std::string trial_problem(const tv::Tissue& t, const Positions& Xn, double Un, double Uold) const;
+  SimulationError step_failure(tv::Tissue& t, const std::string& what, double h);
+  void reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
 };
 
 // The model Params describe: volume elasticity + surface tension.
