@@ -1,0 +1,782 @@
+// The chemistry integrators (docs/turing.md "Integrators"), one class per turing.integrator,
+// and the transport linear solvers, one class per turing.linear_solver; chosen once by
+// make_integrator / make_transport_solver when the Turing is built or a stage changes them.
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseLU>
+#include <map>
+
+#include "src/turing/core.h"
+
+namespace tv::chem::detail {
+namespace {
+
+// --- transport solvers: (V + c L) x = b, symmetric positive definite ----------------------------
+
+// "iterative": matrix-free Jacobi-preconditioned conjugate gradients.
+class CgTransport final : public TransportSolver {
+ public:
+  CgTransport(const Params& p, long& iterations) : p_(p), cg_iterations_(iterations) {}
+  void geometry_changed(bool) override {}
+  void solve(const FaceList& faces, double c, const Eigen::VectorXd& v, const Eigen::VectorXd& b,
+             Eigen::VectorXd& x) override {
+    solve_cg(faces, c, v, b, x);
+  }
+
+ private:
+  const Params& p_;
+  long& cg_iterations_;
+
+  // y = (V + c L) x, matrix-free over the interior faces.
+  static void apply_system(const FaceList& faces, double c, const Eigen::VectorXd& v,
+                           const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+    y = v.cwiseProduct(x);
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      const int a = faces.a[i], b = faces.b[i];
+      const double f = c * faces.s[i] * (x[a] - x[b]);
+      y[a] += f;
+      y[b] -= f;
+    }
+  }
+
+  // Solves (V + c L) x = b by Jacobi-preconditioned CG from the initial guess in x; then shifts
+  // x by a constant so that sum(V x) = sum(b) exactly (L 1 = 0: the shift leaves the transport
+  // untouched and makes the step conserve total m to round-off whatever the CG residual).
+  void solve_cg(const FaceList& faces, double c, const Eigen::VectorXd& v, const Eigen::VectorXd& b,
+                Eigen::VectorXd& x) {
+    const Eigen::Index n = b.size();
+    Eigen::VectorXd diag = v;
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      diag[faces.a[i]] += c * faces.s[i];
+      diag[faces.b[i]] += c * faces.s[i];
+    }
+    Eigen::VectorXd r(n), z(n), d(n), q(n);
+    apply_system(faces, c, v, x, q);
+    r = b - q;
+    // Relative to the initial residual (the transport change of this step), not to |b|: the
+    // state is O(1) while the dynamics that matter may be tiny deviations from it. Floored at
+    // round-off of |b|.
+    const double bnorm = b.norm();
+    const double stop = std::max(p_.tolerance * r.norm(), 1e-14 * bnorm);
+    z = r.cwiseQuotient(diag);
+    d = z;
+    double rz = r.dot(z);
+    for (int it = 0; it < 10 * static_cast<int>(n) + 100 && r.norm() > stop; ++it) {
+      apply_system(faces, c, v, d, q);
+      const double alpha = rz / d.dot(q);
+      x += alpha * d;
+      r -= alpha * q;
+      z = r.cwiseQuotient(diag);
+      const double rz_new = r.dot(z);
+      d = z + (rz_new / rz) * d;
+      rz = rz_new;
+      ++cg_iterations_;
+    }
+    if (!(r.norm() <= stop))
+      throw SimulationError("chemistry: conjugate gradients did not converge (residual " +
+                            num(r.norm() / std::max(bnorm, 1e-300)) + " relative; a cell volume <= 0?)");
+    x.array() += (b.sum() - v.dot(x)) / v.sum();
+  }
+};
+
+// "direct": Eigen's SimplicialLDLT of V + c L per coefficient c; the ordering (symbolic
+// analysis) lives while the topology does, a geometry change re-runs the numeric factorisation.
+class LdltTransport final : public TransportSolver {
+ public:
+  void geometry_changed(bool topology) override {
+    if (topology) solvers.clear();
+    for (auto& [coeff, f] : solvers) f.fresh = false;
+    lap_ready_ = false;
+  }
+  void solve(const FaceList& faces, double c, const Eigen::VectorXd& v, const Eigen::VectorXd& b,
+             Eigen::VectorXd& x) override {
+    if (!lap_ready_) build_laplacian(faces, static_cast<int>(v.size()));
+    x = solver(c, v).solve(b);
+  }
+
+ private:
+  using Solver = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>;
+  struct Factor {
+    std::unique_ptr<Solver> solver;
+    bool fresh = false;  // factored for the current geometry
+  };
+  std::map<double, Factor> solvers;  // keyed by c in (V + c L)
+  Eigen::SparseMatrix<double> lap;   // area-weighted Laplacian with explicit diagonal
+  bool lap_ready_ = false;
+
+  void build_laplacian(const FaceList& faces, int nc) {
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(4 * faces.s.size() + nc);
+    for (int j = 0; j < nc; ++j) trip.emplace_back(j, j, 0.0);
+    for (std::size_t i = 0; i < faces.s.size(); ++i) {
+      const int a = faces.a[i], b = faces.b[i];
+      const double s = faces.s[i];
+      trip.emplace_back(a, a, s);
+      trip.emplace_back(b, b, s);
+      trip.emplace_back(a, b, -s);
+      trip.emplace_back(b, a, -s);
+    }
+    lap.resize(nc, nc);
+    lap.setFromTriplets(trip.begin(), trip.end());
+    lap.makeCompressed();
+    lap_ready_ = true;
+  }
+  Solver& solver(double coeff, const Eigen::VectorXd& volume) {
+    Factor& f = solvers[coeff];
+    if (f.solver && f.fresh) return *f.solver;
+    Eigen::SparseMatrix<double> A = coeff * lap;
+    A.diagonal() += volume;
+    if (!f.solver) {
+      f.solver = std::make_unique<Solver>();
+      f.solver->analyzePattern(A);
+    }
+    f.solver->factorize(A);
+    if (f.solver->info() != Eigen::Success)
+      throw SimulationError(
+          "chemistry: the implicit transport matrix could not be factored (a cell volume <= 0?)");
+    f.fresh = true;
+    return *f.solver;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<TransportSolver> make_transport_solver(LinearSolver kind, const Params& p, long& iterations) {
+  if (kind == LinearSolver::Direct) return std::make_unique<LdltTransport>();
+  return std::make_unique<CgTransport>(p, iterations);
+}
+
+namespace {
+
+// --- fixed-step integrators: euler, imex, imex2, split ------------------------------------------
+
+// What the fixed-step methods share: the loop of equal steps with its guards (step refusal,
+// blow-up, range), and the error sample.
+class FixedStepIntegrator : public ChemIntegrator {
+ public:
+  explicit FixedStepIntegrator(Core& core) : C(core) {}
+  void advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) override;
+  // One step on mm. `first`: the first step of an advance() call (imex2 starts with IMEX
+  // Euler). `history`: a step of the run (false on the error-sample copies: no guards, imex2
+  // keeps its history).
+  virtual void step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool first, double t_now,
+                    const std::vector<std::int64_t>& ids, bool history) = 0;
+
+ protected:
+  Core& C;
+  // The explicit-Euler-type step shared by euler and the IMEX methods' reactions: rate = V R
+  // (guarded by the per-step change when `history`).
+  void explicit_reactions(const Eigen::VectorXd& v, double dt, double t_now,
+                          const std::vector<std::int64_t>& ids, bool history) {
+    C.reactions(v, C.rate);
+    if (history && C.p.guards) C.check_reaction_increment(C.rate, v, dt, ids, t_now);
+  }
+  // The error sample on C.m_copy (from C.m_before): step doubling, two half steps; returns the
+  // Richardson factor of the local error (order 1: e_full = 2 (m_full - m_half) / (2 - 1)).
+  virtual double sample_copy(const Eigen::VectorXd& v, double dt, const std::vector<std::int64_t>& ids) {
+    step(C.m_copy, v, 0.5 * dt, true, 0, ids, false);
+    step(C.m_copy, v, 0.5 * dt, true, 0, ids, false);
+    return 2;
+  }
+
+ private:
+  void sample_error(const Eigen::MatrixXd& now, const Eigen::VectorXd& v, double dt,
+                    const std::vector<std::int64_t>& ids);
+  void check_cells(const Tissue& t, const Geometry& g, double dt, long k);
+};
+
+// "euler": explicit Euler on transport and reactions (the paper's).
+class EulerIntegrator final : public FixedStepIntegrator {
+ public:
+  using FixedStepIntegrator::FixedStepIntegrator;
+  Integrator kind() const override { return Integrator::Euler; }
+  void step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool, double t_now,
+            const std::vector<std::int64_t>& ids, bool history) override {
+    C.concentrations(mm, v);
+    explicit_reactions(v, dt, t_now, ids, history);
+    add_transport(C.faces, C.rho, C.mu, C.rate);
+    mm += dt * C.rate;
+  }
+};
+
+// "imex": IMEX Euler, reactions explicit, transport by backward Euler.
+class ImexIntegrator final : public FixedStepIntegrator {
+ public:
+  using FixedStepIntegrator::FixedStepIntegrator;
+  Integrator kind() const override { return Integrator::Imex; }
+  void step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool, double t_now,
+            const std::vector<std::int64_t>& ids, bool history) override {
+    C.concentrations(mm, v);
+    explicit_reactions(v, dt, t_now, ids, history);
+    mm += dt * C.rate;
+    C.implicit_transport(mm, dt, v);
+  }
+};
+
+// "imex2": IMEX BDF2 (SBDF2), started by one IMEX Euler step per advance() call; its history
+// (the previous state and reaction rate) is its own state.
+class Imex2Integrator final : public FixedStepIntegrator {
+ public:
+  using FixedStepIntegrator::FixedStepIntegrator;
+  Integrator kind() const override { return Integrator::Imex2; }
+  void step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool first, double t_now,
+            const std::vector<std::int64_t>& ids, bool history) override {
+    C.concentrations(mm, v);
+    explicit_reactions(v, dt, t_now, ids, history);
+    if (first || !history) {  // IMEX Euler
+      if (history) {
+        prev_m_ = mm;
+        prev_f_ = C.rate;
+      }
+      mm += dt * C.rate;
+      C.implicit_transport(mm, dt, v);
+      return;
+    }
+    rhs_ = (4.0 * mm - prev_m_ + 2 * dt * (2 * C.rate - prev_f_)) / 3.0;
+    prev_m_ = mm;
+    prev_f_ = C.rate;
+    C.implicit_transport(rhs_, 2.0 * dt / 3.0, v);
+    mm = rhs_;
+  }
+
+ private:
+  Eigen::MatrixXd prev_m_, prev_f_, rhs_;
+  // The difference to an IMEX Euler step from the same state (the first-order method's local
+  // error: an upper bound of SBDF2's).
+  double sample_copy(const Eigen::VectorXd& v, double dt, const std::vector<std::int64_t>& ids) override {
+    step(C.m_copy, v, dt, true, 0, ids, false);
+    return 1;
+  }
+};
+
+// "split": Strang splitting R(dt/2) T(dt) R(dt/2).
+// Transport T by backward Euler, (V + dt mu L) rho^{n+1} = m^n: V + dt mu L is an M-matrix, so
+// the transport step keeps m >= 0 at any dt (TR-BDF2, tried first, is second order but its
+// trapezoidal stage goes negative when dt gamma phi >> 1, which is the case this scheme is for).
+// The splitting is therefore first order in dt; the reactions are resolved to their tolerance.
+// Reactions alone, dm_j/dt = v_j R(m_j / v_j), cell by cell for `dt`, by Bogacki-Shampine
+// 3(2) with per-cell step control (error <= tol (|m| + v) per species) and rejection of
+// steps that leave the law's domain or go negative. A cell in a fast transient (an inhibitor
+// near 0 at gamma = 100) takes many small steps; the others take one.
+class SplitIntegrator final : public FixedStepIntegrator {
+ public:
+  using FixedStepIntegrator::FixedStepIntegrator;
+  Integrator kind() const override { return Integrator::Split; }
+  void step(Eigen::MatrixXd& mm, const Eigen::VectorXd& v, double dt, bool, double t_now,
+            const std::vector<std::int64_t>& ids, bool) override {
+    C.concentrations(mm, v);
+    C.reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
+    C.implicit_transport(mm, dt, v);
+    C.reaction_substeps += react(mm, v, 0.5 * dt, t_now, ids);
+  }
+
+ private:
+  long react(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double dt, double t_now,
+             const std::vector<std::int64_t>& ids) {
+    const double tol = C.p.reaction_tolerance;
+    long substeps = 0;
+    // work space for any number of species (a fixed double[8] overflowed past 8 species)
+    std::vector<double> work(7 * static_cast<std::size_t>(C.ns));
+    double *y = work.data(), *k1 = y + C.ns, *k2 = k1 + C.ns, *k3 = k2 + C.ns, *k4 = k3 + C.ns,
+           *yt = k4 + C.ns, *r = yt + C.ns;
+    auto f = [&](const double* yy, double vj, double* out) {
+      for (int s = 0; s < C.ns; ++s) r[s] = yy[s] / vj;
+      C.law->rates(r, out);
+      for (int s = 0; s < C.ns; ++s) out[s] *= vj;
+    };
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      const double vj = v[j];
+      for (int s = 0; s < C.ns; ++s) y[s] = m(s, j);
+      double t = 0, h = dt;
+      f(y, vj, k1);
+      long local = 0;
+      while (t < dt) {
+        if (++local > 1000000)
+          throw SimulationError("chemistry (split) at t = " + num(t_now) + ": cell id " +
+                                std::to_string(ids[j]) +
+                                " needed more than 10^6 reaction substeps (a reaction blowing up?)");
+        h = std::min(h, dt - t);
+        for (int s = 0; s < C.ns; ++s) yt[s] = y[s] + 0.5 * h * k1[s];
+        f(yt, vj, k2);
+        for (int s = 0; s < C.ns; ++s) yt[s] = y[s] + 0.75 * h * k2[s];
+        f(yt, vj, k3);
+        for (int s = 0; s < C.ns; ++s)
+          yt[s] = y[s] + h * (2.0 / 9 * k1[s] + 1.0 / 3 * k2[s] + 4.0 / 9 * k3[s]);
+        bool ok = true;
+        for (int s = 0; s < C.ns; ++s) ok = ok && std::isfinite(yt[s]) && yt[s] >= 0;
+        double err = 0;
+        if (ok) {
+          for (int s = 0; s < C.ns; ++s) r[s] = yt[s] / vj;
+          ok = C.law->domain_problem(r).empty();
+        }
+        if (ok) {
+          f(yt, vj, k4);
+          for (int s = 0; s < C.ns; ++s) {
+            const double e = h * (-5.0 / 72 * k1[s] + 1.0 / 12 * k2[s] + 1.0 / 9 * k3[s] - 1.0 / 8 * k4[s]);
+            err = std::max(err, std::abs(e) / (tol * (std::abs(y[s]) + vj)));
+          }
+          ok = std::isfinite(err);
+        }
+        if (ok && err <= 1) {
+          t = (dt - t - h <= 1e-14 * dt) ? dt : t + h;
+          for (int s = 0; s < C.ns; ++s) {
+            y[s] = yt[s];
+            k1[s] = k4[s];
+          }
+          ++substeps;
+          h *= std::min(5.0, 0.9 * std::cbrt(1 / std::max(err, 1e-12)));
+        } else {
+          h *= ok ? std::max(0.1, 0.9 * std::cbrt(1 / err)) : 0.25;
+          if (!(h > 1e-14 * dt))
+            throw SimulationError("chemistry (split) at t = " + num(t_now) + ": cell id " +
+                                  std::to_string(ids[j]) +
+                                  ": the reaction step fell below 1e-14 dt (state m = " + num(y[0]) +
+                                  (C.ns > 1 ? ", " + num(y[1]) : std::string()) + ")");
+        }
+      }
+      for (int s = 0; s < C.ns; ++s) m(s, j) = y[s];
+    }
+    return substeps;
+  }
+};
+
+void FixedStepIntegrator::advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) {
+  const long n = std::max<long>(1, static_cast<long>(std::ceil(duration / h * (1 - 1e-12))));
+  const double dt = duration / static_cast<double>(n);
+  st.dt = dt;
+  const Eigen::VectorXd& v = g.cell_volume;
+  Eigen::MatrixXd& m = t.state.m;
+  const double t0 = C.time;
+  const long cg0 = C.cg_iterations;
+  const long rs0 = C.reaction_substeps;
+  C.prepare_range(m, v);
+  const bool doubling = C.p.error_every > 0;
+  for (long k = 0; k < n; ++k) {
+    // Refuse a step past the method's limit at the current state (before it is taken).
+    StepLimit lim;
+    lim.limit = std::numeric_limits<double>::infinity();
+    if (C.p.guards) {
+      lim = C.limit_at(m, v, t.state.id, dt);
+      if (dt > lim.limit) C.refuse(lim, dt, C.time, C.total_steps + 1);
+    }
+    const bool sample = doubling && C.total_steps % C.p.error_every == 0;
+    if (sample) C.m_before = m;
+    step(m, v, dt, k == 0, C.time, t.state.id, true);
+    ++C.total_steps;
+    ++C.err_fixed_steps;
+    C.time = t0 + dt * static_cast<double>(k + 1);
+    if (sample) sample_error(m, v, dt, t.state.id);
+    check_cells(t, g, dt, k);
+    if (C.p.guards) C.guard_state(m, v, t.state.id, dt, lim.limit, C.time, C.total_steps);
+  }
+  st.steps = n;
+  st.t = C.time;
+  st.solver_iterations = C.cg_iterations - cg0;
+  st.reaction_substeps = C.reaction_substeps - rs0;
+  st.min_m = m.cols() ? m.minCoeff() : 0;
+}
+
+// Error sample after a step from C.m_before to the current state `now`: sample_copy's steps on
+// a copy (euler, imex, split: step doubling; imex2: an IMEX Euler step), the local error of the
+// full step = factor x max |m_full - m_copy| / v.
+void FixedStepIntegrator::sample_error(const Eigen::MatrixXd& now, const Eigen::VectorXd& v, double dt,
+                                       const std::vector<std::int64_t>& ids) {
+  const long rs = C.reaction_substeps;
+  double e = std::numeric_limits<double>::infinity();
+  try {
+    C.m_copy = C.m_before;
+    const double factor = sample_copy(v, dt, ids);
+    e = 0;
+    for (Eigen::Index j = 0; j < now.cols(); ++j)
+      for (int s = 0; s < C.ns; ++s) e = std::max(e, factor * std::abs(now(s, j) - C.m_copy(s, j)) / v[j]);
+    if (!std::isfinite(e)) e = std::numeric_limits<double>::infinity();
+  } catch (const SimulationError&) {
+    // the copy failed where the real step did not: the estimate is "unbounded"
+  }
+  C.reaction_substeps = rs;
+  C.err_local_sum += e;
+  ++C.err_samples;
+}
+
+// Blow-up detection after step k of this call: non-finite or negative beyond round-off, or
+// outside the law's domain.
+void FixedStepIntegrator::check_cells(const Tissue& t, const Geometry& g, double dt, long k) {
+  const Eigen::MatrixXd& m = t.state.m;
+  const Eigen::VectorXd& v = g.cell_volume;
+  C.cell_rho.resize(C.ns);
+  for (int j = 0; j < t.num_cells(); ++j) {
+    // cheap screen first: all finite and non-negative, and inside the law's domain
+    bool fine = true;
+    for (int s = 0; s < C.ns; ++s) {
+      const double x = m(s, j);
+      fine = fine && std::isfinite(x) && x >= 0;
+      C.cell_rho[s] = x / v[j];
+    }
+    std::string problem;
+    if (fine) {
+      problem = C.law->domain_problem(C.cell_rho.data());
+      if (problem.empty()) continue;
+    } else {
+      problem = C.cell_problem(m, v, j);
+      if (problem.empty()) continue;  // a negative within round-off
+    }
+    std::ostringstream msg;
+    msg << "chemistry blew up at t = " << num(C.time) << " (step " << C.total_steps << ", " << (k + 1)
+        << " of this call): cell id " << t.state.id[j] << ": " << problem << ". "
+        << C.blowup_cause(dt, C.limit_at_steady_state(t, g));
+    throw SimulationError(msg.str());
+  }
+}
+
+// --- "ros2" --------------------------------------------------------------------------------------
+// "ros2": Rosenbrock ROS2 (Verwer et al. 1999) on the whole system, with step control ----
+// (I - g h J) k1 = f(y),  (I - g h J) k2 = f(y + h k1) - 2 k1,  y+ = y + 3/2 h k1 + 1/2 h k2,
+// g = 1 + 1/sqrt 2: second order, L-stable, one sparse LU per step; J = the exact Jacobian of
+// transport + reactions. Error estimate y+ - (y + h k1) = h/2 (k1 + k2) (the embedded
+// linearly implicit Euler), max norm scaled by tol (|m| + v). Steps that leave the law's
+// domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
+class Ros2Integrator final : public ChemIntegrator {
+ public:
+  explicit Ros2Integrator(Core& core) : C(core) {}
+  Integrator kind() const override { return Integrator::Ros2; }
+  void advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) override;
+
+ private:
+  Core& C;
+  bool use_direct = false;  // BiCGSTAB failed on this topology: sparse LU instead
+  std::uint64_t lu_topo = std::numeric_limits<std::uint64_t>::max();
+  int lu_cells = -1;
+  std::unique_ptr<Eigen::SparseLU<Eigen::SparseMatrix<double>>> lu;
+  Eigen::MatrixXd k1, k2, ytmp, ftmp, jr;
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::SparseMatrix<double> A;
+  Eigen::MatrixXd y_before;
+  bool direct_ = false;  // this call solves with the sparse LU
+
+  void full_rate(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
+    C.concentrations(m, v);
+    C.reactions(v, out);
+    add_transport(C.faces, C.rho, C.mu, out);
+  }
+  bool admissible(const Eigen::MatrixXd& m, const Eigen::VectorXd& v) {
+    std::vector<double> r(C.ns);
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      for (int s = 0; s < C.ns; ++s) {
+        const double x = m(s, j);
+        if (!std::isfinite(x) || x < 0) return false;
+        r[s] = x / v[j];
+      }
+      if (!C.law->domain_problem(r.data()).empty()) return false;
+    }
+    return true;
+  }
+  // A = I - c J at the state m (concentrations in rho already).
+  void assemble(const Eigen::VectorXd& v, double c) {
+    const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
+    trip.clear();
+    trip.reserve(static_cast<std::size_t>(C.ns * C.ns * nc + 4 * C.ns * C.faces.s.size()));
+    jr.resize(C.ns * C.ns, nc);
+    for (Eigen::Index j = 0; j < nc; ++j) {
+      C.law->jacobian(C.rho.col(j).data(), jr.col(j).data());  // d(v R(m/v))/dm = J_R(rho)
+      for (int a = 0; a < C.ns; ++a)
+        for (int b = 0; b < C.ns; ++b)
+          trip.emplace_back(j * C.ns + a, j * C.ns + b, (a == b ? 1.0 : 0.0) - c * jr(a * C.ns + b, j));
+    }
+    for (std::size_t i = 0; i < C.faces.s.size(); ++i) {
+      const int a = C.faces.a[i], b = C.faces.b[i];
+      for (int sp = 0; sp < C.ns; ++sp) {
+        const double w = c * C.mu[sp] * C.faces.s[i];
+        if (w == 0) continue;
+        trip.emplace_back(a * C.ns + sp, a * C.ns + sp, w / v[a]);
+        trip.emplace_back(b * C.ns + sp, b * C.ns + sp, w / v[b]);
+        trip.emplace_back(a * C.ns + sp, b * C.ns + sp, -w / v[b]);
+        trip.emplace_back(b * C.ns + sp, a * C.ns + sp, -w / v[a]);
+      }
+    }
+    A.resize(n, n);
+    A.setFromTriplets(trip.begin(), trip.end());
+    A.makeCompressed();
+  }
+
+  // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
+  // (A species-wise sparse Cholesky of the transport part was tried instead: 35 iterations per
+  // solve and 3x slower on a 500-cell vesicle at gamma = 1, because it leaves out the reaction
+  // coupling, which is O(c gamma) and large at the long steps of a steady pattern.)
+  Eigen::MatrixXd bj;  // (ns*ns) x nc, row-major blocks
+  void block_jacobi() {
+    const Eigen::Index nc = A.rows() / C.ns;
+    bj.resize(C.ns * C.ns, nc);
+    Eigen::MatrixXd blk(C.ns, C.ns);
+    for (Eigen::Index j = 0; j < nc; ++j) {
+      for (int a = 0; a < C.ns; ++a)
+        for (int b = 0; b < C.ns; ++b) blk(a, b) = A.coeff(j * C.ns + a, j * C.ns + b);
+      const Eigen::MatrixXd inv = blk.inverse();
+      for (int a = 0; a < C.ns; ++a)
+        for (int b = 0; b < C.ns; ++b) bj(a * C.ns + b, j) = inv(a, b);
+    }
+  }
+  void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    z.resize(r.size());
+    for (Eigen::Index j = 0; j < bj.cols(); ++j)
+      for (int a = 0; a < C.ns; ++a) {
+        double acc = 0;
+        for (int b = 0; b < C.ns; ++b) acc += bj(a * C.ns + b, j) * r[j * C.ns + b];
+        z[j * C.ns + a] = acc;
+      }
+  }
+  // Solves A x = b: sparse LU (linear_solver = "direct") or right-
+  // preconditioned BiCGSTAB (linear_solver = "iterative") to |r| <= 1e-12 |b|. False when it fails.
+  Eigen::VectorXd bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
+  template <class In, class Out>
+  bool linsolve(const In& b, Out x) {
+    if (C.p.linear_solver == LinearSolver::Direct || use_direct) {
+      x = lu->solve(b);
+      return lu->info() == Eigen::Success;
+    }
+    const double bnorm = b.norm(), stop = 1e-12 * bnorm;
+    if (bnorm == 0) {
+      x.setZero();
+      return true;
+    }
+    Eigen::VectorXd xx;
+    precondition(b, xx);  // initial guess: the block-Jacobi solution
+    bi_r = b - A * xx;
+    bi_rhat = bi_r;
+    double rho_old = 1, alpha = 1, omega = 1;
+    bi_v = Eigen::VectorXd::Zero(b.size());
+    bi_p = bi_v;
+    const int maxit = 300;
+    int it = 0;
+    for (; it < maxit && bi_r.norm() > stop; ++it) {
+      const double rho_new = bi_rhat.dot(bi_r);
+      if (rho_new == 0) break;
+      const double beta = (rho_new / rho_old) * (alpha / omega);
+      bi_p = bi_r + beta * (bi_p - omega * bi_v);
+      precondition(bi_p, bi_ph);
+      bi_v = A * bi_ph;
+      alpha = rho_new / bi_rhat.dot(bi_v);
+      bi_s = bi_r - alpha * bi_v;
+      if (bi_s.norm() <= stop) {
+        xx += alpha * bi_ph;
+        bi_r = bi_s;
+        break;
+      }
+      precondition(bi_s, bi_sh);
+      bi_t = A * bi_sh;
+      const double tt = bi_t.squaredNorm();
+      omega = tt > 0 ? bi_t.dot(bi_s) / tt : 0;
+      xx += alpha * bi_ph + omega * bi_sh;
+      bi_r = bi_s - omega * bi_t;
+      rho_old = rho_new;
+      if (omega == 0) break;
+    }
+    C.cg_iterations += it;
+    x = xx;
+    return bi_r.norm() <= stop && xx.allFinite();
+  }
+  // One ROS2 step of size hs from y (no step control) into out; false when a solve fails or the
+  // result is inadmissible. For the error samples; uses the step's work arrays.
+  bool ros2_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
+    const double g = 1 + 1 / std::sqrt(2.0);
+    const Eigen::Index nc = y.cols(), n = C.ns * nc;
+    const bool direct = C.p.linear_solver == LinearSolver::Direct || use_direct;
+    C.concentrations(y, v);
+    assemble(v, g * hs);
+    if (direct) {
+      if (!lu) return false;
+      lu->factorize(A);
+      if (lu->info() != Eigen::Success) return false;
+    } else {
+      block_jacobi();
+    }
+    C.reactions(v, ftmp);
+    add_transport(C.faces, C.rho, C.mu, ftmp);
+    k1.resize(C.ns, nc);
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                  Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
+      return false;
+    out = y + hs * k1;
+    if (!admissible(out, v)) return false;
+    full_rate(out, v, ftmp);
+    ftmp -= 2 * k1;
+    k2.resize(C.ns, nc);
+    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                  Eigen::Map<Eigen::VectorXd>(k2.data(), n)))
+      return false;
+    out = y + (1.5 * hs) * k1 + (0.5 * hs) * k2;
+    return admissible(out, v);
+  }
+
+  // The LU's ordering is computed once per topology, on the pattern of A (the same for every c).
+  void ensure_lu(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, std::uint64_t topo, bool have_A) {
+    const int nc = static_cast<int>(m.cols());
+    if (lu && topo == lu_topo && nc == lu_cells) return;
+    lu = std::make_unique<Eigen::SparseLU<Eigen::SparseMatrix<double>>>();
+    lu_topo = topo;
+    lu_cells = nc;
+    if (!have_A) {
+      C.concentrations(m, v);
+      assemble(v, 1.0);
+    }
+    lu->analyzePattern(A);
+  }
+  // BiCGSTAB is cheap while c = g h gamma phi (Sum s / v) is moderate; at long steps with a
+  // stiff transport it stalls (1e6 iterations and 650 rejected steps for 2 time units on the
+  // 2525-cell Fig 4 vesicle at gamma = 100, against 18 LU steps in 1 s). On the first
+  // failure the sparse LU takes over until the topology changes.
+  template <class In, class Out>
+  bool solve_or_switch(const In& rhs, Out out, const Eigen::MatrixXd& m, const Eigen::VectorXd& v,
+                       std::uint64_t topo) {
+    if (linsolve(rhs, out)) return true;
+    if (direct_) return false;
+    use_direct = direct_ = true;
+    ensure_lu(m, v, topo, true);
+    lu->factorize(A);
+    if (lu->info() != Eigen::Success) return false;
+    return linsolve(rhs, out);
+  }
+  // One attempt of a step hs from m into ytmp. False when a solve fails or a stage is
+  // inadmissible; else err = the weighted RMS local error (as in CVODE / Hairer-Wanner: per
+  // entry relative to tol (|m| + v); positivity is guarded separately by rejecting inadmissible
+  // steps) and step_err = the max local error in concentration units.
+  bool attempt(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, double hs, std::uint64_t topo, double& err,
+               double& step_err) {
+    const double g = 1 + 1 / std::sqrt(2.0), tol = C.p.step_tolerance;
+    const Eigen::Index nc = m.cols(), n = C.ns * nc;
+    C.concentrations(m, v);
+    assemble(v, g * hs);
+    if (direct_) {
+      lu->factorize(A);
+      if (lu->info() != Eigen::Success) return false;
+    } else {
+      block_jacobi();
+    }
+    C.reactions(v, ftmp);
+    add_transport(C.faces, C.rho, C.mu, ftmp);
+    k1.resize(C.ns, nc);
+    bool ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                              Eigen::Map<Eigen::VectorXd>(k1.data(), n), m, v, topo);
+    ytmp = m + hs * k1;
+    if (!(ok && admissible(ytmp, v))) return false;
+    full_rate(ytmp, v, ftmp);
+    ftmp -= 2 * k1;
+    k2.resize(C.ns, nc);
+    ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
+                         Eigen::Map<Eigen::VectorXd>(k2.data(), n), m, v, topo);
+    ytmp = m + (1.5 * hs) * k1 + (0.5 * hs) * k2;
+    if (!(ok && admissible(ytmp, v))) return false;
+    err = 0;
+    step_err = 0;
+    for (Eigen::Index j = 0; j < nc; ++j)
+      for (int s = 0; s < C.ns; ++s) {
+        const double d = 0.5 * hs * (k1(s, j) + k2(s, j));
+        const double e = d / (tol * (std::abs(m(s, j)) + v[j]));
+        err += e * e;
+        step_err = std::max(step_err, std::abs(d) / v[j]);  // concentration units
+      }
+    err = std::sqrt(err / static_cast<double>(n));
+    return std::isfinite(err);
+  }
+  // Step doubling on a copy after the accepted step hs from y_before to ytmp: the same step as
+  // two halves (Richardson, order 2: the full step's local error is 4/3 |y_h - y_h/2|). The
+  // next step reassembles and refactors anyway, so the run is unchanged.
+  void sample(const Eigen::VectorXd& v, double hs) {
+    const Eigen::MatrixXd y_full = ytmp;
+    Eigen::MatrixXd half;
+    double e = std::numeric_limits<double>::quiet_NaN();
+    if (ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half)) {
+      e = 0;
+      for (Eigen::Index j = 0; j < y_full.cols(); ++j)
+        for (int s = 0; s < C.ns; ++s)
+          e = std::max(e, 4.0 / 3.0 * std::abs(y_full(s, j) - half(s, j)) / v[j]);
+    }
+    if (std::isfinite(e)) {
+      C.ros_sample_sum += e;
+      ++C.ros_samples;
+    }
+  }
+  [[noreturn]] void step_too_small(const Eigen::MatrixXd& m, const Eigen::VectorXd& v,
+                                   const std::vector<std::int64_t>& ids, double t) const {
+    // name the worst cell
+    Eigen::Index worst = 0;
+    for (Eigen::Index j = 0; j < m.cols(); ++j)
+      if (m.col(j).minCoeff() / v[j] < m.col(worst).minCoeff() / v[worst]) worst = j;
+    throw SimulationError("chemistry (ros2): the step fell below 1e-14 at t = " + num(C.time + t) +
+                          "; the state leaves the law's domain (cell id " + std::to_string(ids[worst]) +
+                          ": m = " + num(m(0, worst)) + (C.ns > 1 ? ", " + num(m(1, worst)) : std::string()) +
+                          ")");
+  }
+
+  // Advances m by `duration` with adaptive steps capped at hmax; returns the accepted steps.
+  long ros2(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double duration, double hmax, std::uint64_t topo,
+            const std::vector<std::int64_t>& ids, long& rejected) {
+    const Eigen::Index nc = m.cols();
+    if (topo != lu_topo || static_cast<int>(nc) != lu_cells) use_direct = false;  // retry BiCGSTAB
+    direct_ = C.p.linear_solver == LinearSolver::Direct || use_direct;
+    if (direct_) ensure_lu(m, v, topo, false);
+    double h = C.ros_h > 0 ? C.ros_h : std::min(hmax, 1e-3 / std::max(1.0, C.p.gamma));
+    double t = 0;
+    long accepted = 0;
+    while (t < duration) {
+      const bool last = h >= duration - t;
+      const double hs = last ? duration - t : h;
+      double err = std::numeric_limits<double>::infinity(), step_err = 0;
+      const bool ok = attempt(m, v, hs, topo, err, step_err);
+      if (ok && err <= 1) {
+        if (C.p.error_every > 0 && C.err_steps % C.p.error_every == 0) y_before = m;
+        m = ytmp;
+        t = last ? duration : t + hs;
+        ++accepted;
+        C.err_accum += step_err;
+        ++C.err_steps;
+        if (C.p.error_every > 0 && (C.err_steps - 1) % C.p.error_every == 0) sample(v, hs);
+        const double grow = std::min(4.0, 0.8 / std::sqrt(std::max(err, 1e-8)));
+        if (!last || hs >= h) h = std::min(hmax, hs * grow);  // a short final step does not shrink h
+      } else {
+        ++rejected;
+        h = hs * (ok ? std::max(0.2, 0.8 / std::sqrt(err)) : 0.25);
+        if (!(h > 1e-14 * std::max(1.0, duration))) step_too_small(m, v, ids, t);
+      }
+    }
+    C.ros_h = h;
+    return accepted;
+  }
+};
+
+void Ros2Integrator::advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) {
+  const Eigen::VectorXd& v = g.cell_volume;
+  Eigen::MatrixXd& m = t.state.m;
+  long rejected = 0;
+  const long it0 = C.cg_iterations;
+  st.steps = ros2(m, v, duration, h, t.topology_version, t.state.id, rejected);
+  st.rejected_steps = rejected;
+  C.ros_rejected += rejected;
+  st.solver_iterations = C.cg_iterations - it0;
+  C.total_steps += st.steps;
+  C.time += duration;
+  st.t = C.time;
+  st.dt = duration / static_cast<double>(std::max<long>(1, st.steps));
+  st.min_m = m.cols() ? m.minCoeff() : 0;
+  C.prepare_range(m, v);
+  if (C.p.guards)
+    C.guard_state(m, v, t.state.id, st.dt, std::numeric_limits<double>::infinity(), C.time, C.total_steps);
+}
+
+}  // namespace
+
+std::unique_ptr<ChemIntegrator> make_integrator(Integrator kind, Core& core) {
+  switch (kind) {
+    case Integrator::Imex:
+      return std::make_unique<ImexIntegrator>(core);
+    case Integrator::Imex2:
+      return std::make_unique<Imex2Integrator>(core);
+    case Integrator::Split:
+      return std::make_unique<SplitIntegrator>(core);
+    case Integrator::Ros2:
+      return std::make_unique<Ros2Integrator>(core);
+    case Integrator::Euler:
+      break;
+  }
+  return std::make_unique<EulerIntegrator>(core);
+}
+
+}  // namespace tv::chem::detail
