@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "geometry/validity.h"
+#include "src/mechanics/energy_terms.h"
 #include "src/mechanics/implicit.h"
 #include "src/mechanics/integrators.h"
 #include "src/mechanics/parallel.h"
@@ -48,6 +49,16 @@ void validate(const Params& p) {
   if (p.error_every < 0)
     throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
   if (p.threads < 0) throw InvalidInput("run.threads must be >= 0 (got " + std::to_string(p.threads) + ")");
+  std::size_t known = 0;  // the keys of p.terms that some registered term declares
+  for (const auto& e : energy_terms())
+    for (const auto& k : e.keys) {
+      known += p.terms.count(k.name);
+      if (const std::string why = k.problem(p); !why.empty())
+        throw InvalidInput("mechanics." + k.name + " " + why + " (got " + k.get(p) + ")");
+    }
+  if (known != p.terms.size())
+    throw InvalidInput("mechanics: a parameter of Params::terms belongs to no registered energy term (" +
+                       std::to_string(p.terms.size() - known) + " unknown)");
   if (p.solver != "direct" && p.solver != "iterative")
     throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
   if (p.integrator != "euler" && p.integrator != "rk" && p.integrator != "implicit")
@@ -57,8 +68,8 @@ void validate(const Params& p) {
 
 std::unique_ptr<EnergyModel> make_model(const Params& p) {
   auto m = std::make_unique<EnergyModel>();
-  m->add(std::make_unique<VolumeElasticity>(p.kv));
-  if (p.kappa_s != 0) m->add(std::make_unique<SurfaceTension>(p.kappa_s));
+  for (const auto& e : energy_terms())
+    if (auto term = e.make(p)) m->add(std::move(term));
   m->set_threads(resolve_threads(p.threads));
   return m;
 }
@@ -89,7 +100,8 @@ Mechanics::~Mechanics() = default;
 
 void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
   validate(p);
-  const bool model_same = p.kv == p_.kv && p.kappa_s == p_.kappa_s && p.threads == p_.threads;
+  const bool model_same =
+      p.kv == p_.kv && p.kappa_s == p_.kappa_s && p.terms == p_.terms && p.threads == p_.threads;
   const bool friction_same = p.eta_c == p_.eta_c && p.solver == p_.solver && p.integrator == p_.integrator &&
                              p.tolerance == p_.tolerance && p.max_iterations == p_.max_iterations;
   p_ = p;

@@ -2,6 +2,7 @@
 // detection (docs/model.md §3). The scene loop calls topology_changed() after each recompile and
 // advance() once per mechanics interval; everything runs on the compiled flat form.
 #pragma once
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,6 +18,8 @@ namespace tv::mech {
 
 struct Params {
   double kv = 10, kappa_s = 0.2, eta_c = 0.25, dt = 0.005;
+  // The registered energy terms' own keys by name (src/mechanics/energy_terms.h; unset: default).
+  std::map<std::string, double> terms;
   std::string solver = "direct";     // "direct" | "iterative"
   std::string integrator = "euler";  // "euler" | "rk" (adaptive) | "implicit" (stiff)
   double tolerance = 1e-5;           // E_th for iterative; error tolerance for rk (unless rk_tolerance > 0)
@@ -123,7 +126,7 @@ class Mechanics {
   void reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
 };
 
-// The model Params describe: volume elasticity + surface tension.
+// The model Params describe: every registered energy term that is on (energy_terms.h).
 std::unique_ptr<EnergyModel> make_model(const Params& p);
 
 }  // namespace tv::mech

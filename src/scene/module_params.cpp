@@ -2,12 +2,23 @@
 
 #include <algorithm>
 
+#include "src/mechanics/energy_terms.h"
 #include "src/turing/reaction.h"
 
 namespace tv::scene {
 
+namespace {
+// Every key of `t` the scene's `section` holds (given or defaulted) into p.
+template <class P>
+void read_table(const Scene& sc, const char* section, const param::Table<P>& t, P& p) {
+  for (const auto& k : t)
+    if (sc.has_key(section, k.name)) k.set(p, sc.value(section, k.name));
+}
+}  // namespace
+
 mech::Params mechanics_params(const Scene& sc) {
   mech::Params p;
+  for (const auto& e : mech::energy_terms()) read_table(sc, "mechanics", e.keys, p);
   p.kv = sc.real("mechanics", "kv");
   p.kappa_s = sc.real("mechanics", "kappa_s");
   p.eta_c = sc.real("mechanics", "eta_c");
@@ -25,15 +36,6 @@ mech::Params mechanics_params(const Scene& sc) {
   mech::validate(p);
   return p;
 }
-
-namespace {
-// Every key of `t` the scene's `section` holds (given or defaulted) into p.
-template <class P>
-void read_table(const Scene& sc, const char* section, const param::Table<P>& t, P& p) {
-  for (const auto& k : t)
-    if (sc.has_key(section, k.name)) k.set(p, sc.value(section, k.name));
-}
-}  // namespace
 
 chem::Params turing_params(const Scene& sc) {
   chem::Params p;

@@ -11,6 +11,7 @@
 
 #include "geometry/types.h"
 #include "src/growth/growth.h"
+#include "src/mechanics/energy_terms.h"
 #include "src/mechanics/mechanics.h"
 #include "src/turing/params.h"
 #include "src/turing/reaction.h"
@@ -169,6 +170,9 @@ std::vector<KeySpec> build_schema() {
   for (auto& k : turing)
     if (k.key == "model") k.choices = law_choices();
   for (const auto& e : chem::reaction_entries()) add_table(turing, "turing", e.keys);
+  std::vector<KeySpec> terms;  // the registered energy terms' own keys (src/mechanics/energy_terms.h)
+  for (const auto& e : mech::energy_terms()) add_table(terms, "mechanics", e.keys);
+  turing.insert(turing.begin(), terms.begin(), terms.end());
   const auto at =
       std::find_if(keys.begin(), keys.end(), [](const KeySpec& k) { return k.section == "growth"; });
   keys.insert(at, turing.begin(), turing.end());
