@@ -18,7 +18,7 @@ EnergyTermEntry term_surface_tension() {
 }
 
 // The registered terms: one name per term in this list (each defines EnergyTermEntry term_<name>()).
-#define TV_ENERGY_TERMS(X) X(volume_elasticity) X(surface_tension)
+#define TV_ENERGY_TERMS(X) X(volume_elasticity) X(surface_tension) X(line_tension)
 
 #define TV_DECLARE_TERM(n) EnergyTermEntry term_##n();
 TV_ENERGY_TERMS(TV_DECLARE_TERM)
