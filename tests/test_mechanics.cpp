@@ -55,6 +55,18 @@ Eigen::Matrix3Xd fd_gradient(const EnergyModel& m, const Tissue& t, double h) {
   return G;
 }
 
+// The side a of a cube (v0 = 1) at rest under E(a) = kv/2 (a^3 - 1)^2 + 6 kappa a^2 + 12 lambda a:
+// Newton on dE/da = 3 kv a^2 (a^3 - 1) + 12 kappa a + 12 lambda = 0 from a = 1.
+double cube_equilibrium(double kv, double kappa, double lambda) {
+  double a = 1.0;
+  for (int k = 0; k < 50; ++k) {
+    const double f = kv * (a * a * a - 1.0) * 3 * a * a + 12 * kappa * a + 12 * lambda;
+    const double df = kv * (15 * a * a * a * a - 6 * a) + 12 * kappa;
+    a -= f / df;
+  }
+  return a;
+}
+
 // Relative error of the analytic gradient against central differences. With h = 1e-5 the
 // truncation error is ~h^2 |U'''| ~ 1e-10 and the rounding error ~ eps |U| / h ~ 1e-10, both far
 // below the 1e-6 the issue asks for.
@@ -350,13 +362,7 @@ TEST(Mechanics, SingleCubeRelaxesToTheAnalyticEquilibrium) {
   StepStats st;
   for (int k = 0; k < 40 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
   EXPECT_LT(st.max_speed, 1e-11);
-  // Newton on f(a) = kv a^2 (a^3 - 1) + 4 kappa a  (3 a^2 times dE/da / 3, v0 = 1).
-  double a = 1.0;
-  for (int k = 0; k < 50; ++k) {
-    const double f = p.kv * (a * a * a - 1.0) * 3 * a * a + 12 * p.kappa_s * a;
-    const double df = p.kv * (15 * a * a * a * a - 6 * a) + 12 * p.kappa_s;
-    a -= f / df;
-  }
+  const double a = cube_equilibrium(p.kv, p.kappa_s, 0);
   Geometry g;
   compute_geometry(t.topo, t.X, g);
   EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
@@ -589,4 +595,87 @@ TEST(Mechanics, VesicleRelaxesToSteadyStateWithEveryIntegrator) {
     EXPECT_LT(st.max_speed, 1e-6) << integ << " at t = " << time;
     EXPECT_NEAR(st.energy, U0, 1e-9 * U0) << integ;
   }
+}
+
+// The registered line-tension term (src/mechanics/line_tension.cpp), selected through
+// Params::terms as a scene's mechanics.line_tension does.
+namespace {
+Params with_line_tension(double lambda) {
+  Params p;
+  p.terms["line_tension"] = lambda;
+  return p;
+}
+bool has_term(const EnergyModel& m, const std::string& name) {
+  for (const auto& term : m.terms())
+    if (term->name() == name) return true;
+  return false;
+}
+}  // namespace
+
+TEST(LineTension, OffByDefaultOnWhenSet) {
+  EXPECT_FALSE(has_term(*make_model(Params{}), "line_tension"));
+  EXPECT_FALSE(has_term(*make_model(with_line_tension(0)), "line_tension"));
+  EXPECT_TRUE(has_term(*make_model(with_line_tension(0.3)), "line_tension"));
+  Params bad = with_line_tension(-1);
+  try {
+    validate(bad);
+    FAIL() << "a negative line tension was accepted";
+  } catch (const tv::InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("mechanics.line_tension must be >= 0"), std::string::npos) << e.what();
+  }
+  Params unknown;
+  unknown.terms["no_such_term_key"] = 1;
+  EXPECT_THROW(validate(unknown), tv::InvalidInput);
+}
+
+TEST(LineTension, EnergyIsLambdaTimesTotalEdgeLength) {
+  // Truncated octahedron of edge a: 36 edges, so the term adds exactly 36 a Lambda.
+  const double a = 0.7, lambda = 0.3;
+  Tissue t = Tissue::from_polys(build_truncated_octahedron(a));
+  Geometry g;
+  const double U0 = make_model(Params{})->energy(t.topo, t.X, t.state.v_eq, g);
+  const double U1 = make_model(with_line_tension(lambda))->energy(t.topo, t.X, t.state.v_eq, g);
+  ASSERT_EQ(t.topo.num_edges(), 36);
+  EXPECT_NEAR(U1 - U0, 36 * a * lambda, 1e-12);
+}
+
+TEST(LineTension, GradientMatchesFiniteDifferences) {
+  for (unsigned seed : {3u, 4u}) {
+    Tissue t = perturbed_block(2, 2, 2, 0.1, seed);
+    random_veq(t, seed + 10);
+    EXPECT_LT(gradient_error(*make_model(with_line_tension(0.25)), t), 1e-6) << "seed " << seed;
+    // the term's own share of the gradient is the analytic Lambda (x_a - x_b) / l per edge
+    auto alone = make_model(with_line_tension(0.25));
+    auto base = make_model(Params{});
+    Geometry g;
+    Eigen::Matrix3Xd G1, G0;
+    alone->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G1);
+    base->energy_and_gradient(t.topo, t.X, t.state.v_eq, g, G0);
+    Eigen::Matrix3Xd Gl = Eigen::Matrix3Xd::Zero(3, t.num_vertices());
+    for (int k = 0; k < t.topo.num_edges(); ++k) {
+      const Vec3 d = t.X.col(t.topo.edge_a[k]) - t.X.col(t.topo.edge_b[k]);
+      Gl.col(t.topo.edge_a[k]) += 0.25 * d.normalized();
+      Gl.col(t.topo.edge_b[k]) -= 0.25 * d.normalized();
+    }
+    EXPECT_LT((G1 - G0 - Gl).norm(), 1e-12 * (G0.norm() + Gl.norm()));
+  }
+}
+
+TEST(LineTension, CubeRelaxesToTheAnalyticEquilibrium) {
+  // E(a) = kv/2 (a^3 - 1)^2 + 6 kappa a^2 + 12 Lambda a (12 edges of length a, v0 = 1); the
+  // cube keeps its shape by symmetry, so dE/da = 3 kv a^2 (a^3 - 1) + 12 kappa a + 12 Lambda = 0.
+  Params p = with_line_tension(0.5);
+  p.kv = 10;
+  p.kappa_s = 0.2;
+  Tissue t = Tissue::from_polys(build_cube(1.2));
+  t.state.v_eq[0] = 1.0;
+  Mechanics mech(p);
+  StepStats st;
+  for (int k = 0; k < 60 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
+  EXPECT_LT(st.max_speed, 1e-11);
+  const double a = cube_equilibrium(p.kv, p.kappa_s, 0.5);
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
+  EXPECT_NEAR(g.cell_area[0], 6 * a * a, 1e-9);
 }

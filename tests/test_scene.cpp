@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "geometry/types.h"
+#include "src/mechanics/energy_terms.h"
 #include "src/scene/module_params.h"
 #include "src/scene/scene.h"
 
@@ -146,4 +147,22 @@ TEST(Scene, DefaultsAreTheModulesParams) {
   EXPECT_EQ(g.v_th, g0.v_th);
   // and --keys prints those same defaults
   EXPECT_NE(tv::scene::schema_reference().find("tolerance = 1e-10"), std::string::npos);
+}
+
+// A registered energy term's own keys are [mechanics] scene keys (src/mechanics/energy_terms.h):
+// mechanics.line_tension selects the line-tension term of src/mechanics/line_tension.cpp.
+TEST(Scene, EnergyTermKeysSelectTheTerm) {
+  auto line_tension_of = [](const std::string& text) {
+    const tv::mech::Params p = tv::scene::mechanics_params(Scene::parse(text, "s.toml"));
+    const auto model = tv::mech::make_model(p);
+    for (const auto& term : model->terms())
+      if (term->name() == "line_tension") return tv::mech::term_param(p, "line_tension");
+    return -1.0;  // no such term in the model
+  };
+  EXPECT_EQ(line_tension_of("[mechanics]\n"), -1.0);  // default 0: the term is off
+  EXPECT_EQ(line_tension_of("[mechanics]\nline_tension = 0.25\n"), 0.25);
+  EXPECT_NE(error_of("[mechanics]\nline_tension = -1\n").find("line_tension"), std::string::npos);
+  // a --set override reaches it too
+  const Scene s = Scene::parse("[mechanics]\n", "s.toml", {"mechanics.line_tension=0.5"});
+  EXPECT_EQ(tv::mech::term_param(tv::scene::mechanics_params(s), "line_tension"), 0.5);
 }
