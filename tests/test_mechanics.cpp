@@ -67,6 +67,23 @@ double cube_equilibrium(double kv, double kappa, double lambda) {
   return a;
 }
 
+// Relaxes a cube of side 1.2 (v_eq = 1) under p (line tension `lambda`) to rest and checks its
+// volume and area against cube_equilibrium; returns its final geometry.
+Geometry relaxed_cube(const Params& p, double lambda) {
+  Tissue t = Tissue::from_polys(build_cube(1.2));
+  t.state.v_eq[0] = 1.0;
+  Mechanics mech(p);
+  StepStats st;
+  for (int k = 0; k < 60 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
+  EXPECT_LT(st.max_speed, 1e-11);
+  const double a = cube_equilibrium(p.kv, p.kappa_s, lambda);
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
+  EXPECT_NEAR(g.cell_area[0], 6 * a * a, 1e-9);
+  return g;
+}
+
 // Relative error of the analytic gradient against central differences. With h = 1e-5 the
 // truncation error is ~h^2 |U'''| ~ 1e-10 and the rounding error ~ eps |U| / h ~ 1e-10, both far
 // below the 1e-6 the issue asks for.
@@ -356,17 +373,7 @@ TEST(Mechanics, SingleCubeRelaxesToTheAnalyticEquilibrium) {
   Params p;
   p.kv = 10;
   p.kappa_s = 0.2;
-  Tissue t = Tissue::from_polys(build_cube(1.2));
-  t.state.v_eq[0] = 1.0;
-  Mechanics mech(p);
-  StepStats st;
-  for (int k = 0; k < 40 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
-  EXPECT_LT(st.max_speed, 1e-11);
-  const double a = cube_equilibrium(p.kv, p.kappa_s, 0);
-  Geometry g;
-  compute_geometry(t.topo, t.X, g);
-  EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
-  EXPECT_NEAR(g.cell_area[0], 6 * a * a, 1e-9);
+  const Geometry g = relaxed_cube(p, 0);
   // The general condition from the final surface.
   EXPECT_NEAR(p.kv * (g.cell_volume[0] - 1.0), -(2.0 / 3.0) * p.kappa_s * g.cell_area[0] / g.cell_volume[0], 1e-9);
 }
@@ -667,15 +674,5 @@ TEST(LineTension, CubeRelaxesToTheAnalyticEquilibrium) {
   Params p = with_line_tension(0.5);
   p.kv = 10;
   p.kappa_s = 0.2;
-  Tissue t = Tissue::from_polys(build_cube(1.2));
-  t.state.v_eq[0] = 1.0;
-  Mechanics mech(p);
-  StepStats st;
-  for (int k = 0; k < 60 && (k == 0 || st.max_speed > 1e-11); ++k) st = mech.advance(t, 1.0);
-  EXPECT_LT(st.max_speed, 1e-11);
-  const double a = cube_equilibrium(p.kv, p.kappa_s, 0.5);
-  Geometry g;
-  compute_geometry(t.topo, t.X, g);
-  EXPECT_NEAR(g.cell_volume[0], a * a * a, 1e-9);
-  EXPECT_NEAR(g.cell_area[0], 6 * a * a, 1e-9);
+  relaxed_cube(p, 0.5);
 }
