@@ -98,8 +98,11 @@ tv_sources(TV_SIM_SRC
     src/growth/growth.cpp
     src/load.cpp
     src/mechanics/energy.cpp
+    src/mechanics/energy_terms.cpp
     src/mechanics/friction.cpp
     src/mechanics/implicit.cpp
+    src/mechanics/integrators.cpp
+    src/mechanics/line_tension.cpp
     src/mechanics/mechanics.cpp
     src/run/coupled_bench.cpp
     src/run/modules/division.cpp
@@ -123,6 +126,7 @@ tv_sources(TV_SIM_SRC
     src/scene/module_params.cpp
     src/scene/scene.cpp
     src/turing/brusselator.cpp
+    src/turing/integrators.cpp
     src/turing/reaction.cpp
     src/turing/turing.cpp
     src/vtu_read.cpp)
