@@ -9,7 +9,10 @@
 
 namespace tv {
 
-void finish_compiled(Compiled& c) {
+namespace {
+
+// Cell -> distinct vertices (first occurrence over the cell's faces in order) and N_i.
+void finish_cell_vertices(Compiled& c) {
   const int nc = c.num_cells, nv = c.num_vertices;
   c.cellv_ptr.assign(nc + 1, 0);
   c.cellv_idx.clear();
@@ -29,6 +32,23 @@ void finish_compiled(Compiled& c) {
     }
     c.cellv_ptr[j + 1] = static_cast<int>(c.cellv_idx.size());
   }
+}
+
+void finish_edges_and_interior(Compiled& c, const std::vector<std::uint64_t>& keys) {
+  c.edge_a.resize(keys.size());
+  c.edge_b.resize(keys.size());
+  for (std::size_t e = 0; e < keys.size(); ++e) {
+    std::tie(c.edge_a[e], c.edge_b[e]) = edge_key_ends(keys[e]);
+  }
+  c.interior_faces.clear();
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.face_cell1[f] >= 0) c.interior_faces.push_back(f);
+}
+
+}  // namespace
+
+void finish_compiled(Compiled& c) {
+  finish_cell_vertices(c);
   std::vector<std::uint64_t> keys;
   keys.reserve(c.face_vtx.size());
   for (int f = 0; f < c.num_faces; ++f) {
@@ -39,14 +59,12 @@ void finish_compiled(Compiled& c) {
   }
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  c.edge_a.resize(keys.size());
-  c.edge_b.resize(keys.size());
-  for (std::size_t e = 0; e < keys.size(); ++e) {
-    std::tie(c.edge_a[e], c.edge_b[e]) = edge_key_ends(keys[e]);
-  }
-  c.interior_faces.clear();
-  for (int f = 0; f < c.num_faces; ++f)
-    if (c.face_cell1[f] >= 0) c.interior_faces.push_back(f);
+  finish_edges_and_interior(c, keys);
+}
+
+void finish_compiled(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys) {
+  finish_cell_vertices(c);
+  finish_edges_and_interior(c, sorted_edge_keys);
 }
 
 Compiled compile_polys(const PolyTissue& t) {

@@ -1,5 +1,6 @@
 // The compiled flat form of the cell network: every hot loop runs on this, never on darts.
-// Rebuilt from the CGAL map after each topology change (CellNetwork::compile).
+// Rebuilt after each topology change (CellNetwork::compile) from per-cell loops the network
+// keeps current, so only the changed cells are walked in the CGAL map.
 #pragma once
 #include "geometry/types.h"
 
@@ -43,5 +44,8 @@ Compiled compile_polys(const PolyTissue& t);
 // Finishes the derived arrays (cell vertices, N_i, edges, interior faces) from the
 // face and cell-face arrays. Shared by both compile routes.
 void finish_compiled(Compiled& c);
+// The same with the unique undirected edge keys (geometry/edge_key.h) given in ascending order:
+// the network keeps them current across topology changes, so a recompile sorts no edges.
+void finish_compiled(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys);
 
 }  // namespace tv

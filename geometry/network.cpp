@@ -19,7 +19,19 @@ namespace {
 struct DartInfo {
   int v = -1;     // origin vertex id (index into Positions)
   int cell = -1;  // cell index
+  int loop = -1;  // index of the dart's face loop in its cell's loop list (CellLoops)
   FaceKind kind = FaceKind::Unknown;
+};
+
+// One cell's face loops in the order compile() meets them (CGAL's walk over the 3-cell's darts
+// from its first dart), each from the dart met first, with its kind and the loop on the other
+// side (cell, loop index; -1 on the tissue surface). Kept current by build and replace_cells,
+// so that a compile walks only the cells a topology change made.
+struct CellLoops {
+  std::vector<int> ptr{0}, vtx;  // loop k = vtx[ptr[k] .. ptr[k+1])
+  std::vector<FaceKind> kind;
+  std::vector<int> partner_cell, partner_loop;
+  int size() const { return static_cast<int>(kind.size()); }
 };
 
 struct Items {
@@ -41,6 +53,62 @@ std::string loop_str(const std::vector<int>& l) {
   return s.str();
 }
 
+bool same_compiled(const Compiled& a, const Compiled& b) {
+  return a.num_vertices == b.num_vertices && a.num_faces == b.num_faces && a.num_cells == b.num_cells &&
+         a.face_ptr == b.face_ptr && a.face_vtx == b.face_vtx && a.face_cell0 == b.face_cell0 &&
+         a.face_cell1 == b.face_cell1 && a.face_kind == b.face_kind && a.cell_ptr == b.cell_ptr &&
+         a.cell_face == b.cell_face && a.cell_face_sign == b.cell_face_sign && a.cellv_ptr == b.cellv_ptr &&
+         a.cellv_idx == b.cellv_idx && a.vertex_cell_count == b.vertex_cell_count && a.edge_a == b.edge_a &&
+         a.edge_b == b.edge_b && a.interior_faces == b.interior_faces;
+}
+
+// The vertex ids of the face loop of d0, from d0.
+std::vector<int> loop_vertices(const CMap& m, DartC d0) {
+  std::vector<int> l;
+  DartC d = d0;
+  do {
+    l.push_back(m.info(d).v);
+    d = m.beta<1>(d);
+  } while (d != d0);
+  return l;
+}
+
+// A face's key in the free-face index: its sorted vertex ids as bytes.
+std::string face_key_of(const CMap& m, DartC d) {
+  std::vector<int> key = loop_vertices(m, d);
+  std::sort(key.begin(), key.end());
+  return std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+}
+
+// check(): the persistent index of free faces matches the map.
+void check_free_face_index(const CMap& m, const std::unordered_map<std::string, Dart>& free_faces,
+                           MapReport& r) {
+  std::size_t free_loops = 0;
+  const auto mark = m.get_new_mark();
+  for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
+    if (m.is_marked(it, mark)) continue;
+    DartC d = it;
+    do {
+      m.mark(d, mark);
+      d = m.beta<1>(d);
+    } while (d != DartC(it));
+    if (m.is_free<3>(it)) {
+      ++free_loops;
+      auto f = free_faces.find(face_key_of(m, it));
+      if (f == free_faces.end()) r.problems.push_back("free-face index misses a surface face");
+    }
+  }
+  m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
+  if (free_loops != free_faces.size())
+    r.problems.push_back("free-face index holds " + std::to_string(free_faces.size()) +
+                         " faces, the map has " + std::to_string(free_loops));
+  for (const auto& [k, d] : free_faces)
+    if (!m.is_free<3>(d) || face_key_of(m, d) != k) {
+      r.problems.push_back("free-face index entry is stale");
+      break;
+    }
+}
+
 }  // namespace
 
 struct CellNetwork::Impl {
@@ -50,12 +118,132 @@ struct CellNetwork::Impl {
   // Every 3-free face (tissue surface), by its sorted vertex ids: kept up to date by build and
   // replace_cells so that a topology change costs O(patch), not a scan of the whole map.
   std::unordered_map<std::string, Dart> free_faces;
+  std::vector<CellLoops> loops;  // by cell index
+  // Every undirected edge of the loops (geometry/edge_key.h) with the number of cell loops using
+  // it, and the keys in ascending order: the compiled edge list without a sort per compile.
+  std::unordered_map<std::uint64_t, int> edge_uses;
+  std::vector<std::uint64_t> edge_keys;
 
-  static std::string face_key(const CMap& m, DartC d) {
-    std::vector<int> key = loop_of(m, d);
-    std::sort(key.begin(), key.end());
-    return std::string(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
+  // Walks cell j's darts as compile() does and records its loops (partners not yet linked);
+  // every dart gets its loop index. Returns the first dart of each loop.
+  std::vector<Dart> cache_cell(int j) {
+    CellLoops& L = loops[j];
+    L = CellLoops{};
+    std::vector<Dart> firsts;
+    const auto mark = map.get_new_mark();
+    for (auto it = map.darts_of_cell<3>(cell_dart[j]).begin(), end = map.darts_of_cell<3>(cell_dart[j]).end();
+         it != end; ++it) {
+      Dart d0 = it;
+      if (map.is_marked(d0, mark)) continue;
+      const int k = L.size();
+      Dart d = d0;
+      do {
+        map.mark(d, mark);
+        map.info(d).loop = k;
+        L.vtx.push_back(map.info(d).v);
+        d = map.beta<1>(d);
+      } while (d != d0);
+      L.ptr.push_back(static_cast<int>(L.vtx.size()));
+      L.kind.push_back(map.info(d0).kind);
+      firsts.push_back(d0);
+    }
+    for (Dart d0 : firsts) {
+      Dart d = d0;
+      do {
+        map.unmark(d, mark);
+        d = map.beta<1>(d);
+      } while (d != d0);
+    }
+    map.free_mark(mark);
+    L.partner_cell.assign(firsts.size(), -1);
+    L.partner_loop.assign(firsts.size(), -1);
+    return firsts;
   }
+
+  // Links cell j's loops (first darts `firsts`) with the loops 3-sewn to them, both ways.
+  void link_cell(int j, const std::vector<Dart>& firsts) {
+    for (std::size_t k = 0; k < firsts.size(); ++k) {
+      if (map.is_free<3>(firsts[k])) continue;
+      const DartInfo& o = map.info(map.beta<3>(firsts[k]));
+      loops[j].partner_cell[k] = o.cell;
+      loops[j].partner_loop[k] = o.loop;
+      loops[o.cell].partner_cell[o.loop] = j;
+      loops[o.cell].partner_loop[o.loop] = static_cast<int>(k);
+    }
+  }
+
+  // Adds (+1) or removes (-1) cell j's loop edges from the edge counts; `touched` collects the keys.
+  void count_edges(int j, int delta, std::vector<std::uint64_t>& touched) {
+    const CellLoops& L = loops[j];
+    for (int k = 0; k < L.size(); ++k) {
+      const int b = L.ptr[k], n = L.ptr[k + 1] - b;
+      for (int i = 0; i < n; ++i) {
+        const std::uint64_t key = undirected_edge_key(L.vtx[b + i], L.vtx[b + (i + 1) % n]);
+        edge_uses[key] += delta;
+        touched.push_back(key);
+      }
+    }
+  }
+
+  // Brings edge_keys up to date with edge_uses for the keys `touched` (one merge, no sort of all).
+  void update_edge_keys(std::vector<std::uint64_t>& touched) {
+    std::sort(touched.begin(), touched.end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    std::vector<std::uint64_t> added, gone;
+    for (std::uint64_t key : touched) {
+      auto it = edge_uses.find(key);
+      const bool now = it != edge_uses.end() && it->second > 0;
+      if (it != edge_uses.end() && it->second <= 0) edge_uses.erase(it);
+      const bool before = std::binary_search(edge_keys.begin(), edge_keys.end(), key);
+      if (now && !before) added.push_back(key);
+      if (!now && before) gone.push_back(key);
+    }
+    if (added.empty() && gone.empty()) return;
+    std::vector<std::uint64_t> out;
+    out.reserve(edge_keys.size() + added.size());
+    auto a = added.begin();
+    auto g = gone.begin();
+    for (std::uint64_t key : edge_keys) {
+      while (a != added.end() && *a < key) out.push_back(*a++);
+      if (g != gone.end() && *g == key) {
+        ++g;
+        continue;
+      }
+      out.push_back(key);
+    }
+    out.insert(out.end(), a, added.end());
+    edge_keys = std::move(out);
+  }
+
+  // The steps of replace_cells (defined below it).
+  void validate_new_cells(const std::vector<std::vector<std::vector<int>>>& add,
+                          const std::vector<std::vector<FaceKind>>& add_kinds) const;
+  void faces_opened_by_removal(const std::vector<int>& rem, std::vector<Dart>& newly_free,
+                               std::vector<std::string>& removed_free);
+  void check_sewing(const std::vector<int>& rem, const std::vector<Dart>& newly_free,
+                    const std::vector<std::vector<std::vector<int>>>& add) const;
+  void remove_cells(const std::vector<int>& rem, const std::vector<Dart>& newly_free,
+                    const std::vector<std::string>& removed_free, std::vector<std::uint64_t>& touched);
+  void add_cells(const std::vector<int>& idx, const std::vector<std::vector<std::vector<int>>>& add,
+                 const std::vector<std::vector<FaceKind>>& add_kinds, std::vector<std::uint64_t>& touched);
+  std::vector<std::pair<int, int>> fill_holes(const std::vector<int>& rem, std::size_t n_added);
+
+  // The loop caches and edge keys of every cell, from the map (after build).
+  void cache_all() {
+    loops.assign(cell_dart.size(), CellLoops{});
+    std::vector<std::vector<Dart>> firsts(cell_dart.size());
+    for (std::size_t j = 0; j < cell_dart.size(); ++j) firsts[j] = cache_cell(static_cast<int>(j));
+    for (std::size_t j = 0; j < cell_dart.size(); ++j) link_cell(static_cast<int>(j), firsts[j]);
+    edge_uses.clear();
+    edge_keys.clear();
+    std::vector<std::uint64_t> touched;
+    for (std::size_t j = 0; j < cell_dart.size(); ++j) count_edges(static_cast<int>(j), 1, touched);
+    std::sort(touched.begin(), touched.end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    edge_keys = std::move(touched);
+  }
+
+  static std::string face_key(const CMap& m, DartC d) { return face_key_of(m, d); }
 
   // Makes the faces of one cell and 2-sews them. Returns the first dart of each face.
   std::vector<Dart> make_cell(int cell, const std::vector<std::vector<int>>& loops,
@@ -122,15 +310,7 @@ struct CellNetwork::Impl {
     return false;
   }
 
-  static std::vector<int> loop_of(const CMap& m, DartC d0) {
-    std::vector<int> l;
-    DartC d = d0;
-    do {
-      l.push_back(m.info(d).v);
-      d = m.beta<1>(d);
-    } while (d != d0);
-    return l;
-  }
+  static std::vector<int> loop_of(const CMap& m, DartC d0) { return loop_vertices(m, d0); }
 
   void sew_shared(const std::vector<std::pair<int, Dart>>& faces,
                   std::unordered_map<std::string, std::pair<int, Dart>>* open_index) {
@@ -214,6 +394,7 @@ CellNetwork CellNetwork::build(const PolyTissue& t, const std::string& source) {
   I.sew_shared(faces, nullptr);
   for (const auto& [cell, d] : faces)
     if (I.map.is_free<3>(d)) I.free_faces.emplace(Impl::face_key(I.map, d), d);
+  I.cache_all();
   return net;
 }
 
@@ -231,6 +412,59 @@ std::array<std::size_t, 4> CellNetwork::cell_counts() const {
 }
 
 Compiled CellNetwork::compile() const {
+  Compiled c;
+  compile_into(c);
+  return c;
+}
+
+void CellNetwork::compile_into(Compiled& c, int min_vertices) const {
+  const Impl& I = *impl_;
+  const int nc = num_cells();
+  c.num_cells = nc;
+  c.num_faces = 0;
+  c.face_ptr.assign(1, 0);
+  c.cell_ptr.assign(1, 0);
+  c.face_vtx.clear();
+  c.face_cell0.clear();
+  c.face_cell1.clear();
+  c.face_kind.clear();
+  c.cell_face.clear();
+  c.cell_face_sign.clear();
+  // the face of each cell's loop k, at base[j] + k: owned (the first cell to meet it, as in
+  // compile_from_map's walk) by the lower of its two cells
+  std::vector<int> base(nc + 1, 0);
+  for (int j = 0; j < nc; ++j) base[j + 1] = base[j] + I.loops[j].size();
+  std::vector<int> face_of(base[nc], -1);
+  int maxv = -1;
+  for (int j = 0; j < nc; ++j) {
+    const CellLoops& L = I.loops[j];
+    for (int k = 0; k < L.size(); ++k) {
+      const int o = L.partner_cell[k];
+      if (o >= 0 && o < j) {
+        const int f = face_of[base[o] + L.partner_loop[k]];
+        c.face_cell1[f] = j;
+        c.cell_face.push_back(f);
+        c.cell_face_sign.push_back(-1);
+        continue;
+      }
+      const int f = c.num_faces++;
+      face_of[base[j] + k] = f;
+      for (int q = L.ptr[k]; q < L.ptr[k + 1]; ++q) maxv = std::max(maxv, L.vtx[q]);
+      c.face_vtx.insert(c.face_vtx.end(), L.vtx.begin() + L.ptr[k], L.vtx.begin() + L.ptr[k + 1]);
+      c.face_ptr.push_back(static_cast<int>(c.face_vtx.size()));
+      c.face_cell0.push_back(j);
+      c.face_cell1.push_back(-1);
+      c.face_kind.push_back(L.kind[k]);
+      c.cell_face.push_back(f);
+      c.cell_face_sign.push_back(1);
+    }
+    c.cell_ptr.push_back(static_cast<int>(c.cell_face.size()));
+  }
+  c.num_vertices = std::max(maxv + 1, min_vertices);
+  finish_compiled(c, I.edge_keys);
+}
+
+Compiled CellNetwork::compile_from_map() const {
   const CMap& m = impl_->map;
   Compiled c;
   c.num_cells = num_cells();
@@ -304,22 +538,14 @@ PolyTissue CellNetwork::polygons(const Positions& X) const {
   return t;
 }
 
-std::vector<std::pair<int, int>> CellNetwork::replace_cells(
-    const std::vector<int>& remove, const std::vector<std::vector<std::vector<int>>>& add,
-    const std::vector<std::vector<FaceKind>>& add_kinds) {
-  Impl& I = *impl_;
-  CMap& m = I.map;
-  std::vector<int> rem = remove;
-  std::sort(rem.begin(), rem.end());
-  rem.erase(std::unique(rem.begin(), rem.end()), rem.end());
-  for (int c : rem)
-    if (c < 0 || c >= num_cells()) throw InvalidInput(I.source + ": no cell " + std::to_string(c));
-  // Validate the new cells before touching the map, so that a refused call leaves it intact
-  // (the topology operations rely on this to undo cleanly).
+// replace_cells, step 1: the new cells are refused before the map is touched (the topology
+// operations rely on a refused call leaving it intact to undo cleanly).
+void CellNetwork::Impl::validate_new_cells(const std::vector<std::vector<std::vector<int>>>& add,
+                                           const std::vector<std::vector<FaceKind>>& add_kinds) const {
   if (!add_kinds.empty() && add_kinds.size() != add.size())
-    throw InvalidInput(I.source + ": replace_cells: face kinds do not match the new cells");
+    throw InvalidInput(source + ": replace_cells: face kinds do not match the new cells");
   for (std::size_t k = 0; k < add.size(); ++k) {
-    const std::string who = I.source + ": replace_cells: new cell " + std::to_string(k);
+    const std::string who = source + ": replace_cells: new cell " + std::to_string(k);
     if (add[k].size() < 4) throw InvalidInput(who + " has fewer than 4 faces");
     if (!add_kinds.empty() && add_kinds[k].size() != add[k].size())
       throw InvalidInput(who + ": face kinds do not match its faces");
@@ -335,85 +561,105 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
           throw InvalidInput(who + ": edge used twice in the same direction");
     }
     for (const auto& [key, one] : directed)
-      if (!directed.count(reversed_edge_key(key)))
-        throw InvalidInput(who + " is not closed");
+      if (!directed.count(reversed_edge_key(key))) throw InvalidInput(who + " is not closed");
   }
-  // Faces that will be open once the cells are removed: the neighbours' faces that face them
-  // (and the index's free faces of the remaining cells). The removed cells' own free faces
-  // leave the index.
-  std::vector<Dart> newly_free;
-  std::vector<std::string> removed_free;
-  {
-    const auto mark = m.get_new_mark();
-    for (int c : rem)
-      for (Dart d0 : I.darts_of(c)) {
-        if (m.is_marked(d0, mark)) continue;
-        Dart d = d0;
-        do {
-          m.mark(d, mark);
-          d = m.beta<1>(d);
-        } while (d != d0);
-        if (m.is_free<3>(d0)) {
-          removed_free.push_back(Impl::face_key(m, d0));
-        } else {
-          Dart p = m.beta<3>(d0);
-          if (!std::binary_search(rem.begin(), rem.end(), m.info(p).cell)) newly_free.push_back(p);
-        }
-      }
-    for (int c : rem)
-      for (Dart d : I.darts_of(c)) m.unmark(d, mark);
-    m.free_mark(mark);
-  }
-  // Check the sewing before anything changes: a face is shared by at most two cells, and two
-  // cells sharing it see it with opposite orientations.
-  {
-    auto key_of = [](std::vector<int> l) {
-      std::sort(l.begin(), l.end());
-      return std::string(reinterpret_cast<const char*>(l.data()), l.size() * sizeof(int));
-    };
-    std::unordered_map<std::string, std::vector<std::vector<int>>> claims;
-    for (Dart p : newly_free) claims[Impl::face_key(m, p)].push_back(Impl::loop_of(m, p));
-    std::vector<std::string> new_keys;
-    for (const auto& cell : add)
-      for (const auto& loop : cell) new_keys.push_back(key_of(loop));
-    for (const auto& k : new_keys) {
-      if (claims.count(k)) continue;
-      auto it = I.free_faces.find(k);
-      if (it != I.free_faces.end() && !std::binary_search(rem.begin(), rem.end(), m.info(it->second).cell))
-        claims[k].push_back(Impl::loop_of(m, it->second));
-    }
-    std::size_t q = 0;
-    for (const auto& cell : add)
-      for (const auto& loop : cell) claims[new_keys[q++]].push_back(loop);
-    for (const auto& [k, loops] : claims) {
-      if (loops.size() > 2)
-        throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(loops.back()) +
-                           " would be claimed by three or more cells");
-      if (loops.size() == 2) {
-        const auto& A = loops[0];
-        const auto& B = loops[1];
-        bool opposite = false;
-        for (std::size_t i = 0; i < B.size() && A.size() == B.size(); ++i)
-          if (B[i] == A[1] && B[(i + 1) % B.size()] == A[0]) opposite = true;
-        if (!opposite)
-          throw InvalidInput(I.source + ": replace_cells: the face " + loop_str(A) +
-                             " does not have opposite orientations in its two cells");
+}
+
+// Step 2: the faces that will be open once the cells `rem` (sorted) are removed: the
+// neighbours' faces that face them; and the keys of the removed cells' own free faces.
+void CellNetwork::Impl::faces_opened_by_removal(const std::vector<int>& rem, std::vector<Dart>& newly_free,
+                                                std::vector<std::string>& removed_free) {
+  const auto mark = map.get_new_mark();
+  for (int c : rem)
+    for (Dart d0 : darts_of(c)) {
+      if (map.is_marked(d0, mark)) continue;
+      Dart d = d0;
+      do {
+        map.mark(d, mark);
+        d = map.beta<1>(d);
+      } while (d != d0);
+      if (map.is_free<3>(d0)) {
+        removed_free.push_back(face_key(map, d0));
+      } else {
+        Dart p = map.beta<3>(d0);
+        if (!std::binary_search(rem.begin(), rem.end(), map.info(p).cell)) newly_free.push_back(p);
       }
     }
+  for (int c : rem)
+    for (Dart d : darts_of(c)) map.unmark(d, mark);
+  map.free_mark(mark);
+}
+
+// Step 3: before anything changes, a face is shared by at most two cells, and two cells
+// sharing it see it with opposite orientations.
+void CellNetwork::Impl::check_sewing(const std::vector<int>& rem, const std::vector<Dart>& newly_free,
+                                     const std::vector<std::vector<std::vector<int>>>& add) const {
+  auto key_of = [](std::vector<int> l) {
+    std::sort(l.begin(), l.end());
+    return std::string(reinterpret_cast<const char*>(l.data()), l.size() * sizeof(int));
+  };
+  std::unordered_map<std::string, std::vector<std::vector<int>>> claims;
+  for (Dart p : newly_free) claims[face_key(map, p)].push_back(loop_of(map, p));
+  std::vector<std::string> new_keys;
+  for (const auto& cell : add)
+    for (const auto& loop : cell) new_keys.push_back(key_of(loop));
+  for (const auto& k : new_keys) {
+    if (claims.count(k)) continue;
+    auto it = free_faces.find(k);
+    if (it != free_faces.end() && !std::binary_search(rem.begin(), rem.end(), map.info(it->second).cell))
+      claims[k].push_back(loop_of(map, it->second));
   }
-  for (const auto& k : removed_free) I.free_faces.erase(k);
+  std::size_t q = 0;
+  for (const auto& cell : add)
+    for (const auto& loop : cell) claims[new_keys[q++]].push_back(loop);
+  for (const auto& [k, loops_k] : claims) {
+    if (loops_k.size() > 2)
+      throw InvalidInput(source + ": replace_cells: the face " + loop_str(loops_k.back()) +
+                         " would be claimed by three or more cells");
+    if (loops_k.size() == 2) {
+      const auto& A = loops_k[0];
+      const auto& B = loops_k[1];
+      bool opposite = false;
+      for (std::size_t i = 0; i < B.size() && A.size() == B.size(); ++i)
+        if (B[i] == A[1] && B[(i + 1) % B.size()] == A[0]) opposite = true;
+      if (!opposite)
+        throw InvalidInput(source + ": replace_cells: the face " + loop_str(A) +
+                           " does not have opposite orientations in its two cells");
+    }
+  }
+}
+
+// Step 4: erases the cells `rem` from the map, the free-face index and the loop caches (their
+// edges leave the counts, keys into `touched`; their neighbours' loops open).
+void CellNetwork::Impl::remove_cells(const std::vector<int>& rem, const std::vector<Dart>& newly_free,
+                                     const std::vector<std::string>& removed_free,
+                                     std::vector<std::uint64_t>& touched) {
   for (int c : rem) {
-    for (Dart d : I.darts_of(c))
-      if (!m.is_free<3>(d)) m.unsew<3>(d);
-    for (Dart d : I.darts_of(c)) m.erase_dart(d);
-    I.cell_dart[c] = nullptr;
+    count_edges(c, -1, touched);
+    const CellLoops& L = loops[c];
+    for (int k = 0; k < L.size(); ++k) {
+      const int o = L.partner_cell[k];
+      if (o < 0 || std::binary_search(rem.begin(), rem.end(), o)) continue;
+      loops[o].partner_cell[L.partner_loop[k]] = -1;
+      loops[o].partner_loop[L.partner_loop[k]] = -1;
+    }
+    loops[c] = CellLoops{};
   }
-  for (Dart p : newly_free) I.free_faces[Impl::face_key(m, p)] = p;
-  // indices for the new cells
-  std::vector<int> idx;
-  for (std::size_t k = 0; k < add.size(); ++k)
-    idx.push_back(k < rem.size() ? rem[k] : static_cast<int>(I.cell_dart.size() + (k - rem.size())));
-  if (add.size() > rem.size()) I.cell_dart.resize(I.cell_dart.size() + add.size() - rem.size(), nullptr);
+  for (const auto& k : removed_free) free_faces.erase(k);
+  for (int c : rem) {
+    for (Dart d : darts_of(c))
+      if (!map.is_free<3>(d)) map.unsew<3>(d);
+    for (Dart d : darts_of(c)) map.erase_dart(d);
+    cell_dart[c] = nullptr;
+  }
+  for (Dart p : newly_free) free_faces[face_key(map, p)] = p;
+}
+
+// Step 5: makes the new cells at `idx`, sews them to each other and to the open faces of the
+// remaining cells, and brings the free-face index and the loop caches up to date.
+void CellNetwork::Impl::add_cells(const std::vector<int>& idx, const std::vector<std::vector<std::vector<int>>>& add,
+                                  const std::vector<std::vector<FaceKind>>& add_kinds,
+                                  std::vector<std::uint64_t>& touched) {
   // open faces of the remaining cells that a new face may match, from the persistent index
   std::unordered_map<std::string, std::pair<int, Dart>> open;
   for (const auto& cell : add)
@@ -421,37 +667,78 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
       std::vector<int> key = loop;
       std::sort(key.begin(), key.end());
       std::string k(reinterpret_cast<const char*>(key.data()), key.size() * sizeof(int));
-      auto it = I.free_faces.find(k);
-      if (it != I.free_faces.end()) open.emplace(std::move(k), std::make_pair(m.info(it->second).cell, it->second));
+      auto it = free_faces.find(k);
+      if (it != free_faces.end()) open.emplace(std::move(k), std::make_pair(map.info(it->second).cell, it->second));
     }
   std::vector<std::pair<int, Dart>> faces;
   for (std::size_t k = 0; k < add.size(); ++k) {
-    auto firsts = I.make_cell(idx[k], add[k], add_kinds.empty() ? nullptr : &add_kinds[k]);
-    I.cell_dart[idx[k]] = firsts.front();
+    auto firsts = make_cell(idx[k], add[k], add_kinds.empty() ? nullptr : &add_kinds[k]);
+    cell_dart[idx[k]] = firsts.front();
     for (Dart d : firsts) faces.emplace_back(idx[k], d);
   }
-  I.sew_shared(faces, &open);
+  sew_shared(faces, &open);
   for (const auto& [cell, d] : faces) {
-    if (m.is_free<3>(d)) I.free_faces[Impl::face_key(m, d)] = d;
-    else I.free_faces.erase(Impl::face_key(m, d));  // it closed an old surface face (or a new one)
+    if (map.is_free<3>(d)) free_faces[face_key(map, d)] = d;
+    else free_faces.erase(face_key(map, d));  // it closed an old surface face (or a new one)
   }
-  // fill holes left when fewer cells were added than removed
+  std::vector<std::vector<Dart>> firsts(add.size());
+  for (std::size_t k = 0; k < add.size(); ++k) firsts[k] = cache_cell(idx[k]);
+  for (std::size_t k = 0; k < add.size(); ++k) link_cell(idx[k], firsts[k]);
+  for (std::size_t k = 0; k < add.size(); ++k) count_edges(idx[k], 1, touched);
+}
+
+// Step 6: when fewer cells were added than removed, the highest cells move into the holes
+// rem[n_added ..]. Returns the moves (old index -> new index).
+std::vector<std::pair<int, int>> CellNetwork::Impl::fill_holes(const std::vector<int>& rem, std::size_t n_added) {
   std::vector<std::pair<int, int>> moves;
-  for (std::size_t k = add.size(); k < rem.size(); ++k) {
+  for (std::size_t k = n_added; k < rem.size(); ++k) {
     const int hole = rem[k];
-    int last = static_cast<int>(I.cell_dart.size()) - 1;
-    while (last >= 0 && I.cell_dart[last] == nullptr) {
-      I.cell_dart.pop_back();
+    int last = static_cast<int>(cell_dart.size()) - 1;
+    while (last >= 0 && cell_dart[last] == nullptr) {
+      cell_dart.pop_back();
       --last;
     }
     if (hole < last) {
-      for (Dart d : I.darts_of(last)) m.info(d).cell = hole;
-      I.cell_dart[hole] = I.cell_dart[last];
-      I.cell_dart.pop_back();
+      for (Dart d : darts_of(last)) map.info(d).cell = hole;
+      cell_dart[hole] = cell_dart[last];
+      loops[hole] = std::move(loops[last]);
+      const CellLoops& L = loops[hole];
+      for (int q = 0; q < L.size(); ++q)
+        if (L.partner_cell[q] >= 0) loops[L.partner_cell[q]].partner_cell[L.partner_loop[q]] = hole;
+      cell_dart.pop_back();
       moves.emplace_back(last, hole);
     }
   }
-  while (!I.cell_dart.empty() && I.cell_dart.back() == nullptr) I.cell_dart.pop_back();
+  while (!cell_dart.empty() && cell_dart.back() == nullptr) cell_dart.pop_back();
+  loops.resize(cell_dart.size());
+  return moves;
+}
+
+std::vector<std::pair<int, int>> CellNetwork::replace_cells(
+    const std::vector<int>& remove, const std::vector<std::vector<std::vector<int>>>& add,
+    const std::vector<std::vector<FaceKind>>& add_kinds) {
+  Impl& I = *impl_;
+  std::vector<int> rem = remove;
+  std::sort(rem.begin(), rem.end());
+  rem.erase(std::unique(rem.begin(), rem.end()), rem.end());
+  for (int c : rem)
+    if (c < 0 || c >= num_cells()) throw InvalidInput(I.source + ": no cell " + std::to_string(c));
+  I.validate_new_cells(add, add_kinds);
+  std::vector<Dart> newly_free;
+  std::vector<std::string> removed_free;
+  I.faces_opened_by_removal(rem, newly_free, removed_free);
+  I.check_sewing(rem, newly_free, add);
+  std::vector<std::uint64_t> touched;  // edge keys whose counts change
+  I.remove_cells(rem, newly_free, removed_free, touched);
+  // indices for the new cells: the removed ones in order, then new ones at the end
+  std::vector<int> idx;
+  for (std::size_t k = 0; k < add.size(); ++k)
+    idx.push_back(k < rem.size() ? rem[k] : static_cast<int>(I.cell_dart.size() + (k - rem.size())));
+  if (add.size() > rem.size()) I.cell_dart.resize(I.cell_dart.size() + add.size() - rem.size(), nullptr);
+  I.loops.resize(I.cell_dart.size());
+  I.add_cells(idx, add, add_kinds, touched);
+  std::vector<std::pair<int, int>> moves = I.fill_holes(rem, add.size());
+  I.update_edge_keys(touched);
   return moves;
 }
 
@@ -512,34 +799,10 @@ MapReport CellNetwork::check() const {
     if (orbits_of_cell[c] != 1)
       r.problems.push_back("cell " + std::to_string(c) + " is made of " + std::to_string(orbits_of_cell[c]) +
                            " disconnected volumes");
-  // the persistent index of free faces matches the map
-  {
-    std::size_t free_loops = 0;
-    const auto mark = m.get_new_mark();
-    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
-      if (m.is_marked(it, mark)) continue;
-      DartC d = it;
-      do {
-        m.mark(d, mark);
-        d = m.beta<1>(d);
-      } while (d != DartC(it));
-      if (m.is_free<3>(it)) {
-        ++free_loops;
-        auto f = impl_->free_faces.find(Impl::face_key(m, it));
-        if (f == impl_->free_faces.end())
-          r.problems.push_back("free-face index misses a surface face");
-      }
-    }
-    m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
-    if (free_loops != impl_->free_faces.size())
-      r.problems.push_back("free-face index holds " + std::to_string(impl_->free_faces.size()) +
-                           " faces, the map has " + std::to_string(free_loops));
-    for (const auto& [k, d] : impl_->free_faces)
-      if (!m.is_free<3>(d) || Impl::face_key(m, d) != k) {
-        r.problems.push_back("free-face index entry is stale");
-        break;
-      }
-  }
+  check_free_face_index(m, impl_->free_faces, r);
+  // the per-cell loop caches behind compile() agree with a walk over the map
+  if (r.problems.empty() && !same_compiled(compile(), compile_from_map()))
+    r.problems.push_back("the compiled form from the per-cell loop caches differs from a walk over the map");
   if (r.problems.size() > 50) {
     const auto n = r.problems.size();
     r.problems.resize(50);

@@ -33,9 +33,15 @@ class CellNetwork {
   // claimed by three cells, duplicate face inside a cell).
   static CellNetwork build(const PolyTissue& t, const std::string& source = "tissue");
 
-  // Compiles the flat form by walking the darts once. Cell c of the result is the 3-cell
-  // whose darts carry cell index c.
+  // The flat form. Cell c of the result is the 3-cell whose darts carry cell index c; faces are
+  // numbered as a walk over the darts of cells 0, 1, ... meets them (compile_from_map). Built
+  // from per-cell loop lists that build and replace_cells keep current (a topology change walks
+  // only the cells it makes), so a compile costs a pass over flat arrays, no map walk, no sort.
   Compiled compile() const;
+  // The same into `out`, reusing its buffers; num_vertices at least min_vertices.
+  void compile_into(Compiled& out, int min_vertices = 0) const;
+  // The reference: walks every dart of the map (check() compares it with compile()).
+  Compiled compile_from_map() const;
 
   // The cells' face loops back as polygon lists (positions copied from X).
   PolyTissue polygons(const Positions& X) const;

@@ -43,13 +43,8 @@ Tissue Tissue::from_polys(const PolyTissue& t, const std::string& source) {
 }
 
 void Tissue::recompile() {
-  topo = net.compile();
-  // compile() sizes the vertex arrays by the highest id in use; finish again only when X
-  // holds more vertices than that (unused ids at the end)
-  if (topo.num_vertices != static_cast<int>(X.cols())) {
-    topo.num_vertices = static_cast<int>(X.cols());
-    finish_compiled(topo);
-  }
+  // vertex arrays sized by X (it may hold unused ids at the end, e.g. after an H->I)
+  net.compile_into(topo, static_cast<int>(X.cols()));
   ++topology_version;
 }
 
