@@ -6,6 +6,8 @@
 
 namespace tv {
 
+struct Tissue;
+
 struct RunOptions {
   std::string out_dir;         // --out (empty: output.dir or runs/<run.name>)
   bool quiet = false;          // no progress on stderr
@@ -13,6 +15,10 @@ struct RunOptions {
   std::string scene_text;      // the scene text as given (kept in checkpoints)
   bool write_files = true;     // false: no run folder, nothing written (Simulation, Python out=None)
   bool catch_signals = false;  // SIGINT/SIGTERM stop the run at a step boundary (run_scene sets it)
+  // Start from a copy of this tissue instead of the scene's [tissue] (bench coupled: one load
+  // for both growth modes). Not kept: it may go once the Simulation is built.
+  const Tissue* tissue = nullptr;
+  bool time_phases = false;  // Simulation::step_times() sums each phase of the coupling steps
 };
 
 struct RunResult {

@@ -1,6 +1,7 @@
 #include "src/run/setup.h"
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <cmath>
 #include <filesystem>
@@ -37,6 +38,12 @@ std::string prepare_dir(const scene::Scene& sc, const RunOptions& opt) {
   fs::create_directories(dir, ec);
   if (ec) throw WriteError(dir + ": cannot create the run folder: " + ec.message());
   return dir;
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double peak_rss_mb() {

@@ -22,5 +22,7 @@ std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T
 // A stage's `set` entries and its growth-mode actions, written into the scene.
 void apply_stage_settings(scene::Scene& sc, const scene::Stage& st);
 double peak_rss_mb();
+// Process CPU time in seconds (every thread, so a threaded step shows CPU > wall).
+double process_cpu_seconds();
 
 }  // namespace tv::run

@@ -53,6 +53,29 @@ struct StopSignals {
 
 using steady = std::chrono::steady_clock;
 
+// Adds the CPU and wall time of its scope to a phase (none when the phase is null).
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(PhaseTime* p) : p_(p) {
+    if (p_) {
+      cpu0_ = run::process_cpu_seconds();
+      wall0_ = steady::now();
+    }
+  }
+  ~PhaseTimer() {
+    if (!p_) return;
+    p_->cpu += run::process_cpu_seconds() - cpu0_;
+    p_->wall += std::chrono::duration<double>(steady::now() - wall0_).count();
+  }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+
+ private:
+  PhaseTime* p_;
+  double cpu0_ = 0;
+  steady::time_point wall0_;
+};
+
 }  // namespace
 
 struct Simulation::State final : run::RunAccess {
@@ -88,6 +111,8 @@ struct Simulation::State final : run::RunAccess {
   bool ended = false, finished = false;
   std::optional<StopSignals> signals;
   RunResult result;
+  StepTimes times;  // filled when opt.time_phases
+  PhaseTime* phase(PhaseTime& p) { return opt.time_phases ? &p : nullptr; }
 
   void setup();
   void restart_from(const Checkpoint& cp);
@@ -114,7 +139,12 @@ void Simulation::State::setup() {
     write_file_atomic(dir + "/scene.toml", sc.resolved_toml());
   }
   std::optional<Checkpoint> cp;
-  T = run::make_tissue(sc, cp);
+  if (opt.tissue) {
+    T = *opt.tissue;
+    opt.tissue = nullptr;  // the caller's tissue need not outlive the set-up
+  } else {
+    T = run::make_tissue(sc, cp);
+  }
   warnings = run::tissue_warnings(sc, T);
   // tissue.restart = "new": a new experiment on a checkpointed tissue (clock from 0, stages and
   // RNG afresh, concentrations kept); "continue": the checkpoint's run goes on bit-identically.
@@ -218,14 +248,19 @@ double Simulation::State::next_event() const {
 
 // The modules over [clk.t, t_next], then the topology operations and the state check.
 void Simulation::State::coupling_step(double t_next) {
+  const PhaseTimer whole(phase(times.step));
   const double h = t_next - clk.t;
   run::StepContext c(T, streams, interval_ops);
   c.t = clk.t;
   c.eps = eps;
   bool topology_changed = false;
   for (const auto& m : modules) {
-    m->advance(c, h);
+    {
+      const PhaseTimer pt(opt.time_phases ? &times.advance[m->name()] : nullptr);
+      m->advance(c, h);
+    }
     if (c.topology_changed) {  // changed inside the step: the modules after it must know now
+      const PhaseTimer pt(phase(times.topology));
       c.topology_changed = false;
       topology_changed = true;
       for (const auto& o : modules)
@@ -236,10 +271,15 @@ void Simulation::State::coupling_step(double t_next) {
   ++steps;
   ++clk.step;
   c.t = clk.t;
-  for (const auto& m : modules) topology_changed |= m->change_topology(c);
-  topology_changed |= state_check->after_step(T, clk.t, output_due(), interval_ops);
-  if (topology_changed)
-    for (const auto& m : modules) m->topology_changed(T);
+  {
+    const PhaseTimer pt(phase(times.topology));
+    for (const auto& m : modules) topology_changed |= m->change_topology(c);
+    topology_changed |= state_check->after_step(T, clk.t, output_due(), interval_ops);
+    if (topology_changed)
+      for (const auto& m : modules) m->topology_changed(T);
+  }
+  ++times.steps;
+  times.topology_changes += topology_changed;
   if (!T.X.allFinite())
     throw SimulationError("non-finite vertex position at t = " + fmt17(clk.t) + " (step " +
                           std::to_string(clk.step) + ")");
@@ -461,6 +501,14 @@ void Simulation::set_concentration(const std::string& species, const std::vector
   const Geometry& g = T.geometry(kCellGeometry);
   for (int j = 0; j < T.num_cells(); ++j) T.state.m(k, j) = c[j] * g.cell_volume[j];
 }
+
+topo::OpStats Simulation::operations() const {
+  topo::OpStats o = s_->total_ops;
+  o += s_->interval_ops;
+  return o;
+}
+
+const StepTimes& Simulation::step_times() const { return s_->times; }
 
 void Simulation::checkpoint(const std::string& path) const {
   write_checkpoint(path, s_->T, s_->checkpoint_clock(s_->out_n), s_->opt.scene_text);

@@ -3,15 +3,31 @@
 // false, finish(). Stepping in pieces (advance_to(t1), advance_to(t2), ...) takes exactly the
 // steps one run takes, so its outputs are bit-identical to the CLI run of the same scene.
 #pragma once
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "geometry/tissue.h"
+#include "geometry/topology.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
 
 namespace tv {
+
+// Process CPU (every thread) and wall seconds, summed over the coupling steps.
+struct PhaseTime {
+  double cpu = 0, wall = 0;
+};
+// What RunOptions::time_phases records: the whole coupling step, each module's advance (by its
+// name: "mechanics", "turing", "growth", ...; the geometry pass falls to the first module that
+// reads it) and "topology": the topology operations after the step, the state check, and the
+// modules told of the changes (also those made inside a module's advance).
+struct StepTimes {
+  PhaseTime step, topology;
+  std::map<std::string, PhaseTime> advance;
+  long steps = 0, topology_changes = 0;  // coupling steps, and those that changed the topology
+};
 
 class Simulation {
  public:
@@ -46,6 +62,11 @@ class Simulation {
   // (naming the known ones) or, in set_concentration, a vector whose length is not the cells'.
   std::vector<double> concentration(const std::string& species) const;
   void set_concentration(const std::string& species, const std::vector<double>& c);
+
+  // Every topology operation so far (divisions, I->H, H->I, refusals by reason).
+  topo::OpStats operations() const;
+  // The phase times of the coupling steps (all zero unless RunOptions::time_phases).
+  const StepTimes& step_times() const;
 
   // Writes the run's exact restart state now (tissue, clock, module state, random streams), as the
   // run's own checkpoints (src/checkpoint.h). A run continued from it takes the same steps.
