@@ -198,6 +198,36 @@ TEST(Simulation, HandCheckpointWithoutFilesContinuesTheRun) {
   EXPECT_EQ(mine.tissue.state.v_eq, cli.tissue.state.v_eq);
 }
 
+// RunOptions::tissue (a given start, as `bench coupled` uses) takes exactly the steps of the
+// scene's own tissue; RunOptions::time_phases sums the phases of every coupling step.
+TEST(Simulation, GivenTissueTakesTheSameStepsAndPhasesAreTimed) {
+  tv::RunOptions o;
+  o.quiet = true;
+  o.write_files = false;
+  tv::Simulation ref(tv::scene::Scene::parse(kScene, "s.toml"), o);
+  ASSERT_TRUE(ref.advance_to(0.1));
+  EXPECT_TRUE(ref.step_times().advance.empty());  // not asked for: nothing recorded
+  const tv::Tissue start = tv::Tissue::from_polys(tv::build_vesicle(40, 11));
+  o.tissue = &start;
+  o.time_phases = true;
+  tv::Simulation sim(tv::scene::Scene::parse(kScene, "s.toml"), o);
+  ASSERT_TRUE(sim.advance_to(0.1));
+  EXPECT_TRUE(sim.tissue().X == ref.tissue().X);
+  EXPECT_TRUE(sim.tissue().state.m == ref.tissue().state.m);
+  EXPECT_EQ(sim.operations().divisions, ref.operations().divisions);
+  EXPECT_GT(sim.operations().divisions, 0);  // tau_cycle = 1: the run divides by t = 0.1
+  const tv::StepTimes& st = sim.step_times();
+  EXPECT_GT(st.steps, 0);
+  EXPECT_GT(st.topology_changes, 0);
+  double parts = st.topology.cpu;
+  for (const char* m : {"mechanics", "turing", "growth", "division", "reconnection"}) {
+    ASSERT_TRUE(st.advance.count(m)) << m;
+    parts += st.advance.at(m).cpu;
+  }
+  EXPECT_GT(st.advance.at("mechanics").cpu, 0);
+  EXPECT_LE(parts, st.step.cpu);  // the phases lie inside the step
+}
+
 // A stage that changes the mechanics' settings updates it in place (before: a new Mechanics,
 // which reset the rk step to mechanics.dt and dropped caches, counters and the error estimate).
 TEST(Simulation, MechanicsStageUpdatesInPlace) {
