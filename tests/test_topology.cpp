@@ -590,3 +590,73 @@ TEST(Reconnection, SoakAggregateRandomOperations) {
   EXPECT_GT(s.ih, 0);
   EXPECT_GT(s.hi, 0);
 }
+
+namespace {
+// Every array of two compiled forms, named in the failure.
+::testing::AssertionResult same_compiled(const Compiled& a, const Compiled& b) {
+  auto f = ::testing::AssertionFailure();
+  bool ok = true;
+  auto cmp = [&](bool eq, const char* what) {
+    if (!eq) f << what << " differs; ";
+    ok &= eq;
+  };
+  cmp(a.num_vertices == b.num_vertices, "num_vertices");
+  cmp(a.num_faces == b.num_faces, "num_faces");
+  cmp(a.num_cells == b.num_cells, "num_cells");
+  cmp(a.face_ptr == b.face_ptr, "face_ptr");
+  cmp(a.face_vtx == b.face_vtx, "face_vtx");
+  cmp(a.face_cell0 == b.face_cell0, "face_cell0");
+  cmp(a.face_cell1 == b.face_cell1, "face_cell1");
+  cmp(a.face_kind == b.face_kind, "face_kind");
+  cmp(a.cell_ptr == b.cell_ptr, "cell_ptr");
+  cmp(a.cell_face == b.cell_face, "cell_face");
+  cmp(a.cell_face_sign == b.cell_face_sign, "cell_face_sign");
+  cmp(a.cellv_ptr == b.cellv_ptr, "cellv_ptr");
+  cmp(a.cellv_idx == b.cellv_idx, "cellv_idx");
+  cmp(a.vertex_cell_count == b.vertex_cell_count, "vertex_cell_count");
+  cmp(a.edge_a == b.edge_a, "edge_a");
+  cmp(a.edge_b == b.edge_b, "edge_b");
+  cmp(a.interior_faces == b.interior_faces, "interior_faces");
+  return ok ? ::testing::AssertionSuccess() : f;
+}
+}  // namespace
+
+// The compiled form is assembled from per-cell loop lists that replace_cells keeps current
+// (issue 14: no whole-map walk and no edge sort per topology change). After divisions, I->H,
+// H->I with vertex compaction, and a removed cell (the last cell moves into its hole) it is
+// the walk over the whole map, array for array: the same face order, so the same round-off.
+TEST(Network, CompiledFormFromLoopCachesEqualsMapWalk) {
+  Tissue t = Tissue::from_polys(build_vesicle(120, 5));
+  ASSERT_TRUE(same_compiled(t.topo, t.net.compile_from_map()));
+  tp::DivisionParams dp;
+  dp.check_map = false;  // the point is the cache, not the checker that compares it too
+  tp::OpStats s;
+  for (int k = 0; k < 12; ++k) tp::divide_cell(t, (k * 37) % t.num_cells(), 0.0, dp, s);
+  ASSERT_GE(s.divisions, 8);
+  ASSERT_TRUE(same_compiled(t.topo, t.net.compile_from_map())) << "after divisions";
+  tp::ReconnectionParams rp;
+  rp.check_map = false;
+  std::mt19937_64 rng(7);
+  for (int k = 0; k < 40; ++k) {
+    if (k % 2 == 0) {
+      const int e = static_cast<int>(rng() % t.topo.num_edges());
+      tp::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, s);
+    } else {
+      std::vector<int> tris;
+      for (int f = 0; f < t.topo.num_faces; ++f)
+        if (t.topo.face_size(f) == 3) tris.push_back(f);
+      if (!tris.empty()) tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
+    }
+  }
+  ASSERT_GT(s.ih, 0);
+  ASSERT_GT(s.hi, 0);  // each H->I leaves a vertex id, which compaction fills (replace_cells again)
+  ASSERT_TRUE(same_compiled(t.topo, t.net.compile_from_map())) << "after reconnections";
+  ASSERT_TRUE(valid(t));
+  // a cell removed outright: the highest cell moves into its index
+  const int n = t.num_cells();
+  const auto moves = t.net.replace_cells({3}, {});
+  ASSERT_EQ(moves.size(), 1u);
+  EXPECT_EQ(moves[0], std::make_pair(n - 1, 3));
+  EXPECT_TRUE(same_compiled(t.net.compile(), t.net.compile_from_map())) << "after a removal";
+  EXPECT_TRUE(t.net.check().ok());
+}
