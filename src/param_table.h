@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -147,12 +148,29 @@ Key<P> real(const char* name, double P::*m, Range r, const char* unit, const cha
   return k;
 }
 
-template <class P>
-Key<P> integer(const char* name, int P::*m, Range r, const char* unit, const char* doc) {
+template <class P, class I>  // I = int or long
+Key<P> integer(const char* name, I P::*m, Range r, const char* unit, const char* doc) {
   Key<P> k{name, Value::Integer, r, unit, doc, {}, {}, nullptr, nullptr, nullptr};
   k.get = [m](const P& p) { return std::to_string(p.*m); };
-  k.set = [m](P& p, const Value& v) { p.*m = static_cast<int>(v.integer); };
-  k.problem = [m, r](const P& p) { return r.contains(p.*m) ? std::string() : "must be " + r.text(); };
+  k.set = [m](P& p, const Value& v) { p.*m = static_cast<I>(v.integer); };
+  k.problem = [m, r](const P& p) {
+    return r.contains(static_cast<double>(p.*m)) ? std::string() : "must be " + r.text();
+  };
+  return k;
+}
+
+// A number without a default ("(unset)" in `run --keys`): unset until a scene gives it.
+template <class P>
+Key<P> optional_real(const char* name, std::optional<double> P::*m, Range r, const char* unit,
+                     const char* doc) {
+  Key<P> k{name, Value::Real, r, unit, doc, {}, {}, nullptr, nullptr, nullptr};
+  k.get = [m](const P& p) { return (p.*m) ? shortest(*(p.*m)) : std::string(); };
+  k.set = [m](P& p, const Value& v) {
+    p.*m = v.kind == Value::Integer ? static_cast<double>(v.integer) : v.real;
+  };
+  k.problem = [m, r](const P& p) {
+    return !(p.*m) || r.contains(*(p.*m)) ? std::string() : "must be " + r.text();
+  };
   return k;
 }
 
@@ -184,6 +202,24 @@ Key<P> choice(const char* name, Choice<E> P::*m, const char* doc) {
     std::string list;
     for (const auto& n : Choice<E>::all()) list += (list.empty() ? "\"" : ", \"") + n + "\"";
     return "must be one of " + list + " (got \"" + (p.*m).name() + "\")";
+  };
+  return k;
+}
+
+// A text key with a fixed set of names held as text (for modules whose code still compares the
+// names; an enum Choice is preferred).
+template <class P>
+Key<P> text_choice(const char* name, std::string P::*m, std::vector<std::string> names, const char* doc) {
+  Key<P> k{name, Value::Text, {}, "", doc, names, {}, nullptr, nullptr, nullptr};
+  k.get = [m](const P& p) { return p.*m; };
+  k.set = [m](P& p, const Value& v) { p.*m = v.text; };
+  k.problem = [m, names](const P& p) {
+    std::string list;
+    for (const auto& n : names) {
+      if (p.*m == n) return std::string();
+      list += (list.empty() ? "\"" : ", \"") + n + "\"";
+    }
+    return "must be one of " + list + " (got \"" + p.*m + "\")";
   };
   return k;
 }

@@ -1,6 +1,8 @@
 // Scene parsing: defaults, overrides, stages, and every bad-key case named with its line.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "geometry/types.h"
 #include "src/scene/module_params.h"
 #include "src/scene/scene.h"
@@ -146,4 +148,70 @@ TEST(Scene, DefaultsAreTheModulesParams) {
   EXPECT_EQ(g.v_th, g0.v_th);
   // and --keys prints those same defaults
   EXPECT_NE(tv::scene::schema_reference().find("tolerance = 1e-10"), std::string::npos);
+}
+
+namespace {
+// One section's table against `run --keys` (schema_reference()) and a scene's empty section:
+// every key is listed with the default of Params{}, and reading the section back gives each key
+// the default again. `only` = the section's listing holds exactly the table's keys ([turing] also
+// lists the registered laws' keys).
+template <class P>
+void expect_table_is_the_schema(const char* section, const tv::param::Table<P>& t, const P& read,
+                                bool only = true) {
+  SCOPED_TRACE(section);
+  const std::string ref = tv::scene::schema_reference();
+  const auto at = ref.find("\n[" + std::string(section) + "]\n");
+  ASSERT_NE(at, std::string::npos) << "run --keys lists no [" << section << "]";
+  const auto end = ref.find("\n[", at + 1);
+  const std::string block = ref.substr(at, end == std::string::npos ? std::string::npos : end - at);
+  const P defaults{};
+  for (const auto& k : t) {
+    const std::string def = k.get(defaults);
+    EXPECT_NE(block.find("\n  " + k.name + " = " + (def.empty() ? "(unset)" : def) + "   "),
+              std::string::npos)
+        << "run --keys does not list " << section << "." << k.name << " = " << def;
+    EXPECT_EQ(k.get(read), def) << section << "." << k.name << ": the scene's default reads back differently";
+    EXPECT_EQ(k.problem(defaults), "")
+        << section << "." << k.name << ": the default is outside its own range";
+  }
+  const auto lines =
+      static_cast<std::size_t>(std::count(block.begin(), block.end(), '\n')) - 1;  // minus header
+  if (only)
+    EXPECT_EQ(lines, t.size()) << "run --keys lists keys of [" << section << "] that its table lacks";
+  else
+    EXPECT_GE(lines, t.size());
+}
+}  // namespace
+
+// Every section's keys are its table's: `run --keys` lists each with Params{}'s default, and an
+// empty section of a scene gives Params{} back (src/param_table.h: each key declared once).
+TEST(Scene, EverySectionIsItsTable) {
+  using namespace tv::scene;
+  const Scene s = Scene::parse(
+      "[mechanics]\n[turing]\n[growth]\n[division]\n[reconnection]\n[output.frames]\n", "s.toml");
+  expect_table_is_the_schema("run", run_table(), run_params(s));
+  expect_table_is_the_schema("tissue", tissue_table(), tissue_params(s));
+  expect_table_is_the_schema("mechanics", tv::mech::param_table(), mechanics_params(s));
+  expect_table_is_the_schema("turing", tv::chem::param_table(), turing_params(s), false);
+  expect_table_is_the_schema("growth", tv::growth::param_table(), growth_params(s));
+  expect_table_is_the_schema("division", division_table(), division_params(s));
+  expect_table_is_the_schema("reconnection", reconnection_table(), reconnection_params(s));
+  expect_table_is_the_schema("output", output_table(), output_params(s));
+  expect_table_is_the_schema("output.frames", frames_table(), frames_params(s));
+  // the sections with a default that only a scene section sets: read from a scene without them
+  const Scene bare = Scene::parse("", "bare.toml");
+  EXPECT_EQ(division_params(bare).v_th, tv::topo::DivisionParams{}.v_th);
+  EXPECT_EQ(growth_params(bare).v_th, tv::topo::DivisionParams{}.v_th);
+  EXPECT_EQ(growth_params(bare).v_ref, tv::growth::Params{}.v_ref);
+}
+
+// A table's ranges reach the scene (one declaration): a value the module would refuse is refused
+// at parse time with the file line, e.g. mechanics.kv = 0 (once accepted by the schema's [0, inf)).
+TEST(Scene, TableRangesAreTheSchemas) {
+  EXPECT_EQ(error_of("[mechanics]\nkv = 0\n"),
+            "bad.toml:2: mechanics.kv = 0 is out of range: must be finite and > 0");
+  EXPECT_EQ(error_of("[growth]\nhill = 0\n"),
+            "bad.toml:2: growth.hill = 0 is out of range: must be finite and in (0, 1000]");
+  EXPECT_EQ(error_of("[tissue]\nv_eq = \"big\"\n"),
+            "bad.toml:2: tissue.v_eq = \"big\" is not one of auto|one|volume|cycle|keep");
 }

@@ -2,32 +2,40 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "src/random/random.h"
 
 namespace tv::growth {
-namespace {
-void require(bool ok, const std::string& key, const std::string& what, double got) {
-  if (!ok) {
-    std::ostringstream s;
-    s << "growth." << key << " must be " << what << " (got " << got << ")";
-    throw InvalidInput(s.str());
-  }
+const param::Table<Params>& param_table() {
+  using namespace param;
+  // tau_sd_frac = tau_sd / tau_cycle (read after tau_cycle: the table's order)
+  Key<Params> sd{"tau_sd_frac", Value::Real, between(0, 10), "1", "s.d. of the cycle / tau_cycle [P]", {}, {},
+                 nullptr,       nullptr,     nullptr};
+  sd.get = [](const Params& p) { return shortest(p.tau_sd / p.tau_cycle); };
+  sd.set = [](Params& p, const Value& v) {
+    p.tau_sd = (v.kind == Value::Integer ? static_cast<double>(v.integer) : v.real) * p.tau_cycle;
+  };
+  sd.problem = [](const Params& p) {
+    return between(0, 10).contains(p.tau_sd / p.tau_cycle) ? std::string() : "must be in [0, 10] x tau_cycle";
+  };
+  static const Table<Params> t = {
+      choice<Params>("mode", &Params::mode, "growth law"),
+      real<Params>("tau_cycle", &Params::tau_cycle, positive(), "T", "mean cell cycle [T]"),
+      sd,
+      real<Params>("hill", &Params::hill, Range{0, 1000, true}, "1", "Hill coefficient alpha [T]"),
+      real<Params>("rho_sw", &Params::rho_sw, positive(), "N/L^3", "switching concentration [T,P]"),
+      real<Params>("v_ref", &Params::v_ref, positive(), "L^3", "reference volume [P]"),
+      text<Params>("species", &Params::species, "species whose concentration drives mode = activator"),
+  };
+  return t;
 }
-}  // namespace
 
 void validate(const Params& p) {
-  if (p.mode != "activator" && p.mode != "constant" && p.mode != "arrested")
-    throw InvalidInput("growth.mode must be \"activator\", \"constant\" or \"arrested\" (got \"" + p.mode + "\")");
-  auto fin = [](double x) { return std::isfinite(x); };
-  require(fin(p.tau_cycle) && p.tau_cycle > 0, "tau_cycle", "> 0", p.tau_cycle);
-  require(fin(p.tau_sd) && p.tau_sd >= 0, "tau_sd", ">= 0", p.tau_sd);
-  require(fin(p.hill) && p.hill > 0, "hill", "> 0", p.hill);
-  require(fin(p.rho_sw) && p.rho_sw > 0, "rho_sw", "> 0", p.rho_sw);
-  require(fin(p.v_ref) && p.v_ref > 0, "v_ref", "> 0", p.v_ref);
-  require(fin(p.v_th) && p.v_th > 0, "v_th", "> 0", p.v_th);
-  if (p.mode == "activator" && p.species.empty()) throw InvalidInput("growth.species must name a species");
+  param::check(param_table(), p, "growth");
+  if (!param::positive().contains(p.v_th))
+    throw InvalidInput("division.v_th must be > 0 (got " + param::shortest(p.v_th) + ")");
+  if (p.mode == Mode::Activator && p.species.empty())
+    throw InvalidInput("growth.species must name a species");
 }
 
 double hill(double rho, double rho_sw, double alpha) {
@@ -53,9 +61,9 @@ void Growth::advance(Tissue& t, const Geometry& g, double dt, std::mt19937_64& r
     throw SimulationError("growth: the cell state has " + std::to_string(t.state.v_eq.size()) +
                           " equilibrium volumes for " + std::to_string(nc) + " cells");
   t.state.lambda_ref.resize(nc);
-  if (p_.mode == "arrested" || !(dt > 0)) return;
+  if (p_.mode == Mode::Arrested || !(dt > 0)) return;
   int species = -1;
-  if (p_.mode == "activator") {
+  if (p_.mode == Mode::Activator) {
     auto it = std::find(t.state.species.begin(), t.state.species.end(), p_.species);
     if (it == t.state.species.end())
       throw InvalidInput("growth.mode = \"activator\" needs a species named " + p_.species +

@@ -12,19 +12,40 @@
 
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "geometry/topology.h"
+#include "src/param_table.h"
 
 namespace tv::growth {
 
-struct Params {
-  std::string mode = "activator";  // "activator" | "constant" | "arrested"
-  double tau_cycle = 50;           // mean cell cycle
-  double tau_sd = 5;               // s.d. of the cycle (paper: 0.1 tau_cycle)
-  double hill = 10;                // Hill coefficient alpha
-  double rho_sw = 0.5;             // switching concentration
-  double v_ref = 1;                // reference volume
-  double v_th = 4.0 / 3.0;         // division threshold of v_eq
-  std::string species = "A";       // the activator that drives growth in "activator" mode
+// growth.mode: lambda_j = H(rho) lambda_ref | lambda_ref | 0
+enum class Mode { Activator, Constant, Arrested };
+
+}  // namespace tv::growth
+
+namespace tv::param {
+template <>
+struct ChoiceNames<growth::Mode> {
+  static constexpr const char* names[] = {"activator", "constant", "arrested"};
+  static constexpr std::pair<const char*, growth::Mode> aliases[] = {{nullptr, {}}};
 };
+}  // namespace tv::param
+
+namespace tv::growth {
+
+// The defaults are the member initialisers; the scene keys are param_table() (below).
+struct Params {
+  param::Choice<Mode> mode = Mode::Activator;
+  double tau_cycle = 50;  // mean cell cycle
+  double tau_sd = 5;      // s.d. of the cycle (paper: 0.1 tau_cycle; scene key tau_sd_frac)
+  double hill = 10;       // Hill coefficient alpha
+  double rho_sw = 0.5;    // switching concentration
+  double v_ref = 1;       // reference volume
+  double v_th = topo::DivisionParams{}.v_th;  // division threshold of v_eq ([division] v_th)
+  std::string species = "A";                  // the activator that drives growth in "activator" mode
+};
+
+// The [growth] keys (v_th is [division]'s, src/scene/sections.h).
+const param::Table<Params>& param_table();
 
 // Throws tv::InvalidInput naming the key, e.g. "growth.tau_cycle must be > 0 (got 0)".
 void validate(const Params& p);

@@ -20,38 +20,6 @@ std::string num(double x) {
 }
 }  // namespace
 
-void validate(const Params& p) {
-  auto positive = [](const char* key, double v) {
-    if (!(v > 0) || !std::isfinite(v))
-      throw InvalidInput(std::string("mechanics.") + key + " must be > 0 (got " + num(v) + ")");
-  };
-  auto non_negative = [](const char* key, double v) {
-    if (!(v >= 0) || !std::isfinite(v))
-      throw InvalidInput(std::string("mechanics.") + key + " must be >= 0 (got " + num(v) + ")");
-  };
-  positive("kv", p.kv);
-  non_negative("kappa_s", p.kappa_s);
-  positive("eta_c", p.eta_c);
-  positive("dt", p.dt);
-  positive("tolerance", p.tolerance);
-  non_negative("rk_tolerance", p.rk_tolerance);
-  positive("dt_min", p.dt_min);
-  positive("dt_max", p.dt_max);
-  non_negative("energy_rise_tol", p.energy_rise_tol);
-  if (!(p.collapse_fraction > 0 && p.collapse_fraction < 1))
-    throw InvalidInput("mechanics.collapse_fraction must be in (0, 1) (got " + num(p.collapse_fraction) + ")");
-  if (p.max_iterations < 1)
-    throw InvalidInput("mechanics.max_iterations must be >= 1 (got " + std::to_string(p.max_iterations) + ")");
-  if (p.error_every < 0)
-    throw InvalidInput("mechanics.error_every must be >= 0 (got " + std::to_string(p.error_every) + ")");
-  if (p.threads < 0) throw InvalidInput("run.threads must be >= 0 (got " + std::to_string(p.threads) + ")");
-  if (p.solver != "direct" && p.solver != "iterative")
-    throw InvalidInput("mechanics.solver must be \"direct\" or \"iterative\" (got \"" + p.solver + "\")");
-  if (p.integrator != "euler" && p.integrator != "rk" && p.integrator != "implicit")
-    throw InvalidInput("mechanics.integrator must be \"euler\", \"rk\" or \"implicit\" (got \"" + p.integrator +
-                       "\")");
-}
-
 std::unique_ptr<EnergyModel> make_model(const Params& p) {
   auto m = std::make_unique<EnergyModel>();
   m->add(std::make_unique<VolumeElasticity>(p.kv));

@@ -11,9 +11,11 @@
 #include "src/mechanics/energy.h"
 #include "src/mechanics/friction.h"
 #include "src/module_state.h"
+#include "src/param_table.h"
 
 namespace tv::mech {
 
+// The defaults are the member initialisers; the scene keys are param_table() (below).
 struct Params {
   double kv = 10, kappa_s = 0.2, eta_c = 0.25, dt = 0.005;
   std::string solver = "direct";     // "direct" | "iterative"
@@ -43,6 +45,9 @@ struct ErrorEstimate {
   long samples = 0;     // euler, implicit: step-doubling samples; rk: accepted steps summed
   std::string method;
 };
+
+// The [mechanics] keys (src/mechanics/params.cpp): each declared once, bound to its Params field.
+const param::Table<Params>& param_table();
 
 // Throws tv::InvalidInput naming the key, e.g. "mechanics.kv must be > 0 (got -1)".
 void validate(const Params& p);

@@ -46,9 +46,9 @@ struct CoupledBench::Impl {
         mech(scene::mechanics_params(sc)),
         chem(scene::turing_params(sc)),
         growth(scene::growth_params(sc)),
-        division{sc.real("division", "v_th")},
-        reconnection{sc.real("reconnection", "dl_th")},
-        interval(sc.real("reconnection", "interval")),
+        division(scene::division_params(sc)),
+        reconnection(scene::reconnection_params(sc).topology()),
+        interval(scene::reconnection_params(sc).interval),
         dt(sc.real("run", "dt")),
         check(reconnection) {}
 };

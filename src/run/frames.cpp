@@ -7,37 +7,40 @@
 #include "render/movie.h"
 #include "render/renderer.h"
 #include "src/render_extract.h"
+#include "src/scene/module_params.h"
 
 namespace tv {
 
 FrameSpec frame_spec(const scene::Scene& sc) {
   const std::string S = "output.frames";
   const std::string where = sc.source() + ": " + S + ".";
+  const scene::FramesParams p = scene::frames_params(sc);
+  const std::string species = scene::output_params(sc).species;
   FrameSpec f;
-  f.color = sc.text(S, "color");
-  if (f.color == "activator" && sc.text("output", "species") != "A") f.color = sc.text("output", "species");
+  f.color = p.color;
+  if (f.color == "activator" && species != "A") f.color = species;
   int w = 0, h = 0;
-  parse_image_size(sc.text(S, "size"), w, h, where + "size");
+  parse_image_size(p.size, w, h, where + "size");
   f.options.width = w;
   f.options.height = h;
-  f.options.view = sc.text(S, "view") == "internal" ? render::View::Internal : render::View::External;
-  f.cmap = sc.text(S, "cmap");
+  f.options.view = p.view == scene::FrameView::Internal ? render::View::Internal : render::View::External;
+  f.cmap = p.cmap;
   if (!f.cmap.empty()) render::parse_colormap(f.cmap, where + "cmap");  // fail before the run starts
-  const std::string range = sc.text(S, "range");
-  f.range = range == "fixed" ? FrameRange::Fixed : range == "auto" ? FrameRange::Auto : FrameRange::First;
-  const bool has_lo = sc.has_key(S, "range_min"), has_hi = sc.has_key(S, "range_max");
+  f.range = p.range;
   if (f.range == FrameRange::Fixed) {
-    if (!has_lo || !has_hi) throw InvalidInput(where + "range = \"fixed\" needs range_min and range_max");
-    f.options.scale.lo = sc.real(S, "range_min");
-    f.options.scale.hi = sc.real(S, "range_max");
+    if (!p.range_min || !p.range_max)
+      throw InvalidInput(where + "range = \"fixed\" needs range_min and range_max");
+    f.options.scale.lo = *p.range_min;
+    f.options.scale.hi = *p.range_max;
     if (!(f.options.scale.hi > f.options.scale.lo))
       throw InvalidInput(where + "range_max must be greater than range_min");
-  } else if (has_lo || has_hi) {
-    throw InvalidInput(where + "range_min/range_max are used only with range = \"fixed\" (range is \"" + range + "\")");
+  } else if (p.range_min || p.range_max) {
+    throw InvalidInput(where + "range_min/range_max are used only with range = \"fixed\" (range is \"" +
+                       p.range.name() + "\")");
   }
-  f.camera = sc.text(S, "camera") == "auto" ? FrameCamera::Auto : FrameCamera::First;
-  f.options.camera.zoom = sc.real(S, "zoom");
-  f.fps = sc.real(S, "fps");
+  f.camera = p.camera;
+  f.options.camera.zoom = p.zoom;
+  f.fps = p.fps;
   return f;
 }
 

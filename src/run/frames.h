@@ -9,15 +9,9 @@
 #include "geometry/tissue.h"
 #include "render/frame.h"
 #include "src/scene/scene.h"
+#include "src/scene/sections.h"  // FrameRange, FrameCamera
 
 namespace tv {
-
-// output.frames.range: "first" = the first frame's data range, kept for every later frame;
-// "fixed" = range_min..range_max; "auto" = each frame its own (the colour bar then rescales).
-enum class FrameRange { First, Fixed, Auto };
-// output.frames.camera: "first" = the first frame's framing, kept (a growing tissue may leave the
-// frame: zoom < 1 leaves room); "auto" = each frame framed anew (the view zooms as it grows).
-enum class FrameCamera { First, Auto };
 
 struct FrameSpec {
   std::string color = "activator";

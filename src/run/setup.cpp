@@ -10,6 +10,7 @@
 #include "geometry/geometry.h"
 #include "geometry/io.h"
 #include "src/load.h"
+#include "src/scene/module_params.h"
 
 namespace tv::run {
 namespace fs = std::filesystem;
@@ -74,7 +75,7 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
 std::vector<std::string> tissue_warnings(const scene::Scene& sc, const Tissue& T) {
   std::vector<std::string> w;
   const Geometry& g = T.geometry(kCellGeometry);
-  const double v_ref = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
+  const double v_ref = scene::read_section(sc, "growth", growth::param_table()).v_ref;
   const std::string src = sc.text("tissue", "kind") == "mesh" ? sc.text("tissue", "path") : "tissue";
   if (auto s = volume_scale_warning(g.cell_volume.size() ? g.cell_volume.mean() : 0, v_ref, src); !s.empty())
     w.push_back(s);

@@ -24,6 +24,7 @@
 #include "src/run/report.h"
 #include "src/run/setup.h"
 #include "src/run/state_check.h"
+#include "src/scene/module_params.h"
 
 namespace tv {
 namespace fs = std::filesystem;
@@ -118,7 +119,7 @@ void Simulation::State::setup() {
   warnings = run::tissue_warnings(sc, T);
   // tissue.restart = "new": a new experiment on a checkpointed tissue (clock from 0, stages and
   // RNG afresh, concentrations kept); "continue": the checkpoint's run goes on bit-identically.
-  const bool fresh_from_checkpoint = cp && sc.text("tissue", "restart") == "new";
+  const bool fresh_from_checkpoint = cp && scene::tissue_params(sc).restart == scene::Restart::New;
   if (fresh_from_checkpoint) cp.reset();
   restarted = cp.has_value();
   t_end = sc.real("run", "t_end");
@@ -151,7 +152,7 @@ void Simulation::State::setup() {
   popt.every_s = sc.real("run", "progress_every");
   progress.emplace(popt, clk.t, t_end);
   std::optional<topo::ReconnectionParams> repair;
-  if (sc.has("reconnection")) repair = topo::ReconnectionParams{sc.real("reconnection", "dl_th")};
+  if (sc.has("reconnection")) repair = scene::reconnection_params(sc).topology();
   state_check.emplace(repair);
   out_n = clk.next_output;
 }
@@ -176,16 +177,19 @@ void Simulation::State::restart_from(const Checkpoint& cp) {
 void Simulation::State::start_fresh(bool from_checkpoint) {
   for (const auto& m : modules)
     m->initialise(T, {static_cast<std::uint64_t>(sc.integer("run", "seed")), from_checkpoint});
-  std::string v_eq = sc.text("tissue", "v_eq");
-  if (v_eq == "auto") v_eq = sc.has("growth") ? "cycle" : (from_checkpoint ? "keep" : "one");
+  using scene::InitialVeq;
+  InitialVeq v_eq = scene::tissue_params(sc).v_eq;
+  if (v_eq == InitialVeq::Auto)
+    v_eq = sc.has("growth") ? InitialVeq::Cycle : (from_checkpoint ? InitialVeq::Keep : InitialVeq::One);
   const Geometry& g0 = T.geometry(kCellGeometry);
-  const double v_th = sc.has("division") ? sc.real("division", "v_th") : 4.0 / 3.0;
+  const double v_th = scene::division_params(sc).v_th;  // the tables' defaults without the sections
+  const double v_ref = scene::read_section(sc, "growth", growth::param_table()).v_ref;
   for (int j = 0; j < T.num_cells(); ++j) {
-    if (v_eq == "one")
-      T.state.v_eq[j] = sc.has("growth") ? sc.real("growth", "v_ref") : 1.0;
-    else if (v_eq == "volume")
+    if (v_eq == InitialVeq::One)
+      T.state.v_eq[j] = v_ref;
+    else if (v_eq == InitialVeq::Volume)
       T.state.v_eq[j] = g0.cell_volume[j];
-    else if (v_eq == "keep")
+    else if (v_eq == InitialVeq::Keep)
       continue;
     else
       T.state.v_eq[j] = v_th / 2 + rnd::uniform01(streams.get("tissue.v_eq")) * v_th / 2;

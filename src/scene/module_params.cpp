@@ -7,33 +7,16 @@
 namespace tv::scene {
 
 mech::Params mechanics_params(const Scene& sc) {
-  mech::Params p;
-  p.kv = sc.real("mechanics", "kv");
-  p.kappa_s = sc.real("mechanics", "kappa_s");
-  p.eta_c = sc.real("mechanics", "eta_c");
-  p.dt = sc.real("mechanics", "dt");
-  p.solver = sc.text("mechanics", "solver");
-  p.integrator = sc.text("mechanics", "integrator");
-  p.tolerance = sc.real("mechanics", "tolerance");
-  p.energy_rise_tol = sc.real("mechanics", "energy_rise_tol");
-  p.error_every = static_cast<int>(sc.integer("mechanics", "error_every"));
-  p.threads = static_cast<int>(sc.integer("run", "threads"));  // a run setting, not a model parameter
-  if (sc.has("reconnection") && sc.real("reconnection", "crossing") > 0) {
-    p.reconnect = topo::ReconnectionParams{sc.real("reconnection", "dl_th")};
-    p.reconnect_level = sc.real("reconnection", "crossing");
+  mech::Params p = read_section(sc, "mechanics", mech::param_table());
+  p.threads = run_params(sc).threads;  // a run setting, not a model parameter
+  const ReconnectionParams r = reconnection_params(sc);
+  if (sc.has("reconnection") && r.crossing > 0) {
+    p.reconnect = r.topology();
+    p.reconnect_level = r.crossing;
   }
   mech::validate(p);
   return p;
 }
-
-namespace {
-// Every key of `t` the scene's `section` holds (given or defaulted) into p.
-template <class P>
-void read_table(const Scene& sc, const char* section, const param::Table<P>& t, P& p) {
-  for (const auto& k : t)
-    if (sc.has_key(section, k.name)) k.set(p, sc.value(section, k.name));
-}
-}  // namespace
 
 chem::Params turing_params(const Scene& sc) {
   chem::Params p;
@@ -53,15 +36,8 @@ chem::Params turing_params(const Scene& sc) {
 }
 
 growth::Params growth_params(const Scene& sc) {
-  growth::Params p;
-  p.mode = sc.text("growth", "mode");
-  p.tau_cycle = sc.real("growth", "tau_cycle");
-  p.tau_sd = sc.real("growth", "tau_sd_frac") * p.tau_cycle;
-  p.hill = sc.real("growth", "hill");
-  p.rho_sw = sc.real("growth", "rho_sw");
-  p.v_ref = sc.real("growth", "v_ref");
-  p.species = sc.text("growth", "species");
-  if (sc.has("division")) p.v_th = sc.real("division", "v_th");
+  growth::Params p = read_section(sc, "growth", growth::param_table());
+  p.v_th = division_params(sc).v_th;
   growth::validate(p);
   return p;
 }

@@ -12,6 +12,7 @@
 #include "geometry/types.h"
 #include "src/growth/growth.h"
 #include "src/mechanics/mechanics.h"
+#include "src/scene/sections.h"
 #include "src/turing/params.h"
 #include "src/turing/reaction.h"
 
@@ -64,114 +65,23 @@ std::string law_choices() {
   return c;
 }
 
-// Defaults of the module keys come from the modules' Params{} (one place: tests/test_scene.cpp
-// checks that a scene's defaults give back Params{} exactly).
-std::string D(double x) { return param::shortest(x); }
-std::string D(int x) { return std::to_string(x); }
-
-// Every key of every section. Defaults follow docs/model.md §7 ([P]/[T] values); [E] are ours.
+// Every key of every section, in section order: each section's table (src/param_table.h) with
+// the defaults of its Params{} (tests/test_scene.cpp checks both ways). [turing] holds the keys of
+// every registered reaction law too.
 std::vector<KeySpec> build_schema() {
-  static const mech::Params mp{};
-  static const growth::Params gp{};
-  std::vector<KeySpec> keys = {
-      {"run", "t_end", Value::Real, "10", 0, kInf, "", "end time (model units; 1 cycle = tau_cycle)"},
-      {"run", "seed", Value::Integer, "1", 0, 9.2e18, "", "seed of every random draw"},
-      {"run", "name", Value::Text, "run", 0, 0, "", "name of the run (default folder runs/<name>)"},
-      {"run", "dt", Value::Real, "0.005", 0, kInf, "", "coupling step: modules exchange state every dt",
-       true},
-      {"run", "progress_every", Value::Real, "30", 0, kInf, "",
-       "seconds between plain progress lines when stderr is not a terminal (log file, nohup, SLURM)"},
-      {"run", "threads", Value::Integer, "0", 0, 1024, "",
-       "threads for the geometry, gradient and friction passes (0 = all cores); results do not depend on it"},
-
-      {"tissue", "kind", Value::Text, "sheet", 0, 0, "sheet|vesicle|aggregate|block|mesh|checkpoint",
-       "initial tissue"},
-      {"tissue", "cells", Value::Integer, "200", 1, 1e7, "", "number of cells for builders"},
-      {"tissue", "path", Value::Text, "", 0, 0, "", "file for kind = mesh | checkpoint"},
-      {"tissue", "scale", Value::Real, "1", 0, kInf, "",
-       "multiplies every position of the initial tissue (a mesh in other units; not for checkpoints) [E]",
-       true},
-      {"tissue", "v_eq", Value::Text, "auto", 0, 0, "auto|one|volume|cycle|keep",
-       "initial v_eq: one (= v_ref), volume (current), cycle (uniform on [v_th/2, v_th]), keep (a "
-       "checkpoint's); auto = cycle with growth, else one (keep for restart = new)"},
-      {"tissue", "restart", Value::Text, "continue", 0, 0, "continue|new",
-       "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue and "
-       "concentrations (clock from 0)"},
-
-      {"mechanics", "kv", Value::Real, D(mp.kv), 0, kInf, "", "volume elasticity k_v [T]"},
-      {"mechanics", "kappa_s", Value::Real, D(mp.kappa_s), 0, kInf, "", "surface energy kappa_s [P]"},
-      {"mechanics", "eta_c", Value::Real, D(mp.eta_c), 0, kInf, "", "friction per cell eta_c [P]", true},
-      {"mechanics", "dt", Value::Real, D(mp.dt), 0, kInf, "", "mechanics step dt_v [T]", true},
-      {"mechanics", "solver", Value::Text, mp.solver, 0, 0, "direct|iterative", "friction solve"},
-      {"mechanics", "integrator", Value::Text, mp.integrator, 0, 0, "euler|rk|implicit", "time integrator"},
-      {"mechanics", "energy_rise_tol", Value::Real, D(mp.energy_rise_tol), 0, kInf, "",
-       "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient flow must "
-       "not rise)"},
-      {"mechanics", "tolerance", Value::Real, D(mp.tolerance), 0, kInf, "",
-       "E_th (iterative) / error tolerance (rk)", true},
-      {"mechanics", "error_every", Value::Integer, D(mp.error_every), 0, 1e9, "",
-       "euler, implicit: step-doubling error sample every k-th step (0: off; summary.json error_estimate)"},
-
-      {"growth", "mode", Value::Text, gp.mode, 0, 0, "activator|constant|arrested", "growth law"},
-      {"growth", "tau_cycle", Value::Real, D(gp.tau_cycle), 0, kInf, "", "mean cell cycle [T]", true},
-      {"growth", "tau_sd_frac", Value::Real, D(gp.tau_sd / gp.tau_cycle), 0, 10, "",
-       "s.d. of the cycle / tau_cycle [P]"},
-      {"growth", "hill", Value::Real, D(gp.hill), 0, 1000, "", "Hill coefficient alpha [T]"},
-      {"growth", "rho_sw", Value::Real, D(gp.rho_sw), 0, kInf, "", "switching concentration [T,P]", true},
-      {"growth", "v_ref", Value::Real, D(gp.v_ref), 0, kInf, "", "reference volume [P]", true},
-      {"growth", "species", Value::Text, gp.species, 0, 0, "",
-       "species whose concentration drives mode = activator"},
-
-      {"division", "v_th", Value::Real, D(gp.v_th), 0, kInf, "", "division volume (4/3 v_ref) [P]", true},
-
-      {"reconnection", "dl_th", Value::Real, "0.05", 0, kInf, "", "edge threshold dl_th [T]", true},
-      {"reconnection", "interval", Value::Real, "1", 0, kInf, "", "reconnection interval dt_r [T]", true},
-      {"reconnection", "crossing", Value::Real, "0.5", 0, 1, "",
-       "between passes, an edge falling below crossing x dl_th (or halving again) is reconnected at "
-       "that mechanics step (0: off) [E]"},
-
-      {"output", "dir", Value::Text, "", 0, 0, "", "run folder (default runs/<run.name>)"},
-      {"output", "every", Value::Real, "1", 0, kInf, "", "output interval (model time)", true},
-      {"output", "cells", Value::Boolean, "true", 0, 0, "", "write cells_NNNN.csv"},
-      {"output", "adjacency", Value::Boolean, "true", 0, 0, "", "write adjacency_NNNN.csv"},
-      {"output", "species", Value::Text, "A", 0, 0, "",
-       "species whose spots series.csv counts and output.frames.color = activator shows"},
-      {"output", "vtu", Value::Boolean, "true", 0, 0, "", "write tissue_NNNN.vtu + tissue.pvd"},
-      {"output", "vtu_format", Value::Text, "binary", 0, 0, "binary|ascii",
-       "VTU arrays: zlib-compressed binary, appended (ParaView's default), or ASCII text"},
-      {"output", "checkpoint", Value::Boolean, "true", 0, 0, "", "write checkpoint_NNNN.tvc"},
-
-      {"output.frames", "every", Value::Real, "", 0, kInf, "", "frame interval (default output.every)", true},
-      {"output.frames", "color", Value::Text, "activator", 0, 0, "",
-       "activator|inhibitor|curvature|id|<species>"},
-      {"output.frames", "view", Value::Text, "external", 0, 0, "external|internal", "view"},
-      {"output.frames", "size", Value::Text, "800x600", 0, 0, "", "WxH pixels"},
-      {"output.frames", "movie", Value::Boolean, "false", 0, 0, "", "assemble frames/movie.mp4 with ffmpeg"},
-      {"output.frames", "fps", Value::Real, "10", 1e-3, 1000, "", "movie frames per second"},
-      {"output.frames", "cmap", Value::Text, "", 0, 0, "",
-       "colour map: white-red|viridis|cividis|magma|diverging|categorical (default: the field's own)"},
-      {"output.frames", "range", Value::Text, "first", 0, 0, "first|fixed|auto",
-       "colour range: the first frame's, kept (first); range_min..range_max (fixed); every frame its own "
-       "(auto)"},
-      {"output.frames", "range_min", Value::Real, "", -kInf, kInf, "",
-       "low end of the colour range (range = fixed)"},
-      {"output.frames", "range_max", Value::Real, "", -kInf, kInf, "",
-       "high end of the colour range (range = fixed)"},
-      {"output.frames", "camera", Value::Text, "first", 0, 0, "first|auto",
-       "the first frame's camera, kept (first), or every frame framed anew (auto: the view zooms as the "
-       "tissue grows)"},
-      {"output.frames", "zoom", Value::Real, "1", 1e-3, 1e3, "",
-       "camera magnification (< 1 leaves room for growth)"},
-  };
-  // the module tables, in section order after [mechanics]
-  std::vector<KeySpec> turing;
-  add_table(turing, "turing", chem::param_table());
-  for (auto& k : turing)
-    if (k.key == "model") k.choices = law_choices();
-  for (const auto& e : chem::reaction_entries()) add_table(turing, "turing", e.keys);
-  const auto at =
-      std::find_if(keys.begin(), keys.end(), [](const KeySpec& k) { return k.section == "growth"; });
-  keys.insert(at, turing.begin(), turing.end());
+  std::vector<KeySpec> keys;
+  add_table(keys, "run", run_table());
+  add_table(keys, "tissue", tissue_table());
+  add_table(keys, "mechanics", mech::param_table());
+  add_table(keys, "turing", chem::param_table());
+  for (auto& k : keys)
+    if (k.section == "turing" && k.key == "model") k.choices = law_choices();
+  for (const auto& e : chem::reaction_entries()) add_table(keys, "turing", e.keys);
+  add_table(keys, "growth", growth::param_table());
+  add_table(keys, "division", division_table());
+  add_table(keys, "reconnection", reconnection_table());
+  add_table(keys, "output", output_table());
+  add_table(keys, "output.frames", frames_table());
   return keys;
 }
 

@@ -1,12 +1,13 @@
 // [division]: divides the cells the modules before it ask for (growth), at the end of a step.
 #include "src/run/module.h"
+#include "src/scene/module_params.h"
 
 namespace tv::run {
 namespace {
 
 class DivisionModule final : public Module {
  public:
-  DivisionModule(const scene::Scene& sc, const Modules& built) : p_{sc.real("division", "v_th")} {
+  DivisionModule(const scene::Scene& sc, const Modules& built) : p_(scene::division_params(sc)) {
     for (const auto& m : built) sources_.push_back(m.get());
   }
   std::string name() const override { return "division"; }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "src/run/module.h"
+#include "src/scene/module_params.h"
 
 namespace tv::run {
 namespace {
@@ -10,7 +11,7 @@ namespace {
 class ReconnectionModule final : public Module {
  public:
   explicit ReconnectionModule(const scene::Scene& sc)
-      : p_{sc.real("reconnection", "dl_th")}, interval_(sc.real("reconnection", "interval")) {}
+      : p_(scene::reconnection_params(sc).topology()), interval_(scene::reconnection_params(sc).interval) {}
   std::string name() const override { return "reconnection"; }
   void start(double t) override { next_k_ = static_cast<long>(std::floor(t / interval_ + 1e-9)) + 1; }
   bool change_topology(StepContext& c) override {

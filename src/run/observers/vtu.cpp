@@ -2,6 +2,7 @@
 // collection that lists every file with its time (ParaView).
 #include "geometry/io.h"
 #include "src/run/observer.h"
+#include "src/scene/module_params.h"
 
 namespace tv::run {
 namespace {
@@ -45,7 +46,8 @@ class VtuObserver final : public Observer {
 
 std::unique_ptr<Observer> make_vtu_observer(const ObserverSetup& s) {
   if (!s.sc.boolean("output", "vtu")) return nullptr;
-  return std::make_unique<VtuObserver>(s.dir, s.sc.text("output", "vtu_format") == "ascii");
+  return std::make_unique<VtuObserver>(s.dir,
+                                       scene::output_params(s.sc).vtu_format == scene::VtuFormat::Ascii);
 }
 
 }  // namespace tv::run
