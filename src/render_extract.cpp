@@ -149,6 +149,16 @@ std::vector<std::string> available_color_fields(const Tissue& t, const CellField
   return names;
 }
 
+std::string auto_color_field(const Tissue& t, const CellFields& fields, const std::string& species) {
+  const auto names = available_color_fields(t, fields);
+  auto has = [&](const std::string& n) { return std::find(names.begin(), names.end(), n) != names.end(); };
+  const std::string preferred = species == "A" ? "activator" : species;
+  if (!preferred.empty() && has(preferred)) return preferred;
+  if (has("activator")) return "activator";
+  if (!t.state.species.empty() && has(t.state.species.front())) return t.state.species.front();
+  return "id";
+}
+
 ColorField cell_color_field(const Tissue& t, const Geometry& g, const std::string& name, const CellFields& fields,
                             const std::string& source) {
   const int n = t.num_cells();

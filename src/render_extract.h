@@ -41,6 +41,11 @@ ColorField cell_color_field(const Tissue& t, const Geometry& g, const std::strin
 // The names cell_color_field accepts for this tissue (for messages and --help).
 std::vector<std::string> available_color_fields(const Tissue& t, const CellFields& fields = {});
 
+// The colour field `auto` stands for: `species` when the tissue carries it ("A" as "activator";
+// e.g. a run's output.species), else activator (species A), else the tissue's first species,
+// else id.
+std::string auto_color_field(const Tissue& t, const CellFields& fields = {}, const std::string& species = "");
+
 // "WIDTHxHEIGHT" -> width, height. Throws InvalidInput naming `what` (e.g. "--size",
 // "output.frames.size") for a malformed or non-positive size.
 void parse_image_size(const std::string& text, int& width, int& height, const std::string& what = "size");

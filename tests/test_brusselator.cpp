@@ -2,14 +2,23 @@
 // its parameters are its own scene keys, its uniform steady state (a, b/a) is a fixed point of
 // every integrator, its Jacobian there is the analytic one, and a small tissue run through
 // Simulation (what `turingvertex run` does) ends ok with finite, positive concentrations.
-// Also: a species other than A and I initialised from a scene (turing.mean_<S>).
+// Also: a species other than A and I initialised from a scene (turing.mean_<S>), and analyze /
+// render taking a run's species (not "A") from its scene.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "src/analysis/analysis.h"
+#include "src/checkpoint.h"
 #include "src/run/simulation.h"
 #include "src/scene/module_params.h"
 #include "src/scene/scene.h"
@@ -129,4 +138,83 @@ TEST(Brusselator, ThirdSpeciesInitialisedFromAScene) {
   for (double c : sim.concentration("X")) EXPECT_NEAR(c, 0.75, 1e-13);
   EXPECT_THROW((void)scene::turing_params(scene::Scene::parse("[turing]\nmean_X = 1.0\n", "gm.toml")),
                InvalidInput);  // gierer-meinhardt has no species X
+}
+
+namespace {
+int sh(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+std::string file_text(const std::string& path) {
+  std::stringstream s;
+  s << std::ifstream(path).rdbuf();
+  return s.str();
+}
+// The `spots` column (the 4th) of analyze's CSV rows, in order.
+std::vector<int> spots_column(const std::string& csv) {
+  std::vector<int> out;
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::istringstream l(line);
+    std::string f;
+    for (int k = 0; k < 4 && std::getline(l, f, ','); ++k) {
+    }
+    out.push_back(std::stoi(f));
+  }
+  return out;
+}
+}  // namespace
+
+// analyze and render take the species from the run, not a hard-wired "A": a two-species run whose
+// species are X and Y (the diffusion law, species from turing.mean_<S>) with output.species = "Y".
+// The expected spot counts are find_spots() on the checkpoints' own concentrations.
+TEST(Species, AnalyzeAndRenderTakeTheRunsSpecies) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / ("tv_test_species_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string run = (d / "run").string(), bin = TV_BINARY;
+  std::ofstream((d / "xy.toml").string())
+      << "[run]\nt_end = 1.0\n[tissue]\nkind = \"sheet\"\ncells = 40\n"
+         "[turing]\nmodel = \"diffusion\"\ndt = 0.01\nmean_X = 0.5\nmean_Y = 0.2\n"
+         "[output]\nevery = 1.0\nspecies = \"Y\"\nvtu = false\ncells = false\n"
+         "adjacency = false\n";
+  ASSERT_EQ(sh(bin + " run " + (d / "xy.toml").string() + " --out " + run + " --quiet"), 0);
+  const std::vector<std::string> cps = {run + "/checkpoint_0000.tvc", run + "/checkpoint_0001.tvc"};
+  auto expected = [&](const std::string& species, double threshold) {
+    std::vector<int> n;
+    for (const auto& cp : cps) {
+      const Tissue T = read_checkpoint(cp).tissue;
+      Geometry g;
+      compute_geometry(T.topo, T.X, g);
+      const auto it = std::find(T.state.species.begin(), T.state.species.end(), species);
+      EXPECT_NE(it, T.state.species.end());
+      const int row = static_cast<int>(it - T.state.species.begin());
+      std::vector<double> conc;
+      for (int j = 0; j < T.num_cells(); ++j) conc.push_back(T.state.m(row, j) / g.cell_volume[j]);
+      n.push_back(analysis::find_spots(T.topo, conc, threshold).count);
+    }
+    return n;
+  };
+  const std::string out = (d / "out.txt").string();
+  // a run folder: its output.species (Y); the random start on [0, 2 mean] has spots above the mean
+  ASSERT_EQ(sh(bin + " analyze " + run + " --threshold 0.2 > " + out + " 2>/dev/null"), 0);
+  const std::vector<int> y = expected("Y", 0.2);
+  EXPECT_GT(y[0], 0);
+  EXPECT_EQ(spots_column(file_text(out)), y);
+  // --species chooses another
+  ASSERT_EQ(sh(bin + " analyze " + run + " --species X --threshold 0.5 > " + out + " 2>/dev/null"), 0);
+  EXPECT_EQ(spots_column(file_text(out)), expected("X", 0.5));
+  // a single file has no run scene: A, which this tissue lacks, is an error naming what it has
+  EXPECT_EQ(sh(bin + " analyze " + cps[1] + " > " + out + " 2>&1"), 1);
+  EXPECT_NE(file_text(out).find("no species A to count spots of (it has X, Y"), std::string::npos)
+      << file_text(out);
+  // render --color auto: the run's species (Y), not id
+  ASSERT_EQ(
+      sh(bin + " render " + cps[1] + " --size 64x48 -o " + (d / "y.png").string() + " > " + out + " 2>&1"),
+      0);
+  EXPECT_NE(file_text(out).find(" by Y,"), std::string::npos) << file_text(out);
+  fs::remove_all(d);
 }

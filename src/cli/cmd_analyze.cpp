@@ -16,6 +16,7 @@
 #include "src/cli.h"
 #include "src/json.h"
 #include "src/load.h"
+#include "src/scene/module_params.h"
 
 namespace fs = std::filesystem;
 
@@ -32,8 +33,33 @@ struct Row {
   tv::analysis::Classification cls;    // the paper's category (closed surfaces only)
 };
 
-Row analyse(const std::string& path, double threshold, const tv::analysis::MorphologyParams& mp,
-            const tv::analysis::ClassifyParams& cp) {
+// Per-cell concentration of `species` (m / v from the state, or a VTU's conc_<species> field);
+// empty when the tissue carries no species at all. Throws InvalidInput when it carries species
+// but not this one.
+std::vector<double> concentration(const tv::LoadedTissue& lt, const tv::Geometry& g,
+                                  const std::string& species, const std::string& path) {
+  const tv::Tissue& T = lt.tissue;
+  std::vector<double> conc;
+  const auto& sp = T.state.species;
+  const auto it = std::find(sp.begin(), sp.end(), species);
+  if (it != sp.end() && T.state.m.cols() == T.num_cells()) {
+    const int a = static_cast<int>(it - sp.begin());
+    for (int j = 0; j < T.num_cells(); ++j) conc.push_back(T.state.m(a, j) / g.cell_volume[j]);
+    return conc;
+  }
+  if (lt.fields.count("conc_" + species)) return lt.fields.at("conc_" + species);
+  std::string have;
+  for (const auto& s : sp) have += (have.empty() ? "" : ", ") + s;
+  for (const auto& [name, v] : lt.fields)
+    if (name.rfind("conc_", 0) == 0) have += (have.empty() ? "" : ", ") + name.substr(5);
+  if (!have.empty())
+    throw tv::InvalidInput(path + ": no species " + species + " to count spots of (it has " + have +
+                           "; choose one with --species)");
+  return conc;
+}
+
+Row analyse(const std::string& path, const std::string& species, double threshold,
+            const tv::analysis::MorphologyParams& mp, const tv::analysis::ClassifyParams& cp) {
   Row row;
   row.file = path;
   tv::LoadedTissue lt;
@@ -49,15 +75,7 @@ Row analyse(const std::string& path, double threshold, const tv::analysis::Morph
   tv::Geometry g;
   tv::compute_geometry(T.topo, T.X, g);
   row.cells = T.num_cells();
-  std::vector<double> conc;
-  const auto& sp = T.state.species;
-  const auto it = std::find(sp.begin(), sp.end(), "A");
-  if (it != sp.end() && T.state.m.cols() == T.num_cells()) {
-    const int a = static_cast<int>(it - sp.begin());
-    for (int j = 0; j < T.num_cells(); ++j) conc.push_back(T.state.m(a, j) / g.cell_volume[j]);
-  } else if (lt.fields.count("conc_A")) {
-    conc = lt.fields.at("conc_A");
-  }
+  const std::vector<double> conc = concentration(lt, g, species, path);
   if (!conc.empty()) {
     row.spots = tv::analysis::find_spots(T.topo, conc, threshold);
     row.placement = tv::analysis::spot_placement(T.topo, conc, threshold);
@@ -99,14 +117,19 @@ int run_analyze(const std::vector<std::string>& args) {
       "checkpoint_NNNN.tvc in it, in order). Prints CSV (one row per input) or, with --json, a JSON list "
       "with every protrusion. Measures: figures/README.md.",
       "turingvertex analyze"};
+  // the species per input file: --species, else its run folder's output.species, else A
   std::vector<std::string> inputs;
   bool as_json = false;
   double threshold = 0.5;
   tv::analysis::MorphologyParams mp;
   app.add_option("INPUT", inputs, "tissue files or run folders")->required();
   app.add_flag("--json", as_json, "print JSON (with each protrusion) instead of CSV");
+  std::string species;
+  app.add_option("--species", species,
+                 "species whose spots are counted (default: a run folder's output.species from its "
+                 "scene.toml, else A)");
   app.add_option("--threshold", threshold,
-                 "spot threshold on the activator concentration (default rho_sw = 0.5)")
+                 "spot threshold on the species' concentration (default rho_sw = 0.5)")
       ->check(tv::cli::finite_in(0, 1e300));
   app.add_option("--height", mp.height_threshold,
                  "protrusion height threshold above the base sphere (default 1)")
@@ -128,9 +151,12 @@ int run_analyze(const std::vector<std::string>& args) {
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
   tv::analysis::validate(cp);
 
-  std::vector<std::string> files;
+  std::vector<std::pair<std::string, std::string>> files;  // (file, species)
   for (const auto& in : inputs) {
     if (fs::is_directory(in)) {
+      std::string sp = species;
+      if (sp.empty()) sp = tv::scene::run_folder_species(in);
+      if (sp.empty()) sp = "A";
       std::vector<std::string> cps;
       for (const auto& e : fs::directory_iterator(in)) {
         const std::string name = e.path().filename().string();
@@ -143,14 +169,14 @@ int run_analyze(const std::vector<std::string>& args) {
                   << ": no checkpoint_NNNN.tvc in this folder (was output.checkpoint off?)\n";
         return 2;
       }
-      files.insert(files.end(), cps.begin(), cps.end());
+      for (const auto& c : cps) files.emplace_back(c, sp);
     } else {
-      files.push_back(in);
+      files.emplace_back(in, species.empty() ? "A" : species);
     }
   }
   // Unreadable (ReadError, exit 2) and invalid (InvalidInput, exit 1) inputs are reported by main().
   std::vector<Row> rows;
-  for (const auto& f : files) rows.push_back(analyse(f, threshold, mp, cp));
+  for (const auto& [f, sp] : files) rows.push_back(analyse(f, sp, threshold, mp, cp));
   namespace json = tv::json;
   if (as_json) {
     std::ostringstream s;

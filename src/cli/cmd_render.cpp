@@ -2,6 +2,7 @@
 // turingvertex movie "FRAMES_GLOB" -o OUT.mp4 [--fps F]
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -11,6 +12,7 @@
 #include "src/cli.h"
 #include "src/load.h"
 #include "src/render_extract.h"
+#include "src/scene/module_params.h"
 #include "src/vtu_read.h"
 
 namespace {
@@ -44,6 +46,20 @@ bool ends_with_ci(const std::string& s, const std::string& suffix) {
   return true;
 }
 
+// --color auto: the species the run counts spots of (output.species in the scene.toml beside the
+// input) when the input carries it, else activator (species A), else the input's first species,
+// else id.
+std::string auto_color(const std::string& input, const tv::Tissue& t, const tv::CellFields& fields) {
+  const std::string dir = std::filesystem::path(input).parent_path().string();
+  std::string run_species;
+  try {
+    run_species = tv::scene::run_folder_species(dir.empty() ? "." : dir);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "note: %s (the run's scene is not used for --color auto)\n", e.what());
+  }
+  return tv::auto_color_field(t, fields, run_species);
+}
+
 int run_render(const std::vector<std::string>& args) {
   CLI::App app{"Draws a tissue (checkpoint, VTU or mesh file) to a PNG or JPEG, off-screen (OSMesa, no display needed)",
                "render"};
@@ -54,9 +70,11 @@ int run_render(const std::vector<std::string>& args) {
   bool ortho = false, no_edges = false, no_colorbar = false, quiet = false;
   app.add_option("INPUT", input, "tissue: a checkpoint, a VTU written by turingvertex, or a mesh file (OBJ, PLY, OFF...)")->required();
   app.add_option("-o,--output", output, "output image: .png, or .jpg/.jpeg (other extensions are refused)")->required();
-  app.add_option("--color", color,
-                 "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
-                 "field; 'auto' = activator when the input has it, else id")
+  app.add_option(
+         "--color", color,
+         "colour field: activator | inhibitor | curvature | id | parent | volume | SPECIES | any VTU cell "
+         "field; 'auto' = the species of the run the input lies in (output.species of the scene.toml beside "
+         "it), else activator when the input has it, else its first species, else id")
       ->capture_default_str();
   app.add_option("--view", view, "external (tissue surface) or internal (cut away by the clip plane)")
       ->capture_default_str();
@@ -148,10 +166,7 @@ int run_render(const std::vector<std::string>& args) {
   tv::Geometry g;
   tv::compute_geometry(tissue.topo, tissue.X, g);
 
-  if (color == "auto") {
-    const auto names = tv::available_color_fields(tissue, fields);
-    color = std::find(names.begin(), names.end(), "activator") != names.end() ? "activator" : "id";
-  }
+  if (color == "auto") color = auto_color(input, tissue, fields);
   const tv::ColorField cf = tv::cell_color_field(tissue, g, color, fields, input);
   if (color == "curvature" && !quiet &&
       std::find_if(fields.begin(), fields.end(), [](const auto& f) { return f.first == "curvature"; }) == fields.end() &&

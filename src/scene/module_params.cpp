@@ -1,6 +1,7 @@
 #include "src/scene/module_params.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include "src/turing/reaction.h"
 
@@ -33,6 +34,12 @@ chem::Params turing_params(const Scene& sc) {
     if (std::find(species.begin(), species.end(), s) == species.end()) p.init_mean.erase(s);
   chem::validate(p);
   return p;
+}
+
+std::string run_folder_species(const std::string& dir) {
+  const std::string path = dir + "/scene.toml";
+  if (!std::filesystem::exists(path)) return "";
+  return output_params(Scene::load(path)).species;
 }
 
 growth::Params growth_params(const Scene& sc) {

@@ -39,4 +39,8 @@ inline ReconnectionParams reconnection_params(const Scene& sc) {
 inline OutputParams output_params(const Scene& sc) { return read_section(sc, "output", output_table()); }
 inline FramesParams frames_params(const Scene& sc) { return read_section(sc, "output.frames", frames_table()); }
 
+// The species a run folder's resolved scene (dir/scene.toml) names in output.species (what its
+// series.csv counts spots of), or "" when the folder has no scene.toml. Throws like Scene::load.
+std::string run_folder_species(const std::string& dir);
+
 }  // namespace tv::scene
