@@ -271,6 +271,67 @@ std::optional<Eigen::Vector3d> opt_vec3(const std::optional<std::vector<double>>
   return Eigen::Vector3d((*v)[0], (*v)[1], (*v)[2]);
 }
 
+// The camera settings of render() (validated).
+void set_camera(tv::render::FrameOptions& opt, const std::optional<std::vector<double>>& camera_dir,
+                const std::optional<std::vector<double>>& camera_pos,
+                const std::optional<std::vector<double>>& target,
+                const std::optional<std::vector<double>>& up, double zoom, bool ortho, double fov) {
+  if (auto d = opt_vec3(camera_dir, "camera_dir")) opt.camera.direction = *d;
+  opt.camera.position = opt_vec3(camera_pos, "camera_pos");
+  opt.camera.target = opt_vec3(target, "target");
+  if (auto u = opt_vec3(up, "up")) opt.camera.up = *u;
+  if (!(std::isfinite(zoom) && zoom > 0)) throw tv::InvalidInput("render: zoom must be > 0");
+  if (!(std::isfinite(fov) && fov > 0 && fov < 179))
+    throw tv::InvalidInput("render: fov must be in (0, 179) degrees");
+  opt.camera.zoom = zoom;
+  opt.camera.fov_deg = fov;
+  opt.camera.projection = ortho ? tv::render::Projection::Orthographic : tv::render::Projection::Perspective;
+}
+
+// The cut-away plane and background of render() (validated).
+void set_clip_and_background(tv::render::FrameOptions& opt, const std::optional<std::vector<double>>& clip,
+                             const std::optional<std::vector<double>>& background) {
+  if (clip) {
+    if (clip->size() != 6) throw tv::InvalidInput("render: clip must be 6 numbers px, py, pz, nx, ny, nz");
+    opt.clip.point = Eigen::Vector3d((*clip)[0], (*clip)[1], (*clip)[2]);
+    opt.clip.normal = Eigen::Vector3d((*clip)[3], (*clip)[4], (*clip)[5]);
+  }
+  if (background) {
+    if (background->size() != 3)
+      throw tv::InvalidInput("render: background must be 3 numbers r, g, b in [0, 1]");
+    for (int i = 0; i < 3; ++i) {
+      const double b = (*background)[i];
+      if (!(b >= 0 && b <= 1)) throw tv::InvalidInput("render: background components must be in [0, 1]");
+      opt.background[i] = static_cast<float>(b);
+    }
+  }
+}
+
+// The colour field of render(): a field name ('auto': activator when the tissue has it, else its
+// first species, else id), or one value per cell.
+tv::ColorField color_field(const PyTissue& T, const py::object& color, const tv::Geometry& g,
+                           const tv::CellFields& fields) {
+  tv::ColorField cf;
+  if (py::isinstance<py::str>(color)) {
+    std::string name = color.cast<std::string>();
+    if (name == "auto") {
+      name = tv::auto_color_field(T.t, fields);
+    }
+    cf = tv::cell_color_field(T.t, g, name, fields, T.source);
+  } else {
+    // Per-cell values given by the caller (NaN = no value, drawn grey).
+    const auto v = color.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
+    if (v.ndim() != 1 || v.shape(0) != T.t.num_cells())
+      throw tv::InvalidInput(
+          "render: color values must be one per cell (" + std::to_string(T.t.num_cells()) + "), got shape " +
+          std::string(py::str(py::cast(std::vector<py::ssize_t>(v.shape(), v.shape() + v.ndim())))));
+    cf.values.assign(v.data(), v.data() + v.shape(0));
+    cf.kind = tv::render::ColorMapKind::Viridis;
+    cf.label = "value";
+  }
+  return cf;
+}
+
 py::array_t<std::uint8_t> render(
     const PyTissue& T, const py::object& color, const std::string& view, const std::pair<int, int>& size,
     const std::optional<std::string>& cmap, const std::optional<std::pair<double, double>>& range,
@@ -290,30 +351,8 @@ py::array_t<std::uint8_t> render(
     opt.view = tv::render::View::Internal;
   else
     throw tv::InvalidInput("render: view '" + view + "' is not 'external' or 'internal'");
-  if (auto d = opt_vec3(camera_dir, "camera_dir")) opt.camera.direction = *d;
-  opt.camera.position = opt_vec3(camera_pos, "camera_pos");
-  opt.camera.target = opt_vec3(target, "target");
-  if (auto u = opt_vec3(up, "up")) opt.camera.up = *u;
-  if (!(std::isfinite(zoom) && zoom > 0)) throw tv::InvalidInput("render: zoom must be > 0");
-  if (!(std::isfinite(fov) && fov > 0 && fov < 179))
-    throw tv::InvalidInput("render: fov must be in (0, 179) degrees");
-  opt.camera.zoom = zoom;
-  opt.camera.fov_deg = fov;
-  opt.camera.projection = ortho ? tv::render::Projection::Orthographic : tv::render::Projection::Perspective;
-  if (clip) {
-    if (clip->size() != 6) throw tv::InvalidInput("render: clip must be 6 numbers px, py, pz, nx, ny, nz");
-    opt.clip.point = Eigen::Vector3d((*clip)[0], (*clip)[1], (*clip)[2]);
-    opt.clip.normal = Eigen::Vector3d((*clip)[3], (*clip)[4], (*clip)[5]);
-  }
-  if (background) {
-    if (background->size() != 3)
-      throw tv::InvalidInput("render: background must be 3 numbers r, g, b in [0, 1]");
-    for (int i = 0; i < 3; ++i) {
-      const double b = (*background)[i];
-      if (!(b >= 0 && b <= 1)) throw tv::InvalidInput("render: background components must be in [0, 1]");
-      opt.background[i] = static_cast<float>(b);
-    }
-  }
+  set_camera(opt, camera_dir, camera_pos, target, up, zoom, ortho, fov);
+  set_clip_and_background(opt, clip, background);
   if (!(std::isfinite(edge_width) && edge_width >= 0))
     throw tv::InvalidInput("render: edge_width must be >= 0");
   if (supersample < 1 || supersample > 16) throw tv::InvalidInput("render: supersample must be in [1, 16]");
@@ -328,25 +367,7 @@ py::array_t<std::uint8_t> render(
 
   const tv::Geometry& g = T.geometry();
   const tv::CellFields fields = T.cell_fields();
-  tv::ColorField cf;
-  if (py::isinstance<py::str>(color)) {
-    std::string name = color.cast<std::string>();
-    if (name == "auto") {
-      const auto names = tv::available_color_fields(T.t, fields);
-      name = std::find(names.begin(), names.end(), "activator") != names.end() ? "activator" : "id";
-    }
-    cf = tv::cell_color_field(T.t, g, name, fields, T.source);
-  } else {
-    // Per-cell values given by the caller (NaN = no value, drawn grey).
-    const auto v = color.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
-    if (v.ndim() != 1 || v.shape(0) != T.t.num_cells())
-      throw tv::InvalidInput(
-          "render: color values must be one per cell (" + std::to_string(T.t.num_cells()) + "), got shape " +
-          std::string(py::str(py::cast(std::vector<py::ssize_t>(v.shape(), v.shape() + v.ndim())))));
-    cf.values.assign(v.data(), v.data() + v.shape(0));
-    cf.kind = tv::render::ColorMapKind::Viridis;
-    cf.label = "value";
-  }
+  const tv::ColorField cf = color_field(T, color, g, fields);
   opt.scale.kind = cmap ? tv::render::parse_colormap(*cmap, "render: cmap") : cf.kind;
   if (range) {
     if (!(std::isfinite(range->first) && std::isfinite(range->second) && range->second > range->first))
@@ -382,13 +403,13 @@ void write_image(const std::string& path,
 
 }  // namespace
 
-PYBIND11_MODULE(_core, m) {
-  m.doc() =
-      "turingvertex._core: the compiled part of the turingvertex package (import turingvertex instead).";
-  m.attr("__version__") = TV_VERSION_STRING;
+namespace {
 
-  // The library's four error kinds, as Python exceptions with the usual bases (the CLI's exit codes
-  // 2, 1, 3, 1): a file that cannot be read is an OSError, bad input a ValueError.
+using TissueClass = py::class_<PyTissue, std::shared_ptr<PyTissue>>;
+
+// The library's four error kinds, as Python exceptions with the usual bases (the CLI's exit codes
+// 2, 1, 3, 1): a file that cannot be read is an OSError, bad input a ValueError.
+void bind_errors(py::module_& m) {
   auto& read_error = py::register_exception<tv::ReadError>(m, "ReadError", PyExc_OSError);
   auto& invalid_input = py::register_exception<tv::InvalidInput>(m, "InvalidInput", PyExc_ValueError);
   auto& write_error = py::register_exception<tv::WriteError>(m, "WriteError", PyExc_OSError);
@@ -400,62 +421,21 @@ PYBIND11_MODULE(_core, m) {
   write_error.doc() = "Output that cannot be written (exit code 3). Subclass of OSError.";
   simulation_error.doc() =
       "A simulation that cannot continue: a guard tripped (exit code 1). Subclass of RuntimeError.";
+}
 
-  py::class_<PyTissue, std::shared_ptr<PyTissue>>(m, "Tissue", R"doc(
-A tissue of polyhedral cells: vertex positions, each cell's faces, and per-cell state.
-
-Made by load_tissue (a mesh file, a VTU or a checkpoint), generate / block / cube (the library's
-builders), from_polygons, or Simulation.tissue(). Immutable: every array it returns is a copy.
-Geometry follows the model's conventions (docs/model.md section 2): a face is the fan of triangles
-around its length-weighted centre, so volumes() and areas() are exactly what a run uses and writes
-to cells_NNNN.csv.
-)doc")
-      .def_property_readonly(
-          "points", [](const PyTissue& T) { return rows3(T.t.X); },
-          "Vertex positions, a (V, 3) float64 array (a copy). Row i is vertex i of `cells` and `faces`.")
-      .def_property_readonly(
-          "cells", &tissue_cells,
-          "Per cell, its faces as vertex-id lists, each loop oriented outward from that cell "
-          "(counter-clockwise seen from outside). A face shared by two cells appears in both, "
-          "with opposite winding.")
-      .def_property_readonly("faces", &tissue_faces,
-                             "Every face once, as a vertex-id list oriented outward from face_cells[f, 0].")
-      .def_property_readonly("face_cells", &tissue_face_cells,
-                             "(F, 2) int array: the cell indices on either side of each face of `faces`; "
-                             "column 1 is -1 for a face on the tissue surface.")
-      .def_property_readonly(
-          "face_kinds", &tissue_face_kinds,
-          "Per face of `faces`: 'apical', 'basal', 'lateral' or 'unknown' (imported meshes).")
-      .def_property_readonly(
-          "num_cells", [](const PyTissue& T) { return T.t.num_cells(); }, "Number of cells.")
-      .def_property_readonly(
-          "num_vertices", [](const PyTissue& T) { return T.t.num_vertices(); }, "Number of vertices.")
-      .def_property_readonly(
-          "num_faces", [](const PyTissue& T) { return T.t.topo.num_faces; }, "Number of distinct faces.")
-      .def(
-          "__len__", [](const PyTissue& T) { return T.t.num_cells(); }, "The number of cells.")
-      .def_property_readonly(
-          "kind", [](const PyTissue& T) { return T.kind; },
-          "Where it came from: 'mesh', 'vtu', 'checkpoint', 'builder', 'polygons' or 'simulation'.")
-      .def_property_readonly(
-          "source", [](const PyTissue& T) { return T.source; }, "The file it was read from, or the builder.")
-      .def_property_readonly(
-          "time",
-          [](const PyTissue& T) -> py::object {
-            return std::isnan(T.time) ? py::object(py::none()) : py::object(py::float_(T.time));
-          },
-          "Model time of a Simulation snapshot, else None.")
-      .def(
-          "volumes",
-          [](const PyTissue& T) {
-            const auto& g = T.geometry();
-            return vec_array(g.cell_volume.data(), g.cell_volume.size());
-          },
-          "Cell volumes v_j (L^3), one per cell in cell order: signed tetrahedra (origin, face centre, edge) "
-          "over "
-          "each cell's outward faces, faces as fans around their length-weighted centres (the model's "
-          "volume; "
-          "cells_NNNN.csv's `volume`).")
+// Tissue's geometry: volumes, areas, centroids, faces, curvature, adjacency.
+void bind_tissue_geometry(TissueClass& c) {
+  c.def(
+       "volumes",
+       [](const PyTissue& T) {
+         const auto& g = T.geometry();
+         return vec_array(g.cell_volume.data(), g.cell_volume.size());
+       },
+       "Cell volumes v_j (L^3), one per cell in cell order: signed tetrahedra (origin, face centre, edge) "
+       "over "
+       "each cell's outward faces, faces as fans around their length-weighted centres (the model's "
+       "volume; "
+       "cells_NNNN.csv's `volume`).")
       .def(
           "areas",
           [](const PyTissue& T) {
@@ -487,10 +467,14 @@ to cells_NNNN.csv.
           "surface).")
       .def("adjacency", &tissue_adjacency,
            "Shared faces as three arrays (cell_a ids, cell_b ids, shared_area), as in adjacency_NNNN.csv. "
-           "turingvertex.Tissue.adjacency_frame() gives them as a pandas DataFrame.")
-      .def_property_readonly(
-          "ids", [](const PyTissue& T) { return id_array(T.t.state.id); },
-          "Stable cell ids (int64), one per cell in cell order.")
+           "turingvertex.Tissue.adjacency_frame() gives them as a pandas DataFrame.");
+}
+
+// Tissue's cell state, fields, check, save.
+void bind_tissue_state(TissueClass& c) {
+  c.def_property_readonly(
+       "ids", [](const PyTissue& T) { return id_array(T.t.state.id); },
+       "Stable cell ids (int64), one per cell in cell order.")
       .def_property_readonly(
           "parents", [](const PyTissue& T) { return id_array(T.t.state.parent); },
           "Mother cell ids (-1 for initial cells).")
@@ -520,7 +504,60 @@ to cells_NNNN.csv.
            "the "
            "species' m_/conc_ as cell data). Raises WriteError when the file cannot be written.")
       .def("__repr__", &tissue_repr);
+}
 
+// Tissue: its structure (points, cells, faces), then geometry and state.
+void bind_tissue(py::module_& m) {
+  TissueClass c(m, "Tissue", R"doc(
+A tissue of polyhedral cells: vertex positions, each cell's faces, and per-cell state.
+
+Made by load_tissue (a mesh file, a VTU or a checkpoint), generate / block / cube (the library's
+builders), from_polygons, or Simulation.tissue(). Immutable: every array it returns is a copy.
+Geometry follows the model's conventions (docs/model.md section 2): a face is the fan of triangles
+around its length-weighted centre, so volumes() and areas() are exactly what a run uses and writes
+to cells_NNNN.csv.
+)doc");
+  c.def_property_readonly(
+       "points", [](const PyTissue& T) { return rows3(T.t.X); },
+       "Vertex positions, a (V, 3) float64 array (a copy). Row i is vertex i of `cells` and `faces`.")
+      .def_property_readonly(
+          "cells", &tissue_cells,
+          "Per cell, its faces as vertex-id lists, each loop oriented outward from that cell "
+          "(counter-clockwise seen from outside). A face shared by two cells appears in both, "
+          "with opposite winding.")
+      .def_property_readonly("faces", &tissue_faces,
+                             "Every face once, as a vertex-id list oriented outward from face_cells[f, 0].")
+      .def_property_readonly("face_cells", &tissue_face_cells,
+                             "(F, 2) int array: the cell indices on either side of each face of `faces`; "
+                             "column 1 is -1 for a face on the tissue surface.")
+      .def_property_readonly(
+          "face_kinds", &tissue_face_kinds,
+          "Per face of `faces`: 'apical', 'basal', 'lateral' or 'unknown' (imported meshes).")
+      .def_property_readonly(
+          "num_cells", [](const PyTissue& T) { return T.t.num_cells(); }, "Number of cells.")
+      .def_property_readonly(
+          "num_vertices", [](const PyTissue& T) { return T.t.num_vertices(); }, "Number of vertices.")
+      .def_property_readonly(
+          "num_faces", [](const PyTissue& T) { return T.t.topo.num_faces; }, "Number of distinct faces.")
+      .def(
+          "__len__", [](const PyTissue& T) { return T.t.num_cells(); }, "The number of cells.")
+      .def_property_readonly(
+          "kind", [](const PyTissue& T) { return T.kind; },
+          "Where it came from: 'mesh', 'vtu', 'checkpoint', 'builder', 'polygons' or 'simulation'.")
+      .def_property_readonly(
+          "source", [](const PyTissue& T) { return T.source; }, "The file it was read from, or the builder.")
+      .def_property_readonly(
+          "time",
+          [](const PyTissue& T) -> py::object {
+            return std::isnan(T.time) ? py::object(py::none()) : py::object(py::float_(T.time));
+          },
+          "Model time of a Simulation snapshot, else None.");
+  bind_tissue_geometry(c);
+  bind_tissue_state(c);
+}
+
+// The module functions: loaders and builders.
+void bind_tissue_functions(py::module_& m) {
   m.def("load_tissue", &load_tissue, py::arg("path"), py::arg("scale") = 1.0, R"doc(
 Reads a tissue with the library's own loaders (as `turingvertex check` and `render` do).
 
@@ -557,6 +594,10 @@ A tissue from plain lists: points (N, 3) and, per cell, its faces as vertex-id l
 (a shared face listed by both cells with the same vertices). kinds, optional: per cell per face
 'apical', 'basal', 'lateral' or 'unknown'. Raises InvalidInput naming the cell and face at fault.
 )doc");
+}
+
+// The renderer and the scene helpers.
+void bind_render_and_scene(py::module_& m) {
   m.def("_render", &render, py::arg("tissue"), py::arg("color"), py::arg("view"), py::arg("size"),
         py::arg("cmap"), py::arg("range"), py::arg("camera_dir"), py::arg("camera_pos"), py::arg("target"),
         py::arg("up"), py::arg("zoom"), py::arg("ortho"), py::arg("fov"), py::arg("clip"),
@@ -577,6 +618,19 @@ A tissue from plain lists: points (N, 3) and, per cell, its faces as vertex-id l
       py::arg("text"), py::arg("source") = "<string>", py::arg("overrides") = std::vector<std::string>{},
       "Checks a scene's TOML text against the schema and returns it resolved (every key filled in), as a run "
       "folder's scene.toml. Raises ReadError (unparsable TOML) or InvalidInput (a bad key or value).");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() =
+      "turingvertex._core: the compiled part of the turingvertex package (import turingvertex instead).";
+  m.attr("__version__") = TV_VERSION_STRING;
+
+  bind_errors(m);
+  bind_tissue(m);
+  bind_tissue_functions(m);
+  bind_render_and_scene(m);
 #ifdef TV_HAVE_SIMULATION
   bind_simulation(m);
   m.attr("_have_simulation") = true;

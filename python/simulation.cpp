@@ -28,29 +28,43 @@ py::dict result_dict(const tv::RunResult& r) {
   return d;
 }
 
+// _Simulation(text, source, out, overrides, quiet, overwrite): a scene's text parsed and its run
+// set up as `turingvertex run` does.
+std::unique_ptr<PySimulation> make_simulation(const std::string& text, const std::string& source,
+                                              const std::optional<std::string>& out,
+                                              const std::vector<std::string>& overrides, bool quiet,
+                                              bool overwrite) {
+  auto p = std::make_unique<PySimulation>();
+  p->source = source;
+  tv::scene::Scene sc = tv::scene::Scene::parse(text, source, overrides);
+  tv::RunOptions opt;
+  opt.out_dir = out.value_or("");
+  opt.write_files = out.has_value();
+  opt.quiet = quiet;
+  opt.overwrite = overwrite;
+  opt.scene_text = sc.resolved_toml();  // as `turingvertex run` does
+  opt.catch_signals = false;            // Python keeps its own SIGINT handling
+  py::gil_scoped_release nogil;
+  p->sim = std::make_unique<tv::Simulation>(std::move(sc), std::move(opt));
+  return p;
+}
+
+py::dict finish_simulation(PySimulation& p) {
+  tv::Simulation& s = p.get();
+  tv::RunResult r;
+  {
+    py::gil_scoped_release nogil;
+    r = s.finish();
+  }
+  return result_dict(r);
+}
+
 }  // namespace
 
 void bind_simulation(py::module_& m) {
   py::class_<PySimulation>(m, "_Simulation", "The library's tv::Simulation; use turingvertex.Simulation.")
-      .def(py::init([](const std::string& text, const std::string& source,
-                       const std::optional<std::string>& out, const std::vector<std::string>& overrides,
-                       bool quiet, bool overwrite) {
-             auto p = std::make_unique<PySimulation>();
-             p->source = source;
-             tv::scene::Scene sc = tv::scene::Scene::parse(text, source, overrides);
-             tv::RunOptions opt;
-             opt.out_dir = out.value_or("");
-             opt.write_files = out.has_value();
-             opt.quiet = quiet;
-             opt.overwrite = overwrite;
-             opt.scene_text = sc.resolved_toml();  // as `turingvertex run` does
-             opt.catch_signals = false;            // Python keeps its own SIGINT handling
-             py::gil_scoped_release nogil;
-             p->sim = std::make_unique<tv::Simulation>(std::move(sc), std::move(opt));
-             return p;
-           }),
-           py::arg("text"), py::arg("source"), py::arg("out"), py::arg("overrides"), py::arg("quiet"),
-           py::arg("overwrite"))
+      .def(py::init(&make_simulation), py::arg("text"), py::arg("source"), py::arg("out"),
+           py::arg("overrides"), py::arg("quiet"), py::arg("overwrite"))
       .def("step",
            [](PySimulation& p) {
              tv::Simulation& s = p.get();
@@ -101,16 +115,7 @@ void bind_simulation(py::module_& m) {
             s.checkpoint(path);
           },
           py::arg("path"))
-      .def("finish",
-           [](PySimulation& p) {
-             tv::Simulation& s = p.get();
-             tv::RunResult r;
-             {
-               py::gil_scoped_release nogil;
-               r = s.finish();
-             }
-             return result_dict(r);
-           })
+      .def("finish", &finish_simulation)
       .def("close", [](PySimulation& p) { p.sim.reset(); });
 }
 

@@ -64,6 +64,30 @@ Eigen::Vector3d towards_camera(const CameraOptions& cam, const Eigen::Vector3d& 
   return d.normalized();
 }
 
+// Crop in normalised device coordinates: scale and shift x, y so the points' extent fills the
+// view less a 4% margin on each side. Affine in NDC, so in clip space x' = s x - s cx w.
+namespace {
+void crop_to_points(CameraMatrices& M, const std::vector<float>& xyz, double zoom) {
+  const Eigen::Matrix4d PV = M.proj * M.view;
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) {
+    const Eigen::Vector4d q = PV * Eigen::Vector4d(xyz[i], xyz[i + 1], xyz[i + 2], 1.0);
+    if (!(q.w() > 0)) continue;
+    const double x = q.x() / q.w(), y = q.y() / q.w();
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  }
+  if (x1 > x0 || y1 > y0) {
+    const double ex = std::max(x1 - x0, 1e-12), ey = std::max(y1 - y0, 1e-12);
+    // (the crop fills the view, so zoom applies after it: zoom < 1 leaves a margin, > 1 magnifies)
+    const double s = std::min(2.0 / ex, 2.0 / ey) / 1.08 * zoom;
+    const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+    Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
+    C(0, 0) = s, C(1, 1) = s, C(0, 3) = -s * cx, C(1, 3) = -s * cy;
+    M.proj = C * M.proj;
+  }
+}
+}  // namespace
+
 CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& centre, double radius,
                                double aspect, const std::vector<float>* fit_xyz) {
   if (!(cam.zoom > 0) || !std::isfinite(cam.zoom)) throw InvalidInput("camera: zoom must be > 0");
@@ -123,27 +147,8 @@ CameraMatrices camera_matrices(const CameraOptions& cam, const Eigen::Vector3d& 
     M.proj(2, 3) = -2.0 * far_d * near_d / (far_d - near_d);
     M.proj(3, 2) = -1.0;
   }
-  if (cam.auto_fit && !cam.target && !cam.position && fit_xyz && fit_xyz->size() >= 3) {
-    // Crop in normalised device coordinates: scale and shift x, y so the points' extent fills
-    // the view less a 4% margin on each side. Affine in NDC, so in clip space x' = s x - s cx w.
-    const Eigen::Matrix4d PV = M.proj * M.view;
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (std::size_t i = 0; i + 2 < fit_xyz->size(); i += 3) {
-      const Eigen::Vector4d q = PV * Eigen::Vector4d((*fit_xyz)[i], (*fit_xyz)[i + 1], (*fit_xyz)[i + 2], 1.0);
-      if (!(q.w() > 0)) continue;
-      const double x = q.x() / q.w(), y = q.y() / q.w();
-      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-    }
-    if (x1 > x0 || y1 > y0) {
-      const double ex = std::max(x1 - x0, 1e-12), ey = std::max(y1 - y0, 1e-12);
-      // (the crop fills the view, so zoom applies after it: zoom < 1 leaves a margin, > 1 magnifies)
-      const double s = std::min(2.0 / ex, 2.0 / ey) / 1.08 * cam.zoom;
-      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
-      Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
-      C(0, 0) = s, C(1, 1) = s, C(0, 3) = -s * cx, C(1, 3) = -s * cy;
-      M.proj = C * M.proj;
-    }
-  }
+  if (cam.auto_fit && !cam.target && !cam.position && fit_xyz && fit_xyz->size() >= 3)
+    crop_to_points(M, *fit_xyz, cam.zoom);
   return M;
 }
 

@@ -227,6 +227,11 @@ struct OffscreenRenderer::Impl {
     }
     return p;
   }
+  // The steps of render(): upload the mesh (colours from `scale`), draw faces and outlines into
+  // the multisampled target, read the resolved image back (W x H RGBA, GL rows bottom-up).
+  void upload(const RenderMesh& mesh, const ColorScale& scale);
+  void draw(const RenderMesh& mesh, const FrameOptions& opt, const CameraMatrices& M, int W, int H, int SW);
+  void read_back(int W, int H);
 };
 
 OffscreenRenderer::OffscreenRenderer() : impl_(std::make_unique<Impl>()) {
@@ -276,7 +281,9 @@ int OffscreenRenderer::max_size() const { return impl_->max_size; }
 int OffscreenRenderer::max_samples() const { return impl_->max_samples; }
 std::string OffscreenRenderer::gl_description() const { return impl_->description; }
 
-Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_in) {
+namespace {
+
+void check_render_input(const RenderMesh& mesh, const FrameOptions& opt_in, int max_size) {
   if (mesh.empty()) throw InvalidInput("render: nothing to draw (the view contains no faces)");
   if (mesh.tri_xyz.size() != 9 * mesh.num_triangles() || mesh.tri_normal.size() != 3 * mesh.num_triangles() ||
       mesh.edge_xyz.size() % 6 != 0)
@@ -284,39 +291,61 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   if (opt_in.width <= 0 || opt_in.height <= 0)
     throw InvalidInput("render: image size " + std::to_string(opt_in.width) + "x" + std::to_string(opt_in.height) +
                        " must be at least 1x1");
-  if (opt_in.width > impl_->max_size || opt_in.height > impl_->max_size)
-    throw InvalidInput("render: image size " + std::to_string(opt_in.width) + "x" + std::to_string(opt_in.height) +
-                       " exceeds this OpenGL context's maximum of " + std::to_string(impl_->max_size) + " per side");
-  FrameOptions opt = opt_in;
-  opt.scale.resolve(mesh.tri_value.data(), mesh.tri_value.data() + mesh.tri_value.size());
+  if (opt_in.width > max_size || opt_in.height > max_size)
+    throw InvalidInput("render: image size " + std::to_string(opt_in.width) + "x" +
+                       std::to_string(opt_in.height) + " exceeds this OpenGL context's maximum of " +
+                       std::to_string(max_size) + " per side");
+}
 
-  // Supersampling factor: as asked, but within the context limits and ~40M samples per colour plane.
-  // (clamped first so that width * ss cannot overflow an int, and the loop below stays short)
-  int ss = std::clamp(opt.supersample, 1, std::max(1, impl_->max_size / std::max(opt.width, opt.height)));
-  while (ss > 1 && (opt.width * ss > impl_->max_size || opt.height * ss > impl_->max_size ||
+// The supersampling factor: as asked, but within the context limits and ~40M samples per colour
+// plane (clamped first so that width * ss cannot overflow an int, and the loop stays short).
+int supersample_factor(const FrameOptions& opt, int max_size) {
+  int ss = std::clamp(opt.supersample, 1, std::max(1, max_size / std::max(opt.width, opt.height)));
+  while (ss > 1 && (opt.width * ss > max_size || opt.height * ss > max_size ||
                     double(opt.width) * opt.height * ss * ss > 40e6))
     --ss;
-  const FrameLayout layout = frame_layout(opt);
-  const int W = opt.width * ss, H = opt.height * ss, SW = layout.scene_width * ss;
-  const int samples = std::clamp(opt.msaa_samples, 1, impl_->max_samples);
+  return ss;
+}
 
-  const CameraMatrices M = frame_camera(opt, mesh);
+// The image from the read-back samples: rows flipped (GL is y up), the supersampling box-filtered away.
+Image downsample(const std::vector<std::uint8_t>& rgba, int W, int H, int ss, const FrameOptions& opt) {
+  Image img;
+  img.width = opt.width;
+  img.height = opt.height;
+  img.rgb.resize(3 * static_cast<std::size_t>(opt.width) * opt.height);
+  const int n = ss * ss;
+  if (ss == 1) {
+    for (int y = 0; y < opt.height; ++y) {
+      const std::uint8_t* src = &rgba[4 * static_cast<std::size_t>(H - 1 - y) * W];
+      std::uint8_t* dst = img.at(0, y);
+      for (int x = 0; x < opt.width; ++x)
+        dst[3 * x] = src[4 * x], dst[3 * x + 1] = src[4 * x + 1], dst[3 * x + 2] = src[4 * x + 2];
+    }
+  } else
+    for (int y = 0; y < opt.height; ++y)
+      for (int x = 0; x < opt.width; ++x) {
+        int sum[3] = {0, 0, 0};
+        for (int sy = 0; sy < ss; ++sy) {
+          const std::size_t row = static_cast<std::size_t>(H - 1 - (y * ss + sy)) * W;
+          for (int sx = 0; sx < ss; ++sx) {
+            const std::uint8_t* p = &rgba[4 * (row + x * ss + sx)];
+            sum[0] += p[0], sum[1] += p[1], sum[2] += p[2];
+          }
+        }
+        std::uint8_t* q = img.at(x, y);
+        for (int d = 0; d < 3; ++d) q[d] = static_cast<std::uint8_t>((sum[d] + n / 2) / n);
+      }
+  return img;
+}
 
-  impl_->make_current();
-  GL& gl = impl_->gl;
-  while (gl.GetError() != GL_NO_ERROR) {
-  }
+}  // namespace
 
-  impl_->ensure_framebuffers(W, H, samples);
-  impl_->ensure_vertex_arrays();
-  const GLuint* fbo = impl_->fbo;
-
+void OffscreenRenderer::Impl::upload(const RenderMesh& mesh, const ColorScale& scale) {
   // Vertex data: position, normal, colour per corner (flat per triangle).
   const std::size_t T = mesh.num_triangles();
-  std::vector<float>& verts = impl_->verts;
   verts.resize(T * 27);
   for (std::size_t t = 0; t < T; ++t) {
-    const RGB c = opt.scale.map(mesh.tri_value[t]);
+    const RGB c = scale.map(mesh.tri_value[t]);
     for (int k = 0; k < 3; ++k) {
       float* v = &verts[27 * t + 9 * k];
       for (int d = 0; d < 3; ++d) {
@@ -326,14 +355,17 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
       }
     }
   }
-  const GLuint* vao = impl_->vao;
-  gl.BindBuffer(GL_ARRAY_BUFFER, impl_->vbo[0]);
+  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0]);
   gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(float)), verts.data(), GL_STREAM_DRAW);
-  gl.BindBuffer(GL_ARRAY_BUFFER, impl_->vbo[1]);
+  gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1]);
   gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.edge_xyz.size() * sizeof(float)),
                 mesh.edge_xyz.empty() ? nullptr : mesh.edge_xyz.data(), GL_STREAM_DRAW);
   gl.BindBuffer(GL_ARRAY_BUFFER, 0);
+}
 
+void OffscreenRenderer::Impl::draw(const RenderMesh& mesh, const FrameOptions& opt, const CameraMatrices& M,
+                                   int W, int H, int SW) {
+  const std::size_t T = mesh.num_triangles();
   float view[16], proj[16];
   to_float_matrix(M.view, view);
   to_float_matrix(M.proj, proj);
@@ -352,14 +384,14 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.Enable(GL_MULTISAMPLE);
 
   // Faces, pushed slightly back so that outlines on them win the depth test.
-  gl.UseProgram(impl_->face_prog);
-  gl.UniformMatrix4fv(gl.GetUniformLocation(impl_->face_prog, "u_view"), 1, GL_FALSE, view);
-  gl.UniformMatrix4fv(gl.GetUniformLocation(impl_->face_prog, "u_proj"), 1, GL_FALSE, proj);
+  gl.UseProgram(face_prog);
+  gl.UniformMatrix4fv(gl.GetUniformLocation(face_prog, "u_view"), 1, GL_FALSE, view);
+  gl.UniformMatrix4fv(gl.GetUniformLocation(face_prog, "u_proj"), 1, GL_FALSE, proj);
   const Eigen::Vector3d L = Lighting::light_dir();
-  gl.Uniform3f(gl.GetUniformLocation(impl_->face_prog, "u_light"), float(L.x()), float(L.y()), float(L.z()));
-  gl.Uniform1f(gl.GetUniformLocation(impl_->face_prog, "u_ambient"), float(Lighting::ambient));
-  gl.Uniform1f(gl.GetUniformLocation(impl_->face_prog, "u_diffuse"), float(Lighting::diffuse));
-  gl.Uniform1i(gl.GetUniformLocation(impl_->face_prog, "u_ortho"), M.orthographic ? 1 : 0);
+  gl.Uniform3f(gl.GetUniformLocation(face_prog, "u_light"), float(L.x()), float(L.y()), float(L.z()));
+  gl.Uniform1f(gl.GetUniformLocation(face_prog, "u_ambient"), float(Lighting::ambient));
+  gl.Uniform1f(gl.GetUniformLocation(face_prog, "u_diffuse"), float(Lighting::diffuse));
+  gl.Uniform1i(gl.GetUniformLocation(face_prog, "u_ortho"), M.orthographic ? 1 : 0);
   // The drawn faces always bound closed, outward-oriented surfaces (the tissue's, or the kept
   // cells' in a cut-away), so back faces are hidden by front ones: culling them halves the work.
   if (opt.cull_back_faces) gl.Enable(GL_CULL_FACE);
@@ -372,19 +404,21 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.Disable(GL_CULL_FACE);
 
   if (opt.edges && mesh.num_edges() > 0) {
-    gl.UseProgram(impl_->line_prog);
-    gl.UniformMatrix4fv(gl.GetUniformLocation(impl_->line_prog, "u_view"), 1, GL_FALSE, view);
-    gl.UniformMatrix4fv(gl.GetUniformLocation(impl_->line_prog, "u_proj"), 1, GL_FALSE, proj);
-    gl.Uniform3f(gl.GetUniformLocation(impl_->line_prog, "u_colour"), opt.edge_colour[0], opt.edge_colour[1],
+    gl.UseProgram(line_prog);
+    gl.UniformMatrix4fv(gl.GetUniformLocation(line_prog, "u_view"), 1, GL_FALSE, view);
+    gl.UniformMatrix4fv(gl.GetUniformLocation(line_prog, "u_proj"), 1, GL_FALSE, proj);
+    gl.Uniform3f(gl.GetUniformLocation(line_prog, "u_colour"), opt.edge_colour[0], opt.edge_colour[1],
                  opt.edge_colour[2]);
-    const double w = std::clamp(opt.edge_width * H / 1200.0, 1.0, double(impl_->line_width_max));
+    const double w = std::clamp(opt.edge_width * H / 1200.0, 1.0, double(line_width_max));
     gl.LineWidth(static_cast<float>(w));
     gl.BindVertexArray(vao[1]);
     gl.DrawArrays(GL_LINES, 0, static_cast<GLsizei>(2 * mesh.num_edges()));
   }
   gl.BindVertexArray(0);
   gl.Disable(GL_SCISSOR_TEST);  // the blit below is scissored too
+}
 
+void OffscreenRenderer::Impl::read_back(int W, int H) {
   // Resolve the samples, read back, box-filter the supersampling away (rows flipped: GL is y up).
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[0]);
   gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo[1]);
@@ -392,38 +426,35 @@ Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[1]);
   gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
   gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  std::vector<std::uint8_t>& rgba = impl_->rgba;
   rgba.resize(static_cast<std::size_t>(W) * H * 4);
   gl.ReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   const GLenum err = gl.GetError();
   gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   if (err != GL_NO_ERROR) throw std::runtime_error("render: OpenGL error " + std::to_string(err) + " while drawing");
+}
 
-  Image img;
-  img.width = opt.width;
-  img.height = opt.height;
-  img.rgb.resize(3 * static_cast<std::size_t>(opt.width) * opt.height);
-  const int n = ss * ss;
-  if (ss == 1) {
-    for (int y = 0; y < opt.height; ++y) {
-      const std::uint8_t* src = &rgba[4 * static_cast<std::size_t>(H - 1 - y) * W];
-      std::uint8_t* dst = img.at(0, y);
-      for (int x = 0; x < opt.width; ++x) dst[3 * x] = src[4 * x], dst[3 * x + 1] = src[4 * x + 1], dst[3 * x + 2] = src[4 * x + 2];
-    }
-  } else
-  for (int y = 0; y < opt.height; ++y)
-    for (int x = 0; x < opt.width; ++x) {
-      int sum[3] = {0, 0, 0};
-      for (int sy = 0; sy < ss; ++sy) {
-        const std::size_t row = static_cast<std::size_t>(H - 1 - (y * ss + sy)) * W;
-        for (int sx = 0; sx < ss; ++sx) {
-          const std::uint8_t* p = &rgba[4 * (row + x * ss + sx)];
-          sum[0] += p[0], sum[1] += p[1], sum[2] += p[2];
-        }
-      }
-      std::uint8_t* q = img.at(x, y);
-      for (int d = 0; d < 3; ++d) q[d] = static_cast<std::uint8_t>((sum[d] + n / 2) / n);
-    }
+Image OffscreenRenderer::render(const RenderMesh& mesh, const FrameOptions& opt_in) {
+  check_render_input(mesh, opt_in, impl_->max_size);
+  FrameOptions opt = opt_in;
+  opt.scale.resolve(mesh.tri_value.data(), mesh.tri_value.data() + mesh.tri_value.size());
+  const int ss = supersample_factor(opt, impl_->max_size);
+  const FrameLayout layout = frame_layout(opt);
+  const int W = opt.width * ss, H = opt.height * ss, SW = layout.scene_width * ss;
+  const int samples = std::clamp(opt.msaa_samples, 1, impl_->max_samples);
+
+  const CameraMatrices M = frame_camera(opt, mesh);
+
+  impl_->make_current();
+  GL& gl = impl_->gl;
+  while (gl.GetError() != GL_NO_ERROR) {
+  }
+
+  impl_->ensure_framebuffers(W, H, samples);
+  impl_->ensure_vertex_arrays();
+  impl_->upload(mesh, opt.scale);
+  impl_->draw(mesh, opt, M, W, H, SW);
+  impl_->read_back(W, H);
+  Image img = downsample(impl_->rgba, W, H, ss, opt);
   draw_overlays(img, opt);
   return img;
 }

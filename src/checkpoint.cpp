@@ -198,6 +198,99 @@ void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& 
   write_durably(path, s.str());
 }
 
+namespace {
+
+// The run clock: time, step, next output, (format 1) the one stream, the extra entries. Returns
+// the word after the extras.
+std::string read_clock(Reader& r, bool v2, RunClock& clock) {
+  r.expect("time");
+  clock.t = r.finite("time");
+  if (clock.t < 0) r.invalid("time is negative");
+  r.expect("step");
+  clock.step = r.integer_in(0, std::numeric_limits<long>::max() / 2, "step");
+  r.expect("next_output");
+  // output numbers go into %04d file names and an int counter: keep far below INT_MAX
+  clock.next_output = static_cast<int>(r.integer_in(0, kMaxOutputs, "next_output"));
+  clock.next_output_t = r.finite("next_output time");
+  if (clock.next_output_t < 0) r.invalid("next_output time is negative");
+  clock.format = v2 ? 2 : 1;
+  if (clock.format == 1) {
+    r.expect("rng");
+    clock.rng_state = r.rest_of_line();
+    // empty: no stream saved (a library caller without one)
+    if (std::string why; !clock.rng_state.empty() && !rnd::parse_mt19937_64(clock.rng_state, &why))
+      r.invalid("rng: not a random-number generator state: " + why);
+  }
+  std::string w = r.word();
+  while (w == "extra") {
+    const std::string k = r.word();
+    clock.extra[k] = r.rest_of_line();
+    check_extra(k, clock.extra[k], r);
+    w = r.word();
+  }
+  return w;
+}
+
+std::vector<std::string> read_species(Reader& r) {
+  r.expect("species");
+  const long ns = r.integer_in(0, kMaxSpecies, "species count");
+  std::vector<std::string> species;
+  for (long k = 0; k < ns; ++k) {
+    species.push_back(r.word());
+    for (long q = 0; q < k; ++q)
+      if (species[q] == species.back()) r.invalid("species '" + species.back() + "' is listed twice");
+  }
+  return species;
+}
+
+// Cell j: its state (id, parent, birth time, v_eq, lambda_ref, amounts) and its faces into p.
+void read_cell(Reader& r, long j, long nv, std::set<std::int64_t>& ids, CellState& st, PolyTissue& p) {
+  const auto ns = static_cast<long>(st.species.size());
+  r.expect("cell");
+  const std::string cj = "cell " + std::to_string(j);
+  st.id[j] = r.integer_in(0, std::numeric_limits<long>::max() / 2, cj + " id");
+  if (!ids.insert(st.id[j]).second)
+    r.invalid(cj + " has id " + std::to_string(st.id[j]) + ", used by an earlier cell");
+  st.parent[j] = r.integer_in(-1, std::numeric_limits<long>::max() / 2, cj + " parent");
+  st.birth_t[j] = r.finite(cj + " birth time");
+  st.v_eq[j] = r.finite(cj + " v_eq");
+  if (st.v_eq[j] < 0) r.invalid(cj + " has a negative v_eq");
+  st.lambda_ref[j] = r.finite(cj + " lambda_ref");
+  for (long k = 0; k < ns; ++k) {
+    st.m(k, j) = r.finite(cj + " amount of " + st.species[k]);
+    if (st.m(k, j) < 0)
+      r.invalid(cj + " has a negative amount of " + st.species[k] + " (" + hex(st.m(k, j)) + ")");
+  }
+  const long nf = r.integer_in(4, kMaxFacesPerCell, cj + " face count");
+  for (long q = 0; q < nf; ++q) {
+    const long kind = r.integer();
+    const long n = r.integer();
+    if (kind < 0 || kind > 3 || n < 3 || n > 1000) r.fail("bad face record in cell " + std::to_string(j));
+    std::vector<int> loop(n);
+    for (long i = 0; i < n; ++i) loop[i] = static_cast<int>(r.integer_in(0, nv - 1, cj + " vertex"));
+    p.cells[j].push_back(std::move(loop));
+    p.kinds[j].push_back(static_cast<FaceKind>(kind));
+  }
+}
+
+// The scene text and the closing "end".
+std::string read_scene_text(Reader& r, long cap) {
+  r.expect("scene");
+  const long lines = r.integer_in(0, cap, "scene line count");
+  r.rest_of_line();
+  std::string scene, l;
+  for (long i = 0; i < lines; ++i) {
+    if (!std::getline(r.in, l)) r.fail("truncated scene text");
+    scene += l + (i + 1 < lines ? "\n" : "");
+  }
+  ++r.line;
+  r.next_line();
+  if (r.cur != "end") r.fail("missing 'end' (truncated checkpoint?)");
+  return scene;
+}
+
+}  // namespace
+
 Checkpoint read_checkpoint(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw ReadError(path + ": cannot open for reading");
@@ -212,31 +305,7 @@ Checkpoint read_checkpoint(const std::string& path) {
       ec ? 1000000000L : static_cast<long>(std::min<std::uintmax_t>(fsize, 4000000000ULL) / 2 + 1);
   Reader r{f, path};
   Checkpoint cp;
-  r.expect("time");
-  cp.clock.t = r.finite("time");
-  if (cp.clock.t < 0) r.invalid("time is negative");
-  r.expect("step");
-  cp.clock.step = r.integer_in(0, std::numeric_limits<long>::max() / 2, "step");
-  r.expect("next_output");
-  // output numbers go into %04d file names and an int counter: keep far below INT_MAX
-  cp.clock.next_output = static_cast<int>(r.integer_in(0, kMaxOutputs, "next_output"));
-  cp.clock.next_output_t = r.finite("next_output time");
-  if (cp.clock.next_output_t < 0) r.invalid("next_output time is negative");
-  cp.clock.format = first == kMagic ? 2 : 1;
-  if (cp.clock.format == 1) {
-    r.expect("rng");
-    cp.clock.rng_state = r.rest_of_line();
-    // empty: no stream saved (a library caller without one)
-    if (std::string why; !cp.clock.rng_state.empty() && !rnd::parse_mt19937_64(cp.clock.rng_state, &why))
-      r.invalid("rng: not a random-number generator state: " + why);
-  }
-  std::string w = r.word();
-  while (w == "extra") {
-    const std::string k = r.word();
-    cp.clock.extra[k] = r.rest_of_line();
-    check_extra(k, cp.clock.extra[k], r);
-    w = r.word();
-  }
+  const std::string w = read_clock(r, first == kMagic, cp.clock);
   if (w != "next_id") r.fail("expected 'next_id', found '" + w + "'");
   const long next_id = r.integer_in(0, std::numeric_limits<long>::max() / 2, "next_id");
   const int next_id_line = r.line;  // checked against the ids below, reported at its own line
@@ -246,14 +315,8 @@ Checkpoint read_checkpoint(const std::string& path) {
   p.points.resize(nv);
   for (long v = 0; v < nv; ++v)
     for (int k = 0; k < 3; ++k) p.points[v][k] = r.finite("vertex " + std::to_string(v) + " coordinate");
-  r.expect("species");
-  const long ns = r.integer_in(0, kMaxSpecies, "species count");
-  std::vector<std::string> species;
-  for (long k = 0; k < ns; ++k) {
-    species.push_back(r.word());
-    for (long q = 0; q < k; ++q)
-      if (species[q] == species.back()) r.invalid("species '" + species.back() + "' is listed twice");
-  }
+  const std::vector<std::string> species = read_species(r);
+  const auto ns = static_cast<long>(species.size());
   r.expect("cells");
   const long nc = r.integer_in(1, std::min(cap / (4 + ns), 10000000L), "cell count");
   CellState st;
@@ -262,50 +325,13 @@ Checkpoint read_checkpoint(const std::string& path) {
   p.cells.resize(nc);
   p.kinds.resize(nc);
   std::set<std::int64_t> ids;
-  std::int64_t max_id = -1;
-  for (long j = 0; j < nc; ++j) {
-    r.expect("cell");
-    const std::string cj = "cell " + std::to_string(j);
-    st.id[j] = r.integer_in(0, std::numeric_limits<long>::max() / 2, cj + " id");
-    if (!ids.insert(st.id[j]).second)
-      r.invalid(cj + " has id " + std::to_string(st.id[j]) + ", used by an earlier cell");
-    max_id = std::max(max_id, st.id[j]);
-    st.parent[j] = r.integer_in(-1, std::numeric_limits<long>::max() / 2, cj + " parent");
-    st.birth_t[j] = r.finite(cj + " birth time");
-    st.v_eq[j] = r.finite(cj + " v_eq");
-    if (st.v_eq[j] < 0) r.invalid(cj + " has a negative v_eq");
-    st.lambda_ref[j] = r.finite(cj + " lambda_ref");
-    for (long k = 0; k < ns; ++k) {
-      st.m(k, j) = r.finite(cj + " amount of " + species[k]);
-      if (st.m(k, j) < 0)
-        r.invalid(cj + " has a negative amount of " + species[k] + " (" + hex(st.m(k, j)) + ")");
-    }
-    const long nf = r.integer_in(4, kMaxFacesPerCell, cj + " face count");
-    for (long q = 0; q < nf; ++q) {
-      const long kind = r.integer();
-      const long n = r.integer();
-      if (kind < 0 || kind > 3 || n < 3 || n > 1000) r.fail("bad face record in cell " + std::to_string(j));
-      std::vector<int> loop(n);
-      for (long i = 0; i < n; ++i) loop[i] = static_cast<int>(r.integer_in(0, nv - 1, cj + " vertex"));
-      p.cells[j].push_back(std::move(loop));
-      p.kinds[j].push_back(static_cast<FaceKind>(kind));
-    }
-  }
+  for (long j = 0; j < nc; ++j) read_cell(r, j, nv, ids, st, p);
+  const std::int64_t max_id = ids.empty() ? -1 : *ids.rbegin();
   if (next_id <= max_id)
     throw InvalidInput(path + ":" + std::to_string(next_id_line) + ": next_id = " + std::to_string(next_id) +
                        " is not above the largest cell id " + std::to_string(max_id) +
                        " (new cells would reuse ids)");
-  r.expect("scene");
-  const long lines = r.integer_in(0, cap, "scene line count");
-  r.rest_of_line();
-  std::string scene, l;
-  for (long i = 0; i < lines; ++i) {
-    if (!std::getline(f, l)) r.fail("truncated scene text");
-    scene += l + (i + 1 < lines ? "\n" : "");
-  }
-  ++r.line;
-  r.next_line();
-  if (r.cur != "end") r.fail("missing 'end' (truncated checkpoint?)");
+  const std::string scene = read_scene_text(r, cap);
   cp.tissue = Tissue::from_polys(p, path);
   // from_polys numbers cells in the given order: the state follows unchanged
   cp.tissue.state = st;

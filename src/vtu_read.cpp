@@ -493,11 +493,12 @@ void assemble(VtuTissue& out, const std::string& path, const std::vector<double>
 
 }  // namespace
 
-VtuTissue read_vtu(const std::string& path) {
-  const std::string doc_s = slurp_file(path);
-  XmlFile f;
-  f.path = path;
-  std::string_view doc(doc_s);
+namespace {
+
+// The XML part of the document: where the appended data begins (raw bytes may hold anything),
+// the document ends; f learns the appended block's place and encoding.
+std::string_view split_appended(std::string_view doc, XmlFile& f) {
+  const std::string& path = f.path;
   // the XML ends where the appended data begins (raw bytes may hold anything)
   const auto app = find_element(doc, "AppendedData");
   if (app != std::string_view::npos) {
@@ -513,6 +514,12 @@ VtuTissue read_vtu(const std::string& path) {
     f.appended = doc.substr(us + 1);
     doc = doc.substr(0, app);
   }
+  return doc;
+}
+
+// <VTKFile>: type, byte order, header type, compressor into f.
+void read_vtkfile_tag(std::string_view doc, std::size_t file_size, XmlFile& f) {
+  const std::string& path = f.path;
   std::string_view vtk_tag;
   section(doc, "VTKFile", &vtk_tag);
   if (vtk_tag.empty() || attribute(vtk_tag, "type") != "UnstructuredGrid")
@@ -534,7 +541,49 @@ VtuTissue read_vtu(const std::string& path) {
         path + ": compressor '" + compressor +
         "' cannot be read (only vtkZLibDataCompressor; in ParaView save with Compressor Type ZLib or None)");
   // zlib inflates at most ~1032:1, so no array decodes to more than this
-  f.max_bytes = (f.zlib ? 1100 : 1) * doc_s.size() + 64;
+  f.max_bytes = (f.zlib ? 1100 : 1) * file_size + 64;
+}
+
+// <Cells>: the types, the face stream and the face offsets (empty when absent) of ncells polyhedra.
+void read_cell_arrays(std::string_view piece, const XmlFile& f, long ncells, std::vector<long long>& types,
+                      std::vector<long long>& faces, std::vector<long long>& faceoff, bool& has_faceoff) {
+  const std::string& path = f.path;
+  const auto cell_arrays = arrays(section(piece, "Cells"), path);
+  const XmlArray* types_a = named(cell_arrays, "types");
+  const XmlArray* faces_a = named(cell_arrays, "faces");
+  const XmlArray* faceoff_a = named(cell_arrays, "faceoffsets");
+  if (!types_a) throw ReadError(path + ": <Cells> has no 'types' array");
+  types = numbers<long long>(*types_a, f);
+  if (static_cast<long>(types.size()) != ncells)
+    throw ReadError(path + ": 'types' has " + std::to_string(types.size()) + " entries for " +
+                    std::to_string(ncells) + " cells");
+  if (!faces_a) {
+    if (named(cell_arrays, "polyhedron_to_faces"))
+      throw ReadError(path +
+                      ": polyhedra in VTK 9.4's layout (polyhedron_to_faces, face_connectivity) cannot be "
+                      "read; save with ParaView <= 5.12 or meshio");
+    for (long j = 0; j < ncells; ++j)
+      if (types[j] != 42)
+        throw ReadError(path + ": cell " + std::to_string(j) + " has VTK type " + std::to_string(types[j]) +
+                        "; a tissue file holds polyhedra (VTK_POLYHEDRON, type 42) only");
+    throw ReadError(path + ": <Cells> has no 'faces' array (polyhedral cells need one)");
+  }
+  faces = numbers<long long>(*faces_a, f);
+  has_faceoff = faceoff_a != nullptr;
+  if (faceoff_a) faceoff = numbers<long long>(*faceoff_a, f);
+  if (faceoff_a && static_cast<long>(faceoff.size()) != ncells)
+    throw ReadError(path + ": 'faceoffsets' has " + std::to_string(faceoff.size()) + " entries for " +
+                    std::to_string(ncells) + " cells");
+}
+
+}  // namespace
+
+VtuTissue read_vtu(const std::string& path) {
+  const std::string doc_s = slurp_file(path);
+  XmlFile f;
+  f.path = path;
+  const std::string_view doc = split_appended(std::string_view(doc_s), f);
+  read_vtkfile_tag(doc, doc_s.size(), f);
 
   std::string_view piece_tag;
   const std::string_view piece = section(doc, "Piece", &piece_tag);
@@ -557,32 +606,9 @@ VtuTissue read_vtu(const std::string& path) {
                     " components, not 3");
   const auto coords = numbers<double>(pts_arrays[0], f);
 
-  const auto cell_arrays = arrays(section(piece, "Cells"), path);
-  const XmlArray* types_a = named(cell_arrays, "types");
-  const XmlArray* faces_a = named(cell_arrays, "faces");
-  const XmlArray* faceoff_a = named(cell_arrays, "faceoffsets");
-  if (!types_a) throw ReadError(path + ": <Cells> has no 'types' array");
-  const auto types = numbers<long long>(*types_a, f);
-  if (static_cast<long>(types.size()) != ncells)
-    throw ReadError(path + ": 'types' has " + std::to_string(types.size()) + " entries for " +
-                    std::to_string(ncells) + " cells");
-  if (!faces_a) {
-    if (named(cell_arrays, "polyhedron_to_faces"))
-      throw ReadError(path +
-                      ": polyhedra in VTK 9.4's layout (polyhedron_to_faces, face_connectivity) cannot be "
-                      "read; save with ParaView <= 5.12 or meshio");
-    for (long j = 0; j < ncells; ++j)
-      if (types[j] != 42)
-        throw ReadError(path + ": cell " + std::to_string(j) + " has VTK type " + std::to_string(types[j]) +
-                        "; a tissue file holds polyhedra (VTK_POLYHEDRON, type 42) only");
-    throw ReadError(path + ": <Cells> has no 'faces' array (polyhedral cells need one)");
-  }
-  const auto faces = numbers<long long>(*faces_a, f);
-  std::vector<long long> faceoff;
-  if (faceoff_a) faceoff = numbers<long long>(*faceoff_a, f);
-  if (faceoff_a && static_cast<long>(faceoff.size()) != ncells)
-    throw ReadError(path + ": 'faceoffsets' has " + std::to_string(faceoff.size()) + " entries for " +
-                    std::to_string(ncells) + " cells");
+  std::vector<long long> types, faces, faceoff;
+  bool has_faceoff = false;
+  read_cell_arrays(piece, f, ncells, types, faces, faceoff, has_faceoff);
 
   VtuTissue out;
   std::string_view cd_tag;
@@ -596,7 +622,7 @@ VtuTissue read_vtu(const std::string& path) {
                       std::to_string(ncells) + " cells");
     out.fields.emplace_back(a.name, std::move(v));
   }
-  assemble(out, path, coords, npts, types, faces, faceoff_a ? &faceoff : nullptr);
+  assemble(out, path, coords, npts, types, faces, has_faceoff ? &faceoff : nullptr);
   return out;
 }
 
@@ -742,8 +768,20 @@ class Legacy {
 
 }  // namespace
 
-VtuTissue read_vtk_legacy(const std::string& path) {
-  Legacy L(path, slurp_file(path));
+namespace {
+
+constexpr long long kLegacyBig = std::numeric_limits<int>::max();
+
+// What the legacy reader collects: points, cells (cell j: conn[offsets[j], offsets[j+1])), types.
+struct LegacyGrid {
+  long long npts = -1, ncells = -1;
+  std::vector<double> coords;
+  std::vector<long long> cell_offsets, cell_conn, types;
+  bool have_cells = false;
+  VtuTissue out;
+};
+
+void read_legacy_header(Legacy& L, const std::string& path) {
   const std::string magic = L.line_text();
   if (magic.rfind("# vtk DataFile", 0) != 0)
     throw ReadError(path + ": not a legacy VTK file (no '# vtk DataFile' line)");
@@ -757,150 +795,162 @@ VtuTissue read_vtk_legacy(const std::string& path) {
   const std::string ds = L.keyword();
   if (ds != "UNSTRUCTURED_GRID")
     L.fail("DATASET " + ds + " is not UNSTRUCTURED_GRID (a tissue is a grid of polyhedra)");
-  const long long big = std::numeric_limits<int>::max();
-  long long npts = -1;
-  std::vector<double> coords;
-  std::vector<long long> cell_offsets, cell_conn, types;  // cell j: cell_conn[offsets[j], offsets[j+1])
-  bool have_cells = false;
-  VtuTissue out;
-  long long ncells = -1;
-  // An attribute section (CELL_DATA / POINT_DATA) of n tuples: `keep` stores one-component arrays.
-  auto attributes = [&](long long n, bool keep) {
-    while (!L.at_end()) {
-      const std::string k = L.keyword();
-      if (k == "CELL_DATA" || k == "POINT_DATA") {
-        const long long m = L.count(k, big);
-        const bool cells = k == "CELL_DATA";
-        if (cells && m != ncells)
-          L.fail("CELL_DATA " + std::to_string(m) + " for " + std::to_string(ncells) + " cells");
-        if (!cells && m != npts)
-          L.fail("POINT_DATA " + std::to_string(m) + " for " + std::to_string(npts) + " points");
-        n = m;
-        keep = cells;
-        continue;
-      }
-      if (k == "SCALARS") {
-        const std::string name = L.word(), type = L.word();
-        // an optional component count, then LOOKUP_TABLE name
-        std::string next = L.word();
-        long long nc = 1;
-        if (std::isdigit(static_cast<unsigned char>(next[0]))) {
-          nc = std::strtoll(next.c_str(), nullptr, 10);
-          if (nc < 1 || nc > 4) L.fail("SCALARS " + name + " has " + next + " components (1 to 4)");
-          next = L.word();
-        }
-        std::transform(next.begin(), next.end(), next.begin(), [](char c) { return std::toupper(c); });
-        if (next != "LOOKUP_TABLE")
-          L.fail("SCALARS " + name + ": expected LOOKUP_TABLE, found '" + next + "'");
-        L.word();  // its name
-        auto v = L.values<double>(static_cast<std::size_t>(n * nc), type, "SCALARS " + name);
-        if (keep && nc == 1) out.fields.emplace_back(name, std::move(v));
-        L.skip_metadata();
-      } else if (k == "VECTORS" || k == "NORMALS") {
-        const std::string name = L.word(), type = L.word();
-        L.values<double>(static_cast<std::size_t>(3 * n), type, k + " " + name);
-        L.skip_metadata();
-      } else if (k == "TENSORS") {
-        const std::string name = L.word(), type = L.word();
-        L.values<double>(static_cast<std::size_t>(9 * n), type, k + " " + name);
-        L.skip_metadata();
-      } else if (k == "FIELD") {
-        L.word();  // the field's name
-        const long long na = L.count("FIELD array count", 100000);
-        for (long long a = 0; a < na; ++a) {
-          const std::string name = L.word();
-          const long long nc = L.count("array " + name + " components", 1 << 20);
-          const long long nt = L.count("array " + name + " tuples", big);
-          const std::string type = L.word();
-          auto v = L.values<double>(static_cast<std::size_t>(nc * nt), type, "FIELD array " + name);
-          if (keep && nc == 1 && nt == n) out.fields.emplace_back(name, std::move(v));
-          L.skip_metadata();
-        }
-      } else if (k == "METADATA") {
-        L.fail("METADATA in an unexpected place");
-      } else {
-        L.fail("attribute '" + k.substr(0, 24) +
-               "' cannot be read (SCALARS, VECTORS, NORMALS, TENSORS and FIELD can)");
-      }
-    }
-  };
+}
+
+// SCALARS name type [components] LOOKUP_TABLE name, then n x components values.
+void read_legacy_scalars(Legacy& L, long long n, bool keep, VtuTissue& out) {
+  const std::string name = L.word(), type = L.word();
+  // an optional component count, then LOOKUP_TABLE name
+  std::string next = L.word();
+  long long nc = 1;
+  if (std::isdigit(static_cast<unsigned char>(next[0]))) {
+    nc = std::strtoll(next.c_str(), nullptr, 10);
+    if (nc < 1 || nc > 4) L.fail("SCALARS " + name + " has " + next + " components (1 to 4)");
+    next = L.word();
+  }
+  std::transform(next.begin(), next.end(), next.begin(), [](char c) { return std::toupper(c); });
+  if (next != "LOOKUP_TABLE") L.fail("SCALARS " + name + ": expected LOOKUP_TABLE, found '" + next + "'");
+  L.word();  // its name
+  auto v = L.values<double>(static_cast<std::size_t>(n * nc), type, "SCALARS " + name);
+  if (keep && nc == 1) out.fields.emplace_back(name, std::move(v));
+  L.skip_metadata();
+}
+
+// FIELD name count, then its arrays; `keep` stores the one-component arrays of n tuples (a null
+// `out`: dataset field data such as TimeValue, read and dropped).
+void read_legacy_field(Legacy& L, long long n, bool keep, VtuTissue* out) {
+  L.word();  // the field's name
+  const long long na = L.count("FIELD array count", 100000);
+  for (long long a = 0; a < na; ++a) {
+    const std::string name = L.word();
+    const long long nc = L.count("array " + name + " components", 1 << 20);
+    const long long nt = L.count("array " + name + " tuples", kLegacyBig);
+    const std::string type = L.word();
+    auto v = L.values<double>(static_cast<std::size_t>(nc * nt), type, "FIELD array " + name);
+    if (out && keep && nc == 1 && nt == n) out->fields.emplace_back(name, std::move(v));
+    L.skip_metadata();
+  }
+}
+
+// An attribute section (CELL_DATA / POINT_DATA) of n tuples: `keep` stores one-component arrays.
+void read_legacy_attributes(Legacy& L, LegacyGrid& G, long long n, bool keep) {
   while (!L.at_end()) {
     const std::string k = L.keyword();
-    if (k == "POINTS") {
-      npts = L.count("POINTS", big);
-      const std::string type = L.word();
-      coords = L.values<double>(static_cast<std::size_t>(3 * npts), type, "POINTS");
+    if (k == "CELL_DATA" || k == "POINT_DATA") {
+      const long long m = L.count(k, kLegacyBig);
+      const bool cells = k == "CELL_DATA";
+      if (cells && m != G.ncells)
+        L.fail("CELL_DATA " + std::to_string(m) + " for " + std::to_string(G.ncells) + " cells");
+      if (!cells && m != G.npts)
+        L.fail("POINT_DATA " + std::to_string(m) + " for " + std::to_string(G.npts) + " points");
+      n = m;
+      keep = cells;
+      continue;
+    }
+    if (k == "SCALARS") {
+      read_legacy_scalars(L, n, keep, G.out);
+    } else if (k == "VECTORS" || k == "NORMALS") {
+      const std::string name = L.word(), type = L.word();
+      L.values<double>(static_cast<std::size_t>(3 * n), type, k + " " + name);
       L.skip_metadata();
-    } else if (k == "CELLS") {
-      const long long a = L.count("CELLS", big), b = L.count("CELLS size", big);
-      if (L.next_line_starts("OFFSETS")) {
-        L.keyword();  // version 5.1: CELLS n+1 m, OFFSETS type ..., CONNECTIVITY type ...
-        if (a < 1) L.fail("CELLS " + std::to_string(a) + " offsets (at least 1)");
-        cell_offsets = L.values<long long>(static_cast<std::size_t>(a), L.word(), "OFFSETS");
-        if (L.keyword() != "CONNECTIVITY") L.fail("expected CONNECTIVITY after OFFSETS");
-        cell_conn = L.values<long long>(static_cast<std::size_t>(b), L.word(), "CONNECTIVITY");
-        ncells = a - 1;
-        for (long long j = 0; j <= ncells; ++j)
-          if (cell_offsets[j] < (j ? cell_offsets[j - 1] : 0) || cell_offsets[j] > b)
-            L.fail("OFFSETS entry " + std::to_string(j) + " = " + std::to_string(cell_offsets[j]) +
-                   " is out of order");
-        if (cell_offsets[0] != 0 || cell_offsets[ncells] != b) L.fail("OFFSETS do not span CONNECTIVITY");
-      } else {  // up to 4.2: CELLS n size, then per cell its count and ids
-        ncells = a;
-        auto flat = L.values<long long>(static_cast<std::size_t>(b), "int", "CELLS");
-        std::size_t p = 0;
-        cell_offsets.push_back(0);
-        for (long long j = 0; j < ncells; ++j) {
-          if (p >= flat.size() || flat[p] < 0 || static_cast<std::size_t>(flat[p]) > flat.size() - p - 1)
-            L.fail("CELLS: cell " + std::to_string(j) + " runs past the declared size " + std::to_string(b));
-          cell_conn.insert(cell_conn.end(), flat.begin() + p + 1, flat.begin() + p + 1 + flat[p]);
-          p += 1 + flat[p];
-          cell_offsets.push_back(static_cast<long long>(cell_conn.size()));
-        }
-        if (p != flat.size())
-          L.fail("CELLS: " + std::to_string(flat.size() - p) + " numbers after the last cell");
-      }
-      have_cells = true;
+    } else if (k == "TENSORS") {
+      const std::string name = L.word(), type = L.word();
+      L.values<double>(static_cast<std::size_t>(9 * n), type, k + " " + name);
       L.skip_metadata();
-    } else if (k == "CELL_TYPES") {
-      const long long n = L.count("CELL_TYPES", big);
-      types = L.values<long long>(static_cast<std::size_t>(n), "int", "CELL_TYPES");
-    } else if (k == "CELL_DATA" || k == "POINT_DATA") {
-      if (!have_cells || npts < 0) L.fail(k + " before POINTS and CELLS");
-      const long long n = L.count(k, big);
-      if (k == "CELL_DATA" && n != ncells)
-        L.fail("CELL_DATA " + std::to_string(n) + " for " + std::to_string(ncells) + " cells");
-      if (k == "POINT_DATA" && n != npts)
-        L.fail("POINT_DATA " + std::to_string(n) + " for " + std::to_string(npts) + " points");
-      attributes(n, k == "CELL_DATA");
-    } else if (k == "FIELD") {  // dataset field data (e.g. TimeValue): read and dropped
-      L.word();
-      const long long na = L.count("FIELD array count", 100000);
-      for (long long a = 0; a < na; ++a) {
-        const std::string name = L.word();
-        const long long nc = L.count("array " + name + " components", 1 << 20);
-        const long long nt = L.count("array " + name + " tuples", big);
-        L.values<double>(static_cast<std::size_t>(nc * nt), L.word(), "FIELD array " + name);
-        L.skip_metadata();
-      }
+    } else if (k == "FIELD") {
+      read_legacy_field(L, n, keep, &G.out);
+    } else if (k == "METADATA") {
+      L.fail("METADATA in an unexpected place");
     } else {
-      L.fail("unexpected keyword '" + k.substr(0, 24) + "'");
+      L.fail("attribute '" + k.substr(0, 24) +
+             "' cannot be read (SCALARS, VECTORS, NORMALS, TENSORS and FIELD can)");
     }
   }
-  if (npts < 1) throw InvalidInput(path + ": no POINTS");
-  if (!have_cells || ncells < 1) throw InvalidInput(path + ": no CELLS");
-  if (static_cast<long long>(types.size()) != ncells)
-    throw ReadError(path + ": CELL_TYPES has " + std::to_string(types.size()) + " entries for " +
-                    std::to_string(ncells) + " cells");
+}
+
+// CELLS: version 5.1 (CELLS n+1 m, OFFSETS type ..., CONNECTIVITY type ...) or up to 4.2 (CELLS n
+// size, then per cell its count and ids).
+void read_legacy_cells(Legacy& L, LegacyGrid& G) {
+  const long long a = L.count("CELLS", kLegacyBig), b = L.count("CELLS size", kLegacyBig);
+  if (L.next_line_starts("OFFSETS")) {
+    L.keyword();
+    if (a < 1) L.fail("CELLS " + std::to_string(a) + " offsets (at least 1)");
+    G.cell_offsets = L.values<long long>(static_cast<std::size_t>(a), L.word(), "OFFSETS");
+    if (L.keyword() != "CONNECTIVITY") L.fail("expected CONNECTIVITY after OFFSETS");
+    G.cell_conn = L.values<long long>(static_cast<std::size_t>(b), L.word(), "CONNECTIVITY");
+    G.ncells = a - 1;
+    for (long long j = 0; j <= G.ncells; ++j)
+      if (G.cell_offsets[j] < (j ? G.cell_offsets[j - 1] : 0) || G.cell_offsets[j] > b)
+        L.fail("OFFSETS entry " + std::to_string(j) + " = " + std::to_string(G.cell_offsets[j]) +
+               " is out of order");
+    if (G.cell_offsets[0] != 0 || G.cell_offsets[G.ncells] != b) L.fail("OFFSETS do not span CONNECTIVITY");
+  } else {
+    G.ncells = a;
+    auto flat = L.values<long long>(static_cast<std::size_t>(b), "int", "CELLS");
+    std::size_t p = 0;
+    G.cell_offsets.push_back(0);
+    for (long long j = 0; j < G.ncells; ++j) {
+      if (p >= flat.size() || flat[p] < 0 || static_cast<std::size_t>(flat[p]) > flat.size() - p - 1)
+        L.fail("CELLS: cell " + std::to_string(j) + " runs past the declared size " + std::to_string(b));
+      G.cell_conn.insert(G.cell_conn.end(), flat.begin() + p + 1, flat.begin() + p + 1 + flat[p]);
+      p += 1 + flat[p];
+      G.cell_offsets.push_back(static_cast<long long>(G.cell_conn.size()));
+    }
+    if (p != flat.size())
+      L.fail("CELLS: " + std::to_string(flat.size() - p) + " numbers after the last cell");
+  }
+  G.have_cells = true;
+  L.skip_metadata();
+}
+
+// One top-level keyword of the dataset.
+void read_legacy_section(Legacy& L, LegacyGrid& G, const std::string& k) {
+  if (k == "POINTS") {
+    G.npts = L.count("POINTS", kLegacyBig);
+    const std::string type = L.word();
+    G.coords = L.values<double>(static_cast<std::size_t>(3 * G.npts), type, "POINTS");
+    L.skip_metadata();
+  } else if (k == "CELLS") {
+    read_legacy_cells(L, G);
+  } else if (k == "CELL_TYPES") {
+    const long long n = L.count("CELL_TYPES", kLegacyBig);
+    G.types = L.values<long long>(static_cast<std::size_t>(n), "int", "CELL_TYPES");
+  } else if (k == "CELL_DATA" || k == "POINT_DATA") {
+    if (!G.have_cells || G.npts < 0) L.fail(k + " before POINTS and CELLS");
+    const long long n = L.count(k, kLegacyBig);
+    if (k == "CELL_DATA" && n != G.ncells)
+      L.fail("CELL_DATA " + std::to_string(n) + " for " + std::to_string(G.ncells) + " cells");
+    if (k == "POINT_DATA" && n != G.npts)
+      L.fail("POINT_DATA " + std::to_string(n) + " for " + std::to_string(G.npts) + " points");
+    read_legacy_attributes(L, G, n, k == "CELL_DATA");
+  } else if (k == "FIELD") {  // dataset field data (e.g. TimeValue): read and dropped
+    read_legacy_field(L, 0, false, nullptr);
+  } else {
+    L.fail("unexpected keyword '" + k.substr(0, 24) + "'");
+  }
+}
+
+}  // namespace
+
+VtuTissue read_vtk_legacy(const std::string& path) {
+  Legacy L(path, slurp_file(path));
+  read_legacy_header(L, path);
+  LegacyGrid G;
+  while (!L.at_end()) read_legacy_section(L, G, L.keyword());
+  if (G.npts < 1) throw InvalidInput(path + ": no POINTS");
+  if (!G.have_cells || G.ncells < 1) throw InvalidInput(path + ": no CELLS");
+  if (static_cast<long long>(G.types.size()) != G.ncells)
+    throw ReadError(path + ": CELL_TYPES has " + std::to_string(G.types.size()) + " entries for " +
+                    std::to_string(G.ncells) + " cells");
   // a polyhedron's connectivity in the legacy format is its face stream
-  std::vector<long long> faces(cell_conn.begin(), cell_conn.end());
-  std::vector<long long> faceoff(cell_offsets.begin() + 1, cell_offsets.end());
-  for (auto& [name, v] : out.fields)
+  std::vector<long long> faces(G.cell_conn.begin(), G.cell_conn.end());
+  std::vector<long long> faceoff(G.cell_offsets.begin() + 1, G.cell_offsets.end());
+  for (auto& [name, v] : G.out.fields)
     for (std::size_t k = 0; k < v.size(); ++k)
       if (!std::isfinite(v[k]))
         throw InvalidInput(path + ": array '" + name + "' value " + std::to_string(k) + " is not finite");
-  assemble(out, path, coords, npts, types, faces, &faceoff);
-  return out;
+  assemble(G.out, path, G.coords, G.npts, G.types, faces, &faceoff);
+  return std::move(G.out);
 }
 
 bool is_vtk_path(const std::string& path) {

@@ -36,7 +36,7 @@ def render(
         tissue and concentrations; the time label defaults to its time).
     color: a field name — 'activator' (species A, rho = m/v), 'inhibitor', 'curvature', 'id',
         'parent', 'volume', a species name, or any of the tissue's `fields` — or one value per
-        cell (array-like; NaN = no value). 'auto': activator when the tissue carries it, else id.
+        cell (array-like; NaN = no value). 'auto': activator when the tissue carries it, else its first species, else id.
     view: 'external' (the tissue surface) or 'internal' (cells cut away by the clip plane).
     size: (width, height) in pixels.
     cmap: 'white-red', 'viridis', 'cividis', 'magma', 'diverging' or 'categorical'

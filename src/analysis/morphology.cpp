@@ -21,16 +21,10 @@ void validate(const MorphologyParams& p) {
   need(p.branch_fraction >= 0 && p.branch_fraction <= 1, "branch_fraction must be in [0, 1]");
 }
 
-Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<double>& curvature,
-                      const MorphologyParams& p) {
-  validate(p);  // a NaN quantile used to index out of the sorted radii
-  Morphology out;
-  const std::vector<int> faces = outer_surface_faces(c, g);
-  const int n = static_cast<int>(faces.size());
-  out.surface_nodes = n;
-  if (n == 0) return out;
+namespace {
 
-  // tissue centroid (volume-weighted cell centroids)
+// The tissue's centroid: volume-weighted cell centroids.
+Eigen::Vector3d tissue_centre(const Compiled& c, const Geometry& g) {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double vol = 0;
   for (int j = 0; j < c.num_cells; ++j) {
@@ -41,37 +35,39 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
   if (!centre.allFinite() || !(vol > 0))
     throw InvalidInput("morphology: the tissue's volume-weighted centre is not finite (total volume " +
                        std::to_string(vol) + ")");
+  return centre;
+}
 
-  // nodes: outer-face centres; graph: faces sharing an edge
-  std::vector<Eigen::Vector3d> x(n);
-  std::vector<double> r(n), area(n);
-  for (int i = 0; i < n; ++i) {
-    x[i] = g.face_centre.col(faces[i]);
-    r[i] = (x[i] - centre).norm();
-    area[i] = g.face_area[faces[i]];
-  }
-  const std::vector<std::vector<int>> nb = face_edge_neighbours(c, faces);
+// The surface nodes (outer-face centres) with their distance r from `centre` and their area.
+struct Nodes {
+  std::vector<Eigen::Vector3d> x;
+  std::vector<double> r, area;
+  int n = 0;
+};
 
-  // base sphere: a least-squares sphere through the lower part of the surface (the nodes with r
-  // at or below the base_quantile of r), refitted from the tissue centroid four times, so that
-  // protrusions on one side neither pull the centre towards them nor raise the radius
+// Base sphere: a least-squares sphere through the lower part of the surface (the nodes with r at
+// or below the base_quantile of r), refitted from the tissue centroid four times, so that
+// protrusions on one side neither pull the centre towards them nor raise the radius. Moves
+// `centre` to the sphere's, updates nodes.r, returns the radius.
+double fit_base_sphere(Nodes& nd, Eigen::Vector3d& centre, double base_quantile) {
+  const int n = nd.n;
   auto quantile = [&](double qq) {
-    std::vector<double> sorted = r;
+    std::vector<double> sorted = nd.r;
     std::sort(sorted.begin(), sorted.end());
     const double q = std::clamp(qq, 0.0, 1.0) * (n - 1);
     const int lo = static_cast<int>(std::floor(q));
     return sorted[lo] + (q - lo) * (sorted[std::min(lo + 1, n - 1)] - sorted[lo]);
   };
-  double R0 = quantile(p.base_quantile);
+  double R0 = quantile(base_quantile);
   for (int it = 0; it < 4 && n >= 4; ++it) {
-    const double thr = quantile(p.base_quantile);
+    const double thr = quantile(base_quantile);
     Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
     Eigen::Vector4d Atb = Eigen::Vector4d::Zero();
     for (int i = 0; i < n; ++i) {
-      if (r[i] > thr) continue;
-      const Eigen::Vector4d row(2 * x[i].x(), 2 * x[i].y(), 2 * x[i].z(), 1.0);
+      if (nd.r[i] > thr) continue;
+      const Eigen::Vector4d row(2 * nd.x[i].x(), 2 * nd.x[i].y(), 2 * nd.x[i].z(), 1.0);
       AtA += row * row.transpose();
-      Atb += row * x[i].squaredNorm();
+      Atb += row * nd.x[i].squaredNorm();
     }
     const Eigen::Vector4d sol = AtA.ldlt().solve(Atb);
     const Eigen::Vector3d cn = sol.head<3>();
@@ -79,100 +75,127 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
     if (!sol.allFinite() || !(R2 > 0)) break;  // degenerate (e.g. a flat sheet): keep the centroid
     centre = cn;
     R0 = std::sqrt(R2);
-    for (int i = 0; i < n; ++i) r[i] = (x[i] - centre).norm();
+    for (int i = 0; i < n; ++i) nd.r[i] = (nd.x[i] - centre).norm();
   }
-  out.base_radius = R0;
-  const double atot = std::accumulate(area.begin(), area.end(), 0.0);
+  return R0;
+}
+
+// Area-weighted mean radius, undulation (s.d. / mean) and negative-curvature share.
+void radius_statistics(const Compiled& c, const std::vector<int>& faces, const Nodes& nd,
+                       const std::vector<double>& curvature, Morphology& out) {
+  const int n = nd.n;
+  const double atot = std::accumulate(nd.area.begin(), nd.area.end(), 0.0);
   double mr = 0, neg = 0;
   for (int i = 0; i < n; ++i) {
-    mr += area[i] * r[i];
+    mr += nd.area[i] * nd.r[i];
     const int cell = c.face_cell0[faces[i]];
-    if (cell >= 0 && cell < static_cast<int>(curvature.size()) && curvature[cell] < 0) neg += area[i];
+    if (cell >= 0 && cell < static_cast<int>(curvature.size()) && curvature[cell] < 0) neg += nd.area[i];
   }
   mr /= atot;
   double var = 0;
-  for (int i = 0; i < n; ++i) var += area[i] * (r[i] - mr) * (r[i] - mr);
+  for (int i = 0; i < n; ++i) var += nd.area[i] * (nd.r[i] - mr) * (nd.r[i] - mr);
   out.mean_radius = mr;
   out.undulation = std::sqrt(var / atot) / mr;
   out.negative_curvature_fraction = neg / atot;
+}
 
-  // protrusions: a flood from the highest node down over the nodes with height > threshold
-  // (union-find). A node with no flooded neighbour starts a region (its peak is a tip). Where
-  // regions meet at a node of height s (a saddle):
-  //  - a region whose peak stands less than tip_prominence above s is noise: it merges, and its
-  //    peak is not a tip;
-  //  - regions whose lower peak p has s >= branch_fraction * p share a stalk: they merge into one
-  //    branched protrusion and keep their tips;
-  //  - otherwise they stay separate protrusions (each keeps flooding the nodes that touch only
-  //    it) and the saddle node goes with the highest peak.
-  std::vector<double> h(n);
-  for (int i = 0; i < n; ++i) h[i] = r[i] - out.base_radius;
-  std::vector<int> order;
-  for (int i = 0; i < n; ++i)
-    if (h[i] > p.height_threshold) order.push_back(i);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return h[a] > h[b] || (h[a] == h[b] && a < b); });
-  std::vector<int> parent(n, -1);  // -1: not flooded
-  auto find = [&](int i) {
+// The flood's union-find forest over the nodes in `order` (highest first).
+struct Flood {
+  std::vector<int> parent;  // -1: not flooded
+  std::vector<int> peak, tips;
+  int find(int i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
-  };
-  std::vector<int> peak(n, -1), tips(n, 0);
+  }
+};
+
+// Protrusions: a flood from the highest node down over the nodes with height > threshold
+// (union-find). A node with no flooded neighbour starts a region (its peak is a tip). Where
+// regions meet at a node of height s (a saddle):
+//  - a region whose peak stands less than tip_prominence above s is noise: it merges, and its
+//    peak is not a tip;
+//  - regions whose lower peak p has s >= branch_fraction * p share a stalk: they merge into one
+//    branched protrusion and keep their tips;
+//  - otherwise they stay separate protrusions (each keeps flooding the nodes that touch only
+//    it) and the saddle node goes with the highest peak.
+Flood flood(const std::vector<double>& h, const std::vector<std::vector<int>>& nb,
+            const std::vector<int>& order, const MorphologyParams& p) {
+  const int n = static_cast<int>(h.size());
+  Flood f{std::vector<int>(n, -1), std::vector<int>(n, -1), std::vector<int>(n, 0)};
   for (int i : order) {
     std::vector<int> roots;
     for (int k : nb[i])
-      if (parent[k] >= 0) {
-        const int rk = find(k);
+      if (f.parent[k] >= 0) {
+        const int rk = f.find(k);
         if (std::find(roots.begin(), roots.end(), rk) == roots.end()) roots.push_back(rk);
       }
     if (roots.empty()) {
-      parent[i] = i;
-      peak[i] = i;
-      tips[i] = 1;
+      f.parent[i] = i;
+      f.peak[i] = i;
+      f.tips[i] = 1;
       continue;
     }
     std::vector<int> open = roots;
     const int main = open[0];
-    parent[i] = main;
+    f.parent[i] = main;
     for (std::size_t q = 1; q < open.size(); ++q) {
       const int other = open[q];
-      const double po = h[peak[other]];
+      const double po = h[f.peak[other]];
       if (po - h[i] < p.tip_prominence) {  // a noise peak: merge, not a tip
-        parent[other] = main;
+        f.parent[other] = main;
       } else if (h[i] >= p.branch_fraction * po) {  // a shared stalk: branched
-        tips[main] += tips[other];
-        parent[other] = main;
+        f.tips[main] += f.tips[other];
+        f.parent[other] = main;
       }  // else: separate protrusions; the saddle node goes with the highest peak
     }
   }
-  std::map<int, std::vector<int>> regions;
-  for (int i : order) regions[find(i)].push_back(i);
-  for (const auto& [root, comp] : regions) {
-    if (static_cast<int>(comp.size()) < p.min_nodes) continue;
-    Protrusion pr;
-    pr.nodes = static_cast<int>(comp.size());
-    const int top = peak[root];
-    pr.length = h[top];
-    pr.tips = tips[root];
-    pr.axis = (x[top] - centre).normalized();
-    // shaft diameter: distance from the axis line through the centroid
-    double dsum = 0;
-    int dn = 0;
+  return f;
+}
+
+// One flooded region as a protrusion: its peak's height, tips, axis and shaft diameter (the
+// distance from the axis line through the centroid, over the middle half of its height).
+Protrusion protrusion(const std::vector<int>& comp, int top, int tips, const std::vector<double>& h,
+                      const Nodes& nd, const Eigen::Vector3d& centre) {
+  Protrusion pr;
+  pr.nodes = static_cast<int>(comp.size());
+  pr.length = h[top];
+  pr.tips = tips;
+  pr.axis = (nd.x[top] - centre).normalized();
+  double dsum = 0;
+  int dn = 0;
+  for (int m : comp) {
+    if (h[m] < 0.25 * pr.length || h[m] > 0.75 * pr.length) continue;
+    const Eigen::Vector3d d = nd.x[m] - centre;
+    dsum += (d - d.dot(pr.axis) * pr.axis).norm();
+    ++dn;
+  }
+  if (dn == 0)
     for (int m : comp) {
-      if (h[m] < 0.25 * pr.length || h[m] > 0.75 * pr.length) continue;
-      const Eigen::Vector3d d = x[m] - centre;
+      const Eigen::Vector3d d = nd.x[m] - centre;
       dsum += (d - d.dot(pr.axis) * pr.axis).norm();
       ++dn;
     }
-    if (dn == 0)
-      for (int m : comp) {
-        const Eigen::Vector3d d = x[m] - centre;
-        dsum += (d - d.dot(pr.axis) * pr.axis).norm();
-        ++dn;
-      }
-    pr.diameter = 2 * dsum / dn;
-    pr.aspect = pr.diameter > 0 ? pr.length / pr.diameter : 0;
-    out.protrusions.push_back(pr);
-  }
+  pr.diameter = 2 * dsum / dn;
+  pr.aspect = pr.diameter > 0 ? pr.length / pr.diameter : 0;
+  return pr;
+}
+
+// The protrusions (longest first) and their summary: branched count, max length, mean tube diameter.
+void protrusions(const Nodes& nd, const Eigen::Vector3d& centre, const std::vector<std::vector<int>>& nb,
+                 const MorphologyParams& p, Morphology& out) {
+  const int n = nd.n;
+  std::vector<double> h(n);
+  for (int i = 0; i < n; ++i) h[i] = nd.r[i] - out.base_radius;
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i)
+    if (h[i] > p.height_threshold) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return h[a] > h[b] || (h[a] == h[b] && a < b); });
+  Flood f = flood(h, nb, order, p);
+  std::map<int, std::vector<int>> regions;
+  for (int i : order) regions[f.find(i)].push_back(i);
+  for (const auto& [root, comp] : regions)
+    if (static_cast<int>(comp.size()) >= p.min_nodes)
+      out.protrusions.push_back(protrusion(comp, f.peak[root], f.tips[root], h, nd, centre));
   std::sort(out.protrusions.begin(), out.protrusions.end(),
             [](const Protrusion& a, const Protrusion& b) { return a.length > b.length; });
   double dsum = 0;
@@ -186,6 +209,30 @@ Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<do
     }
   }
   out.mean_diameter = tubes ? dsum / tubes : 0;
+}
+
+}  // namespace
+
+Morphology morphology(const Compiled& c, const Geometry& g, const std::vector<double>& curvature,
+                      const MorphologyParams& p) {
+  validate(p);  // a NaN quantile used to index out of the sorted radii
+  Morphology out;
+  const std::vector<int> faces = outer_surface_faces(c, g);
+  const int n = static_cast<int>(faces.size());
+  out.surface_nodes = n;
+  if (n == 0) return out;
+  Eigen::Vector3d centre = tissue_centre(c, g);
+  // nodes: outer-face centres; graph: faces sharing an edge
+  Nodes nd{std::vector<Eigen::Vector3d>(n), std::vector<double>(n), std::vector<double>(n), n};
+  for (int i = 0; i < n; ++i) {
+    nd.x[i] = g.face_centre.col(faces[i]);
+    nd.r[i] = (nd.x[i] - centre).norm();
+    nd.area[i] = g.face_area[faces[i]];
+  }
+  const std::vector<std::vector<int>> nb = face_edge_neighbours(c, faces);
+  out.base_radius = fit_base_sphere(nd, centre, p.base_quantile);
+  radius_statistics(c, faces, nd, curvature, out);
+  protrusions(nd, centre, nb, p, out);
   return out;
 }
 

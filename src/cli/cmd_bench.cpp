@@ -92,41 +92,15 @@ int run_coupled_bench(const std::string& path, long steps, int threads, const st
   return 0;
 }
 
-int run_bench(const std::vector<std::string>& args) {
-  CLI::App app{"Time one geometry pass, one energy+gradient evaluation or one full mechanics step (median over "
-               "--repeat runs), or the coupled step with growth and with growth arrested (`coupled`), on a tissue file.",
-               "turingvertex bench"};
-  std::string what, path, solver = "direct", growth_modes = "both";
-  int repeat = 20, threads = 1;
-  long steps = 200;
-  std::vector<std::string> sets;
-  bool as_json = false;
-  app.add_option("what", what, "geometry | gradient | step | coupled")
-      ->required()
-      ->check(CLI::IsMember({"geometry", "gradient", "step", "coupled"}));
-  app.add_option("MESH", path, "tissue file")->required();
-  app.add_option("--repeat", repeat, "timed repetitions (median reported)")->check(CLI::Range(1, 1000000));
-  app.add_option("--threads", threads,
-                 "threads (TBB) for the geometry, gradient, chemistry and friction passes, 0 = all cores")
-      ->check(CLI::Range(0, 1024));
-  app.add_option("--steps", steps, "`coupled`: coupling steps per growth mode (run.dt each)")
-      ->check(CLI::Range(1L, 100000000L));
-  app.add_option("--growth", growth_modes, "`coupled`: both | growth (activator) | arrested")
-      ->check(CLI::IsMember({"both", "growth", "arrested"}));
-  app.add_option("--set", sets, "`coupled`: override a scene key, section.key=value (repeatable)");
-  app.add_option("--solver", solver, "friction solver for `step`: direct | iterative")->check(CLI::IsMember({"direct", "iterative"}));
-  app.add_flag("--json", as_json, "print one JSON object");
-  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+// One timed pass (geometry, gradient or step): the median and the fastest of `repeat` runs.
+struct PassTiming {
+  double median = 0, fastest = 0, setup_s = 0;
+  long iterations = 0;  // step: friction solver iterations over the timed runs
+};
 
-#ifndef TV_HAVE_TBB
-  if (threads > 1) std::cerr << "warning: built without TBB; --threads ignored\n";
-#endif
-  threads = tv::mech::resolve_threads(threads);
-  const tv::mech::ThreadLimit limit(threads);
-  if (what == "coupled") return run_coupled_bench(path, steps, threads, growth_modes, sets, as_json);
-  tv::Tissue t = tv::load_tissue_file(path);
-  std::fill(t.state.v_eq.begin(), t.state.v_eq.end(), 1.0);
-
+PassTiming time_pass(const std::string& what, tv::Tissue& t, const std::string& solver, int threads,
+                     int repeat) {
+  PassTiming out;
   tv::mech::Params p;
   p.threads = threads;
   p.solver = solver;
@@ -134,7 +108,7 @@ int run_bench(const std::vector<std::string>& args) {
   using clock = std::chrono::steady_clock;
   const auto f0 = clock::now();
   mech.topology_changed(t);
-  const double setup_s = std::chrono::duration<double>(clock::now() - f0).count();
+  out.setup_s = std::chrono::duration<double>(clock::now() - f0).count();
 
   tv::Geometry g;
   Eigen::Matrix3Xd G;
@@ -157,22 +131,75 @@ int run_bench(const std::vector<std::string>& args) {
     sec.push_back(std::chrono::duration<double>(clock::now() - a).count());
   }
   std::sort(sec.begin(), sec.end());
-  const double median = sec.size() % 2 ? sec[sec.size() / 2] : 0.5 * (sec[sec.size() / 2 - 1] + sec[sec.size() / 2]);
+  out.median = sec.size() % 2 ? sec[sec.size() / 2] : 0.5 * (sec[sec.size() / 2 - 1] + sec[sec.size() / 2]);
+  out.fastest = sec.front();
+  out.iterations = iterations;
+  return out;
+}
+
+void print_pass(const std::string& what, const std::string& path, const std::string& solver,
+                const tv::Tissue& t, int threads, int repeat, const PassTiming& r, bool as_json) {
+  const double median = r.median, setup_s = r.setup_s;
+  const long iterations = r.iterations;
   const long nv = t.X.cols();
   if (as_json) {
-    std::cout << "{\"what\":" << tv::json::str(what) << ",\"cells\":" << t.topo.num_cells << ",\"vertices\":" << nv
-              << ",\"threads\":" << threads << ",\"repeat\":" << repeat << ",\"seconds_median\":" << tv::json::num(median)
-              << ",\"seconds_min\":" << tv::json::num(sec.front()) << ",\"us_per_vertex\":" << tv::json::num(1e6 * median / nv)
+    std::cout << "{\"what\":" << tv::json::str(what) << ",\"cells\":" << t.topo.num_cells
+              << ",\"vertices\":" << nv << ",\"threads\":" << threads << ",\"repeat\":" << repeat
+              << ",\"seconds_median\":" << tv::json::num(median)
+              << ",\"seconds_min\":" << tv::json::num(r.fastest)
+              << ",\"us_per_vertex\":" << tv::json::num(1e6 * median / nv)
               << ",\"solver\":" << tv::json::str(solver) << ",\"setup_seconds\":" << tv::json::num(setup_s)
-              << ",\"solver_iterations_mean\":" << tv::json::num(what == "step" ? double(iterations) / repeat : 0.0) << "}\n";
+              << ",\"solver_iterations_mean\":"
+              << tv::json::num(what == "step" ? double(iterations) / repeat : 0.0) << "}\n";
   } else {
     std::printf("%s on %s: %d cells, %ld vertices, %d thread(s)%s\n", what.c_str(), path.c_str(), t.topo.num_cells, nv,
                 threads, what == "step" ? (", solver " + solver).c_str() : "");
-    std::printf("median %.6g s (min %.6g s) over %d runs = %.4g us per vertex\n", median, sec.front(), repeat,
+    std::printf("median %.6g s (min %.6g s) over %d runs = %.4g us per vertex\n", median, r.fastest, repeat,
                 1e6 * median / nv);
     std::printf("setup (friction operator + factorisation): %.6g s\n", setup_s);
     if (what == "step") std::printf("friction solver iterations per step: %.1f\n", double(iterations) / repeat);
   }
+}
+
+int run_bench(const std::vector<std::string>& args) {
+  CLI::App app{
+      "Time one geometry pass, one energy+gradient evaluation or one full mechanics step (median over "
+      "--repeat runs), or the coupled step with growth and with growth arrested (`coupled`), on a tissue "
+      "file.",
+      "turingvertex bench"};
+  std::string what, path, solver = "direct", growth_modes = "both";
+  int repeat = 20, threads = 1;
+  long steps = 200;
+  std::vector<std::string> sets;
+  bool as_json = false;
+  app.add_option("what", what, "geometry | gradient | step | coupled")
+      ->required()
+      ->check(CLI::IsMember({"geometry", "gradient", "step", "coupled"}));
+  app.add_option("MESH", path, "tissue file")->required();
+  app.add_option("--repeat", repeat, "timed repetitions (median reported)")->check(CLI::Range(1, 1000000));
+  app.add_option("--threads", threads,
+                 "threads (TBB) for the geometry, gradient, chemistry and friction passes, 0 = all cores")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--steps", steps, "`coupled`: coupling steps per growth mode (run.dt each)")
+      ->check(CLI::Range(1L, 100000000L));
+  app.add_option("--growth", growth_modes, "`coupled`: both | growth (activator) | arrested")
+      ->check(CLI::IsMember({"both", "growth", "arrested"}));
+  app.add_option("--set", sets, "`coupled`: override a scene key, section.key=value (repeatable)");
+  app.add_option("--solver", solver, "friction solver for `step`: direct | iterative")
+      ->check(CLI::IsMember({"direct", "iterative"}));
+  app.add_flag("--json", as_json, "print one JSON object");
+  if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
+
+#ifndef TV_HAVE_TBB
+  if (threads > 1) std::cerr << "warning: built without TBB; --threads ignored\n";
+#endif
+  threads = tv::mech::resolve_threads(threads);
+  const tv::mech::ThreadLimit limit(threads);
+  if (what == "coupled") return run_coupled_bench(path, steps, threads, growth_modes, sets, as_json);
+  tv::Tissue t = tv::load_tissue_file(path);
+  std::fill(t.state.v_eq.begin(), t.state.v_eq.end(), 1.0);
+
+  print_pass(what, path, solver, t, threads, repeat, time_pass(what, t, solver, threads, repeat), as_json);
   return 0;
 }
 

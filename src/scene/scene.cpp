@@ -278,6 +278,116 @@ Scene Scene::load(const std::string& path, const std::vector<std::string>& overr
   return parse(ss.str(), path, overrides);
 }
 
+namespace {
+
+// [[stage]] actions: what apply_stage_settings (src/run/setup.cpp) and the modules act on.
+void read_stage_actions(const toml::node& sn, const std::string& loc, Stage& stg) {
+  const toml::array* a = sn.as_array();
+  if (!a) throw InvalidInput(loc + ": stage.actions must be an array of strings");
+  for (const auto& an : *a) {
+    auto txt = an.value<std::string>();
+    const std::string ok = "|arrest_growth|constant_growth|activator_growth|randomise|";
+    if (!txt || ok.find("|" + *txt + "|") == std::string::npos)
+      throw InvalidInput(loc +
+                         ": unknown stage action (known: arrest_growth, constant_growth, "
+                         "activator_growth, randomise)");
+    stg.actions.push_back(*txt);
+  }
+}
+
+// [[stage]] set: "section.key" = value, checked against the schema.
+void read_stage_set(const toml::node& sn, const std::string& loc, const std::string& source, Stage& stg) {
+  const toml::table* t = sn.as_table();
+  if (!t) throw InvalidInput(loc + ": stage.set must be a table of \"section.key\" = value");
+  for (const auto& [qk, qn] : *t) {
+    const std::string q(qk.str());
+    const auto dot = q.rfind('.');
+    const auto spec = dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
+    if (!spec) throw InvalidInput(where(source, qn) + ": stage.set: unknown key '" + q + "'");
+    stg.set[q] = convert(*spec, qn, where(source, qn));
+  }
+}
+
+// One [[stage]] table.
+Stage read_stage(const toml::node& el, const std::string& source) {
+  const toml::table* st = el.as_table();
+  if (!st) throw InvalidInput(where(source, el) + ": each [[stage]] must be a table");
+  Stage stg;
+  stg.line = static_cast<int>(el.source().begin.line);
+  bool has_t = false;
+  for (const auto& [sk, sn] : *st) {
+    const std::string k(sk.str());
+    const std::string loc = where(source, sn);
+    if (k == "t") {
+      auto d = sn.value<double>();
+      if (!d || !std::isfinite(*d) || *d < 0) throw InvalidInput(loc + ": stage.t must be a time >= 0");
+      stg.t = *d;
+      has_t = true;
+    } else if (k == "actions") {
+      read_stage_actions(sn, loc, stg);
+    } else if (k == "set") {
+      read_stage_set(sn, loc, source, stg);
+    } else {
+      throw InvalidInput(loc + ": unknown key '" + k + "' in [[stage]] (known: t, actions, set)");
+    }
+  }
+  if (!has_t) throw InvalidInput(source + ":" + std::to_string(stg.line) + ": [[stage]] needs t");
+  return stg;
+}
+
+using Sections = std::map<std::string, std::map<std::string, Value>>;
+
+// One top-level section (and its nested sections: output.frames).
+void read_section(const std::string& sec, const toml::node& node, const std::string& source, Sections& out) {
+  if (!known_section(sec)) throw InvalidInput(where(source, node) + ": unknown section [" + sec + "]");
+  const toml::table* tbl = node.as_table();
+  if (!tbl) throw InvalidInput(where(source, node) + ": [" + sec + "] must be a table");
+  read_table(*tbl, sec, source, out[sec]);
+  for (const auto& [sub, subnode] : *tbl) {
+    const std::string name = sec + "." + std::string(sub.str());
+    if (subnode.is_table() && known_section(name)) read_table(*subnode.as_table(), name, source, out[name]);
+  }
+}
+
+// One --set override "section.key=value" (a bare word is a string).
+void apply_override(const std::string& o, Sections& out) {
+  const auto eq = o.find('=');
+  if (eq == std::string::npos) throw InvalidInput("--set " + o + ": expected section.key=value");
+  const std::string q = o.substr(0, eq), val = o.substr(eq + 1);
+  const auto dot = q.rfind('.');
+  const auto spec = dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
+  if (!spec) throw InvalidInput("--set " + o + ": unknown key '" + q + "'");
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + val);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{{"v", val}};  // bare word: a string
+  }
+  if (spec->kind == Value::Text && !parsed["v"].is_string()) parsed = toml::table{{"v", val}};
+  out[spec->section][spec->key] = convert(*spec, *parsed.get("v"), "--set " + o);
+}
+
+// Checks that involve several keys (after the defaults are filled in).
+void check_cross_keys(const Scene& s, const std::string& source) {
+  const std::string kind = s.text("tissue", "kind");
+  if (kind == "checkpoint" && s.real("tissue", "scale") != 1)
+    throw InvalidInput(source +
+                       ": tissue.scale applies to a new tissue, not to kind = \"checkpoint\" (it continues "
+                       "in the checkpoint's own units)");
+  if ((kind == "mesh" || kind == "checkpoint") && s.text("tissue", "path").empty())
+    throw InvalidInput(source + ": tissue.path is required for tissue.kind = \"" + kind + "\"");
+  for (const auto& st : s.stages())
+    for (const auto& [q, v] : st.set) {
+      const std::string sec = q.substr(0, q.rfind('.'));
+      if (!s.has(sec))
+        throw InvalidInput(source + ":" + std::to_string(st.line) + ": stage sets " + q +
+                           " but the scene has no [" + sec + "] section");
+    }
+  check_time_limits(s, source);
+}
+
+}  // namespace
+
 Scene Scene::parse(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
   toml::table root;
   try {
@@ -289,100 +399,21 @@ Scene Scene::parse(const std::string& text, const std::string& source, const std
   s.source_ = source;
   for (const auto& [key, node] : root) {
     const std::string sec(key.str());
-    if (sec == "stage") {
-      const toml::array* arr = node.as_array();
-      if (!arr) throw InvalidInput(where(source, node) + ": 'stage' must be an array of tables ([[stage]])");
-      for (const auto& el : *arr) {
-        const toml::table* st = el.as_table();
-        if (!st) throw InvalidInput(where(source, el) + ": each [[stage]] must be a table");
-        Stage stg;
-        stg.line = static_cast<int>(el.source().begin.line);
-        bool has_t = false;
-        for (const auto& [sk, sn] : *st) {
-          const std::string k(sk.str());
-          const std::string loc = where(source, sn);
-          if (k == "t") {
-            auto d = sn.value<double>();
-            if (!d || !std::isfinite(*d) || *d < 0) throw InvalidInput(loc + ": stage.t must be a time >= 0");
-            stg.t = *d;
-            has_t = true;
-          } else if (k == "actions") {
-            const toml::array* a = sn.as_array();
-            if (!a) throw InvalidInput(loc + ": stage.actions must be an array of strings");
-            for (const auto& an : *a) {
-              auto txt = an.value<std::string>();
-              const std::string ok = "|arrest_growth|constant_growth|activator_growth|randomise|";
-              if (!txt || ok.find("|" + *txt + "|") == std::string::npos)
-                throw InvalidInput(loc + ": unknown stage action (known: arrest_growth, constant_growth, "
-                                         "activator_growth, randomise)");
-              stg.actions.push_back(*txt);
-            }
-          } else if (k == "set") {
-            const toml::table* t = sn.as_table();
-            if (!t) throw InvalidInput(loc + ": stage.set must be a table of \"section.key\" = value");
-            for (const auto& [qk, qn] : *t) {
-              const std::string q(qk.str());
-              const auto dot = q.rfind('.');
-              const auto spec =
-                  dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
-              if (!spec) throw InvalidInput(where(source, qn) + ": stage.set: unknown key '" + q + "'");
-              stg.set[q] = convert(*spec, qn, where(source, qn));
-            }
-          } else {
-            throw InvalidInput(loc + ": unknown key '" + k + "' in [[stage]] (known: t, actions, set)");
-          }
-        }
-        if (!has_t) throw InvalidInput(source + ":" + std::to_string(stg.line) + ": [[stage]] needs t");
-        s.stages_.push_back(std::move(stg));
-      }
+    if (sec != "stage") {
+      read_section(sec, node, source, s.sections_);
       continue;
     }
-    if (!known_section(sec)) throw InvalidInput(where(source, node) + ": unknown section [" + sec + "]");
-    const toml::table* tbl = node.as_table();
-    if (!tbl) throw InvalidInput(where(source, node) + ": [" + sec + "] must be a table");
-    read_table(*tbl, sec, source, s.sections_[sec]);
-    // nested sections: output.frames
-    for (const auto& [sub, subnode] : *tbl) {
-      const std::string name = sec + "." + std::string(sub.str());
-      if (subnode.is_table() && known_section(name)) read_table(*subnode.as_table(), name, source, s.sections_[name]);
-    }
+    const toml::array* arr = node.as_array();
+    if (!arr) throw InvalidInput(where(source, node) + ": 'stage' must be an array of tables ([[stage]])");
+    for (const auto& el : *arr) s.stages_.push_back(read_stage(el, source));
   }
-  for (const auto& o : overrides) {
-    const auto eq = o.find('=');
-    if (eq == std::string::npos) throw InvalidInput("--set " + o + ": expected section.key=value");
-    const std::string q = o.substr(0, eq), val = o.substr(eq + 1);
-    const auto dot = q.rfind('.');
-    const auto spec = dot == std::string::npos ? std::nullopt : find_key(q.substr(0, dot), q.substr(dot + 1));
-    if (!spec) throw InvalidInput("--set " + o + ": unknown key '" + q + "'");
-    toml::table parsed;
-    try {
-      parsed = toml::parse("v = " + val);
-    } catch (const toml::parse_error&) {
-      parsed = toml::table{{"v", val}};  // bare word: a string
-    }
-    if (spec->kind == Value::Text && !parsed["v"].is_string()) parsed = toml::table{{"v", val}};
-    s.sections_[spec->section][spec->key] = convert(*spec, *parsed.get("v"), "--set " + o);
-  }
+  for (const auto& o : overrides) apply_override(o, s.sections_);
   // run and output always exist; every present section gets its defaults
   s.sections_["run"];
   s.sections_["output"];
   if (s.sections_.count("tissue") == 0) s.sections_["tissue"];
   for (auto& [name, sec] : s.sections_) fill_section(sec, name);
-  // cross-key checks
-  const std::string kind = s.text("tissue", "kind");
-  if (kind == "checkpoint" && s.real("tissue", "scale") != 1)
-    throw InvalidInput(source + ": tissue.scale applies to a new tissue, not to kind = \"checkpoint\" (it continues "
-                       "in the checkpoint's own units)");
-  if ((kind == "mesh" || kind == "checkpoint") && s.text("tissue", "path").empty())
-    throw InvalidInput(source + ": tissue.path is required for tissue.kind = \"" + kind + "\"");
-  for (const auto& st : s.stages_)
-    for (const auto& [q, v] : st.set) {
-      const std::string sec = q.substr(0, q.rfind('.'));
-      if (!s.has(sec))
-        throw InvalidInput(source + ":" + std::to_string(st.line) + ": stage sets " + q + " but the scene has no [" +
-                           sec + "] section");
-    }
-  check_time_limits(s, source);
+  check_cross_keys(s, source);
   return s;
 }
 
