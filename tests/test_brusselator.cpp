@@ -207,9 +207,12 @@ TEST(Species, AnalyzeAndRenderTakeTheRunsSpecies) {
   // --species chooses another
   ASSERT_EQ(sh(bin + " analyze " + run + " --species X --threshold 0.5 > " + out + " 2>/dev/null"), 0);
   EXPECT_EQ(spots_column(file_text(out)), expected("X", 0.5));
-  // a single file has no run scene: A, which this tissue lacks, is an error naming what it has
-  EXPECT_EQ(sh(bin + " analyze " + cps[1] + " > " + out + " 2>&1"), 1);
-  EXPECT_NE(file_text(out).find("no species A to count spots of (it has X, Y"), std::string::npos)
+  // a single file has no run scene: A (the diffusion law also carries the defaulted mean_A and
+  // mean_I as species A and I); a species the tissue lacks is an error naming those it has
+  ASSERT_EQ(sh(bin + " analyze " + cps[1] + " > " + out + " 2>/dev/null"), 0);
+  EXPECT_EQ(spots_column(file_text(out)), std::vector<int>{expected("A", 0.5)[1]});
+  EXPECT_EQ(sh(bin + " analyze " + cps[1] + " --species Q > " + out + " 2>&1"), 1);
+  EXPECT_NE(file_text(out).find("no species Q to count spots of (it has A, I, X, Y"), std::string::npos)
       << file_text(out);
   // render --color auto: the run's species (Y), not id
   ASSERT_EQ(

@@ -175,7 +175,7 @@ void expect_table_is_the_schema(const char* section, const tv::param::Table<P>& 
         << section << "." << k.name << ": the default is outside its own range";
   }
   const auto lines =
-      static_cast<std::size_t>(std::count(block.begin(), block.end(), '\n')) - 1;  // minus header
+      static_cast<std::size_t>(std::count(block.begin(), block.end(), '\n')) - 2;  // minus "\n[section]\n"
   if (only)
     EXPECT_EQ(lines, t.size()) << "run --keys lists keys of [" << section << "] that its table lacks";
   else
