@@ -64,9 +64,9 @@ Row analyse(const std::string& path, const std::string& species, double threshol
   row.file = path;
   tv::LoadedTissue lt;
   if (tv::is_checkpoint(path)) {
-    tv::Checkpoint cp = tv::read_checkpoint(path);
-    row.t = cp.clock.t;
-    lt.tissue = std::move(cp.tissue);
+    tv::Checkpoint ck = tv::read_checkpoint(path);
+    row.t = ck.clock.t;
+    lt.tissue = std::move(ck.tissue);
     lt.kind = "checkpoint";
   } else {
     lt = tv::load_any(path);

@@ -231,7 +231,7 @@ int run_render(const std::vector<std::string>& args) {
   tv::render::write_image(a.output, img);
   const auto t4 = std::chrono::steady_clock::now();
   if (!a.quiet) {
-    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
     std::fprintf(
         stderr,
         "render: %s -> %s (%dx%d, %s by %s, %d cells, %zu triangles, %zu edges; load %.0f ms, extract %.1f "
