@@ -104,6 +104,7 @@ tv_sources(TV_SIM_SRC
     src/mechanics/integrators.cpp
     src/mechanics/line_tension.cpp
     src/mechanics/mechanics.cpp
+    src/mechanics/params.cpp
     src/run/coupled_bench.cpp
     src/run/modules/division.cpp
     src/run/modules/growth.cpp
@@ -125,6 +126,7 @@ tv_sources(TV_SIM_SRC
     src/run/state_check.cpp
     src/scene/module_params.cpp
     src/scene/scene.cpp
+    src/scene/sections.cpp
     src/turing/brusselator.cpp
     src/turing/integrators.cpp
     src/turing/reaction.cpp
