@@ -3,7 +3,11 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+
+#include "geometry/topology_detail.h"
 
 namespace tv {
 namespace {
@@ -110,10 +114,124 @@ ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geome
   return r;
 }
 
+namespace {
+// One face at a vertex v: its two edges at v (v-x, v-y: v's loop neighbours) and its two slots.
+struct StarFace {
+  int f, x, y, s0, s1;
+  bool has(int s) const { return s0 == s || s1 == s; }
+};
+
+std::string slot_name(int s) {
+  return s >= 0 ? "cell " + std::to_string(s) : "the surface (component " + std::to_string(-1 - s) + ")";
+}
+
+// The faces of one slot at a vertex: how many fans they form (joined through shared edges at v).
+int count_fans(const std::vector<StarFace>& at, const std::vector<int>& mine) {
+  std::vector<int> fan(mine.size(), -1);
+  int fans = 0;
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    if (fan[i] >= 0) continue;
+    fan[i] = fans;
+    for (bool grew = true; grew;) {  // a fan has a handful of faces: grow until stable
+      grew = false;
+      for (std::size_t j = 0; j < mine.size(); ++j) {
+        if (fan[j] >= 0) continue;
+        const StarFace& b = at[mine[j]];
+        for (std::size_t k = 0; k < mine.size() && fan[j] < 0; ++k) {
+          const StarFace& a = at[mine[k]];
+          if (fan[k] == fans && (a.x == b.x || a.x == b.y || a.y == b.x || a.y == b.y))
+            fan[j] = fans, grew = true;
+        }
+      }
+    }
+    ++fans;
+  }
+  return fans;
+}
+
+// The problems of one slot s at vertex v (its faces at v: `mine`, indices into `at`).
+void slot_star_problems(int v, int s, const std::vector<StarFace>& at, const std::vector<int>& mine,
+                        const std::vector<int>& nodes, std::size_t num_slots,
+                        const std::function<void(std::string, const char*)>& add) {
+  const std::string who = "vertex " + std::to_string(v) + ": " + slot_name(s);
+  for (int x : nodes) {
+    int n = 0;
+    for (int i : mine) n += (at[i].x == x) + (at[i].y == x);
+    if (n != 0 && n != 2)
+      add(who + " holds the edge " + std::to_string(v) + "-" + std::to_string(x) + " in " +
+              std::to_string(n) + " of its faces, not 2",
+          "vertex_star_edge");
+  }
+  if (const int fans = count_fans(at, mine); fans > 1)
+    add(who + " touches it in " + std::to_string(fans) + " separate fans of faces", "vertex_star_split_fan");
+  if (num_slots >= 5) return;  // division's subdivided edge (docs/topology.md): refused by every operation
+  for (std::size_t i = 0; i < mine.size(); ++i)
+    for (std::size_t j = i + 1; j < mine.size(); ++j) {
+      const StarFace &a = at[mine[i]], &b = at[mine[j]];
+      if (std::minmax(a.x, a.y) == std::minmax(b.x, b.y))
+        add(who + ": its faces " + std::to_string(a.f) + " and " + std::to_string(b.f) +
+                " share both their edges at the vertex (to " + std::to_string(a.x) + " and " +
+                std::to_string(a.y) + ") at a vertex of " + std::to_string(num_slots) + " cells and surfaces",
+            "vertex_star_digon");
+    }
+}
+}  // namespace
+
+std::vector<std::string> vertex_star_problems(const Compiled& c, std::size_t max_problems) {
+  std::vector<std::string> out;
+  const auto add = [&](std::string what, const char* name) {
+    if (out.size() < max_problems) out.push_back(std::move(what) + " [" + name + "]");
+  };
+  const std::vector<int> comp = topo::detail::surface_components(c);
+  topo::detail::VertexFaces vf;
+  vf.build(c);
+  std::vector<StarFace> at;       // the faces at v
+  std::vector<int> slots, nodes;  // the distinct slots and edge ends at v
+  std::vector<int> mine;
+  for (int v = 0; v < c.num_vertices && out.size() < max_problems; ++v) {
+    at.clear();
+    slots.clear();
+    nodes.clear();
+    for (const int* it = vf.begin(v); it != vf.end(v); ++it) {
+      const int f = *it, b = c.face_ptr[f], n = c.face_size(f);
+      const int k = topo::detail::position_in_face(c, f, v);
+      const auto [s0, s1] = topo::detail::face_slots(c, comp, f);
+      at.push_back({f, c.face_vtx[b + (k + n - 1) % n], c.face_vtx[b + (k + 1) % n], s0, s1});
+      slots.insert(slots.end(), {s0, s1});
+      nodes.insert(nodes.end(), {at.back().x, at.back().y});
+    }
+    if (at.empty()) continue;  // an unused id
+    for (auto* l : {&slots, &nodes}) {
+      std::sort(l->begin(), l->end());
+      l->erase(std::unique(l->begin(), l->end()), l->end());
+    }
+    for (int s : slots) {
+      mine.clear();
+      for (std::size_t i = 0; i < at.size(); ++i)
+        if (at[i].has(s)) mine.push_back(static_cast<int>(i));
+      slot_star_problems(v, s, at, mine, nodes, slots.size(), add);
+    }
+    const long chi =
+        static_cast<long>(nodes.size()) - static_cast<long>(at.size()) + static_cast<long>(slots.size());
+    if (chi != 2)
+      add("vertex " + std::to_string(v) + ": its star is not a ball: " + std::to_string(nodes.size()) +
+              " edges, " + std::to_string(at.size()) + " faces and " + std::to_string(slots.size()) +
+              " cells and surfaces around it give a link of Euler characteristic " + std::to_string(chi) +
+              ", not 2",
+          "vertex_star_not_ball");
+  }
+  return out;
+}
+
 ValidityReport check_tissue(const Tissue& t) {
   Geometry g;
   compute_geometry(t.topo, t.X, g);
   ValidityReport r = check_geometry(t.topo, t.X, g);
+  const std::vector<std::string> star = vertex_star_problems(t.topo);
+  if (!star.empty()) {
+    r.valid = false;
+    r.problems.insert(r.problems.begin(), star.begin(), star.end());
+  }
   const MapReport m = t.net.check();
   if (!m.ok()) {
     r.valid = false;

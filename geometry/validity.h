@@ -28,7 +28,18 @@ std::string face_problem(const Compiled& c, const Positions& X, const Geometry& 
 // cell_problem on the listed cells only.
 ValidityReport check_cells(const Compiled& c, const Positions& X, const Geometry& g, const std::vector<int>& cells);
 
-// Everything: map invariants + geometry.
+// The vertex-star invariant (docs/topology.md, "The vertex-star invariant"), combinatorial: at
+// every vertex v, for every slot touching v (a cell, or a connected component of the tissue's
+// surface, the outside or a lumen):
+//   each edge v-x that the slot holds lies in exactly two of its faces      [vertex_star_edge]
+//   its faces at v form one fan (joined through the edges at v)              [vertex_star_split_fan]
+//   no two of them share both their edges at v, except at a vertex of >= 5
+//   slots (the vertex a division puts on an edge of >= 4 cells)              [vertex_star_digon]
+//   and #edges - #faces + #slots at v = 2 (the link of v is a sphere)        [vertex_star_not_ball]
+// Returns the problems (each ends with its bracketed name), at most max_problems of them.
+std::vector<std::string> vertex_star_problems(const Compiled& c, std::size_t max_problems = 50);
+
+// Everything: map invariants + the vertex-star invariant + geometry.
 ValidityReport check_tissue(const Tissue& t);
 
 // Exact orientation of the tetrahedron (p, q, r, s): +1 when det(q-p, r-p, s-p) > 0.

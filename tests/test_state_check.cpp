@@ -146,3 +146,17 @@ vtu = false
   EXPECT_NE(j.find("\"state_check\": {\"full_checks\": 3"), std::string::npos) << j;
   fs::remove_all(out);
 }
+
+// The run's start (and every full check) applies the vertex-star invariant, as `check` does: two
+// valid cubes that touch along one edge (the outside holds it in four faces) are refused.
+TEST(StateCheck, VertexStarInvariantAtTheStart) {
+  const PolyTissue p = two_cubes(Vec3(1, 1, 0));
+  const Tissue t = Tissue::from_polys(p);
+  run::StateCheck sc(std::nullopt);
+  try {
+    sc.initial(t, 0.0);
+    FAIL() << "a broken vertex star passed";
+  } catch (const SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("[vertex_star_edge]"), std::string::npos) << e.what();
+  }
+}

@@ -738,3 +738,287 @@ TEST(TopologyMatrix, HITwoVirtualCells) {
   EXPECT_EQ(s.rejected["hi_two_virtual_cells"], 1) << only_reason(s);
   EXPECT_TRUE(unchanged(t, s0));
 }
+
+// ---------------------------------------------------------------- the vertex-star invariant
+
+namespace {
+// Orients loops by combinatorics alone (no geometry): within each cell, faces that share an
+// edge traverse it in opposite directions; a face shared by two cells is traversed oppositely
+// by them. For the hand-made complexes below, whose cells need not be convex or even spheres.
+void orient_combinatorially(PolyTissue& t) {
+  auto has_directed = [](const std::vector<int>& l, int u, int w) {
+    for (std::size_t i = 0; i < l.size(); ++i)
+      if (l[i] == u && l[(i + 1) % l.size()] == w) return true;
+    return false;
+  };
+  auto same_way = [&](const std::vector<int>& a,
+                      const std::vector<int>& b) {  // a shared edge in one direction
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (has_directed(b, a[i], a[(i + 1) % a.size()])) return true;
+    return false;
+  };
+  auto shares_edge = [&](const std::vector<int>& a, const std::vector<int>& b) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const int u = a[i], w = a[(i + 1) % a.size()];
+      if (has_directed(b, u, w) || has_directed(b, w, u)) return true;
+    }
+    return false;
+  };
+  for (auto& cell : t.cells) {
+    std::vector<char> done(cell.size(), 0);
+    std::vector<std::size_t> todo{0};
+    done[0] = 1;
+    while (!todo.empty()) {
+      const std::size_t k = todo.back();
+      todo.pop_back();
+      for (std::size_t j = 0; j < cell.size(); ++j) {
+        if (done[j] || !shares_edge(cell[k], cell[j])) continue;
+        if (same_way(cell[k], cell[j])) std::reverse(cell[j].begin(), cell[j].end());
+        done[j] = 1;
+        todo.push_back(j);
+      }
+    }
+  }
+  auto key = [](std::vector<int> l) {
+    std::sort(l.begin(), l.end());
+    return l;
+  };
+  std::vector<char> done(t.cells.size(), 0);
+  std::vector<std::size_t> todo{0};
+  done[0] = 1;
+  while (!todo.empty()) {
+    const std::size_t j = todo.back();
+    todo.pop_back();
+    for (std::size_t k = 0; k < t.cells.size(); ++k) {
+      if (done[k]) continue;
+      for (const auto& a : t.cells[j])
+        for (const auto& b : t.cells[k])
+          if (!done[k] && key(a) == key(b)) {
+            if (same_way(a, b))
+              for (auto& l : t.cells[k]) std::reverse(l.begin(), l.end());
+            done[k] = 1;
+            todo.push_back(k);
+          }
+    }
+  }
+}
+
+bool names(const std::vector<std::string>& problems, const std::string& name) {
+  for (const auto& p : problems)
+    if (p.find("[" + name + "]") != std::string::npos) return true;
+  return false;
+}
+std::string joined(const std::vector<std::string>& problems) {
+  std::string s;
+  for (const auto& p : problems) s += p + "; ";
+  return s;
+}
+int find_face(const Compiled& c, std::set<int> verts) {
+  for (int f = 0; f < c.num_faces; ++f) {
+    const int* v = c.face_vtx.data() + c.face_ptr[f];
+    if (std::set<int>(v, v + c.face_size(f)) == verts) return f;
+  }
+  return -1;
+}
+
+// H->I precursor with the side cells not distinct: a triangle f = (P0 P1 P2) between T (apex A
+// above) and B (apex A' below, its mirror image); T's and B's faces over each triangle edge are
+// free (the outside is the side slot of all three edges), and at each P_k a cell X_k meets T and
+// B along the two edges P_k-U_k and P_k-W_k only: its faces there share both edges (a digon).
+// Every H->I check before side_cells_not_distinct passes (3 faces around each triangle edge, one
+// side slot; 4 edges and 4 slots T, B, X_k, outside at each P_k).
+PolyTissue side_cells_precursor() {
+  PolyTissue t;
+  auto P = [](int k) { return (k + 3) % 3; };
+  auto U = [](int k) { return 3 + (k + 3) % 3; };
+  auto W = [](int k) { return 6 + (k + 3) % 3; };
+  const int A = 9, A2 = 10;
+  for (double r : {1.0, 2.0, 2.0})
+    for (int k = 0; k < 3; ++k) {
+      const double th = 2 * M_PI * k / 3 + (t.points.size() < 3 ? 0.0 : t.points.size() < 6 ? -0.3 : 0.3);
+      t.points.emplace_back(r * std::cos(th), r * std::sin(th), 0.0);
+    }
+  t.points.emplace_back(0, 0, 1);
+  t.points.emplace_back(0, 0, -1);
+  for (const int apex : {A, A2}) {  // T, then B
+    std::vector<std::vector<int>> cell{{P(0), P(1), P(2)}};
+    for (int k = 0; k < 3; ++k) {
+      cell.push_back({P(k), P(k + 1), W(k + 1), apex, U(k)});
+      cell.push_back({U(k), P(k), W(k), apex});
+    }
+    t.cells.push_back(cell);
+  }
+  for (int k = 0; k < 3; ++k)  // X_k
+    t.cells.push_back({{U(k), P(k), W(k), A}, {U(k), P(k), W(k), A2}, {W(k), A, A2}, {U(k), A, A2}});
+  orient_combinatorially(t);
+  return t;
+}
+
+// I->H precursor with the cap not a fan of three faces: five_cell without S0 (the outside
+// takes its place around a-b) and with a cap T' at a whose only faces at a share both edges
+// a-x0 and a-x1 (a tetrahedron x0 x1 m1 m2 whose edge x0-x1 is bent through a). The outside
+// then meets a in faces of S1, S2 and T' on both sides. Every I->H check before the cap's
+// rewrite passes (3 faces around a-b, 4 edges and 4 slots at a and at b, caps T' and B).
+PolyTissue cap_precursor() {
+  PolyTissue five = five_cell(0.01);
+  PolyTissue t;
+  t.points = five.points;
+  const int a = 0, x0 = 2, x1 = 3;
+  t.points.push_back(0.5 * (five.points[x0] + five.points[x1]) + Vec3(0, 0, 0.5));
+  t.points.push_back(0.5 * (five.points[x0] + five.points[x1]) + Vec3(0, 0, 0.8));
+  const int m1 = static_cast<int>(t.points.size()) - 2, m2 = m1 + 1;
+  for (int j : {1, 2, 4}) t.cells.push_back(five.cells[j]);  // S1, S2, B (oriented outward)
+  t.cells.push_back({{x1, a, x0, m1}, {x0, a, x1, m2}, {m1, x0, m2}, {m2, x1, m1}});
+  return t;
+}
+
+// H->I precursor with a face other than the triangle holding all three of its vertices: T and B
+// share the triangle f = (P0 P1 P2) and the hexagon q = (P0 Z0 P1 Z1 P2 Z2); over each triangle
+// edge P_k P_{k+1} the side cell S_k has a face with T (Z_{k-1} P_k P_{k+1} Z_{k+1}) and one with
+// B (the same and W_k), which share both their edges at P_k and at P_{k+1}. (T and B are tori:
+// two faces touching at three vertices.) Every H->I check before the rewrite passes (3 faces
+// around each triangle edge, one side slot each, the three side cells distinct, 4 edges and 4
+// slots at each P_k).
+PolyTissue triangle_twice_precursor() {
+  PolyTissue t;
+  auto P = [](int k) { return (k + 3) % 3; };
+  auto Z = [](int k) { return 3 + (k + 3) % 3; };
+  auto W = [](int k) { return 6 + (k + 3) % 3; };
+  auto C = [](int k) { return 9 + (k + 3) % 3; };
+  const double rz[4][2] = {{1.0, 0.0}, {1.5, 0.0}, {2.0, -0.5}, {2.5, 0.5}};  // (radius, z): P, Z, W, C
+  for (int g = 0; g < 4; ++g)
+    for (int k = 0; k < 3; ++k) {
+      const double th = 2 * M_PI * k / 3 + (g == 0 ? 0.0 : M_PI / 3);
+      t.points.emplace_back(rz[g][0] * std::cos(th), rz[g][0] * std::sin(th), rz[g][1]);
+    }
+  const std::vector<int> f{P(0), P(1), P(2)}, q{P(0), Z(0), P(1), Z(1), P(2), Z(2)};
+  std::vector<std::vector<int>> T{f, q, {Z(0), Z(1), Z(2)}}, B{f, q, {Z(1), W(0), Z(2), W(1), Z(0), W(2)}};
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<int> g{Z(k - 1), P(k), P(k + 1), Z(k + 1)}, h{Z(k - 1), P(k), P(k + 1), Z(k + 1), W(k)};
+    T.push_back(g);
+    B.push_back(h);
+    t.cells.push_back({g, h, {Z(k - 1), Z(k + 1), C(k)}, {Z(k + 1), W(k), C(k)}, {W(k), Z(k - 1), C(k)}});
+  }
+  t.cells.push_back(T);
+  t.cells.push_back(B);
+  orient_combinatorially(t);
+  return t;
+}
+}  // namespace
+
+// Every builder and the 200-cell meshes in meshes/ satisfy the invariant (the sweeps above check it
+// after their operations through check_tissue, and so does the soak in test_topology.cpp).
+TEST(TopologyMatrix, VertexStarHoldsOnEveryBuilderAndMesh) {
+  const int n = kSlowBuild ? 30 : 200;
+  for (const PolyTissue& p : {build_sheet(n, 1), build_vesicle(n, 1), build_aggregate(n, 1)}) {
+    const Tissue t = Tissue::from_polys(p);
+    EXPECT_EQ(joined(vertex_star_problems(t.topo)), "");
+  }
+  const std::string dir = std::string(TV_SOURCE_DIR) + "/meshes";
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".obj") continue;
+    // (the 2000- and 4000-cell vesicles: `turingvertex check` reports them valid, not re-imported here)
+    if (e.path().filename().string().find("_200.obj") == std::string::npos) continue;
+    const PolyTissue p = import_tissue(e.path().string());
+    EXPECT_EQ(joined(vertex_star_problems(Tissue::from_polys(p).topo)), "") << e.path();
+  }
+}
+
+// The one exception: a division through an edge of four cells puts a vertex on it at which the
+// cell opposite the mother keeps its two faces of that edge, which share both their edges at
+// the new vertex. That vertex has 5 slots (the two daughters and three neighbours), and every
+// operation refuses it (not_3_valent) before any rewrite.
+TEST(TopologyMatrix, VertexStarDivisionDigonIsTheException) {
+  Tissue t = Tissue::from_polys(build_block(3, 3, 1));
+  // the centre cell's four vertical edges each have 4 cells around them: a horizontal plane
+  // through its centre cuts all four
+  tp::OpStats s;
+  tp::DivisionParams dp;
+  dp.check_map = true;
+  const Vec3 ctr = geom(t).cell_centroid.col(4);
+  ASSERT_TRUE(tp::divide_cell_by_plane(t, 4, ctr, Vec3::UnitZ(), 0, dp, s)) << only_reason(s);
+  // find the digon: a cell with exactly two faces at some vertex
+  const Compiled& c = t.topo;
+  int digons = 0;
+  for (int j = 0; j < c.num_cells; ++j) {
+    std::map<int, int> faces_at;
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const int f = c.cell_face[p];
+      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) ++faces_at[c.face_vtx[q]];
+    }
+    for (auto [v, k] : faces_at) digons += k == 2;
+  }
+  EXPECT_GT(digons, 0) << "no division digon made";
+  EXPECT_EQ(joined(vertex_star_problems(c)), "");
+  EXPECT_TRUE(valid(t));
+}
+
+// Tissues that break the invariant are refused by check_tissue (`turingvertex check`, the run's
+// start and its full checks) by name.
+TEST(TopologyMatrix, VertexStarViolationsAreRefusedByName) {
+  {  // touching at one corner: the link of the corner is two spheres (the outside counts as
+     // two surface components there, joined through no edge)
+    const ValidityReport r = check_tissue(Tissue::from_polys(two_cubes(Vec3(1, 1, 1))));
+    EXPECT_FALSE(r.valid);
+    EXPECT_TRUE(names(r.problems, "vertex_star_not_ball")) << joined(r.problems);
+  }
+  {  // touching along one edge: the outside holds that edge in four faces
+    const ValidityReport r = check_tissue(Tissue::from_polys(two_cubes(Vec3(1, 1, 0))));
+    EXPECT_FALSE(r.valid);
+    EXPECT_TRUE(names(r.problems, "vertex_star_edge")) << joined(r.problems);
+  }
+  {  // the three precursors below: each names its violation
+    const auto a = vertex_star_problems(Tissue::from_polys(side_cells_precursor()).topo);
+    EXPECT_TRUE(names(a, "vertex_star_digon")) << joined(a);
+    EXPECT_TRUE(names(a, "vertex_star_split_fan")) << joined(a);
+    EXPECT_TRUE(names(a, "vertex_star_not_ball")) << joined(a);
+    const auto b = vertex_star_problems(Tissue::from_polys(cap_precursor()).topo);
+    EXPECT_TRUE(names(b, "vertex_star_digon")) << joined(b);
+    EXPECT_TRUE(names(b, "vertex_star_edge")) << joined(b);
+    const auto c = vertex_star_problems(Tissue::from_polys(triangle_twice_precursor()).topo);
+    EXPECT_TRUE(names(c, "vertex_star_digon")) << joined(c);
+    EXPECT_FALSE(check_tissue(Tissue::from_polys(triangle_twice_precursor())).valid);
+  }
+}
+
+// hi_side_cells_not_distinct is reached only past the invariant (docs/topology.md proves it
+// cannot trip on a tissue that satisfies it).
+TEST(TopologyMatrix, HISideCellsNotDistinctNeedsABrokenVertexStar) {
+  Tissue t = Tissue::from_polys(side_cells_precursor());
+  ASSERT_FALSE(vertex_star_problems(t.topo).empty());
+  const int f = find_face(t.topo, {0, 1, 2});
+  ASSERT_GE(f, 0);
+  ASSERT_GE(t.topo.face_cell1[f], 0);
+  const Snapshot s0(t);
+  tp::OpStats s;
+  EXPECT_FALSE(tp::triangle_to_edge(t, f, checked(), s));
+  EXPECT_EQ(s.rejected["hi_side_cells_not_distinct"], 1) << only_reason(s);
+  EXPECT_TRUE(unchanged(t, s0));
+}
+
+// inconsistent_neighbourhood of I->H (the cap's new p-p edges not one directed triangle) and of
+// H->I (a face other than the triangle holding all three of its vertices), each reached only
+// past the invariant.
+TEST(TopologyMatrix, InconsistentNeighbourhoodNeedsABrokenVertexStar) {
+  {
+    Tissue t = Tissue::from_polys(cap_precursor());
+    ASSERT_FALSE(vertex_star_problems(t.topo).empty());
+    const Snapshot s0(t);
+    tp::OpStats s;
+    EXPECT_FALSE(tp::edge_to_triangle(t, 0, 1, checked(), s));
+    EXPECT_EQ(s.rejected["ih_inconsistent_neighbourhood"], 1) << only_reason(s);
+    EXPECT_TRUE(unchanged(t, s0));
+  }
+  {
+    Tissue t = Tissue::from_polys(triangle_twice_precursor());
+    ASSERT_FALSE(vertex_star_problems(t.topo).empty());
+    const int f = find_face(t.topo, {0, 1, 2});
+    ASSERT_GE(f, 0);
+    const Snapshot s0(t);
+    tp::OpStats s;
+    EXPECT_FALSE(tp::triangle_to_edge(t, f, checked(), s));
+    EXPECT_EQ(s.rejected["hi_inconsistent_neighbourhood"], 1) << only_reason(s);
+    // (not `unchanged`: the map checker rejects T and B, tori, from the start)
+    EXPECT_TRUE(t.X == s0.X && t.topology_version == s0.version && same_compiled(t.topo, s0.c));
+  }
+}

@@ -1,13 +1,14 @@
 // Hand-made configurations for the topology tests (test-only header).
 #pragma once
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
 #include <vector>
 
-#include <gtest/gtest.h>
-
+#include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
 #include "geometry/validity.h"
@@ -105,6 +106,32 @@ inline PolyTissue triangle_sheet() {
   prism({2, 5, 3, 0});  // D across P2-P0
   orient_outward(t);
   return t;
+}
+
+// Two of build_cube()'s cubes, the second shifted by d (in units of the cube's edge), sharing
+// the vertices where they meet: d = (1, 1, 1) touches at a corner, (1, 1, 0) along an edge.
+inline PolyTissue two_cubes(const Vec3& d_units) {
+  PolyTissue p = tv::build_cube();
+  p.kinds.clear();
+  const std::size_t n = p.points.size();
+  Vec3 size = Vec3::Zero();
+  for (const Vec3& x : p.points) size = size.cwiseMax(x - p.points[0]);
+  const Vec3 d = d_units.cwiseProduct(size);
+  std::vector<int> id(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    id[v] = -1;
+    for (std::size_t u = 0; u < n; ++u)
+      if ((p.points[u] - (p.points[v] + d)).norm() < 1e-12) id[v] = static_cast<int>(u);
+    if (id[v] < 0) {
+      id[v] = static_cast<int>(p.points.size());
+      p.points.push_back(p.points[v] + d);
+    }
+  }
+  std::vector<std::vector<int>> cell = p.cells[0];
+  for (auto& l : cell)
+    for (int& v : l) v = id[v];
+  p.cells.push_back(cell);
+  return p;
 }
 
 inline PolyTissue tetrahedron() {

@@ -37,6 +37,16 @@ struct Timer {
   ~Timer() { acc += thread_cpu_s() - t0; }
 };
 
+// The vertex-star invariant (geometry/validity.h), which `check` applies too: combinatorial, no
+// repair (the operations keep it; a violation means the topology itself is wrong).
+void check_vertex_stars(const Tissue& T, double t, const char* what) {
+  const std::vector<std::string> star = vertex_star_problems(T.topo, 1);
+  if (!star.empty())
+    throw SimulationError("state check at t = " + num(t) + ": " + what +
+                          " breaks the vertex-star invariant (docs/topology.md): " + star.front() +
+                          " (turingvertex check shows every problem)");
+}
+
 }  // namespace
 
 int StateCheck::moved_most_count(int num_cells) {
@@ -90,6 +100,7 @@ void StateCheck::initial(const Tissue& T, double t) {
     throw SimulationError("state check at t = " + num(t) + ": the starting tissue is invalid: " +
                           (r.problems.empty() ? std::string("?") : r.problems.front()) +
                           " (turingvertex check shows every problem)");
+  check_vertex_stars(T, t, "the starting tissue");
   remember(T);
 }
 
@@ -189,6 +200,7 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
   if (full) {
     ++stats_.full_checks;
     stats_.cells_checked += T.topo.num_cells;
+    check_vertex_stars(T, t, "the tissue");
     r = check_geometry(T.topo, T.X, *g);
   } else {
     ++stats_.step_checks;
