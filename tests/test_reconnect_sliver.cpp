@@ -12,6 +12,7 @@
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/topology.h"
+#include "geometry/topology_detail.h"
 #include "geometry/validity.h"
 
 using namespace tv;
@@ -98,6 +99,20 @@ TEST(ReconnectSliver, MonolayerRearrangementCompletes) {
       tp::OpStats s;
       EXPECT_FALSE(tp::edge_to_triangle(u, a2, b2, rp, s));
       EXPECT_EQ(s.rejected["ih_caps_share_face"], 1);
+    }
+    {
+      // its sliver H->I refused (the test hook fails the map check after it): counted as
+      // sliver_<the H->I reason> besides the I->H's own reason, the tissue untouched
+      Tissue u = t;
+      tp::OpStats s;
+      tp::detail::test_fail_map_check = true;
+      const bool changed = tp::resolve_short_edge(u, a2, b2, rp, s);
+      tp::detail::test_fail_map_check = false;
+      EXPECT_FALSE(changed);
+      EXPECT_EQ(s.rejected["sliver_map_invalid_after"], 1);
+      EXPECT_EQ(s.rejected["ih_caps_share_face"], 1);
+      EXPECT_EQ(s.rejected.size(), 2u);
+      EXPECT_TRUE(u.X == t.X);
     }
     const tp::OpStats s2 = tp::reconnect_pass(t, rp);
     EXPECT_EQ(s2.sliver, 1);

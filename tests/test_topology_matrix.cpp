@@ -616,6 +616,55 @@ TEST(TopologyMatrix, EveryMeshInMeshes) {
   }
 }
 
+// `deferred`: in one pass, a short edge whose cells an earlier I->H of the same pass changed waits
+// (its compiled loops are stale) and is done by the next pass.
+TEST(TopologyMatrix, DeferredInAPassThenDone) {
+  const Tissue t0 = Tissue::from_polys(build_aggregate(kSlowBuild ? 40 : 60, 3));
+  const Compiled& c = t0.topo;
+  const tp::ReconnectionParams rp = checked();
+  auto shrink = [](Tissue& t, int a, int b) {
+    const Vec3 m = 0.5 * (t.X.col(a) + t.X.col(b)), d = (t.X.col(b) - t.X.col(a)).normalized();
+    t.X.col(a) = m - 0.01 * d;
+    t.X.col(b) = m + 0.01 * d;
+  };
+  auto short_edges = [&](const Tissue& t) {
+    int n = 0;
+    for (int e = 0; e < t.topo.num_edges(); ++e)
+      n += (t.X.col(t.topo.edge_a[e]) - t.X.col(t.topo.edge_b[e])).norm() < rp.dl_th;
+    return n;
+  };
+  ASSERT_EQ(short_edges(t0), 0) << "the search below assumes no short edge to start with";
+  bool found = false;
+  for (int e1 = 0; e1 < c.num_edges() && !found; ++e1) {
+    const int a = c.edge_a[e1], b = c.edge_b[e1];
+    // a second edge of a face around e1, touching neither end, later in the pass's order: its
+    // site holds two of e1's side cells
+    for (int e2 = e1 + 1; e2 < c.num_edges() && !found; ++e2) {
+      const int u = c.edge_a[e2], w = c.edge_b[e2];
+      if (u == a || u == b || w == a || w == b) continue;
+      bool beside = false;
+      for (int f = 0; f < c.num_faces && !beside; ++f)
+        beside = td::face_has_edge(c, f, a, b) && td::face_has_edge(c, f, u, w);
+      if (!beside) continue;
+      Tissue t = t0;
+      shrink(t, a, b);
+      shrink(t, u, w);
+      if (!check_geometry(t.topo, t.X, geom(t)).valid) continue;
+      const tp::OpStats s = tp::reconnect_pass(t, rp);
+      if (s.ih != 1 || s.deferred != 1) continue;
+      found = true;
+      EXPECT_TRUE(s.rejected.empty()) << only_reason(s);
+      EXPECT_TRUE(valid(t));
+      const tp::OpStats s2 = tp::reconnect_pass(t, rp);  // the deferred edge, now on fresh loops
+      EXPECT_EQ(s2.deferred, 0);
+      // (here by its sliver H->I: e1's triangle made its caps neighbours, ih_caps_share_face)
+      EXPECT_EQ(s2.ih + s2.hi, 1) << "the deferred edge is done: " << only_reason(s2);
+      EXPECT_TRUE(valid(t));
+    }
+  }
+  EXPECT_TRUE(found) << "no pair of short edges gave a deferred I->H";
+}
+
 // I->H where one cell is both caps: the five-cell configuration without caps, and one C-shaped
 // cell C that covers the top (at a), runs down outside the wedge S0 and covers the bottom (at
 // b). Combinatorial veto: a cell would share the new triangle with itself.
