@@ -8,6 +8,7 @@
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <zlib.h>
@@ -16,6 +17,7 @@
 #include <array>
 #include <bit>
 #include <cstdint>
+#include <cerrno>
 #include <cstring>
 #include <type_traits>
 #include <charconv>
@@ -34,23 +36,40 @@
 
 namespace tv {
 
-void write_file_atomic(const std::string& path, const std::string& content) {
+// Temporary file in the same folder (never the final name), fsync, rename onto the final name,
+// fsync of the folder: a crash at any moment leaves the old file or the new one, complete.
+void write_file_atomic(const std::string& path, const std::string& content, const std::string& what) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw WriteError(path + ": cannot open for writing");
-    f.write(content.data(), static_cast<std::streamsize>(content.size()));
-    f.flush();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw WriteError(path + ": write failed (disk full?)");
+  auto fail = [&](const std::string& step) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw WriteError(path + ": cannot write " + what + " (" + step + ": " + err + ")");
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("open " + tmp);
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0) errno = EIO;
+      ::close(fd);
+      fail("write");
     }
+    done += static_cast<std::size_t>(n);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw WriteError(path + ": cannot rename the temporary file into place: " + ec.message());
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail("fsync");
+  }
+  if (::close(fd) != 0) fail("close");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename onto the final name");
+  std::string folder = std::filesystem::path(path).parent_path().string();
+  if (folder.empty()) folder = ".";
+  const int dfd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {  // the rename itself durable; best effort (some file systems refuse)
+    ::fsync(dfd);
+    ::close(dfd);
   }
 }
 

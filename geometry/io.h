@@ -89,7 +89,11 @@ struct VtuOptions {
 void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
                 const VtuOptions& opt = {});
 
-// Writes `content` to path atomically (temporary name in the same folder, then rename).
-void write_file_atomic(const std::string& path, const std::string& content);
+// Writes `content` to path atomically and durably: a temporary name in the same folder, fsync,
+// rename onto the final name, fsync of the folder (a crash at any moment leaves the old file or
+// the new one, never a part). A failure removes the temporary file, leaves the old file intact
+// and throws WriteError "<path>: cannot write <what> (<step>: <reason>)". The one writer of
+// summary.json, the CSV and VTU outputs, the scene copy and checkpoints (what = "the checkpoint").
+void write_file_atomic(const std::string& path, const std::string& content, const std::string& what = "the file");
 
 }  // namespace tv

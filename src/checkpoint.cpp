@@ -1,8 +1,5 @@
 #include "src/checkpoint.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -23,41 +20,6 @@ namespace {
 const char* kMagic = "turingvertex-checkpoint 2";
 const char* kMagicV1 = "turingvertex-checkpoint 1";
 
-// Temporary file, fsync, rename, fsync of the folder (see checkpoint.h). A failure is a
-// WriteError (exit 3): the run stops with status "failed" and says which file could not be written.
-void write_durably(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  auto fail = [&](const std::string& what) {
-    const std::string err = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw WriteError(path + ": cannot write the checkpoint (" + what + ": " + err + ")");
-  };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail("open " + tmp);
-  std::size_t done = 0;
-  while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      ::close(fd);
-      fail("write");
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    ::close(fd);
-    fail("fsync");
-  }
-  if (::close(fd) != 0) fail("close");
-  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("rename onto the final name");
-  std::string folder = std::filesystem::path(path).parent_path().string();
-  if (folder.empty()) folder = ".";
-  const int dfd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {  // the rename itself durable; best effort (some file systems refuse)
-    ::fsync(dfd);
-    ::close(dfd);
-  }
-}
 constexpr long kMaxOutputs = 100000000;  // output index (int counter, %04d file names)
 constexpr long kMaxSpecies = 64;         // rows of the amount matrix
 constexpr long kMaxFacesPerCell = 100000;
@@ -195,7 +157,9 @@ void write_checkpoint(const std::string& path, const Tissue& t, const RunClock& 
     }
   }
   s << "scene " << std::count(scene.begin(), scene.end(), '\n') + 1 << "\n" << scene << "\nend\n";
-  write_durably(path, s.str());
+  // temporary file, fsync, rename, fsync of the folder (see checkpoint.h); a failure is a
+  // WriteError (exit 3): the run stops with status "failed" naming the file
+  write_file_atomic(path, s.str(), "the checkpoint");
 }
 
 Checkpoint read_checkpoint(const std::string& path) {

@@ -19,6 +19,7 @@
 #include "src/analysis/morphology.h"
 #include "src/cli.h"
 #include "src/run/run.h"
+#include "tests/test_files.h"
 #include "tests/fuzz/fuzz_readers.h"
 
 namespace fs = std::filesystem;
@@ -279,6 +280,66 @@ TEST(Readers, WriteFailuresAreExitCode3) {
   EXPECT_EQ(run_cli("render " + tmp_dir() + "/w_seeds/seed.obj -o /proc/tv_cannot_write/x.png --size 40x30"),
             3);
   EXPECT_THROW(write_file_atomic("/proc/tv_cannot_write/x.txt", "x"), WriteError);
+}
+
+// write_file_atomic (summary.json, the CSVs, checkpoints): the new content replaces the old with
+// no temporary file left; a failing write leaves the old file intact, removes its temporary file
+// and names the path and the failing step.
+TEST(Readers, WriteFileAtomicKeepsTheOldFileOnFailure) {
+  const std::string dir = tmp_dir() + "/atomic";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string file = dir + "/summary.json";
+  auto files_in = [&] {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  write_file_atomic(file, "old");
+  write_file_atomic(file, "new content");
+  EXPECT_EQ(tv::test::slurp(file), "new content");
+  EXPECT_EQ(files_in(), std::vector<std::string>{"summary.json"});
+  {  // the parent is a file
+    const std::string bad = file + "/x.csv";
+    try {
+      write_file_atomic(bad, "x");
+      FAIL() << "wrote below a file";
+    } catch (const WriteError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(bad + ": cannot write the file (open ", 0), 0u) << m;
+      EXPECT_NE(m.find("Not a directory"), std::string::npos) << m;
+    }
+    EXPECT_EQ(tv::test::slurp(file), "new content");
+  }
+  {  // the final name is a folder: open, write and fsync succeed, the rename fails; the
+     // temporary file is removed
+    fs::create_directories(dir + "/sub/inside");
+    try {
+      write_file_atomic(dir + "/sub", "x");
+      FAIL() << "renamed onto a folder";
+    } catch (const WriteError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(dir + "/sub: cannot write the file (rename onto the final name: ", 0), 0u) << m;
+    }
+    fs::remove_all(dir + "/sub");
+    EXPECT_EQ(files_in(), std::vector<std::string>{"summary.json"});
+  }
+  if (::geteuid() != 0) {  // a read-only folder (root writes into it anyway)
+    fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
+    try {
+      write_file_atomic(file, "newer", "the checkpoint");
+      ADD_FAILURE() << "wrote into a read-only folder";
+    } catch (const WriteError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(file + ": cannot write the checkpoint (open ", 0), 0u) << m;
+      EXPECT_NE(m.find("Permission denied"), std::string::npos) << m;
+    }
+    fs::permissions(dir, fs::perms::owner_all);
+    EXPECT_EQ(tv::test::slurp(file), "new content");
+    EXPECT_EQ(files_in(), std::vector<std::string>{"summary.json"});
+  }
+  fs::remove_all(dir);
 }
 
 TEST(Readers, ARunThatThrowsMidwayStillWritesSummaryFailed) {
