@@ -54,7 +54,7 @@ class Run:
     @property
     def series(self):
         """series.csv: one row per output (t, cells, vertices, spots, energy, conc_<S>_mean/min/max,
-        ih, hi, divisions, rejected_ops, wall_s; docs/outputs.md gives units and which columns
+        ih, hi, sliver, divisions, rejected_ops, wall_s; docs/outputs.md gives units and which columns
         count per interval)."""
         return _read_csv(self._file("series.csv"))
 

@@ -334,7 +334,7 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
     << ",\n  \"peak_rss_mb\": " << json::num(run::peak_rss_mb()) << ",\n  \"outputs\": " << out_n
     << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
-    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi
+    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"sliver\": " << total_ops.sliver
     << ",\n  \"divisions\": " << total_ops.divisions << ",\n  \"state_check\": " << state_check->json()
     << ",\n  \"rejected_by_reason\": {";
   bool first = true;

@@ -23,7 +23,7 @@ class SeriesObserver final : public Observer {
     if (!f_) throw WriteError(path_ + ": cannot open for writing");
     f_ << "t,cells,vertices,spots,energy";
     for (const auto& s : species_) f_ << ",conc_" << s << "_mean,conc_" << s << "_min,conc_" << s << "_max";
-    f_ << ",ih,hi,divisions,rejected_ops,wall_s\n";
+    f_ << ",ih,hi,sliver,divisions,rejected_ops,wall_s\n";
   }
 
   void write(const Output& o) override {
@@ -34,7 +34,7 @@ class SeriesObserver final : public Observer {
     for (int k = 0; k < ns; ++k)
       f_ << "," << fmt17(conc.row(k).mean()) << "," << fmt17(conc.row(k).minCoeff()) << ","
          << fmt17(conc.row(k).maxCoeff());
-    f_ << "," << o.ops.ih << "," << o.ops.hi << "," << o.ops.divisions << "," << o.ops.rejected_total() << ","
+    f_ << "," << o.ops.ih << "," << o.ops.hi << "," << o.ops.sliver << "," << o.ops.divisions << "," << o.ops.rejected_total() << ","
        << fmt17(o.wall_s) << "\n";
     f_.flush();
   }
