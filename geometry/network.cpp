@@ -122,6 +122,9 @@ struct CellNetwork::Impl {
     return false;
   }
 
+  // Appends to r the ways the free-face index disagrees with the map (CellNetwork::check).
+  void check_free_face_index(MapReport& r) const;
+
   static std::vector<int> loop_of(const CMap& m, DartC d0) {
     std::vector<int> l;
     DartC d = d0;
@@ -455,6 +458,78 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
   return moves;
 }
 
+namespace {
+// One volume of the map (the darts of the 3-cell at `it`, carrying cell index c): one cell
+// index throughout, sewn darts agreeing on their vertex, and Euler characteristic 2 from its
+// own vertices, edges and faces.
+void check_volume(const CMap& m, DartC it, int c, MapReport& r) {
+  std::vector<int> verts;  // sorted and made unique below (sets cost a malloc per element)
+  std::vector<std::pair<int, int>> edges;
+  std::size_t loops = 0, darts = 0;
+  const auto mark = m.get_new_mark();
+  for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) {
+    ++darts;
+    if (m.info(d).cell != c)
+      r.problems.push_back("cell " + std::to_string(c) + ": mixed cell indices in one volume");
+    const int a = m.info(d).v, b = m.info(m.beta<1>(d)).v;
+    verts.push_back(a);
+    edges.emplace_back(std::min(a, b), std::max(a, b));
+    if (!m.is_marked(d, mark)) {
+      ++loops;
+      DartC e = d;
+      do {
+        m.mark(e, mark);
+        e = m.beta<1>(e);
+      } while (e != DartC(d));
+    }
+    if (!m.is_free<2>(d) && m.info(m.beta<2>(d)).v != b)
+      r.problems.push_back("cell " + std::to_string(c) + ": 2-sewn darts disagree on a vertex");
+    if (!m.is_free<3>(d) && m.info(m.beta<3>(d)).v != b)
+      r.problems.push_back("cell " + std::to_string(c) + ": 3-sewn darts disagree on a vertex");
+  }
+  for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) m.unmark(d, mark);
+  m.free_mark(mark);
+  std::sort(verts.begin(), verts.end());
+  verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  const long chi =
+      static_cast<long>(verts.size()) - static_cast<long>(edges.size()) + static_cast<long>(loops);
+  if (chi != 2)
+    r.problems.push_back("cell " + std::to_string(c) + " has Euler characteristic " + std::to_string(chi) +
+                         " (V-E+F over " + std::to_string(darts) + " darts), not 2");
+}
+}  // namespace
+
+// The persistent index of free faces matches the map.
+void CellNetwork::Impl::check_free_face_index(MapReport& r) const {
+  const CMap& m = map;
+  std::size_t free_loops = 0;
+  const auto mark = m.get_new_mark();
+  for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
+    if (m.is_marked(it, mark)) continue;
+    DartC d = it;
+    do {
+      m.mark(d, mark);
+      d = m.beta<1>(d);
+    } while (d != DartC(it));
+    if (m.is_free<3>(it)) {
+      ++free_loops;
+      auto f = free_faces.find(face_key(m, it));
+      if (f == free_faces.end()) r.problems.push_back("free-face index misses a surface face");
+    }
+  }
+  m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
+  if (free_loops != free_faces.size())
+    r.problems.push_back("free-face index holds " + std::to_string(free_faces.size()) +
+                         " faces, the map has " + std::to_string(free_loops));
+  for (const auto& [k, d] : free_faces)
+    if (!m.is_free<3>(d) || face_key(m, d) != k) {
+      r.problems.push_back("free-face index entry is stale");
+      break;
+    }
+}
+
 MapReport CellNetwork::check() const {
   const CMap& m = impl_->map;
   MapReport r;
@@ -473,73 +548,13 @@ MapReport CellNetwork::check() const {
       continue;
     }
     ++orbits_of_cell[c];
-    // Euler characteristic from this volume's own vertices, edges and faces
-    std::vector<int> verts;  // sorted and made unique below (sets cost a malloc per element)
-    std::vector<std::pair<int, int>> edges;
-    std::size_t loops = 0, darts = 0;
-    const auto mark = m.get_new_mark();
-    for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) {
-      ++darts;
-      if (m.info(d).cell != c) r.problems.push_back("cell " + std::to_string(c) + ": mixed cell indices in one volume");
-      const int a = m.info(d).v, b = m.info(m.beta<1>(d)).v;
-      verts.push_back(a);
-      edges.emplace_back(std::min(a, b), std::max(a, b));
-      if (!m.is_marked(d, mark)) {
-        ++loops;
-        DartC e = d;
-        do {
-          m.mark(e, mark);
-          e = m.beta<1>(e);
-        } while (e != DartC(d));
-      }
-      if (!m.is_free<2>(d) && m.info(m.beta<2>(d)).v != b)
-        r.problems.push_back("cell " + std::to_string(c) + ": 2-sewn darts disagree on a vertex");
-      if (!m.is_free<3>(d) && m.info(m.beta<3>(d)).v != b)
-        r.problems.push_back("cell " + std::to_string(c) + ": 3-sewn darts disagree on a vertex");
-    }
-    for (auto d = m.darts_of_cell<3>(it).begin(); d != m.darts_of_cell<3>(it).end(); ++d) m.unmark(d, mark);
-    m.free_mark(mark);
-    std::sort(verts.begin(), verts.end());
-    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-    const long chi = static_cast<long>(verts.size()) - static_cast<long>(edges.size()) + static_cast<long>(loops);
-    if (chi != 2)
-      r.problems.push_back("cell " + std::to_string(c) + " has Euler characteristic " + std::to_string(chi) +
-                           " (V-E+F over " + std::to_string(darts) + " darts), not 2");
+    check_volume(m, it, c, r);
   }
   for (int c = 0; c < num_cells(); ++c)
     if (orbits_of_cell[c] != 1)
       r.problems.push_back("cell " + std::to_string(c) + " is made of " + std::to_string(orbits_of_cell[c]) +
                            " disconnected volumes");
-  // the persistent index of free faces matches the map
-  {
-    std::size_t free_loops = 0;
-    const auto mark = m.get_new_mark();
-    for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
-      if (m.is_marked(it, mark)) continue;
-      DartC d = it;
-      do {
-        m.mark(d, mark);
-        d = m.beta<1>(d);
-      } while (d != DartC(it));
-      if (m.is_free<3>(it)) {
-        ++free_loops;
-        auto f = impl_->free_faces.find(Impl::face_key(m, it));
-        if (f == impl_->free_faces.end())
-          r.problems.push_back("free-face index misses a surface face");
-      }
-    }
-    m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
-    if (free_loops != impl_->free_faces.size())
-      r.problems.push_back("free-face index holds " + std::to_string(impl_->free_faces.size()) +
-                           " faces, the map has " + std::to_string(free_loops));
-    for (const auto& [k, d] : impl_->free_faces)
-      if (!m.is_free<3>(d) || Impl::face_key(m, d) != k) {
-        r.problems.push_back("free-face index entry is stale");
-        break;
-      }
-  }
+  impl_->check_free_face_index(r);
   if (r.problems.size() > 50) {
     const auto n = r.problems.size();
     r.problems.resize(50);

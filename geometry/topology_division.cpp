@@ -80,57 +80,68 @@ Vec3 division_normal(const Tissue& t, int cell) {
   return es.eigenvectors().col(2);  // largest eigenvalue: the longest axis
 }
 
-bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& normal, double now,
-                          const DivisionParams& p, OpStats& stats) {
-  const Compiled& c = t.topo;
-  auto refuse = [&](const std::string& why) {
-    stats.reject("div_" + why);
-    return false;
-  };
-  if (cell < 0 || cell >= c.num_cells) return refuse("no_such_cell");
-  if (!(normal.norm() > 0) || !normal.allFinite() || !point.allFinite()) return refuse("bad_plane");
-  const CellFaces mother = cell_faces(c, cell);
-  // sides: exact predicate, on-plane counts as + (symbolic perturbation)
-  std::unordered_map<int, int> side;
+namespace {
+
+// The cut of the mother: a new vertex (id nv0 + k, position new_pos[k]) on every edge whose
+// ends lie on opposite sides.
+struct Cut {
+  std::unordered_map<int, int> side;              // vertex -> +1 / -1
+  std::unordered_map<std::uint64_t, int> vertex;  // undirected edge -> its new vertex
+  std::vector<Vec3> new_pos;
+  std::vector<std::pair<int, int>> edges;
+};
+
+// Sides by the exact predicate, on-plane counting as + (symbolic perturbation). False when the
+// plane misses the cell (all vertices on one side).
+bool classify_sides(const CellFaces& mother, const Positions& X, const Vec3& point, const Vec3& normal,
+                    Cut& cut) {
   int plus = 0, minus = 0;
   for (const Loop& l : mother.loops)
     for (int v : l)
-      if (!side.count(v)) {
-        const int s = exact_side_of_plane(point, normal, t.X.col(v)) >= 0 ? 1 : -1;
-        side[v] = s;
+      if (!cut.side.count(v)) {
+        const int s = exact_side_of_plane(point, normal, X.col(v)) >= 0 ? 1 : -1;
+        cut.side[v] = s;
         (s > 0 ? plus : minus)++;
       }
-  if (plus == 0 || minus == 0) return refuse("plane_misses_cell");
-  // new vertices on cut edges
-  const int nv0 = static_cast<int>(t.X.cols());
-  std::unordered_map<std::uint64_t, int> cut;
-  std::vector<Vec3> new_pos;
-  std::vector<std::pair<int, int>> cut_edges;
+  return plus != 0 && minus != 0;
+}
+
+// The new vertex of each cut edge: at the intersection, clamped to >= 1e-3 of the edge from both ends.
+void place_cut_vertices(const CellFaces& mother, const Positions& X, const Vec3& point, const Vec3& normal,
+                        int nv0, Cut& cut) {
   const double tmin = 1e-3;
   for (const Loop& l : mother.loops)
     for (std::size_t i = 0; i < l.size(); ++i) {
       const int u = l[i], w = l[(i + 1) % l.size()];
-      if (side[u] == side[w] || cut.count(undirected_edge_key(u, w))) continue;
-      const Vec3 xu = t.X.col(u), xw = t.X.col(w);
+      if (cut.side[u] == cut.side[w] || cut.vertex.count(undirected_edge_key(u, w))) continue;
+      const Vec3 xu = X.col(u), xw = X.col(w);
       const double du = normal.dot(xu - point), dw = normal.dot(xw - point);
       double s = (du != dw) ? du / (du - dw) : 0.5;
       if (!std::isfinite(s)) s = 0.5;
       s = std::clamp(s, tmin, 1.0 - tmin);
-      cut[undirected_edge_key(u, w)] = nv0 + static_cast<int>(new_pos.size());
-      new_pos.push_back(xu + s * (xw - xu));
-      cut_edges.emplace_back(u, w);
+      cut.vertex[undirected_edge_key(u, w)] = nv0 + static_cast<int>(cut.new_pos.size());
+      cut.new_pos.push_back(xu + s * (xw - xu));
+      cut.edges.emplace_back(u, w);
     }
-  // the mother's faces: split the cut ones, give each piece to the daughter on its side
-  std::vector<Loop> dplus, dminus;
+}
+
+// The daughters' loops and kinds; the mother's cut faces as (+ piece, - piece) in her orientation.
+struct Daughters {
+  std::vector<Loop> plus, minus;
   std::vector<FaceKind> kplus, kminus;
   bool labelled = false;
-  std::unordered_map<int, std::pair<Loop, Loop>> split_faces;  // face -> (+ piece, - piece), mother's orientation
+  std::unordered_map<int, std::pair<Loop, Loop>> split_faces;
+};
+
+// The mother's faces: split the cut ones, give each piece to the daughter on its side. "" or
+// the refusal reason.
+std::string split_mother(const CellFaces& mother, Cut& cut, int nv0, Daughters& D) {
   for (std::size_t k = 0; k < mother.loops.size(); ++k) {
     const FaceKind kind = mother.kinds[k];
-    labelled |= kind == FaceKind::Apical || kind == FaceKind::Basal;
-    const Loop m = insert_cut_vertices(mother.loops[k], cut);
+    D.labelled |= kind == FaceKind::Apical || kind == FaceKind::Basal;
+    const Loop m = insert_cut_vertices(mother.loops[k], cut.vertex);
     const int n = static_cast<int>(m.size());
-    auto sd = [&](int v) { return v >= nv0 ? 0 : side[v]; };
+    auto sd = [&](int v) { return v >= nv0 ? 0 : cut.side[v]; };
     std::vector<int> zeros;
     bool has_p = false, has_m = false;
     for (int i = 0; i < n; ++i) {
@@ -140,11 +151,11 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
       has_m |= s < 0;
     }
     if (zeros.empty()) {
-      (has_p ? dplus : dminus).push_back(m);
-      (has_p ? kplus : kminus).push_back(kind);
+      (has_p ? D.plus : D.minus).push_back(m);
+      (has_p ? D.kplus : D.kminus).push_back(kind);
       continue;
     }
-    if (zeros.size() != 2) return refuse("face_cut_more_than_twice");
+    if (zeros.size() != 2) return "face_cut_more_than_twice";
     // the piece after zeros[0] up to zeros[1], and the other one
     Loop first, second;
     for (int i = zeros[0]; i != zeros[1]; i = (i + 1) % n) first.push_back(m[i]);
@@ -152,60 +163,76 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
     for (int i = zeros[1]; i != zeros[0]; i = (i + 1) % n) second.push_back(m[i]);
     second.push_back(m[zeros[0]]);
     const bool first_plus = sd(first[1]) > 0;
-    split_faces[mother.faces[k]] = first_plus ? std::make_pair(first, second) : std::make_pair(second, first);
-    (first_plus ? dplus : dminus).push_back(first);
-    (first_plus ? kplus : kminus).push_back(kind);
-    (first_plus ? dminus : dplus).push_back(second);
-    (first_plus ? kminus : kplus).push_back(kind);
+    D.split_faces[mother.faces[k]] =
+        first_plus ? std::make_pair(first, second) : std::make_pair(second, first);
+    (first_plus ? D.plus : D.minus).push_back(first);
+    (first_plus ? D.kplus : D.kminus).push_back(kind);
+    (first_plus ? D.minus : D.plus).push_back(second);
+    (first_plus ? D.kminus : D.kplus).push_back(kind);
   }
-  // septum: the + daughter's open boundary, reversed, must be one simple loop
+  return "";
+}
+
+// The septum: the + daughter's open boundary, reversed, must be one simple loop; it closes both
+// daughters. "" or the refusal reason.
+std::string close_with_septum(Daughters& D) {
   std::unordered_map<std::uint64_t, char> directed;
-  for (const Loop& l : dplus)
+  for (const Loop& l : D.plus)
     for (std::size_t i = 0; i < l.size(); ++i) directed[edge_key(l[i], l[(i + 1) % l.size()])] = 1;
   std::unordered_map<int, int> next;  // septum direction for the + daughter
   for (const auto& [key, one] : directed) {
     const auto [a, b] = edge_key_ends(key);
     if (directed.count(edge_key(b, a))) continue;
-    if (!next.emplace(b, a).second) return refuse("septum_not_simple");
+    if (!next.emplace(b, a).second) return "septum_not_simple";
   }
-  if (next.size() < 3) return refuse("septum_not_simple");
+  if (next.size() < 3) return "septum_not_simple";
   Loop septum{next.begin()->first};
   while (septum.size() <= next.size()) {
     auto it = next.find(septum.back());
-    if (it == next.end()) return refuse("septum_not_simple");
+    if (it == next.end()) return "septum_not_simple";
     if (it->second == septum.front()) break;
     septum.push_back(it->second);
   }
-  if (septum.size() != next.size()) return refuse("septum_not_simple");
-  const FaceKind septum_kind = labelled ? FaceKind::Lateral : FaceKind::Unknown;
-  dplus.push_back(septum);
-  kplus.push_back(septum_kind);
-  dminus.push_back(Loop(septum.rbegin(), septum.rend()));
-  kminus.push_back(septum_kind);
+  if (septum.size() != next.size()) return "septum_not_simple";
+  const FaceKind septum_kind = D.labelled ? FaceKind::Lateral : FaceKind::Unknown;
+  D.plus.push_back(septum);
+  D.kplus.push_back(septum_kind);
+  D.minus.push_back(Loop(septum.rbegin(), septum.rend()));
+  D.kminus.push_back(septum_kind);
+  return "";
+}
 
-  // neighbours around the cut edges gain the new vertices
-  std::set<int> neigh;
-  for (auto [u, w] : cut_edges) cells_around_edge(c, cell, u, w, neigh);
-  std::vector<int> remove{cell};
-  remove.insert(remove.end(), neigh.begin(), neigh.end());
-  std::sort(remove.begin(), remove.end());
+// The patch: the mother (becoming the + daughter) and the neighbours around the cut edges,
+// which gain the new vertices, then the - daughter appended.
+struct DivisionPatch {
+  std::vector<int> remove;
   std::vector<std::vector<Loop>> add, old_loops;
   std::vector<std::vector<FaceKind>> add_kinds, old_kinds;
-  for (int j : remove) {
+};
+
+DivisionPatch division_patch(const Compiled& c, int cell, const CellFaces& mother, const Daughters& D,
+                             const Cut& cut) {
+  DivisionPatch P;
+  std::set<int> neigh;
+  for (auto [u, w] : cut.edges) cells_around_edge(c, cell, u, w, neigh);
+  P.remove.push_back(cell);
+  P.remove.insert(P.remove.end(), neigh.begin(), neigh.end());
+  std::sort(P.remove.begin(), P.remove.end());
+  for (int j : P.remove) {
     if (j == cell) {
-      add.push_back(dplus);
-      add_kinds.push_back(kplus);
-      old_loops.push_back(mother.loops);
-      old_kinds.push_back(mother.kinds);
+      P.add.push_back(D.plus);
+      P.add_kinds.push_back(D.kplus);
+      P.old_loops.push_back(mother.loops);
+      P.old_kinds.push_back(mother.kinds);
       continue;
     }
     CellFaces cf = cell_faces(c, j);
     std::vector<Loop> l2;
     std::vector<FaceKind> k2;
     for (std::size_t k = 0; k < cf.loops.size(); ++k) {
-      auto sp = split_faces.find(cf.faces[k]);
-      if (sp == split_faces.end()) {
-        l2.push_back(insert_cut_vertices(cf.loops[k], cut));
+      auto sp = D.split_faces.find(cf.faces[k]);
+      if (sp == D.split_faces.end()) {
+        l2.push_back(insert_cut_vertices(cf.loops[k], cut.vertex));
         k2.push_back(cf.kinds[k]);
       } else {  // the face shared with the mother is split the same way, seen from this side
         l2.emplace_back(sp->second.first.rbegin(), sp->second.first.rend());
@@ -214,36 +241,23 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
         k2.push_back(cf.kinds[k]);
       }
     }
-    add.push_back(std::move(l2));
-    add_kinds.push_back(std::move(k2));
-    old_loops.push_back(std::move(cf.loops));
-    old_kinds.push_back(std::move(cf.kinds));
+    P.add.push_back(std::move(l2));
+    P.add_kinds.push_back(std::move(k2));
+    P.old_loops.push_back(std::move(cf.loops));
+    P.old_kinds.push_back(std::move(cf.kinds));
   }
-  add.push_back(dminus);
-  add_kinds.push_back(kminus);
+  P.add.push_back(D.minus);
+  P.add_kinds.push_back(D.kminus);
+  return P;
+}
 
-  t.X.conservativeResize(3, nv0 + static_cast<Eigen::Index>(new_pos.size()));
-  for (std::size_t k = 0; k < new_pos.size(); ++k) t.X.col(nv0 + static_cast<Eigen::Index>(k)) = new_pos[k];
-  auto undo = [&](const std::string& why) {
-    t.X.conservativeResize(3, nv0);
-    return refuse(why);
-  };
-  double vp, vn;
-  Vec3 cp, cn;
-  loops_volume(dplus, t.X, vp, cp);
-  loops_volume(dminus, t.X, vn, cn);
-  if (!(std::min(vp, vn) >= p.min_volume_fraction * (vp + vn))) return undo("daughter_too_small");
-  const std::string why = check_patch(add, t.X);
-  if (!why.empty()) return undo(why);
-  const std::string why2 = apply_patch(t, remove, add, add_kinds, old_loops, old_kinds, p.check_map);
-  if (!why2.empty()) return undo(why2);
-
-  // per-cell state: both daughters are new cells of the mother's lineage
+// Per-cell state: both daughters (`cell`, the + one, and the appended - one) are new cells of
+// the mother's lineage; molecules split by volume fraction `frac` of the + daughter.
+void daughters_state(Tissue& t, int cell, double frac, double now, const DivisionParams& p) {
   CellState& st = t.state;
   const int dn = t.net.num_cells() - 1;  // the - daughter, appended
   st.resize(dn + 1);
   const std::int64_t mother_id = st.id[cell];
-  const double frac = vp / (vp + vn);
   for (int j : {cell, dn}) {
     st.id[j] = st.next_id++;
     st.parent[j] = mother_id;
@@ -256,6 +270,47 @@ bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& no
     st.m.col(cell) = frac * total;
     st.m.col(dn) = total - st.m.col(cell);
   }
+}
+
+}  // namespace
+
+bool divide_cell_by_plane(Tissue& t, int cell, const Vec3& point, const Vec3& normal, double now,
+                          const DivisionParams& p, OpStats& stats) {
+  const Compiled& c = t.topo;
+  auto refuse = [&](const std::string& why) {
+    stats.reject("div_" + why);
+    return false;
+  };
+  if (cell < 0 || cell >= c.num_cells) return refuse("no_such_cell");
+  if (!(normal.norm() > 0) || !normal.allFinite() || !point.allFinite()) return refuse("bad_plane");
+  const CellFaces mother = cell_faces(c, cell);
+  Cut cut;
+  if (!classify_sides(mother, t.X, point, normal, cut)) return refuse("plane_misses_cell");
+  const int nv0 = static_cast<int>(t.X.cols());
+  place_cut_vertices(mother, t.X, point, normal, nv0, cut);
+  Daughters D;
+  if (const std::string why = split_mother(mother, cut, nv0, D); !why.empty()) return refuse(why);
+  if (const std::string why = close_with_septum(D); !why.empty()) return refuse(why);
+  const DivisionPatch P = division_patch(c, cell, mother, D, cut);
+
+  t.X.conservativeResize(3, nv0 + static_cast<Eigen::Index>(cut.new_pos.size()));
+  for (std::size_t k = 0; k < cut.new_pos.size(); ++k)
+    t.X.col(nv0 + static_cast<Eigen::Index>(k)) = cut.new_pos[k];
+  auto undo = [&](const std::string& why) {
+    t.X.conservativeResize(3, nv0);
+    return refuse(why);
+  };
+  double vp, vn;
+  Vec3 cp, cn;
+  loops_volume(D.plus, t.X, vp, cp);
+  loops_volume(D.minus, t.X, vn, cn);
+  if (!(std::min(vp, vn) >= p.min_volume_fraction * (vp + vn))) return undo("daughter_too_small");
+  const std::string why = check_patch(P.add, t.X);
+  if (!why.empty()) return undo(why);
+  const std::string why2 =
+      apply_patch(t, P.remove, P.add, P.add_kinds, P.old_loops, P.old_kinds, p.check_map);
+  if (!why2.empty()) return undo(why2);
+  daughters_state(t, cell, vp / (vp + vn), now, p);
   ++stats.divisions;
   t.recompile();
   return true;

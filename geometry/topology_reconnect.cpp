@@ -116,55 +116,72 @@ std::string finish(Tissue& t, Context& ctx, Patch& P, PositionUndo& undo, bool c
   return "";
 }
 
-// I->H on edge (a, b). Returns "" on success, else the reason (tissue unchanged).
-std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p) {
+// The site of an I->H on edge (a, b): the faces around the edge, the slots around it (ring)
+// and the caps T (at a) and B (at b).
+struct IHSite {
+  std::vector<int> E;
+  std::set<int> ring;
+  int T = 0, B = 0;
+  std::vector<int> involved;  // ring, T, B
+};
+
+// The I->H vetoes, in their order (no_such_edge .. deferred): "" when the site is fit.
+std::string ih_site_checks(const Context& ctx, int a, int b, IHSite& S) {
   const Compiled& c = ctx.c;
   if (a == b || a < 0 || b < 0 || a >= c.num_vertices || b >= c.num_vertices) return "no_such_edge";
-  const std::vector<int> E = ctx.faces_of_edge(a, b);
-  if (E.empty()) return "no_such_edge";
-  std::set<int> ring;
-  for (int f : E) {
+  S.E = ctx.faces_of_edge(a, b);
+  if (S.E.empty()) return "no_such_edge";
+  for (int f : S.E) {
     auto [x, y] = ctx.slots(f);
-    ring.insert(x);
-    ring.insert(y);
+    S.ring.insert(x);
+    S.ring.insert(y);
   }
   std::vector<int> caps_a, caps_b;
   for (int s : ctx.slots_at_vertex(a))
-    if (!ring.count(s)) caps_a.push_back(s);
+    if (!S.ring.count(s)) caps_a.push_back(s);
   for (int s : ctx.slots_at_vertex(b))
-    if (!ring.count(s)) caps_b.push_back(s);
+    if (!S.ring.count(s)) caps_b.push_back(s);
   {
-    std::vector<int> all(ring.begin(), ring.end());
+    std::vector<int> all(S.ring.begin(), S.ring.end());
     all.insert(all.end(), caps_a.begin(), caps_a.end());
     all.insert(all.end(), caps_b.begin(), caps_b.end());
     const bool both = caps_a.size() == 1 && caps_b.size() == 1 && is_virtual(caps_a[0]) && is_virtual(caps_b[0]);
     const std::string v = virtual_veto(all, both);
     if (!v.empty()) return v;
   }
-  if (E.size() != 3 || ring.size() != 3 || caps_a.size() != 1 || caps_b.size() != 1 ||
+  if (S.E.size() != 3 || S.ring.size() != 3 || caps_a.size() != 1 || caps_b.size() != 1 ||
       ctx.neighbours(a).size() != 4 || ctx.neighbours(b).size() != 4)
     return "not_3_valent";
-  const int T = caps_a[0], B = caps_b[0];
-  if (T == B) return "caps_same_cell";
-  if (!is_virtual(T) && !is_virtual(B))
-    for (int q = c.cell_ptr[T]; q < c.cell_ptr[T + 1]; ++q) {
+  S.T = caps_a[0], S.B = caps_b[0];
+  if (S.T == S.B) return "caps_same_cell";
+  if (!is_virtual(S.T) && !is_virtual(S.B))
+    for (int q = c.cell_ptr[S.T]; q < c.cell_ptr[S.T + 1]; ++q) {
       auto [x, y] = ctx.slots(c.cell_face[q]);
-      if (x == B || y == B) return "caps_share_face";
+      if (x == S.B || y == S.B) return "caps_share_face";
     }
-  for (int f : E)
+  for (int f : S.E)
     if (c.face_size(f) < 4) return "side_face_triangle";
-  std::vector<int> involved(ring.begin(), ring.end());
-  involved.push_back(T);
-  involved.push_back(B);
-  if (any_dirty(ctx, involved)) return "deferred";
+  S.involved.assign(S.ring.begin(), S.ring.end());
+  S.involved.push_back(S.T);
+  S.involved.push_back(S.B);
+  if (any_dirty(ctx, S.involved)) return "deferred";
+  return "";
+}
 
-  // new vertices: p for each side face; reuse the ids of a and b
-  const int nv0 = static_cast<int>(t.X.cols());
-  PositionUndo undo{&t.X, t.X.cols(), {}};
-  undo.save(a);
-  undo.save(b);
-  const int pid[3] = {a, b, nv0};
+// The new vertices of an I->H: p_i for side face E[i] (ids a, b and a new one), and which p
+// each neighbour x of a (y of b) goes with.
+struct IHVertices {
+  int pid[3];
   std::unordered_map<int, int> p_of_face, p_of_x, p_of_y;
+};
+
+// Places the p's (p_i = m + r (d_i - mean d), model.md §6; X grows by one column). "" or the
+// reason; X is untouched on a refusal.
+std::string ih_place(Tissue& t, const Context& ctx, int a, int b, const IHSite& S,
+                     const ReconnectionParams& p, IHVertices& V) {
+  const Compiled& c = ctx.c;
+  const int nv0 = static_cast<int>(t.X.cols());
+  V.pid[0] = a, V.pid[1] = b, V.pid[2] = nv0;
   const Vec3 xa = t.X.col(a), xb = t.X.col(b);
   const Vec3 mid = 0.5 * (xa + xb);
   Vec3 e = xb - xa;
@@ -172,8 +189,8 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
   e.normalize();
   Vec3 d[3];
   for (int i = 0; i < 3; ++i) {
-    const int f = E[i];
-    p_of_face[f] = pid[i];
+    const int f = S.E[i];
+    V.p_of_face[f] = V.pid[i];
     Vec3 r = face_centre(c, t.X, f) - mid;
     r -= r.dot(e) * e;
     if (!(r.norm() > 1e-300)) return "degenerate_placement";
@@ -182,75 +199,68 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
     const int ka = position_in_face(c, f, a), kb = position_in_face(c, f, b);
     const int a_prev = c.face_vtx[base + (ka + n - 1) % n], a_next = c.face_vtx[base + (ka + 1) % n];
     const int b_prev = c.face_vtx[base + (kb + n - 1) % n], b_next = c.face_vtx[base + (kb + 1) % n];
-    p_of_x[a_prev == b ? a_next : a_prev] = pid[i];
-    p_of_y[b_prev == a ? b_next : b_prev] = pid[i];
+    V.p_of_x[a_prev == b ? a_next : a_prev] = V.pid[i];
+    V.p_of_y[b_prev == a ? b_next : b_prev] = V.pid[i];
   }
-  if (p_of_x.size() != 3 || p_of_y.size() != 3) return "faces_share_two_edges";
+  if (V.p_of_x.size() != 3 || V.p_of_y.size() != 3) return "faces_share_two_edges";
   const Vec3 dm = (d[0] + d[1] + d[2]) / 3.0;
   double longest = 0;
   for (int i = 0; i < 3; ++i) longest = std::max(longest, (d[i] - d[(i + 1) % 3]).norm());
   if (!(longest > 1e-12)) return "degenerate_placement";
   const double r = p.new_length_factor * p.dl_th / longest;
   t.X.conservativeResize(3, nv0 + 1);
-  for (int i = 0; i < 3; ++i) t.X.col(pid[i]) = mid + r * (d[i] - dm);  // centroid of the p's = old midpoint
+  for (int i = 0; i < 3; ++i)
+    t.X.col(V.pid[i]) = mid + r * (d[i] - dm);  // centroid of the p's = old midpoint
+  return "";
+}
 
-  Patch P;
-  for (int s : involved)
-    if (!is_virtual(s)) P.cells.push_back(s);
-  std::sort(P.cells.begin(), P.cells.end());
-  std::string bad;
-  auto rewrite = [&](const CellFaces& cf) {
-    std::vector<Loop> out;
-    for (std::size_t k = 0; k < cf.loops.size(); ++k) {
-      const Loop& l = cf.loops[k];
-      const int n = static_cast<int>(l.size());
-      auto pf = p_of_face.find(cf.faces[k]);
-      Loop m;
-      if (pf != p_of_face.end()) {
-        for (int v : l)
-          if (v == a) m.push_back(pf->second);
-          else if (v != b) m.push_back(v);
-      } else {
-        for (int i = 0; i < n; ++i) {
-          const int v = l[i];
-          if (v != a && v != b) {
-            m.push_back(v);
-            continue;
-          }
-          const auto& map = v == a ? p_of_x : p_of_y;
-          auto u = map.find(l[(i + n - 1) % n]), w = map.find(l[(i + 1) % n]);
-          if (u == map.end() || w == map.end()) {
-            bad = "inconsistent_neighbourhood";
-            return out;
-          }
-          m.push_back(u->second);
-          m.push_back(w->second);
+// One cell's loops after the I->H: side faces lose b and a becomes their p; elsewhere
+// u, a, w becomes u, p(u), p(w), w (likewise for b). Sets `bad` when a neighbour has no p.
+std::vector<Loop> ih_rewrite(const CellFaces& cf, int a, int b, const IHVertices& V, std::string& bad) {
+  std::vector<Loop> out;
+  for (std::size_t k = 0; k < cf.loops.size(); ++k) {
+    const Loop& l = cf.loops[k];
+    const int n = static_cast<int>(l.size());
+    auto pf = V.p_of_face.find(cf.faces[k]);
+    Loop m;
+    if (pf != V.p_of_face.end()) {
+      for (int v : l)
+        if (v == a)
+          m.push_back(pf->second);
+        else if (v != b)
+          m.push_back(v);
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const int v = l[i];
+        if (v != a && v != b) {
+          m.push_back(v);
+          continue;
         }
+        const auto& map = v == a ? V.p_of_x : V.p_of_y;
+        auto u = map.find(l[(i + n - 1) % n]), w = map.find(l[(i + 1) % n]);
+        if (u == map.end() || w == map.end()) {
+          bad = "inconsistent_neighbourhood";
+          return out;
+        }
+        m.push_back(u->second);
+        m.push_back(w->second);
       }
-      out.push_back(std::move(m));
     }
-    return out;
-  };
-  std::vector<std::vector<Loop>> new_loops;
-  std::set<int> pset(pid, pid + 3);
-  for (int s : P.cells) {
-    CellFaces cf = cell_faces(c, s);
-    P.old_loops.push_back(cf.loops);
-    P.old_kinds.push_back(cf.kinds);
-    P.loops.push_back(rewrite(cf));
-    P.kinds.push_back(cf.kinds);
-    if (!bad.empty()) {
-      undo.restore();
-      return bad;
-    }
+    out.push_back(std::move(m));
   }
-  // the triangle, oriented from a real cap: reverse of that cap's directed p-p edges
-  const int cap = is_virtual(T) ? B : T;
+  return out;
+}
+
+// The new triangle, oriented from a real cap (the reverse of that cap's directed p-p edges),
+// added to both caps' loops. "" or inconsistent_neighbourhood.
+std::string ih_add_triangle(const Context& ctx, const IHSite& S, const IHVertices& V, Patch& P) {
+  const std::set<int> pset(V.pid, V.pid + 3);
+  const int cap = is_virtual(S.T) ? S.B : S.T;
   const int cap_k = static_cast<int>(std::find(P.cells.begin(), P.cells.end(), cap) - P.cells.begin());
   std::unordered_map<int, int> next;  // triangle direction for `cap`
   FaceKind tri_kind = FaceKind::Unknown;
   {
-    const CellFaces cf = cell_faces(c, cap);
+    const CellFaces cf = cell_faces(ctx.c, cap);
     for (std::size_t k = 0; k < P.loops[cap_k].size(); ++k) {
       const Loop& l = P.loops[cap_k][k];
       for (std::size_t i = 0; i < l.size(); ++i) {
@@ -262,56 +272,88 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
       }
     }
   }
-  if (next.size() != 3) {
-    undo.restore();
-    return "inconsistent_neighbourhood";
-  }
-  Loop tri{pid[0], next[pid[0]], next[next[pid[0]]]};
-  if (next[tri[2]] != tri[0]) {
-    undo.restore();
-    return "inconsistent_neighbourhood";
-  }
+  if (next.size() != 3) return "inconsistent_neighbourhood";
+  Loop tri{V.pid[0], next[V.pid[0]], next[next[V.pid[0]]]};
+  if (next[tri[2]] != tri[0]) return "inconsistent_neighbourhood";
   P.loops[cap_k].push_back(tri);
   P.kinds[cap_k].push_back(tri_kind);
-  const int other = cap == T ? B : T;
+  const int other = cap == S.T ? S.B : S.T;
   if (!is_virtual(other)) {
     const int k = static_cast<int>(std::find(P.cells.begin(), P.cells.end(), other) - P.cells.begin());
     P.loops[k].push_back(Loop(tri.rbegin(), tri.rend()));
     P.kinds[k].push_back(tri_kind);
   }
+  return "";
+}
+
+// I->H on edge (a, b). Returns "" on success, else the reason (tissue unchanged).
+std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p) {
+  IHSite S;
+  if (const std::string why = ih_site_checks(ctx, a, b, S); !why.empty()) return why;
+  // new vertices: p for each side face; reuse the ids of a and b
+  PositionUndo undo{&t.X, t.X.cols(), {}};
+  undo.save(a);
+  undo.save(b);
+  IHVertices V;
+  if (const std::string why = ih_place(t, ctx, a, b, S, p, V); !why.empty()) return why;
+  Patch P;
+  for (int s : S.involved)
+    if (!is_virtual(s)) P.cells.push_back(s);
+  std::sort(P.cells.begin(), P.cells.end());
+  std::string bad;
+  for (int s : P.cells) {
+    CellFaces cf = cell_faces(ctx.c, s);
+    P.old_loops.push_back(cf.loops);
+    P.old_kinds.push_back(cf.kinds);
+    P.loops.push_back(ih_rewrite(cf, a, b, V, bad));
+    P.kinds.push_back(cf.kinds);
+    if (!bad.empty()) {
+      undo.restore();
+      return bad;
+    }
+  }
+  if (const std::string why = ih_add_triangle(ctx, S, V, P); !why.empty()) {
+    undo.restore();
+    return why;
+  }
   return finish(t, ctx, P, undo, p.check_map);
 }
 
-// H->I on triangle `f`. Returns "" on success, else the reason.
-// `at`: where the new edge's midpoint goes (default: the triangle's centroid).
-std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p,
-                                 const Vec3* at = nullptr) {
+// The site of an H->I on triangle f = (P3[0], P3[1], P3[2]), outward from slot T, B beyond it:
+// the side slot of each triangle edge (P3[k], P3[k+1]) and the faces around that edge.
+struct HISite {
+  int T = 0, B = 0;
+  int P3[3] = {0, 0, 0};
+  std::vector<int> side = std::vector<int>(3);
+  std::vector<std::vector<int>> edge_faces = std::vector<std::vector<int>>(3);
+};
+
+// The H->I vetoes, in their order (no_such_face .. deferred): "" when the site is fit.
+std::string hi_site_checks(const Context& ctx, int f, HISite& S) {
   const Compiled& c = ctx.c;
   if (f < 0 || f >= c.num_faces) return "no_such_face";
   if (c.face_size(f) != 3) return "not_a_triangle";
-  auto [T, B] = ctx.slots(f);  // the loop is outward from T
+  std::tie(S.T, S.B) = ctx.slots(f);  // the loop is outward from T
   const int* pv = c.face_vtx.data() + c.face_ptr[f];
-  const int P3[3] = {pv[0], pv[1], pv[2]};
-  // side slot of each triangle edge (P3[k], P3[k+1]), and the faces around it
-  std::vector<int> side(3), all_slots{T, B};
-  std::vector<std::vector<int>> edge_faces(3);
+  for (int k = 0; k < 3; ++k) S.P3[k] = pv[k];
+  std::vector<int> all_slots{S.T, S.B};
   bool valence_ok = true;
   for (int k = 0; k < 3; ++k) {
-    edge_faces[k] = ctx.faces_of_edge(P3[k], P3[(k + 1) % 3]);
+    S.edge_faces[k] = ctx.faces_of_edge(S.P3[k], S.P3[(k + 1) % 3]);
     std::set<int> s;
-    for (int g : edge_faces[k]) {
+    for (int g : S.edge_faces[k]) {
       auto [x, y] = ctx.slots(g);
       s.insert(x);
       s.insert(y);
     }
-    s.erase(T);
-    s.erase(B);
-    if (edge_faces[k].size() != 3 || s.size() != 1) valence_ok = false;
+    s.erase(S.T);
+    s.erase(S.B);
+    if (S.edge_faces[k].size() != 3 || s.size() != 1) valence_ok = false;
     for (int x : s) all_slots.push_back(x);
-    side[k] = s.empty() ? T : *s.begin();
+    S.side[k] = s.empty() ? S.T : *s.begin();
   }
   for (int k = 0; k < 3; ++k)
-    for (int x : ctx.slots_at_vertex(P3[k])) all_slots.push_back(x);
+    for (int x : ctx.slots_at_vertex(S.P3[k])) all_slots.push_back(x);
   {
     // H->I has one virtual-cell veto only: two different virtual cells at the site. A virtual
     // cell in two roles needs no veto of its own (there is no "hi_virtual_cell_twice"): once
@@ -329,15 +371,84 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   }
   if (!valence_ok) return "not_3_valent";
   for (int k = 0; k < 3; ++k) {
-    if (ctx.neighbours(P3[k]).size() != 4) return "not_3_valent";
-    if (ctx.slots_at_vertex(P3[k]).size() != 4) return "not_3_valent";
+    if (ctx.neighbours(S.P3[k]).size() != 4) return "not_3_valent";
+    if (ctx.slots_at_vertex(S.P3[k]).size() != 4) return "not_3_valent";
   }
-  if (side[0] == side[1] || side[1] == side[2] || side[0] == side[2]) return "side_cells_not_distinct";
+  if (S.side[0] == S.side[1] || S.side[1] == S.side[2] || S.side[0] == S.side[2])
+    return "side_cells_not_distinct";
   for (int k = 0; k < 3; ++k)
-    for (int g : edge_faces[k])
+    for (int g : S.edge_faces[k])
       if (g != f && c.face_size(g) < 4) return "side_face_triangle";
-  std::vector<int> involved{T, B, side[0], side[1], side[2]};
-  if (any_dirty(ctx, involved)) return "deferred";
+  if (any_dirty(ctx, {S.T, S.B, S.side[0], S.side[1], S.side[2]})) return "deferred";
+  return "";
+}
+
+// One cell's loops after the H->I (the triangle f dropped): a face T|S or B|S holding two
+// triangle vertices gets A or Bv for its p-p edge; a face F_k between two side cells, holding
+// one, gets the new edge for it. Sets `bad` on any other pattern.
+std::pair<std::vector<Loop>, std::vector<FaceKind>> hi_rewrite(const Context& ctx, const CellFaces& cf, int f,
+                                                               int T, int A, int Bv,
+                                                               const std::set<int>& pset,
+                                                               const std::unordered_map<int, int>& on_T_side,
+                                                               std::string& bad) {
+  std::vector<Loop> out;
+  std::vector<FaceKind> kinds;
+  for (std::size_t k = 0; k < cf.loops.size(); ++k) {
+    if (cf.faces[k] == f) continue;  // the triangle goes
+    const Loop& l = cf.loops[k];
+    const int n = static_cast<int>(l.size());
+    int count = 0;
+    for (int v : l) count += pset.count(v);
+    Loop m;
+    if (count == 0) {
+      m = l;
+    } else if (count == 2) {  // T|S or B|S face: its p-p edge becomes A or Bv
+      int first = -1;
+      for (int i = 0; i < n; ++i)
+        if (pset.count(l[i]) && pset.count(l[(i + 1) % n])) first = i;
+      if (first < 0) {
+        bad = "inconsistent_neighbourhood";
+      } else {
+        const int rep = ctx.face_has_slot(cf.faces[k], T) ? A : Bv;
+        for (int i = 0; i < n; ++i)
+          if (i == first)
+            m.push_back(rep);
+          else if (i != (first + 1) % n)
+            m.push_back(l[i]);
+      }
+    } else if (count == 1) {  // F_k between two side cells: p_k becomes the new edge
+      for (int i = 0; i < n; ++i) {
+        const int v = l[i];
+        if (!pset.count(v)) {
+          m.push_back(v);
+          continue;
+        }
+        const int u = l[(i + n - 1) % n];
+        if (on_T_side.count(u)) {
+          m.push_back(A);
+          m.push_back(Bv);
+        } else {
+          m.push_back(Bv);
+          m.push_back(A);
+        }
+      }
+    } else {
+      bad = "inconsistent_neighbourhood";
+    }
+    out.push_back(std::move(m));
+    kinds.push_back(cf.kinds[k]);
+  }
+  return {std::move(out), std::move(kinds)};
+}
+
+// H->I on triangle `f`. Returns "" on success, else the reason.
+// `at`: where the new edge's midpoint goes (default: the triangle's centroid).
+std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p,
+                                 const Vec3* at = nullptr) {
+  HISite S;
+  if (const std::string why = hi_site_checks(ctx, f, S); !why.empty()) return why;
+  const int* P3 = S.P3;
+  const std::vector<int> involved{S.T, S.B, S.side[0], S.side[1], S.side[2]};
 
   // new edge A (T side) - Bv (B side), reusing two triangle ids
   const int A = P3[0], Bv = P3[1];
@@ -357,7 +468,7 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
     for (int u : ctx.neighbours(P3[k])) {
       if (pset.count(u)) continue;
       for (int g : ctx.faces_of_edge(P3[k], u))
-        if (ctx.face_has_slot(g, T)) on_T_side[u] = 1;
+        if (ctx.face_has_slot(g, S.T)) on_T_side[u] = 1;
     }
   Patch P;
   for (int s : involved)
@@ -365,55 +476,11 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   std::sort(P.cells.begin(), P.cells.end());
   std::string bad;
   for (int s : P.cells) {
-    CellFaces cf = cell_faces(c, s);
-    std::vector<Loop> out;
-    std::vector<FaceKind> kinds;
-    for (std::size_t k = 0; k < cf.loops.size(); ++k) {
-      if (cf.faces[k] == f) continue;  // the triangle goes
-      const Loop& l = cf.loops[k];
-      const int n = static_cast<int>(l.size());
-      int count = 0;
-      for (int v : l) count += pset.count(v);
-      Loop m;
-      if (count == 0) {
-        m = l;
-      } else if (count == 2) {  // T|S or B|S face: its p-p edge becomes A or Bv
-        int first = -1;
-        for (int i = 0; i < n; ++i)
-          if (pset.count(l[i]) && pset.count(l[(i + 1) % n])) first = i;
-        if (first < 0) {
-          bad = "inconsistent_neighbourhood";
-        } else {
-          const int rep = ctx.face_has_slot(cf.faces[k], T) ? A : Bv;
-          for (int i = 0; i < n; ++i)
-            if (i == first) m.push_back(rep);
-            else if (i != (first + 1) % n) m.push_back(l[i]);
-        }
-      } else if (count == 1) {  // F_k between two side cells: p_k becomes the new edge
-        for (int i = 0; i < n; ++i) {
-          const int v = l[i];
-          if (!pset.count(v)) {
-            m.push_back(v);
-            continue;
-          }
-          const int u = l[(i + n - 1) % n];
-          if (on_T_side.count(u)) {
-            m.push_back(A);
-            m.push_back(Bv);
-          } else {
-            m.push_back(Bv);
-            m.push_back(A);
-          }
-        }
-      } else {
-        bad = "inconsistent_neighbourhood";
-      }
-      out.push_back(std::move(m));
-      kinds.push_back(cf.kinds[k]);
-    }
+    CellFaces cf = cell_faces(ctx.c, s);
+    auto [loops, kinds] = hi_rewrite(ctx, cf, f, S.T, A, Bv, pset, on_T_side, bad);
     P.old_loops.push_back(cf.loops);
     P.old_kinds.push_back(cf.kinds);
-    P.loops.push_back(std::move(out));
+    P.loops.push_back(std::move(loops));
     P.kinds.push_back(std::move(kinds));
   }
   if (!bad.empty()) return bad;

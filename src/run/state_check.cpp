@@ -104,11 +104,13 @@ void StateCheck::initial(const Tissue& T, double t) {
   remember(T);
 }
 
-bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
-  if (!repair_) return false;
-  const double th = repair_->dl_th;
+namespace {
+
+// Repair (1): each short edge of the cell gets I->H (or its sliver H->I), a small triangle of it
+// H->I, one at a time (each operation recompiles). True when the topology changed.
+bool reconnect_short_elements(Tissue& T, int cell, const topo::ReconnectionParams& rp, topo::OpStats& ops) {
+  const double th = rp.dl_th;
   bool changed = false;
-  // short edges of the cell: I->H, one at a time (each operation recompiles)
   for (int round = 0; round < 16; ++round) {
     const Compiled& c = T.topo;
     int a = -1, b = -1, tri = -1;
@@ -132,17 +134,23 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
     }
     bool done = false;
     if (tri >= 0)
-      done = topo::triangle_to_edge(T, tri, *repair_, ops);
+      done = topo::triangle_to_edge(T, tri, rp, ops);
     else if (a >= 0)
-      done = topo::resolve_short_edge(T, a, b, *repair_, ops);
+      done = topo::resolve_short_edge(T, a, b, rp, ops);
     if (!done) break;
     changed = true;
   }
-  // [E] Un-flip: a short edge that the mechanics drove through zero length between two
-  // reconnection passes (its faces fold over it) and that reconnection refuses (e.g.
-  // caps_share_face): its ends are put back on a segment of the same length and midpoint,
-  // first reversed (the ends swapped), then along each of the six axes; each end moves by at
-  // most the edge's length (< Δl_th). Kept only when every cell at both ends then passes.
+  return changed;
+}
+
+// Repair (2), [E] un-flip: a short edge that the mechanics drove through zero length between two
+// reconnection passes (its faces fold over it) and that reconnection refuses (e.g.
+// caps_share_face): its ends are put back on a segment of the same length and midpoint,
+// first reversed (the ends swapped), then along each of the six axes; each end moves by at
+// most the edge's length (< Δl_th). Kept only when every cell at both ends then passes.
+// Returns the number of edges un-flipped.
+int unflip_short_edges(Tissue& T, int cell, double th) {
+  int unflips = 0;
   Geometry g;
   compute_geometry(T.topo, T.X, g);
   const Compiled& c = T.topo;
@@ -178,15 +186,26 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
           break;
         }
       }
-      if (fixed) {
-        ++stats_.unflips;
-        changed = true;
+      if (fixed) {  // next face, while the cell still fails
+        ++unflips;
         break;
       }
       T.X.col(u) = xu;
       T.X.col(w) = xw;
       compute_geometry(c, T.X, g);
     }
+  }
+  return unflips;
+}
+
+}  // namespace
+
+bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
+  if (!repair_) return false;
+  bool changed = reconnect_short_elements(T, cell, *repair_, ops);
+  if (const int n = unflip_short_edges(T, cell, repair_->dl_th); n > 0) {
+    stats_.unflips += n;
+    changed = true;
   }
   if (changed) ++stats_.repairs;
   return changed;
