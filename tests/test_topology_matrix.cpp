@@ -619,7 +619,7 @@ TEST(TopologyMatrix, EveryMeshInMeshes) {
 // `deferred`: in one pass, a short edge whose cells an earlier I->H of the same pass changed waits
 // (its compiled loops are stale) and is done by the next pass.
 TEST(TopologyMatrix, DeferredInAPassThenDone) {
-  const Tissue t0 = Tissue::from_polys(build_aggregate(kSlowBuild ? 40 : 60, 3));
+  const Tissue t0 = Tissue::from_polys(build_aggregate(60, 3));  // (the sanitizer build too: found early)
   const Compiled& c = t0.topo;
   const tp::ReconnectionParams rp = checked();
   auto shrink = [](Tissue& t, int a, int b) {
