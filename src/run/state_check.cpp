@@ -37,6 +37,16 @@ struct Timer {
   ~Timer() { acc += thread_cpu_s() - t0; }
 };
 
+// The vertex-star invariant (geometry/validity.h), which `check` applies too: combinatorial, no
+// repair (the operations keep it; a violation means the topology itself is wrong).
+void check_vertex_stars(const Tissue& T, double t, const char* what) {
+  const std::vector<std::string> star = vertex_star_problems(T.topo, 1);
+  if (!star.empty())
+    throw SimulationError("state check at t = " + num(t) + ": " + what +
+                          " breaks the vertex-star invariant (docs/topology.md): " + star.front() +
+                          " (turingvertex check shows every problem)");
+}
+
 }  // namespace
 
 int StateCheck::moved_most_count(int num_cells) {
@@ -90,14 +100,17 @@ void StateCheck::initial(const Tissue& T, double t) {
     throw SimulationError("state check at t = " + num(t) + ": the starting tissue is invalid: " +
                           (r.problems.empty() ? std::string("?") : r.problems.front()) +
                           " (turingvertex check shows every problem)");
+  check_vertex_stars(T, t, "the starting tissue");
   remember(T);
 }
 
-bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
-  if (!repair_) return false;
-  const double th = repair_->dl_th;
+namespace {
+
+// Repair (1): each short edge of the cell gets I->H (or its sliver H->I), a small triangle of it
+// H->I, one at a time (each operation recompiles). True when the topology changed.
+bool reconnect_short_elements(Tissue& T, int cell, const topo::ReconnectionParams& rp, topo::OpStats& ops) {
+  const double th = rp.dl_th;
   bool changed = false;
-  // short edges of the cell: I->H, one at a time (each operation recompiles)
   for (int round = 0; round < 16; ++round) {
     const Compiled& c = T.topo;
     int a = -1, b = -1, tri = -1;
@@ -121,17 +134,23 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
     }
     bool done = false;
     if (tri >= 0)
-      done = topo::triangle_to_edge(T, tri, *repair_, ops);
+      done = topo::triangle_to_edge(T, tri, rp, ops);
     else if (a >= 0)
-      done = topo::resolve_short_edge(T, a, b, *repair_, ops);
+      done = topo::resolve_short_edge(T, a, b, rp, ops);
     if (!done) break;
     changed = true;
   }
-  // [E] Un-flip: a short edge that the mechanics drove through zero length between two
-  // reconnection passes (its faces fold over it) and that reconnection refuses (e.g.
-  // caps_share_face): its ends are put back on a segment of the same length and midpoint,
-  // first reversed (the ends swapped), then along each of the six axes; each end moves by at
-  // most the edge's length (< Δl_th). Kept only when every cell at both ends then passes.
+  return changed;
+}
+
+// Repair (2), [E] un-flip: a short edge that the mechanics drove through zero length between two
+// reconnection passes (its faces fold over it) and that reconnection refuses (e.g.
+// caps_share_face): its ends are put back on a segment of the same length and midpoint,
+// first reversed (the ends swapped), then along each of the six axes; each end moves by at
+// most the edge's length (< Δl_th). Kept only when every cell at both ends then passes.
+// Returns the number of edges un-flipped.
+int unflip_short_edges(Tissue& T, int cell, double th) {
+  int unflips = 0;
   Geometry g;
   compute_geometry(T.topo, T.X, g);
   const Compiled& c = T.topo;
@@ -167,15 +186,26 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
           break;
         }
       }
-      if (fixed) {
-        ++stats_.unflips;
-        changed = true;
+      if (fixed) {  // next face, while the cell still fails
+        ++unflips;
         break;
       }
       T.X.col(u) = xu;
       T.X.col(w) = xw;
       compute_geometry(c, T.X, g);
     }
+  }
+  return unflips;
+}
+
+}  // namespace
+
+bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
+  if (!repair_) return false;
+  bool changed = reconnect_short_elements(T, cell, *repair_, ops);
+  if (const int n = unflip_short_edges(T, cell, repair_->dl_th); n > 0) {
+    stats_.unflips += n;
+    changed = true;
   }
   if (changed) ++stats_.repairs;
   return changed;
@@ -189,6 +219,7 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
   if (full) {
     ++stats_.full_checks;
     stats_.cells_checked += T.topo.num_cells;
+    check_vertex_stars(T, t, "the tissue");
     r = check_geometry(T.topo, T.X, *g);
   } else {
     ++stats_.step_checks;
