@@ -246,14 +246,14 @@ struct CellNetwork::Impl {
   static std::string face_key(const CMap& m, DartC d) { return face_key_of(m, d); }
 
   // Makes the faces of one cell and 2-sews them. Returns the first dart of each face.
-  std::vector<Dart> make_cell(int cell, const std::vector<std::vector<int>>& loops,
+  std::vector<Dart> make_cell(int cell, const std::vector<std::vector<int>>& cell_loops,
                               const std::vector<FaceKind>* kinds) {
     std::vector<Dart> firsts;
-    firsts.reserve(loops.size());
+    firsts.reserve(cell_loops.size());
     std::unordered_map<std::uint64_t, Dart> directed;
-    directed.reserve(loops.size() * 6);
-    for (std::size_t k = 0; k < loops.size(); ++k) {
-      const auto& loop = loops[k];
+    directed.reserve(cell_loops.size() * 6);
+    for (std::size_t k = 0; k < cell_loops.size(); ++k) {
+      const auto& loop = cell_loops[k];
       const int n = static_cast<int>(loop.size());
       Dart d0 = map.make_combinatorial_polygon(static_cast<unsigned>(n));
       firsts.push_back(d0);
