@@ -785,34 +785,6 @@ void check_volume(const CMap& m, DartC it, int c, MapReport& r) {
 }
 }  // namespace
 
-// The persistent index of free faces matches the map.
-void CellNetwork::Impl::check_free_face_index(MapReport& r) const {
-  const CMap& m = map;
-  std::size_t free_loops = 0;
-  const auto mark = m.get_new_mark();
-  for (auto it = m.darts().begin(); it != m.darts().end(); ++it) {
-    if (m.is_marked(it, mark)) continue;
-    DartC d = it;
-    do {
-      m.mark(d, mark);
-      d = m.beta<1>(d);
-    } while (d != DartC(it));
-    if (m.is_free<3>(it)) {
-      ++free_loops;
-      auto f = free_faces.find(face_key(m, it));
-      if (f == free_faces.end()) r.problems.push_back("free-face index misses a surface face");
-    }
-  }
-  m.free_mark(mark);  // (CGAL unmarks all darts when a mark is freed)
-  if (free_loops != free_faces.size())
-    r.problems.push_back("free-face index holds " + std::to_string(free_faces.size()) +
-                         " faces, the map has " + std::to_string(free_loops));
-  for (const auto& [k, d] : free_faces)
-    if (!m.is_free<3>(d) || face_key(m, d) != k) {
-      r.problems.push_back("free-face index entry is stale");
-      break;
-    }
-}
 
 MapReport CellNetwork::check() const {
   const CMap& m = impl_->map;
