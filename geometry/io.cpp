@@ -169,6 +169,141 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+// The OBJ reader's state: the file's text, the position in it, and the faces read so far with
+// the object and group each belongs to (read_obj).
+struct ObjParser {
+  const std::string& path;
+  const std::string& buf;
+  RawMesh m;
+  std::vector<int> fv;               // face vertices, flat
+  std::vector<std::size_t> fptr{0};  // face ranges in fv
+  std::vector<int> fobj, fgrp;       // object / group id of each face (-1: none yet)
+  std::vector<std::size_t> fline;    // line of each face
+  std::unordered_map<std::string, int> obj_id, grp_id;
+  std::vector<std::string> obj_name, grp_name;
+  int cur_obj = -1, cur_grp = -1;
+  std::size_t pos = 0, line = 0;
+  std::string joined;
+
+  ObjParser(const std::string& file, const std::string& text) : path(file), buf(text) {}
+  ReadError err(std::size_t ln, const std::string& what) const {
+    return ReadError(path + ":" + std::to_string(ln) + ": " + what);
+  }
+  void next_line(std::string_view& out) {
+    std::size_t end = buf.find('\n', pos);
+    if (end == std::string::npos) end = buf.size();
+    out = std::string_view(buf.data() + pos, end - pos);
+    pos = end + 1;
+    ++line;
+    while (!out.empty() && (out.back() == '\r' || is_space(out.back()))) out.remove_suffix(1);
+  }
+  static int intern(std::unordered_map<std::string, int>& ids, std::vector<std::string>& names,
+                    std::string_view n) {
+    auto [it, fresh] = ids.emplace(std::string(n), static_cast<int>(names.size()));
+    if (fresh) names.emplace_back(n);
+    return it->second;
+  }
+  // L with the lines it continues (a trailing backslash) appended, in `joined`.
+  std::string_view continued(std::string_view L) {
+    if (L.empty() || L.back() != '\\') return L;
+    joined.assign(L.substr(0, L.size() - 1));
+    while (pos < buf.size()) {
+      std::string_view M;
+      next_line(M);
+      const bool more = !M.empty() && M.back() == '\\';
+      joined.push_back(' ');
+      joined.append(M.substr(0, M.size() - (more ? 1 : 0)));
+      if (!more) break;
+    }
+    return joined;
+  }
+  void vertex(std::string_view rest, std::size_t ln) {
+    double c[3];
+    const char* p = rest.data();
+    const char* e = rest.data() + rest.size();
+    for (int i = 0; i < 3; ++i) {
+      while (p < e && is_space(*p)) ++p;
+      if (p < e && *p == '+') ++p;
+      const auto r = std::from_chars(p, e, c[i]);
+      if (r.ec != std::errc() || (r.ptr < e && !is_space(*r.ptr)))
+        throw err(ln, "vertex needs three numbers, got '" + std::string(rest) + "'");
+      p = r.ptr;
+    }
+    m.pts.emplace_back(c[0], c[1], c[2]);
+  }
+  void face(std::string_view rest, std::size_t ln) {
+    const char* p = rest.data();
+    const char* e = rest.data() + rest.size();
+    const std::size_t first = fv.size();
+    while (p < e) {
+      while (p < e && is_space(*p)) ++p;
+      if (p == e) break;
+      long idx = 0;
+      const auto r = std::from_chars(p, e, idx);
+      if (r.ec != std::errc()) throw err(ln, "face has a bad vertex index near '" + std::string(p, e) + "'");
+      p = r.ptr;
+      while (p < e && !is_space(*p)) {  // skip /t, //n, /t/n
+        if (*p != '/' && !(*p >= '0' && *p <= '9') && *p != '-')
+          throw err(ln, "face has a bad vertex index near '" + std::string(p, e) + "'");
+        ++p;
+      }
+      const long nv = static_cast<long>(m.pts.size());
+      if (idx == 0) throw err(ln, "face uses vertex index 0 (OBJ indices start at 1)");
+      const long v = idx > 0 ? idx - 1 : nv + idx;
+      if (v < 0 || v >= nv)
+        throw err(ln, "face uses vertex " + std::to_string(idx) + " but only " + std::to_string(nv) +
+                          " vertices are defined before it");
+      fv.push_back(static_cast<int>(v));
+    }
+    if (fv.size() - first < 3) throw err(ln, "face has fewer than 3 vertices");
+    fptr.push_back(fv.size());
+    fobj.push_back(cur_obj);
+    fgrp.push_back(cur_grp);
+    fline.push_back(ln);
+  }
+  // One statement (comment stripped, trimmed, not empty).
+  void statement(std::string_view L, std::size_t ln) {
+    std::size_t k = 0;
+    while (k < L.size() && !is_space(L[k])) ++k;
+    const std::string_view kw = L.substr(0, k);
+    std::string_view rest = trim(L.substr(k));
+    if (kw == "v") {
+      vertex(rest, ln);
+    } else if (kw == "f") {
+      face(rest, ln);
+    } else if (kw == "o") {
+      cur_obj = intern(obj_id, obj_name, rest);
+    } else if (kw == "g") {
+      cur_grp = intern(grp_id, grp_name, rest.empty() ? std::string_view("default") : rest);
+    } else if (kw == "vp" || kw == "cstype" || kw == "curv" || kw == "curv2" || kw == "surf" || kw == "deg") {
+      throw err(ln, "free-form geometry ('" + std::string(kw) + "') is not supported: export polygons");
+    } else if (std::any_of(kw.begin(), kw.end(),
+                           [](char c) { return static_cast<unsigned char>(c) < 32 || c == 127; })) {
+      throw err(ln, "not an OBJ text file (binary data)");
+    }
+    // vt, vn, s, usemtl, mtllib, l, p and unknown keywords carry nothing a tissue needs
+  }
+  // The cells: one per object (o) when the file names objects, else one per group (g).
+  RawMesh cells() {
+    const bool by_object = !obj_name.empty();
+    const std::vector<int>& key = by_object ? fobj : fgrp;
+    const std::vector<std::string>& kname = by_object ? obj_name : grp_name;
+    m.grouping = by_object ? "object (o)" : (grp_name.empty() ? "group" : "group (g)");
+    std::vector<int> cell_of_key(kname.size() + 1, -1);  // key + 1 (-1: faces before any o/g)
+    for (std::size_t f = 0; f + 1 < fptr.size(); ++f) {
+      int& c = cell_of_key[static_cast<std::size_t>(key[f] + 1)];
+      if (c < 0) {
+        c = static_cast<int>(m.cells.size());
+        m.cells.emplace_back();
+        m.names.push_back(key[f] < 0 ? std::string("(faces before any o/g line)") : kname[key[f]]);
+      }
+      m.cells[c].emplace_back(fv.begin() + static_cast<long>(fptr[f]), fv.begin() + static_cast<long>(fptr[f + 1]));
+    }
+    if (m.pts.empty() && m.cells.empty()) throw ReadError(path + ": not a tissue file: no vertices or faces in it");
+    return std::move(m);
+  }
+};
+
 // The project's OBJ convention and its common variants, in one linear pass: `v x y z [w ...]`,
 // `f i j k ...` with i, i/t, i//n or i/t/n and negative (relative) indices, `o NAME` / `g NAME`
 // (cells are the objects when the file has any `o` line, else the groups; faces of the same name
@@ -176,124 +311,17 @@ std::string_view trim(std::string_view s) {
 // mtllib, l and p lines are ignored; free-form geometry is refused.
 RawMesh read_obj(const std::string& path) {
   const std::string buf = read_whole(path);
-  RawMesh m;
-  std::vector<int> fv;                 // face vertices, flat
-  std::vector<std::size_t> fptr{0};    // face ranges in fv
-  std::vector<int> fobj, fgrp;         // object / group id of each face (-1: none yet)
-  std::vector<std::size_t> fline;      // line of each face
-  std::unordered_map<std::string, int> obj_id, grp_id;
-  std::vector<std::string> obj_name, grp_name;
-  int cur_obj = -1, cur_grp = -1;
-  std::size_t pos = 0, line = 0;
-  std::string joined;
-  auto err = [&](std::size_t ln, const std::string& what) -> ReadError {
-    return ReadError(path + ":" + std::to_string(ln) + ": " + what);
-  };
-  auto next_line = [&](std::string_view& out) {
-    std::size_t end = buf.find('\n', pos);
-    if (end == std::string::npos) end = buf.size();
-    out = std::string_view(buf.data() + pos, end - pos);
-    pos = end + 1;
-    ++line;
-    while (!out.empty() && (out.back() == '\r' || is_space(out.back()))) out.remove_suffix(1);
-  };
-  auto intern = [](std::unordered_map<std::string, int>& ids, std::vector<std::string>& names, std::string_view n) {
-    auto [it, fresh] = ids.emplace(std::string(n), static_cast<int>(names.size()));
-    if (fresh) names.emplace_back(n);
-    return it->second;
-  };
-  while (pos < buf.size()) {
+  ObjParser P(path, buf);
+  while (P.pos < buf.size()) {
     std::string_view L;
-    next_line(L);
-    const std::size_t ln = line;
-    if (!L.empty() && L.back() == '\\') {
-      joined.assign(L.substr(0, L.size() - 1));
-      while (pos < buf.size()) {
-        std::string_view M;
-        next_line(M);
-        const bool more = !M.empty() && M.back() == '\\';
-        joined.push_back(' ');
-        joined.append(M.substr(0, M.size() - (more ? 1 : 0)));
-        if (!more) break;
-      }
-      L = joined;
-    }
+    P.next_line(L);
+    const std::size_t ln = P.line;
+    L = P.continued(L);
     if (const auto hash = L.find('#'); hash != std::string_view::npos) L = L.substr(0, hash);
     L = trim(L);
-    if (L.empty()) continue;
-    std::size_t k = 0;
-    while (k < L.size() && !is_space(L[k])) ++k;
-    const std::string_view kw = L.substr(0, k);
-    std::string_view rest = trim(L.substr(k));
-    if (kw == "v") {
-      double c[3];
-      const char* p = rest.data();
-      const char* e = rest.data() + rest.size();
-      for (int i = 0; i < 3; ++i) {
-        while (p < e && is_space(*p)) ++p;
-        if (p < e && *p == '+') ++p;
-        const auto r = std::from_chars(p, e, c[i]);
-        if (r.ec != std::errc() || (r.ptr < e && !is_space(*r.ptr)))
-          throw err(ln, "vertex needs three numbers, got '" + std::string(rest) + "'");
-        p = r.ptr;
-      }
-      m.pts.emplace_back(c[0], c[1], c[2]);
-    } else if (kw == "f") {
-      const char* p = rest.data();
-      const char* e = rest.data() + rest.size();
-      const std::size_t first = fv.size();
-      while (p < e) {
-        while (p < e && is_space(*p)) ++p;
-        if (p == e) break;
-        long idx = 0;
-        const auto r = std::from_chars(p, e, idx);
-        if (r.ec != std::errc()) throw err(ln, "face has a bad vertex index near '" + std::string(p, e) + "'");
-        p = r.ptr;
-        while (p < e && !is_space(*p)) {  // skip /t, //n, /t/n
-          if (*p != '/' && !(*p >= '0' && *p <= '9') && *p != '-')
-            throw err(ln, "face has a bad vertex index near '" + std::string(p, e) + "'");
-          ++p;
-        }
-        const long nv = static_cast<long>(m.pts.size());
-        if (idx == 0) throw err(ln, "face uses vertex index 0 (OBJ indices start at 1)");
-        const long v = idx > 0 ? idx - 1 : nv + idx;
-        if (v < 0 || v >= nv)
-          throw err(ln, "face uses vertex " + std::to_string(idx) + " but only " + std::to_string(nv) +
-                            " vertices are defined before it");
-        fv.push_back(static_cast<int>(v));
-      }
-      if (fv.size() - first < 3) throw err(ln, "face has fewer than 3 vertices");
-      fptr.push_back(fv.size());
-      fobj.push_back(cur_obj);
-      fgrp.push_back(cur_grp);
-      fline.push_back(ln);
-    } else if (kw == "o") {
-      cur_obj = intern(obj_id, obj_name, rest);
-    } else if (kw == "g") {
-      cur_grp = intern(grp_id, grp_name, rest.empty() ? std::string_view("default") : rest);
-    } else if (kw == "vp" || kw == "cstype" || kw == "curv" || kw == "curv2" || kw == "surf" || kw == "deg") {
-      throw err(ln, "free-form geometry ('" + std::string(kw) + "') is not supported: export polygons");
-    }
-    else if (std::any_of(kw.begin(), kw.end(), [](char c) { return static_cast<unsigned char>(c) < 32 || c == 127; }))
-      throw err(ln, "not an OBJ text file (binary data)");
-    // vt, vn, s, usemtl, mtllib, l, p and unknown keywords carry nothing a tissue needs
+    if (!L.empty()) P.statement(L, ln);
   }
-  const bool by_object = !obj_name.empty();
-  const std::vector<int>& key = by_object ? fobj : fgrp;
-  const std::vector<std::string>& kname = by_object ? obj_name : grp_name;
-  m.grouping = by_object ? "object (o)" : (grp_name.empty() ? "group" : "group (g)");
-  std::vector<int> cell_of_key(kname.size() + 1, -1);  // key + 1 (-1: faces before any o/g)
-  for (std::size_t f = 0; f + 1 < fptr.size(); ++f) {
-    int& c = cell_of_key[static_cast<std::size_t>(key[f] + 1)];
-    if (c < 0) {
-      c = static_cast<int>(m.cells.size());
-      m.cells.emplace_back();
-      m.names.push_back(key[f] < 0 ? std::string("(faces before any o/g line)") : kname[key[f]]);
-    }
-    m.cells[c].emplace_back(fv.begin() + static_cast<long>(fptr[f]), fv.begin() + static_cast<long>(fptr[f + 1]));
-  }
-  if (m.pts.empty() && m.cells.empty()) throw ReadError(path + ": not a tissue file: no vertices or faces in it");
-  return m;
+  return P.cells();
 }
 
 // Any other format through assimp: the cells are the scene nodes that hold meshes (a node's meshes
