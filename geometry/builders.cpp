@@ -269,16 +269,9 @@ double polygon_area_centroid(const std::vector<Eigen::Vector2d>& poly, Eigen::Ve
 
 }  // namespace
 
-PolyTissue build_sheet(int n, std::uint64_t seed) {
-  require_cells(n, 1, "sheet");
-  Rng rng(rnd::stream(seed, "builder.sheet"));
-  const double R = std::sqrt(n / M_PI);  // disc of area n: cells of area ~1 before scaling
-  const double band = 3.0;                // ~3 cell diameters of generators get a ghost
-  std::vector<Eigen::Vector2d> pts(n);
-  for (auto& p : pts) {
-    const double r = R * std::sqrt(rng.uniform()), th = 2 * M_PI * rng.uniform();
-    p = Eigen::Vector2d(r * std::cos(th), r * std::sin(th));
-  }
+namespace {
+// Lloyd iterations of the sheet's generators in the disc of radius R (mirror ghosts in a band).
+Voronoi2 sheet_lloyd(std::vector<Eigen::Vector2d>& pts, int n, double R, double band) {
   const int lloyd_iterations = 50;
   Voronoi2 V;
   for (int it = 0;; ++it) {
@@ -295,6 +288,11 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
       pts[i] = c;
     }
   }
+  return V;
+}
+
+// Rounds of pulling the generators of short Voronoi edges apart (pull_short_edges), up to 20.
+void sheet_pull_short_edges(std::vector<Eigen::Vector2d>& pts, int n, double R, double band, Voronoi2& V) {
   for (int round = 0; round < 20; ++round) {
     std::vector<std::vector<int>> loops(n);
     std::vector<std::vector<std::vector<int>>> duals(n);
@@ -318,7 +316,11 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     }
     V = voronoi_2d(with_ghosts_2d(pts, R, band), n);
   }
-  double total_area = 0;
+}
+
+// The real cells' polygons (counter-clockwise, rim clusters dropped) and their total area.
+std::vector<std::vector<int>> sheet_polygons(const Voronoi2& V, int n, double& total_area) {
+  total_area = 0;
   std::vector<std::vector<int>> polys(n);
   for (int i = 0; i < n; ++i) {
     std::vector<Eigen::Vector2d> poly;
@@ -342,6 +344,24 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
     }
     if (kept.size() >= 3) polys[i] = std::move(kept);
   }
+  return polys;
+}
+}  // namespace
+
+PolyTissue build_sheet(int n, std::uint64_t seed) {
+  require_cells(n, 1, "sheet");
+  Rng rng(rnd::stream(seed, "builder.sheet"));
+  const double R = std::sqrt(n / M_PI);  // disc of area n: cells of area ~1 before scaling
+  const double band = 3.0;                // ~3 cell diameters of generators get a ghost
+  std::vector<Eigen::Vector2d> pts(n);
+  for (auto& p : pts) {
+    const double r = R * std::sqrt(rng.uniform()), th = 2 * M_PI * rng.uniform();
+    p = Eigen::Vector2d(r * std::cos(th), r * std::sin(th));
+  }
+  Voronoi2 V = sheet_lloyd(pts, n, R, band);
+  sheet_pull_short_edges(pts, n, R, band, V);
+  double total_area = 0;
+  const std::vector<std::vector<int>> polys = sheet_polygons(V, n, total_area);
   const double h = std::sqrt(total_area / n);  // roughly cuboidal cells
   std::vector<Vec3> low(V.centre.size()), high(V.centre.size());
   for (std::size_t k = 0; k < V.centre.size(); ++k) {
@@ -373,7 +393,9 @@ using HullT3 = CGAL::Triangulation_3<K, HullTds>;
 // order is outward), not on the order CGAL lists them in, so the same generators give the same
 // diagram whatever the hull's storage order. One sort replaces ordered maps (100 Lloyd
 // iterations at 100 000 cells made them a hot spot).
-SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
+// The convex hull of the generators (points on the unit sphere, in convex position) as triangles
+// of generator ids, oriented outward.
+std::vector<std::array<int, 3>> outward_hull(const std::vector<Vec3>& pts) {
   const int n = static_cast<int>(pts.size());
   // The hull as the boundary of a plain (not Delaunay) triangulation: the points are in convex
   // position, so each insertion only extends the hull; CGAL's quickhull (convex_hull_3) spends
@@ -411,6 +433,36 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
   if (hull_vertices != n)
     throw SimulationError("build_vesicle: only " + std::to_string(hull_vertices) + " of " + std::to_string(n) +
                           " generators are on the convex hull");
+  return hull_faces;
+}
+
+// Around generator a, chains its links b -> c (link[a]: (b, c, face)) into its Voronoi loop
+// (face ids mapped by `id`) and the generators across its edges, from the smallest b.
+void voronoi_loop(int a, const std::vector<std::array<int, 3>>& L, const std::vector<int>& id, SphereVoronoi& V) {
+  std::size_t start = 0;
+  for (std::size_t e = 1; e < L.size(); ++e)
+    if (L[e][0] < L[start][0]) start = e;
+  std::size_t e = start;
+  V.loops[a].reserve(L.size());
+  V.across[a].reserve(L.size());
+  for (std::size_t guard = 0; guard <= L.size(); ++guard) {
+    V.loops[a].push_back(id[L[e][2]]);
+    const int c = L[e][1];
+    V.across[a].push_back({c});
+    std::size_t nx = L.size();
+    for (std::size_t q = 0; q < L.size(); ++q)
+      if (L[q][0] == c) nx = q;
+    if (nx == L.size()) throw SimulationError("build_vesicle: broken hull fan at generator " + std::to_string(a));
+    e = nx;
+    if (e == start) break;
+  }
+  if (V.loops[a].size() != L.size())
+    throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
+}
+
+SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
+  const int n = static_cast<int>(pts.size());
+  const std::vector<std::array<int, 3>> hull_faces = outward_hull(pts);
   const std::size_t nf = hull_faces.size();
   // Around generator a, an outward (counter-clockwise) hull triangle (a, b, c) links b -> c.
   std::vector<std::vector<std::array<int, 3>>> link(n);  // (b, c, face)
@@ -444,29 +496,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
   }
   V.loops.resize(n);
   V.across.resize(n);
-  for (int a = 0; a < n; ++a) {
-    // chain b -> c around a, starting from the smallest b for a canonical start
-    const auto& L = link[a];
-    std::size_t start = 0;
-    for (std::size_t e = 1; e < L.size(); ++e)
-      if (L[e][0] < L[start][0]) start = e;
-    std::size_t e = start;
-    V.loops[a].reserve(L.size());
-    V.across[a].reserve(L.size());
-    for (std::size_t guard = 0; guard <= L.size(); ++guard) {
-      V.loops[a].push_back(id[L[e][2]]);
-      const int c = L[e][1];
-      V.across[a].push_back({c});
-      std::size_t nx = L.size();
-      for (std::size_t q = 0; q < L.size(); ++q)
-        if (L[q][0] == c) nx = q;
-      if (nx == L.size()) throw SimulationError("build_vesicle: broken hull fan at generator " + std::to_string(a));
-      e = nx;
-      if (e == start) break;
-    }
-    if (V.loops[a].size() != L.size())
-      throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
-  }
+  for (int a = 0; a < n; ++a) voronoi_loop(a, link[a], id, V);  // chain b -> c around a
   return V;
 }
 

@@ -408,30 +408,33 @@ int find_root(std::vector<int>& parent, int x) {
 
 }  // namespace
 
-int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& source) {
-  const int nc = static_cast<int>(t.cells.size());
-  const int nv = static_cast<int>(t.points.size());
-  // vertex -> cells holding it, ascending (CSR)
-  std::vector<int> vptr(nv + 1, 0), vidx;
-  std::vector<std::vector<int>> cell_verts(nc);
-  for (int j = 0; j < nc; ++j) {
-    auto& cv = cell_verts[j];
-    for (const auto& l : t.cells[j]) cv.insert(cv.end(), l.begin(), l.end());
-    std::sort(cv.begin(), cv.end());
-    cv.erase(std::unique(cv.begin(), cv.end()), cv.end());
-    for (int v : cv) ++vptr[v + 1];
-  }
-  for (int v = 0; v < nv; ++v) vptr[v + 1] += vptr[v];
-  vidx.resize(vptr[nv]);
-  {
+namespace {
+// Vertex -> the cells holding it, ascending (CSR), for merge_triangles.
+struct VertexCells {
+  std::vector<int> vptr, vidx;
+  explicit VertexCells(const PolyTissue& t) {
+    const int nc = static_cast<int>(t.cells.size());
+    const int nv = static_cast<int>(t.points.size());
+    vptr.assign(nv + 1, 0);
+    std::vector<std::vector<int>> cell_verts(nc);
+    for (int j = 0; j < nc; ++j) {
+      auto& cv = cell_verts[j];
+      for (const auto& l : t.cells[j]) cv.insert(cv.end(), l.begin(), l.end());
+      std::sort(cv.begin(), cv.end());
+      cv.erase(std::unique(cv.begin(), cv.end()), cv.end());
+      for (int v : cv) ++vptr[v + 1];
+    }
+    for (int v = 0; v < nv; ++v) vptr[v + 1] += vptr[v];
+    vidx.resize(vptr[nv]);
     std::vector<int> fill(vptr.begin(), vptr.end() - 1);
     for (int j = 0; j < nc; ++j)
       for (int v : cell_verts[j]) vidx[fill[v]++] = j;
   }
-  cell_verts = {};
-  auto holds = [&](int v, int c) { return std::binary_search(vidx.begin() + vptr[v], vidx.begin() + vptr[v + 1], c); };
+  bool holds(int v, int c) const {
+    return std::binary_search(vidx.begin() + vptr[v], vidx.begin() + vptr[v + 1], c);
+  }
   // The one cell other than `self` holding all of vs: -1 none, -2 several.
-  auto other_with_all = [&](int self, std::initializer_list<int> vs) {
+  int other_with_all(int self, std::initializer_list<int> vs) const {
     const int v0 = *vs.begin();
     int found = -1;
     for (int p = vptr[v0]; p < vptr[v0 + 1]; ++p) {
@@ -442,122 +445,107 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
       if (all) found = found == -1 ? c : -2;
     }
     return found;
-  };
-  const double cos_tol = std::cos(max_angle_deg * M_PI / 180.0);
-  int merged = 0;
-  // every polygon on a neighbour: (sorted vertices) -> (cell, neighbour), to check the matching
-  std::unordered_map<std::string, std::vector<std::pair<int, int>>> on_neighbour;
-  std::unordered_map<std::uint64_t, std::array<int, 3>> edges;  // edge -> (count, tri, tri)
-  for (int j = 0; j < nc; ++j) {
-    const auto& F = t.cells[j];
-    const int m = static_cast<int>(F.size());
-    std::vector<int> label(m);
-    std::vector<Vec3> normal(m);
-    for (int k = 0; k < m; ++k) {
-      const auto& l = F[k];
-      label[k] = other_with_all(j, {l[0], l[1], l[2]});
-      const Vec3 n = (t.points[l[1]] - t.points[l[0]]).cross(t.points[l[2]] - t.points[l[0]]);
-      normal[k] = n.norm() > 0 ? Vec3(n.normalized()) : Vec3::Zero();
-    }
-    edges.clear();
-    for (int k = 0; k < m; ++k)
-      for (int i = 0; i < 3; ++i) {
-        const int a = F[k][i], b = F[k][(i + 1) % 3];
-        auto& e = edges[undirected_edge_key(a, b)];
-        if (e[0] < 2) e[1 + e[0]] = k;
-        ++e[0];
-      }
-    std::vector<int> parent(m);
-    for (int k = 0; k < m; ++k) parent[k] = k;
-    for (const auto& [key, e] : edges) {
-      if (e[0] != 2) continue;  // open or non-manifold: orient_cells_outward reports it
-      const int t1 = e[1], t2 = e[2];
-      if (label[t1] != label[t2] || label[t1] == -2) continue;
-      const auto [a, b] = edge_key_ends(key);
-      // on the outer surface, an edge that another cell also has is a real edge between faces
-      if (label[t1] == -1 && other_with_all(j, {a, b}) != -1) continue;
-      if (normal[t1].dot(normal[t2]) < cos_tol && !normal[t1].isZero() && !normal[t2].isZero()) continue;
-      parent[find_root(parent, t1)] = find_root(parent, t2);
-    }
-    std::vector<std::vector<int>> groups;
-    std::vector<int> group_of(m, -1);
-    for (int k = 0; k < m; ++k) {
-      int& g = group_of[find_root(parent, k)];
-      if (g < 0) {
-        g = static_cast<int>(groups.size());
-        groups.emplace_back();
-      }
-      groups[g].push_back(k);
-    }
-    std::vector<std::vector<int>> out;
-    for (const auto& g : groups) {
-      std::vector<int> loop;
-      if (g.size() > 1) {
-        std::unordered_map<std::uint64_t, int> count;
-        for (int k : g)
-          for (int i = 0; i < 3; ++i) {
-            const int a = F[k][i], b = F[k][(i + 1) % 3];
-            ++count[undirected_edge_key(a, b)];
-          }
-        std::unordered_map<int, std::array<int, 2>> nb;
-        bool disc = true;
-        int nboundary = 0;
-        for (const auto& [key, c] : count) {
-          if (c != 1) continue;
-          ++nboundary;
-          const auto [a, b] = edge_key_ends(key);
-          for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
-            auto [it, fresh] = nb.try_emplace(x, std::array<int, 2>{y, -1});
-            if (!fresh) {
-              if (it->second[1] != -1) disc = false;
-              it->second[1] = y;
-            }
-          }
-        }
-        if (disc && nboundary >= 3) {
-          // start on a boundary edge of the first triangle, in its direction
-          int a = -1, b = -1;
-          for (int i = 0; i < 3 && a < 0; ++i) {
-            const int x = F[g[0]][i], y = F[g[0]][(i + 1) % 3];
-            if (count[undirected_edge_key(x, y)] == 1) a = x, b = y;
-          }
-          if (a >= 0) {
-            loop.push_back(a);
-            int prev = a, cur = b;
-            while (cur != a && static_cast<int>(loop.size()) <= nboundary) {
-              loop.push_back(cur);
-              const auto& n2 = nb[cur];
-              const int nx = n2[0] == prev ? n2[1] : n2[0];
-              prev = cur;
-              cur = nx;
-              if (cur < 0) break;
-            }
-            if (cur != a || static_cast<int>(loop.size()) != nboundary || loop.size() != g.size() + 2) loop.clear();
-          }
-        }
-      }
-      if (loop.empty()) {  // a single triangle, or a patch that is not a disc: keep its triangles
-        for (int k : g) {
-          out.push_back(F[k]);
-          if (label[k] >= 0) {
-            std::vector<int> s = F[k];
-            std::sort(s.begin(), s.end());
-            on_neighbour[std::string(reinterpret_cast<const char*>(s.data()), s.size() * sizeof(int))].emplace_back(j, label[k]);
-          }
-        }
-        continue;
-      }
-      merged += static_cast<int>(g.size());
-      if (label[g[0]] >= 0) {
-        std::vector<int> s = loop;
-        std::sort(s.begin(), s.end());
-        on_neighbour[std::string(reinterpret_cast<const char*>(s.data()), s.size() * sizeof(int))].emplace_back(j, label[g[0]]);
-      }
-      out.push_back(std::move(loop));
-    }
-    t.cells[j] = std::move(out);
-    if (!t.kinds.empty()) t.kinds[j].assign(t.cells[j].size(), FaceKind::Unknown);
   }
+};
+
+using EdgeUse = std::unordered_map<std::uint64_t, std::array<int, 3>>;  // edge -> (count, tri, tri)
+
+// Cell j's triangles F grouped into the patches to merge: triangles joined across an interior
+// edge when they lie on the same neighbour (label), are coplanar within cos_tol, and (on the
+// outer surface) the edge is not also another cell's. Groups in order of their first triangle.
+std::vector<std::vector<int>> coplanar_groups(const std::vector<std::vector<int>>& F, int j,
+                                              const std::vector<int>& label, const std::vector<Vec3>& normal,
+                                              const VertexCells& vc, double cos_tol, EdgeUse& edges) {
+  const int m = static_cast<int>(F.size());
+  edges.clear();
+  for (int k = 0; k < m; ++k)
+    for (int i = 0; i < 3; ++i) {
+      const int a = F[k][i], b = F[k][(i + 1) % 3];
+      auto& e = edges[undirected_edge_key(a, b)];
+      if (e[0] < 2) e[1 + e[0]] = k;
+      ++e[0];
+    }
+  std::vector<int> parent(m);
+  for (int k = 0; k < m; ++k) parent[k] = k;
+  for (const auto& [key, e] : edges) {
+    if (e[0] != 2) continue;  // open or non-manifold: orient_cells_outward reports it
+    const int t1 = e[1], t2 = e[2];
+    if (label[t1] != label[t2] || label[t1] == -2) continue;
+    const auto [a, b] = edge_key_ends(key);
+    // on the outer surface, an edge that another cell also has is a real edge between faces
+    if (label[t1] == -1 && vc.other_with_all(j, {a, b}) != -1) continue;
+    if (normal[t1].dot(normal[t2]) < cos_tol && !normal[t1].isZero() && !normal[t2].isZero()) continue;
+    parent[find_root(parent, t1)] = find_root(parent, t2);
+  }
+  std::vector<std::vector<int>> groups;
+  std::vector<int> group_of(m, -1);
+  for (int k = 0; k < m; ++k) {
+    int& g = group_of[find_root(parent, k)];
+    if (g < 0) {
+      g = static_cast<int>(groups.size());
+      groups.emplace_back();
+    }
+    groups[g].push_back(k);
+  }
+  return groups;
+}
+
+// The boundary loop of a patch g of triangles of F, in the first triangle's direction; empty when
+// the patch is not a disc (then its triangles are kept).
+std::vector<int> boundary_loop(const std::vector<std::vector<int>>& F, const std::vector<int>& g) {
+  std::vector<int> loop;
+  std::unordered_map<std::uint64_t, int> count;
+  for (int k : g)
+    for (int i = 0; i < 3; ++i) {
+      const int a = F[k][i], b = F[k][(i + 1) % 3];
+      ++count[undirected_edge_key(a, b)];
+    }
+  std::unordered_map<int, std::array<int, 2>> nb;
+  bool disc = true;
+  int nboundary = 0;
+  for (const auto& [key, c] : count) {
+    if (c != 1) continue;
+    ++nboundary;
+    const auto [a, b] = edge_key_ends(key);
+    for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
+      auto [it, fresh] = nb.try_emplace(x, std::array<int, 2>{y, -1});
+      if (!fresh) {
+        if (it->second[1] != -1) disc = false;
+        it->second[1] = y;
+      }
+    }
+  }
+  if (!disc || nboundary < 3) return loop;
+  // start on a boundary edge of the first triangle, in its direction
+  int a = -1, b = -1;
+  for (int i = 0; i < 3 && a < 0; ++i) {
+    const int x = F[g[0]][i], y = F[g[0]][(i + 1) % 3];
+    if (count[undirected_edge_key(x, y)] == 1) a = x, b = y;
+  }
+  if (a < 0) return loop;
+  loop.push_back(a);
+  int prev = a, cur = b;
+  while (cur != a && static_cast<int>(loop.size()) <= nboundary) {
+    loop.push_back(cur);
+    const auto& n2 = nb[cur];
+    const int nx = n2[0] == prev ? n2[1] : n2[0];
+    prev = cur;
+    cur = nx;
+    if (cur < 0) break;
+  }
+  if (cur != a || static_cast<int>(loop.size()) != nboundary || loop.size() != g.size() + 2) loop.clear();
+  return loop;
+}
+
+// Every polygon on a neighbour: (sorted vertices) -> (cell, neighbour), to check the matching.
+using OnNeighbour = std::unordered_map<std::string, std::vector<std::pair<int, int>>>;
+void note_on_neighbour(OnNeighbour& on, std::vector<int> s, int cell, int neighbour) {
+  std::sort(s.begin(), s.end());
+  on[std::string(reinterpret_cast<const char*>(s.data()), s.size() * sizeof(int))].emplace_back(cell, neighbour);
+}
+
+// Each polygon of a cell that lies on a neighbour is also a polygon of that neighbour.
+void check_merged_faces_match(const OnNeighbour& on_neighbour, const std::string& source, double max_angle_deg) {
   for (const auto& [key, list] : on_neighbour)
     for (const auto& [a, b] : list) {
       const bool matched = std::any_of(list.begin(), list.end(), [&](const auto& q) { return q.first == b && q.second == a; });
@@ -568,69 +556,106 @@ int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& sour
                            "(the shared face is not coplanar within " + std::to_string(max_angle_deg) +
                            " degrees, or it has vertices inside it); export polygon faces (OBJ, PLY, OFF) instead");
     }
+}
+}  // namespace
+
+int merge_triangles(PolyTissue& t, double max_angle_deg, const std::string& source) {
+  const int nc = static_cast<int>(t.cells.size());
+  const VertexCells vc(t);
+  const double cos_tol = std::cos(max_angle_deg * M_PI / 180.0);
+  int merged = 0;
+  OnNeighbour on_neighbour;
+  EdgeUse edges;
+  for (int j = 0; j < nc; ++j) {
+    const auto& F = t.cells[j];
+    const int m = static_cast<int>(F.size());
+    std::vector<int> label(m);
+    std::vector<Vec3> normal(m);
+    for (int k = 0; k < m; ++k) {
+      const auto& l = F[k];
+      label[k] = vc.other_with_all(j, {l[0], l[1], l[2]});
+      const Vec3 n = (t.points[l[1]] - t.points[l[0]]).cross(t.points[l[2]] - t.points[l[0]]);
+      normal[k] = n.norm() > 0 ? Vec3(n.normalized()) : Vec3::Zero();
+    }
+    std::vector<std::vector<int>> out;
+    for (const auto& g : coplanar_groups(F, j, label, normal, vc, cos_tol, edges)) {
+      std::vector<int> loop = g.size() > 1 ? boundary_loop(F, g) : std::vector<int>{};
+      if (loop.empty()) {  // a single triangle, or a patch that is not a disc: keep its triangles
+        for (int k : g) {
+          out.push_back(F[k]);
+          if (label[k] >= 0) note_on_neighbour(on_neighbour, F[k], j, label[k]);
+        }
+        continue;
+      }
+      merged += static_cast<int>(g.size());
+      if (label[g[0]] >= 0) note_on_neighbour(on_neighbour, loop, j, label[g[0]]);
+      out.push_back(std::move(loop));
+    }
+    t.cells[j] = std::move(out);
+    if (!t.kinds.empty()) t.kinds[j].assign(t.cells[j].size(), FaceKind::Unknown);
+  }
+  check_merged_faces_match(on_neighbour, source, max_angle_deg);
   return merged;
 }
 
-PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, ImportInfo* info) {
+namespace {
+// The file exists, is a file, is not empty and can be opened.
+void check_tissue_file(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw ReadError(path + ": no such file");
   if (fs::is_directory(path, ec)) throw ReadError(path + ": is a directory, not a tissue file");
   if (fs::file_size(path, ec) == 0) throw ReadError(path + ": the file is empty");
-  {
-    std::ifstream f(path);
-    if (!f) throw ReadError(path + ": cannot open for reading");
-  }
-  const bool obj = ends_lower(path) == "obj" && !opt.obj_through_assimp;
-  RawMesh raw = obj ? read_obj(path) : read_assimp(path);
-  if (raw.cells.empty()) throw InvalidInput(path + ": the file contains no cells (no faces)");
-  ImportInfo local;
-  ImportInfo& inf = info ? *info : local;
-  inf = ImportInfo{};
-  inf.reader = obj ? "obj" : "assimp";
-  inf.grouping = raw.grouping;
-  inf.cells_read = static_cast<int>(raw.cells.size());
-  const std::string convention = "a tissue file needs one " + std::string(obj ? "object (o) or group (g)" : "mesh or node") +
-                                 " per cell, and a face shared by two cells listed in both";
+  std::ifstream f(path);
+  if (!f) throw ReadError(path + ": cannot open for reading");
+}
 
-  PolyTissue t;
+// The bounding box of the points that faces use (marked in `used`); each must be finite.
+Eigen::AlignedBox3d used_points_box(const RawMesh& raw, const std::string& path, std::vector<char>& used) {
   Eigen::AlignedBox3d box;
-  std::vector<char> used(raw.pts.size(), 0);
-  {
-    std::vector<int> owner(raw.pts.size(), -1);
-    for (std::size_t j = 0; j < raw.cells.size(); ++j)
-      for (const auto& l : raw.cells[j])
-        for (int v : l)
-          if (owner[v] < 0) owner[v] = static_cast<int>(j);
-    for (std::size_t v = 0; v < raw.pts.size(); ++v) {
-      if (owner[v] < 0) continue;  // not used by a face
-      used[v] = 1;
-      if (!raw.pts[v].allFinite())
-        throw InvalidInput(path + ": vertex " + std::to_string(v) + " of cell " + std::to_string(owner[v]) + " ('" +
-                           raw.names[owner[v]] + "') has a non-finite coordinate");
-      box.extend(raw.pts[v]);
-    }
+  used.assign(raw.pts.size(), 0);
+  std::vector<int> owner(raw.pts.size(), -1);
+  for (std::size_t j = 0; j < raw.cells.size(); ++j)
+    for (const auto& l : raw.cells[j])
+      for (int v : l)
+        if (owner[v] < 0) owner[v] = static_cast<int>(j);
+  for (std::size_t v = 0; v < raw.pts.size(); ++v) {
+    if (owner[v] < 0) continue;  // not used by a face
+    used[v] = 1;
+    if (!raw.pts[v].allFinite())
+      throw InvalidInput(path + ": vertex " + std::to_string(v) + " of cell " + std::to_string(owner[v]) + " ('" +
+                         raw.names[owner[v]] + "') has a non-finite coordinate");
+    box.extend(raw.pts[v]);
   }
-  // weld by position on a hash grid
   if (!(box.diagonal().norm() < 1e300))
     throw InvalidInput(path + ": the vertex coordinates span more than 1e300 (a corrupted file?)");
-  const double tol = opt.weld_tolerance * std::max(box.diagonal().norm(), 1e-300);
+  return box;
+}
+
+// Welds the raw points by position on a hash grid into `points` (tolerance tol).
+struct Welder {
+  const std::vector<Vec3>& raw;
+  std::vector<Vec3>& points;
+  double tol;
+  Vec3 corner;
   std::unordered_map<std::uint64_t, std::vector<int>> grid;
-  grid.reserve(raw.pts.size());
+  std::vector<int> weld;
+  Welder(const std::vector<Vec3>& raw_pts, std::vector<Vec3>& out, double tolerance, const Vec3& box_min)
+      : raw(raw_pts), points(out), tol(tolerance), corner(box_min), weld(raw_pts.size(), -1) {
+    grid.reserve(raw.size());
+  }
   // grid coordinates from the box corner: at most diagonal / tol = 1 / weld_tolerance, so the
   // casts cannot overflow (p / tol could, for a tiny box far from the origin)
-  const Vec3 corner = box.min();
-  auto cell_of = [&](const Vec3& p, int dx, int dy, int dz) {
+  std::uint64_t cell_of(const Vec3& p, int dx, int dy, int dz) const {
     const auto ix = static_cast<std::int64_t>(std::floor((p.x() - corner.x()) / tol)) + dx;
     const auto iy = static_cast<std::int64_t>(std::floor((p.y() - corner.y()) / tol)) + dy;
     const auto iz = static_cast<std::int64_t>(std::floor((p.z() - corner.z()) / tol)) + dz;
     return static_cast<std::uint64_t>(ix * 73856093) ^ static_cast<std::uint64_t>(iy * 19349663) ^
            static_cast<std::uint64_t>(iz * 83492791);
-  };
-  std::vector<int> weld(raw.pts.size(), -1);
-  auto weld_of = [&](int i) {
+  }
+  int operator()(int i) {
     if (weld[i] >= 0) return weld[i];
-    const Vec3& p = raw.pts[i];
+    const Vec3& p = raw[i];
     int found = -1;
     for (int dx = -1; dx <= 1 && found < 0; ++dx)
       for (int dy = -1; dy <= 1 && found < 0; ++dy)
@@ -638,21 +663,22 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, Impo
           auto it = grid.find(cell_of(p, dx, dy, dz));
           if (it == grid.end()) continue;
           for (int w : it->second)
-            if ((t.points[w] - p).norm() <= tol) {
+            if ((points[w] - p).norm() <= tol) {
               found = w;
               break;
             }
         }
     if (found < 0) {
-      found = static_cast<int>(t.points.size());
-      t.points.push_back(p);
+      found = static_cast<int>(points.size());
+      points.push_back(p);
       grid[cell_of(p, 0, 0, 0)].push_back(found);
     }
     return weld[i] = found;
-  };
-  // in file order, so that a file written by export_obj comes back with the same vertex ids
-  for (std::size_t v = 0; v < raw.pts.size(); ++v)
-    if (used[v]) weld_of(static_cast<int>(v));
+  }
+};
+
+// The cells' faces over welded vertex ids into t.cells; true when every face is a triangle.
+bool welded_cells(const RawMesh& raw, Welder& weld_of, const std::string& path, PolyTissue& t) {
   bool all_triangles = true;
   for (std::size_t j = 0; j < raw.cells.size(); ++j) {
     std::vector<std::vector<int>> faces;
@@ -674,12 +700,12 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, Impo
     }
     t.cells.push_back(std::move(faces));
   }
-  const std::vector<std::string> names = std::move(raw.names);
-  raw = RawMesh{};
-  if (all_triangles && opt.merge_triangles) {
-    for (const auto& c : t.cells) inf.triangles_read += static_cast<int>(c.size());
-    inf.triangles_merged = merge_triangles(t, opt.coplanar_degrees, path);
-  }
+  return all_triangles;
+}
+
+// Every cell has at least 4 faces, and the cells are oriented outward (orient_cells_outward).
+void close_and_orient(PolyTissue& t, const std::vector<std::string>& names, const std::string& path,
+                      const std::string& convention, const std::string& grouping) {
   for (std::size_t j = 0; j < t.cells.size(); ++j)
     if (t.cells[j].size() < 4)
       throw InvalidInput(path + ": cell " + std::to_string(j) + " ('" + names[j] + "') has " +
@@ -689,10 +715,42 @@ PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, Impo
     orient_cells_outward(t, path);
   } catch (const InvalidInput& e) {
     if (t.cells.size() == 1)
-      throw InvalidInput(std::string(e.what()) + "; the file holds a single " + inf.grouping + " with " +
+      throw InvalidInput(std::string(e.what()) + "; the file holds a single " + grouping + " with " +
                          std::to_string(t.cells.front().size()) + " faces: " + convention);
     throw InvalidInput(std::string(e.what()) + " (" + convention + ")");
   }
+}
+}  // namespace
+
+PolyTissue import_tissue(const std::string& path, const ImportOptions& opt, ImportInfo* info) {
+  check_tissue_file(path);
+  const bool obj = ends_lower(path) == "obj" && !opt.obj_through_assimp;
+  RawMesh raw = obj ? read_obj(path) : read_assimp(path);
+  if (raw.cells.empty()) throw InvalidInput(path + ": the file contains no cells (no faces)");
+  ImportInfo local;
+  ImportInfo& inf = info ? *info : local;
+  inf = ImportInfo{};
+  inf.reader = obj ? "obj" : "assimp";
+  inf.grouping = raw.grouping;
+  inf.cells_read = static_cast<int>(raw.cells.size());
+  const std::string convention = "a tissue file needs one " + std::string(obj ? "object (o) or group (g)" : "mesh or node") +
+                                 " per cell, and a face shared by two cells listed in both";
+
+  PolyTissue t;
+  std::vector<char> used;
+  const Eigen::AlignedBox3d box = used_points_box(raw, path, used);
+  Welder weld_of(raw.pts, t.points, opt.weld_tolerance * std::max(box.diagonal().norm(), 1e-300), box.min());
+  // in file order, so that a file written by export_obj comes back with the same vertex ids
+  for (std::size_t v = 0; v < raw.pts.size(); ++v)
+    if (used[v]) weld_of(static_cast<int>(v));
+  const bool all_triangles = welded_cells(raw, weld_of, path, t);
+  const std::vector<std::string> names = std::move(raw.names);
+  raw = RawMesh{};
+  if (all_triangles && opt.merge_triangles) {
+    for (const auto& c : t.cells) inf.triangles_read += static_cast<int>(c.size());
+    inf.triangles_merged = merge_triangles(t, opt.coplanar_degrees, path);
+  }
+  close_and_orient(t, names, path, convention, inf.grouping);
   return t;
 }
 
@@ -783,6 +841,62 @@ class VtuArrays {
 
 }  // namespace
 
+namespace {
+// A VTU's polyhedron arrays, cells in `order`.
+struct VtuCells {
+  std::vector<std::int64_t> conn, offsets, faces, faceoffsets;
+  std::vector<std::uint8_t> types;
+};
+VtuCells vtu_cells(const Compiled& c, const std::vector<int>& order) {
+  VtuCells out;
+  out.types.assign(order.size(), 42);  // VTK_POLYHEDRON
+  for (int j : order) {
+    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) out.conn.push_back(c.cellv_idx[p]);
+    out.offsets.push_back(static_cast<std::int64_t>(out.conn.size()));
+    out.faces.push_back(c.cell_face_count(j));
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+      const int f = c.cell_face[p];
+      const int b = c.face_ptr[f], e = c.face_ptr[f + 1];
+      out.faces.push_back(e - b);
+      if (c.cell_face_sign[p] > 0)
+        for (int q = b; q < e; ++q) out.faces.push_back(c.face_vtx[q]);
+      else
+        for (int q = e - 1; q >= b; --q) out.faces.push_back(c.face_vtx[q]);
+    }
+    out.faceoffsets.push_back(static_cast<std::int64_t>(out.faces.size()));
+  }
+  return out;
+}
+
+// Neighbours: the cells sharing a face, as ids (or file positions without ids), ascending, per
+// cell in `order`; padded with -1 to the widest list (width).
+struct VtuNeighbours {
+  std::vector<std::int32_t> count;
+  std::vector<std::int64_t> padded;
+  std::size_t width = 1;
+};
+VtuNeighbours vtu_neighbours(const Compiled& c, const std::vector<int>& order, const std::vector<int>& slot,
+                             const std::vector<std::int64_t>* ids) {
+  std::vector<std::vector<std::int64_t>> nb(static_cast<std::size_t>(c.num_cells));
+  auto name_of = [&](int j) -> std::int64_t { return ids ? (*ids)[j] : slot[j]; };
+  for (int f : c.interior_faces) {
+    nb[c.face_cell0[f]].push_back(name_of(c.face_cell1[f]));
+    nb[c.face_cell1[f]].push_back(name_of(c.face_cell0[f]));
+  }
+  VtuNeighbours out;
+  for (auto& l : nb) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    out.width = std::max(out.width, l.size());
+  }
+  for (int j : order) {
+    out.count.push_back(static_cast<std::int32_t>(nb[j].size()));
+    for (std::size_t k = 0; k < out.width; ++k) out.padded.push_back(k < nb[j].size() ? nb[j][k] : -1);
+  }
+  return out;
+}
+}  // namespace
+
 void export_vtu(const std::string& path, const Compiled& c, const Positions& X, const CellFields& fields,
                 const VtuOptions& opt) {
   static_assert(std::endian::native == std::endian::little,
@@ -800,43 +914,8 @@ void export_vtu(const std::string& path, const Compiled& c, const Positions& X, 
     return c.cellv_ptr[a + 1] - c.cellv_ptr[a] < c.cellv_ptr[b + 1] - c.cellv_ptr[b];
   });
   for (int k = 0; k < nc; ++k) slot[order[k]] = k;
-
-  std::vector<std::int64_t> conn, offsets, faces, faceoffsets;
-  std::vector<std::uint8_t> types(static_cast<std::size_t>(nc), 42);
-  for (int j : order) {
-    for (int p = c.cellv_ptr[j]; p < c.cellv_ptr[j + 1]; ++p) conn.push_back(c.cellv_idx[p]);
-    offsets.push_back(static_cast<std::int64_t>(conn.size()));
-    faces.push_back(c.cell_face_count(j));
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-      const int f = c.cell_face[p];
-      const int b = c.face_ptr[f], e = c.face_ptr[f + 1];
-      faces.push_back(e - b);
-      if (c.cell_face_sign[p] > 0)
-        for (int q = b; q < e; ++q) faces.push_back(c.face_vtx[q]);
-      else
-        for (int q = e - 1; q >= b; --q) faces.push_back(c.face_vtx[q]);
-    }
-    faceoffsets.push_back(static_cast<std::int64_t>(faces.size()));
-  }
-  // neighbours: the cells sharing a face, as ids (or file positions without ids), ascending
-  std::vector<std::vector<std::int64_t>> nb(static_cast<std::size_t>(nc));
-  auto name_of = [&](int j) -> std::int64_t { return opt.ids ? (*opt.ids)[j] : slot[j]; };
-  for (int f : c.interior_faces) {
-    nb[c.face_cell0[f]].push_back(name_of(c.face_cell1[f]));
-    nb[c.face_cell1[f]].push_back(name_of(c.face_cell0[f]));
-  }
-  std::size_t width = 1;
-  for (auto& l : nb) {
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-    width = std::max(width, l.size());
-  }
-  std::vector<std::int32_t> nb_count;
-  std::vector<std::int64_t> nb_padded;
-  for (int j : order) {
-    nb_count.push_back(static_cast<std::int32_t>(nb[j].size()));
-    for (std::size_t k = 0; k < width; ++k) nb_padded.push_back(k < nb[j].size() ? nb[j][k] : -1);
-  }
+  const VtuCells cells = vtu_cells(c, order);
+  const VtuNeighbours nb = vtu_neighbours(c, order, slot, opt.ids);
   std::vector<double> pts(3 * static_cast<std::size_t>(X.cols()));
   for (int v = 0; v < X.cols(); ++v)
     for (int d = 0; d < 3; ++d) pts[3 * v + d] = X(d, v);
@@ -855,11 +934,11 @@ void export_vtu(const std::string& path, const Compiled& c, const Positions& X, 
     << "\">\n<Points>\n";
   A.add(s, "Float64", "Points", 3, pts);
   s << "</Points>\n<Cells>\n";
-  A.add(s, "Int64", "connectivity", 1, conn);
-  A.add(s, "Int64", "offsets", 1, offsets);
-  A.add(s, "UInt8", "types", 1, types);
-  A.add(s, "Int64", "faces", 1, faces);
-  A.add(s, "Int64", "faceoffsets", 1, faceoffsets);
+  A.add(s, "Int64", "connectivity", 1, cells.conn);
+  A.add(s, "Int64", "offsets", 1, cells.offsets);
+  A.add(s, "UInt8", "types", 1, cells.types);
+  A.add(s, "Int64", "faces", 1, cells.faces);
+  A.add(s, "Int64", "faceoffsets", 1, cells.faceoffsets);
   s << "</Cells>\n<CellData>\n";
   auto permuted = [&](const auto& v) {
     std::remove_cvref_t<decltype(v)> out;
@@ -869,8 +948,8 @@ void export_vtu(const std::string& path, const Compiled& c, const Positions& X, 
   for (const auto& [name, vals] : fields) A.add(s, "Float64", name, 1, permuted(vals));
   if (opt.parent) A.add(s, "Int64", "parent", 1, permuted(*opt.parent));
   if (opt.birth_t) A.add(s, "Float64", "birth_t", 1, permuted(*opt.birth_t));
-  A.add(s, "Int32", "neighbour_count", 1, nb_count);
-  A.add(s, "Int64", "neighbours", static_cast<int>(width), nb_padded);
+  A.add(s, "Int32", "neighbour_count", 1, nb.count);
+  A.add(s, "Int64", "neighbours", static_cast<int>(nb.width), nb.padded);
   s << "</CellData>\n</Piece>\n</UnstructuredGrid>\n";
   if (!opt.ascii) s << "<AppendedData encoding=\"raw\">\n_" << A.appended() << "\n</AppendedData>\n";
   s << "</VTKFile>\n";
