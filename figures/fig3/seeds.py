@@ -26,6 +26,7 @@ ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
 from stats import interval  # noqa: E402
+from tables import write_between_markers  # noqa: E402
 
 # (label, scene file, extra --set): the paper's two tissues, and a bigger aggregate for Fig 3b
 SCENES = [("sheet", "sheet", []), ("aggregate", "aggregate", []),
@@ -107,13 +108,8 @@ def write_tables(rows):
         f.write(text)
     print(text)
     table = claims(rows)
-    path = os.path.join(HERE, "results.md")
-    with open(path) as f:
-        doc = f.read()
-    begin, end = "<!-- claims: written by figures/fig3/seeds.py -->", "<!-- end of claims -->"
-    a, b = doc.index(begin) + len(begin), doc.index(end)
-    with open(path, "w") as f:
-        f.write(doc[:a] + "\n" + table + doc[b:])
+    write_between_markers(os.path.join(HERE, "results.md"), "<!-- claims: written by figures/fig3/seeds.py -->",
+                          "<!-- end of claims -->", table)
     print(table)
 
 
