@@ -25,21 +25,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
-from stats import interval  # noqa: E402
+from stats import fmt  # noqa: E402
 from tables import write_between_markers  # noqa: E402
 
 # (label, scene file, extra --set): the paper's two tissues, and a bigger aggregate for Fig 3b
 SCENES = [("sheet", "sheet", []), ("aggregate", "aggregate", []),
           ("aggregate_1000", "aggregate", ["tissue.cells=1000", "run.name=fig3b_aggregate_1000"])]
-
-
-def fmt(values):
-    """mean ± 95 % half-width of the numbers among values (None/"" skipped), or "–"."""
-    v = [float(x) for x in values if x not in (None, "")]
-    if not v:
-        return "–"
-    m, h = interval(v)
-    return f"{m:.3g} ± {h:.2g}"
 
 
 def main():

@@ -27,7 +27,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
-from stats import interval  # noqa: E402
+from stats import fmt  # noqa: E402
 from tables import write_between_markers  # noqa: E402
 
 GAMMAS = ["0.01", "1", "100"]
@@ -35,14 +35,6 @@ TAU = 50.0          # fig4a.toml: growth.tau_cycle (the default 50)
 OUT_EVERY = 10.0    # fig4a.toml: output.every
 CYCLES = [0, 1, 2, 3, 4, 4.6]
 RHO_SW = 0.5
-
-
-def fmt(values, digits=3):
-    v = [float(x) for x in values if x not in (None, "")]
-    if not v:
-        return "–"
-    m, h = interval(v)
-    return f"{m:.{digits}g} ± {h:.2g}"
 
 
 def run(binary, scene, folder, sets):

@@ -13,3 +13,12 @@ def interval(values):
     if len(v) < 2:
         return m, float("nan")
     return m, T95.get(len(v) - 1, 1.96) * statistics.stdev(v) / math.sqrt(len(v))
+
+
+def fmt(values):
+    """mean ± 95 % half-width of the numbers among values (None/"" skipped), or "–"."""
+    v = [float(x) for x in values if x not in (None, "")]
+    if not v:
+        return "–"
+    m, h = interval(v)
+    return f"{m:.3g} ± {h:.2g}"
