@@ -17,10 +17,8 @@ usage: /usr/bin/python3 figures/fig4/seeds.py [--seeds 5] [--jobs 2] [--bin buil
 import argparse
 import concurrent.futures
 import csv
-import json
 import os
 import statistics
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -29,6 +27,7 @@ sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 from spots import spots  # noqa: E402
 from stats import fmt  # noqa: E402
 from tables import write_between_markers  # noqa: E402
+import runs  # noqa: E402
 
 GAMMAS = ["0.01", "1", "100"]
 TAU = 50.0          # fig4a.toml: growth.tau_cycle (the default 50)
@@ -38,20 +37,8 @@ RHO_SW = 0.5
 
 
 def run(binary, scene, folder, sets):
-    """Runs one scene unless folder already holds an ok run; returns its summary."""
-    summary = os.path.join(folder, "summary.json")
-    if os.path.exists(summary):
-        with open(summary) as f:
-            s = json.load(f)
-        if s.get("status") == "ok":
-            return s
-    cmd = [binary, "run", os.path.join(HERE, scene), "--out", folder, "--overwrite", "--quiet",
-           "--set", "run.threads=1"]
-    for kv in sets:
-        cmd += ["--set", kv]
-    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    with open(summary) as f:
-        return json.load(f)
+    """Runs one scene of this folder unless folder already holds an ok run; returns its summary."""
+    return runs.run(binary, os.path.join(HERE, scene), folder, sets)
 
 
 def conc_stats(folder, index):
