@@ -314,6 +314,13 @@ elseif(TV_TESTS)
   find_program(TV_PYTHON3 NAMES python3.11 python3 PATHS /usr/bin NO_DEFAULT_PATH)
   if(TV_PYTHON3)
     add_test(NAME Sweep.Script COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_sweep.py)
+    # The figure tools of issue 13 (spot tracking, tips, the Fig 8 grid script on a 150-cell
+    # tissue). The grid's growth run is left to the Release suite (TV_FIG_SMOKE=0 under the sanitizers).
+    add_test(NAME Figures.Tools COMMAND ${TV_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/test_figures.py
+                                        --bin $<TARGET_FILE:turingvertex>)
+    if(TV_SANITIZE)
+      set_tests_properties(Figures.Tools PROPERTIES ENVIRONMENT TV_FIG_SMOKE=0)
+    endif()
   endif()
   # The same sweep through the cluster engines, for real: Snakemake (-j 2) and a one-node SLURM
   # (slurmctld + slurmd + munge started by the script). Exit 77 = the engine is not installed.

@@ -137,6 +137,66 @@ TEST(Simulation, SteppedInPiecesIsBitIdenticalToOneRun) {
   EXPECT_EQ(summary_without_timing(summary), summary_without_timing(slurp(b / "summary.json")));
 }
 
+// run.stop_cells (the paper's stage: runs compared at equal cell count): the run ends "ok" at the
+// first coupling step after which the tissue has at least that many cells, with an output (and
+// checkpoint) of that state, summary.json's "stop" naming its time and cells; up to there it is
+// the run without the key, step for step. Not reached: "stop" is null and the run goes to t_end.
+TEST(Simulation, StopCellsEndsTheRunAtThatSize) {
+  const std::string scene = kScene;
+  tv::RunOptions o;
+  o.quiet = true;
+  o.write_files = false;
+  // the reference: the same scene without the key, the cell count after every step
+  tv::Simulation ref(tv::scene::Scene::parse(scene, "s.toml"), o);
+  std::vector<std::pair<double, int>> after;  // (time, cells) after each step
+  while (ref.step()) after.emplace_back(ref.time(), ref.tissue().num_cells());
+  after.emplace_back(ref.time(), ref.tissue().num_cells());
+  const int n0 = 40, n_end = after.back().second;
+  ASSERT_GT(n_end, n0 + 1) << "the scene must divide for this test";
+  // a target between the start and the end: the first step that reaches it is where the run ends
+  const int target = n0 + (n_end - n0 + 1) / 2;
+  std::size_t k = 0;
+  while (after[k].second < target) ++k;
+  const double t_stop = after[k].first;
+  const int cells_stop = after[k].second;
+  ASSERT_LT(t_stop, 0.2 - 1e-9) << "the target must be reached before t_end";
+
+  const fs::path d = tmp("stop");
+  tv::Simulation sim(tv::scene::Scene::parse(scene, "s.toml", {"run.stop_cells=" + std::to_string(target)}),
+                     options(d));
+  while (sim.step()) {
+  }
+  EXPECT_EQ(sim.status(), "ok");
+  EXPECT_EQ(sim.time(), t_stop);
+  EXPECT_EQ(sim.tissue().num_cells(), cells_stop);
+  ASSERT_EQ(sim.finish().exit_code, 0);
+  const std::string summary = slurp(d / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"ok\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"stop\": {\"cells\": " + std::to_string(cells_stop) + ", \"t\": "),
+            std::string::npos)
+      << summary;
+  // the last output is the stopped state: its cells file and checkpoint hold cells_stop cells
+  int last = 0;
+  while (fs::exists(d / ("cells_000" + std::to_string(last + 1) + ".csv"))) ++last;
+  const std::string lastname = "000" + std::to_string(last);
+  EXPECT_EQ(column(slurp(d / ("cells_" + lastname + ".csv")), "id").size(),
+            static_cast<std::size_t>(cells_stop));
+  const tv::Checkpoint ck = tv::read_checkpoint((d / ("checkpoint_" + lastname + ".tvc")).string());
+  EXPECT_EQ(ck.clock.t, t_stop);
+  EXPECT_EQ(ck.tissue.num_cells(), cells_stop);
+  EXPECT_NE(summary.find("\"last_checkpoint\": \"checkpoint_" + lastname + ".tvc\""), std::string::npos)
+      << summary;
+
+  // not reached by t_end: the run goes on to t_end, "stop" null
+  const fs::path e = tmp("nostop");
+  tv::scene::Scene big =
+      tv::scene::Scene::parse(scene, "s.toml", {"run.stop_cells=" + std::to_string(n_end + 1000)});
+  ASSERT_EQ(tv::run_scene(big, options(e)).exit_code, 0);
+  const std::string s2 = slurp(e / "summary.json");
+  EXPECT_NE(s2.find("\"stop\": null"), std::string::npos) << s2;
+  EXPECT_NE(s2.find("\"cells\": " + std::to_string(n_end) + ","), std::string::npos) << s2;
+}
+
 TEST(Simulation, ConcentrationsBySpeciesWithClearErrors) {
   tv::RunOptions o;
   o.quiet = true;

@@ -96,6 +96,7 @@ struct Simulation::State final : run::RunAccess {
   std::vector<std::unique_ptr<run::Observer>> observers;
   std::vector<bool> stage_done;
   double t_end = 0, every = 0, dt_couple = 0, eps = 0;
+  long stop_cells = 0;  // run.stop_cells: the run ends once the tissue has this many cells (0 = off)
   bool coupled = false, restarted = false;
   topo::OpStats interval_ops, total_ops;
   std::optional<Progress> progress;
@@ -122,7 +123,10 @@ struct Simulation::State final : run::RunAccess {
   void coupling_step(double t_next);
   void run_stages();
   double next_event() const;
-  bool output_due() const { return clk.t >= out_n * every - eps || clk.t >= t_end - eps; }
+  bool size_reached() const { return stop_cells > 0 && T.num_cells() >= stop_cells; }
+  // Also at the step where the run reaches run.stop_cells: its last state is an output.
+  bool output_due() const { return clk.t >= out_n * every - eps || clk.t >= t_end - eps || size_reached(); }
+  bool at_end() const { return !(clk.t < t_end - eps) || size_reached(); }
   void write_outputs(int n);
   void fail(const std::exception& e);
   void end_loop();
@@ -154,6 +158,7 @@ void Simulation::State::setup() {
   restarted = cp.has_value();
   t_end = sc.real("run", "t_end");
   every = sc.real("output", "every");
+  stop_cells = sc.integer("run", "stop_cells");
   eps = 1e-12 * std::max(1.0, t_end);
   // A restarted run re-applies the stages already passed (their settings, not their actions),
   // so the scene is in the state it had when the checkpoint was written.
@@ -366,8 +371,10 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
   std::ostringstream s;
   s << "{\n  \"status\": " << json::str(status) << ",\n  \"error\": " << json::str(error)
     << ",\n  \"last_checkpoint\": " << json::str(last_checkpoint) << ",\n  \"t\": " << json::num(clk.t)
-    << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"steps\": " << steps
-    << ",\n  \"chemistry_steps\": " << r.chemistry_steps
+    << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"stop\": "
+    << (size_reached() ? "{\"cells\": " + std::to_string(T.num_cells()) + ", \"t\": " + json::num(clk.t) + "}"
+                       : std::string("null"))
+    << ",\n  \"steps\": " << steps << ",\n  \"chemistry_steps\": " << r.chemistry_steps
     << ",\n  \"chemistry_rejected\": " << r.chemistry_rejected
     << ",\n  \"chemistry_solver_iterations\": " << r.chemistry_solver_iterations
     << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err)
@@ -378,9 +385,9 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
     << ",\n  \"peak_rss_mb\": " << json::num(run::peak_rss_mb()) << ",\n  \"outputs\": " << out_n
     << ",\n  \"cells\": " << T.num_cells() << ",\n  \"vertices\": " << T.X.cols()
     << ",\n  \"modules\": " << json::list(sc.sections()) << ",\n  \"wall_s\": " << json::num(wall)
-    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi << ",\n  \"sliver\": " << total_ops.sliver
-    << ",\n  \"divisions\": " << total_ops.divisions << ",\n  \"state_check\": " << state_check->json()
-    << ",\n  \"rejected_by_reason\": {";
+    << ",\n  \"ih\": " << total_ops.ih << ",\n  \"hi\": " << total_ops.hi
+    << ",\n  \"sliver\": " << total_ops.sliver << ",\n  \"divisions\": " << total_ops.divisions
+    << ",\n  \"state_check\": " << state_check->json() << ",\n  \"rejected_by_reason\": {";
   bool first = true;
   for (const auto& [k, v] : total_ops.rejected) {
     s << (first ? "" : ", ") << json::str(k) << ": " << v;
@@ -421,7 +428,7 @@ bool Simulation::step() {
   State& s = *s_;
   if (s.ended) return false;
   try {
-    if (!(s.clk.t < s.t_end - s.eps) || g_signal) {  // the end, or SIGINT / SIGTERM: stop at this boundary
+    if (s.at_end() || g_signal) {  // the end, or SIGINT / SIGTERM: stop at this boundary
       s.end_loop();
       return false;
     }
@@ -443,7 +450,7 @@ bool Simulation::step() {
     s.fail(e);
     return false;
   }
-  if (!(s.clk.t < s.t_end - s.eps)) {
+  if (s.at_end()) {
     s.end_loop();
     return false;
   }
@@ -468,7 +475,7 @@ std::string Simulation::status() const {
   if (!s.error.empty()) return "failed";
   if (g_signal && s.opt.catch_signals) return "interrupted";
   if (!s.ended) return "running";
-  return s.clk.t < s.t_end - s.eps ? "stopped" : "ok";
+  return s.at_end() ? "ok" : "stopped";
 }
 
 namespace {
@@ -538,9 +545,8 @@ RunResult Simulation::finish() {
     std::fprintf(stderr, "%s\n", final_progress_line(err, s.clk.t, s.t_end, cpu_s, !s.error.empty()).c_str());
   const std::string status = !s.error.empty() ? "failed"
                              : stop_signal    ? "interrupted"
-                             : s.clk.t < s.t_end - s.eps
-                                 ? "stopped"  // finish() before t_end (Simulation only)
-                                 : "ok";
+                             : !s.at_end()    ? "stopped"  // finish() before t_end (Simulation only)
+                                              : "ok";
   if (!s.dir.empty()) write_file_atomic(s.dir + "/summary.json", s.summary_json(status, cpu_s, err));
   s.signals.reset();
   s.result.exit_code = s.exit_code;

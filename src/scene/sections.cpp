@@ -17,6 +17,9 @@ const Table<RunParams>& run_table() {
           "threads", &P::threads, between(0, 1024), "",
           "threads for the geometry, gradient and friction passes (0 = all cores); results do not depend "
           "on it"),
+      integer<P>("stop_cells", &P::stop_cells, between(0, 1e9), "",
+                 "end the run (status ok, with an output) once the tissue has at least this many cells, "
+                 "checked after every coupling step; 0 = off"),
   };
   return t;
 }

@@ -77,6 +77,7 @@ struct RunParams {
   double dt = 0.005;
   double progress_every = 30;
   int threads = 0;
+  long stop_cells = 0;  // the paper's stage: end at this many cells (0 = off)
 };
 
 struct TissueParams {
