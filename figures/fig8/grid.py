@@ -1,0 +1,377 @@
+#!/usr/bin/python3
+"""The Fig 8 grid at the paper's stage (issue 13): per chi and seed the steady pattern
+(pattern.toml, chemistry only; gamma only rescales time without growth, so one pattern serves every
+gamma), then per gamma activator-dependent growth (grow.toml) from it until the tissue first has
+--stop-cells cells (run.stop_cells: the run ends there, status ok, its last checkpoint that state),
+or --t-max. `turingvertex analyze` at that snapshot gives the class (figures/README.md, "Class") and
+the measures it came from; the run's outputs give the activator domains' speed over the tissue
+(figures/tools/track_spots.py, Fig 7's mechanism) and the heads that split (figures/tools/tips.py,
+Fig 6's). One row per growth run in figures/fig8/replicates.csv (rows of other grid points or seeds
+are kept), then the tables:
+  figures/fig8/results.md  (between its "grid" markers): the diagram, per grid point the class of
+                           each seed, their agreement and the paper's class; the measures;
+  figures/fig8/grid_classes.png: the same diagram beside the paper's;
+  figures/fig5/results.md  (between its "ratio" markers): the thick/thin diameter ratio with its
+                           95 % interval over seeds (paper ~1.8);
+  figures/fig6/results.md, figures/fig7/results.md (their "mechanism" markers): heads that split per
+                           gamma at chi = 0.01; domain speed at chi = 0.1, gamma = 100 against 1.
+Resumable: a run whose summary.json says "ok" is not run again; one thread per run, --jobs at once.
+
+usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.01 1 100] [--seeds 3]
+           [--cells0 2000] [--stop-cells 4000] [--t-max 1000] [--jobs 2] [--bin build/turingvertex]
+           [--out runs/fig8_grid]
+       /usr/bin/python3 figures/fig8/grid.py --tables   (no runs: every table from replicates.csv)
+  --csv PATH and --md-root DIR write the CSV and the tables elsewhere (the smoke test,
+  scripts/test_fig8_grid.py); --pattern-t-end shortens the pattern phase (default pattern.toml's).
+"""
+import argparse
+import concurrent.futures
+import csv
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
+from stats import fmt, interval  # noqa: E402
+from tables import write_between_markers  # noqa: E402
+import runs  # noqa: E402
+import tips  # noqa: E402
+import track_spots  # noqa: E402
+
+CHIS = ["0.001", "0.01", "0.1"]
+GAMMAS = ["0.01", "1", "100"]
+CLASSES = ["protrusion", "thin_tube", "thick_tube", "undulation", "none"]
+# The paper's Fig 8b, from its text (Okuda et al. 2018, on Fig 8b; docs/model.md §8): chi = 0.1:
+# thick tubes at gamma = 0.01 and 1, undulation at 100; chi = 0.01: spherical protrusions at
+# gamma = 0.01, thin tubes at 1 and 100. The text names no class for chi = 0.001.
+PAPER = {("0.1", "0.01"): "thick_tube", ("0.1", "1"): "thick_tube", ("0.1", "100"): "undulation",
+         ("0.01", "0.01"): "protrusion", ("0.01", "1"): "thin_tube", ("0.01", "100"): "thin_tube"}
+COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "class", "class_reason", "spots",
+           "mean_spot_size", "protrusions", "tubes", "branched", "max_length", "median_diameter",
+           "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
+           "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
+           "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps"]
+
+
+def run(binary, scene, folder, sets):
+    """Runs one scene of this folder unless folder already holds an ok run; returns its summary."""
+    return runs.run(binary, os.path.join(HERE, scene), folder, sets)
+
+
+def pattern_dir(a, chi, seed):
+    return os.path.join(a.out, "pattern", f"chi{chi}_cells{a.cells0}_seed{seed}")
+
+
+def grow_dir(a, chi, gamma, seed):
+    return os.path.join(a.out, "grow", f"chi{chi}_gamma{gamma}_cells{a.cells0}_stop{a.stop_cells}_seed{seed}")
+
+
+def pattern(a, chi, seed):
+    sets = [f"tissue.cells={a.cells0}", f"turing.chi={chi}", "turing.gamma=1", f"run.seed={seed}",
+            f"run.name=fig8_pattern_chi{chi}_seed{seed}"]
+    if a.pattern_t_end:
+        sets += [f"run.t_end={a.pattern_t_end}", f"output.every={a.pattern_t_end}"]
+    return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), sets)
+
+
+def analyze(binary, checkpoint):
+    out = subprocess.run([binary, "analyze", "--json", checkpoint], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)[0]
+
+
+def grow(a, chi, gamma, seed, ps):
+    """One growth run from its pattern, measured at its last checkpoint (the stop size)."""
+    row = {"chi": chi, "gamma": gamma, "seed": seed, "cells0": a.cells0, "stop_cells": a.stop_cells,
+           "cpu_s_pattern": round(ps["cpu_s"], 1)}
+    if ps["status"] != "ok":
+        row["status"] = "pattern " + ps["status"]
+        return row
+    pdir = pattern_dir(a, chi, seed)
+    d = grow_dir(a, chi, gamma, seed)
+    s = run(a.bin, "grow.toml", d, [f"tissue.path={os.path.join(pdir, ps['last_checkpoint'])}",
+                                     f"turing.chi={chi}", f"turing.gamma={gamma}", f"run.seed={seed}",
+                                     f"run.stop_cells={a.stop_cells}", f"run.t_end={a.t_max}",
+                                     f"run.name=fig8_grow_chi{chi}_gamma{gamma}_seed{seed}"])
+    row.update({"status": s["status"], "cpu_s": round(s["cpu_s"], 1), "wall_s": round(s["wall_s"], 1),
+                "peak_rss_mb": round(s["peak_rss_mb"], 1), "chemistry_steps": s["chemistry_steps"],
+                "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6)})
+    if not s.get("last_checkpoint"):
+        return row
+    m = analyze(a.bin, os.path.join(d, s["last_checkpoint"]))
+    ps_ = m["protrusions"]
+    row.update({"cells": m["cells"], "class": m["class"], "class_reason": m["class_reason"], "spots": m["spots"],
+                "mean_spot_size": round(statistics.fmean(m["spot_sizes"]), 2) if m["spot_sizes"] else 0,
+                "protrusions": len(ps_), "tubes": sum(p["aspect"] >= 1 for p in ps_), "branched": m["branched"],
+                "max_length": round(m["max_length"], 3),
+                "median_diameter": round(statistics.median(p["diameter"] for p in ps_), 3) if ps_ else "",
+                "mean_tube_diameter": round(m["mean_tube_diameter"], 3), "undulation": round(m["undulation"], 4),
+                "negative_curvature_fraction": round(m["negative_curvature_fraction"], 4),
+                "base_radius": round(m["base_radius"], 3)})
+    tr = track_spots.track(d)
+    row.update({"spot_speed_tissue": _r(tr["speed_tissue_median"]), "spot_speed_raw": _r(tr["speed_raw_median"]),
+                "spots_matched": round(tr["matched_fraction"], 3) if tr["pairs"] else ""})
+    tp = tips.track(tips.analyze_run(a.bin, d))
+    row.update({"tips_max": tp["tips_max"], "head_splits": tp["head_splits"], "separations": tp["separations"]})
+    print(f"chi {chi} gamma {gamma} seed {seed}: {s['status']}, {row['cells']} cells at t = {s['t']:.4g}, "
+          f"{row['class']}, {row['cpu_s']} s CPU", file=sys.stderr)
+    return row
+
+
+def _r(x, n=4):
+    return "" if x is None else round(x, n)
+
+
+def read_rows(path):
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def write_rows(path, rows):
+    rows.sort(key=lambda r: (float(r["chi"]), float(r["gamma"]), int(r["seed"])))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--chi", nargs="+", default=CHIS)
+    ap.add_argument("--gamma", nargs="+", default=GAMMAS)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--cells0", type=int, default=2000, help="cells of the vesicle the pattern forms on")
+    ap.add_argument("--stop-cells", type=int, default=4000, help="run.stop_cells of the growth runs")
+    ap.add_argument("--t-max", type=float, default=1000.0, help="run.t_end of the growth runs (a bound)")
+    ap.add_argument("--pattern-t-end", type=float, default=None)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--bin", default=os.path.join(ROOT, "build", "turingvertex"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "runs", "fig8_grid"))
+    ap.add_argument("--csv", default=os.path.join(HERE, "replicates.csv"))
+    ap.add_argument("--md-root", default=ROOT, help="where figures/fig5..8/results.md are (the tables)")
+    ap.add_argument("--tables", action="store_true", help="no runs: tables from the CSV")
+    a = ap.parse_args()
+    if not a.tables:
+        a.bin = os.path.abspath(a.bin)
+        os.makedirs(a.out, exist_ok=True)
+        seeds = range(1, a.seeds + 1)
+        with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+            pats = dict(zip([(c, s) for c in a.chi for s in seeds],
+                            pool.map(lambda j: pattern(a, *j), [(c, s) for c in a.chi for s in seeds])))
+            jobs = [(c, g, s) for s in seeds for c in a.chi for g in a.gamma]
+            new = list(pool.map(lambda j: grow(a, *j, pats[(j[0], j[2])]), jobs))
+        keys = {(r["chi"], r["gamma"], int(r["seed"])) for r in new}
+        rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
+        write_rows(a.csv, rows)
+    write_tables(read_rows(a.csv), a.md_root)
+
+
+# ---- tables ----
+
+def at(rows, chi, gamma):
+    return [r for r in rows if r["chi"] == chi and r["gamma"] == gamma]
+
+
+def done(rows, chi, gamma):
+    """The runs of a grid point that ended ok at the stop size (the paper's stage)."""
+    return [r for r in at(rows, chi, gamma) if r["status"] == "ok" and int(r.get("reached") or 0)]
+
+
+def classes_of(rows):
+    """Per seed: its class; "failed" for a run that did not end ok; a * when it ended at --t-max
+    short of the stop size (its class is then of a smaller tissue)."""
+    out = []
+    for r in sorted(rows, key=lambda x: int(x["seed"])):
+        if r.get("status") != "ok" or not r.get("class"):
+            out.append("failed")
+        else:
+            out.append(r["class"] + ("" if int(r.get("reached") or 0) else "*"))
+    return out
+
+
+def agreement(cls):
+    """(modal class, seeds with it) over the classes given (failed runs left out, * ignored)."""
+    known = [c.rstrip("*") for c in cls if c != "failed"]
+    if not known:
+        return "–", 0
+    mode = max(CLASSES, key=known.count)
+    return mode, known.count(mode)
+
+
+def diagram(rows):
+    lines = ["| χ \\ γ | " + " | ".join(GAMMAS) + " |", "|---|" + "---|" * len(GAMMAS)]
+    for chi in CHIS:
+        cells = []
+        for g in GAMMAS:
+            r = at(rows, chi, g)
+            if not r:
+                cells.append("not run")
+                continue
+            cls = classes_of(r)
+            mode, n = agreement(cls)
+            paper = PAPER.get((chi, g))
+            hit = sum(c.rstrip("*") == paper for c in cls) if paper else None
+            cells.append(f"{', '.join(cls)} (agree {n}/{len(cls)}: {mode}); paper: "
+                         + (f"{paper} ({hit}/{len(cls)})" if paper else "not stated"))
+        lines.append(f"| {chi} | " + " | ".join(cells) + " |")
+    lines += ["", "(*: the run reached `--t-max` before the stop size, so its class is of a smaller tissue; "
+              "failed: the run did not end ok. Agreement: seeds with the most common class, failed runs left out.)"]
+    return "\n".join(lines) + "\n"
+
+
+def measures(rows):
+    keys = [("cells", "cells"), ("t_stop", "t at stop"), ("protrusions", "protrusions"), ("tubes", "tubes"),
+            ("branched", "branched"), ("max_length", "longest"), ("median_diameter", "median diameter"),
+            ("undulation", "undulation"), ("spots", "spots"), ("cpu_s", "CPU s")]
+    lines = ["| χ | γ | seeds (ok / reached) | " + " | ".join(k[1] for k in keys) + " |",
+             "|---|---|---|" + "---|" * len(keys)]
+    for chi in CHIS:
+        for g in GAMMAS:
+            r = at(rows, chi, g)
+            if not r:
+                continue
+            ok = [x for x in r if x["status"] == "ok"]
+            reached = sum(int(x.get("reached") or 0) for x in ok)
+            r = ok
+            lines.append(f"| {chi} | {g} | {len(at(rows, chi, g))} ({len(ok)} / {reached}) | "
+                         + " | ".join((num if k in ("cells", "t_stop", "cpu_s") else fmt)([x.get(k) for x in r])
+                                      for k, _ in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def ratio_table(rows):
+    """Fig 5: thick (chi 0.1, gamma 1) / thin (chi 0.01, gamma 100) median protrusion diameter, per seed."""
+    thick = {int(r["seed"]): float(r["median_diameter"]) for r in done(rows, "0.1", "1") if r.get("median_diameter")}
+    thin = {int(r["seed"]): float(r["median_diameter"]) for r in done(rows, "0.01", "100") if r.get("median_diameter")}
+    seeds = sorted(set(thick) & set(thin))
+    ratios = [thick[s] / thin[s] for s in seeds if thin[s] > 0]
+    lines = ["| measure (at the stop size) | thin: χ = 0.01, γ = 100 | thick: χ = 0.1, γ = 1 | ratio thick / thin | paper |",
+             "|---|---|---|---|---|"]
+    each = ", ".join(f"{x:.2f}" for x in ratios)
+    lines.append(f"| median protrusion diameter, mean ± 95 % half-width over {len(seeds)} paired seeds | "
+                 f"{fmt([thin[s] for s in seeds])} | {fmt([thick[s] for s in seeds])} | "
+                 f"{fmt(ratios)}{' (' + each + ')' if ratios else ''} | ≈ 1.8 |")
+    verdict = "not yet judged (fewer than 2 paired seeds)"
+    if len(ratios) >= 2:
+        m, h = interval(ratios)
+        verdict = ("reproduced: 1.8 lies in the interval" if m - h <= 1.8 <= m + h else
+                   f"not: the interval {m - h:.2f} … {m + h:.2f} excludes 1.8")
+    lines += ["", f"Verdict: {verdict}."]
+    return "\n".join(lines) + "\n"
+
+
+def mechanism_tables(rows):
+    """Fig 6 (heads that split, chi = 0.01 per gamma) and Fig 7 (domain speed, chi = 0.1 per gamma)."""
+    f6 = ["| χ = 0.01, γ | seeds | heads that split (a protrusion gaining a tip) | separations (one protrusion "
+          "becoming two) | most tips on one protrusion | branched at the stop |", "|---|---|---|---|---|---|"]
+    f7 = ["| χ = 0.1, γ | seeds | domain speed over the tissue (L/T, median over matched pairs) | raw centroid "
+          "speed (L/T) | spots matched between outputs | spots at the stop |", "|---|---|---|---|---|---|"]
+    for g in GAMMAS:
+        r = done(rows, "0.01", g)
+        if r:
+            f6.append(f"| {g} | {len(r)} | {fmt([x.get('head_splits') for x in r])} | "
+                      f"{fmt([x.get('separations') for x in r])} | {fmt([x.get('tips_max') for x in r])} | "
+                      f"{fmt([x.get('branched') for x in r])} |")
+        r = done(rows, "0.1", g)
+        if r:
+            f7.append(f"| {g} | {len(r)} | {fmt([x.get('spot_speed_tissue') for x in r])} | "
+                      f"{fmt([x.get('spot_speed_raw') for x in r])} | {fmt([x.get('spots_matched') for x in r])} | "
+                      f"{fmt([x.get('spots') for x in r])} |")
+    s1, s100 = ([float(x["spot_speed_tissue"]) for x in done(rows, "0.1", g) if x.get("spot_speed_tissue")]
+                for g in ("1", "100"))
+    v = "not yet judged (fewer than 2 seeds at γ = 1 and 100)"
+    if len(s1) >= 2 and len(s100) >= 2:
+        (m1, h1), (m2, h2) = interval(s1), interval(s100)
+        v = ("reproduced: γ = 100's domains move faster, intervals apart" if m2 - h2 > m1 + h1 else
+             "partly: faster on average, intervals overlap" if m2 > m1 else "not: not faster at γ = 100")
+    f7 += ["", f"Paper (Fig 7): at γ = 100 the activator domains move quickly over the tissue. Verdict: {v}."]
+    return "\n".join(f6) + "\n", "\n".join(f7) + "\n"
+
+
+def num(values):
+    """fmt() for counts and times that reach the thousands (4012 ± 35, not 4.01e+03 ± 35)."""
+    v = [float(x) for x in values if x not in (None, "")]
+    if not v:
+        return "–"
+    m, h = interval(v)
+    ms = f"{m:.0f}" if abs(m) >= 1000 else f"{m:.3g}"
+    hs = "nan" if h != h else f"{h:.0f}" if h >= 100 else f"{h:.2g}"
+    return f"{ms} ± {hs}"
+
+
+def header(rows):
+    if not rows:
+        return ("Written by `figures/fig8/grid.py --tables` from `figures/fig8/replicates.csv`, which holds no "
+                "growth run yet (the grid is run by `figures/fig8/grid.py`; commands in `figures/README.md`).\n\n")
+    seeds = len({int(r["seed"]) for r in rows})
+    stop = sorted({r["stop_cells"] for r in rows})
+    cells0 = sorted({r["cells0"] for r in rows})
+    return (f"Written by `figures/fig8/grid.py --tables` from `figures/fig8/replicates.csv` ({len(rows)} growth runs, "
+            f"{seeds} seed(s); start {'/'.join(cells0) or '–'} cells, stop at {'/'.join(stop) or '–'} cells); "
+            "mean ± 95 % t-interval half-width over seeds (over the runs that ended ok, and in the Fig 5–7 tables "
+            "that reached the stop size).\n\n")
+
+
+def write_tables(rows, md_root):
+    head = header(rows)
+    f6, f7 = mechanism_tables(rows)
+    parts = {
+        "figures/fig8/results.md": ("grid", head + "Classes per seed (seed 1, 2, …) at the stop size:\n\n"
+                                    + diagram(rows) + "\nMeasures at the stop size:\n\n" + measures(rows)),
+        "figures/fig5/results.md": ("ratio", head + ratio_table(rows)),
+        "figures/fig6/results.md": ("mechanism", head + f6),
+        "figures/fig7/results.md": ("mechanism", head + f7),
+    }
+    for rel, (name, text) in parts.items():
+        write_between_markers(os.path.join(md_root, rel), f"<!-- {name}: written by figures/fig8/grid.py -->",
+                              f"<!-- end of {name} -->", text)
+        print(f"{rel}:\n{text}")
+    plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
+
+
+def plot(rows, path):
+    """The diagram: per grid point one square per seed coloured by its class, beside the paper's."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch, Rectangle
+    colour = {"protrusion": "tab:orange", "thin_tube": "tab:blue", "thick_tube": "tab:purple",
+              "undulation": "tab:green", "none": "lightgrey", "failed": "white"}
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    for ax, title in zip(axes, ["measured (one square per seed; hatched: short of the stop size)",
+                                "paper (Fig 8b, from its text)"]):
+        ax.set_xlim(0, 3)
+        ax.set_ylim(0, 3)
+        ax.set_xticks([0.5, 1.5, 2.5], GAMMAS)
+        ax.set_yticks([0.5, 1.5, 2.5], CHIS)
+        ax.set_xlabel("γ")
+        ax.set_ylabel("χ")
+        ax.set_title(title)
+        for i, chi in enumerate(CHIS):
+            for k, g in enumerate(GAMMAS):
+                if ax is axes[1]:
+                    c = PAPER.get((chi, g))
+                    ax.add_patch(Rectangle((k + 0.1, i + 0.1), 0.8, 0.8, fc=colour[c] if c else "white", ec="k"))
+                    ax.text(k + 0.5, i + 0.5, c or "not stated", ha="center", va="center", fontsize=8)
+                    continue
+                cls = classes_of(at(rows, chi, g))
+                n = max(len(cls), 1)
+                for j, c in enumerate(cls):
+                    ax.add_patch(Rectangle((k + 0.1 + 0.8 * j / n, i + 0.25), 0.8 / n, 0.5, fc=colour[c.rstrip("*")],
+                                           ec="k", hatch="//" if c.endswith("*") else None))
+                mode, agree = agreement(cls)
+                ax.text(k + 0.5, i + 0.12, f"{agree}/{len(cls)} {mode}" if cls else "not run", ha="center",
+                        fontsize=7)
+    fig.legend(handles=[Patch(color=colour[c], label=c) for c in CLASSES], loc="lower center", ncol=5)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,278 @@
+#!/usr/bin/python3
+"""Tests for the figure tools of issue 13:
+  - figures/tools/track_spots.py (Fig 7: activator domains tracked between outputs) on synthetic
+    run folders: a spot moving at a known speed over a static sheet, a spot carried by a moving
+    tissue (speed over the tissue 0, through a division), and both at once;
+  - figures/tools/tips.py (Fig 6: heads that split) on synthetic shapes: a builder vesicle whose
+    vertices are moved by Gaussian bumps as tests/synthetic_shapes.h does (a round bump, then a
+    stalk with two peaks, then two separate bumps), measured by `turingvertex analyze`;
+  - figures/fig8/grid.py, a smoke run: a 150-cell vesicle's pattern, growth at one chi and gamma
+    to 170 cells (run.stop_cells), the row it writes, that a second call runs nothing, and the
+    tables it writes between the markers of copies of the results.md files.
+The last two need the binary (--bin PATH or $TV_BINARY); without it they are skipped.
+
+run: /usr/bin/python3 scripts/test_figures.py --bin build/turingvertex -v   (~30 s CPU)
+"""
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, ".."))
+sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
+import tips  # noqa: E402
+import track_spots  # noqa: E402
+
+BINARY = os.environ.get("TV_BINARY", "")
+if "--bin" in sys.argv:  # before the classes: their skip decorators read it
+    _i = sys.argv.index("--bin")
+    BINARY = os.path.abspath(sys.argv[_i + 1])
+    del sys.argv[_i:_i + 2]
+
+
+def write_run(folder, frames):
+    """A fake run folder: frames = [(t, {id: (parent, (x, y, z), conc)}, [(a, b), ...])]."""
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "series.csv"), "w") as f:
+        f.write("t,cells\n")
+        for t, cells, _ in frames:
+            f.write(f"{t},{len(cells)}\n")
+    for n, (_, cells, adj) in enumerate(frames):
+        with open(os.path.join(folder, f"cells_{n:04d}.csv"), "w") as f:
+            f.write("id,parent,cx,cy,cz,conc_A\n")
+            for i, (parent, (x, y, z), c) in cells.items():
+                f.write(f"{i},{parent},{x!r},{y!r},{z!r},{c!r}\n")
+        with open(os.path.join(folder, f"adjacency_{n:04d}.csv"), "w") as f:
+            f.write("cell_a,cell_b,shared_area\n")
+            for a, b in adj:
+                f.write(f"{a},{b},1\n")
+
+
+W = 30  # a W x W square sheet of cells at integer points (one cell length apart), 4-neighbours
+
+
+def grid_adjacency():
+    adj = []
+    for i in range(W):
+        for j in range(W):
+            if i + 1 < W:
+                adj.append((i * W + j, (i + 1) * W + j))
+            if j + 1 < W:
+                adj.append((i * W + j, i * W + j + 1))
+    return adj
+
+
+def disc(x, y, centres, r=3.0):
+    return 2.0 if any(math.hypot(x - cx, y - cy) <= r for cx, cy in centres) else 0.1
+
+
+class TrackSpots(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tv_test_track_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp)
+
+    def pair_near(self, step, x, y):
+        """The matched pair of a step whose start lies nearest to (x, y)."""
+        return min(step["pairs"], key=lambda p: math.hypot(p["from"][0] - x, p["from"][1] - y))
+
+    def test_spot_moving_over_a_static_sheet(self):
+        # one spot moving +x at v = 0.5 L/T (one lattice unit per output, dt = 2: its lattice disc is
+        # the same set of cells shifted, so the centroid moves exactly 1), one spot at rest
+        v, dt = 0.5, 2.0
+        frames = []
+        for n in range(8):
+            cells = {i * W + j: (-1, (float(i), float(j), 0.0), disc(i, j, [(5 + v * dt * n, 8), (20, 20)]))
+                     for i in range(W) for j in range(W)}
+            frames.append((dt * n, cells, grid_adjacency()))
+        write_run(self.tmp, frames)
+        r = track_spots.track(self.tmp)
+        self.assertEqual(r["outputs"], 8)
+        self.assertEqual(r["matched_fraction"], 1.0)
+        for n, step in enumerate(r["steps"]):
+            self.assertEqual(step["matched"], 2)
+            moving = self.pair_near(step, 5 + v * dt * n, 8)
+            self.assertAlmostEqual(moving["speed_raw"], v, places=12)
+            self.assertAlmostEqual(moving["speed_tissue"], v, places=12)  # the cells stand still
+            rest = self.pair_near(step, 20, 20)
+            self.assertAlmostEqual(rest["speed_tissue"], 0.0, places=12)
+
+    def test_off_lattice_speed_within_the_discretisation(self):
+        # v = 0.37 L/T, dt = 5: the lattice disc's centroid lies within 0.27 of its centre (radius 3,
+        # ~29 cells; 0.263 the largest over 1000 offsets scanned), so each pair's speed is within
+        # 2 x 0.27 / dt = 0.108 of v, and their mean (the displacements all point +x and add up)
+        # within 2 x 0.27 / (9 dt) = 0.012
+        v, dt = 0.37, 5.0
+        frames = [(dt * n, {i * W + j: (-1, (float(i), float(j), 0.0), disc(i, j, [(4 + v * dt * n, 15)]))
+                            for i in range(W) for j in range(W)}, grid_adjacency()) for n in range(10)]
+        write_run(self.tmp, frames)
+        r = track_spots.track(self.tmp, gate=4.0)
+        self.assertEqual(r["pairs"], 9)
+        for step in r["steps"]:
+            self.assertLess(abs(step["pairs"][0]["speed_tissue"] - v), 0.108)
+        self.assertLess(abs(r["speed_tissue_mean"] - v), 0.012)
+
+    def test_spot_carried_by_the_tissue_and_through_a_division(self):
+        # the tissue moves +x at u = 0.3 L/T with the spot on the same cells: raw speed u, speed over
+        # the tissue 0; at output 2 a spot cell divides (two new ids, parent the old one; the mother's id is gone)
+        u, dt = 0.3, 1.0
+        on = {i * W + j for i in range(W) for j in range(W) if math.hypot(i - 10, j - 10) <= 3}
+        mother = 10 * W + 10
+        frames = []
+        for n in range(5):
+            cells = {}
+            for i in range(W):
+                for j in range(W):
+                    k = i * W + j
+                    pos = (i + u * dt * n, float(j), 0.0)
+                    c = 2.0 if k in on else 0.1
+                    if k == mother and n >= 2:  # daughters at the mother's place, +-0.25 in y
+                        cells[5000] = (k, (pos[0], j - 0.25, 0.0), c)
+                        cells[5001] = (k, (pos[0], j + 0.25, 0.0), c)
+                    else:
+                        cells[k] = (-1, pos, c)
+            adj = [(a, b) for a, b in grid_adjacency() if n < 2 or mother not in (a, b)]
+            if n >= 2:
+                adj += [(5000, 5001), (5000, mother - 1), (5001, mother + 1), (5000, mother - W), (5001, mother + W)]
+            frames.append((dt * n, cells, adj))
+        write_run(self.tmp, frames)
+        r = track_spots.track(self.tmp)
+        self.assertEqual(r["pairs"], 4)
+        for step in r["steps"]:
+            p = step["pairs"][0]
+            self.assertAlmostEqual(p["speed_raw"], u, places=9)
+            self.assertAlmostEqual(p["speed_tissue"], 0.0, places=9)
+
+    def test_moving_spot_on_a_moving_tissue(self):
+        # the tissue moves +y at u = 0.25, the spot moves +x over it by one cell per output (dt = 2:
+        # v = 0.5): speed over the tissue v, raw speed |(v, u)|
+        u, v, dt = 0.25, 0.5, 2.0
+        frames = [(dt * n, {i * W + j: (-1, (float(i), j + u * dt * n, 0.0), disc(i, j, [(5 + v * dt * n, 12)]))
+                            for i in range(W) for j in range(W)}, grid_adjacency()) for n in range(6)]
+        write_run(self.tmp, frames)
+        r = track_spots.track(self.tmp)
+        self.assertAlmostEqual(r["speed_tissue_median"], v, places=9)
+        self.assertAlmostEqual(r["speed_raw_median"], math.hypot(u, v), places=9)
+
+    def test_gate_leaves_a_jump_unmatched(self):
+        # a spot that jumps 10 L between outputs (beyond the gate of 4) is one vanished + one appeared
+        frames = [(float(n), {i * W + j: (-1, (float(i), float(j), 0.0), disc(i, j, [(5 + 10 * n, 8)]))
+                              for i in range(W) for j in range(W)}, grid_adjacency()) for n in range(2)]
+        write_run(self.tmp, frames)
+        r = track_spots.track(self.tmp, gate=4.0)
+        self.assertEqual((r["steps"][0]["matched"], r["steps"][0]["vanished"], r["steps"][0]["appeared"]), (0, 1, 1))
+        self.assertIsNone(r["speed_tissue_median"])
+        self.assertEqual(r["matched_fraction"], 0.0)
+
+
+def bump_obj(base_lines, centre, bumps, path):
+    """The builder vesicle's OBJ with each vertex moved radially by sum h exp(-theta^2 / (2 w^2))
+    (tests/synthetic_shapes.h's bumped_vesicle)."""
+    def unit(a):
+        n = math.sqrt(sum(x * x for x in a))
+        return [x / n for x in a]
+    out = []
+    for line in base_lines:
+        if line.startswith("v "):
+            p = [float(x) for x in line.split()[1:4]]
+            d = [p[i] - centre[i] for i in range(3)]
+            u = unit(d)
+            dr = 0.0
+            for direction, h, w in bumps:
+                b = unit(direction)
+                th = math.acos(max(-1.0, min(1.0, sum(u[i] * b[i] for i in range(3)))))
+                dr += h * math.exp(-th * th / (2 * w * w))
+            line = "v %.17g %.17g %.17g" % tuple(centre[i] + d[i] + dr * u[i] for i in range(3))
+        out.append(line)
+    with open(path, "w") as f:
+        f.write("\n".join(out))
+
+
+@unittest.skipUnless(BINARY, "needs the turingvertex binary (--bin or TV_BINARY)")
+class Tips(unittest.TestCase):
+    def test_a_head_that_splits_then_separates(self):
+        # a round bump at +x beside one at -x; then +x becomes a stalk with two peaks (one protrusion,
+        # two tips: a head split); then the two peaks stand alone (two protrusions: a separation,
+        # no new tip); -x stays as it is. Shapes as tests/test_classify.cpp's (1000 cells, radius ~9).
+        tmp = tempfile.mkdtemp(prefix="tv_test_tips_")
+        try:
+            base = os.path.join(tmp, "v.obj")
+            subprocess.run([BINARY, "generate", "vesicle", "--cells", "1000", "--seed", "3", "-o", base],
+                           check=True, capture_output=True)
+            with open(base) as f:
+                lines = f.read().split("\n")
+            vs = [[float(x) for x in l.split()[1:4]] for l in lines if l.startswith("v ")]
+            centre = [sum(v[d] for v in vs) / len(vs) for d in range(3)]
+            X, mX, up, down = (1, 0, 0), (-1, 0, 0), (1, 0.45, 0), (1, -0.45, 0)
+            shapes = [[(X, 3.5, 0.2), (mX, 3.5, 0.2)],
+                      [(X, 3, 0.4), (up, 3.5, 0.15), (down, 3.5, 0.15), (mX, 3.5, 0.2)],
+                      [(up, 3.5, 0.15), (down, 3.5, 0.15), (mX, 3.5, 0.2)]]
+            files = []
+            for n, b in enumerate(shapes):
+                files.append(os.path.join(tmp, f"s{n}.obj"))
+                bump_obj(lines, centre, b, files[-1])
+            r = tips.track(tips.analyze_run(BINARY, *files))
+            self.assertEqual([s["protrusions"] for s in r["states"]], [2, 2, 3], json.dumps(r["states"]))
+            self.assertEqual([s["tips_max"] for s in r["states"]], [1, 2, 1])
+            self.assertEqual([(s["head_splits"], s["separations"], s["sprouted"]) for s in r["steps"]],
+                             [(1, 0, 0), (0, 1, 0)], json.dumps(r["steps"]))
+            self.assertEqual((r["head_splits"], r["separations"], r["tips_max"]), (1, 1, 2))
+        finally:
+            shutil.rmtree(tmp)
+
+
+@unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",
+                     "needs the turingvertex binary (--bin or TV_BINARY); TV_FIG_SMOKE=0 skips it")
+class GridSmoke(unittest.TestCase):
+    def test_grid_runs_resumes_and_writes_tables(self):
+        tmp = tempfile.mkdtemp(prefix="tv_test_grid_")
+        try:
+            for fig in ("fig5", "fig6", "fig7", "fig8"):  # the tables go into copies
+                os.makedirs(os.path.join(tmp, "figures", fig))
+                shutil.copy(os.path.join(ROOT, "figures", fig, "results.md"), os.path.join(tmp, "figures", fig))
+            out, csv_path = os.path.join(tmp, "runs"), os.path.join(tmp, "replicates.csv")
+            cmd = ["nice", "-n", "5", sys.executable, os.path.join(ROOT, "figures", "fig8", "grid.py"),
+                   "--chi", "0.01", "--gamma", "1", "--seeds", "1", "--cells0", "150", "--stop-cells", "170",
+                   "--t-max", "200", "--jobs", "1", "--bin", BINARY, "--out", out, "--csv", csv_path,
+                   "--md-root", tmp]
+            subprocess.run(cmd, check=True, capture_output=True)
+            with open(csv_path, newline="") as f:
+                rows = list(csv.DictReader(f))
+            self.assertEqual(len(rows), 1)
+            r = rows[0]
+            self.assertEqual((r["chi"], r["gamma"], r["seed"], r["status"], r["reached"]), ("0.01", "1", "1", "ok", "1"))
+            self.assertGreaterEqual(int(r["cells"]), 170)
+            self.assertLess(float(r["t_stop"]), 200)
+            self.assertIn(r["class"], ("protrusion", "thin_tube", "thick_tube", "undulation", "none"))
+            for k in ("cpu_s", "cpu_s_pattern", "undulation", "spots", "head_splits", "max_length"):
+                self.assertNotEqual(r[k], "", k)
+            summary = os.path.join(out, "grow", "chi0.01_gamma1_cells150_stop170_seed1", "summary.json")
+            with open(summary) as f:
+                s = json.load(f)
+            self.assertEqual(s["stop"]["cells"], int(r["cells"]))
+            self.assertAlmostEqual(s["stop"]["t"], float(r["t_stop"]), places=6)
+            # resumable: a second call finds both runs ok and runs neither again
+            before = os.path.getmtime(summary)
+            time.sleep(0.01)
+            subprocess.run(cmd, check=True, capture_output=True)
+            self.assertEqual(os.path.getmtime(summary), before)
+            with open(os.path.join(tmp, "figures", "fig8", "results.md")) as f:
+                doc = f.read()
+            self.assertIn(f"| 0.01 | not run | {r['class']} (agree 1/1: {r['class']}); paper: thin_tube", doc)
+            with open(os.path.join(tmp, "figures", "fig5", "results.md")) as f:
+                self.assertIn("fewer than 2 paired seeds", f.read())
+            self.assertTrue(os.path.getsize(os.path.join(tmp, "figures", "fig8", "grid_classes.png")) > 1000)
+        finally:
+            shutil.rmtree(tmp)
+
+
+if __name__ == "__main__":
+    unittest.main()
