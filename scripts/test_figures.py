@@ -6,12 +6,12 @@
   - figures/tools/tips.py (Fig 6: heads that split) on synthetic shapes: a builder vesicle whose
     vertices are moved by Gaussian bumps as tests/synthetic_shapes.h does (a round bump, then a
     stalk with two peaks, then two separate bumps), measured by `turingvertex analyze`;
-  - figures/fig8/grid.py, a smoke run: a 150-cell vesicle's pattern, growth at one chi and gamma
-    to 170 cells (run.stop_cells), the row it writes, that a second call runs nothing, and the
-    tables it writes between the markers of copies of the results.md files.
+  - figures/fig8/grid.py, a smoke run: a 150-cell vesicle's pattern (t = 500), growth at one chi
+    and gamma to 162 cells (run.stop_cells), the row it writes, that a second call runs nothing,
+    and the tables it writes between the markers of copies of the results.md files.
 The last two need the binary (--bin PATH or $TV_BINARY); without it they are skipped.
 
-run: /usr/bin/python3 scripts/test_figures.py --bin build/turingvertex -v   (~30 s CPU)
+run: /usr/bin/python3 scripts/test_figures.py --bin build/turingvertex -v   (~6 s CPU)
 """
 import csv
 import json
@@ -240,21 +240,21 @@ class GridSmoke(unittest.TestCase):
                 shutil.copy(os.path.join(ROOT, "figures", fig, "results.md"), os.path.join(tmp, "figures", fig))
             out, csv_path = os.path.join(tmp, "runs"), os.path.join(tmp, "replicates.csv")
             cmd = ["nice", "-n", "5", sys.executable, os.path.join(ROOT, "figures", "fig8", "grid.py"),
-                   "--chi", "0.01", "--gamma", "1", "--seeds", "1", "--cells0", "150", "--stop-cells", "170",
-                   "--t-max", "200", "--jobs", "1", "--bin", BINARY, "--out", out, "--csv", csv_path,
-                   "--md-root", tmp]
+                   "--chi", "0.01", "--gamma", "1", "--seeds", "1", "--cells0", "150", "--stop-cells", "162",
+                   "--t-max", "200", "--pattern-t-end", "500", "--jobs", "1", "--bin", BINARY, "--out", out,
+                   "--csv", csv_path, "--md-root", tmp]
             subprocess.run(cmd, check=True, capture_output=True)
             with open(csv_path, newline="") as f:
                 rows = list(csv.DictReader(f))
             self.assertEqual(len(rows), 1)
             r = rows[0]
             self.assertEqual((r["chi"], r["gamma"], r["seed"], r["status"], r["reached"]), ("0.01", "1", "1", "ok", "1"))
-            self.assertGreaterEqual(int(r["cells"]), 170)
+            self.assertGreaterEqual(int(r["cells"]), 162)
             self.assertLess(float(r["t_stop"]), 200)
             self.assertIn(r["class"], ("protrusion", "thin_tube", "thick_tube", "undulation", "none"))
             for k in ("cpu_s", "cpu_s_pattern", "undulation", "spots", "head_splits", "max_length"):
                 self.assertNotEqual(r[k], "", k)
-            summary = os.path.join(out, "grow", "chi0.01_gamma1_cells150_stop170_seed1", "summary.json")
+            summary = os.path.join(out, "grow", "chi0.01_gamma1_cells150_stop162_seed1", "summary.json")
             with open(summary) as f:
                 s = json.load(f)
             self.assertEqual(s["stop"]["cells"], int(r["cells"]))
