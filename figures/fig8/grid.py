@@ -244,23 +244,32 @@ def measures(rows):
     return "\n".join(lines) + "\n"
 
 
+def paired_ratios(rows, key):
+    """Per seed with both runs at the stop size: (thin value, thick value, thick / thin) of a column."""
+    def by_seed(chi, gamma):
+        return {int(r["seed"]): float(r[key]) for r in done(rows, chi, gamma) if r.get(key) not in (None, "")}
+    thick, thin = by_seed("0.1", "1"), by_seed("0.01", "100")
+    return [(thin[s], thick[s], thick[s] / thin[s]) for s in sorted(set(thick) & set(thin)) if thin[s] > 0]
+
+
 def ratio_table(rows):
-    """Fig 5: thick (chi 0.1, gamma 1) / thin (chi 0.01, gamma 100) median protrusion diameter, per seed."""
-    thick = {int(r["seed"]): float(r["median_diameter"]) for r in done(rows, "0.1", "1") if r.get("median_diameter")}
-    thin = {int(r["seed"]): float(r["median_diameter"]) for r in done(rows, "0.01", "100") if r.get("median_diameter")}
-    seeds = sorted(set(thick) & set(thin))
-    ratios = [thick[s] / thin[s] for s in seeds if thin[s] > 0]
-    lines = ["| measure (at the stop size) | thin: χ = 0.01, γ = 100 | thick: χ = 0.1, γ = 1 | ratio thick / thin | paper |",
-             "|---|---|---|---|---|"]
-    each = ", ".join(f"{x:.2f}" for x in ratios)
-    lines.append(f"| median protrusion diameter, mean ± 95 % half-width over {len(seeds)} paired seeds | "
-                 f"{fmt([thin[s] for s in seeds])} | {fmt([thick[s] for s in seeds])} | "
-                 f"{fmt(ratios)}{' (' + each + ')' if ratios else ''} | ≈ 1.8 |")
+    """Fig 5: thick (chi 0.1, gamma 1) over thin (chi 0.01, gamma 100) diameters, paired by seed. The
+    verdict is on the median protrusion diameter (every protrusion: at the stop size not all are
+    tubes yet); the mean diameter of the tubes (aspect >= 1) beside it, where both runs have tubes."""
+    lines = ["| measure (at the stop size), mean ± 95 % half-width over paired seeds | seeds | thin: χ = 0.01, γ = 100 "
+             "| thick: χ = 0.1, γ = 1 | ratio thick / thin (each seed) | paper |", "|---|---|---|---|---|---|"]
+    for key, what in (("median_diameter", "median protrusion diameter"),
+                      ("mean_tube_diameter", "mean tube diameter (aspect ≥ 1)")):
+        p = [x for x in paired_ratios(rows, key) if x[0] > 0 and x[1] > 0]
+        each = ", ".join(f"{x[2]:.2f}" for x in p)
+        lines.append(f"| {what} | {len(p)} | {fmt([x[0] for x in p])} | {fmt([x[1] for x in p])} | "
+                     f"{fmt([x[2] for x in p])}{' (' + each + ')' if p else ''} | ≈ 1.8 |")
+    ratios = [x[2] for x in paired_ratios(rows, "median_diameter")]
     verdict = "not yet judged (fewer than 2 paired seeds)"
     if len(ratios) >= 2:
         m, h = interval(ratios)
-        verdict = ("reproduced: 1.8 lies in the interval" if m - h <= 1.8 <= m + h else
-                   f"not: the interval {m - h:.2f} … {m + h:.2f} excludes 1.8")
+        verdict = ("reproduced: 1.8 lies in the interval of the median-diameter ratio" if m - h <= 1.8 <= m + h else
+                   f"not: the median-diameter ratio's interval {m - h:.2f} … {m + h:.2f} excludes 1.8")
     lines += ["", f"Verdict: {verdict}."]
     return "\n".join(lines) + "\n"
 
