@@ -254,6 +254,13 @@ class GridSmoke(unittest.TestCase):
             self.assertIn(r["class"], ("protrusion", "thin_tube", "thick_tube", "undulation", "none"))
             for k in ("cpu_s", "cpu_s_pattern", "undulation", "spots", "head_splits", "max_length"):
                 self.assertNotEqual(r[k], "", k)
+            with open(os.path.join(tmp, "tips_over_time.csv"), newline="") as f:
+                series = list(csv.DictReader(f))
+            self.assertEqual(float(series[0]["t"]), 0.0)  # every output of the run, the stop last
+            self.assertAlmostEqual(float(series[-1]["t"]), float(r["t_stop"]), places=6)
+            self.assertEqual(int(series[-1]["cells"]), int(r["cells"]))
+            with open(os.path.join(tmp, "spots_over_time.csv"), newline="") as f:
+                self.assertEqual(len(list(csv.DictReader(f))), len(series) - 1)
             summary = os.path.join(out, "grow", "chi0.01_gamma1_cells150_stop162_seed1", "summary.json")
             with open(summary) as f:
                 s = json.load(f)

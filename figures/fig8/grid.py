@@ -7,7 +7,8 @@ or --t-max. `turingvertex analyze` at that snapshot gives the class (figures/REA
 the measures it came from; the run's outputs give the activator domains' speed over the tissue
 (figures/tools/track_spots.py, Fig 7's mechanism) and the heads that split (figures/tools/tips.py,
 Fig 6's). One row per growth run in figures/fig8/replicates.csv (rows of other grid points or seeds
-are kept), then the tables:
+are kept), one row per output in tips_over_time.csv (protrusions, tips, heads that split) and per
+pair of outputs in spots_over_time.csv (spots matched, their speed) beside it, then the tables:
   figures/fig8/results.md  (between its "grid" markers): the diagram, per grid point the class of
                            each seed, their agreement and the paper's class; the measures;
   figures/fig8/grid_classes.png: the same diagram beside the paper's;
@@ -55,6 +56,12 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
            "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps"]
+# Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
+# next to replicates.csv.
+TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
+                "separations", "sprouted"]
+SPOT_COLUMNS = ["chi", "gamma", "seed", "t_from", "t_to", "spots_from", "spots_to", "matched", "speed_tissue_median",
+                "speed_raw_median"]
 
 
 def run(binary, scene, folder, sets):
@@ -116,9 +123,28 @@ def grow(a, chi, gamma, seed, ps):
                 "spots_matched": round(tr["matched_fraction"], 3) if tr["pairs"] else ""})
     tp = tips.track(tips.analyze_run(a.bin, d))
     row.update({"tips_max": tp["tips_max"], "head_splits": tp["head_splits"], "separations": tp["separations"]})
+    key = {"chi": chi, "gamma": gamma, "seed": seed}
+    row["_tips"] = [{**key, "t": round(x["t"], 6), "cells": x["cells"], "protrusions": x["protrusions"],
+                     "tips_mean": round(x["tips_mean"], 3), "tips_max": x["tips_max"], "branched": x["branched"]}
+                    for x in tp["states"]]
+    for k, st in enumerate(tp["steps"]):  # step k leads to state k + 1
+        row["_tips"][k + 1].update({c: st[c] for c in ("head_splits", "separations", "sprouted")})
+    times = track_spots.read_times(d)
+    row["_spots"] = [{**key, "t_from": round(times[x["from"]], 6), "t_to": round(times[x["to"]], 6),
+                      "spots_from": x["spots_from"], "spots_to": x["spots_to"], "matched": x["matched"],
+                      "speed_tissue_median": _r(x["speed_tissue_median"]), "speed_raw_median": _r(x["speed_raw_median"])}
+                     for x in tr["steps"]]
     print(f"chi {chi} gamma {gamma} seed {seed}: {s['status']}, {row['cells']} cells at t = {s['t']:.4g}, "
           f"{row['class']}, {row['cpu_s']} s CPU", file=sys.stderr)
     return row
+
+
+def write_series(path, rows, columns):
+    rows.sort(key=lambda r: (float(r["chi"]), float(r["gamma"]), int(r["seed"]), float(r.get("t", r.get("t_to", 0)))))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
 
 
 def _r(x, n=4):
@@ -168,6 +194,12 @@ def main():
         keys = {(r["chi"], r["gamma"], int(r["seed"])) for r in new}
         rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
         write_rows(a.csv, rows)
+        here = os.path.dirname(os.path.abspath(a.csv))
+        for name, part, cols in (("tips_over_time.csv", "_tips", TIPS_COLUMNS),
+                                 ("spots_over_time.csv", "_spots", SPOT_COLUMNS)):
+            path = os.path.join(here, name)
+            old = [r for r in read_rows(path) if (r["chi"], r["gamma"], int(r["seed"])) not in keys]
+            write_series(path, old + [x for r in new for x in r.get(part, [])], cols)
     write_tables(read_rows(a.csv), a.md_root)
 
 
