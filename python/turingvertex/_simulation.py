@@ -73,7 +73,7 @@ class Simulation:
 
     @property
     def status(self):
-        """'running', 'ok' (t_end reached), 'stopped' or 'failed' (see error)."""
+        """'running', 'ok' (t_end or run.stop_cells reached), 'stopped' or 'failed' (see error)."""
         return self._sim.status
 
     @property
@@ -94,8 +94,8 @@ class Simulation:
 
     def step(self):
         """One coupling step (run.dt; a chemistry-only scene steps from output to output), then
-        the stages and outputs due. Returns False once t_end is reached. Raises SimulationError
-        when a guard stopped the run."""
+        the stages and outputs due. Returns False once t_end (or run.stop_cells) is reached.
+        Raises SimulationError when a guard stopped the run."""
         more = self._sim.step()
         self._check()
         return more
