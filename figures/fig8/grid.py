@@ -82,7 +82,11 @@ def pattern(a, chi, seed):
             f"run.name=fig8_pattern_chi{chi}_seed{seed}"]
     if a.pattern_t_end:
         sets += [f"run.t_end={a.pattern_t_end}", f"output.every={a.pattern_t_end}"]
-    return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), sets)
+    try:
+        return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), sets)
+    except RuntimeError as e:  # no summary.json (the binary refused to start): the other runs go on
+        print(e, file=sys.stderr)
+        return {"status": "failed", "cpu_s": 0.0}
 
 
 def analyze(binary, checkpoint):
@@ -99,6 +103,15 @@ def grow(a, chi, gamma, seed, ps):
         return row
     pdir = pattern_dir(a, chi, seed)
     d = grow_dir(a, chi, gamma, seed)
+    try:
+        return grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row)
+    except (RuntimeError, subprocess.CalledProcessError) as e:  # recorded; the other runs go on
+        print(f"chi {chi} gamma {gamma} seed {seed}: {e}", file=sys.stderr)
+        row["status"] = row.get("status") or "failed"
+        return row
+
+
+def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
     s = run(a.bin, "grow.toml", d, [f"tissue.path={os.path.join(pdir, ps['last_checkpoint'])}",
                                      f"turing.chi={chi}", f"turing.gamma={gamma}", f"run.seed={seed}",
                                      f"run.stop_cells={a.stop_cells}", f"run.t_end={a.t_max}",
@@ -184,6 +197,9 @@ def main():
     a = ap.parse_args()
     if not a.tables:
         a.bin = os.path.abspath(a.bin)
+        if not os.access(a.bin, os.X_OK):
+            print(f"error: {a.bin}: no turingvertex binary there (build it: bash scripts/setup.sh build)", file=sys.stderr)
+            sys.exit(2)
         os.makedirs(a.out, exist_ok=True)
         seeds = range(1, a.seeds + 1)
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
