@@ -557,6 +557,55 @@ TEST(Turing, Ros2IsSecondOrder) {
   EXPECT_LT(a6, a3 / 10) << a3 << " " << a6;
 }
 
+// Observed orders of euler, imex, imex2 and ros2 (controller off: fixed steps) at gamma = 1 on a
+// small tissue over one time unit, with a tolerance derived from the runs instead of a fixed one.
+// With e(h) = C h^p (1 + D h + ...), the observed order p_k = log2(e(h_k) / e(h_k / 2)) deviates from
+// p by ~D h_k / (2 ln 2), halving with each halving of h; so at the finest pair |p_2 - p| is about
+// |p_1 - p_2| (the drift between the two pairs). The reference's own error e_ref (estimated from a
+// second reference at twice its step: their difference is ~3 e_ref for a second-order method) can
+// shift each log2 ratio by up to log2((e + e_ref) / (e - e_ref)) at the finest error e. Tolerance:
+// twice the drift plus twice that shift. The drift itself must be small (the runs are in their
+// asymptotic range), or the check would be vacuous.
+TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
+  Tissue t = distorted_block(4, 4, 1, 0.1, 5);
+  const Geometry g = geom(t);
+  auto run = [&](const char* integ, double dt) {
+    chem::Params q;
+    q.chi = 0.1;
+    q.gamma = 1;
+    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
+    q.integrator = integ;
+    q.dt = dt;
+    q.step_tolerance = 1e10;  // ros2: every step accepted at the largest step dt
+    chem::Turing tur(q);
+    tur.initialise(t, g, 9);
+    for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];  // rho_I in [0.5, 2.5]
+    tur.set_adaptive_step(dt);
+    tur.advance(t, g, 1.0);
+    return Eigen::MatrixXd(t.state.m);
+  };
+  const Eigen::MatrixXd ref = run("imex2", 5e-5), ref2 = run("imex2", 1e-4);
+  const double e_ref = (ref2 - ref).norm() / 3;
+  struct Case {
+    const char* integ;
+    double h;
+    double order;
+  };
+  for (const Case& c :
+       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.04, 2}}) {
+    const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
+                 e2 = (run(c.integ, c.h / 4) - ref).norm();
+    ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
+    const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
+    const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
+    EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
+    EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
+        << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
+    std::printf("%-6s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, p1, p2, c.order,
+                2 * drift + 2 * shift);
+  }
+}
+
 // The extreme case of docs/model.md §4: gamma = 100 from the paper's random start (rho_I uniform on
 // [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
 // dt = 5e-6 (below the reaction limit 1.4e-5 of this start); its own error is estimated by
