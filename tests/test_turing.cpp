@@ -592,7 +592,7 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     double order;
   };
   for (const Case& c :
-       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.04, 2}}) {
+       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.02, 2}}) {
     const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
                  e2 = (run(c.integ, c.h / 4) - ref).norm();
     ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
