@@ -64,7 +64,7 @@ class Study:
                 r[k] = num(r[k])
             for k in ("steps", "check_steps", "spots"):
                 r[k] = int(r[k])
-        self.horizon = read(folder, "chemistry_horizon.csv")
+        self.horizon = [r for r in read(folder, "chemistry_horizon.csv") if float(r["gamma"]) == 1]
         self.gammas = sorted({r["gamma"] for r in self.rows})
         self.chis = sorted({r["chi"] for r in self.rows})
 
@@ -200,7 +200,7 @@ def summary_table(study):
                     r = pick[0]
                     err = sci(r["error"]) if r["status"] == "ok" else "blows up"
                     if r["status"] == "ok" and r["spots"] != study.reference(chi)["spots"]:
-                        err += f" ({r['spots']} spots)"
+                        err += f" ({r['spots']} spot{'' if r['spots'] == 1 else 's'})"
                     cpu = f"{r['cpu_s']:.3g}"
                 else:
                     err, cpu = "not run", "—"
@@ -281,8 +281,9 @@ def main():
                           ("summary", summary_table(study)), ("cheapest", cheapest_table(study)),
                           ("euler_limit", euler_limit_table(folder)), ("extremes", extremes_table(folder))):
             write_between_markers(readme, f"<!-- BEGIN {key} -->", f"<!-- END {key} -->", text)
+        spread = scaling_spread(study)
         write_between_markers(readme, "<!-- BEGIN scaling -->", "<!-- END scaling -->",
-                              f"{sci(scaling_spread(study))}\n")
+                              (f"{sci(spread)}" if spread > 0 else "0 (identical to the 6 digits written)") + "\n")
         print("wrote tables into", readme)
 
 
