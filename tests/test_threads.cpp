@@ -7,14 +7,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "geometry/builders.h"
+#include "geometry/geometry.h"
 #include "geometry/tissue.h"
 #include "src/mechanics/parallel.h"
 #include "src/run/coupled_bench.h"
 #include "src/run/run.h"
 #include "src/scene/scene.h"
+#include "src/turing/turing.h"
 #include "tests/test_files.h"
 
 namespace fs = std::filesystem;
@@ -63,6 +66,40 @@ TEST(Threads, CoupledStepsBitIdenticalForOneAndTwoThreads) {
   EXPECT_TRUE(same_bits(one.T.state.m, two.T.state.m));
   EXPECT_EQ(one.T.state.v_eq, two.T.state.v_eq);  // exact: operator== on doubles
   EXPECT_NE(start.X.cols(), one.T.X.cols());
+}
+
+// The chemistry alone (src/turing/: concentrations, reactions, transport, the ros2 Jacobian,
+// block-Jacobi preconditioner and its application) on 1 and 2 threads: every integrator gives
+// the same bits. More than 2 x 512 cells, so the per-cell passes really split (parallel.h).
+std::string chemistry_state(const char* integrator, const char* linear_solver, int threads) {
+  const tv::mech::ThreadLimit limit(threads);
+  tv::Tissue t = tv::Tissue::from_polys(tv::build_block(12, 12, 8));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.08, 0.08);
+  for (Eigen::Index i = 0; i < t.X.size(); ++i) t.X.data()[i] += u(rng);  // unequal volumes and areas
+  tv::Geometry g;
+  tv::compute_geometry(t.topo, t.X, g);
+  tv::chem::Params p;
+  p.integrator = integrator;
+  p.linear_solver = linear_solver;
+  p.gamma = 10;
+  p.dt = 2e-4;
+  p.threads = threads;
+  p.init = "constant";
+  tv::chem::Turing tur(p);
+  tur.initialise(t, g, 3);
+  for (Eigen::Index i = 0; i < t.state.m.size(); ++i) t.state.m.data()[i] *= 1.0 + 2.0 * u(rng);  // +-16 %
+  const Eigen::MatrixXd m0 = t.state.m;
+  tur.advance(t, g, 0.001);  // 5 fixed steps
+  EXPECT_GT((t.state.m - m0).cwiseAbs().maxCoeff(), 1e-6) << integrator;  // the state moved
+  return std::string(reinterpret_cast<const char*>(t.state.m.data()), sizeof(double) * t.state.m.size());
+}
+
+TEST(Threads, ChemistryBitIdenticalForOneAndTwoThreads) {
+  ASSERT_GT(12 * 12 * 8, 2 * 512);
+  for (const char* in : {"euler", "imex", "imex2", "split", "ros2"})
+    EXPECT_EQ(chemistry_state(in, "iterative", 1), chemistry_state(in, "iterative", 2)) << in;
+  EXPECT_EQ(chemistry_state("ros2", "direct", 1), chemistry_state("ros2", "direct", 2));
 }
 
 using tv::test::slurp;

@@ -22,6 +22,7 @@
 #include "src/mechanics/mechanics.h"
 #include "src/mechanics/parallel.h"
 #include "src/run/coupled_bench.h"
+#include "src/run/setup.h"
 
 namespace {
 
@@ -95,6 +96,7 @@ int run_coupled_bench(const std::string& path, long steps, int threads, const st
 // One timed pass (geometry, gradient or step): the median and the fastest of `repeat` runs.
 struct PassTiming {
   double median = 0, fastest = 0, setup_s = 0;
+  double cpu_median = 0;  // process CPU time (all threads) per run, median
   long iterations = 0;  // step: friction solver iterations over the timed runs
 };
 
@@ -124,14 +126,20 @@ PassTiming time_pass(const std::string& what, tv::Tissue& t, const std::string& 
   };
   once();  // warm-up (first step also pays the first evaluation)
   iterations = 0;
-  std::vector<double> sec;
+  std::vector<double> sec, cpu;
   for (int r = 0; r < repeat; ++r) {
     const auto a = clock::now();
+    const double c0 = tv::run::process_cpu_seconds();
     once();
+    cpu.push_back(tv::run::process_cpu_seconds() - c0);
     sec.push_back(std::chrono::duration<double>(clock::now() - a).count());
   }
-  std::sort(sec.begin(), sec.end());
-  out.median = sec.size() % 2 ? sec[sec.size() / 2] : 0.5 * (sec[sec.size() / 2 - 1] + sec[sec.size() / 2]);
+  auto median_of = [](std::vector<double>& x) {
+    std::sort(x.begin(), x.end());
+    return x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
+  };
+  out.median = median_of(sec);
+  out.cpu_median = median_of(cpu);
   out.fastest = sec.front();
   out.iterations = iterations;
   return out;
@@ -148,6 +156,8 @@ void print_pass(const std::string& what, const std::string& path, const std::str
               << ",\"seconds_median\":" << tv::json::num(median)
               << ",\"seconds_min\":" << tv::json::num(r.fastest)
               << ",\"us_per_vertex\":" << tv::json::num(1e6 * median / nv)
+              << ",\"cpu_seconds_median\":" << tv::json::num(r.cpu_median)
+              << ",\"cpu_us_per_vertex\":" << tv::json::num(1e6 * r.cpu_median / nv)
               << ",\"solver\":" << tv::json::str(solver) << ",\"setup_seconds\":" << tv::json::num(setup_s)
               << ",\"solver_iterations_mean\":"
               << tv::json::num(what == "step" ? double(iterations) / repeat : 0.0) << "}\n";
@@ -156,6 +166,7 @@ void print_pass(const std::string& what, const std::string& path, const std::str
                 threads, what == "step" ? (", solver " + solver).c_str() : "");
     std::printf("median %.6g s (min %.6g s) over %d runs = %.4g us per vertex\n", median, r.fastest, repeat,
                 1e6 * median / nv);
+    std::printf("CPU (all threads) median %.6g s = %.4g us per vertex\n", r.cpu_median, 1e6 * r.cpu_median / nv);
     std::printf("setup (friction operator + factorisation): %.6g s\n", setup_s);
     if (what == "step") std::printf("friction solver iterations per step: %.1f\n", double(iterations) / repeat);
   }

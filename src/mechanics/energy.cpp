@@ -39,6 +39,21 @@ struct CornerGeometry {
 
 inline Vec3 unit_or_zero(const Vec3& v, double norm) { return norm > 0 ? Vec3(v / norm) : Vec3::Zero(); }
 
+// One face's vertex positions, gathered once from X into contiguous scratch (a chunk of a
+// parallel pass owns one): the face passes read each corner's position two to four times, and
+// X is read in face order, i.e. scattered. Copies only: the arithmetic is unchanged.
+struct FaceScratch {
+  std::vector<Vec3> r, out;
+  const Vec3* gather(const Positions& X, const int* loop, int n) {
+    if (static_cast<int>(r.size()) < n) {
+      r.resize(static_cast<std::size_t>(n));
+      out.resize(static_cast<std::size_t>(n));
+    }
+    for (int k = 0; k < n; ++k) r[k] = X.col(loop[k]);
+    return r.data();
+  }
+};
+
 // The forward pass (compute_mechanics_geometry), with the corner quantities when `corners`.
 void forward_pass(const Compiled& c, const Positions& X, Geometry& g, int threads, CornerGeometry* corners) {
   const int nf = c.num_faces, nc = c.num_cells;
@@ -47,16 +62,18 @@ void forward_pass(const Compiled& c, const Positions& X, Geometry& g, int thread
   const int* fp = c.face_ptr.data();
   if (corners) corners->resize(c);
   parallel_range(nf, threads, [&](int f0, int f1) {
+    FaceScratch scratch;
     for (int f = f0; f < f1; ++f) {
       const int b = fp[f], n = fp[f + 1] - b;
+      const Vec3* r = scratch.gather(X, fv + b, n);
       double* len = corners ? corners->edge_length.data() + b : nullptr;
       const Vec3 rc = length_weighted_centre(
-          n, [&](int k) { return Vec3(X.col(fv[b + k])); }, len, corners ? &corners->perimeter[f] : nullptr);
+          n, [&](int k) { return r[k]; }, len, corners ? &corners->perimeter[f] : nullptr);
       Vec3 vec = Vec3::Zero(), rr = Vec3::Zero();
       double area = 0;
       for (int k = 0; k < n; ++k) {
-        const Vec3 ra = X.col(fv[b + k]);
-        const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+        const Vec3& ra = r[k];
+        const Vec3& rb = r[k + 1 == n ? 0 : k + 1];
         const Vec3 cr = (ra - rc).cross(rb - rc);
         const double crn = cr.norm();
         vec += cr;
@@ -91,28 +108,29 @@ void forward_pass(const Compiled& c, const Positions& X, Geometry& g, int thread
 // and through the edge lengths, dl_k = e_k.(dr_k+1 - dr_k)). The edge lengths l_k, their sum L
 // and the unit fan normals n_k (used only when a != 0) are the forward pass's own numbers
 // (CornerGeometry), so no square root or normal is computed again here.
-template <class Normal, class Out>
-inline void face_corner_gradient(const Positions& X, const int* loop, int n, const Vec3& c, double a, double b,
-                                 const double* len, double L, Normal&& normal, Out&& out) {
-  for (int k = 0; k < n; ++k) out(k).setZero();
+// r: the face's vertex positions (FaceScratch); out: n contiguous slots, overwritten.
+template <class Normal>
+inline void face_corner_gradient(const Vec3* r, int n, const Vec3& c, double a, double b, const double* len,
+                                 double L, Normal&& normal, Vec3* out) {
+  for (int k = 0; k < n; ++k) out[k].setZero();
   Vec3 gc = Vec3::Zero();
   const double b6 = b / 6.0, a2 = 0.5 * a;
   for (int k = 0; k < n; ++k) {
     const int k1 = k + 1 == n ? 0 : k + 1;
-    const Vec3 rk = X.col(loop[k]);
-    const Vec3 rk1 = X.col(loop[k1]);
+    const Vec3& rk = r[k];
+    const Vec3& rk1 = r[k1];
     if (b != 0) {
       // c.(rk x rk1): d/drk = rk1 x c, d/drk1 = c x rk, d/dc = rk x rk1
-      out(k) += b6 * rk1.cross(c);
-      out(k1) += b6 * c.cross(rk);
+      out[k] += b6 * rk1.cross(c);
+      out[k1] += b6 * c.cross(rk);
       gc += b6 * rk.cross(rk1);
     }
     if (a != 0) {
       const Vec3 nh = normal(k);  // zero for a degenerate fan triangle: no contribution
       const Vec3 p = rk - c, q = rk1 - c;
       const Vec3 dp = a2 * q.cross(nh), dq = a2 * nh.cross(p);
-      out(k) += dp;
-      out(k1) += dq;
+      out[k] += dp;
+      out[k1] += dq;
       gc -= dp + dq;
     }
   }
@@ -121,21 +139,21 @@ inline void face_corner_gradient(const Positions& X, const int* loop, int n, con
     const double invL = 1.0 / L;
     for (int k = 0; k < n; ++k) {
       const int k1 = k + 1 == n ? 0 : k + 1;
-      const Vec3 rk = X.col(loop[k]);
-      const Vec3 rk1 = X.col(loop[k1]);
+      const Vec3& rk = r[k];
+      const Vec3& rk1 = r[k1];
       const Vec3 d = rk1 - rk;
       const double l = len[k];
       const Vec3 mid_part = (0.5 * l * invL) * gc;
-      out(k) += mid_part;
-      out(k1) += mid_part;
+      out[k] += mid_part;
+      out[k1] += mid_part;
       if (l > 0) {
         const double alpha = gc.dot(0.5 * (rk + rk1) - c) * invL / l;  // (gc.(m_k - c)/L) / l_k
-        out(k1) += alpha * d;
-        out(k) -= alpha * d;
+        out[k1] += alpha * d;
+        out[k] -= alpha * d;
       }
     }
   } else {
-    for (int k = 0; k < n; ++k) out(k) += gc / n;
+    for (int k = 0; k < n; ++k) out[k] += gc / n;
   }
 }
 
@@ -147,6 +165,7 @@ void backpropagate_with(const Compiled& c, const Positions& X, const Geometry& g
   corner.resize(3, static_cast<Eigen::Index>(c.face_vtx.size()));
   const int* fv = c.face_vtx.data();
   parallel_range(nf, threads, [&](int f0, int f1) {
+    FaceScratch scratch;
     for (int f = f0; f < f1; ++f) {
       const int c0 = c.face_cell0[f], c1 = c.face_cell1[f];
       // The loop is outward for cell0 (its volume gets +V_f) and inward for cell1 (-V_f).
@@ -160,9 +179,12 @@ void backpropagate_with(const Compiled& c, const Positions& X, const Geometry& g
         b += adj.d_face_volume[f];
       }
       const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
+      const Vec3* r = scratch.gather(X, fv + beg, n);
+      Vec3* out = scratch.out.data();
       face_corner_gradient(
-          X, fv + beg, n, g.face_centre.col(f), a, b, cg.edge_length.data() + beg, cg.perimeter[f],
-          [&](int k) { return Vec3(cg.fan_normal.col(beg + k)); }, [&](int k) { return corner.col(beg + k); });
+          r, n, g.face_centre.col(f), a, b, cg.edge_length.data() + beg, cg.perimeter[f],
+          [&](int k) { return Vec3(cg.fan_normal.col(beg + k)); }, out);
+      for (int k = 0; k < n; ++k) corner.col(beg + k) = out[k];
     }
   });
   G.resize(3, nv);
@@ -216,7 +238,7 @@ void backpropagate(const Compiled& c, const Positions& X, const Geometry& g, con
 void cell_volume_gradients(const Compiled& c, const Positions& X, const Geometry& g, Eigen::Matrix3Xd& out) {
   out.setZero(3, static_cast<Eigen::Index>(c.cellv_idx.size()));
   std::vector<int> slot(c.num_vertices, -1);
-  Eigen::Matrix3Xd local;
+  FaceScratch scratch;
   std::vector<double> len;
   for (int j = 0; j < c.num_cells; ++j) {
     const int vb = c.cellv_ptr[j], ve = c.cellv_ptr[j + 1];
@@ -224,16 +246,15 @@ void cell_volume_gradients(const Compiled& c, const Positions& X, const Geometry
     for (int q = c.cell_ptr[j]; q < c.cell_ptr[j + 1]; ++q) {
       const int f = c.cell_face[q];
       const int beg = c.face_ptr[f], n = c.face_ptr[f + 1] - beg;
-      local.resize(3, n);
       // the volume only (a = 0): no fan normals; the lengths as the face centre takes them
-      const int* loop = c.face_vtx.data() + beg;
+      const Vec3* r = scratch.gather(X, c.face_vtx.data() + beg, n);
       len.resize(n);
       double L = 0;
-      length_weighted_centre(n, [&](int k) { return Vec3(X.col(loop[k])); }, len.data(), &L);
+      length_weighted_centre(n, [&](int k) { return r[k]; }, len.data(), &L);
       face_corner_gradient(
-          X, loop, n, g.face_centre.col(f), 0.0, static_cast<double>(c.cell_face_sign[q]), len.data(), L,
-          [](int) { return Vec3::Zero(); }, [&](int k) { return local.col(k); });
-      for (int k = 0; k < n; ++k) out.col(slot[c.face_vtx[beg + k]]) += local.col(k);
+          r, n, g.face_centre.col(f), 0.0, static_cast<double>(c.cell_face_sign[q]), len.data(), L,
+          [](int) { return Vec3::Zero(); }, scratch.out.data());
+      for (int k = 0; k < n; ++k) out.col(slot[c.face_vtx[beg + k]]) += scratch.out[k];
     }
     for (int p = vb; p < ve; ++p) slot[c.cellv_idx[p]] = -1;
   }

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "src/mechanics/energy_terms.h"
+#include "src/mechanics/parallel.h"
 #include "src/turing/reaction.h"
 
 namespace tv::scene {
@@ -34,6 +35,7 @@ chem::Params turing_params(const Scene& sc) {
   const auto species = chem::make_reaction(p)->species();
   for (const char* s : {"A", "I"})
     if (std::find(species.begin(), species.end(), s) == species.end()) p.init_mean.erase(s);
+  p.threads = mech::resolve_threads(run_params(sc).threads);  // a run setting, as for the mechanics
   chem::validate(p);
   return p;
 }

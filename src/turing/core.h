@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "src/mechanics/parallel.h"
 #include "src/random/random.h"
 #include "src/turing/reaction.h"
 #include "src/turing/turing.h"
@@ -30,10 +31,13 @@ inline void require(bool ok, const std::string& key, const std::string& what, do
   if (!ok) throw InvalidInput("turing." + key + " must be " + what + " (got " + num(got) + ")");
 }
 
-// Interior faces as flat (cell a, cell b, area) triples: what every transport loop uses.
+// Interior faces as flat (cell a, cell b, area) triples: what every transport loop uses; and per
+// cell its faces in increasing face order (entry 2 i for a face where the cell is a, 2 i + 1
+// where it is b), for the threaded per-cell gather of add_transport.
 struct FaceList {
   std::vector<int> a, b;
   std::vector<double> s;
+  std::vector<int> cell_ptr, cell_entry;
   void build(const Compiled& c, const Geometry& g) {
     const std::size_t n = c.interior_faces.size();
     a.resize(n);
@@ -45,22 +49,58 @@ struct FaceList {
       b[i] = c.face_cell1[f];
       s[i] = g.face_area[f];
     }
+    const int nc = c.num_cells;
+    cell_ptr.assign(static_cast<std::size_t>(nc) + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      ++cell_ptr[static_cast<std::size_t>(a[i]) + 1];
+      ++cell_ptr[static_cast<std::size_t>(b[i]) + 1];
+    }
+    for (int j = 0; j < nc; ++j) cell_ptr[j + 1] += cell_ptr[j];
+    cell_entry.resize(2 * n);
+    std::vector<int> fill(cell_ptr.begin(), cell_ptr.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_entry[fill[a[i]]++] = static_cast<int>(2 * i);
+      cell_entry[fill[b[i]]++] = static_cast<int>(2 * i + 1);
+    }
   }
 };
 
-// out += -mu L (rho) for each species row (rho = concentrations, nS x nC).
+// out += -mu L (rho) for each species row (rho = concentrations, nS x nC). One thread: the face
+// loop. More: each cell gathers its faces' fluxes in increasing face order, the order in which
+// the face loop adds them to that cell, from the same flux expression, so the result is
+// bit-identical for any thread count (tests/test_turing.cpp, Threads.Chemistry*).
 inline void add_transport(const FaceList& fl, const Eigen::MatrixXd& rho, const std::vector<double>& mu,
-                          Eigen::MatrixXd& out) {
+                          Eigen::MatrixXd& out, int threads = 1) {
   const int ns = static_cast<int>(rho.rows());
-  for (std::size_t i = 0; i < fl.s.size(); ++i) {
-    const int a = fl.a[i], b = fl.b[i];
-    const double s = fl.s[i];
-    for (int m = 0; m < ns; ++m) {
-      const double flux = mu[m] * s * (rho(m, b) - rho(m, a));  // into a
-      out(m, a) += flux;
-      out(m, b) -= flux;
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < fl.s.size(); ++i) {
+      const int a = fl.a[i], b = fl.b[i];
+      const double s = fl.s[i];
+      for (int m = 0; m < ns; ++m) {
+        const double flux = mu[m] * s * (rho(m, b) - rho(m, a));  // into a
+        out(m, a) += flux;
+        out(m, b) -= flux;
+      }
     }
+    return;
   }
+  const int nc = static_cast<int>(fl.cell_ptr.size()) - 1;
+  mech::parallel_range(nc, threads, [&](int j0, int j1) {
+    for (int j = j0; j < j1; ++j)
+      for (int m = 0; m < ns; ++m) {
+        double acc = out(m, j);
+        for (int p = fl.cell_ptr[j]; p < fl.cell_ptr[j + 1]; ++p) {
+          const int e = fl.cell_entry[p], i = e >> 1;
+          const int a = fl.a[i], b = fl.b[i];
+          const double flux = mu[m] * fl.s[i] * (rho(m, b) - rho(m, a));
+          if (e & 1)
+            acc -= flux;
+          else
+            acc += flux;
+        }
+        out(m, j) = acc;
+      }
+  });
 }
 
 // The symmetric systems (V + c L) x = b of the implicit transport steps (imex, imex2, split):
@@ -122,18 +162,29 @@ struct Core {
         Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
   }
 
+  // Per-cell loops over [0, n) on p.threads threads (each index writes its own cells only).
+  template <class Body>
+  void per_cell(Eigen::Index n, Body&& body) const {
+    mech::parallel_range(static_cast<int>(n), p.threads, [&](int j0, int j1) {
+      for (int j = j0; j < j1; ++j) body(static_cast<Eigen::Index>(j));
+    });
+  }
+  // out += -mu L (rho) on p.threads threads
+  void transport_rate(const Eigen::MatrixXd& r, Eigen::MatrixXd& out) const {
+    add_transport(faces, r, mu, out, p.threads);
+  }
   // rho = m / v
   void concentrations(const Eigen::MatrixXd& m, const Eigen::VectorXd& v) {
     rho.resize(m.rows(), m.cols());
-    for (Eigen::Index j = 0; j < m.cols(); ++j) rho.col(j) = m.col(j) / v[j];
+    per_cell(m.cols(), [&](Eigen::Index j) { rho.col(j) = m.col(j) / v[j]; });
   }
   // out = V R(rho)
   void reactions(const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
     out.resize(rho.rows(), rho.cols());
-    for (Eigen::Index j = 0; j < rho.cols(); ++j) {
+    per_cell(rho.cols(), [&](Eigen::Index j) {
       law->rates(rho.col(j).data(), out.col(j).data());
       out.col(j) *= v[j];
-    }
+    });
   }
 
   void implicit_transport(Eigen::MatrixXd& rhs_m, double c_dt, const Eigen::VectorXd& v) {

@@ -193,7 +193,7 @@ class EulerIntegrator final : public FixedStepIntegrator {
             const std::vector<std::int64_t>& ids, bool history) override {
     C.concentrations(mm, v);
     explicit_reactions(v, dt, t_now, ids, history);
-    add_transport(C.faces, C.rho, C.mu, C.rate);
+    C.transport_rate(C.rho, C.rate);
     mm += dt * C.rate;
   }
 };
@@ -455,7 +455,7 @@ class Ros2Integrator final : public ChemIntegrator {
   void full_rate(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
     C.concentrations(m, v);
     C.reactions(v, out);
-    add_transport(C.faces, C.rho, C.mu, out);
+    C.transport_rate(C.rho, out);
   }
   bool admissible(const Eigen::MatrixXd& m, const Eigen::VectorXd& v) {
     std::vector<double> r(C.ns);
@@ -472,15 +472,19 @@ class Ros2Integrator final : public ChemIntegrator {
   // A = I - c J at the state m (concentrations in rho already).
   void assemble(const Eigen::VectorXd& v, double c) {
     const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
+    const int nb = C.ns * C.ns;
     trip.clear();
-    trip.reserve(static_cast<std::size_t>(C.ns * C.ns * nc + 4 * C.ns * C.faces.s.size()));
-    jr.resize(C.ns * C.ns, nc);
-    for (Eigen::Index j = 0; j < nc; ++j) {
+    trip.reserve(static_cast<std::size_t>(nb * nc + 4 * C.ns * C.faces.s.size()));
+    trip.resize(static_cast<std::size_t>(nb * nc));  // the cell blocks, in cell order, filled per cell
+    jr.resize(nb, nc);
+    C.per_cell(nc, [&](Eigen::Index j) {
       C.law->jacobian(C.rho.col(j).data(), jr.col(j).data());  // d(v R(m/v))/dm = J_R(rho)
       for (int a = 0; a < C.ns; ++a)
         for (int b = 0; b < C.ns; ++b)
-          trip.emplace_back(j * C.ns + a, j * C.ns + b, (a == b ? 1.0 : 0.0) - c * jr(a * C.ns + b, j));
-    }
+          trip[static_cast<std::size_t>(j * nb + a * C.ns + b)] = Eigen::Triplet<double>(
+              static_cast<int>(j * C.ns + a), static_cast<int>(j * C.ns + b),
+              (a == b ? 1.0 : 0.0) - c * jr(a * C.ns + b, j));
+    });
     for (std::size_t i = 0; i < C.faces.s.size(); ++i) {
       const int a = C.faces.a[i], b = C.faces.b[i];
       for (int sp = 0; sp < C.ns; ++sp) {
@@ -505,23 +509,26 @@ class Ros2Integrator final : public ChemIntegrator {
   void block_jacobi() {
     const Eigen::Index nc = A.rows() / C.ns;
     bj.resize(C.ns * C.ns, nc);
-    Eigen::MatrixXd blk(C.ns, C.ns);
-    for (Eigen::Index j = 0; j < nc; ++j) {
-      for (int a = 0; a < C.ns; ++a)
-        for (int b = 0; b < C.ns; ++b) blk(a, b) = A.coeff(j * C.ns + a, j * C.ns + b);
-      const Eigen::MatrixXd inv = blk.inverse();
-      for (int a = 0; a < C.ns; ++a)
-        for (int b = 0; b < C.ns; ++b) bj(a * C.ns + b, j) = inv(a, b);
-    }
+    mech::parallel_range(static_cast<int>(nc), C.p.threads, [&](int j0, int j1) {
+      Eigen::MatrixXd blk(C.ns, C.ns), inv(C.ns, C.ns);
+      for (int j = j0; j < j1; ++j) {
+        for (int a = 0; a < C.ns; ++a)
+          for (int b = 0; b < C.ns; ++b) blk(a, b) = A.coeff(j * C.ns + a, j * C.ns + b);
+        inv = blk.inverse();
+        for (int a = 0; a < C.ns; ++a)
+          for (int b = 0; b < C.ns; ++b) bj(a * C.ns + b, j) = inv(a, b);
+      }
+    });
   }
   void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
     z.resize(r.size());
-    for (Eigen::Index j = 0; j < bj.cols(); ++j)
+    C.per_cell(bj.cols(), [&](Eigen::Index j) {
       for (int a = 0; a < C.ns; ++a) {
         double acc = 0;
         for (int b = 0; b < C.ns; ++b) acc += bj(a * C.ns + b, j) * r[j * C.ns + b];
         z[j * C.ns + a] = acc;
       }
+    });
   }
   // Solves A x = b: sparse LU (linear_solver = "direct") or right-
   // preconditioned BiCGSTAB (linear_solver = "iterative") to |r| <= 1e-12 |b|. False when it fails.
@@ -589,7 +596,7 @@ class Ros2Integrator final : public ChemIntegrator {
       block_jacobi();
     }
     C.reactions(v, ftmp);
-    add_transport(C.faces, C.rho, C.mu, ftmp);
+    C.transport_rate(C.rho, ftmp);
     k1.resize(C.ns, nc);
     if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
                   Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
@@ -651,7 +658,7 @@ class Ros2Integrator final : public ChemIntegrator {
       block_jacobi();
     }
     C.reactions(v, ftmp);
-    add_transport(C.faces, C.rho, C.mu, ftmp);
+    C.transport_rate(C.rho, ftmp);
     k1.resize(C.ns, nc);
     bool ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
                               Eigen::Map<Eigen::VectorXd>(k1.data(), n), m, v, topo);

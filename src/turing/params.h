@@ -77,6 +77,8 @@ struct Params {
   double guard_step_change = 0.5;  // fixed-step methods: |change per step| <= this x (|rho| + scale)
   int error_every = 16;  // fixed-step methods: a step-doubling error sample every k-th step (0: off)
   bool guards = true;    // false only for numerics studies that probe failures (not a scene key)
+  int threads = 1;       // TBB threads for the per-cell and transport passes (run.threads; not a
+                         // [turing] key); results do not depend on it
 
   // Initial mean per species: scene keys mean_<species> (mean_A, mean_I declared in the table;
   // any other species' mean_<name> is accepted for the laws that have it).

@@ -12,6 +12,9 @@
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
 #include "src/turing/turing.h"
+#ifdef TV_HAVE_TBB
+#include <tbb/global_control.h>
+#endif
 
 namespace {
 
@@ -57,6 +60,32 @@ void BM_ChemStep(benchmark::State& state) {
 BENCHMARK(BM_ChemStep)
     ->ArgsProduct({{2000, 4000}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
+
+// Threaded chemistry (issue 14): one euler or ros2 step (the default scene's: iterative
+// BiCGSTAB), geometry moving, on 1 and 2 threads (run.threads; bit-identical results).
+void BM_ChemThreads(benchmark::State& state) {
+  Fixture& f = vesicle(static_cast<int>(state.range(0)));
+  const int threads = static_cast<int>(state.range(2));
+#ifdef TV_HAVE_TBB
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+#endif
+  tv::chem::Params p;
+  p.integrator = state.range(1) == 0 ? "euler" : "ros2";
+  p.gamma = 1;
+  p.dt = 5e-4;
+  p.threads = threads;
+  tv::chem::Turing tur(p);
+  tur.initialise(f.t, f.g, 1);
+  tv::Geometry g = f.g;
+  for (auto _ : state) {
+    g.cell_volume[0] *= 1.0 + 1e-12;
+    auto st = tur.advance(f.t, g, p.dt);
+    benchmark::DoNotOptimize(st);
+  }
+  state.counters["cells"] = f.t.num_cells();
+  state.SetLabel(p.integrator.name() + " threads " + std::to_string(threads));
+}
+BENCHMARK(BM_ChemThreads)->ArgsProduct({{4000}, {0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
 
 void BM_ChemStabilityLimit(benchmark::State& state) {
   Fixture& f = vesicle(static_cast<int>(state.range(0)));
