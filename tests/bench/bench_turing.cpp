@@ -5,6 +5,7 @@
 // (imex/cg: matrix-free conjugate gradients, no factorisation).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <map>
 #include <memory>
 
@@ -74,15 +75,18 @@ void BM_ChemThreads(benchmark::State& state) {
   p.gamma = 1;
   p.dt = 5e-4;
   p.threads = threads;
+  p.init = "constant";  // perturbed below: a random start makes euler's reactions stiff
   tv::chem::Turing tur(p);
-  tur.initialise(f.t, f.g, 1);
+  tv::Tissue t = f.t;  // the same start for every thread count
+  tur.initialise(t, f.g, 1);
+  for (Eigen::Index i = 0; i < t.state.m.size(); ++i) t.state.m.data()[i] *= 1.0 + 0.1 * std::sin(0.7 * i);
   tv::Geometry g = f.g;
   for (auto _ : state) {
     g.cell_volume[0] *= 1.0 + 1e-12;
-    auto st = tur.advance(f.t, g, p.dt);
+    auto st = tur.advance(t, g, p.dt);
     benchmark::DoNotOptimize(st);
   }
-  state.counters["cells"] = f.t.num_cells();
+  state.counters["cells"] = t.num_cells();
   state.SetLabel(p.integrator.name() + " threads " + std::to_string(threads));
 }
 BENCHMARK(BM_ChemThreads)->ArgsProduct({{4000}, {0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
