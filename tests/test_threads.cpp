@@ -97,7 +97,12 @@ std::string chemistry_state(const char* integrator, const char* linear_solver, i
 
 TEST(Threads, ChemistryBitIdenticalForOneAndTwoThreads) {
   ASSERT_GT(12 * 12 * 8, 2 * 512);
-  for (const char* in : {"euler", "imex", "imex2", "split", "ros2"})
+#if defined(TV_SANITIZE) || !defined(NDEBUG)
+  const char* const integrators[] = {"euler", "ros2"};  // the shared passes and ros2's own
+#else
+  const char* const integrators[] = {"euler", "imex", "imex2", "split", "ros2"};
+#endif
+  for (const char* in : integrators)
     EXPECT_EQ(chemistry_state(in, "iterative", 1), chemistry_state(in, "iterative", 2)) << in;
   EXPECT_EQ(chemistry_state("ros2", "direct", 1), chemistry_state("ros2", "direct", 2));
 }
