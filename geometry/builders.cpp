@@ -436,6 +436,236 @@ std::vector<std::array<int, 3>> outward_hull(const std::vector<Vec3>& pts) {
   return hull_faces;
 }
 
+// The hull kept between Lloyd iterations. The generators move little from one iteration to the
+// next, so the previous hull's triangles, re-tested at the moved points and repaired by edge
+// flips (Lawson), are almost always the new hull after a few flips: O(n) exact orientation tests
+// instead of a full triangulation (whose point location dominated 100 000-cell vesicles). The
+// result is accepted only with a certificate that it is the convex hull: every edge strictly
+// convex (exact orientation predicate), every triangle seen counter-clockwise from the origin
+// (exact), and the triangles' spherical areas summing to 4 pi (the radial projection covers the
+// sphere once, so the surface is star-shaped around the origin and embedded). A closed surface
+// that is star-shaped and strictly convex at every edge bounds a convex polyhedron, whose vertices
+// are the generators: the hull, with no two adjacent triangles coplanar, hence unique. Anything
+// else (a tie, a blocked flip, too many flips, a small tissue whose hull misses the origin) falls
+// back to the full triangulation, so the faces are exactly those outward_hull gives.
+class KeptHull {
+ public:
+  const std::vector<std::array<int, 3>>& faces() const { return tri_; }
+  // Takes a hull (outward triangles over all n generators) and builds its adjacency.
+  void reset(std::vector<std::array<int, 3>> faces, int n);
+  // Re-triangulates for moved generators; false when the certificate fails (then call reset).
+  bool repair(const std::vector<K::Point_3>& P);
+  bool empty() const { return tri_.empty(); }
+
+ private:
+  bool flip_if_reflex(const std::vector<K::Point_3>& P, int t, int j, std::vector<std::array<int, 2>>& stack);
+  bool adjacent(int c, int d) const;
+  void relink(int x, int p, int q, int new_t);  // edge (p, q) of triangle x now borders new_t
+  bool certified(const std::vector<K::Point_3>& P) const;
+  std::vector<std::array<int, 3>> tri_;  // outward (counter-clockwise seen from outside)
+  std::vector<std::array<int, 3>> nb_;   // nb_[t][j]: triangle across edge (tri_[t][j], tri_[t][j+1])
+  std::vector<int> deg_, v2t_;           // vertex degree, one triangle holding the vertex
+  long flips_ = 0;
+};
+
+void KeptHull::reset(std::vector<std::array<int, 3>> faces, int n) {
+  tri_ = std::move(faces);
+  const int nt = static_cast<int>(tri_.size());
+  nb_.assign(nt, {-1, -1, -1});
+  deg_.assign(n, 0);
+  v2t_.assign(n, -1);
+  std::vector<std::pair<std::uint64_t, int>> half(3 * static_cast<std::size_t>(nt));  // (a, b) -> 3 t + j
+  auto key = [n](int a, int b) { return static_cast<std::uint64_t>(a) * static_cast<std::uint64_t>(n) + b; };
+  for (int t = 0; t < nt; ++t)
+    for (int j = 0; j < 3; ++j) {
+      half[3 * t + j] = {key(tri_[t][j], tri_[t][(j + 1) % 3]), 3 * t + j};
+      ++deg_[tri_[t][j]];
+      v2t_[tri_[t][j]] = t;
+    }
+  std::sort(half.begin(), half.end());
+  for (int t = 0; t < nt; ++t)
+    for (int j = 0; j < 3; ++j) {
+      const std::uint64_t rev = key(tri_[t][(j + 1) % 3], tri_[t][j]);
+      auto it = std::lower_bound(half.begin(), half.end(), std::make_pair(rev, -1));
+      if (it == half.end() || it->first != rev) throw SimulationError("build_vesicle: hull is not closed");
+      nb_[t][j] = it->second / 3;
+    }
+}
+
+bool KeptHull::adjacent(int c, int d) const {
+  int x = v2t_[c];
+  for (int guard = 0; guard <= deg_[c]; ++guard) {
+    int i = 0;
+    while (tri_[x][i] != c) ++i;
+    if (tri_[x][(i + 1) % 3] == d) return true;
+    x = nb_[x][i];  // across edge (c, next): the next triangle around c
+    if (x == v2t_[c]) return false;
+  }
+  return true;  // a broken fan: treat as blocked
+}
+
+void KeptHull::relink(int x, int p, int q, int new_t) {
+  for (int k = 0; k < 3; ++k)
+    if (tri_[x][k] == p && tri_[x][(k + 1) % 3] == q) nb_[x][k] = new_t;
+}
+
+// Tests edge j of triangle t; flips it when reflex. False on a tie or a blocked flip.
+bool KeptHull::flip_if_reflex(const std::vector<K::Point_3>& P, int t, int j,
+                              std::vector<std::array<int, 2>>& stack) {
+  const int a = tri_[t][j], b = tri_[t][(j + 1) % 3], c = tri_[t][(j + 2) % 3];
+  const int u = nb_[t][j];
+  int k = 0;
+  while (k < 3 && tri_[u][k] != b) ++k;
+  if (k == 3 || tri_[u][(k + 1) % 3] != a) return false;  // adjacency broken
+  const int d = tri_[u][(k + 2) % 3];
+  const CGAL::Orientation o = CGAL::orientation(P[a], P[b], P[c], P[d]);
+  if (o == CGAL::NEGATIVE) return true;  // strictly convex
+  if (o == CGAL::ZERO || c == d || deg_[a] <= 3 || deg_[b] <= 3 || adjacent(c, d)) return false;
+  // quad a, d, b, c (counter-clockwise): diagonal a-b becomes d-c
+  const int n_ad = nb_[u][(k + 1) % 3], n_db = nb_[u][(k + 2) % 3];
+  const int n_bc = nb_[t][(j + 1) % 3], n_ca = nb_[t][(j + 2) % 3];
+  tri_[t] = {a, d, c};
+  nb_[t] = {n_ad, u, n_ca};
+  tri_[u] = {d, b, c};
+  nb_[u] = {n_db, n_bc, t};
+  relink(n_ad, d, a, t);
+  relink(n_bc, c, b, u);
+  --deg_[a];
+  --deg_[b];
+  ++deg_[c];
+  ++deg_[d];
+  v2t_[a] = t;
+  v2t_[b] = u;
+  v2t_[c] = t;
+  v2t_[d] = t;
+  ++flips_;
+  stack.push_back({t, 0});
+  stack.push_back({t, 2});
+  stack.push_back({u, 0});
+  stack.push_back({u, 1});
+  return true;
+}
+
+// The certificate besides the strictly convex edges (which repair leaves: every edge is tested
+// after the last flip that touched one of its triangles, and a flipped reflex edge becomes convex
+// under the same exact predicate): every triangle seen counter-clockwise from the origin, and a
+// radial projection of degree 1 (spherical areas summing to 4 pi; the degree is an integer).
+bool KeptHull::certified(const std::vector<K::Point_3>& P) const {
+  const K::Point_3 origin(0, 0, 0);
+  double area = 0;
+  for (const auto& f : tri_) {
+    const K::Point_3 &A = P[f[0]], &B = P[f[1]], &C = P[f[2]];
+    if (CGAL::orientation(A, B, C, origin) != CGAL::NEGATIVE) return false;
+    // spherical area of the radial projection (Van Oosterom & Strackee), in (0, 2 pi) when positive;
+    // the generators are unit vectors up to rounding, far below the tolerance below
+    const Vec3 a(A.x(), A.y(), A.z()), b(B.x(), B.y(), B.z()), c(C.x(), C.y(), C.z());
+    area += 2 * std::atan2(a.dot(b.cross(c)), 1 + a.dot(b) + b.dot(c) + c.dot(a));
+  }
+  return std::abs(area - 4 * M_PI) < M_PI;
+}
+
+bool KeptHull::repair(const std::vector<K::Point_3>& P) {
+  std::vector<std::array<int, 2>> stack;
+  const int nt = static_cast<int>(tri_.size());
+  stack.reserve(3 * static_cast<std::size_t>(nt));
+  for (int t = nt - 1; t >= 0; --t)
+    for (int j = 2; j >= 0; --j)
+      if (nb_[t][j] > t) stack.push_back({t, j});
+  const long max_flips = flips_ + 20L * nt + 100;
+  while (!stack.empty()) {
+    const auto [t, j] = stack.back();
+    stack.pop_back();
+    if (!flip_if_reflex(P, t, j, stack) || flips_ > max_flips) return false;
+  }
+  return certified(P);
+}
+
+// The Voronoi vertex of hull face `key` (sorted generators; `outward` when that order is
+// counter-clockwise seen from outside): the hull's outward unit normal, the circumcentre on the
+// sphere (also when a cell is larger than a hemisphere, i.e. the origin is outside the hull).
+Vec3 sphere_vertex(const std::vector<Vec3>& pts, const Key3& k, bool outward) {
+  Vec3 nrm = (pts[k[1]] - pts[k[0]]).cross(pts[k[2]] - pts[k[0]]);
+  if (!outward) nrm = -nrm;
+  return nrm.normalized();
+}
+
+// A hull face's sorted generators and whether that order is outward (an even permutation of
+// the outward face v).
+Key3 sorted_face(const std::array<int, 3>& v, bool& outward) {
+  Key3 key = v;
+  std::sort(key.begin(), key.end());
+  outward = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
+  return key;
+}
+
+// The spherical Voronoi cells as flat arrays with vertices numbered by hull face: what a Lloyd
+// iteration needs, without sphere_voronoi's per-loop allocations and its sort of the face keys
+// (which only fixes the output's numbering). Each loop starts and runs as in sphere_voronoi (from
+// the smallest neighbour, counter-clockwise seen from outside) and each vertex is sphere_vertex,
+// so the Lloyd centroids are the same numbers in the same order.
+struct FlatCells {
+  std::vector<int> start;    // generator a's loop: face[start[a]] .. face[start[a + 1] - 1]
+  std::vector<int> face;     // hull face ids
+  std::vector<Vec3> vertex;  // per hull face
+};
+
+void flat_cells(const std::vector<Vec3>& pts, const std::vector<std::array<int, 3>>& hull_faces, FlatCells& C) {
+  const int n = static_cast<int>(pts.size());
+  const int nf = static_cast<int>(hull_faces.size());
+  C.vertex.resize(nf);
+  C.start.assign(n + 1, 0);
+  for (int f = 0; f < nf; ++f) {
+    bool outward = false;
+    const Key3 key = sorted_face(hull_faces[f], outward);
+    C.vertex[f] = sphere_vertex(pts, key, outward);
+    for (int g : hull_faces[f]) ++C.start[g + 1];
+  }
+  for (int a = 0; a < n; ++a) C.start[a + 1] += C.start[a];
+  // around generator a, the outward triangle (a, b, c) links b -> c
+  std::vector<std::array<int, 3>> link(3 * static_cast<std::size_t>(nf));  // (b, c, face), by a
+  std::vector<int> fill(C.start.begin(), C.start.end() - 1);
+  for (int f = 0; f < nf; ++f)
+    for (int j = 0; j < 3; ++j) {
+      const auto& v = hull_faces[f];
+      link[fill[v[j]]++] = {v[(j + 1) % 3], v[(j + 2) % 3], f};
+    }
+  C.face.resize(link.size());
+  for (int a = 0; a < n; ++a) {
+    const int s = C.start[a], m = C.start[a + 1] - s;
+    const std::array<int, 3>* L = link.data() + s;
+    int e = 0;
+    for (int q = 1; q < m; ++q)
+      if (L[q][0] < L[e][0]) e = q;
+    const int first = e;
+    for (int k = 0; k < m; ++k) {
+      C.face[s + k] = L[e][2];
+      int nx = -1;
+      for (int q = 0; q < m; ++q)
+        if (L[q][0] == L[e][1]) nx = q;
+      if (nx < 0 || (nx == first) != (k == m - 1))
+        throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
+      e = nx;
+    }
+  }
+}
+
+// One Lloyd step: each generator to the area centroid of the planar fan (generator, v_k,
+// v_k+1) of its cell, projected back to the sphere.
+void lloyd_step(std::vector<Vec3>& pts, const FlatCells& C) {
+  const int n = static_cast<int>(pts.size());
+  for (int i = 0; i < n; ++i) {
+    const int s = C.start[i], m = C.start[i + 1] - s;
+    Vec3 c = Vec3::Zero();
+    for (int k = 0; k < m; ++k) {
+      const Vec3& a = C.vertex[C.face[s + k]];
+      const Vec3& b = C.vertex[C.face[s + (k + 1) % m]];
+      const double area = 0.5 * (a - pts[i]).cross(b - pts[i]).norm();
+      c += area * (pts[i] + a + b) / 3;
+    }
+    pts[i] = c.normalized();
+  }
+}
+
 // Around generator a, chains its links b -> c (link[a]: (b, c, face)) into its Voronoi loop
 // (face ids mapped by `id`) and the generators across its edges, from the smallest b.
 void voronoi_loop(int a, const std::vector<std::array<int, 3>>& L, const std::vector<int>& id, SphereVoronoi& V) {
@@ -460,9 +690,19 @@ void voronoi_loop(int a, const std::vector<std::array<int, 3>>& L, const std::ve
     throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
 }
 
-SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
+// The outward hull of the generators: the kept hull repaired for the moved points, or when
+// that is not certified (or on the first call) the full triangulation (outward_hull).
+const std::vector<std::array<int, 3>>& current_hull(const std::vector<Vec3>& pts, KeptHull& hull) {
+  std::vector<K::Point_3> P;
+  P.reserve(pts.size());
+  for (const auto& p : pts) P.emplace_back(p.x(), p.y(), p.z());
+  if (hull.empty() || !hull.repair(P)) hull.reset(outward_hull(pts), static_cast<int>(pts.size()));
+  return hull.faces();
+}
+
+SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts, KeptHull& hull) {
   const int n = static_cast<int>(pts.size());
-  const std::vector<std::array<int, 3>> hull_faces = outward_hull(pts);
+  const std::vector<std::array<int, 3>>& hull_faces = current_hull(pts, hull);
   const std::size_t nf = hull_faces.size();
   // Around generator a, an outward (counter-clockwise) hull triangle (a, b, c) links b -> c.
   std::vector<std::vector<std::array<int, 3>>> link(n);  // (b, c, face)
@@ -471,11 +711,9 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
   std::vector<char> outward(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const std::array<int, 3>& v = hull_faces[f];
-    Key3 key = v;
-    std::sort(key.begin(), key.end());
-    keys[f] = key;
-    // hull loops are outward; the sorted key is outward iff it is an even permutation of v
-    outward[f] = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
+    bool out = false;
+    keys[f] = sorted_face(v, out);
+    outward[f] = out;
     for (int j = 0; j < 3; ++j) link[v[j]].push_back({v[(j + 1) % 3], v[(j + 2) % 3], static_cast<int>(f)});
   }
   // Voronoi vertex ids in the order of the sorted keys
@@ -487,12 +725,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts) {
   for (std::size_t t = 0; t < nf; ++t) {
     const int f = order[t];
     id[f] = static_cast<int>(t);
-    const Key3& k = keys[f];
-    // the circumcentre on the sphere is the hull's outward unit normal (also when a cell is
-    // larger than a hemisphere, i.e. the origin is outside the hull)
-    Vec3 nrm = (pts[k[1]] - pts[k[0]]).cross(pts[k[2]] - pts[k[0]]);
-    if (!outward[f]) nrm = -nrm;
-    V.vertex[t] = nrm.normalized();
+    V.vertex[t] = sphere_vertex(pts, keys[f], outward[f]);
   }
   V.loops.resize(n);
   V.across.resize(n);
@@ -512,29 +745,19 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
     p = Vec3(s * std::cos(ph), s * std::sin(ph), z);
   }
   const int lloyd_iterations = 100;  // Lloyd converges slowly at long wavelengths: 30 leaves cell volumes in 0.66..1.39 at n = 4000, 100 in 0.79..1.25
-  SphereVoronoi V;
-  for (int it = 0;; ++it) {
-    V = sphere_voronoi(pts);
-    if (it == lloyd_iterations) break;
-    for (int i = 0; i < n; ++i) {
-      // area centroid of the planar fan (generator, v_k, v_k+1), projected back to the sphere
-      const auto& L = V.loops[i];
-      Vec3 m = Vec3::Zero();
-      for (std::size_t k = 0; k < L.size(); ++k) {
-        const Vec3& a = V.vertex[L[k]];
-        const Vec3& b = V.vertex[L[(k + 1) % L.size()]];
-        const double area = 0.5 * (a - pts[i]).cross(b - pts[i]).norm();
-        m += area * (pts[i] + a + b) / 3;
-      }
-      pts[i] = m.normalized();
-    }
+  KeptHull hull;
+  FlatCells cells;
+  for (int it = 0; it < lloyd_iterations; ++it) {
+    flat_cells(pts, current_hull(pts, hull), cells);
+    lloyd_step(pts, cells);
   }
+  SphereVoronoi V = sphere_voronoi(pts, hull);
   std::vector<int> owner(n);
   for (int i = 0; i < n; ++i) owner[i] = i;
   for (int round = 0; round < 20; ++round) {
     if (!pull_short_edges(pts, n, V.loops, owner, V.across, V.vertex, 0.1 * std::sqrt(4 * M_PI / n))) break;
     for (auto& p : pts) p.normalize();
-    V = sphere_voronoi(pts);
+    V = sphere_voronoi(pts, hull);
   }
   // Thickness ~ the side of a cell's apical patch, capped so the lumen stays open for tiny n.
   const double h = std::min(std::sqrt(4 * M_PI / n), 1.0);
