@@ -74,6 +74,11 @@ void write_file_atomic(const std::string& path, const std::string& content, cons
 }
 
 void orient_cells_outward(PolyTissue& t, const std::string& source) {
+  // The positions once: a Map passed to loops_volume's `const Positions&` is copied into a
+  // temporary matrix at every call, i.e. O(points) per cell (quadratic imports: 100 000 cells
+  // took 61 s, 43 % of a 20 000-cell `check` in this function).
+  Positions X(3, static_cast<Eigen::Index>(t.points.size()));
+  for (std::size_t v = 0; v < t.points.size(); ++v) X.col(static_cast<Eigen::Index>(v)) = t.points[v];
   for (std::size_t j = 0; j < t.cells.size(); ++j) {
     auto& faces = t.cells[j];
     const std::string who = source + ": cell " + std::to_string(j);
@@ -132,8 +137,7 @@ void orient_cells_outward(PolyTissue& t, const std::string& source) {
     }
     double v;
     Vec3 centroid;
-    loops_volume(faces, Eigen::Map<const Positions>(t.points.front().data(), 3, static_cast<Eigen::Index>(t.points.size())),
-                 v, centroid);
+    loops_volume(faces, X, v, centroid);
     if (v < 0)
       for (auto& l : faces) std::reverse(l.begin(), l.end());
   }
