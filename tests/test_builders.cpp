@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -313,6 +314,53 @@ TEST(Builders, DeterministicBySeed) {
     EXPECT_EQ(x.kinds, y.kinds);
     EXPECT_FALSE(x.points.size() == z.points.size() && x.points == z.points) << "seed ignored";
   }
+}
+
+namespace {
+
+// FNV-1a 64 over the points' bit patterns, then every cell's faces (kind, size, vertex ids).
+std::uint64_t tissue_hash(const PolyTissue& t) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  auto mix = [&h](std::uint64_t x) {
+    for (int b = 0; b < 8; ++b) {
+      h ^= (x >> (8 * b)) & 0xffu;
+      h *= 0x100000001b3ull;
+    }
+  };
+  mix(t.points.size());
+  for (const auto& p : t.points)
+    for (int k = 0; k < 3; ++k) {
+      std::uint64_t bits;
+      const double d = p[k];
+      std::memcpy(&bits, &d, sizeof bits);
+      mix(bits);
+    }
+  mix(t.cells.size());
+  for (std::size_t c = 0; c < t.cells.size(); ++c) {
+    mix(t.cells[c].size());
+    for (std::size_t f = 0; f < t.cells[c].size(); ++f) {
+      mix(static_cast<std::uint64_t>(t.kinds[c][f]));
+      mix(t.cells[c][f].size());
+      for (int v : t.cells[c][f]) mix(static_cast<std::uint64_t>(v));
+    }
+  }
+  return h;
+}
+
+}  // namespace
+
+// Generated tissues are the initial conditions of every figure and seed study, so a faster
+// builder must give the same bits. The expected hashes are those of the old builders: main
+// 22a1718's geometry/builders.cpp (vesicle: a CGAL Triangulation_3 hull rebuilt at each Lloyd
+// iteration), compiled alone and linked in place of the new one, hashed by this same function.
+// vesicle 500 runs the kept hull repaired by flips; vesicle 4 is the smallest (every vertex of
+// degree 3, where no flip is possible). The same 22a1718 binary's `generate`
+// OBJ files were also compared byte for byte (docs/builders.md).
+TEST(Builders, OutputMatchesOldBuilder) {
+  EXPECT_EQ(tissue_hash(build_vesicle(500, 2)), 0x7edaa28456a4a222ull);
+  EXPECT_EQ(tissue_hash(build_vesicle(4, 1)), 0x98ec2ab8a4494b70ull);
+  EXPECT_EQ(tissue_hash(build_sheet(200, 1)), 0x311fc9ee6a69f7d2ull);
+  EXPECT_EQ(tissue_hash(build_aggregate(150, 1)), 0xbb4c49c514ec10c7ull);
 }
 
 TEST(Builders, ObjRoundTrip) {
