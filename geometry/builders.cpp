@@ -594,7 +594,8 @@ Vec3 sphere_vertex(const std::vector<Vec3>& pts, const Key3& k, bool outward) {
 Key3 sorted_face(const std::array<int, 3>& v, bool& outward) {
   Key3 key = v;
   std::sort(key.begin(), key.end());
-  outward = (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
+  outward =
+      (key == Key3{v[0], v[1], v[2]}) || (key == Key3{v[1], v[2], v[0]}) || (key == Key3{v[2], v[0], v[1]});
   return key;
 }
 
@@ -606,10 +607,12 @@ Key3 sorted_face(const std::array<int, 3>& v, bool& outward) {
 struct FlatCells {
   std::vector<int> start;    // generator a's loop: face[start[a]] .. face[start[a + 1] - 1]
   std::vector<int> face;     // hull face ids
+  std::vector<int> across;   // the generator across edge (k, k + 1) of the loop, beside `face`
   std::vector<Vec3> vertex;  // per hull face
 };
 
-void flat_cells(const std::vector<Vec3>& pts, const std::vector<std::array<int, 3>>& hull_faces, FlatCells& C) {
+void flat_cells(const std::vector<Vec3>& pts, const std::vector<std::array<int, 3>>& hull_faces,
+                FlatCells& C) {
   const int n = static_cast<int>(pts.size());
   const int nf = static_cast<int>(hull_faces.size());
   C.vertex.resize(nf);
@@ -630,6 +633,7 @@ void flat_cells(const std::vector<Vec3>& pts, const std::vector<std::array<int, 
       link[fill[v[j]]++] = {v[(j + 1) % 3], v[(j + 2) % 3], f};
     }
   C.face.resize(link.size());
+  C.across.resize(link.size());
   for (int a = 0; a < n; ++a) {
     const int s = C.start[a], m = C.start[a + 1] - s;
     const std::array<int, 3>* L = link.data() + s;
@@ -639,11 +643,13 @@ void flat_cells(const std::vector<Vec3>& pts, const std::vector<std::array<int, 
     const int first = e;
     for (int k = 0; k < m; ++k) {
       C.face[s + k] = L[e][2];
+      C.across[s + k] = L[e][1];
       int nx = -1;
       for (int q = 0; q < m; ++q)
         if (L[q][0] == L[e][1]) nx = q;
       if (nx < 0 || (nx == first) != (k == m - 1))
-        throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
+        throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) +
+                              " is not a single cycle");
       e = nx;
     }
   }
@@ -666,30 +672,6 @@ void lloyd_step(std::vector<Vec3>& pts, const FlatCells& C) {
   }
 }
 
-// Around generator a, chains its links b -> c (link[a]: (b, c, face)) into its Voronoi loop
-// (face ids mapped by `id`) and the generators across its edges, from the smallest b.
-void voronoi_loop(int a, const std::vector<std::array<int, 3>>& L, const std::vector<int>& id, SphereVoronoi& V) {
-  std::size_t start = 0;
-  for (std::size_t e = 1; e < L.size(); ++e)
-    if (L[e][0] < L[start][0]) start = e;
-  std::size_t e = start;
-  V.loops[a].reserve(L.size());
-  V.across[a].reserve(L.size());
-  for (std::size_t guard = 0; guard <= L.size(); ++guard) {
-    V.loops[a].push_back(id[L[e][2]]);
-    const int c = L[e][1];
-    V.across[a].push_back({c});
-    std::size_t nx = L.size();
-    for (std::size_t q = 0; q < L.size(); ++q)
-      if (L[q][0] == c) nx = q;
-    if (nx == L.size()) throw SimulationError("build_vesicle: broken hull fan at generator " + std::to_string(a));
-    e = nx;
-    if (e == start) break;
-  }
-  if (V.loops[a].size() != L.size())
-    throw SimulationError("build_vesicle: hull fan at generator " + std::to_string(a) + " is not a single cycle");
-}
-
 // The outward hull of the generators: the kept hull repaired for the moved points, or when
 // that is not certified (or on the first call) the full triangulation (outward_hull).
 const std::vector<std::array<int, 3>>& current_hull(const std::vector<Vec3>& pts, KeptHull& hull) {
@@ -704,17 +686,12 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts, KeptHull& hull) {
   const int n = static_cast<int>(pts.size());
   const std::vector<std::array<int, 3>>& hull_faces = current_hull(pts, hull);
   const std::size_t nf = hull_faces.size();
-  // Around generator a, an outward (counter-clockwise) hull triangle (a, b, c) links b -> c.
-  std::vector<std::vector<std::array<int, 3>>> link(n);  // (b, c, face)
-  for (auto& l : link) l.reserve(8);
+  FlatCells C;
+  flat_cells(pts, hull_faces, C);
   std::vector<Key3> keys(nf);
-  std::vector<char> outward(nf);
   for (std::size_t f = 0; f < nf; ++f) {
-    const std::array<int, 3>& v = hull_faces[f];
-    bool out = false;
-    keys[f] = sorted_face(v, out);
-    outward[f] = out;
-    for (int j = 0; j < 3; ++j) link[v[j]].push_back({v[(j + 1) % 3], v[(j + 2) % 3], static_cast<int>(f)});
+    bool outward = false;
+    keys[f] = sorted_face(hull_faces[f], outward);
   }
   // Voronoi vertex ids in the order of the sorted keys
   std::vector<int> order(nf), id(nf);
@@ -723,13 +700,16 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts, KeptHull& hull) {
   SphereVoronoi V;
   V.vertex.resize(nf);
   for (std::size_t t = 0; t < nf; ++t) {
-    const int f = order[t];
-    id[f] = static_cast<int>(t);
-    V.vertex[t] = sphere_vertex(pts, keys[f], outward[f]);
+    id[order[t]] = static_cast<int>(t);
+    V.vertex[t] = C.vertex[order[t]];
   }
   V.loops.resize(n);
   V.across.resize(n);
-  for (int a = 0; a < n; ++a) voronoi_loop(a, link[a], id, V);  // chain b -> c around a
+  for (int a = 0; a < n; ++a)
+    for (int q = C.start[a]; q < C.start[a + 1]; ++q) {
+      V.loops[a].push_back(id[C.face[q]]);
+      V.across[a].push_back({C.across[q]});
+    }
   return V;
 }
 
