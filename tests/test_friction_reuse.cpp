@@ -5,7 +5,10 @@
 // elsewhere (tests/test_mechanics.cpp: 1e-10 relative between two exact solves).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+#include <limits>
 #include <random>
+#include <stdexcept>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
@@ -129,6 +132,134 @@ TEST(FrictionReuse, SavedOrderingRestoresTheSameFactorisation) {
   EXPECT_EQ(a.ordering_state(), b.ordering_state());
   EXPECT_THROW(b.restore_ordering("garbage", op), InvalidInput);
   EXPECT_THROW(b.restore_ordering("0x1p+0 0 1 2 3", op), InvalidInput);  // not the tissue's cells
+}
+
+}  // namespace
+
+namespace {
+
+using namespace tv;
+using namespace tv::mech;
+
+// The pinned cell matrix S of friction.h, dense (S_jj = n_j - sum_{i in j} 1/N_i,
+// S_jk = -sum_{i in j and k} 1/N_i; the first cell of each tissue pinned: its row and column
+// replaced by 1 on the diagonal), for its condition number.
+Eigen::MatrixXd dense_cell_matrix(const FrictionOperator& op) {
+  const int nc = op.num_cells();
+  const auto& ptr = op.cellv_ptr();
+  const auto& idx = op.cellv_idx();
+  const auto& N = op.vertex_cell_count();
+  std::vector<std::vector<int>> cells_at(op.num_vertices());
+  for (int j = 0; j < nc; ++j)
+    for (int p = ptr[j]; p < ptr[j + 1]; ++p) cells_at[idx[p]].push_back(j);
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(nc, nc);
+  for (int j = 0; j < nc; ++j) S(j, j) = ptr[j + 1] - ptr[j];
+  for (int i = 0; i < op.num_vertices(); ++i)
+    for (int j : cells_at[i])
+      for (int k : cells_at[i]) S(j, k) -= 1.0 / N[i];
+  std::vector<char> seen(op.num_components(), 0);
+  for (int j = 0; j < nc; ++j) {
+    const int comp = op.component()[idx[ptr[j]]];
+    if (seen[comp]) continue;
+    seen[comp] = 1;
+    S.row(j).setZero();
+    S.col(j).setZero();
+    S(j, j) = 1;
+  }
+  return S;
+}
+
+// Two backward-stable Cholesky solves of S u = b (Higham, Thm 10.4: |dS| <= gamma_{3n+1}|L||L^T|,
+// and |L||L^T| is ~ |S| for this diagonally dominant S) differ by at most ~ 2 (3n+1) eps kappa(S)
+// relative; the velocities are D^-1 (F/eta + B u), no worse conditioned.
+double cell_solve_tolerance(const FrictionOperator& op) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dense_cell_matrix(op), Eigen::EigenvaluesOnly);
+  const double kappa = es.eigenvalues().maxCoeff() / es.eigenvalues().minCoeff();
+  return 2.0 * (3.0 * op.num_cells() + 1) * std::numeric_limits<double>::epsilon() * kappa;
+}
+
+// The topology operations of a growth run on a builder tissue, one at a time: divisions, I->H
+// on lateral edges, H->I on the triangles they made.
+bool next_operation(Tissue& t, int step) {
+  topo::OpStats ops;
+  topo::ReconnectionParams rp;
+  if (step % 3 != 2) {
+    for (int k = 0; k < t.num_cells(); ++k)
+      if (topo::divide_cell(t, (17 + 31 * step + k) % t.num_cells(), 0.0, {}, ops)) return true;
+    return false;
+  }
+  for (int e = (53 * step) % t.topo.num_edges(), n = 0; n < t.topo.num_edges();
+       ++n, e = (e + 1) % t.topo.num_edges())
+    if (topo::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, ops)) break;
+  if (ops.ih == 0) return false;
+  if (step % 2 == 1)  // and back: H->I on a triangle
+    for (int f : t.topo.interior_faces)
+      if (t.topo.face_size(f) == 3 && topo::triangle_to_edge(t, f, rp, ops)) break;
+  return true;
+}
+
+// A sequence of real topology operations, the ordering kept by cell id: the partial
+// refactorisation gives bit for bit the factor (velocities) of a full one in the same order, a
+// solver restoring the saved ordering (a restart) and a second thread give the same velocities
+// bit for bit, and they agree with a fresh factorisation (a fresh AMD order) to the derived
+// tolerance and with the vertex-level LDL^T; M V = P F to round-off.
+TEST(FrictionReuse, PartialRefactorisationAcrossDivisionsAndReconnections) {
+#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
+  const int cells = 60, steps = 4;
+#else
+  const int cells = 200, steps = 7;
+#endif
+  Tissue t = Tissue::from_polys(build_vesicle(cells, 2));
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  DirectFrictionSolver kept, kept2, full;
+  kept2.set_threads(2);
+  full.partial_refactorisation = false;
+  for (DirectFrictionSolver* s : {&kept, &kept2, &full}) {
+    s->set_cell_ids(t.state.id, t.state.parent);
+    s->topology_changed(op);
+  }
+  int done = 0;
+  for (int step = 0; step < steps; ++step) {
+    if (!next_operation(t, step)) continue;
+    ++done;
+    op.build(t.topo, 0.25);
+    for (DirectFrictionSolver* s : {&kept, &kept2, &full}) {
+      s->set_cell_ids(t.state.id, t.state.parent);
+      s->topology_changed(op);
+    }
+    const Eigen::Matrix3Xd F = forces(t, 10 + step);
+    Eigen::Matrix3Xd Vk, Vk2, Vfull, Vf, Vv, Vr, MV;
+    kept.solve(op, F, Vk);
+    kept2.solve(op, F, Vk2);
+    full.solve(op, F, Vfull);
+    EXPECT_TRUE(Vk == Vk2) << "step " << step;
+    EXPECT_TRUE(Vk == Vfull) << "step " << step;
+    EXPECT_EQ(kept.factor_nonzeros(), full.factor_nonzeros());
+    DirectFrictionSolver fresh;  // no ids: a fresh AMD ordering
+    fresh.topology_changed(op);
+    fresh.solve(op, F, Vf);
+    const double tol = cell_solve_tolerance(op);
+    EXPECT_LT((Vk - Vf).norm(), tol * Vf.norm()) << "step " << step << ", tolerance " << tol;
+    VertexLdltFrictionSolver vs;
+    vs.topology_changed(op);
+    vs.solve(op, F, Vv);
+    EXPECT_LT((Vk - Vv).norm(), 1e-10 * Vv.norm()) << "step " << step;  // the standard of test_mechanics.cpp
+    Eigen::Matrix3Xd Fp = F;
+    op.project_force(Fp);
+    op.apply(Vk, MV);
+    EXPECT_LT((MV - Fp).norm(), tol * Fp.norm()) << "step " << step;
+    DirectFrictionSolver restarted;
+    restarted.set_cell_ids(t.state.id, t.state.parent);
+    restarted.restore_ordering(kept.ordering_state(), op);
+    restarted.solve(op, F, Vr);
+    EXPECT_TRUE(Vk == Vr) << "step " << step;
+  }
+  EXPECT_GE(done, steps - 2);
+  EXPECT_EQ(kept.counts().orderings, 1);  // the kept order throughout (fill guard not tripped)
+  EXPECT_EQ(kept.counts().partial, done);
+  EXPECT_EQ(full.counts().partial, 0);
+  EXPECT_LT(kept.counts().rows_recomputed, kept.counts().rows_total);  // only part of each factor
 }
 
 }  // namespace

@@ -159,9 +159,10 @@ Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::
 
 // The kept elimination order: each cell at its old position (pos_ids: ids in elimination
 // order), else beside its mother, else last. False (pos untouched) when more than half of the
-// cells are unknown.
+// cells are unknown. old_pos_of: each cell's old position, -1 for a new cell.
 bool kept_order(const std::vector<std::int64_t>& ids, const std::vector<std::int64_t>& parents,
-                const std::vector<std::int64_t>& pos_ids, std::vector<int>& pos) {
+                const std::vector<std::int64_t>& pos_ids, std::vector<int>& pos,
+                std::vector<int>& old_pos_of) {
   const int nc = static_cast<int>(ids.size());
   std::unordered_map<std::int64_t, int> old_pos;
   old_pos.reserve(pos_ids.size());
@@ -169,10 +170,11 @@ bool kept_order(const std::vector<std::int64_t>& ids, const std::vector<std::int
   // key: the cell's old position, else its mother's (daughters beside their mother), else last
   std::vector<std::pair<std::pair<long, std::int64_t>, int>> key(nc);
   int unknown = 0;
+  old_pos_of.assign(nc, -1);
   for (int j = 0; j < nc; ++j) {
     long k = -1;
     if (auto it = old_pos.find(ids[j]); it != old_pos.end())
-      k = it->second;
+      k = old_pos_of[j] = it->second;
     else if (auto ip = old_pos.find(parents[j]); ip != old_pos.end())
       k = ip->second;
     else {
@@ -203,32 +205,205 @@ bool same_pattern(const Eigen::SparseMatrix<double>& a, const Eigen::SparseMatri
          std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
 }
 
+// The columns of the new matrix (upper triangle, new positions) that differ from the old one's
+// (old positions; old_of_new: new position -> old, -1 for a new cell) in an entry, its value or
+// the storage order; a new column differs.
+std::vector<char> changed_columns(const Eigen::SparseMatrix<double>& a,
+                                  const Eigen::SparseMatrix<double>& old, const std::vector<int>& old_of_new,
+                                  const std::vector<int>& new_of_old) {
+  const int n = static_cast<int>(a.cols());
+  std::vector<char> changed(n, 1);
+  const int *ap = a.outerIndexPtr(), *ai = a.innerIndexPtr(), *op = old.outerIndexPtr(),
+            *oi = old.innerIndexPtr();
+  const double *ax = a.valuePtr(), *ox = old.valuePtr();
+  for (int q = 0; q < n; ++q) {
+    const int o = old_of_new[q];
+    if (o < 0 || ap[q + 1] - ap[q] != op[o + 1] - op[o]) continue;
+    bool same = true;
+    for (int p = ap[q], r = op[o]; same && p < ap[q + 1]; ++p, ++r)
+      same = ai[p] == new_of_old[oi[r]] && ax[p] == ox[r];
+    changed[q] = !same;
+  }
+  return changed;
+}
+
 }  // namespace
+
+// Eigen's SimplicialLDLT (natural order, upper triangle given) with a partial refactorisation:
+// after a change confined to some columns of the matrix, only the rows of L (and entries of D)
+// on the elimination-tree paths from those columns to the root are recomputed, by Eigen's own
+// up-looking loop (SimplicialCholesky_impl.h, factorize_preordered) on the same inputs; the rest
+// is copied from the old factor. Row k of L depends on column k of A and on the rows of L of k's
+// descendants, so a row with no changed descendant is the same, and within a column i the rows
+// to recompute are its ancestors on the changed paths, a suffix of the column. Hence the factor is
+// bit for bit the full factorisation's.
+class KeptOrderLdlt
+    : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> {
+ public:
+  // The symbolic pass on ap as given (analyzePattern with NaturalOrdering<int> would first copy
+  // ap twice: Eigen skips the copies only for NaturalOrdering<Index>).
+  void analyse(const Eigen::SparseMatrix<double>& ap) {
+    m_P.resize(0);
+    m_Pinv.resize(0);
+    analyzePattern_preordered(ap, true);
+  }
+  // ap: the new matrix; new_pattern: its pattern is not the last one's (new symbolic pass).
+  // old_of_new / new_of_old: positions between the old factor's matrix and ap; changed: the
+  // columns of ap that differ. Returns the rows recomputed, or -1 when the old factor does not
+  // fit (then nothing is kept: call factorize()).
+  long refactorize_partial(const Eigen::SparseMatrix<double>& ap, bool new_pattern,
+                           const std::vector<int>& old_of_new, const std::vector<int>& new_of_old,
+                           const std::vector<char>& changed) {
+    const int n = static_cast<int>(ap.rows());
+    Eigen::SparseMatrix<double> old_L;
+    Eigen::VectorXd old_D = m_diag;
+    if (new_pattern) {
+      old_L = std::move(m_matrix);
+      analyse(ap);
+    }
+    const Eigen::VectorXi count = m_nonZerosPerCol;  // the new factor's column counts
+    std::vector<char> redo(changed);
+    for (int k = 0; k < n; ++k)
+      if (redo[k] && m_parent[k] >= 0) redo[m_parent[k]] = 1;
+    if (new_pattern) m_diag.resize(n);
+    if (!keep_columns(new_pattern ? old_L : m_matrix, old_D, redo, old_of_new, new_of_old)) return -1;
+    long rows = 0;
+    std::vector<double> y(n, 0.0);
+    std::vector<int> pattern(n), tags(n, -1);
+    for (int k = 0; k < n; ++k)
+      if (redo[k]) {
+        ++rows;
+        if (!row(ap, k, y, pattern, tags)) {
+          m_info = Eigen::NumericalIssue;
+          m_factorizationIsOk = true;
+          return rows;
+        }
+      }
+    for (int k = 0; k < n; ++k)
+      if (m_nonZerosPerCol[k] != count[k]) return -1;  // cannot happen (the argument above)
+    m_info = Eigen::Success;
+    m_factorizationIsOk = true;
+    return rows;
+  }
+
+ private:
+  // The rows not to recompute, from the old factor, into the new columns (each such row is a
+  // prefix of its column); m_nonZerosPerCol = the kept prefix of each column.
+  bool keep_columns(const Eigen::SparseMatrix<double>& old_L, const Eigen::VectorXd& old_D,
+                    const std::vector<char>& redo, const std::vector<int>& old_of_new,
+                    const std::vector<int>& new_of_old) {
+    const int n = static_cast<int>(redo.size());
+    const int *lp = m_matrix.outerIndexPtr(), *op = old_L.outerIndexPtr(), *oi = old_L.innerIndexPtr();
+    int* li = m_matrix.innerIndexPtr();
+    double* lx = m_matrix.valuePtr();
+    const double* ox = old_L.valuePtr();
+    const bool in_place = &old_L == &m_matrix;
+    for (int i = 0; i < n; ++i) {
+      m_nonZerosPerCol[i] = 0;
+      if (redo[i]) continue;
+      const int o = old_of_new[i];
+      if (o < 0) return false;
+      int kept = 0;
+      for (int p = op[o]; p < op[o + 1]; ++p) {
+        const int r = new_of_old[oi[p]];
+        if (r < 0 || redo[r]) break;  // the recomputed suffix
+        if (lp[i] + kept >= lp[i + 1]) return false;
+        if (!in_place) {
+          li[lp[i] + kept] = r;
+          lx[lp[i] + kept] = ox[p];
+        }
+        ++kept;
+      }
+      m_nonZerosPerCol[i] = kept;
+      m_diag[i] = old_D[o];
+    }
+    return true;
+  }
+  // Row k of L and D(k), exactly as factorize_preordered<true> computes it.
+  bool row(const Eigen::SparseMatrix<double>& ap, int k, std::vector<double>& y, std::vector<int>& pattern,
+           std::vector<int>& tags) {
+    const int size = static_cast<int>(ap.rows());
+    const int* Lp = m_matrix.outerIndexPtr();
+    int* Li = m_matrix.innerIndexPtr();
+    double* Lx = m_matrix.valuePtr();
+    y[k] = 0.0;
+    int top = size;
+    tags[k] = k;
+    for (Eigen::SparseMatrix<double>::InnerIterator it(ap, k); it; ++it) {
+      int i = static_cast<int>(it.index());
+      if (i <= k) {
+        y[i] += it.value();
+        int len;
+        for (len = 0; tags[i] != k; i = m_parent[i]) {
+          pattern[len++] = i;
+          tags[i] = k;
+        }
+        while (len > 0) pattern[--top] = pattern[--len];
+      }
+    }
+    double d = y[k] * m_shiftScale + m_shiftOffset;
+    y[k] = 0.0;
+    for (; top < size; ++top) {
+      const int i = pattern[top];
+      const double yi = y[i];
+      y[i] = 0.0;
+      const double l_ki = yi / m_diag[i];
+      const int p2 = Lp[i] + m_nonZerosPerCol[i];
+      int p;
+      for (p = Lp[i]; p < p2; ++p) y[Li[p]] -= Lx[p] * yi;
+      d -= l_ki * yi;
+      Li[p] = k;
+      Lx[p] = l_ki;
+      ++m_nonZerosPerCol[i];
+    }
+    m_diag[k] = d;
+    return d != 0.0;
+  }
+};
+
+DirectFrictionSolver::DirectFrictionSolver() : ldlt_(std::make_unique<KeptOrderLdlt>()) {}
+DirectFrictionSolver::~DirectFrictionSolver() = default;
 
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
   const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
   // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
-  std::vector<int> pos(nc);
+  std::vector<int> pos(nc), old_pos_of;
   bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
-  if (!fresh) fresh = !kept_order(ids_, parents_, pos_ids_, pos);
+  if (!fresh) fresh = !kept_order(ids_, parents_, pos_ids_, pos, old_pos_of);
   if (fresh) amd_order(S, pos);
   Perm P(nc);
   for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
   Eigen::SparseMatrix<double> Sp(nc, nc);
   Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
   Sp.makeCompressed();
-  if (!fresh && pos == pos_ && same_pattern(Sp, Sp_)) {
-    ++counts_.numeric_only;
-  } else {
-    ldlt_.analyzePattern(Sp);
-    ++(fresh ? counts_.orderings : counts_.symbolic);
+  const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
+  ++(!analyse ? counts_.numeric_only : fresh ? counts_.orderings : counts_.symbolic);
+  long rows = -1;
+  if (!fresh && factor_valid_ && partial_refactorisation) {
+    std::vector<int> old_of_new(nc, -1), new_of_old(Sp_.rows(), -1);
+    for (int j = 0; j < nc; ++j)
+      if (old_pos_of[j] >= 0) {
+        old_of_new[pos[j]] = old_pos_of[j];
+        new_of_old[old_pos_of[j]] = pos[j];
+      }
+    rows = ldlt_->refactorize_partial(Sp, analyse, old_of_new, new_of_old,
+                                      changed_columns(Sp, Sp_, old_of_new, new_of_old));
   }
-  ldlt_.factorize(Sp);
-  if (ldlt_.info() != Eigen::Success)
+  factor_valid_ = false;
+  if (rows >= 0) {
+    ++counts_.partial;
+    counts_.rows_recomputed += rows;
+    counts_.rows_total += nc;
+  } else {
+    if (analyse) ldlt_->analyse(Sp);
+    ldlt_->factorize(Sp);
+  }
+  if (ldlt_->info() != Eigen::Success)
     throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" +
                           std::to_string(nc) + " cells)");
+  factor_valid_ = true;
   const double fill_per_cell = static_cast<double>(factor_nonzeros()) / std::max(1, nc);
   if (fresh) fresh_fill_ = fill_per_cell;
   Sp_ = std::move(Sp);
@@ -274,7 +449,8 @@ void DirectFrictionSolver::restore_ordering(const std::string& text, const Frict
                        std::to_string(op.num_cells()));
   pos_ids_ = std::move(order);
   next_fresh_ = false;
-  topology_changed(op);  // every cell known: exactly the saved order
+  factor_valid_ = false;  // the factor is in another order than the saved one: refactorise in full
+  topology_changed(op);   // every cell known: exactly the saved order
   fresh_fill_ = fill;
   next_fresh_ = nf == 1;
 }
@@ -286,7 +462,7 @@ void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id,
 }
 
 long DirectFrictionSolver::factor_nonzeros() const {
-  return static_cast<long>(ldlt_.matrixL().nestedExpression().nonZeros());
+  return static_cast<long>(ldlt_->matrixL().nestedExpression().nonZeros());
 }
 
 int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
@@ -312,7 +488,7 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
   rhs_p_.resize(nc, 3);
   for (int j = 0; j < nc; ++j) rhs_p_.row(pos_[j]) = rhs_.row(j);
   sol_p_.resize(nc, 3);
-  auto solve_column = [&](int k) { sol_p_.col(k) = ldlt_.solve(rhs_p_.col(k)); };
+  auto solve_column = [&](int k) { sol_p_.col(k) = ldlt_->solve(rhs_p_.col(k)); };
 #ifdef TV_HAVE_TBB
   if (threads_ > 1) {
     tbb::parallel_for(0, 3, solve_column);

@@ -13,6 +13,7 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,15 @@ class FrictionSolver {
 // taken when the factor has grown by more than `refresh_fill` per cell since the last one, when
 // most cells are unknown, or without ids. The solve is exact either way (an LDL^T of the same
 // S, only the elimination order differs): results change at round-off level only.
+//
+// In the kept order only part of the factor is recomputed (partial refactorisation): the
+// columns of P S P^T that changed (compared entry by entry with the last ones) and their
+// ancestors in the elimination tree; every other column of L, and its entry of D, is copied. The
+// recomputed rows run Eigen's own up-looking loop on the same inputs, so the factor is bit for
+// bit the one a full factorisation of the same matrix in the same order gives (tested): it
+// depends on S and the order only, never on the history, and a restart that re-factorises in the
+// saved order continues bit for bit.
+class KeptOrderLdlt;  // friction.cpp
 class DirectFrictionSolver final : public FrictionSolver {
  public:
   // Stable cell ids (Tissue::state.id) and their parents (state.parent), compiled order, for
@@ -100,11 +110,20 @@ class DirectFrictionSolver final : public FrictionSolver {
   // > 1: the right-hand side per cell and the three coordinates' triangular solves in parallel
   // (each column is solved alone whatever the count, so the result does not depend on it).
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  DirectFrictionSolver();
+  ~DirectFrictionSolver() override;
+  DirectFrictionSolver(const DirectFrictionSolver&) = delete;
+  DirectFrictionSolver& operator=(const DirectFrictionSolver&) = delete;
+  // Off: every change is re-factorised in full (bench, tests; the same factor bit for bit).
+  bool partial_refactorisation = true;
   // What the factorisations since construction took (bench, tests).
   struct Counts {
-    long orderings = 0;       // fresh AMD orderings (with symbolic analysis)
-    long symbolic = 0;        // symbolic analyses with the kept ordering
-    long numeric_only = 0;    // unchanged pattern: numeric factorisation only
+    long orderings = 0;        // fresh AMD orderings (with symbolic analysis)
+    long symbolic = 0;         // symbolic analyses with the kept ordering
+    long numeric_only = 0;     // unchanged pattern: numeric factorisation only
+    long partial = 0;          // of symbolic and numeric_only: partial refactorisations
+    long rows_recomputed = 0;  // by them (of the factor's rows)
+    long rows_total = 0;       // their factors' rows
   };
   const Counts& counts() const { return counts_; }
   double refresh_fill = 1.2;  // fresh ordering when factor nnz per cell exceeds this x the last fresh one
@@ -114,12 +133,14 @@ class DirectFrictionSolver final : public FrictionSolver {
   Counts counts_;
   // LDL^T of P S P^T in the kept order (P: cell -> position, pos_), stored as its upper triangle
   // exactly as Eigen's own AMD path stores it (so the first factorisation is Eigen's, bit for bit).
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> ldlt_;
+  std::unique_ptr<KeptOrderLdlt> ldlt_;
+  bool factor_valid_ =
+      false;  // ldlt_ factorises Sp_ (in the order pos_ids_): a partial refactorisation may start from it
   Eigen::SparseMatrix<double> Sp_;  // P S P^T, upper triangle (its pattern decides numeric-only)
   std::vector<int> pos_;            // elimination position of each cell
   std::vector<std::int64_t> ids_, parents_, pos_ids_;  // ids given; ids in elimination order
-  double fresh_fill_ = 0;           // factor nnz per cell after the last fresh ordering
-  bool next_fresh_ = false;         // the fill guard tripped: the next change takes a fresh ordering
+  double fresh_fill_ = 0;                              // factor nnz per cell after the last fresh ordering
+  bool next_fresh_ = false;  // the fill guard tripped: the next change takes a fresh ordering
   std::vector<int> pinned_cells_;
   Eigen::MatrixXd rhs_, sol_, rhs_p_, sol_p_;
   Eigen::Matrix3Xd Fp_;
@@ -147,7 +168,8 @@ class VertexLdltFrictionSolver final : public FrictionSolver {
 // Note: the residual of an iterate equals the change made by the next iteration.
 class IterativeFrictionSolver final : public FrictionSolver {
  public:
-  IterativeFrictionSolver(double tolerance, int max_iterations) : tol_(tolerance), max_iter_(max_iterations) {}
+  IterativeFrictionSolver(double tolerance, int max_iterations)
+      : tol_(tolerance), max_iter_(max_iterations) {}
   void topology_changed(const FrictionOperator&) override {}
   int solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) override;
   std::string name() const override { return "iterative"; }

@@ -1,9 +1,12 @@
 // The direct friction solver's refactorisation after a division (src/mechanics/friction.h), side
 // by side in one process: the kept fill-reducing ordering (cell ids given: symbolic pass +
 // numeric factorisation) against a fresh AMD ordering every time (no ids, what main did), and
-// an unchanged pattern (numeric only). One division per iteration, untimed; the friction
-// operator build is untimed too.
+// an unchanged pattern (numeric only); with the kept ordering, the partial refactorisation (only
+// the elimination-tree paths from the changed columns; the default) against a full one. One
+// division per iteration, untimed; the friction operator build is untimed too.
 #include <benchmark/benchmark.h>
+
+#include <string>
 
 #include "geometry/builders.h"
 #include "geometry/tissue.h"
@@ -20,6 +23,7 @@ void BM_FrictionRefactor(benchmark::State& state) {
   tv::mech::FrictionOperator op;
   op.build(t.topo, 0.25);
   tv::mech::DirectFrictionSolver ds;
+  ds.partial_refactorisation = state.range(2) != 0;
   if (mode) ds.set_cell_ids(t.state.id, t.state.parent);
   ds.topology_changed(op);
   tv::topo::OpStats ops;
@@ -37,13 +41,21 @@ void BM_FrictionRefactor(benchmark::State& state) {
   }
   state.counters["factor_nnz"] = static_cast<double>(ds.factor_nonzeros());
   state.counters["orderings"] = static_cast<double>(ds.counts().orderings);
-  state.SetLabel(mode == 0 ? "fresh AMD ordering" : mode == 1 ? "kept ordering" : "unchanged pattern");
+  if (ds.counts().rows_total > 0)
+    state.counters["rows_recomputed"] =
+        static_cast<double>(ds.counts().rows_recomputed) / static_cast<double>(ds.counts().rows_total);
+  state.SetLabel(std::string(mode == 0   ? "fresh AMD ordering"
+                             : mode == 1 ? "kept ordering"
+                                         : "unchanged pattern") +
+                 (mode != 0 && ds.partial_refactorisation ? ", partial" : ""));
 }
 BENCHMARK(BM_FrictionRefactor)
-    ->ArgNames({"cells", "mode"})
-    ->Args({8000, 0})
-    ->Args({8000, 1})
-    ->Args({8000, 2})
+    ->ArgNames({"cells", "mode", "partial"})
+    ->Args({8000, 0, 0})
+    ->Args({8000, 1, 0})
+    ->Args({8000, 1, 1})
+    ->Args({8000, 2, 0})
+    ->Args({8000, 2, 1})
     ->Iterations(40)
     ->Unit(benchmark::kMillisecond);
 
