@@ -119,6 +119,30 @@ namespace {
 
 using Perm = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
 
+// Vertex -> cells (CSR, cells in increasing index).
+void vertex_cells(const FrictionOperator& op, std::vector<int>& vptr, std::vector<int>& vcell) {
+  const int nc = op.num_cells(), nv = op.num_vertices();
+  const auto& ptr = op.cellv_ptr();
+  const auto& idx = op.cellv_idx();
+  vptr.assign(nv + 1, 0);
+  vcell.resize(idx.size());
+  for (int i : idx) ++vptr[i + 1];
+  for (int i = 0; i < nv; ++i) vptr[i + 1] += vptr[i];
+  std::vector<int> fill(vptr.begin(), vptr.end() - 1);
+  for (int j = 0; j < nc; ++j)
+    for (int p = ptr[j]; p < ptr[j + 1]; ++p) vcell[fill[idx[p]]++] = j;
+}
+
+// One pinned cell per connected tissue (the first).
+std::vector<int> pinned_cells(const FrictionOperator& op) {
+  std::vector<int> pinned(op.num_components(), -1);
+  for (int j = 0; j < op.num_cells(); ++j) {
+    const int k = op.component()[op.cellv_idx()[op.cellv_ptr()[j]]];
+    if (pinned[k] < 0) pinned[k] = j;
+  }
+  return pinned;
+}
+
 // The cell matrix S (lower triangle) with one cell per connected tissue pinned (its row and
 // column replaced by 1 on the diagonal); `pinned` gets those cells.
 Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::vector<int>& pinned) {
@@ -126,23 +150,11 @@ Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::
   const auto& ptr = op.cellv_ptr();
   const auto& idx = op.cellv_idx();
   const auto& N = op.vertex_cell_count();
-  // Vertex -> cells.
-  std::vector<int> vptr(nv + 1, 0), vcell(idx.size());
-  for (int i : idx) ++vptr[i + 1];
-  for (int i = 0; i < nv; ++i) vptr[i + 1] += vptr[i];
-  std::vector<int> fill(vptr.begin(), vptr.end() - 1);
-  for (int j = 0; j < nc; ++j)
-    for (int p = ptr[j]; p < ptr[j + 1]; ++p) vcell[fill[idx[p]]++] = j;
-  // One pinned cell per connected tissue.
-  pinned.assign(op.num_components(), -1);
+  std::vector<int> vptr, vcell;
+  vertex_cells(op, vptr, vcell);
+  pinned = pinned_cells(op);
   std::vector<char> is_pinned(nc, 0);
-  for (int j = 0; j < nc; ++j) {
-    const int k = op.component()[idx[ptr[j]]];
-    if (pinned[k] < 0) {
-      pinned[k] = j;
-      is_pinned[j] = 1;
-    }
-  }
+  for (int j : pinned) is_pinned[j] = 1;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(static_cast<std::size_t>(nc) + 5 * idx.size());
   for (int j = 0; j < nc; ++j) trip.emplace_back(j, j, is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]));
@@ -155,6 +167,62 @@ Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::
   Eigen::SparseMatrix<double> S(nc, nc);
   S.setFromTriplets(trip.begin(), trip.end());
   return S;
+}
+
+// P S P^T (upper triangle, pos: cell -> position) assembled directly, in the storage order and
+// with the sums of `pinned_cell_matrix` followed by Eigen's twistedBy (so the same bits): column
+// pos[j] holds the cells k with pos[k] <= pos[j] in increasing k, S_jk summed over the shared
+// vertices in increasing vertex index. One pass instead of triplets, a sort and two copies.
+Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, const std::vector<int>& pos,
+                                                 const std::vector<int>& pinned) {
+  const int nc = op.num_cells();
+  const auto& ptr = op.cellv_ptr();
+  const auto& idx = op.cellv_idx();
+  const auto& N = op.vertex_cell_count();
+  std::vector<int> vptr, vcell;
+  vertex_cells(op, vptr, vcell);
+  std::vector<char> is_pinned(nc, 0);
+  for (int j : pinned) is_pinned[j] = 1;
+  std::vector<int> at(nc), mark(nc, -1), verts, nbrs;
+  for (int j = 0; j < nc; ++j) at[pos[j]] = j;
+  std::vector<double> val(nc, 0.0);
+  Eigen::SparseMatrix<double> Sp(nc, nc);
+  std::vector<int> outer(nc + 1, 0), inner;
+  std::vector<double> value;
+  inner.reserve(static_cast<std::size_t>(nc) * 8);
+  value.reserve(static_cast<std::size_t>(nc) * 8);
+  for (int q = 0; q < nc; ++q) {
+    const int j = at[q];
+    nbrs.assign(1, j);
+    val[j] = is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]);
+    mark[j] = q;
+    if (!is_pinned[j]) {
+      verts.assign(idx.begin() + ptr[j], idx.begin() + ptr[j + 1]);
+      std::sort(verts.begin(), verts.end());
+      for (int i : verts)
+        for (int a = vptr[i]; a < vptr[i + 1]; ++a) {
+          const int k = vcell[a];
+          if (is_pinned[k] || pos[k] > q) continue;
+          if (mark[k] != q) {
+            mark[k] = q;
+            val[k] = 0.0;
+            nbrs.push_back(k);
+          }
+          val[k] += -1.0 / N[i];
+        }
+    }
+    std::sort(nbrs.begin(), nbrs.end());
+    for (int k : nbrs) {
+      inner.push_back(pos[k]);
+      value.push_back(val[k]);
+    }
+    outer[q + 1] = static_cast<int>(inner.size());
+  }
+  Sp.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+  std::copy(outer.begin(), outer.end(), Sp.outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), Sp.innerIndexPtr());
+  std::copy(value.begin(), value.end(), Sp.valuePtr());
+  return Sp;
 }
 
 // The kept elimination order: each cell at its old position (pos_ids: ids in elimination
@@ -366,18 +434,23 @@ DirectFrictionSolver::~DirectFrictionSolver() = default;
 
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
-  const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
+  pinned_cells_ = pinned_cells(op);
   // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
   std::vector<int> pos(nc), old_pos_of;
   bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
   if (!fresh) fresh = !kept_order(ids_, parents_, pos_ids_, pos, old_pos_of);
-  if (fresh) amd_order(S, pos);
-  Perm P(nc);
-  for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
   Eigen::SparseMatrix<double> Sp(nc, nc);
-  Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
-  Sp.makeCompressed();
+  if (fresh) {
+    const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
+    amd_order(S, pos);
+    Perm P(nc);
+    for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
+    Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
+    Sp.makeCompressed();
+  } else {
+    Sp = permuted_cell_matrix(op, pos, pinned_cells_);
+  }
   const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
   ++(!analyse ? counts_.numeric_only : fresh ? counts_.orderings : counts_.symbolic);
   long rows = -1;
