@@ -67,6 +67,10 @@ void finish_compiled(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_
   finish_edges_and_interior(c, sorted_edge_keys);
 }
 
+void finish_edges(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys) {
+  finish_edges_and_interior(c, sorted_edge_keys);
+}
+
 Compiled compile_polys(const PolyTissue& t) {
   Compiled c;
   c.num_vertices = static_cast<int>(t.points.size());

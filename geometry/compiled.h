@@ -1,6 +1,7 @@
 // The compiled flat form of the cell network: every hot loop runs on this, never on darts.
-// Rebuilt after each topology change (CellNetwork::compile) from per-cell loops the network
-// keeps current, so only the changed cells are walked in the CGAL map.
+// Brought up to date after each topology change (CellNetwork::update_compiled) from per-cell
+// loops the network keeps current: only the changed cells are walked in the CGAL map, and only
+// their entries are rebuilt (the others are copied block-wise, renumbered).
 #pragma once
 #include "geometry/types.h"
 
@@ -47,5 +48,7 @@ void finish_compiled(Compiled& c);
 // The same with the unique undirected edge keys (geometry/edge_key.h) given in ascending order:
 // the network keeps them current across topology changes, so a recompile sorts no edges.
 void finish_compiled(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys);
+// Only the edges and the interior faces (CellNetwork::update_compiled patches the rest).
+void finish_edges(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys);
 
 }  // namespace tv

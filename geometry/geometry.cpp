@@ -18,6 +18,53 @@ Vec3 face_centre(const Compiled& c, const Positions& X, int f) {
   return length_weighted_centre(c.face_ptr[f + 1] - c.face_ptr[f], [&](int k) { return Vec3(X.col(v[k])); });
 }
 
+namespace {
+
+// One face of a pass: centre, vector, area, volume share and (centroids) first moment.
+inline void face_pass(const Compiled& c, const Positions& X, int f, bool centroids, Geometry& g,
+                      Eigen::Matrix3Xd& face_moment) {
+  const int* fv = c.face_vtx.data();
+  const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+  const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
+  Vec3 vec = Vec3::Zero(), mom = Vec3::Zero();
+  double area = 0, vol = 0;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 ra = X.col(fv[b + k]);
+    const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
+    const Vec3 cr = (ra - rc).cross(rb - rc);
+    vec += 0.5 * cr;
+    area += 0.5 * cr.norm();
+    if (centroids)
+      add_fan_tetrahedron(rc, ra, rb, vol, mom);
+    else
+      vol += fan_tetrahedron_volume(rc, ra, rb);
+  }
+  g.face_centre.col(f) = rc;
+  g.face_vector.col(f) = vec;
+  g.face_area[f] = area;
+  g.face_volume[f] = vol;
+  if (centroids) face_moment.col(f) = mom;
+}
+
+// One cell of a pass, from its faces' values.
+inline void cell_pass(const Compiled& c, const Positions& X, int j, bool centroids, Geometry& g,
+                      const Eigen::Matrix3Xd& face_moment) {
+  double v = 0, s = 0;
+  Vec3 m = Vec3::Zero();
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p];
+    const double sg = c.cell_face_sign[p];
+    v += sg * g.face_volume[f];
+    if (centroids) m += sg * face_moment.col(f);
+    s += g.face_area[f];
+  }
+  g.cell_volume[j] = v;
+  g.cell_area[j] = s;
+  if (centroids) g.cell_centroid.col(j) = v != 0 ? Vec3(m / v) : cell_vertex_mean(c, X, j);
+}
+
+}  // namespace
+
 void compute_geometry(const Compiled& c, const Positions& X, Geometry& g, unsigned what) {
   what = geometry_closure(what);
   if (!what) return;
@@ -28,44 +75,20 @@ void compute_geometry(const Compiled& c, const Positions& X, Geometry& g, unsign
   // A per-thread scratch buffer, so that a pass allocates nothing once sizes are stable.
   thread_local Eigen::Matrix3Xd face_moment;
   if (centroids && face_moment.cols() != nf) face_moment.resize(3, nf);
-  const int* fv = c.face_vtx.data();
-  for (int f = 0; f < nf; ++f) {
-    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
-    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
-    Vec3 vec = Vec3::Zero(), mom = Vec3::Zero();
-    double area = 0, vol = 0;
-    for (int k = 0; k < n; ++k) {
-      const Vec3 ra = X.col(fv[b + k]);
-      const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
-      const Vec3 cr = (ra - rc).cross(rb - rc);
-      vec += 0.5 * cr;
-      area += 0.5 * cr.norm();
-      if (centroids)
-        add_fan_tetrahedron(rc, ra, rb, vol, mom);
-      else
-        vol += fan_tetrahedron_volume(rc, ra, rb);
-    }
-    g.face_centre.col(f) = rc;
-    g.face_vector.col(f) = vec;
-    g.face_area[f] = area;
-    g.face_volume[f] = vol;
-    if (centroids) face_moment.col(f) = mom;
-  }
+  for (int f = 0; f < nf; ++f) face_pass(c, X, f, centroids, g, face_moment);
   if (!(what & kCellGeometry)) return;
-  for (int j = 0; j < nc; ++j) {
-    double v = 0, s = 0;
-    Vec3 m = Vec3::Zero();
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-      const int f = c.cell_face[p];
-      const double sg = c.cell_face_sign[p];
-      v += sg * g.face_volume[f];
-      if (centroids) m += sg * face_moment.col(f);
-      s += g.face_area[f];
-    }
-    g.cell_volume[j] = v;
-    g.cell_area[j] = s;
-    if (centroids) g.cell_centroid.col(j) = v != 0 ? Vec3(m / v) : cell_vertex_mean(c, X, j);
-  }
+  for (int j = 0; j < nc; ++j) cell_pass(c, X, j, centroids, g, face_moment);
+}
+
+void compute_geometry_of_cells(const Compiled& c, const Positions& X, const std::vector<int>& cells,
+                               Geometry& g) {
+  g.resize(c.num_faces, c.num_cells);
+  thread_local Eigen::Matrix3Xd face_moment;
+  if (face_moment.cols() < c.num_faces) face_moment.resize(3, c.num_faces);
+  for (int j : cells)
+    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p)
+      face_pass(c, X, c.cell_face[p], true, g, face_moment);
+  for (int j : cells) cell_pass(c, X, j, true, g, face_moment);
 }
 
 void loops_volume(const std::vector<std::vector<int>>& loops, const Positions& X, double& volume, Vec3& centroid) {

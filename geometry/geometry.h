@@ -57,6 +57,12 @@ inline unsigned geometry_closure(unsigned what) {
 // does not depend on what else is computed. The one geometry pass: a tissue's GeometryCache
 // (geometry/geometry_cache.h) calls it once per state.
 void compute_geometry(const Compiled& c, const Positions& X, Geometry& g, unsigned what = kAllGeometry);
+// Every quantity of compute_geometry for the listed cells and their faces only (the same
+// arithmetic, so each value equals the full pass's bit for bit); g is sized for the whole tissue
+// and its other entries are left as they were. The run's state check after a topology change
+// (src/run/state_check.cpp): O(cells listed), not a pass over the tissue.
+void compute_geometry_of_cells(const Compiled& c, const Positions& X, const std::vector<int>& cells,
+                               Geometry& g);
 
 // Okuda's face centre of a loop of n points, point(k) giving the k-th: the length-weighted
 // mean of its edge midpoints, sum_k l_k (p_k + p_k+1)/2 / sum_k l_k; a loop of zero length

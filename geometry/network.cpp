@@ -123,6 +123,26 @@ struct CellNetwork::Impl {
   // it, and the keys in ascending order: the compiled edge list without a sort per compile.
   std::unordered_map<std::uint64_t, int> edge_uses;
   std::vector<std::uint64_t> edge_keys;
+  // update_compiled: the cells changed since the last one (replace_cells marks them), and what
+  // it produced then (the patch applies only to that object, in that state).
+  std::vector<int> changed;
+  bool changed_all = true;  // moves, or no update_compiled yet: compile everything
+  const Compiled* compiled = nullptr;
+  int compiled_cells = -1, compiled_faces = -1;
+  std::size_t compiled_corners = 0;
+  Compiled scratch;  // the patch's output buffers (swapped with the caller's)
+  long patches = 0;
+
+  void patch_compiled(Compiled& c, int min_vertices);
+  // The cells replace_cells touches: those removed or made, and the cells sharing a face with them.
+  void mark_with_partners(const std::vector<int>& cells) {
+    for (int j : cells) {
+      changed.push_back(j);
+      if (j >= static_cast<int>(loops.size())) continue;
+      for (int o : loops[j].partner_cell)
+        if (o >= 0) changed.push_back(o);
+    }
+  }
 
   // Walks cell j's darts as compile() does and records its loops (partners not yet linked);
   // every dart gets its loop index. Returns the first dart of each loop.
@@ -464,6 +484,175 @@ void CellNetwork::compile_into(Compiled& c, int min_vertices) const {
   finish_compiled(c, I.edge_keys);
 }
 
+void CellNetwork::update_compiled(Compiled& out, int min_vertices) {
+  Impl& I = *impl_;
+  const bool patchable = !I.changed_all && I.compiled == &out && out.num_cells == I.compiled_cells &&
+                         out.num_faces == I.compiled_faces && out.face_vtx.size() == I.compiled_corners &&
+                         num_cells() >= out.num_cells;
+  if (patchable) {
+    I.patch_compiled(out, min_vertices);
+    ++I.patches;
+  } else {
+    compile_into(out, min_vertices);
+  }
+  I.changed.clear();
+  I.changed_all = false;
+  I.compiled = &out;
+  I.compiled_cells = out.num_cells;
+  I.compiled_faces = out.num_faces;
+  I.compiled_corners = out.face_vtx.size();
+}
+
+long CellNetwork::patched_compiles() const { return impl_->patches; }
+
+namespace {
+// Appends cell j's distinct vertices (first occurrence over its faces in order, as
+// finish_compiled) to c.cellv_idx; `stamp` is -1 or another cell's index at every vertex.
+void append_cell_vertices(Compiled& c, int j, std::vector<int>& stamp) {
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p];
+    for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) {
+      const int v = c.face_vtx[q];
+      if (stamp[v] != j) {
+        stamp[v] = j;
+        c.cellv_idx.push_back(v);
+      }
+    }
+  }
+}
+// Empties the patch's output (keeping its buffers) for nc cells.
+void start_patch(Compiled& n, int nc) {
+  n.num_cells = nc;
+  n.num_faces = 0;
+  n.face_ptr.assign(1, 0);
+  n.cell_ptr.assign(1, 0);
+  n.cellv_ptr.assign(1, 0);
+  for (auto* v : {&n.face_vtx, &n.face_cell0, &n.face_cell1, &n.cell_face, &n.cellv_idx}) v->clear();
+  n.face_kind.clear();
+  n.cell_face_sign.clear();
+}
+
+// The end of a patch: edges (from the kept keys), the vertex count, each cell's distinct
+// vertices (copied for the unchanged cells, whose faces are the same; rebuilt for the changed
+// ones, whose faces owned by later cells exist only now) and N_i (the old counts, minus the
+// changed cells' old vertices, plus their new ones).
+void finish_patched_vertices(Compiled& old, Compiled& n, const std::vector<char>& is_changed,
+                             const std::vector<std::uint64_t>& edge_keys, int min_vertices) {
+  const int nc = n.num_cells, nc_old = old.num_cells;
+  finish_edges(n, edge_keys);
+  const int maxv = n.edge_b.empty() ? -1 : *std::max_element(n.edge_b.begin(), n.edge_b.end());
+  n.num_vertices = std::max(maxv + 1, min_vertices);
+  n.vertex_cell_count = std::move(old.vertex_cell_count);
+  n.vertex_cell_count.resize(std::max<std::size_t>(n.vertex_cell_count.size(), n.num_vertices), 0);
+  for (int c = 0; c < nc_old; ++c)
+    if (is_changed[c])
+      for (int q = old.cellv_ptr[c]; q < old.cellv_ptr[c + 1]; ++q) --n.vertex_cell_count[old.cellv_idx[q]];
+  std::vector<int> stamp(n.num_vertices, -1);
+  for (int c = 0; c < nc; ++c) {
+    if (is_changed[c]) {
+      const std::size_t b = n.cellv_idx.size();
+      append_cell_vertices(n, c, stamp);
+      for (std::size_t q = b; q < n.cellv_idx.size(); ++q) ++n.vertex_cell_count[n.cellv_idx[q]];
+    } else {  // a run of unchanged cells: their vertex lists as before
+      int e = c;
+      while (e < nc && !is_changed[e]) ++e;
+      const int dv = static_cast<int>(n.cellv_idx.size()) - old.cellv_ptr[c];
+      n.cellv_idx.insert(n.cellv_idx.end(), old.cellv_idx.begin() + old.cellv_ptr[c],
+                         old.cellv_idx.begin() + old.cellv_ptr[e]);
+      for (int i = c; i < e - 1; ++i) n.cellv_ptr.push_back(old.cellv_ptr[i + 1] + dv);
+      c = e - 1;
+    }
+    n.cellv_ptr.push_back(static_cast<int>(n.cellv_idx.size()));
+  }
+  n.vertex_cell_count.resize(n.num_vertices);
+}
+
+}  // namespace
+
+// The patch: old = the compiled form before the changes, n = the one being built. A cell not
+// in `changed` has the same loops and the same partners as before, so its faces (those it owns:
+// no partner or a higher one) are the same, in the same order, only shifted; its rows are
+// copied block-wise and its face references renumbered. A changed cell is compiled from its
+// loops as compile_into does.
+void CellNetwork::Impl::patch_compiled(Compiled& old, int min_vertices) {
+  const int nc = static_cast<int>(cell_dart.size()), nc_old = old.num_cells;
+  std::sort(changed.begin(), changed.end());
+  changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+  std::vector<char> is_changed(nc, 0);
+  for (int j : changed) is_changed[j] = 1;
+  for (int j = nc_old; j < nc; ++j) is_changed[j] = 1;
+  // the first face each old cell owns (face_cell0 is non-decreasing)
+  auto old_first_face = [&old](int j) {
+    return static_cast<int>(std::lower_bound(old.face_cell0.begin(), old.face_cell0.end(), j) -
+                            old.face_cell0.begin());
+  };
+  Compiled& n = scratch;
+  start_patch(n, nc);
+  std::vector<int> shift(nc, 0);  // unchanged cell: new face number - old, for the faces it owns
+  std::vector<int> loop_face;     // changed cell: the face of each loop, from loop_base[j]
+  std::unordered_map<int, int> loop_base;
+  auto face_of_loop = [&](int o, int k) {  // o < the cell asking: already numbered
+    if (is_changed[o]) return loop_face[loop_base.at(o) + k];
+    return old.cell_face[old.cell_ptr[o] + k] + shift[o];
+  };
+  int j = 0;
+  while (j < nc) {
+    if (!is_changed[j]) {  // a run [j, e) of unchanged cells: blocks copied
+      int e = j;
+      while (e < nc && !is_changed[e]) ++e;
+      const int f0 = old_first_face(j), f1 = old_first_face(e);
+      const int df = n.num_faces - f0, dq = static_cast<int>(n.face_vtx.size()) - old.face_ptr[f0];
+      for (int f = f0; f < f1; ++f) n.face_ptr.push_back(old.face_ptr[f + 1] + dq);
+      n.face_vtx.insert(n.face_vtx.end(), old.face_vtx.begin() + old.face_ptr[f0],
+                        old.face_vtx.begin() + old.face_ptr[f1]);
+      n.face_cell0.insert(n.face_cell0.end(), old.face_cell0.begin() + f0, old.face_cell0.begin() + f1);
+      n.face_cell1.insert(n.face_cell1.end(), old.face_cell1.begin() + f0, old.face_cell1.begin() + f1);
+      n.face_kind.insert(n.face_kind.end(), old.face_kind.begin() + f0, old.face_kind.begin() + f1);
+      n.num_faces += f1 - f0;
+      for (int i = j; i < e; ++i) {
+        shift[i] = df;
+        const CellLoops& L = loops[i];
+        for (int k = 0; k < L.size(); ++k) {
+          const int o = L.partner_cell[k];
+          const bool owned = !(o >= 0 && o < i);
+          n.cell_face.push_back(owned ? old.cell_face[old.cell_ptr[i] + k] + df
+                                      : face_of_loop(o, L.partner_loop[k]));
+          n.cell_face_sign.push_back(owned ? 1 : -1);
+        }
+        n.cell_ptr.push_back(static_cast<int>(n.cell_face.size()));
+      }
+      j = e;
+      continue;
+    }
+    const CellLoops& L = loops[j];  // a changed cell: as compile_into
+    loop_base[j] = static_cast<int>(loop_face.size());
+    for (int k = 0; k < L.size(); ++k) {
+      const int o = L.partner_cell[k];
+      if (o >= 0 && o < j) {
+        const int f = face_of_loop(o, L.partner_loop[k]);
+        n.face_cell1[f] = j;
+        loop_face.push_back(f);
+        n.cell_face.push_back(f);
+        n.cell_face_sign.push_back(-1);
+        continue;
+      }
+      const int f = n.num_faces++;
+      loop_face.push_back(f);
+      n.face_vtx.insert(n.face_vtx.end(), L.vtx.begin() + L.ptr[k], L.vtx.begin() + L.ptr[k + 1]);
+      n.face_ptr.push_back(static_cast<int>(n.face_vtx.size()));
+      n.face_cell0.push_back(j);
+      n.face_cell1.push_back(o);  // the higher partner, or -1 on the surface
+      n.face_kind.push_back(L.kind[k]);
+      n.cell_face.push_back(f);
+      n.cell_face_sign.push_back(1);
+    }
+    n.cell_ptr.push_back(static_cast<int>(n.cell_face.size()));
+    ++j;
+  }
+  finish_patched_vertices(old, n, is_changed, edge_keys, min_vertices);
+  std::swap(old, n);
+}
+
 Compiled CellNetwork::compile_from_map() const {
   const CMap& m = impl_->map;
   Compiled c;
@@ -729,6 +918,7 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
   I.faces_opened_by_removal(rem, newly_free, removed_free);
   I.check_sewing(rem, newly_free, add);
   std::vector<std::uint64_t> touched;  // edge keys whose counts change
+  I.mark_with_partners(rem);
   I.remove_cells(rem, newly_free, removed_free, touched);
   // indices for the new cells: the removed ones in order, then new ones at the end
   std::vector<int> idx;
@@ -737,7 +927,9 @@ std::vector<std::pair<int, int>> CellNetwork::replace_cells(
   if (add.size() > rem.size()) I.cell_dart.resize(I.cell_dart.size() + add.size() - rem.size(), nullptr);
   I.loops.resize(I.cell_dart.size());
   I.add_cells(idx, add, add_kinds, touched);
+  I.mark_with_partners(idx);
   std::vector<std::pair<int, int>> moves = I.fill_holes(rem, add.size());
+  if (!moves.empty() || add.size() < rem.size()) I.changed_all = true;
   I.update_edge_keys(touched);
   return moves;
 }

@@ -40,6 +40,15 @@ class CellNetwork {
   Compiled compile() const;
   // The same into `out`, reusing its buffers; num_vertices at least min_vertices.
   void compile_into(Compiled& out, int min_vertices = 0) const;
+  // Brings `out` up to date after topology changes: when `out` is what the last update_compiled
+  // on this network produced (the same object, untouched since), only the cells that
+  // replace_cells changed since then, and the cells sharing a face with them, are rebuilt; the
+  // others' entries are copied block-wise and renumbered. The result equals compile_into's
+  // array for array (same face numbering; test Network.UpdateCompiledEqualsCompile). Anything
+  // else (a first call, another object, cells moved into holes) runs compile_into.
+  void update_compiled(Compiled& out, int min_vertices = 0);
+  // The update_compiled calls that patched (did not compile everything): for tests.
+  long patched_compiles() const;
   // The reference: walks every dart of the map (check() compares it with compile()).
   Compiled compile_from_map() const;
 

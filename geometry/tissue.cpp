@@ -44,7 +44,7 @@ Tissue Tissue::from_polys(const PolyTissue& t, const std::string& source) {
 
 void Tissue::recompile() {
   // vertex arrays sized by X (it may hold unused ids at the end, e.g. after an H->I)
-  net.compile_into(topo, static_cast<int>(X.cols()));
+  net.update_compiled(topo, static_cast<int>(X.cols()));
   ++topology_version;
 }
 

@@ -38,7 +38,8 @@ struct Tissue {
 
   // Builds the map from polygon lists and compiles; initial cell state with v_eq = 1.
   static Tissue from_polys(const PolyTissue& t, const std::string& source = "tissue");
-  // Recompiles the flat form from the map (after a topology change).
+  // Brings the flat form up to date with the map after a topology change (patched: only the
+  // changed cells are rebuilt, CellNetwork::update_compiled).
   void recompile();
   int num_cells() const { return topo.num_cells; }
   int num_vertices() const { return static_cast<int>(X.cols()); }

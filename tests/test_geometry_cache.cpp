@@ -9,6 +9,7 @@
 #include "geometry/builders.h"
 #include "geometry/edge_key.h"
 #include "geometry/tissue.h"
+#include "geometry/topology.h"
 #include "src/run/state_check.h"
 
 using namespace tv;
@@ -89,6 +90,38 @@ TEST(GeometryCache, StateCheckReadsTheSharedPass) {
   topo::OpStats ops;
   EXPECT_FALSE(sc.after_step(t, 1.0, true, ops));
   EXPECT_EQ(t.geometry_cache.passes(), p0 + 1);
+}
+
+// After a topology change the state check between outputs computes only the cells it checks
+// (compute_geometry_of_cells, issue 14), no pass over the tissue; their values are the full
+// pass's bit for bit.
+TEST(GeometryCache, StateCheckAfterATopologyChangeComputesOnlyTheCheckedCells) {
+  Tissue t = Tissue::from_polys(build_vesicle(60, 3));
+  run::StateCheck sc(std::nullopt);
+  sc.initial(t, 0.0);
+  topo::DivisionParams dp;
+  topo::OpStats ops;
+  ASSERT_TRUE(topo::divide_cell(t, 17, 0.0, dp, ops));
+  const std::vector<int> cells = sc.cells_to_check(t);
+  ASSERT_FALSE(cells.empty());
+  const long p0 = t.geometry_cache.passes();
+  EXPECT_FALSE(sc.after_step(t, 1.0, false, ops));
+  EXPECT_EQ(t.geometry_cache.passes(), p0);  // no whole-tissue pass
+  Geometry full, local;
+  compute_geometry(t.topo, t.X, full);
+  compute_geometry_of_cells(t.topo, t.X, cells, local);
+  for (int j : cells) {
+    EXPECT_EQ(std::memcmp(&full.cell_volume[j], &local.cell_volume[j], sizeof(double)), 0) << j;
+    EXPECT_EQ(std::memcmp(&full.cell_area[j], &local.cell_area[j], sizeof(double)), 0) << j;
+    EXPECT_TRUE(same_bits(full.cell_centroid.col(j), local.cell_centroid.col(j))) << j;
+    for (int p = t.topo.cell_ptr[j]; p < t.topo.cell_ptr[j + 1]; ++p) {
+      const int f = t.topo.cell_face[p];
+      EXPECT_TRUE(same_bits(full.face_centre.col(f), local.face_centre.col(f))) << f;
+      EXPECT_TRUE(same_bits(full.face_vector.col(f), local.face_vector.col(f))) << f;
+      EXPECT_EQ(std::memcmp(&full.face_area[f], &local.face_area[f], sizeof(double)), 0) << f;
+      EXPECT_EQ(std::memcmp(&full.face_volume[f], &local.face_volume[f], sizeof(double)), 0) << f;
+    }
+  }
 }
 
 TEST(GeometryHelpers, EdgeKeys) {

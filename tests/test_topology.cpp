@@ -660,3 +660,54 @@ TEST(Network, CompiledFormFromLoopCachesEqualsMapWalk) {
   EXPECT_TRUE(same_compiled(t.net.compile(), t.net.compile_from_map())) << "after a removal";
   EXPECT_TRUE(t.net.check().ok());
 }
+
+// Tissue::recompile patches the compiled form (CellNetwork::update_compiled: only the changed
+// cells and their neighbours rebuilt, the rest copied and renumbered; issue 14). On a sequence of
+// real operations (divisions, I->H, H->I with compaction, a reconnection pass) every patched
+// form equals a full compile of the same network, array for array, and the patch was taken.
+TEST(Network, UpdateCompiledEqualsCompile) {
+  Tissue t = Tissue::from_polys(build_vesicle(120, 11));
+  auto same_as_full = [&t] {
+    Compiled full;
+    t.net.compile_into(full, static_cast<int>(t.X.cols()));
+    return same_compiled(t.topo, full);
+  };
+  const long patches0 = t.net.patched_compiles();
+  tp::DivisionParams dp;
+  dp.check_map = false;
+  tp::OpStats s;
+  for (int k = 0; k < 16; ++k) {
+    tp::divide_cell(t, (k * 53 + 7) % t.num_cells(), 0.0, dp, s);
+    ASSERT_TRUE(same_as_full()) << "after division " << k;
+  }
+  ASSERT_GE(s.divisions, 10);
+  tp::ReconnectionParams rp;
+  rp.check_map = false;
+  std::mt19937_64 rng(3);
+  for (int k = 0; k < 40; ++k) {
+    if (k % 2 == 0) {
+      const int e = static_cast<int>(rng() % t.topo.num_edges());
+      tp::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, s);
+    } else {
+      std::vector<int> tris;
+      for (int f = 0; f < t.topo.num_faces; ++f)
+        if (t.topo.face_size(f) == 3) tris.push_back(f);
+      if (!tris.empty()) tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
+    }
+    ASSERT_TRUE(same_as_full()) << "after reconnection " << k;
+  }
+  ASSERT_GT(s.ih, 0);
+  ASSERT_GT(s.hi, 0);
+  // a pass with a large threshold: several operations in one pass, then compaction
+  rp.dl_th = 0.3;
+  const tp::OpStats ps = tp::reconnect_pass(t, rp);
+  EXPECT_GT(ps.ih + ps.hi, 0);
+  EXPECT_TRUE(same_as_full()) << "after a pass";
+  EXPECT_GT(t.net.patched_compiles() - patches0, s.divisions + s.ih);
+  EXPECT_TRUE(valid(t));
+  // a removal moves the last cell into the hole: the next recompile is a full one, still equal
+  t.net.replace_cells({5}, {});
+  t.state.resize(t.net.num_cells());
+  t.recompile();
+  EXPECT_TRUE(same_as_full()) << "after a removal";
+}

@@ -213,10 +213,11 @@ bool StateCheck::repair_cell(Tissue& T, int cell, topo::OpStats& ops) {
 
 bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) {
   Timer tm{full ? stats_.full_cpu_s : stats_.step_cpu_s};
-  const Geometry* g = &T.geometry();
+  const Geometry* g = nullptr;
   std::vector<int> cells;
   ValidityReport r;
   if (full) {
+    g = &T.geometry();
     ++stats_.full_checks;
     stats_.cells_checked += T.topo.num_cells;
     check_vertex_stars(T, t, "the tissue");
@@ -229,10 +230,19 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
       if (!T.X.col(j).allFinite())
         throw SimulationError("state check at t = " + num(t) + ": vertex " + std::to_string(j) +
                               " has a non-finite coordinate");
+    // The modules' pass when it is current (no topology change since it); after a topology
+    // change only the checked cells and their faces are computed (the same values, bit for bit).
+    if (T.geometry_cache.current(T.topo, T.topology_version, T.X)) {
+      g = &T.geometry();
+    } else {
+      compute_geometry_of_cells(T.topo, T.X, cells, local_);
+      g = &local_;
+    }
     r = check_cells(T.topo, T.X, *g, cells);
   }
   bool changed = false;
   if (!r.valid) {
+    g = &T.geometry();  // the failing cells are looked for over the whole tissue
     // the failing cells (a full check lists up to 50 problems; the first cell is enough to
     // name, but all are repaired or reported)
     std::vector<int> bad;

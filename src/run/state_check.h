@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/geometry.h"
 #include "geometry/tissue.h"
 #include "geometry/topology.h"
 
@@ -67,6 +68,7 @@ class StateCheck {
   StateCheckStats stats_;
   Positions X_;                             // positions at the last check
   std::vector<int> cellv_ptr_, cellv_idx_;  // cell -> vertices at the last check
+  Geometry local_;                          // the checked cells' geometry after a topology change
 };
 
 }  // namespace tv::run
