@@ -9,6 +9,19 @@
 
 namespace tv {
 
+void append_cell_vertices(Compiled& c, int j, std::vector<int>& stamp) {
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p];
+    for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) {
+      const int v = c.face_vtx[q];
+      if (stamp[v] != j) {
+        stamp[v] = j;
+        c.cellv_idx.push_back(v);
+      }
+    }
+  }
+}
+
 namespace {
 
 // Cell -> distinct vertices (first occurrence over the cell's faces in order) and N_i.
@@ -19,17 +32,9 @@ void finish_cell_vertices(Compiled& c) {
   c.vertex_cell_count.assign(nv, 0);
   std::vector<int> stamp(nv, -1);
   for (int j = 0; j < nc; ++j) {
-    for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-      const int f = c.cell_face[p];
-      for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) {
-        const int v = c.face_vtx[q];
-        if (stamp[v] != j) {
-          stamp[v] = j;
-          c.cellv_idx.push_back(v);
-          ++c.vertex_cell_count[v];
-        }
-      }
-    }
+    const std::size_t b = c.cellv_idx.size();
+    append_cell_vertices(c, j, stamp);
+    for (std::size_t q = b; q < c.cellv_idx.size(); ++q) ++c.vertex_cell_count[c.cellv_idx[q]];
     c.cellv_ptr[j + 1] = static_cast<int>(c.cellv_idx.size());
   }
 }

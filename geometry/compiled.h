@@ -50,5 +50,9 @@ void finish_compiled(Compiled& c);
 void finish_compiled(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys);
 // Only the edges and the interior faces (CellNetwork::update_compiled patches the rest).
 void finish_edges(Compiled& c, const std::vector<std::uint64_t>& sorted_edge_keys);
+// Appends cell j's distinct vertices (first occurrence over its faces in order, as
+// finish_compiled numbers them) to c.cellv_idx; `stamp` holds -1 or another cell's index at
+// every vertex (j's is written). Used by finish_compiled and CellNetwork::update_compiled.
+void append_cell_vertices(Compiled& c, int j, std::vector<int>& stamp);
 
 }  // namespace tv

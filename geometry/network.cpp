@@ -506,20 +506,6 @@ void CellNetwork::update_compiled(Compiled& out, int min_vertices) {
 long CellNetwork::patched_compiles() const { return impl_->patches; }
 
 namespace {
-// Appends cell j's distinct vertices (first occurrence over its faces in order, as
-// finish_compiled) to c.cellv_idx; `stamp` is -1 or another cell's index at every vertex.
-void append_cell_vertices(Compiled& c, int j, std::vector<int>& stamp) {
-  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-    const int f = c.cell_face[p];
-    for (int q = c.face_ptr[f]; q < c.face_ptr[f + 1]; ++q) {
-      const int v = c.face_vtx[q];
-      if (stamp[v] != j) {
-        stamp[v] = j;
-        c.cellv_idx.push_back(v);
-      }
-    }
-  }
-}
 // Empties the patch's output (keeping its buffers) for nc cells.
 void start_patch(Compiled& n, int nc) {
   n.num_cells = nc;
