@@ -619,6 +619,21 @@ namespace {
   cmp(a.interior_faces == b.interior_faces, "interior_faces");
   return ok ? ::testing::AssertionSuccess() : f;
 }
+
+// Step k of a random reconnection sequence: I->H on a random edge (even k) or H->I on a random
+// triangle (odd k); refusals are fine (the callers count what was done in s).
+void random_reconnection(Tissue& t, int k, std::mt19937_64& rng, const tp::ReconnectionParams& rp,
+                         tp::OpStats& s) {
+  if (k % 2 == 0) {
+    const int e = static_cast<int>(rng() % t.topo.num_edges());
+    tp::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, s);
+  } else {
+    std::vector<int> tris;
+    for (int f = 0; f < t.topo.num_faces; ++f)
+      if (t.topo.face_size(f) == 3) tris.push_back(f);
+    if (!tris.empty()) tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
+  }
+}
 }  // namespace
 
 // The compiled form is assembled from per-cell loop lists that replace_cells keeps current
@@ -637,17 +652,7 @@ TEST(Network, CompiledFormFromLoopCachesEqualsMapWalk) {
   tp::ReconnectionParams rp;
   rp.check_map = false;
   std::mt19937_64 rng(7);
-  for (int k = 0; k < 40; ++k) {
-    if (k % 2 == 0) {
-      const int e = static_cast<int>(rng() % t.topo.num_edges());
-      tp::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, s);
-    } else {
-      std::vector<int> tris;
-      for (int f = 0; f < t.topo.num_faces; ++f)
-        if (t.topo.face_size(f) == 3) tris.push_back(f);
-      if (!tris.empty()) tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
-    }
-  }
+  for (int k = 0; k < 40; ++k) random_reconnection(t, k, rng, rp, s);
   ASSERT_GT(s.ih, 0);
   ASSERT_GT(s.hi, 0);  // each H->I leaves a vertex id, which compaction fills (replace_cells again)
   ASSERT_TRUE(same_compiled(t.topo, t.net.compile_from_map())) << "after reconnections";
@@ -685,15 +690,7 @@ TEST(Network, UpdateCompiledEqualsCompile) {
   rp.check_map = false;
   std::mt19937_64 rng(3);
   for (int k = 0; k < 40; ++k) {
-    if (k % 2 == 0) {
-      const int e = static_cast<int>(rng() % t.topo.num_edges());
-      tp::edge_to_triangle(t, t.topo.edge_a[e], t.topo.edge_b[e], rp, s);
-    } else {
-      std::vector<int> tris;
-      for (int f = 0; f < t.topo.num_faces; ++f)
-        if (t.topo.face_size(f) == 3) tris.push_back(f);
-      if (!tris.empty()) tp::triangle_to_edge(t, tris[rng() % tris.size()], rp, s);
-    }
+    random_reconnection(t, k, rng, rp, s);
     ASSERT_TRUE(same_as_full()) << "after reconnection " << k;
   }
   ASSERT_GT(s.ih, 0);
