@@ -6,10 +6,13 @@
   - figures/tools/tips.py (Fig 6: heads that split) on synthetic shapes: a builder vesicle whose
     vertices are moved by Gaussian bumps as tests/synthetic_shapes.h does (a round bump, then a
     stalk with two peaks, then two separate bumps), measured by `turingvertex analyze`;
+  - figures/numerics/coupled_study.py's seed study: --tables on a hand-made CSV (means, t-intervals,
+    stopped runs), and a smoke run of --seeds (two settings, one seed, t = 0.2) that a second call
+    does not rerun;
   - figures/fig8/grid.py, a smoke run: a 150-cell vesicle's pattern (t = 500), growth at one chi
     and gamma to 162 cells (run.stop_cells), the row it writes, that a second call runs nothing,
     and the tables it writes between the markers of copies of the results.md files.
-The last two need the binary (--bin PATH or $TV_BINARY); without it they are skipped.
+The smoke runs and tips need the binary (--bin PATH or $TV_BINARY); without it they are skipped.
 
 run: /usr/bin/python3 scripts/test_figures.py --bin build/turingvertex -v   (~6 s CPU)
 """
@@ -227,6 +230,68 @@ class Tips(unittest.TestCase):
             self.assertEqual((r["head_splits"], r["separations"], r["tips_max"]), (1, 1, 2))
         finally:
             shutil.rmtree(tmp)
+
+
+COUPLED = os.path.join(ROOT, "figures", "numerics", "coupled_study.py")
+MARKERS = ("<!-- coupled_seeds: begin (written by figures/numerics/coupled_study.py --seeds / --tables) -->\n"
+           "old\n<!-- coupled_seeds: end -->\n")
+
+
+class CoupledSeeds(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="tv_test_coupled_")
+        self.md, self.csv = os.path.join(self.tmp, "R.md"), os.path.join(self.tmp, "c.csv")
+        with open(self.md, "w") as f:
+            f.write("before\n" + MARKERS + "after\n")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp)
+
+    def test_tables_from_the_csv(self):
+        head = "setting,seed,noise,status,t_reached,error,cpu_s,steps,chemistry_steps,cells,spots,fraction_above," \
+               "rhoA_max,spot_sizes,pair,d_cells,d_spots,chamfer_pair\n"
+        with open(self.csv, "w") as f:
+            f.write(head + "production,1,0,ok,50,,2,1000,10,250,2,0.2,3,20;30,individual,-1,0,0.1\n"
+                    "production,2,0,ok,50,,4,1000,10,252,4,0.4,3,40,individual,1,2,0.3\n"
+                    "production,3,0,failed,12.9,energy rose,1,200,5,,,,,,,,,\n"
+                    "individual,1,0,ok,50,,40,1000,10,251,2,0.2,3,20;30,,,,\n")
+        subprocess.run([sys.executable, COUPLED, "--tables", "--csv", self.csv, "--readme", self.md], check=True,
+                       capture_output=True)
+        with open(self.md) as f:
+            doc = f.read()
+        self.assertTrue(doc.startswith("before\n<!-- coupled_seeds: begin") and doc.endswith("end -->\nafter\n"))
+        self.assertNotIn("old", doc)
+        # two finished seeds: t(1 dof) = 12.71, s.d. sqrt(2) (cells 250, 252) -> 12.71 * sqrt(2) / sqrt(2)
+        row = [l for l in doc.split("\n") if l.startswith("| `production`:")][0].split(" | ")
+        self.assertEqual(row[1:5], ["1/3 (seed 3: t = 12.9)", "251 ± 13 (2)", "3 ± 13 (2)", "0.3 ± 1.3 (2)"])
+        self.assertEqual(row[6:8], ["0 ± 13 (2)", "1 ± 13 (2)"])
+        self.assertEqual(row[9], "3 ± 13 (2) |")  # CPU of the finished runs (2, 4)
+        self.assertIn("| `production` | 250 / 2 | 252 / 4 | stopped t = 12.9 |", doc)
+        self.assertIn("- energy rose: `production` seed 3", doc)
+        self.assertIn("4 runs, 47 s CPU in all", doc)
+
+    @unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",
+                         "needs the turingvertex binary (--bin or TV_BINARY); TV_FIG_SMOKE=0 skips it")
+    def test_seeds_smoke_run_resumes(self):
+        cmd = [sys.executable, COUPLED, "--binary", BINARY, "--seeds", "1", "--only", "production", "individual",
+               "--t-end", "0.2", "--runs-dir", os.path.join(self.tmp, "runs"), "--csv", self.csv, "--readme", self.md]
+        subprocess.run(cmd, check=True, capture_output=True)
+        with open(self.csv, newline="") as f:
+            rows = {r["setting"]: r for r in csv.DictReader(f)}
+        self.assertEqual(set(rows), {"production", "individual"})
+        p, i = rows["production"], rows["individual"]
+        self.assertEqual((p["status"], p["t_reached"], i["status"]), ("ok", "0.2", "ok"))
+        self.assertEqual(int(p["d_cells"]), int(p["cells"]) - int(i["cells"]))
+        self.assertEqual(int(p["d_spots"]), int(p["spots"]) - int(i["spots"]))
+        self.assertLess(float(p["chamfer_pair"]), 0.05)  # same start, t = 0.2: the settings barely differ
+        self.assertGreaterEqual(int(i["cells"]), 200)
+        summary = os.path.join(self.tmp, "runs", "production", "seed1", "summary.json")
+        before = os.path.getmtime(summary)
+        time.sleep(0.01)
+        subprocess.run(cmd, check=True, capture_output=True)  # both done: nothing runs again
+        self.assertEqual(os.path.getmtime(summary), before)
+        with open(self.md) as f:
+            self.assertIn("reached t = 0.2", f.read())
 
 
 @unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",

@@ -30,14 +30,40 @@ Columns of coupled_study.csv (differences are to the reference; nan where a run 
   same_topology_until last output time up to which the run had, in every output interval, the
                       reference's cell count and numbers of I->H, H->I and divisions
   ih, hi, divisions   totals over the run (from series.csv)
+
+The seed study (issue 13): a few settings (SEED_SETTINGS) over seeds 1..N from independent random starts:
+
+  /usr/bin/python3 figures/numerics/coupled_study.py --seeds 5 [--jobs 2] [--only NAME ...] [--rerun]
+  /usr/bin/python3 figures/numerics/coupled_study.py --tables     (rewrites the table from the CSV only)
+
+runs each setting with run.seed = 1..N into runs/coupled_seeds/<name>/seed<S>/ (skipping finished or
+stopped runs of the same settings), one thread each, a second run at once (--jobs 2) only while the
+1-minute load is below 3. The seed changes the streams builder.vesicle (the 200-cell mesh), tissue.v_eq
+(the cells' initial v_eq) and turing.init (the start concentrations), docs/random.md; the "+noise"
+settings (growth.tau_sd_frac = 0.1, the default) also growth.noise. Measures at t = 50 by
+figures/tools/spots.py (rho_sw = 0.5), written per run to coupled_seeds.csv (columns below) and as a table
+between the coupled_seeds markers of README.md (mean and 95 % t-interval over seeds per setting):
+  setting, seed, noise    SEED_SETTINGS name, run.seed, 1 for the growth-noise settings
+  status, t_reached, error    "ok", or "failed" with the time and message of the stop (summary.json)
+  cpu_s, steps, chemistry_steps   process CPU time (one thread), coupling and chemistry steps
+  cells, spots, fraction_above, rhoA_max, spot_sizes   spots.py at the last output (empty if stopped)
+  pair, d_cells, d_spots, chamfer_pair   against the pair setting's run of the same seed (SEED_SETTINGS): the
+                      differences of the counts and the Chamfer distance of the cell centres
 """
 import argparse
 import csv
 import json
 import os
 import subprocess
+import sys
+import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import spots as spots_tool  # noqa: E402
+from stats import fmt  # noqa: E402
+from tables import write_between_markers  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -91,7 +117,11 @@ def run_dir(name):
 
 def done(name, sets):
     """A finished run of the same settings is already there."""
-    d = run_dir(name)
+    return done_in(run_dir(name), sets)
+
+
+def done_in(d, sets):
+    """Folder d holds a finished run of the same settings."""
     try:
         with open(os.path.join(d, "summary.json")) as f:
             s = json.load(f)
@@ -328,13 +358,243 @@ def plot():
     print("wrote", PNG)
 
 
+# --seeds: a few settings over seeds 1..N from independent random starts (issue 13). run.seed = S
+# builds the vesicle with seed S (stream builder.vesicle), draws the cells' initial v_eq (tissue.v_eq)
+# and the start (turing.init) from it (docs/random.md); the "+noise" settings also the growth noise
+# (growth.noise).
+SEEDS_CSV = os.path.join(HERE, "coupled_seeds.csv")
+README = os.path.join(HERE, "README.md")
+SEEDS_BEGIN = "<!-- coupled_seeds: begin (written by figures/numerics/coupled_study.py --seeds / --tables) -->"
+SEEDS_END = "<!-- coupled_seeds: end -->"
+NOISE = {"growth.tau_sd_frac": 0.1}  # the default growth noise (docs/model.md), off in coupled_study.toml
+SEED_COMMON = {"output.adjacency": "true", "run.threads": 1}  # adjacency for spots.py; CPU of one thread
+
+_PRODUCTION = {"run.dt": 0.05, **euler_mech(0.005), "mechanics.energy_rise_tol": 1e-6, **ros2(1e-3, 0.05)}
+_STATISTICS = {"run.dt": 0.05, "mechanics.integrator": "rk", "mechanics.tolerance": 1e-4, **ros2(1e-5, 0.05)}
+_INDIVIDUAL = {"run.dt": 0.005, "mechanics.integrator": "rk", "mechanics.tolerance": 1e-6, **ros2(1e-6, 0.005)}
+_CHI = {"turing.chi": 0.01}  # a scene with more spots (6 at t = 50 for seed 1 against 2 at chi = 0.1)
+# name, label, --set overrides of coupled_study.toml, the setting of the same scene its per-seed
+# differences are taken to (the "individual run" setting, the closest to the converged reference
+# of the path study; None: no pairing, e.g. with growth noise, whose draws differ between run.dt)
+SEED_SETTINGS = [
+    ("paper", "paper's steps: run.dt 0.005, Euler mech 0.005, Euler chem 5e-4", {}, "individual"),
+    ("production", "Fig 8 grow.toml: run.dt 0.05, Euler mech 0.005, energy_rise_tol 1e-6, ROS2 1e-3",
+     _PRODUCTION, "individual"),
+    ("production_check1e-9", "grow.toml's steps with the default energy check (1e-9)",
+     {k: v for k, v in _PRODUCTION.items() if k != "mechanics.energy_rise_tol"}, "individual"),
+    ("production_check1e-9_nocrossing", "the same without the reconnection at threshold crossings "
+     "(reconnection.crossing = 0: at the passes only, as when the path study ran)",
+     {**{k: v for k, v in _PRODUCTION.items() if k != "mechanics.energy_rise_tol"}, "reconnection.crossing": 0},
+     "individual"),
+    ("statistics", "'statistics' recommendation: run.dt 0.05, rk 1e-4, ROS2 1e-5", _STATISTICS, "individual"),
+    ("individual", "'individual run' recommendation: run.dt 0.005, rk 1e-6, ROS2 1e-6", _INDIVIDUAL, None),
+    ("tight", "check of the pair: run.dt 0.005, rk 1e-7, ROS2 1e-7",
+     {**_INDIVIDUAL, "mechanics.tolerance": 1e-7, **ros2(1e-7, 0.005)}, "individual"),
+    ("paper+noise", "paper's steps, growth noise on (tau_sd_frac 0.1)", dict(NOISE), None),
+    ("production+noise", "grow.toml's setting, growth noise on (as grow.toml runs)", {**_PRODUCTION, **NOISE}, None),
+    ("statistics+noise", "'statistics' setting, growth noise on", {**_STATISTICS, **NOISE}, None),
+    ("paper@chi0.01", "chi = 0.01: paper's steps", dict(_CHI), "individual@chi0.01"),
+    ("production@chi0.01", "chi = 0.01: grow.toml's setting", {**_PRODUCTION, **_CHI}, "individual@chi0.01"),
+    ("statistics@chi0.01", "chi = 0.01: 'statistics' setting", {**_STATISTICS, **_CHI}, "individual@chi0.01"),
+    ("individual@chi0.01", "chi = 0.01: 'individual run' setting", {**_INDIVIDUAL, **_CHI}, None),
+    ("tight@chi0.01", "chi = 0.01: check of the pair, run.dt 0.005, rk 1e-7, ROS2 1e-7",
+     {**_INDIVIDUAL, "mechanics.tolerance": 1e-7, **ros2(1e-7, 0.005), **_CHI}, "individual@chi0.01"),
+]
+SEED_COLS = ["setting", "seed", "noise", "status", "t_reached", "error", "cpu_s", "steps", "chemistry_steps",
+             "cells", "spots", "fraction_above", "rhoA_max", "spot_sizes", "pair", "d_cells", "d_spots",
+             "chamfer_pair"]
+
+
+def seed_dir(runs_root, name, seed):
+    return os.path.join(runs_root, name, "seed%d" % seed)
+
+
+def seed_sets(sets, seed, t_end):
+    out = {**sets, **SEED_COMMON, "run.seed": seed}
+    if t_end is not None:
+        out["run.t_end"] = t_end
+    return out
+
+
+def run_seed_jobs(binary, jobs, parallel):
+    """Runs the (folder, sets) jobs, up to `parallel` at once while the 1-minute load stays below 3."""
+    procs = []
+    pending = list(jobs)
+    while pending or procs:
+        for p in [p for p in procs if p[0].poll() is not None]:
+            procs.remove(p)
+            finish_seed_job(*p)
+        if pending and (not procs or (len(procs) < parallel and os.getloadavg()[0] < 3)):
+            d, sets = pending.pop(0)
+            os.makedirs(d, exist_ok=True)
+            cmd = ["nice", "-n", "5", binary, "run", SCENE, "--out", d, "--overwrite", "--quiet"]
+            for k, v in sets.items():
+                cmd += ["--set", "%s=%s" % (k, v)]
+            print(" ".join(cmd), flush=True)
+            procs.append((subprocess.Popen(cmd), d, sets))
+        else:
+            time.sleep(0.2)
+
+
+def finish_seed_job(proc, d, sets):
+    if proc.returncode not in (0, 1):  # 1: the run stopped with an error, recorded in summary.json
+        raise SystemExit("%s: exit code %d" % (d, proc.returncode))
+    with open(os.path.join(d, "settings.json"), "w") as f:
+        json.dump({k: str(v) for k, v in sets.items()}, f)
+
+
+def measure_seed_run(d):
+    """The row of one run folder: status, cost and, when it reached t_end, spots.py's measures."""
+    with open(os.path.join(d, "summary.json")) as f:
+        s = json.load(f)
+    row = {"status": s["status"], "t_reached": s["t"], "error": " ".join(s.get("error", "").split())[:160],
+           "cpu_s": s["cpu_s"], "steps": s["steps"], "chemistry_steps": s["chemistry_steps"]}
+    if s["status"] == "ok":
+        sp = spots_tool.spots(d)
+        with open(os.path.join(d, "series.csv")) as f:
+            t_last = float(list(csv.DictReader(f))[-1]["t"])
+        if abs(t_last - s["t"]) > 1e-9:
+            raise SystemExit("%s: last output at t = %g, not at the end %g" % (d, t_last, s["t"]))
+        row.update({"cells": sp["cells"], "spots": sp["spots"], "fraction_above": sp["fraction_above"],
+                    "rhoA_max": sp["conc_max"], "spot_sizes": ";".join(str(x) for x in sp["spot_sizes"]),
+                    "output": sp["output"]})
+    return row
+
+
+def seeds_present(runs_root, name, sets, t_end):
+    """The seeds with a finished (or stopped) run of this setting under runs_root."""
+    try:
+        entries = os.listdir(os.path.join(runs_root, name))
+    except OSError:
+        return []
+    seeds = sorted(int(e[4:]) for e in entries if e.startswith("seed") and e[4:].isdigit())
+    return [k for k in seeds if done_in(seed_dir(runs_root, name, k), seed_sets(sets, k, t_end))]
+
+
+def measure_seeds(runs_root, t_end):
+    """One row per finished run of every setting, seed by seed; differences to the pair's run of the same seed."""
+    rows = []
+    found = {name: seeds_present(runs_root, name, sets, t_end) for name, _, sets, _ in SEED_SETTINGS}
+    measured = {(n, k): measure_seed_run(seed_dir(runs_root, n, k)) for n, ks in found.items() for k in ks}
+    for seed in sorted({k for ks in found.values() for k in ks}):
+        for name, _, sets, pair_name in SEED_SETTINGS:
+            if (name, seed) not in measured:
+                continue
+            r = {"setting": name, "seed": seed, "noise": int(float(sets.get("growth.tau_sd_frac", 0)) > 0),
+                 **measured[(name, seed)]}
+            n = r.pop("output", None)
+            pair = measured.get((pair_name, seed))
+            if pair is not None and r["status"] == "ok" and pair["status"] == "ok":
+                xyz, _ = read_cells(os.path.join(seed_dir(runs_root, name, seed), "cells_%04d.csv" % n))
+                pxyz, _ = read_cells(os.path.join(seed_dir(runs_root, pair_name, seed), "cells_%04d.csv" % n))
+                r.update({"pair": pair_name, "d_cells": r["cells"] - pair["cells"],
+                          "d_spots": r["spots"] - pair["spots"], "chamfer_pair": chamfer(xyz, pxyz)})
+            rows.append(r)
+    return rows
+
+
+def write_seeds_csv(rows, path):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=SEED_COLS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("%.4g" % r[k] if isinstance(r.get(k), float) else r.get(k, "")) for k in SEED_COLS})
+    print("wrote", path)
+
+
+def seeds_table(rows):
+    """The markdown written between SEEDS_BEGIN and SEEDS_END: per setting, mean ± 95 % half-width over
+    seeds (stats.interval; over the runs that reached t_end) and the stopped runs; then per seed."""
+    labels = {n: l for n, l, _, _ in SEED_SETTINGS}
+    names = [n for n, _, _, _ in SEED_SETTINGS if any(r["setting"] == n for r in rows)]
+    seeds = sorted({int(r["seed"]) for r in rows})
+    t_end = "%g" % max(float(r["t_reached"]) for r in rows)
+    out = ["Measured by the script: mean ± 95 %% half-width over the seeds that reached t = %s (their number "
+           "in brackets; t-interval, figures/tools/stats.py); spots and the fraction of cells above ρ_sw = 0.5 "
+           "by figures/tools/spots.py. Δ = this run minus the 'individual run' setting's run of the same seed "
+           "and scene (paired; not for the growth-noise runs); Chamfer = symmetric mean nearest-neighbour "
+           "distance of the cell centres to that run's (centre spacing ~0.9)." % t_end, "",
+           "| setting | stopped | cells | spots | fraction > ρ_sw | max ρ_A | Δcells | Δspots "
+           "| Chamfer to the paired run | CPU [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for n in names:
+        rs = [r for r in rows if r["setting"] == n]
+        ok = [r for r in rs if r["status"] == "ok"]
+        stops = [r for r in rs if r["status"] != "ok"]
+        stopped = "%d/%d" % (len(stops), len(rs))
+        if stops:
+            stopped += " (%s)" % "; ".join("seed %s: t = %.3g" % (r["seed"], float(r["t_reached"])) for r in stops)
+
+        def col(k):
+            v = [r[k] for r in ok if r.get(k) not in (None, "", "nan")]
+            return "%s (%d)" % (fmt(v), len(v)) if v else "–"
+        out.append("| `%s`: %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            n, labels[n], stopped, col("cells"), col("spots"), col("fraction_above"), col("rhoA_max"),
+            col("d_cells"), col("d_spots"), col("chamfer_pair"), col("cpu_s")))
+    out += ["", "Per seed, cells / spots at t = %s (or where the run was stopped):" % t_end, "",
+            "| setting | " + " | ".join("seed %d" % s for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
+    for n in names:
+        cell = {int(r["seed"]): ("%s / %s" % (r["cells"], r["spots"]) if r["status"] == "ok"
+                                 else "stopped t = %.3g" % float(r["t_reached"])) for r in rows if r["setting"] == n}
+        out.append("| `%s` | " % n + " | ".join(cell.get(s, "") for s in seeds) + " |")
+    reasons = {}
+    for r in rows:
+        if r["status"] != "ok":  # the message up to its first ":" after the step, e.g. "... (step 1)"
+            reasons.setdefault(r["error"].split(":")[0], []).append("`%s` seed %s" % (r["setting"], r["seed"]))
+    if reasons:
+        out += ["", "Stopped runs, by the run's message (`summary.json` error, up to its first colon):", ""]
+        out += ["- %s: %s" % (m, ", ".join(w)) for m, w in reasons.items()]
+    total = sum(float(r["cpu_s"]) for r in rows)
+    out += ["", "%d runs, %.0f s CPU in all (%.1f min; one thread each)." % (len(rows), total, total / 60), ""]
+    return "\n".join(out)
+
+
+def write_seeds_tables(csv_path, readme):
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    write_between_markers(readme, SEEDS_BEGIN, SEEDS_END, seeds_table(rows))
+    print("wrote the table into", readme)
+
+
+def seeds_main(a):
+    known = [n for n, _, _, _ in SEED_SETTINGS]
+    if a.only and set(a.only) - set(known):
+        raise SystemExit("--only: unknown setting(s) %s; --seeds knows %s"
+                         % (", ".join(sorted(set(a.only) - set(known))), ", ".join(known)))
+    jobs = []
+    for seed in range(1, a.seeds + 1):
+        for name, _, sets, _ in SEED_SETTINGS:
+            if not a.only or name in a.only:
+                d, full = seed_dir(a.runs_dir, name, seed), seed_sets(sets, seed, a.t_end)
+                if a.rerun or not done_in(d, full):
+                    jobs.append((d, full))
+    run_seed_jobs(a.binary, jobs, a.jobs)
+    # every finished run under runs_dir, also of settings or seeds not asked for this time
+    write_seeds_csv(measure_seeds(a.runs_dir, a.t_end), a.csv)
+    write_seeds_tables(a.csv, a.readme)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "turingvertex"))
     ap.add_argument("--plot-only", action="store_true")
     ap.add_argument("--rerun", action="store_true", help="run every setting even if its run folder is done")
     ap.add_argument("--only", nargs="*", help="run only these settings (names)")
+    ap.add_argument("--seeds", type=int, help="the seed study: SEED_SETTINGS over seeds 1..N")
+    ap.add_argument("--tables", action="store_true", help="rewrite the seed table from --csv, run nothing")
+    ap.add_argument("--jobs", type=int, default=1, help="--seeds: runs at once (a second only while load < 3)")
+    ap.add_argument("--t-end", type=float, help="--seeds: override run.t_end (smoke tests)")
+    ap.add_argument("--runs-dir", default=os.path.join(ROOT, "runs", "coupled_seeds"))
+    ap.add_argument("--csv", default=SEEDS_CSV, help="--seeds / --tables: the per-run CSV")
+    ap.add_argument("--readme", default=README, help="--seeds / --tables: the markdown with the markers")
     a = ap.parse_args()
+    if a.tables:
+        write_seeds_tables(a.csv, a.readme)
+        return
+    if a.seeds is not None:
+        if a.seeds < 1:
+            raise SystemExit("--seeds: need N >= 1")
+        seeds_main(a)
+        return
     if not a.plot_only:
         for name, _, _, sets in SETTINGS:
             if a.only and name not in a.only:
