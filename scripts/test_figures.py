@@ -11,11 +11,17 @@
     does not rerun;
   - figures/fig8/grid.py, a smoke run: a 150-cell vesicle's pattern (t = 500), growth at one chi
     and gamma to 162 cells (run.stop_cells), the row it writes, that a second call runs nothing,
-    and the tables it writes between the markers of copies of the results.md files.
+    and the tables it writes between the markers of copies of the results.md files; then a
+    sensitivity variant (--variant hill8 --set growth.hill=8) from the same pattern: its row in
+    sensitivity.csv, replicates.csv untouched, its table; --list of a phi variant (its own pattern);
+  - grid.py's sensitivity table on hand-made rows (class changed in k of n seeds, seeds not
+    compared) and how --set values are routed to the two phases or refused.
 The smoke runs and tips need the binary (--bin PATH or $TV_BINARY); without it they are skipped.
 
 run: /usr/bin/python3 scripts/test_figures.py --bin build/turingvertex -v   (~6 s CPU)
 """
+import argparse
+import contextlib
 import csv
 import json
 import math
@@ -24,6 +30,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import importlib.util
+import io
 import time
 import unittest
 
@@ -32,6 +40,10 @@ ROOT = os.path.normpath(os.path.join(HERE, ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
 import tips  # noqa: E402
 import track_spots  # noqa: E402
+
+_spec = importlib.util.spec_from_file_location("grid", os.path.join(ROOT, "figures", "fig8", "grid.py"))
+grid = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(grid)
 
 BINARY = os.environ.get("TV_BINARY", "")
 if "--bin" in sys.argv:  # before the classes: their skip decorators read it
@@ -294,6 +306,52 @@ class CoupledSeeds(unittest.TestCase):
             self.assertIn("reached t = 0.2", f.read())
 
 
+def grid_row(seed, cls, variant=None, reached=1, status="ok", cells0="2000"):
+    r = {c: "" for c in grid.SENS_COLUMNS}
+    r.update({"chi": "0.01", "gamma": "0.01", "seed": str(seed), "status": status, "reached": str(reached),
+              "class": cls, "class_reason": f"rule for {cls}", "cells": "4000", "t_stop": "50", "cpu_s": "900",
+              "cells0": cells0, "stop_cells": "4000", "protrusions": "3", "tubes": "1"})
+    if variant:
+        r.update({"variant": variant, "overrides": "growth.hill=8"})
+    return r
+
+
+class Sensitivity(unittest.TestCase):
+    def test_class_changed_counts_the_seeds_both_ran_to_the_stop(self):
+        base = [grid_row(1, "protrusion"), grid_row(2, "protrusion"), grid_row(3, "thin_tube"),
+                grid_row(5, "protrusion", cells0="150")]  # seed 5: another start size, no baseline for it
+        var = [grid_row(1, "protrusion", "hill8"), grid_row(2, "thin_tube", "hill8"),
+               grid_row(3, "none", "hill8", reached=0), grid_row(4, "protrusion", "hill8"),
+               grid_row(5, "protrusion", "hill8")]
+        text = grid.sensitivity_table(base, var)
+        self.assertIn("- **hill8** (`growth.hill=8`), χ = 0.01, γ = 0.01, 2000 → 4000 cells: class changed in 1 "
+                      "of 2 seeds (seed 2: protrusion → thin_tube); not compared: seed 3 (not both ok at the stop "
+                      "size), seed 4 (no baseline row), seed 5 (no baseline row).", text)
+        self.assertIn("| baseline | 2 | protrusion | rule for protrusion | 3 | 1 |", text)
+        self.assertIn("| hill8 | 2 | thin_tube | rule for thin_tube | 3 | 1 |", text)
+        self.assertIn("| hill8 | 3 | none* |", text)  # short of the stop size: marked
+        self.assertIn("| baseline | 4 | not run |", text)
+        self.assertLess(text.index("| baseline | 2 |"), text.index("| hill8 | 2 |"))
+        self.assertIn("holds no variant run yet", grid.sensitivity_table(base, []))
+
+    def test_set_values_are_routed_or_refused(self):
+        def split(*argv):
+            a = argparse.Namespace(variant=argv[0], overrides=list(argv[1:]), tables=False)
+            grid.split_overrides(a)
+            return a.pattern_overrides, a.grow_overrides
+        self.assertEqual(split("phi9", "turing.phi=9", "growth.hill=8"),
+                         (["turing.phi=9"], ["turing.phi=9", "growth.hill=8"]))
+        self.assertEqual(split("rho", "growth.rho_sw=0.4"), ([], ["growth.rho_sw=0.4"]))
+        for bad, says in ((("x", "turing.chi=0.1"), "use --chi"), (("x", "growth.hill"), "not section.key=value"),
+                          (("x",), "--set KEY=VALUE"), (("baseline", "growth.hill=8"), "not 'baseline'"),
+                          (("x", "growth.hill=8", "growth.hill=9"), "given twice"),
+                          ((None, "growth.hill=8"), "--variant")):
+            err = io.StringIO()
+            with self.assertRaises(SystemExit, msg=bad), contextlib.redirect_stderr(err):
+                split(*bad)
+            self.assertIn(says, err.getvalue())
+
+
 @unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",
                      "needs the turingvertex binary (--bin or TV_BINARY); TV_FIG_SMOKE=0 skips it")
 class GridSmoke(unittest.TestCase):
@@ -342,8 +400,45 @@ class GridSmoke(unittest.TestCase):
             with open(os.path.join(tmp, "figures", "fig5", "results.md")) as f:
                 self.assertIn("fewer than 2 paired seeds", f.read())
             self.assertTrue(os.path.getsize(os.path.join(tmp, "figures", "fig8", "grid_classes.png")) > 1000)
+            self.check_variant(cmd, tmp, out, csv_path, r)
         finally:
             shutil.rmtree(tmp)
+
+    def check_variant(self, cmd, tmp, out, csv_path, base):
+        """A growth-key variant of the same grid point: from the baseline's pattern, its own growth run."""
+        with open(csv_path, "rb") as f:
+            replicates = f.read()
+        listed = subprocess.run(cmd + ["--variant", "phi9", "--set", "turing.phi=9", "--list"], check=True,
+                                capture_output=True, text=True).stdout
+        self.assertIn(f"pattern.toml\tto run\t{os.path.join(out, 'variants', 'phi9', 'pattern')}", listed)
+        subprocess.run(cmd + ["--variant", "hill8", "--set", "growth.hill=8"], check=True, capture_output=True)
+        self.assertFalse(os.path.exists(os.path.join(out, "variants", "hill8", "pattern")))  # the baseline's reused
+        folder = os.path.join(out, "variants", "hill8", "grow", "chi0.01_gamma1_cells150_stop162_seed1")
+        with open(os.path.join(folder, "scene.toml")) as f:
+            self.assertIn("hill = 8.0", f.read().splitlines())
+        with open(csv_path, "rb") as f:
+            self.assertEqual(f.read(), replicates)
+        with open(os.path.join(tmp, "sensitivity.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
+        self.assertEqual(len(rows), 1)
+        v = rows[0]
+        self.assertEqual((v["variant"], v["overrides"], v["chi"], v["gamma"], v["seed"], v["status"], v["reached"]),
+                         ("hill8", "growth.hill=8", "0.01", "1", "1", "ok", "1"))
+        self.assertGreaterEqual(int(v["cells"]), 162)
+        self.assertEqual(v["cpu_s_pattern"], base["cpu_s_pattern"])
+        with open(os.path.join(tmp, "figures", "fig8", "results.md")) as f:
+            doc = f.read()
+        changed = int(v["class"] != base["class"])
+        self.assertIn(f"class changed in {changed} of 1 seeds", doc)
+        with open(csv_path, newline="") as f:  # what --tables writes from the two CSVs
+            self.assertIn(grid.sensitivity_table(list(csv.DictReader(f)), rows), doc)
+        # the name stands for its first --set values: refused with others (its folder's record, then the CSV's)
+        for sens in (os.path.join(tmp, "sensitivity.csv"), os.path.join(tmp, "none.csv")):
+            a = argparse.Namespace(variant="hill8", overrides=["growth.hill=12"], out=out, sensitivity_csv=sens)
+            err = io.StringIO()
+            with self.assertRaises(SystemExit), contextlib.redirect_stderr(err):
+                grid.check_variant_record(a)
+            self.assertIn("variant hill8", err.getvalue())
 
 
 if __name__ == "__main__":

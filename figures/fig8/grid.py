@@ -23,16 +23,42 @@ usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.0
            [--out runs/fig8_grid]
        /usr/bin/python3 figures/fig8/grid.py --tables   (no runs: every table from replicates.csv)
   --csv PATH and --md-root DIR write the CSV and the tables elsewhere (the smoke test,
-  scripts/test_fig8_grid.py); --pattern-t-end shortens the pattern phase (default pattern.toml's).
+  scripts/test_figures.py); --pattern-t-end shortens the pattern phase (default pattern.toml's).
+
+Sensitivity variants (issue 13, "Sensitivity"): the same runs with scene keys changed,
+       /usr/bin/python3 figures/fig8/grid.py --variant NAME --set KEY=VALUE [--set KEY=VALUE ...]
+           --chi 0.01 --gamma 0.01 --seeds 3   (and the other options as above)
+  e.g. --variant hill8 --set growth.hill=8, --variant phi9 --set turing.phi=9. Every --set goes to
+  the growth runs (grow.toml); one whose section the pattern scene has (pattern.toml: run, tissue,
+  turing, output; e.g. turing.phi) also goes to the pattern phase, which the variant then runs
+  itself, in OUT/variants/NAME/pattern/...; with growth keys only (growth.hill, growth.rho_sw,
+  mechanics.*, ...) the growth runs start from the baseline's pattern checkpoints (OUT/pattern/...,
+  run first when missing). Growth runs: OUT/variants/NAME/grow/... (run.name gets _NAME). The keys
+  grid.py sets itself (chi, gamma, seed, sizes, times, names) are refused, as is a NAME already
+  used with other --set values (OUT/variants/NAME/variant.json, sensitivity.csv). Each --set is
+  checked by the binary (`run SCENE --keys`) before any run. One row per variant run in
+  figures/fig8/sensitivity.csv (--sensitivity-csv; default beside --csv): the replicates.csv columns
+  plus `variant` and `overrides`; rows of other variants, grid points or seeds are kept. No
+  tips/spots series, and replicates.csv and the other tables are not touched. The table
+  (figures/fig8/results.md, between its "sensitivity" markers; every call and --tables rewrite it):
+  per variant and grid point, per seed the variant's row beside the baseline's from replicates.csv
+  (same chi, gamma, seed, start and stop size): class, the rule that decided it and the measures it
+  came from, cells and t at the stop, CPU s; and "class changed in k of n seeds" (n: the seeds where
+  both runs ended ok at the stop size).
+  --list (or --dry-run): prints the runs the command would do (kind, run.name, scene, to run or
+  done, folder, the variant's overrides) and runs nothing.
 """
 import argparse
 import concurrent.futures
 import csv
+import fcntl
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
+import tomllib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -62,6 +88,12 @@ TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean"
                 "separations", "sprouted"]
 SPOT_COLUMNS = ["chi", "gamma", "seed", "t_from", "t_to", "spots_from", "spots_to", "matched", "speed_tissue_median",
                 "speed_raw_median"]
+# One row per variant run in sensitivity.csv: which variant, its --set values, then the replicates.csv row.
+SENS_COLUMNS = ["variant", "overrides"] + COLUMNS
+# Keys grid.py sets itself on either phase (runs.run adds run.threads): a variant may not override them.
+OWN_KEYS = {"tissue.cells": "--cells0", "tissue.path": "the pattern phase", "turing.chi": "--chi",
+            "turing.gamma": "--gamma", "run.seed": "--seeds", "run.name": "--variant", "run.t_end": "--t-max",
+            "run.stop_cells": "--stop-cells", "output.every": "--pattern-t-end", "run.threads": "grid.py"}
 
 
 def run(binary, scene, folder, sets):
@@ -69,21 +101,51 @@ def run(binary, scene, folder, sets):
     return runs.run(binary, os.path.join(HERE, scene), folder, sets)
 
 
+def own_pattern(a):
+    """Whether the runs have their own pattern phase: the baseline, or a variant that changes a pattern key."""
+    return not a.variant or bool(a.pattern_overrides)
+
+
 def pattern_dir(a, chi, seed):
-    return os.path.join(a.out, "pattern", f"chi{chi}_cells{a.cells0}_seed{seed}")
+    base = os.path.join(a.out, "variants", a.variant) if a.variant and a.pattern_overrides else a.out
+    return os.path.join(base, "pattern", f"chi{chi}_cells{a.cells0}_seed{seed}")
 
 
 def grow_dir(a, chi, gamma, seed):
-    return os.path.join(a.out, "grow", f"chi{chi}_gamma{gamma}_cells{a.cells0}_stop{a.stop_cells}_seed{seed}")
+    base = os.path.join(a.out, "variants", a.variant) if a.variant else a.out
+    return os.path.join(base, "grow", f"chi{chi}_gamma{gamma}_cells{a.cells0}_stop{a.stop_cells}_seed{seed}")
+
+
+def tag(a, own=True):
+    """The suffix of a run's run.name: _NAME for a variant's own runs, none for the baseline's."""
+    return f"_{a.variant}" if a.variant and own else ""
+
+
+def pattern_name(a, chi, seed):
+    return f"fig8_pattern_chi{chi}_seed{seed}{tag(a, bool(a.pattern_overrides))}"
+
+
+def grow_name(a, chi, gamma, seed):
+    return f"fig8_grow_chi{chi}_gamma{gamma}_seed{seed}{tag(a)}"
+
+
+def pattern_sets(a, chi, seed):
+    sets = [f"tissue.cells={a.cells0}", f"turing.chi={chi}", "turing.gamma=1", f"run.seed={seed}",
+            f"run.name={pattern_name(a, chi, seed)}"]
+    if a.pattern_t_end:
+        sets += [f"run.t_end={a.pattern_t_end}", f"output.every={a.pattern_t_end}"]
+    return sets + a.pattern_overrides
+
+
+def grow_sets(a, chi, gamma, seed, checkpoint):
+    return [f"tissue.path={checkpoint}", f"turing.chi={chi}", f"turing.gamma={gamma}", f"run.seed={seed}",
+            f"run.stop_cells={a.stop_cells}", f"run.t_end={a.t_max}",
+            f"run.name={grow_name(a, chi, gamma, seed)}"] + a.grow_overrides
 
 
 def pattern(a, chi, seed):
-    sets = [f"tissue.cells={a.cells0}", f"turing.chi={chi}", "turing.gamma=1", f"run.seed={seed}",
-            f"run.name=fig8_pattern_chi{chi}_seed{seed}"]
-    if a.pattern_t_end:
-        sets += [f"run.t_end={a.pattern_t_end}", f"output.every={a.pattern_t_end}"]
     try:
-        return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), sets)
+        return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), pattern_sets(a, chi, seed))
     except RuntimeError as e:  # no summary.json (the binary refused to start): the other runs go on
         print(e, file=sys.stderr)
         return {"status": "failed", "cpu_s": 0.0}
@@ -98,6 +160,8 @@ def grow(a, chi, gamma, seed, ps):
     """One growth run from its pattern, measured at its last checkpoint (the stop size)."""
     row = {"chi": chi, "gamma": gamma, "seed": seed, "cells0": a.cells0, "stop_cells": a.stop_cells,
            "cpu_s_pattern": round(ps["cpu_s"], 1)}
+    if a.variant:
+        row.update({"variant": a.variant, "overrides": " ".join(a.overrides)})
     if ps["status"] != "ok":
         row["status"] = "pattern " + ps["status"]
         return row
@@ -106,16 +170,13 @@ def grow(a, chi, gamma, seed, ps):
     try:
         return grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row)
     except (RuntimeError, subprocess.CalledProcessError) as e:  # recorded; the other runs go on
-        print(f"chi {chi} gamma {gamma} seed {seed}: {e}", file=sys.stderr)
+        print(f"{a.variant + ': ' if a.variant else ''}chi {chi} gamma {gamma} seed {seed}: {e}", file=sys.stderr)
         row["status"] = row.get("status") or "failed"
         return row
 
 
 def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
-    s = run(a.bin, "grow.toml", d, [f"tissue.path={os.path.join(pdir, ps['last_checkpoint'])}",
-                                     f"turing.chi={chi}", f"turing.gamma={gamma}", f"run.seed={seed}",
-                                     f"run.stop_cells={a.stop_cells}", f"run.t_end={a.t_max}",
-                                     f"run.name=fig8_grow_chi{chi}_gamma{gamma}_seed{seed}"])
+    s = run(a.bin, "grow.toml", d, grow_sets(a, chi, gamma, seed, os.path.join(pdir, ps["last_checkpoint"])))
     row.update({"status": s["status"], "cpu_s": round(s["cpu_s"], 1), "wall_s": round(s["wall_s"], 1),
                 "peak_rss_mb": round(s["peak_rss_mb"], 1), "chemistry_steps": s["chemistry_steps"],
                 "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6)})
@@ -147,7 +208,8 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                       "spots_from": x["spots_from"], "spots_to": x["spots_to"], "matched": x["matched"],
                       "speed_tissue_median": _r(x["speed_tissue_median"]), "speed_raw_median": _r(x["speed_raw_median"])}
                      for x in tr["steps"]]
-    print(f"chi {chi} gamma {gamma} seed {seed}: {s['status']}, {row['cells']} cells at t = {s['t']:.4g}, "
+    print(f"{a.variant + ': ' if a.variant else ''}chi {chi} gamma {gamma} seed {seed}: {s['status']}, "
+          f"{row['cells']} cells at t = {s['t']:.4g}, "
           f"{row['class']}, {row['cpu_s']} s CPU", file=sys.stderr)
     return row
 
@@ -179,7 +241,20 @@ def write_rows(path, rows):
         w.writerows(rows)
 
 
-def main():
+def natural(name):
+    """Sort key of a variant name: hill8 before hill12."""
+    return [int(x) if x.isdigit() else x for x in re.split(r"(\d+)", name)]
+
+
+def write_sensitivity_rows(path, rows):
+    rows.sort(key=lambda r: (natural(r["variant"]), float(r["chi"]), float(r["gamma"]), int(r["seed"])))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=SENS_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--chi", nargs="+", default=CHIS)
     ap.add_argument("--gamma", nargs="+", default=GAMMAS)
@@ -194,29 +269,173 @@ def main():
     ap.add_argument("--csv", default=os.path.join(HERE, "replicates.csv"))
     ap.add_argument("--md-root", default=ROOT, help="where figures/fig5..8/results.md are (the tables)")
     ap.add_argument("--tables", action="store_true", help="no runs: tables from the CSV")
+    ap.add_argument("--variant", help="a sensitivity variant: its name (the runs go to OUT/variants/NAME)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene key the variant changes (repeatable; needs --variant)")
+    ap.add_argument("--sensitivity-csv", help="the variants' rows (default: sensitivity.csv beside --csv)")
+    ap.add_argument("--list", "--dry-run", dest="list", action="store_true",
+                    help="print the runs the command would do; run nothing")
     a = ap.parse_args()
-    if not a.tables:
-        a.bin = os.path.abspath(a.bin)
-        if not os.access(a.bin, os.X_OK):
-            print(f"error: {a.bin}: no turingvertex binary there (build it: bash scripts/setup.sh build)", file=sys.stderr)
-            sys.exit(2)
-        os.makedirs(a.out, exist_ok=True)
-        seeds = range(1, a.seeds + 1)
-        with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-            pats = dict(zip([(c, s) for c in a.chi for s in seeds],
-                            pool.map(lambda j: pattern(a, *j), [(c, s) for c in a.chi for s in seeds])))
-            jobs = [(c, g, s) for s in seeds for c in a.chi for g in a.gamma]
-            new = list(pool.map(lambda j: grow(a, *j, pats[(j[0], j[2])]), jobs))
-        keys = {(r["chi"], r["gamma"], int(r["seed"])) for r in new}
-        rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
-        write_rows(a.csv, rows)
-        here = os.path.dirname(os.path.abspath(a.csv))
-        for name, part, cols in (("tips_over_time.csv", "_tips", TIPS_COLUMNS),
-                                 ("spots_over_time.csv", "_spots", SPOT_COLUMNS)):
-            path = os.path.join(here, name)
-            old = [r for r in read_rows(path) if (r["chi"], r["gamma"], int(r["seed"])) not in keys]
-            write_series(path, old + [x for r in new for x in r.get(part, [])], cols)
-    write_tables(read_rows(a.csv), a.md_root)
+    if a.sensitivity_csv is None:
+        a.sensitivity_csv = os.path.join(os.path.dirname(os.path.abspath(a.csv)), "sensitivity.csv")
+    split_overrides(a)
+    return a
+
+
+def fail(msg, code=1):
+    print(f"error: {msg}", file=sys.stderr)
+    sys.exit(code)
+
+
+def split_overrides(a):
+    """Checks --variant / --set and sorts the overrides: all go to the growth runs, those whose section
+    pattern.toml has to the pattern phase too."""
+    a.pattern_overrides, a.grow_overrides = [], list(a.overrides)
+    if a.variant is None:
+        if a.overrides:
+            fail("--set needs --variant NAME (the baseline runs the scenes as they are)")
+        return
+    if a.tables:
+        fail("--tables takes no --variant: it rewrites every table, the sensitivity table too")
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", a.variant) or a.variant == "baseline":
+        fail(f"--variant {a.variant!r}: a name of letters, digits, '.', '_', '-' (not 'baseline')")
+    if not a.overrides:
+        fail(f"--variant {a.variant}: give the keys it changes, --set KEY=VALUE")
+    with open(os.path.join(HERE, "pattern.toml"), "rb") as f:
+        pattern_sections = set(tomllib.load(f))
+    keys = set()
+    for kv in a.overrides:
+        key, eq, _ = kv.partition("=")
+        key = key.strip()
+        if not eq or not re.fullmatch(r"[A-Za-z_]\w*\.[A-Za-z_]\w*", key):
+            fail(f"--set {kv!r}: not section.key=value")
+        if key in OWN_KEYS:
+            fail(f"--set {kv}: grid.py sets {key} itself (use {OWN_KEYS[key]})")
+        if key in keys:
+            fail(f"--set {kv}: {key} given twice")
+        keys.add(key)
+        if key.split(".")[0] in pattern_sections:
+            a.pattern_overrides.append(kv)
+
+
+def check_overrides(a):
+    """The binary checks each --set on the scenes it goes to (`run SCENE --keys`: unknown key, bad value)."""
+    for scene, sets in (("grow.toml", a.grow_overrides), ("pattern.toml", a.pattern_overrides)):
+        if not sets:
+            continue
+        cmd = [a.bin, "run", os.path.join(HERE, scene), "--keys"] + [x for kv in sets for x in ("--set", kv)]
+        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if r.returncode != 0:
+            fail(f"variant {a.variant}, figures/fig8/{scene}: {r.stderr.strip().removeprefix('error: ')}")
+
+
+def check_variant_record(a):
+    """A variant name stands for one set of overrides: refuses a name run before with others, then
+    records them (OUT/variants/NAME/variant.json)."""
+    mine = " ".join(a.overrides)
+    for r in read_rows(a.sensitivity_csv):
+        if r["variant"] == a.variant and r["overrides"] != mine:
+            fail(f"{a.sensitivity_csv}: variant {a.variant} holds rows with --set {r['overrides']}, not {mine} "
+                 "(choose another name, or remove those rows)")
+    path = os.path.join(a.out, "variants", a.variant, "variant.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            old = json.load(f)["overrides"]
+        if old != a.overrides:
+            fail(f"{path}: variant {a.variant} was run with --set {' '.join(old)}, not {mine} "
+                 "(choose another name, or remove that folder)")
+        return
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump({"variant": a.variant, "overrides": a.overrides}, f, indent=1)
+        f.write("\n")
+
+
+def is_done(folder):
+    """(done, last checkpoint) of a run folder, as runs.run judges it (summary.json status ok)."""
+    try:
+        with open(os.path.join(folder, "summary.json")) as f:
+            s = json.load(f)
+    except (OSError, ValueError):
+        return False, None
+    return s.get("status") == "ok", s.get("last_checkpoint")
+
+
+def list_runs(a):
+    """--list: the runs this command would do, in order, and whether each is done already (tab-separated)."""
+    seeds = range(1, a.seeds + 1)
+    todo = {"pattern": 0, "grow": 0}
+    print("kind\trun.name\tscene\tstate\tfolder\toverrides\tstart")
+    for chi in a.chi:
+        for seed in seeds:
+            d = pattern_dir(a, chi, seed)
+            ok = is_done(d)[0]
+            todo["pattern"] += not ok
+            state = ("done" if ok else "to run") + ("" if own_pattern(a) else " (the baseline's, shared)")
+            ov = " ".join(a.pattern_overrides) or "-"
+            print(f"pattern\t{pattern_name(a, chi, seed)}\tpattern.toml\t{state}\t{d}\t{ov}\t{a.cells0}-cell vesicle")
+    for seed in seeds:
+        for chi in a.chi:
+            pdir = pattern_dir(a, chi, seed)
+            ckpt = os.path.join(pdir, is_done(pdir)[1] or "<its last checkpoint>")
+            for g in a.gamma:
+                d = grow_dir(a, chi, g, seed)
+                ok = is_done(d)[0]
+                todo["grow"] += not ok
+                ov = " ".join(a.grow_overrides) or "-"
+                print(f"grow\t{grow_name(a, chi, g, seed)}\tgrow.toml\t{'done' if ok else 'to run'}\t{d}\t{ov}\t{ckpt}")
+    print(f"to run: {todo['pattern']} pattern, {todo['grow']} growth run(s)", file=sys.stderr)
+
+
+def run_grid(a):
+    """Every pattern, then every growth run (both resumable); returns the growth rows."""
+    seeds = range(1, a.seeds + 1)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        pats = dict(zip([(c, s) for c in a.chi for s in seeds],
+                        pool.map(lambda j: pattern(a, *j), [(c, s) for c in a.chi for s in seeds])))
+        jobs = [(c, g, s) for s in seeds for c in a.chi for g in a.gamma]
+        return list(pool.map(lambda j: grow(a, *j, pats[(j[0], j[2])]), jobs))
+
+
+def main():
+    a = parse_args()
+    if a.tables:
+        write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
+        return
+    a.bin = os.path.abspath(a.bin)
+    if not os.access(a.bin, os.X_OK):
+        if a.list:  # the plan needs no binary; the overrides are then not checked
+            print(f"note: {a.bin}: no binary, the --set values are not checked", file=sys.stderr)
+            return list_runs(a)
+        fail(f"{a.bin}: no turingvertex binary there (build it: bash scripts/setup.sh build)", 2)
+    if a.variant:
+        check_overrides(a)
+    if a.list:
+        return list_runs(a)
+    os.makedirs(a.out, exist_ok=True)
+    if a.variant:
+        check_variant_record(a)
+        new = run_grid(a)
+        keys = {(a.variant, r["chi"], r["gamma"], int(r["seed"])) for r in new}
+        # variants run by parallel calls: one at a time reads, merges and writes the CSV and the table
+        with open(os.path.join(a.md_root, "figures", "fig8", "results.md"), "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            rows = [r for r in read_rows(a.sensitivity_csv)
+                    if (r["variant"], r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
+            write_sensitivity_rows(a.sensitivity_csv, rows)
+            write_sensitivity_table(read_rows(a.csv), read_rows(a.sensitivity_csv), a.md_root)
+        return
+    new = run_grid(a)
+    keys = {(r["chi"], r["gamma"], int(r["seed"])) for r in new}
+    rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
+    write_rows(a.csv, rows)
+    here = os.path.dirname(os.path.abspath(a.csv))
+    for name, part, cols in (("tips_over_time.csv", "_tips", TIPS_COLUMNS),
+                             ("spots_over_time.csv", "_spots", SPOT_COLUMNS)):
+        path = os.path.join(here, name)
+        old = [r for r in read_rows(path) if (r["chi"], r["gamma"], int(r["seed"])) not in keys]
+        write_series(path, old + [x for r in new for x in r.get(part, [])], cols)
+    write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
 
 
 # ---- tables ----
@@ -374,7 +593,76 @@ def header(rows):
             "that reached the stop size).\n\n")
 
 
-def write_tables(rows, md_root):
+SENS_BEGIN, SENS_END = "<!-- sensitivity: written by figures/fig8/grid.py -->", "<!-- end of sensitivity -->"
+SENS_KEYS = [("class_reason", "decided by"), ("protrusions", "protrusions"), ("tubes", "tubes"),
+             ("branched", "branched"), ("max_length", "longest"), ("mean_tube_diameter", "mean tube diameter"),
+             ("undulation", "undulation"), ("cells", "cells"), ("t_stop", "t at stop"), ("cpu_s", "CPU s"),
+             ("cpu_s_pattern", "CPU s pattern")]
+
+
+def compared(r):
+    """A run whose class counts in "class changed": ended ok, classified, at the stop size."""
+    return r is not None and r.get("status") == "ok" and r.get("class") and int(r.get("reached") or 0)
+
+
+def sensitivity_point(base, var):
+    """One variant at one grid point: "class changed" line and the per-seed rows, baseline beside variant.
+    base: the replicates.csv rows of that grid point."""
+    v0 = var[0]
+    by_seed = {int(r["seed"]): r for r in base if r["cells0"] == v0["cells0"] and r["stop_cells"] == v0["stop_cells"]}
+    lines, changed, n, skipped = [], [], 0, []
+    for r in sorted(var, key=lambda x: int(x["seed"])):
+        s = int(r["seed"])
+        b = by_seed.get(s)
+        for who, x in (("baseline", b), (v0["variant"], r)):
+            if x is None:
+                lines.append(f"| {who} | {s} | not run |" + " |" * len(SENS_KEYS))
+                continue
+            cls = classes_of([x])[0]
+            lines.append(f"| {who} | {s} | {cls} | " + " | ".join(str(x.get(k) or "–") for k, _ in SENS_KEYS) + " |")
+        if compared(b) and compared(r):
+            n += 1
+            if b["class"] != r["class"]:
+                changed.append(f"seed {s}: {b['class']} → {r['class']}")
+        else:
+            skipped.append(f"seed {s} ({'no baseline row' if b is None else 'not both ok at the stop size'})")
+    head = (f"**{v0['variant']}** (`{v0['overrides']}`), χ = {v0['chi']}, γ = {v0['gamma']}, {v0['cells0']} → "
+            f"{v0['stop_cells']} cells: class changed in {len(changed)} of {n} seeds"
+            + (f" ({'; '.join(changed)})" if changed else "")
+            + (f"; not compared: {', '.join(skipped)}" if skipped else "") + ".")
+    return head, lines
+
+
+def sensitivity_table(rows, sens):
+    if not sens:
+        return ("Written by `figures/fig8/grid.py --variant` (and `--tables`) from `figures/fig8/sensitivity.csv`, "
+                "which holds no variant run yet (commands in `figures/fig8/README.md`).\n")
+    out = ["Written by `figures/fig8/grid.py --variant` (and `--tables`) from `figures/fig8/sensitivity.csv`, "
+           "each variant's runs beside the baseline's of `figures/fig8/replicates.csv` (same χ, γ, seed, start "
+           "and stop size). \"decided by\": the class rule (`figures/README.md`, \"Class\"); \"class changed\" "
+           "counts the seeds where both runs ended ok at the stop size. CPU s: the growth run; CPU s pattern: "
+           "its pattern phase (the baseline's for a variant of growth keys only).", ""]
+    hdr = ["| run | seed | class | " + " | ".join(k[1] for k in SENS_KEYS) + " |",
+           "|---|---|---|" + "---|" * len(SENS_KEYS)]
+    heads, tables = [], []
+    names = sorted({r["variant"] for r in sens}, key=natural)
+    for name in names:
+        mine = [r for r in sens if r["variant"] == name]
+        for chi, g in sorted({(r["chi"], r["gamma"]) for r in mine}, key=lambda p: (float(p[0]), float(p[1]))):
+            head, lines = sensitivity_point(at(rows, chi, g), at(mine, chi, g))
+            heads.append("- " + head)
+            tables += [f"{name} (`{mine[0]['overrides']}`) at χ = {chi}, γ = {g}:", ""] + hdr + lines + [""]
+    return "\n".join(out + heads + [""] + tables)
+
+
+def write_sensitivity_table(rows, sens, md_root):
+    text = sensitivity_table(rows, sens)
+    rel = "figures/fig8/results.md"
+    write_between_markers(os.path.join(md_root, rel), SENS_BEGIN, SENS_END, text)
+    print(f"{rel}:\n{text}")
+
+
+def write_tables(rows, md_root, sens):
     head = header(rows)
     f6, f7 = mechanism_tables(rows)
     parts = {
@@ -388,6 +676,7 @@ def write_tables(rows, md_root):
         write_between_markers(os.path.join(md_root, rel), f"<!-- {name}: written by figures/fig8/grid.py -->",
                               f"<!-- end of {name} -->", text)
         print(f"{rel}:\n{text}")
+    write_sensitivity_table(rows, sens, md_root)
     plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
 
 
