@@ -47,7 +47,8 @@ struct InitContext {
 
 // What modules contribute to the series and summary.json.
 struct ModuleReport {
-  long chemistry_steps = 0, chemistry_rejected = 0, chemistry_solver_iterations = 0;
+  long chemistry_steps = 0, chemistry_rejected = 0, chemistry_solver_iterations = 0,
+       chemistry_factorizations = 0;
   RunErrorEstimate error;  // summary.json "error_estimate", the progress line
 };
 

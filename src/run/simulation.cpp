@@ -377,6 +377,7 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
     << ",\n  \"steps\": " << steps << ",\n  \"chemistry_steps\": " << r.chemistry_steps
     << ",\n  \"chemistry_rejected\": " << r.chemistry_rejected
     << ",\n  \"chemistry_solver_iterations\": " << r.chemistry_solver_iterations
+    << ",\n  \"chemistry_factorizations\": " << r.chemistry_factorizations
     << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err)
     << ",\n  \"last_good_output\": "
     << (last_output < 0

@@ -128,6 +128,7 @@ struct Core {
   long cg_iterations = 0;
   long reaction_substeps = 0;  // split: accepted per-cell reaction substeps
   long ros_rejected = 0;       // ros2: rejected steps
+  long ros_factorizations = 0;  // ros2: sparse LU factorisations (solver or preconditioner)
   double ros_h = 0;            // ros2: the step the controller tries next (0: none yet; checkpointed)
 
   // Geometry the caches belong to.

@@ -1,6 +1,7 @@
 // The chemistry integrators (docs/turing.md "Integrators"), one class per turing.integrator,
 // and the transport linear solvers, one class per turing.linear_solver; chosen once by
 // make_integrator / make_transport_solver when the Turing is built or a stage changes them.
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 #include <map>
@@ -430,7 +431,7 @@ void FixedStepIntegrator::check_cells(const Tissue& t, const Geometry& g, double
 // --- "ros2" --------------------------------------------------------------------------------------
 // "ros2": Rosenbrock ROS2 (Verwer et al. 1999) on the whole system, with step control ----
 // (I - g h J) k1 = f(y),  (I - g h J) k2 = f(y + h k1) - 2 k1,  y+ = y + 3/2 h k1 + 1/2 h k2,
-// g = 1 + 1/sqrt 2: second order, L-stable, one sparse LU per step; J = the exact Jacobian of
+// g = 1 + 1/sqrt 2: second order, L-stable, two linear solves per step; J = the exact Jacobian of
 // transport + reactions. Error estimate y+ - (y + h k1) = h/2 (k1 + k2) (the embedded
 // linearly implicit Euler), max norm scaled by tol (|m| + v). Steps that leave the law's
 // domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
@@ -441,16 +442,42 @@ class Ros2Integrator final : public ChemIntegrator {
   void advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) override;
 
  private:
+  using Lu = Eigen::SparseLU<Eigen::SparseMatrix<double>>;
+  using Ilu = Eigen::IncompleteLUT<double>;
+  enum class Prec { Jacobi, Ilu, Lu };
+  // The factorisations the linear solves of A = I - c J use, and when they were made. "direct":
+  // the sparse LU of every A. "iterative": the incomplete LU, made at some A of this advance call
+  // and kept (frozen) while BiCGSTAB converges with it in a few iterations; the sparse LU only
+  // when that fails. The orderings (symbolic analyses) live while the topology does.
+  struct Factors {
+    std::unique_ptr<Lu> lu;
+    std::unique_ptr<Ilu> ilu;
+    std::uint64_t topo = std::numeric_limits<std::uint64_t>::max();
+    int cells = -1;
+    long lu_assembly = -1;   // the assembly the LU was made from (== assembly_: the current A)
+    long ilu_assembly = -1;  // the same for the ILU; -1: none in this call
+    double ilu_c = 0;        // the c of the A the ILU was made from
+    bool refactor = false;   // the last solve with the ILU was slow: refactor at the next A
+    double c_slow = std::numeric_limits<double>::infinity();  // block-Jacobi was slow at this c
+  };
   Core& C;
-  bool use_direct = false;  // BiCGSTAB failed on this topology: sparse LU instead
-  std::uint64_t lu_topo = std::numeric_limits<std::uint64_t>::max();
-  int lu_cells = -1;
-  std::unique_ptr<Eigen::SparseLU<Eigen::SparseMatrix<double>>> lu;
+  Factors main_, sample_;  // the step's; the error sample's own (so sampling leaves the run unchanged)
+  Factors* S_ = &main_;
+  std::uint64_t topo_ = 0;
+  double c_ = 0;       // the c of the current A
+  long assembly_ = 0;  // counts assemble() calls
   Eigen::MatrixXd k1, k2, ytmp, ftmp, jr;
   std::vector<Eigen::Triplet<double>> trip;
   Eigen::SparseMatrix<double> A;
   Eigen::MatrixXd y_before;
-  bool direct_ = false;  // this call solves with the sparse LU
+
+  // Block-Jacobi BiCGSTAB: a solve that needs more than kJacobiSlowIts marks its c as slow (the
+  // ILU is cheaper from there), one that needs more than kJacobiMaxIts gives up. ILU: refactored
+  // at the next A after a solve that needed more than kRefactorIts, or when c moved by more than
+  // kIluRange from the factored one. (Costs on the 4000-cell Fig 8 tissue, docs/turing.md: a
+  // block-Jacobi iteration 0.2 ms, an ILU iteration ~0.8 ms, an ILU ~20 ms, a sparse LU ~120 ms.)
+  static constexpr int kJacobiSlowIts = 30, kJacobiMaxIts = 100, kIluMaxIts = 100, kRefactorIts = 15;
+  static constexpr double kIluRange = 3;
 
   void full_rate(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
     C.concentrations(m, v);
@@ -469,7 +496,7 @@ class Ros2Integrator final : public ChemIntegrator {
     }
     return true;
   }
-  // A = I - c J at the state m (concentrations in rho already).
+  // A = I - c J at the state m (concentrations in rho already), and its block-Jacobi inverse.
   void assemble(const Eigen::VectorXd& v, double c) {
     const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
     const int nb = C.ns * C.ns;
@@ -499,6 +526,9 @@ class Ros2Integrator final : public ChemIntegrator {
     A.resize(n, n);
     A.setFromTriplets(trip.begin(), trip.end());
     A.makeCompressed();
+    c_ = c;
+    ++assembly_;
+    if (C.p.linear_solver != LinearSolver::Direct) block_jacobi();
   }
 
   // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
@@ -520,8 +550,31 @@ class Ros2Integrator final : public ChemIntegrator {
       }
     });
   }
-  void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+  // z = M^-1 r: the block-Jacobi inverse, the ILU's or the sparse LU's solve.
+  void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z, Prec m) const {
+    if (m == Prec::Lu) {
+      z = S_->lu->solve(r);
+      return;
+    }
+    if (m == Prec::Ilu) {
+      z = S_->ilu->solve(r);
+      return;
+    }
     z.resize(r.size());
+    if (C.ns == 2) {  // the common case, unrolled (the same sums in the same order)
+      const double* B = bj.data();
+      const double* x = r.data();
+      double* y = z.data();
+      mech::parallel_range(static_cast<int>(bj.cols()), C.p.threads, [&](int j0, int j1) {
+        for (int j = j0; j < j1; ++j) {
+          const double* b = B + 4 * j;
+          const double x0 = x[2 * j], x1 = x[2 * j + 1];
+          y[2 * j] = 0 + b[0] * x0 + b[1] * x1;
+          y[2 * j + 1] = 0 + b[2] * x0 + b[3] * x1;
+        }
+      });
+      return;
+    }
     C.per_cell(bj.cols(), [&](Eigen::Index j) {
       for (int a = 0; a < C.ns; ++a) {
         double acc = 0;
@@ -530,147 +583,154 @@ class Ros2Integrator final : public ChemIntegrator {
       }
     });
   }
-  // Solves A x = b: sparse LU (linear_solver = "direct") or right-
-  // preconditioned BiCGSTAB (linear_solver = "iterative") to |r| <= 1e-12 |b|. False when it fails.
-  Eigen::VectorXd bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
-  template <class In, class Out>
-  bool linsolve(const In& b, Out x) {
-    if (C.p.linear_solver == LinearSolver::Direct || use_direct) {
-      x = lu->solve(b);
-      return lu->info() == Eigen::Success;
+  // Makes the sparse LU (lu) or the ILU of the current A in S_, keeping the orderings while the
+  // topology does; false when the LU finds A singular.
+  bool factor(bool lu) {
+    Factors& F = *S_;
+    const int nc = static_cast<int>(A.rows() / C.ns);
+    if (F.topo != topo_ || F.cells != nc) {
+      F.lu.reset();
+      F.ilu.reset();
+      F.topo = topo_;
+      F.cells = nc;
     }
-    const double bnorm = b.norm(), stop = 1e-12 * bnorm;
-    if (bnorm == 0) {
-      x.setZero();
+    ++C.ros_factorizations;
+    if (!lu) {
+      if (!F.ilu) {
+        F.ilu = std::make_unique<Ilu>();
+        F.ilu->setDroptol(1e-3);  // measured: 4-7 iterations from c = 1e-3 to 10 on Fig 8 tissues
+        F.ilu->setFillfactor(10);
+        F.ilu->analyzePattern(A);
+      }
+      F.ilu->factorize(A);
+      F.ilu_assembly = assembly_;
+      F.ilu_c = c_;
+      F.refactor = false;
       return true;
     }
-    Eigen::VectorXd xx;
-    precondition(b, xx);  // initial guess: the block-Jacobi solution
-    bi_r = b - A * xx;
+    if (!F.lu) {
+      F.lu = std::make_unique<Lu>();
+      F.lu->analyzePattern(A);
+    }
+    F.lu->factorize(A);
+    F.lu_assembly = assembly_;
+    return F.lu->info() == Eigen::Success;
+  }
+
+  // Right-preconditioned BiCGSTAB on A x = b to |r| <= 1e-12 |b| from x = M^-1 b; returns the
+  // iterations, or -1 when it did not converge within maxit.
+  Eigen::VectorXd bi_x, bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
+  int bicgstab(const Eigen::VectorXd& b, Prec m, int maxit) {
+    const double stop = 1e-12 * b.norm();
+    precondition(b, bi_x, m);  // initial guess: the preconditioner's solution
+    bi_r = b - A * bi_x;
     bi_rhat = bi_r;
     double rho_old = 1, alpha = 1, omega = 1;
     bi_v = Eigen::VectorXd::Zero(b.size());
     bi_p = bi_v;
-    const int maxit = 300;
     int it = 0;
     for (; it < maxit && bi_r.norm() > stop; ++it) {
       const double rho_new = bi_rhat.dot(bi_r);
       if (rho_new == 0) break;
       const double beta = (rho_new / rho_old) * (alpha / omega);
       bi_p = bi_r + beta * (bi_p - omega * bi_v);
-      precondition(bi_p, bi_ph);
+      precondition(bi_p, bi_ph, m);
       bi_v = A * bi_ph;
       alpha = rho_new / bi_rhat.dot(bi_v);
       bi_s = bi_r - alpha * bi_v;
       if (bi_s.norm() <= stop) {
-        xx += alpha * bi_ph;
+        bi_x += alpha * bi_ph;
         bi_r = bi_s;
+        ++it;
         break;
       }
-      precondition(bi_s, bi_sh);
+      precondition(bi_s, bi_sh, m);
       bi_t = A * bi_sh;
       const double tt = bi_t.squaredNorm();
       omega = tt > 0 ? bi_t.dot(bi_s) / tt : 0;
-      xx += alpha * bi_ph + omega * bi_sh;
+      bi_x += alpha * bi_ph + omega * bi_sh;
       bi_r = bi_s - omega * bi_t;
       rho_old = rho_new;
       if (omega == 0) break;
     }
     C.cg_iterations += it;
-    x = xx;
-    return bi_r.norm() <= stop && xx.allFinite();
+    return bi_r.norm() <= stop && bi_x.allFinite() ? it : -1;
+  }
+  // Solves A x = b. "direct": the sparse LU of this A. "iterative": BiCGSTAB preconditioned by
+  // the 2x2 block-Jacobi inverse (cheap at short steps) until a solve needed more than
+  // kJacobiSlowIts iterations at some c; from 1/2 of that c on (stiff transport at long steps),
+  // by the ILU of an A of this call with c within kIluRange (A - M = (c_M - c) J, so M^-1 A stays
+  // near I); by this A's sparse LU when even a fresh ILU fails. Every solve goes to
+  // |r| <= 1e-12 |b|, so the preconditioner changes only the round-off. False when it fails.
+  bool linsolve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    Factors& F = *S_;
+    if (C.p.linear_solver == LinearSolver::Direct) {
+      if (F.lu_assembly != assembly_ && !factor(true)) return false;
+      x = F.lu->solve(b);
+      return F.lu->info() == Eigen::Success;
+    }
+    if (b.norm() == 0) {
+      x.setZero(b.size());
+      return true;
+    }
+    if (c_ < 0.5 * F.c_slow) {
+      const int it = bicgstab(b, Prec::Jacobi, kJacobiMaxIts);
+      if (it < 0 || it > kJacobiSlowIts) F.c_slow = std::min(F.c_slow, c_);
+      if (it >= 0) {
+        x = bi_x;
+        return true;
+      }
+    }
+    const bool near = F.ilu_assembly >= 0 && c_ >= F.ilu_c / kIluRange && c_ <= kIluRange * F.ilu_c;
+    if ((!near || F.refactor) && F.ilu_assembly != assembly_) factor(false);
+    int it = bicgstab(b, Prec::Ilu, kIluMaxIts);
+    if (it < 0 && F.ilu_assembly != assembly_) {  // the frozen ILU was too far off: this A's
+      factor(false);
+      it = bicgstab(b, Prec::Ilu, kIluMaxIts);
+    }
+    if (it > kRefactorIts) F.refactor = true;
+    if (it < 0) {  // even this A's ILU failed: its sparse LU
+      if (!factor(true)) return false;
+      it = bicgstab(b, Prec::Lu, kIluMaxIts);
+    }
+    x = bi_x;
+    return it >= 0;
+  }
+  // out (ns x cells) = A^-1 rhs (ns x cells, column-major: the unknown order of A).
+  Eigen::VectorXd lin_b, lin_x;
+  bool linsolve_into(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& out) {
+    lin_b = Eigen::Map<const Eigen::VectorXd>(rhs.data(), rhs.size());
+    if (!linsolve(lin_b, lin_x)) return false;
+    out.resize(rhs.rows(), rhs.cols());
+    Eigen::Map<Eigen::VectorXd>(out.data(), rhs.size()) = lin_x;
+    return true;
   }
   // One ROS2 step of size hs from y (no step control) into out; false when a solve fails or the
   // result is inadmissible. For the error samples; uses the step's work arrays.
   bool ros2_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
     const double g = 1 + 1 / std::sqrt(2.0);
-    const Eigen::Index nc = y.cols(), n = C.ns * nc;
-    const bool direct = C.p.linear_solver == LinearSolver::Direct || use_direct;
     C.concentrations(y, v);
     assemble(v, g * hs);
-    if (direct) {
-      if (!lu) return false;
-      lu->factorize(A);
-      if (lu->info() != Eigen::Success) return false;
-    } else {
-      block_jacobi();
-    }
     C.reactions(v, ftmp);
     C.transport_rate(C.rho, ftmp);
-    k1.resize(C.ns, nc);
-    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
-                  Eigen::Map<Eigen::VectorXd>(k1.data(), n)))
-      return false;
+    if (!linsolve_into(ftmp, k1)) return false;
     out = y + hs * k1;
     if (!admissible(out, v)) return false;
     full_rate(out, v, ftmp);
     ftmp -= 2 * k1;
-    k2.resize(C.ns, nc);
-    if (!linsolve(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
-                  Eigen::Map<Eigen::VectorXd>(k2.data(), n)))
-      return false;
+    if (!linsolve_into(ftmp, k2)) return false;
     out = y + (1.5 * hs) * k1 + (0.5 * hs) * k2;
     return admissible(out, v);
   }
 
-  // The LU's ordering is computed once per topology, on the pattern of A (the same for every c).
-  void ensure_lu(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, std::uint64_t topo, bool have_A) {
-    const int nc = static_cast<int>(m.cols());
-    if (lu && topo == lu_topo && nc == lu_cells) return;
-    lu = std::make_unique<Eigen::SparseLU<Eigen::SparseMatrix<double>>>();
-    lu_topo = topo;
-    lu_cells = nc;
-    if (!have_A) {
-      C.concentrations(m, v);
-      assemble(v, 1.0);
-    }
-    lu->analyzePattern(A);
-  }
-  // BiCGSTAB is cheap while c = g h gamma phi (Sum s / v) is moderate; at long steps with a
-  // stiff transport it stalls (1e6 iterations and 650 rejected steps for 2 time units on the
-  // 2525-cell Fig 4 vesicle at gamma = 100, against 18 LU steps in 1 s). On the first
-  // failure the sparse LU takes over until the topology changes.
-  template <class In, class Out>
-  bool solve_or_switch(const In& rhs, Out out, const Eigen::MatrixXd& m, const Eigen::VectorXd& v,
-                       std::uint64_t topo) {
-    if (linsolve(rhs, out)) return true;
-    if (direct_) return false;
-    use_direct = direct_ = true;
-    ensure_lu(m, v, topo, true);
-    lu->factorize(A);
-    if (lu->info() != Eigen::Success) return false;
-    return linsolve(rhs, out);
-  }
   // One attempt of a step hs from m into ytmp. False when a solve fails or a stage is
   // inadmissible; else err = the weighted RMS local error (as in CVODE / Hairer-Wanner: per
   // entry relative to tol (|m| + v); positivity is guarded separately by rejecting inadmissible
   // steps) and step_err = the max local error in concentration units.
-  bool attempt(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, double hs, std::uint64_t topo, double& err,
-               double& step_err) {
-    const double g = 1 + 1 / std::sqrt(2.0), tol = C.p.step_tolerance;
+  bool attempt(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, double hs, double& err, double& step_err) {
+    const double tol = C.p.step_tolerance;
+    if (!ros2_trial(m, v, hs, ytmp)) return false;
     const Eigen::Index nc = m.cols(), n = C.ns * nc;
-    C.concentrations(m, v);
-    assemble(v, g * hs);
-    if (direct_) {
-      lu->factorize(A);
-      if (lu->info() != Eigen::Success) return false;
-    } else {
-      block_jacobi();
-    }
-    C.reactions(v, ftmp);
-    C.transport_rate(C.rho, ftmp);
-    k1.resize(C.ns, nc);
-    bool ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
-                              Eigen::Map<Eigen::VectorXd>(k1.data(), n), m, v, topo);
-    ytmp = m + hs * k1;
-    if (!(ok && admissible(ytmp, v))) return false;
-    full_rate(ytmp, v, ftmp);
-    ftmp -= 2 * k1;
-    k2.resize(C.ns, nc);
-    ok = solve_or_switch(Eigen::Map<const Eigen::VectorXd>(ftmp.data(), n),
-                         Eigen::Map<Eigen::VectorXd>(k2.data(), n), m, v, topo);
-    ytmp = m + (1.5 * hs) * k1 + (0.5 * hs) * k2;
-    if (!(ok && admissible(ytmp, v))) return false;
     err = 0;
     step_err = 0;
     for (Eigen::Index j = 0; j < nc; ++j)
@@ -685,12 +745,21 @@ class Ros2Integrator final : public ChemIntegrator {
   }
   // Step doubling on a copy after the accepted step hs from y_before to ytmp: the same step as
   // two halves (Richardson, order 2: the full step's local error is 4/3 |y_h - y_h/2|). The
-  // next step reassembles and refactors anyway, so the run is unchanged.
+  // next step reassembles, and the sample solves with its own LU state, so the run is unchanged.
   void sample(const Eigen::VectorXd& v, double hs) {
     const Eigen::MatrixXd y_full = ytmp;
     Eigen::MatrixXd half;
     double e = std::numeric_limits<double>::quiet_NaN();
-    if (ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half)) {
+    // the sample's own LU state (no factors, the step's slow-Jacobi mark): the step's is untouched
+    const double c_slow = main_.c_slow;
+    sample_.ilu_assembly = sample_.lu_assembly = -1;
+    sample_.refactor = false;
+    sample_.c_slow = c_slow;
+    S_ = &sample_;
+    const bool ok =
+        ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
+    S_ = &main_;
+    if (ok) {
       e = 0;
       for (Eigen::Index j = 0; j < y_full.cols(); ++j)
         for (int s = 0; s < C.ns; ++s)
@@ -714,20 +783,23 @@ class Ros2Integrator final : public ChemIntegrator {
   }
 
   // Advances m by `duration` with adaptive steps capped at hmax; returns the accepted steps.
+  // Each call starts without LU factors and slow-Jacobi mark (what a restart from a checkpoint
+  // between calls sees, so restarts stay bit-identical); the ordering is kept per topology.
   long ros2(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double duration, double hmax, std::uint64_t topo,
             const std::vector<std::int64_t>& ids, long& rejected) {
-    const Eigen::Index nc = m.cols();
-    if (topo != lu_topo || static_cast<int>(nc) != lu_cells) use_direct = false;  // retry BiCGSTAB
-    direct_ = C.p.linear_solver == LinearSolver::Direct || use_direct;
-    if (direct_) ensure_lu(m, v, topo, false);
+    topo_ = topo;
+    main_.ilu_assembly = main_.lu_assembly = -1;
+    main_.refactor = false;
+    main_.c_slow = std::numeric_limits<double>::infinity();
     double h = C.ros_h > 0 ? C.ros_h : std::min(hmax, 1e-3 / std::max(1.0, C.p.gamma));
     double t = 0;
     long accepted = 0;
     while (t < duration) {
-      const bool last = h >= duration - t;
+      // (a remainder below 1e-12 of the call after a step is taken along: no 1e-17 step)
+      const bool last = h >= (duration - t) * (1 - 1e-12);
       const double hs = last ? duration - t : h;
       double err = std::numeric_limits<double>::infinity(), step_err = 0;
-      const bool ok = attempt(m, v, hs, topo, err, step_err);
+      const bool ok = attempt(m, v, hs, err, step_err);
       if (ok && err <= 1) {
         if (C.p.error_every > 0 && C.err_steps % C.p.error_every == 0) y_before = m;
         m = ytmp;
@@ -753,8 +825,9 @@ void Ros2Integrator::advance(Tissue& t, const Geometry& g, double duration, doub
   const Eigen::VectorXd& v = g.cell_volume;
   Eigen::MatrixXd& m = t.state.m;
   long rejected = 0;
-  const long it0 = C.cg_iterations;
+  const long it0 = C.cg_iterations, f0 = C.ros_factorizations;
   st.steps = ros2(m, v, duration, h, t.topology_version, t.state.id, rejected);
+  st.factorizations = C.ros_factorizations - f0;
   st.rejected_steps = rejected;
   C.ros_rejected += rejected;
   st.solver_iterations = C.cg_iterations - it0;

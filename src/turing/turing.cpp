@@ -173,6 +173,7 @@ void Turing::load_state(const Tissue&, const StateMap& in) {
 }
 long Turing::total_steps() const { return impl_->total_steps; }
 long Turing::rejected_steps() const { return impl_->ros_rejected; }
+long Turing::factorizations() const { return impl_->ros_factorizations; }
 long Turing::solver_iterations() const { return impl_->cg_iterations; }
 void Turing::geometry_changed() {
   impl_->topo_version = std::numeric_limits<std::uint64_t>::max();

@@ -45,6 +45,7 @@ struct Stats {
   long solver_iterations = 0;  // cg iterations in this call (0 for euler / cholesky)
   long reaction_substeps = 0;  // split: accepted per-cell reaction substeps in this call
   long rejected_steps = 0;     // ros2: rejected steps in this call
+  long factorizations = 0;     // ros2: sparse LU factorisations in this call
 };
 
 // A run's estimate of its own discretisation error (docs/turing.md "Error estimate").
@@ -116,6 +117,7 @@ class Turing {
   void set_time(double t);     // e.g. after a checkpoint restart
   long total_steps() const;    // steps since construction (or set_time)
   long rejected_steps() const; // ros2: rejected steps since construction
+  long factorizations() const;     // ros2: sparse LU factorisations since construction
   long solver_iterations() const;  // cg / BiCGSTAB iterations since construction
   // ros2: the step the controller will try next (0 before the first call); part of the exact
   // restart state (the run loop keeps it in checkpoints).

@@ -35,6 +35,7 @@ class TuringModule final : public Module {
     r.chemistry_steps = c_.total_steps();
     r.chemistry_rejected = c_.rejected_steps();
     r.chemistry_solver_iterations = c_.solver_iterations();
+    r.chemistry_factorizations = c_.factorizations();
     r.error.chemistry = true;
     r.error.chem = c_.error_estimate();
   }
