@@ -69,9 +69,12 @@ TEST(Threads, CoupledStepsBitIdenticalForOneAndTwoThreads) {
 }
 
 // The chemistry alone (src/turing/: concentrations, reactions, transport, the ros2 Jacobian,
-// block-Jacobi preconditioner and its application) on 1 and 2 threads: every integrator gives
-// the same bits. More than 2 x 512 cells, so the per-cell passes really split (parallel.h).
-std::string chemistry_state(const char* integrator, const char* linear_solver, int threads) {
+// block-Jacobi preconditioner and its application, the products A x) on 1 and 2 threads: every
+// integrator gives the same bits. More than 2 x 512 cells, so the per-cell passes really split
+// (parallel.h). stiff: ros2 at gamma = 100 from a first step of 0.001, where block-Jacobi
+// stalls and the frozen ILU preconditions (2 ILUs here).
+std::string chemistry_state(const char* integrator, const char* linear_solver, int threads,
+                            bool stiff = false) {
   const tv::mech::ThreadLimit limit(threads);
   tv::Tissue t = tv::Tissue::from_polys(tv::build_block(12, 12, 8));
   std::mt19937_64 rng(7);
@@ -82,16 +85,20 @@ std::string chemistry_state(const char* integrator, const char* linear_solver, i
   tv::chem::Params p;
   p.integrator = integrator;
   p.linear_solver = linear_solver;
-  p.gamma = 10;
-  p.dt = 2e-4;
+  p.gamma = stiff ? 100 : 10;
+  p.dt = stiff ? 1.0 : 2e-4;
   p.threads = threads;
   p.init = "constant";
   tv::chem::Turing tur(p);
   tur.initialise(t, g, 3);
   for (Eigen::Index i = 0; i < t.state.m.size(); ++i) t.state.m.data()[i] *= 1.0 + 2.0 * u(rng);  // +-16 %
   const Eigen::MatrixXd m0 = t.state.m;
-  tur.advance(t, g, 0.001);  // 5 fixed steps
+  if (stiff) tur.set_adaptive_step(0.001);   // a long first step: block-Jacobi stalls there
+  const auto st = tur.advance(t, g, 0.001);  // not stiff: 5 fixed steps
   EXPECT_GT((t.state.m - m0).cwiseAbs().maxCoeff(), 1e-6) << integrator;  // the state moved
+  if (stiff) {
+    EXPECT_GT(st.factorizations, 0);
+  }
   return std::string(reinterpret_cast<const char*>(t.state.m.data()), sizeof(double) * t.state.m.size());
 }
 
@@ -105,6 +112,7 @@ TEST(Threads, ChemistryBitIdenticalForOneAndTwoThreads) {
   for (const char* in : integrators)
     EXPECT_EQ(chemistry_state(in, "iterative", 1), chemistry_state(in, "iterative", 2)) << in;
   EXPECT_EQ(chemistry_state("ros2", "direct", 1), chemistry_state("ros2", "direct", 2));
+  EXPECT_EQ(chemistry_state("ros2", "iterative", 1, true), chemistry_state("ros2", "iterative", 2, true));
 }
 
 using tv::test::slurp;

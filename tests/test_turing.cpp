@@ -644,13 +644,20 @@ TEST(Turing, StiffRandomStartAtGamma100) {
   EXPECT_GE(split.minCoeff(), 0);
 }
 
-// At long steps with a stiff transport (gamma = 100, steps up to 1, c gamma phi ~ 10^3) BiCGSTAB
-// stalls; ros2 then switches to the sparse LU, so the iterative choice reaches the same state
-// as the direct one (both solve to 1e-12) without a cascade of rejected steps.
-TEST(Turing, Ros2IterativeSolverFallsBackToLU) {
+// At long steps with a stiff transport (gamma = 100, steps up to 1, c gamma phi ~ 10^3)
+// block-Jacobi BiCGSTAB stalls; ros2 then preconditions with a frozen incomplete LU, so the
+// iterative choice reaches the same state as the direct one (both solve to 1e-12) without a
+// cascade of rejected steps, and with far fewer factorisations than the direct one's one per step
+// (the former fallback, the sparse LU refactored every step until the topology changed, made as
+// many as steps).
+TEST(Turing, Ros2IterativeSolverHandlesStiffTransport) {
   Tissue t0 = Tissue::from_polys(build_vesicle(100, 1));
   const Geometry g = geom(t0);
-  auto run = [&](const char* solver, long& rejected) {
+  struct Out {
+    Eigen::MatrixXd m;
+    long steps = 0, rejected = 0, factorizations = 0, iterations = 0;
+  };
+  auto run = [&](const char* solver) {
     Tissue t = t0;
     chem::Params q;
     q.chi = 0.1;
@@ -662,12 +669,54 @@ TEST(Turing, Ros2IterativeSolverFallsBackToLU) {
     chem::Turing tur(q);
     tur.initialise(t, g, 1);
     tur.advance(t, g, 0.2);  // through the fast start
-    const auto st = tur.advance(t, g, 3.0);  // towards the steady pattern, steps growing to 1
-    rejected = st.rejected_steps;
-    return Eigen::MatrixXd(t.state.m);
+    Out o;
+    for (int k = 0; k < 3; ++k) {  // towards the steady pattern, steps growing to 1
+      const auto st = tur.advance(t, g, 1.0);
+      o.steps += st.steps;
+      o.rejected += st.rejected_steps;
+      o.factorizations += st.factorizations;
+      o.iterations += st.solver_iterations;
+    }
+    o.m = t.state.m;
+    return o;
   };
-  long rej_cg = 0, rej_lu = 0;
-  const Eigen::MatrixXd a = run("cg", rej_cg), b = run("cholesky", rej_lu);
-  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-6 * b.cwiseAbs().maxCoeff());
-  EXPECT_LE(rej_cg, rej_lu + 2);
+  const Out a = run("cg"), b = run("cholesky");
+  EXPECT_LT((a.m - b.m).cwiseAbs().maxCoeff(), 1e-6 * b.m.cwiseAbs().maxCoeff());
+  EXPECT_LE(a.rejected, b.rejected + 2);
+  EXPECT_GT(a.factorizations, 0);  // the stiff path ran
+  EXPECT_LE(2 * a.factorizations, a.steps + a.rejected);
+}
+
+// Restart exactness of the ros2 solver state: everything the linear solves keep (the frozen ILU,
+// the slow block-Jacobi mark) lives within one advance call, so a fresh Turing given only what a
+// checkpoint carries (time, the controller's step) continues bit-identically, here on the stiff
+// path where the ILU is live in both calls. (Error samples off: they leave the state unchanged
+// but count their own iterations, and a fresh Turing samples at other steps.)
+TEST(Turing, Ros2ContinuesBitIdenticallyInAFreshTuring) {
+  Tissue t = Tissue::from_polys(build_vesicle(100, 1));
+  const Geometry g = geom(t);
+  chem::Params q;
+  q.chi = 0.1;
+  q.gamma = 100;
+  q.integrator = "ros2";
+  q.dt = 1.0;
+  q.step_tolerance = 1e-3;
+  q.error_every = 0;
+  chem::Turing tur(q);
+  tur.initialise(t, g, 1);
+  tur.advance(t, g, 0.7);  // through the fast start
+  const auto s1 = tur.advance(t, g, 0.5);
+  Tissue b = t;
+  const double time = tur.time(), h = tur.adaptive_step();
+  const auto s2 = tur.advance(t, g, 0.5);
+  chem::Turing fresh(q);
+  fresh.set_time(time);
+  fresh.set_adaptive_step(h);
+  const auto s3 = fresh.advance(b, g, 0.5);
+  EXPECT_GT(s1.factorizations, 0);
+  EXPECT_GT(s2.factorizations, 0);
+  EXPECT_EQ(s3.steps, s2.steps);
+  EXPECT_EQ(s3.factorizations, s2.factorizations);
+  EXPECT_EQ(s3.solver_iterations, s2.solver_iterations);
+  EXPECT_TRUE(b.state.m == t.state.m) << (b.state.m - t.state.m).cwiseAbs().maxCoeff();
 }

@@ -468,7 +468,8 @@ class Ros2Integrator final : public ChemIntegrator {
   long assembly_ = 0;  // counts assemble() calls
   Eigen::MatrixXd k1, k2, ytmp, ftmp, jr;
   std::vector<Eigen::Triplet<double>> trip;
-  Eigen::SparseMatrix<double> A;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A;  // row-major: the products gather per row
+  Eigen::SparseMatrix<double> A_col;               // A for the sparse LU
   Eigen::MatrixXd y_before;
 
   // Block-Jacobi BiCGSTAB: a solve that needs more than kJacobiSlowIts marks its c as slow (the
@@ -608,22 +609,38 @@ class Ros2Integrator final : public ChemIntegrator {
       F.refactor = false;
       return true;
     }
+    A_col = A;
     if (!F.lu) {
       F.lu = std::make_unique<Lu>();
-      F.lu->analyzePattern(A);
+      F.lu->analyzePattern(A_col);
     }
-    F.lu->factorize(A);
+    F.lu->factorize(A_col);
     F.lu_assembly = assembly_;
     return F.lu->info() == Eigen::Success;
   }
 
+  // y = A x, the rows on p.threads threads (each row one serial sum: the same y on any count).
+  void product(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    y.resize(A.rows());
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    const double* val = A.valuePtr();
+    mech::parallel_range(static_cast<int>(A.rows()), C.p.threads, [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) {
+        double acc = 0;
+        for (int k = outer[i]; k < outer[i + 1]; ++k) acc += val[k] * x[inner[k]];
+        y[i] = acc;
+      }
+    });
+  }
   // Right-preconditioned BiCGSTAB on A x = b to |r| <= 1e-12 |b| from x = M^-1 b; returns the
   // iterations, or -1 when it did not converge within maxit.
   Eigen::VectorXd bi_x, bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
   int bicgstab(const Eigen::VectorXd& b, Prec m, int maxit) {
     const double stop = 1e-12 * b.norm();
     precondition(b, bi_x, m);  // initial guess: the preconditioner's solution
-    bi_r = b - A * bi_x;
+    product(bi_x, bi_t);
+    bi_r = b - bi_t;
     bi_rhat = bi_r;
     double rho_old = 1, alpha = 1, omega = 1;
     bi_v = Eigen::VectorXd::Zero(b.size());
@@ -635,7 +652,7 @@ class Ros2Integrator final : public ChemIntegrator {
       const double beta = (rho_new / rho_old) * (alpha / omega);
       bi_p = bi_r + beta * (bi_p - omega * bi_v);
       precondition(bi_p, bi_ph, m);
-      bi_v = A * bi_ph;
+      product(bi_ph, bi_v);
       alpha = rho_new / bi_rhat.dot(bi_v);
       bi_s = bi_r - alpha * bi_v;
       if (bi_s.norm() <= stop) {
@@ -645,7 +662,7 @@ class Ros2Integrator final : public ChemIntegrator {
         break;
       }
       precondition(bi_s, bi_sh, m);
-      bi_t = A * bi_sh;
+      product(bi_sh, bi_t);
       const double tt = bi_t.squaredNorm();
       omega = tt > 0 ? bi_t.dot(bi_s) / tt : 0;
       bi_x += alpha * bi_ph + omega * bi_sh;

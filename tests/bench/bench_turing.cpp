@@ -91,6 +91,46 @@ void BM_ChemThreads(benchmark::State& state) {
 }
 BENCHMARK(BM_ChemThreads)->ArgsProduct({{4000}, {0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
 
+// ros2 at gamma = 100 (the Fig 8 growth runs' chemistry, issue 14): one coupling interval of
+// 0.05 per iteration, the geometry moving between them, on the 2000- and 4000-cell vesicles, 1
+// and 2 threads. The state is first advanced through the fast start (0.3, untimed), so the
+// iterations see the stiff regime where block-Jacobi BiCGSTAB stalls and the frozen ILU
+// preconditions (docs/turing.md "ros2 linear solves"). Counters: per iteration.
+void BM_Ros2Gamma100(benchmark::State& state) {
+  Fixture& f = vesicle(static_cast<int>(state.range(0)));
+  const int threads = static_cast<int>(state.range(1));
+#ifdef TV_HAVE_TBB
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+#endif
+  tv::chem::Params p;
+  p.integrator = "ros2";
+  p.chi = 0.01;
+  p.gamma = 100;
+  p.dt = 0.05;
+  p.step_tolerance = 1e-3;
+  p.threads = threads;
+  tv::chem::Turing tur(p);
+  tv::Tissue t = f.t;
+  tur.initialise(t, f.g, 1);
+  tv::Geometry g = f.g;
+  tur.advance(t, g, 0.3);
+  long steps = 0, its = 0, facts = 0, calls = 0;
+  for (auto _ : state) {
+    g.cell_volume[0] *= 1.0 + 1e-12;
+    const auto st = tur.advance(t, g, 0.05);
+    steps += st.steps + st.rejected_steps;
+    its += st.solver_iterations;
+    facts += st.factorizations;
+    ++calls;
+  }
+  state.counters["cells"] = t.num_cells();
+  state.counters["attempts"] = benchmark::Counter(static_cast<double>(steps) / std::max(1L, calls));
+  state.counters["iterations"] = benchmark::Counter(static_cast<double>(its) / std::max(1L, calls));
+  state.counters["factorizations"] = benchmark::Counter(static_cast<double>(facts) / std::max(1L, calls));
+  state.SetLabel("ros2 gamma 100, threads " + std::to_string(threads));
+}
+BENCHMARK(BM_Ros2Gamma100)->ArgsProduct({{2000, 4000}, {1, 2}})->Unit(benchmark::kMillisecond);
+
 void BM_ChemStabilityLimit(benchmark::State& state) {
   Fixture& f = vesicle(static_cast<int>(state.range(0)));
   tv::chem::Params p;
