@@ -458,6 +458,7 @@ class Ros2Integrator final : public ChemIntegrator {
     long ilu_assembly = -1;  // the same for the ILU; -1: none in this call
     double ilu_c = 0;        // the c of the A the ILU was made from
     bool refactor = false;   // the last solve with the ILU was slow: refactor at the next A
+    bool strong = false;     // even a fresh ILU was slow: more fill from the next one on
     double c_slow = std::numeric_limits<double>::infinity();  // block-Jacobi was slow at this c
   };
   Core& C;
@@ -599,10 +600,13 @@ class Ros2Integrator final : public ChemIntegrator {
     if (!lu) {
       if (!F.ilu) {
         F.ilu = std::make_unique<Ilu>();
-        F.ilu->setDroptol(1e-3);  // measured: 4-7 iterations from c = 1e-3 to 10 on Fig 8 tissues
-        F.ilu->setFillfactor(10);
-        F.ilu->analyzePattern(A);
+        F.ilu->analyzePattern(A);  // the ordering: from the pattern only
       }
+      // measured on the 4000-cell Fig 8 growth tissue: 4-7 iterations from c = 1e-3 to 10 with
+      // fill 10, drop 1e-3; the steady 2000-cell chi = 0.1 pattern at its longest steps needed
+      // 20-90, and 2x fewer with fill 20, drop 1e-4 (which costs ~15 % more where it is not needed)
+      F.ilu->setDroptol(F.strong ? 1e-4 : 1e-3);
+      F.ilu->setFillfactor(F.strong ? 20 : 10);
       F.ilu->factorize(A);
       F.ilu_assembly = assembly_;
       F.ilu_c = c_;
@@ -705,7 +709,10 @@ class Ros2Integrator final : public ChemIntegrator {
       factor(false);
       it = bicgstab(b, Prec::Ilu, kIluMaxIts);
     }
-    if (it > kRefactorIts) F.refactor = true;
+    if (it > kRefactorIts) {
+      F.refactor = true;
+      if (F.ilu_assembly == assembly_) F.strong = true;  // not stale, weak
+    }
     if (it < 0) {  // even this A's ILU failed: its sparse LU
       if (!factor(true)) return false;
       it = bicgstab(b, Prec::Lu, kIluMaxIts);
@@ -771,6 +778,7 @@ class Ros2Integrator final : public ChemIntegrator {
     const double c_slow = main_.c_slow;
     sample_.ilu_assembly = sample_.lu_assembly = -1;
     sample_.refactor = false;
+    sample_.strong = main_.strong;
     sample_.c_slow = c_slow;
     S_ = &sample_;
     const bool ok =
@@ -806,7 +814,7 @@ class Ros2Integrator final : public ChemIntegrator {
             const std::vector<std::int64_t>& ids, long& rejected) {
     topo_ = topo;
     main_.ilu_assembly = main_.lu_assembly = -1;
-    main_.refactor = false;
+    main_.refactor = main_.strong = false;
     main_.c_slow = std::numeric_limits<double>::infinity();
     double h = C.ros_h > 0 ? C.ros_h : std::min(hmax, 1e-3 / std::max(1.0, C.p.gamma));
     double t = 0;
