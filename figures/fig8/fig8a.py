@@ -13,7 +13,7 @@ usage: /usr/bin/python3 figures/fig8/fig8a.py [--chi 0.001 0.01 0.1] [--seeds 5]
          another value is the sensitivity test of issue 13 (phi ~ 9 in the paper's text): its rows
          are kept beside the phi = 10 ones and compared with them, chi by chi, in a second table.
   --tables: no runs, rewrite fig8a.md from the committed fig8a_replicates.csv
-Cost (CPU, this machine): chi 0.01 ~1-2 min per run; chi 0.001 ~5-10 min; chi 0.1 ~20-40 min.
+Cost (CPU per run, this machine, fig8a_replicates.csv): chi 0.001 ~70 s, chi 0.01 ~75 s, chi 0.1 ~40 s.
 """
 import argparse
 import csv
