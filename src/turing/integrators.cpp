@@ -460,6 +460,13 @@ class Ros2Integrator final : public ChemIntegrator {
     bool refactor = false;   // the last solve with the ILU was slow: refactor at the next A
     bool strong = false;     // even a fresh ILU was slow: more fill from the next one on
     double c_slow = std::numeric_limits<double>::infinity();  // block-Jacobi was slow at this c
+    // A call's start: no factors of this call (the orderings stay), the given fill and slow mark.
+    void start(bool strong_fill, double slow_c) {
+      ilu_assembly = lu_assembly = -1;
+      refactor = false;
+      strong = strong_fill;
+      c_slow = slow_c;
+    }
   };
   Core& C;
   Factors main_, sample_;  // the step's; the error sample's own (so sampling leaves the run unchanged)
@@ -775,11 +782,7 @@ class Ros2Integrator final : public ChemIntegrator {
     Eigen::MatrixXd half;
     double e = std::numeric_limits<double>::quiet_NaN();
     // the sample's own LU state (no factors, the step's slow-Jacobi mark): the step's is untouched
-    const double c_slow = main_.c_slow;
-    sample_.ilu_assembly = sample_.lu_assembly = -1;
-    sample_.refactor = false;
-    sample_.strong = main_.strong;
-    sample_.c_slow = c_slow;
+    sample_.start(main_.strong, main_.c_slow);
     S_ = &sample_;
     const bool ok =
         ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
@@ -813,9 +816,7 @@ class Ros2Integrator final : public ChemIntegrator {
   long ros2(Eigen::MatrixXd& m, const Eigen::VectorXd& v, double duration, double hmax, std::uint64_t topo,
             const std::vector<std::int64_t>& ids, long& rejected) {
     topo_ = topo;
-    main_.ilu_assembly = main_.lu_assembly = -1;
-    main_.refactor = main_.strong = false;
-    main_.c_slow = std::numeric_limits<double>::infinity();
+    main_.start(false, std::numeric_limits<double>::infinity());
     double h = C.ros_h > 0 ? C.ros_h : std::min(hmax, 1e-3 / std::max(1.0, C.p.gamma));
     double t = 0;
     long accepted = 0;
