@@ -38,6 +38,7 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
+import runs  # noqa: E402
 import tips  # noqa: E402
 import track_spots  # noqa: E402
 
@@ -439,6 +440,61 @@ class GridSmoke(unittest.TestCase):
             with self.assertRaises(SystemExit), contextlib.redirect_stderr(err):
                 grid.check_variant_record(a)
             self.assertIn("variant hill8", err.getvalue())
+
+
+@unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",
+                     "needs the turingvertex binary (--bin or TV_BINARY); TV_FIG_SMOKE=0 skips it")
+class Resume(unittest.TestCase):
+    """runs.run continues a killed run from its last checkpoint: the merged folder equals the
+    uninterrupted run's file for file (checkpoints up to their resolved-scene text, which names the
+    scene file and the thread count; series.csv but its wall_s)."""
+
+    def test_killed_run_continues_to_the_uninterrupted_files(self):
+        tmp = tempfile.mkdtemp(prefix="tv_test_resume_")
+        try:
+            whole, cut = os.path.join(tmp, "whole"), os.path.join(tmp, "cut")
+            sets = ["run.t_end=40"]
+            self.assertEqual(runs.run(BINARY, "default", whole, sets)["status"], "ok")
+            shutil.copytree(whole, cut)
+            # killed after output 2 was written and before checkpoint 3 was: no summary.json, outputs 3-4
+            # gone but a cells file of output 3 and a series row of it left behind
+            os.remove(os.path.join(cut, "summary.json"))
+            for name in os.listdir(cut):
+                if any(f"_{k:04d}." in name for k in (3, 4)) and not name.startswith("cells_0003"):
+                    os.remove(os.path.join(cut, name))
+            for name in os.listdir(os.path.join(cut, "frames")):
+                if any(f"_{k:04d}." in name for k in (3, 4)):
+                    os.remove(os.path.join(cut, "frames", name))
+            with open(os.path.join(cut, "series.csv")) as f:
+                lines = f.read().splitlines()
+            with open(os.path.join(cut, "series.csv"), "w") as f:
+                f.write("\n".join(lines[:5]) + "\n")  # header, outputs 0-3
+            self.assertEqual(runs.last_checkpoint(cut), "checkpoint_0002.tvc")
+            s = runs.run(BINARY, "default", cut, sets)
+            self.assertEqual(s["status"], "ok")
+            self.assertEqual([(r["from"], r["t"]) for r in s["resumed"]], [("checkpoint_0002.tvc", 20.0)])
+            self.assertFalse(os.path.exists(cut + ".resume"))
+            def tree(root):
+                return sorted(os.path.relpath(os.path.join(d, n), root) for d, _, ns in os.walk(root) for n in ns)
+            self.assertEqual(tree(cut), tree(whole))
+            for rel in tree(whole):
+                if rel == "summary.json":
+                    continue
+                with open(os.path.join(whole, rel), "rb") as f:
+                    a = f.read()
+                with open(os.path.join(cut, rel), "rb") as f:
+                    b = f.read()
+                if rel.endswith(".tvc"):
+                    a, b = (x.split(b"# resolved scene")[0] for x in (a, b))
+                if rel == "series.csv":
+                    a, b = (b"\n".join(line.rsplit(b",", 1)[0] for line in x.splitlines()) for x in (a, b))
+                self.assertEqual(a, b, rel)
+            before = os.path.getmtime(os.path.join(cut, "summary.json"))
+            time.sleep(0.01)
+            runs.run(BINARY, "default", cut, sets)  # done now: not run again
+            self.assertEqual(os.path.getmtime(os.path.join(cut, "summary.json")), before)
+        finally:
+            shutil.rmtree(tmp)
 
 
 if __name__ == "__main__":

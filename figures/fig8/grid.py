@@ -16,7 +16,10 @@ pair of outputs in spots_over_time.csv (spots matched, their speed) beside it, t
                            95 % interval over seeds (paper ~1.8);
   figures/fig6/results.md, figures/fig7/results.md (their "mechanism" markers): heads that split per
                            gamma at chi = 0.01; domain speed at chi = 0.1, gamma = 100 against 1.
-Resumable: a run whose summary.json says "ok" is not run again; one thread per run, --jobs at once.
+Resumable: a run whose summary.json says "ok" is not run again; a run killed before it finished
+(no summary.json, or "interrupted") goes on from its last checkpoint (figures/tools/runs.py;
+bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart time, and its cpu_s
+is then the last process's only); a failed run is run again. One thread per run, --jobs at once.
 
 usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.01 1 100] [--seeds 3]
            [--cells0 2000] [--stop-cells 4000] [--t-max 1000] [--jobs 2] [--bin build/turingvertex]
@@ -81,7 +84,7 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_spot_size", "protrusions", "tubes", "branched", "max_length", "median_diameter",
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
-           "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps"]
+           "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at"]
 # Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
 # next to replicates.csv.
 TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
@@ -179,7 +182,10 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
     s = run(a.bin, "grow.toml", d, grow_sets(a, chi, gamma, seed, os.path.join(pdir, ps["last_checkpoint"])))
     row.update({"status": s["status"], "cpu_s": round(s["cpu_s"], 1), "wall_s": round(s["wall_s"], 1),
                 "peak_rss_mb": round(s["peak_rss_mb"], 1), "chemistry_steps": s["chemistry_steps"],
-                "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6)})
+                "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6),
+                # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps
+                # are then the last process's only
+                "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []))})
     if not s.get("last_checkpoint"):
         return row
     m = analyze(a.bin, os.path.join(d, s["last_checkpoint"]))

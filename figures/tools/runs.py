@@ -1,24 +1,162 @@
-"""Running one scene for the figure scripts, resumably. Stdlib only."""
+"""Running one scene for the figure scripts, resumably. Stdlib only.
+
+A folder whose summary.json says "ok" is done and not run again. A run that was killed before it
+wrote summary.json (a session's end, SIGKILL, a reboot) or stopped by SIGINT/SIGTERM (status
+"interrupted") and left a checkpoint is continued from its last checkpoint (`tissue.restart =
+"continue"`, bit-identical to an uninterrupted run) into FOLDER.resume, then merged into FOLDER: the
+later outputs moved in, series.csv cut at the checkpoint's time and the later rows appended,
+summary.json last (with "resumed": where and when). A failed run is run again from its start."""
 import json
 import os
+import re
+import shutil
 import subprocess
+
+CHECKPOINT = re.compile(r"checkpoint_(\d{4,})\.tvc")
+# written by the continued run for its own outputs only: merged, not moved
+MERGED = ("scene.toml", "series.csv", "summary.json", "tissue.pvd")
+
+
+def summary_of(folder):
+    """The folder's summary.json, or None (absent or unreadable: the run never finished)."""
+    try:
+        with open(os.path.join(folder, "summary.json")) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def last_checkpoint(folder):
+    """File name of the highest-numbered checkpoint_NNNN.tvc in folder, or None."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return None
+    found = [(int(m.group(1)), n) for n in names if (m := CHECKPOINT.fullmatch(n))]
+    return max(found)[1] if found else None
+
+
+def checkpoint_time(path):
+    """Model time of a checkpoint (its `time T` line, a C99 hex float or a decimal)."""
+    with open(path) as f:
+        for line in f:
+            if line.startswith("time "):
+                text = line.split()[1]
+                try:
+                    return float(text)
+                except ValueError:
+                    return float.fromhex(text)
+    raise RuntimeError(f"{path}: no 'time' line (not a turingvertex checkpoint)")
+
+
+def resumable(folder, summary):
+    """Killed (no summary.json) or interrupted, with its scene.toml and a checkpoint to go on from."""
+    if summary is not None and summary.get("status") != "interrupted":
+        return False
+    return os.path.exists(os.path.join(folder, "scene.toml")) and last_checkpoint(folder) is not None
 
 
 def run(binary, scene, folder, sets):
     """Runs `binary run scene --out folder` (one thread, --set each of sets) unless folder already
-    holds a run whose summary.json says "ok"; returns the run's summary. Raises RuntimeError, with
-    the command's stderr, when the run left no summary.json."""
-    summary = os.path.join(folder, "summary.json")
-    if os.path.exists(summary):
-        with open(summary) as f:
-            s = json.load(f)
-        if s.get("status") == "ok":
-            return s
+    holds a run whose summary.json says "ok"; a killed or interrupted run is continued from its
+    last checkpoint instead (with the scene it was started with: sets are then not applied again).
+    Returns the run's summary. Raises RuntimeError, with the command's stderr, when the run left no
+    summary.json."""
+    s = summary_of(folder)
+    if s is not None and s.get("status") == "ok":
+        return s
+    if resumable(folder, s):
+        return resume(binary, folder)
     cmd = [binary, "run", scene, "--out", folder, "--overwrite", "--quiet", "--set", "run.threads=1"]
     for kv in sets:
         cmd += ["--set", kv]
     r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    if not os.path.exists(summary):
+    s = summary_of(folder)
+    if s is None:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}, no summary.json: {r.stderr.strip()}")
-    with open(summary) as f:
-        return json.load(f)
+    return s
+
+
+def resume(binary, folder):
+    """Continues folder's run from its last checkpoint and merges the continuation into folder."""
+    folder = os.path.normpath(folder)
+    ckpt = last_checkpoint(folder)
+    t0 = checkpoint_time(os.path.join(folder, ckpt))
+    part = folder + ".resume"
+    cmd = [binary, "run", os.path.join(folder, "scene.toml"), "--out", part, "--overwrite", "--quiet",
+           "--set", "run.threads=1", "--set", "tissue.kind=checkpoint",
+           "--set", f"tissue.path={os.path.join(folder, ckpt)}", "--set", "tissue.restart=continue"]
+    r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    s = summary_of(part)
+    if s is None:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}, no summary.json: {r.stderr.strip()}")
+    return merge(folder, part, ckpt, t0, s)
+
+
+def _before(t, t0):
+    return t <= t0 + 1e-9 * max(1.0, abs(t0))
+
+
+def merge(folder, part, ckpt, t0, s):
+    """Moves part's outputs into folder, joins the series at t0, writes summary.json last."""
+    kept, wall_before, header = [], None, None
+    with open(os.path.join(folder, "series.csv")) as f:
+        lines = f.read().splitlines()
+    header, cols = lines[0], lines[0].split(",")
+    for line in lines[1:]:
+        row = dict(zip(cols, line.split(",")))
+        if len(row) == len(cols) and _before(float(row["t"]), t0):
+            kept.append(line)
+            wall_before = float(row["wall_s"]) if "wall_s" in row else None
+    with open(os.path.join(part, "series.csv")) as f:
+        later = f.read().splitlines()
+    if later[0] != header:
+        raise RuntimeError(f"{part}/series.csv: its columns differ from {folder}/series.csv's; not merged")
+    move_tree(part, folder)
+    if os.path.exists(os.path.join(part, "tissue.pvd")):
+        merge_pvd(os.path.join(folder, "tissue.pvd"), os.path.join(part, "tissue.pvd"), t0)
+    tmp = os.path.join(folder, "series.csv.tmp")
+    with open(tmp, "w") as f:
+        f.write("\n".join([header] + kept + later[1:]) + "\n")
+    os.replace(tmp, os.path.join(folder, "series.csv"))
+    s = dict(s)
+    s["resumed"] = s.get("resumed", []) + [{"from": ckpt, "t": t0, "wall_s_before": wall_before}]
+    tmp = os.path.join(folder, "summary.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(s, f, indent=1)
+        f.write("\n")
+    os.replace(tmp, os.path.join(folder, "summary.json"))
+    shutil.rmtree(part)
+    return s
+
+
+def move_tree(src, dst, top=True):
+    """Moves src's files into dst (into its subfolders too, e.g. frames/), replacing files of the
+    same name; at the top, not the files merge() joins."""
+    for name in sorted(os.listdir(src)):
+        a, b = os.path.join(src, name), os.path.join(dst, name)
+        if top and name in MERGED:
+            continue
+        if os.path.isdir(a):
+            os.makedirs(b, exist_ok=True)
+            move_tree(a, b, False)
+        else:
+            os.replace(a, b)
+
+
+def merge_pvd(mine, later, t0):
+    """tissue.pvd: folder's DataSet lines up to t0, then the continuation's."""
+    def datasets(path):
+        if not os.path.exists(path):
+            return [], []
+        with open(path) as f:
+            lines = f.read().splitlines()
+        return lines, [x for x in lines if "<DataSet" in x]
+    lines, first = datasets(mine)
+    frame, second = datasets(later)
+    stamp = re.compile(r'timestep="([^"]+)"')
+    keep = [x for x in first if (m := stamp.search(x)) and _before(float(m.group(1)), t0)]
+    head = [x for x in frame if "<DataSet" not in x]
+    cut = next(i for i, x in enumerate(head) if "</Collection>" in x)
+    with open(mine, "w") as f:
+        f.write("\n".join(head[:cut] + keep + second + head[cut:]) + "\n")
