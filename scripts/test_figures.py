@@ -38,6 +38,7 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, ".."))
 sys.path.insert(0, os.path.join(ROOT, "figures", "tools"))
+import costs  # noqa: E402
 import runs  # noqa: E402
 import tips  # noqa: E402
 import track_spots  # noqa: E402
@@ -493,6 +494,29 @@ class Resume(unittest.TestCase):
             time.sleep(0.01)
             runs.run(BINARY, "default", cut, sets)  # done now: not run again
             self.assertEqual(os.path.getmtime(os.path.join(cut, "summary.json")), before)
+        finally:
+            shutil.rmtree(tmp)
+
+
+class Costs(unittest.TestCase):
+    def test_table_sums_the_committed_cpu_columns(self):
+        tmp = tempfile.mkdtemp(prefix="tv_test_costs_")
+        try:
+            os.makedirs(os.path.join(tmp, "fig8"))
+            cols = ["chi", "gamma", "seed", "status", "cells", "t_stop", "cpu_s_pattern", "cpu_s", "cells0", "resumed_at"]
+            rows = [("0.1", "0.01", "1", "ok", "4001", "128.6", "40", "120", "2000", ""),
+                    ("0.1", "1", "1", "ok", "4000", "152.9", "40", "300", "2000", "100"),  # same pattern
+                    ("0.1", "0.01", "2", "failed", "2700", "90", "50", "60", "2000", "")]
+            with open(os.path.join(tmp, "fig8", "replicates.csv"), "w") as f:
+                f.write(",".join(cols) + "\n" + "".join(",".join(r) + "\n" for r in rows))
+            text = costs.table(tmp)
+            self.assertIn("| `fig8/replicates.csv` | 2 / 2 | 2000 | 90 | 45 (40–50) |", text)  # 2 patterns
+            self.assertIn("| `fig8/replicates.csv` | 2 / 3 | 2700–4001 | 480 | 120 (60–300) |", text)
+            self.assertIn("All runs: **570 s CPU**", text)
+            self.assertIn("| 0.1 | 0.01 | 1 ok | 120 (120–120) | 128.6–128.6 | 1 stopped by a guard (CPU 60 s", text)
+            self.assertIn("| 0.1 | 1 | 1 ok | 300 (300–300) | 152.9–152.9 | 1 resumed", text)
+            self.assertIn("Not in replicates.csv yet: χ 0.001, γ 0.01;", text)
+            self.assertIn("| Fig 3 (5 seeds × 3 scenes) | `fig3/seeds.csv` | none yet |", text)
         finally:
             shutil.rmtree(tmp)
 
