@@ -431,6 +431,54 @@ TEST(Mechanics, RelaxesToSteadyStateWithEveryIntegrator) {
   }
 }
 
+// While v_eq changes between calls (growth), the euler step skips the velocity at the end of a
+// call (the next call needs it at the new v_eq anyway; StepEnv::may_skip_last_velocity): the
+// positions and energies are bit for bit those of a Mechanics that evaluates everything (a fresh
+// one per call: no cache, so it never skips), max_speed says "not evaluated" (NaN), and a
+// checkpoint taken with v_eq unchanged still carries the cached velocity, computed on demand,
+// equal to a direct evaluation.
+TEST(Mechanics, EulerSkipsTheEndVelocityWhileVeqMovesWithTheSameNumbers) {
+  Tissue t1 = perturbed_block(3, 3, 2, 0.05, 17);
+  random_veq(t1, 4);
+  Tissue t2 = t1;
+  Params p;
+  p.dt = 0.01;
+  Mechanics m1(p);
+  int skipped = 0;
+  for (int call = 0; call < 6; ++call) {
+    const StepStats s1 = m1.advance(t1, 0.03);
+    Mechanics fresh(p);
+    const StepStats s2 = fresh.advance(t2, 0.03);
+    ASSERT_TRUE(t1.X == t2.X) << "call " << call;
+    EXPECT_EQ(s1.energy, s2.energy) << "call " << call;
+    EXPECT_FALSE(std::isnan(s2.max_speed));
+    skipped += std::isnan(s1.max_speed);
+    EXPECT_EQ(std::isnan(s1.max_speed), call > 0) << "call " << call;  // the first call has no earlier v_eq
+    for (auto* t : {&t1, &t2})
+      for (auto& v : t->state.v_eq) v *= 1.01;
+  }
+  EXPECT_EQ(skipped, 5);
+  // v_eq now unchanged since the last call ended: the checkpoint's cached velocity
+  m1.advance(t1, 0.03);
+  {
+    Mechanics fresh(p);
+    fresh.advance(t2, 0.03);
+  }
+  ASSERT_TRUE(t1.X == t2.X);
+  StateMap st;
+  m1.save_state(t1, st);
+  Eigen::Matrix3Xd cached, direct;
+  ASSERT_TRUE(state::get(st, "mechanics.cached_V", cached, t1.num_vertices()));
+  Mechanics m3(p);
+  m3.velocity(t1, t1.X, direct);
+  EXPECT_TRUE(cached == direct);
+  // and the next call from it goes on as the fresh one does
+  m1.advance(t1, 0.03);
+  Mechanics fresh(p);
+  fresh.advance(t2, 0.03);
+  EXPECT_TRUE(t1.X == t2.X);
+}
+
 TEST(Mechanics, StiffCasesEulerStoppedImplicitCompletes) {
   for (double kv : {10.0, 1000.0, 1e5}) {
     Tissue t0 = perturbed_block(3, 2, 1, 0.05, 41);

@@ -61,6 +61,11 @@ struct StepEnv {
   std::function<std::string(const Positions& Xn, double Un, double Uold)> problem;
   // Restores t.X = m.X0 and returns the error to throw (message with the likely cause).
   std::function<SimulationError(const std::string& what, double h)> fail;
+  // euler: the call's last step may take only the energy (and m.g) at its end state, not the
+  // velocity, because the caller expects v_eq to change before the next call needs it (growth);
+  // the step then sets velocity_skipped and leaves m.k1 stale. The numbers are the same either way.
+  bool may_skip_last_velocity = false;
+  bool velocity_skipped = false;
 
   // Step doubling (euler, implicit): is this step sampled? (every error_every-th accepted step)
   bool sample_due();

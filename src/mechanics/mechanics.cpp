@@ -40,6 +40,12 @@ struct Mechanics::Impl {
   std::vector<double> cached_veq;
   double cached_U = 0;
   Eigen::Matrix3Xd cached_V;
+  // False when the last call ended without the velocity (StepEnv::may_skip_last_velocity):
+  // cached_U (and X, v_eq) hold, cached_V is computed when it is first needed.
+  bool cached_has_V = true;
+  // The last call started from another v_eq than the one before it ended with (growth): the
+  // next call's end velocity will probably not be used either, so the euler step may skip it.
+  bool veq_moves = false;
   long solver_iterations = 0;
 };
 
@@ -118,6 +124,7 @@ void Mechanics::save_state(const tv::Tissue& t, StateMap& out) const {
     if (const std::string o = direct_->ordering_state(); !o.empty()) out["mechanics.friction_order"] = o;
   if (solver_ && m.V.cols() == t.num_vertices()) state::put(out, "mechanics.warm_start", m.V);
   if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
+    if (!m.cached_has_V) complete_cache(t);
     state::put(out, "mechanics.cached_U", m.cached_U);
     state::put(out, "mechanics.cached_V", m.cached_V);
   }
@@ -139,10 +146,25 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   if (state::get(in, "mechanics.cached_U", U) &&
       state::get(in, "mechanics.cached_V", m.cached_V, t.num_vertices())) {
     m.cache_valid = true;
+    m.cached_has_V = true;
     m.cached_U = U;
     m.cached_X = t.X;
     m.cached_veq = t.state.v_eq;
   }
+}
+
+// The velocity of the cached state, left out at the end of the last call (the direct solver's
+// solve: the same numbers velocity() gives; only the evaluation scratch is overwritten).
+void Mechanics::complete_cache(const tv::Tissue& t) const {
+  Impl& m = *impl_;
+  StepScratch& s = m.s;
+  model_->energy_and_gradient(t.topo, t.X, t.state.v_eq, s.g, s.G);
+  s.F = -s.G;
+  if (!s.F.allFinite())
+    m.cached_V.setConstant(3, t.X.cols(), std::numeric_limits<double>::quiet_NaN());
+  else
+    m.solver_iterations += direct_->solve(op_, s.F, m.cached_V);
+  m.cached_has_V = true;
 }
 
 void Mechanics::ensure_topology(const tv::Tissue& t) {
@@ -326,10 +348,20 @@ SimulationError Mechanics::step_failure(tv::Tissue& t, const std::string& what, 
 // U and V (into k1) at the current state, reusing the last evaluation when X and v_eq are unchanged.
 double Mechanics::start_state(const tv::Tissue& t, StepStats& st) {
   Impl& m = *impl_;
-  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && m.cached_veq == t.state.v_eq) {
+  const bool veq_same = m.cached_veq == t.state.v_eq;
+  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && veq_same) {
+    m.veq_moves = false;
+    if (!m.cached_has_V) {  // left out at the end of the last call: needed after all
+      complete_cache(t);
+      ++st.force_evaluations;
+    }
     m.s.k1 = m.cached_V;
     return m.cached_U;
   }
+  // v_eq changed since the last call ended (growth; not the first call): the end velocity of
+  // this call will probably be stale too. Only with the direct solver (the iterative solver's
+  // warm start would change).
+  m.veq_moves = !m.cached_veq.empty() && !veq_same && !solver_;
   m.s.k1 = m.V;
   const double U = velocity(t, t.X, m.s.k1);
   ++st.force_evaluations;
@@ -343,15 +375,15 @@ double Mechanics::start_state(const tv::Tissue& t, StepStats& st) {
 // `done`: the time advanced in this call. After a topology change U and k1 are re-evaluated
 // (the energy check of the next step compares with this U: a reconnection may change U; the
 // flow after it may not).
-void Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U) {
-  if (!p_.reconnect) return;
+bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U) {
+  if (!p_.reconnect) return false;
   StepScratch& m = impl_->s;
   const auto crossing = topo::edges_crossing(t.topo, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
-  if (crossing.empty()) return;
+  if (crossing.empty()) return false;
   const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
   crossing_ops_ += ops;
   ++st.reconnection_passes;
-  if (ops.ih + ops.hi == 0) return;
+  if (ops.ih + ops.hi == 0) return false;
   topology_changed(t);
   m.k1.resize(3, 0);
   U = velocity(t, t.X, m.k1);
@@ -359,6 +391,7 @@ void Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, d
   if (!t.X.allFinite() || !std::isfinite(U))
     throw SimulationError("mechanics: step " + std::to_string(total_steps_) +
                           " (t = " + num(total_time_ + done) + "): non-finite energy after a reconnection");
+  return true;
 }
 
 StepStats Mechanics::advance(tv::Tissue& t, double duration) {
@@ -383,6 +416,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
       [this, &t](const Positions& X, Eigen::Matrix3Xd& V) { return velocity(t, X, V); },
       [this, &t](const Positions& Xn, double Un, double Uold) { return trial_problem(t, Xn, Un, Uold); },
       [this, &t](const std::string& what, double h) { return step_failure(t, what, h); }};
+  env.may_skip_last_velocity = m.veq_moves;
   double done = 0;
   const double eps = 1e-12 * std::max(1.0, duration);
   while (duration - done > eps) {
@@ -392,7 +426,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     st.last_dt = h;
     ++st.steps;
     ++total_steps_;
-    reconnect_crossings(t, st, done, U);
+    if (reconnect_crossings(t, st, done, U)) env.velocity_skipped = false;  // k1 re-evaluated
   }
   total_time_ += duration;
   if (integrator_->velocity_is_lazy() && st.steps > 0) {
@@ -404,9 +438,12 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   m.cached_X = t.X;
   m.cached_veq = t.state.v_eq;
   m.cached_U = U;
-  m.cached_V = m.s.k1;
+  m.cached_has_V = !env.velocity_skipped;
+  if (m.cached_has_V) m.cached_V = m.s.k1;
   st.energy = U;
-  st.max_speed = m.s.k1.cols() ? m.s.k1.colwise().norm().maxCoeff() : 0.0;
+  st.max_speed = !m.cached_has_V ? std::numeric_limits<double>::quiet_NaN()
+                 : m.s.k1.cols()  ? m.s.k1.colwise().norm().maxCoeff()
+                                  : 0.0;
   return st;
 }
 

@@ -62,7 +62,8 @@ struct StepStats {
   long reconnection_passes = 0;  // passes at threshold crossings (Params::reconnect)
   long force_evaluations = 0;
   long solver_iterations = 0;  // iterative solver: total iterations (direct: one per solve)
-  double max_speed = 0;     // max vertex speed |rdot_i| at the end of the call
+  double max_speed = 0;     // max vertex speed |rdot_i| at the end of the call (NaN: not evaluated,
+                            // the euler step skipped the end velocity because v_eq keeps changing)
   double energy = 0;        // U at the end of the call
   double last_dt = 0;       // the last step taken
 };
@@ -128,7 +129,9 @@ class Mechanics {
   double start_state(const tv::Tissue& t, StepStats& st);
   std::string trial_problem(const tv::Tissue& t, const Positions& Xn, double Un, double Uold) const;
   SimulationError step_failure(tv::Tissue& t, const std::string& what, double h);
-  void reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
+  // True when a reconnection changed the topology (then U and m.k1 are re-evaluated).
+  bool reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
+  void complete_cache(const tv::Tissue& t) const;
 };
 
 // The model Params describe: every registered energy term that is on (energy_terms.h).
