@@ -228,32 +228,62 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
 // The kept elimination order: each cell at its old position (pos_ids: ids in elimination
 // order), else beside its mother, else last. False (pos untouched) when more than half of the
 // cells are unknown. old_pos_of: each cell's old position, -1 for a new cell.
+// The order is that of sorting the cells by (key, id), key = the cell's old position, else its
+// mother's, else pos_ids.size(): a counting sort by key (ids are unique, so the order is the
+// sort's), with the ids looked up in a table indexed by id (ids are small: never reused, counted
+// from 0) instead of a hash map. O(cells) per topology change.
 bool kept_order(const std::vector<std::int64_t>& ids, const std::vector<std::int64_t>& parents,
                 const std::vector<std::int64_t>& pos_ids, std::vector<int>& pos,
                 std::vector<int>& old_pos_of) {
   const int nc = static_cast<int>(ids.size());
-  std::unordered_map<std::int64_t, int> old_pos;
-  old_pos.reserve(pos_ids.size());
-  for (int k = 0; k < static_cast<int>(pos_ids.size()); ++k) old_pos.emplace(pos_ids[k], k);
-  // key: the cell's old position, else its mother's (daughters beside their mother), else last
-  std::vector<std::pair<std::pair<long, std::int64_t>, int>> key(nc);
+  const int n_old = static_cast<int>(pos_ids.size());
+  std::int64_t max_id = -1;
+  bool ids_ok = true;
+  for (std::int64_t id : pos_ids) {
+    ids_ok = ids_ok && id >= 0;
+    max_id = std::max(max_id, id);
+  }
+  for (std::int64_t id : ids) {
+    ids_ok = ids_ok && id >= 0;
+    max_id = std::max(max_id, id);
+  }
+  ids_ok = ids_ok && max_id < 4 * static_cast<std::int64_t>(nc + n_old) + 1024;  // a table, not a map
+  std::vector<int> table;
+  std::unordered_map<std::int64_t, int> hashed;
+  if (ids_ok) {
+    table.assign(static_cast<std::size_t>(max_id + 1), -1);
+    for (int k = 0; k < n_old; ++k) table[static_cast<std::size_t>(pos_ids[k])] = k;
+  } else {
+    hashed.reserve(pos_ids.size());
+    for (int k = 0; k < n_old; ++k) hashed.emplace(pos_ids[k], k);
+  }
+  auto old_pos = [&](std::int64_t id) -> int {
+    if (ids_ok) return id >= 0 && id <= max_id ? table[static_cast<std::size_t>(id)] : -1;
+    const auto it = hashed.find(id);
+    return it == hashed.end() ? -1 : it->second;
+  };
+  std::vector<int> key(nc);
   int unknown = 0;
   old_pos_of.assign(nc, -1);
   for (int j = 0; j < nc; ++j) {
-    long k = -1;
-    if (auto it = old_pos.find(ids[j]); it != old_pos.end())
-      k = old_pos_of[j] = it->second;
-    else if (auto ip = old_pos.find(parents[j]); ip != old_pos.end())
-      k = ip->second;
-    else {
-      k = static_cast<long>(pos_ids.size());
+    int k = old_pos_of[j] = old_pos(ids[j]);
+    if (k < 0) k = old_pos(parents[j]);
+    if (k < 0) {
+      k = n_old;
       ++unknown;
     }
-    key[j] = {{k, ids[j]}, j};
+    key[j] = k;
   }
   if (2 * unknown > nc) return false;
-  std::sort(key.begin(), key.end());
-  for (int r = 0; r < nc; ++r) pos[key[r].second] = r;
+  std::vector<int> start(static_cast<std::size_t>(n_old) + 2, 0), order(nc);
+  for (int j = 0; j < nc; ++j) ++start[key[j] + 1];
+  for (int k = 0; k <= n_old; ++k) start[k + 1] += start[k];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int j = 0; j < nc; ++j) order[fill[key[j]]++] = j;
+  auto by_id = [&ids](int a, int b) { return ids[a] < ids[b]; };
+  for (int k = 0; k <= n_old; ++k)
+    if (start[k + 1] - start[k] > 1) std::sort(order.begin() + start[k], order.begin() + start[k + 1], by_id);
+  for (int r = 0; r < nc; ++r) pos[order[r]] = r;
   return true;
 }
 
