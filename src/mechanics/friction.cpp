@@ -183,6 +183,9 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
   vertex_cells(op, vptr, vcell);
   std::vector<char> is_pinned(nc, 0);
   for (int j : pinned) is_pinned[j] = 1;
+  // -1 / N_i once per vertex instead of once per (cell, vertex, neighbour cell): the same value
+  std::vector<double> minus_inv_n(N.size());
+  for (std::size_t i = 0; i < N.size(); ++i) minus_inv_n[i] = -1.0 / N[i];
   std::vector<int> at(nc), mark(nc, -1), verts, nbrs;
   for (int j = 0; j < nc; ++j) at[pos[j]] = j;
   std::vector<double> val(nc, 0.0);
@@ -208,7 +211,7 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
             val[k] = 0.0;
             nbrs.push_back(k);
           }
-          val[k] += -1.0 / N[i];
+          val[k] += minus_inv_n[i];
         }
     }
     std::sort(nbrs.begin(), nbrs.end());
