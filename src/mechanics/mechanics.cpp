@@ -419,10 +419,17 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   env.may_skip_last_velocity = m.veq_moves;
   double done = 0;
   const double eps = 1e-12 * std::max(1.0, duration);
+  env.duration = duration;
+  env.end_tolerance = eps;
   while (duration - done > eps) {
     m.s.X0 = t.X;
+    env.done = done;
     const double h = integrator_->step(env, duration - done, U);
     done += h;
+    if (env.velocity_skipped && duration - done > eps) {  // cannot happen (the step's end test is the loop's)
+      U = velocity(t, t.X, m.s.k1);
+      env.velocity_skipped = false;
+    }
     st.last_dt = h;
     ++st.steps;
     ++total_steps_;
