@@ -46,9 +46,11 @@ class EulerIntegrator final : public Integrator {
     const double h = std::min(env.p.dt, remaining);
     t.X = m.X0 + h * m.k1;
     // The last step of a call whose end velocity will not be used: the energy (and m.g) only.
-    const bool skip_velocity = env.may_skip_last_velocity && !(env.duration - (env.done + h) > env.end_tolerance);
+    const bool skip_velocity =
+        env.may_skip_last_velocity && !(env.duration - (env.done + h) > env.end_tolerance);
     m.k2 = m.k1;
-    const double Un = skip_velocity ? env.model.energy(t.topo, t.X, t.state.v_eq, m.g) : env.velocity(t.X, m.k2);
+    const double Un =
+        skip_velocity ? env.model.energy(t.topo, t.X, t.state.v_eq, m.g) : env.velocity(t.X, m.k2);
     ++env.st.force_evaluations;
     const std::string bad = env.problem(t.X, Un, U);
     if (!bad.empty()) throw env.fail(bad, h);

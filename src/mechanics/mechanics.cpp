@@ -449,8 +449,8 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   if (m.cached_has_V) m.cached_V = m.s.k1;
   st.energy = U;
   st.max_speed = !m.cached_has_V ? std::numeric_limits<double>::quiet_NaN()
-                 : m.s.k1.cols()  ? m.s.k1.colwise().norm().maxCoeff()
-                                  : 0.0;
+                 : m.s.k1.cols() ? m.s.k1.colwise().norm().maxCoeff()
+                                 : 0.0;
   return st;
 }
 

@@ -62,8 +62,8 @@ struct StepStats {
   long reconnection_passes = 0;  // passes at threshold crossings (Params::reconnect)
   long force_evaluations = 0;
   long solver_iterations = 0;  // iterative solver: total iterations (direct: one per solve)
-  double max_speed = 0;     // max vertex speed |rdot_i| at the end of the call (NaN: not evaluated,
-                            // the euler step skipped the end velocity because v_eq keeps changing)
+  double max_speed = 0;        // max vertex speed |rdot_i| at the end of the call (NaN: not evaluated,
+                               // the euler step skipped the end velocity because v_eq keeps changing)
   double energy = 0;        // U at the end of the call
   double last_dt = 0;       // the last step taken
 };
