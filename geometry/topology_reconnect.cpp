@@ -442,9 +442,10 @@ std::pair<std::vector<Loop>, std::vector<FaceKind>> hi_rewrite(const Context& ct
 }
 
 // H->I on triangle `f`. Returns "" on success, else the reason.
-// `at`: where the new edge's midpoint goes (default: the triangle's centroid).
+// `at`: where the new edge's midpoint goes (default: the triangle's centroid); `dir`: the new
+// edge's direction from T's side to B's side (default: the triangle's unit normal).
 std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const ReconnectionParams& p,
-                                 const Vec3* at = nullptr) {
+                                 const Vec3* at = nullptr, const Vec3* dir = nullptr) {
   HISite S;
   if (const std::string why = hi_site_checks(ctx, f, S); !why.empty()) return why;
   const int* P3 = S.P3;
@@ -457,7 +458,7 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   undo.save(Bv);
   const Vec3 q0 = t.X.col(P3[0]), q1 = t.X.col(P3[1]), q2 = t.X.col(P3[2]);
   const Vec3 ctr = at ? *at : (q0 + q1 + q2) / 3.0;
-  Vec3 n = (q1 - q0).cross(q2 - q0);  // outward from T
+  Vec3 n = dir ? *dir : (q1 - q0).cross(q2 - q0);  // outward from T
   if (!(n.norm() > 0)) return "degenerate_placement";
   n.normalize();
   const double half = 0.5 * p.new_length_factor * p.dl_th;
@@ -489,6 +490,29 @@ std::string try_triangle_to_edge(Tissue& t, Context& ctx, int f, const Reconnect
   t.X.col(Bv) = ctr + half * n;
   t.X.col(P3[2]) = ctr;  // unused from now on (compacted away); keep it finite and harmless
   return finish(t, ctx, P, undo, p.check_map);
+}
+
+// True for the refusals of the exact checks of a new configuration (check_patch), after which
+// another placement may pass; false for the site's combinatorial vetoes.
+bool why_is_geometric(const std::string& why) {
+  return why == "inverted_fan_tetrahedron" || why == "nonpositive_volume" || why == "folded_face" ||
+         why == "flat_fan_tetrahedron";
+}
+
+// The unit direction from cell T's vertex mean to cell B's (T, B: the triangle f's slots, both
+// real cells), false when either is virtual or the direction is degenerate.
+bool cell_direction(const Compiled& c, const Positions& X, int f, Vec3& d) {
+  const int T = c.face_cell0[f], B = c.face_cell1[f];
+  if (T < 0 || B < 0) return false;
+  auto mean_of = [&](int j) {
+    Vec3 m = Vec3::Zero();
+    for (int q = c.cellv_ptr[j]; q < c.cellv_ptr[j + 1]; ++q) m += X.col(c.cellv_idx[q]);
+    return Vec3(m / static_cast<double>(c.cellv_ptr[j + 1] - c.cellv_ptr[j]));
+  };
+  d = mean_of(B) - mean_of(T);
+  if (!(d.norm() > 0)) return false;
+  d.normalize();
+  return true;
 }
 
 // The H->I of a triangular face holding the short edge a-b (docs/topology.md, "Sliver H->I"):
@@ -523,6 +547,14 @@ std::optional<std::string> try_sliver(Tissue& t, Context& ctx, int a, int b, con
     why = try_triangle_to_edge(t, ctx, f, p, small ? nullptr : &mid);
     sliver = !small;
     if (why.empty() || why == "deferred") return why;
+    // A needle's normal is ill-conditioned (set by the short edge's direction, which the
+    // mechanics turns; docs/topology.md "Sliver H->I"): refused by the exact checks, the
+    // sliver is tried once more with the new edge along the direction between its two cells.
+    Vec3 d;
+    if (!small && why_is_geometric(why) && cell_direction(ctx.c, t.X, f, d)) {
+      const std::string why2 = try_triangle_to_edge(t, ctx, f, p, &mid, &d);
+      if (why2.empty() || why2 == "deferred") return why2;
+    }
   }
   return why;
 }

@@ -7,7 +7,10 @@
 // basal edge: the rearrangement is complete (3|4 one quad face, 1 and 2 no longer neighbours).
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <set>
+#include <sstream>
+#include <string>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
@@ -161,4 +164,85 @@ TEST(ReconnectSliver, EdgesCrossingTheLadder) {
   const auto e = tp::edges_crossing(t.topo, at(0.06), at(0.04), th);
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(std::min(e[0].first, e[0].second), std::min(a, b));
+}
+
+namespace {
+
+// A tissue excerpt in the text format of tests/data/sliver/*.txt: `v x y z` (17 digits), `c`
+// (a new cell), `f i j k ...` (a face of the current cell, outward, 0-based into the v list).
+PolyTissue read_excerpt(const std::string& path) {
+  std::ifstream in(path);
+  PolyTissue pt;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string tag;
+    ls >> tag;
+    if (tag == "v") {
+      Vec3 x;
+      ls >> x.x() >> x.y() >> x.z();
+      pt.points.push_back(x);
+    } else if (tag == "c") {
+      pt.cells.emplace_back();
+    } else if (tag == "f" && !pt.cells.empty()) {
+      std::vector<int> loop;
+      for (int v; ls >> v;) loop.push_back(v);
+      pt.cells.back().push_back(std::move(loop));
+    }
+  }
+  return pt;
+}
+
+}  // namespace
+
+// The Fig 8 grid run stopped by the state check at t = 192.35 (issue 13; chi 0.001, gamma 0.01,
+// seed 2, grow.toml): the face between two cells had narrowed to a needle triangle (edges 0.467,
+// 0.467, 6e-4; the excerpt is the run's state at t = 192.30, the 20 cells within two vertex
+// rings of it, tests/data/sliver/needle_fig8_t192.30.txt). Its short edge's I->H is refused
+// (caps_share_face) and its sliver H->I along the needle's own normal is refused by the exact
+// checks (inverted_fan_tetrahedron): that normal is set by the 6e-4 edge's direction, which
+// the mechanics turns. With the new edge along the direction between the two cells the sliver
+// passes, and the needle is gone.
+TEST(ReconnectSliver, NeedleTriangleTakesTheCellDirection) {
+  const std::string path = std::string(TV_SOURCE_DIR) + "/tests/data/sliver/needle_fig8_t192.30.txt";
+  const Tissue t0 = Tissue::from_polys(read_excerpt(path));
+  ASSERT_EQ(t0.num_cells(), 20);
+  ASSERT_TRUE(all_valid(t0));
+  tp::ReconnectionParams rp;  // dl_th 0.05 as in the run
+  rp.check_map = true;
+  // the needle: a triangle between two real cells with one edge shorter than dl_th, the others long
+  int face = -1, a = -1, b = -1;
+  for (int f : t0.topo.interior_faces) {
+    if (t0.topo.face_size(f) != 3) continue;
+    const int* q = t0.topo.face_vtx.data() + t0.topo.face_ptr[f];
+    int n_short = 0, sa = -1, sb = -1;
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double l = (t0.X.col(q[k]) - t0.X.col(q[(k + 1) % 3])).norm();
+      longest = std::max(longest, l);
+      if (l < rp.dl_th) ++n_short, sa = q[k], sb = q[(k + 1) % 3];
+    }
+    if (n_short == 1 && longest > 0.4) face = f, a = sa, b = sb;
+  }
+  ASSERT_GE(face, 0) << "no needle triangle in the excerpt";
+  EXPECT_LT((t0.X.col(a) - t0.X.col(b)).norm(), 1e-3);
+  const int c1 = t0.topo.face_cell0[face], c2 = t0.topo.face_cell1[face];
+  {
+    Tissue u = t0;
+    tp::OpStats s0;
+    EXPECT_FALSE(tp::edge_to_triangle(u, a, b, rp, s0));
+    EXPECT_EQ(s0.rejected["ih_caps_share_face"], 1);
+  }
+  Tissue t = t0;
+  tp::OpStats s;
+  const bool changed = tp::resolve_short_edge(t, a, b, rp, s);
+  std::string why;
+  for (const auto& [k, n] : s.rejected) why += " " + k + " x" + std::to_string(n);
+  ASSERT_TRUE(changed) << "the needle's sliver H->I is refused:" << why;
+  EXPECT_EQ(s.hi, 1);
+  EXPECT_EQ(s.sliver, 1);
+  EXPECT_EQ(s.ih, 0);  // the I->H is refused (caps_share_face): the sliver took the edge
+  EXPECT_TRUE(s.rejected.empty());
+  EXPECT_TRUE(all_valid(t));
+  EXPECT_TRUE(shared_faces(t.topo, c1, c2).empty()) << "the two cells are no longer neighbours";
 }
