@@ -126,13 +126,14 @@ struct Core {
   double time = 0;
   long total_steps = 0;
   long cg_iterations = 0;
-  long reaction_substeps = 0;  // split: accepted per-cell reaction substeps
-  long ros_rejected = 0;       // ros2: rejected steps
+  long reaction_substeps = 0;   // split: accepted per-cell reaction substeps
+  long ros_rejected = 0;        // ros2: rejected steps
   long ros_factorizations = 0;  // ros2: sparse LU factorisations (solver or preconditioner)
-  double ros_h = 0;            // ros2: the step the controller tries next (0: none yet; checkpointed)
+  double ros_h = 0;             // ros2: the step the controller tries next (0: none yet; checkpointed)
 
   // Geometry the caches belong to.
   std::uint64_t topo_version = std::numeric_limits<std::uint64_t>::max();
+  long geometry_version = 0;  // counts the geometries `faces` was built for (sync_geometry)
   int cached_cells = -1;
   Eigen::VectorXd cached_volume, cached_area;
   FaceList faces;
@@ -159,6 +160,7 @@ struct Core {
     cached_cells = c.num_cells;
     cached_volume = g.cell_volume;
     faces.build(c, g);
+    ++geometry_version;
     cached_area =
         Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
   }

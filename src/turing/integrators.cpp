@@ -475,7 +475,6 @@ class Ros2Integrator final : public ChemIntegrator {
   double c_ = 0;       // the c of the current A
   long assembly_ = 0;  // counts assemble() calls
   Eigen::MatrixXd k1, k2, ytmp, ftmp, jr;
-  std::vector<Eigen::Triplet<double>> trip;
   Eigen::SparseMatrix<double, Eigen::RowMajor> A;  // row-major: the products gather per row
   Eigen::SparseMatrix<double> A_col;               // A for the sparse LU
   Eigen::MatrixXd y_before;
@@ -505,36 +504,81 @@ class Ros2Integrator final : public ChemIntegrator {
     }
     return true;
   }
-  // A = I - c J at the state m (concentrations in rho already), and its block-Jacobi inverse.
-  void assemble(const Eigen::VectorXd& v, double c) {
+  // Where each term of A = I - c J goes in A's row-major storage. The pattern and the transport
+  // entries' places depend on the faces only (frozen while the geometry is: a coupling interval),
+  // so they are found once per geometry instead of sorting ~10^5 triplets per assembly. The terms
+  // are summed into each slot in the order Eigen's setFromTriplets summed the triplets list that
+  // the assembly built before (the cell blocks, then the faces in order: aa, bb, ab, ba per
+  // species), so A is bit-identical to that.
+  struct Plan {
+    long geometry = -1;      // Core::geometry_version it was made for
+    std::vector<int> block;  // cell j's block entry (a, b): slot block[j nb + a ns + b]
+    std::vector<int> face;   // face i, species sp: slots of aa, bb, ab, ba at 4 (i ns + sp) (-1: none)
+  } plan_;
+  void make_plan() {
     const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
     const int nb = C.ns * C.ns;
-    trip.clear();
+    std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(static_cast<std::size_t>(nb * nc + 4 * C.ns * C.faces.s.size()));
-    trip.resize(static_cast<std::size_t>(nb * nc));  // the cell blocks, in cell order, filled per cell
+    for (Eigen::Index j = 0; j < nc; ++j)
+      for (int a = 0; a < C.ns; ++a)
+        for (int b = 0; b < C.ns; ++b)
+          trip.emplace_back(static_cast<int>(j * C.ns + a), static_cast<int>(j * C.ns + b), 1.0);
+    auto planned = [&](std::size_t i, int sp) { return C.mu[sp] * C.faces.s[i] != 0; };
+    for (std::size_t i = 0; i < C.faces.s.size(); ++i)
+      for (int sp = 0; sp < C.ns; ++sp) {
+        if (!planned(i, sp)) continue;
+        const int a = C.faces.a[i] * C.ns + sp, b = C.faces.b[i] * C.ns + sp;
+        for (const auto& [r, c] : std::initializer_list<std::pair<int, int>>{{a, a}, {b, b}, {a, b}, {b, a}})
+          trip.emplace_back(r, c, 1.0);
+      }
+    A.resize(n, n);
+    A.setFromTriplets(trip.begin(), trip.end());
+    A.makeCompressed();
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    auto slot = [&](int r, int c) {
+      return static_cast<int>(std::lower_bound(inner + outer[r], inner + outer[r + 1], c) - inner);
+    };
+    plan_.block.resize(static_cast<std::size_t>(nb * nc));
+    for (std::size_t k = 0; k < plan_.block.size(); ++k) plan_.block[k] = slot(trip[k].row(), trip[k].col());
+    plan_.face.assign(4 * static_cast<std::size_t>(C.ns) * C.faces.s.size(), -1);
+    std::size_t k = plan_.block.size();
+    for (std::size_t i = 0; i < C.faces.s.size(); ++i)
+      for (int sp = 0; sp < C.ns; ++sp)
+        if (planned(i, sp))
+          for (int e = 0; e < 4; ++e, ++k)
+            plan_.face[4 * (i * C.ns + sp) + e] = slot(trip[k].row(), trip[k].col());
+    plan_.geometry = C.geometry_version;
+  }
+  // A = I - c J at the state m (concentrations in rho already), and its block-Jacobi inverse.
+  void assemble(const Eigen::VectorXd& v, double c) {
+    if (plan_.geometry != C.geometry_version || A.rows() != C.ns * C.rho.cols()) make_plan();
+    const Eigen::Index nc = C.rho.cols();
+    const int nb = C.ns * C.ns;
+    double* val = A.valuePtr();
+    std::fill(val, val + A.nonZeros(), 0.0);
     jr.resize(nb, nc);
     C.per_cell(nc, [&](Eigen::Index j) {
       C.law->jacobian(C.rho.col(j).data(), jr.col(j).data());  // d(v R(m/v))/dm = J_R(rho)
       for (int a = 0; a < C.ns; ++a)
         for (int b = 0; b < C.ns; ++b)
-          trip[static_cast<std::size_t>(j * nb + a * C.ns + b)] = Eigen::Triplet<double>(
-              static_cast<int>(j * C.ns + a), static_cast<int>(j * C.ns + b),
-              (a == b ? 1.0 : 0.0) - c * jr(a * C.ns + b, j));
+          val[plan_.block[static_cast<std::size_t>(j * nb + a * C.ns + b)]] =
+              (a == b ? 1.0 : 0.0) - c * jr(a * C.ns + b, j);
     });
+    const int* fs = plan_.face.data();
     for (std::size_t i = 0; i < C.faces.s.size(); ++i) {
       const int a = C.faces.a[i], b = C.faces.b[i];
-      for (int sp = 0; sp < C.ns; ++sp) {
+      for (int sp = 0; sp < C.ns; ++sp, fs += 4) {
+        if (fs[0] < 0) continue;
+        // (w == 0 here only if c mu s underflows: then a structural zero where the triplets had none)
         const double w = c * C.mu[sp] * C.faces.s[i];
-        if (w == 0) continue;
-        trip.emplace_back(a * C.ns + sp, a * C.ns + sp, w / v[a]);
-        trip.emplace_back(b * C.ns + sp, b * C.ns + sp, w / v[b]);
-        trip.emplace_back(a * C.ns + sp, b * C.ns + sp, -w / v[b]);
-        trip.emplace_back(b * C.ns + sp, a * C.ns + sp, -w / v[a]);
+        val[fs[0]] += w / v[a];
+        val[fs[1]] += w / v[b];
+        val[fs[2]] += -w / v[b];
+        val[fs[3]] += -w / v[a];
       }
     }
-    A.resize(n, n);
-    A.setFromTriplets(trip.begin(), trip.end());
-    A.makeCompressed();
     c_ = c;
     ++assembly_;
     if (C.p.linear_solver != LinearSolver::Direct) block_jacobi();
@@ -548,16 +592,51 @@ class Ros2Integrator final : public ChemIntegrator {
   void block_jacobi() {
     const Eigen::Index nc = A.rows() / C.ns;
     bj.resize(C.ns * C.ns, nc);
+    const double* val = A.valuePtr();
     mech::parallel_range(static_cast<int>(nc), C.p.threads, [&](int j0, int j1) {
-      Eigen::MatrixXd blk(C.ns, C.ns), inv(C.ns, C.ns);
+      Eigen::MatrixXd blk, inv;
       for (int j = j0; j < j1; ++j) {
+        double* B = bj.col(j).data();
         for (int a = 0; a < C.ns; ++a)
-          for (int b = 0; b < C.ns; ++b) blk(a, b) = A.coeff(j * C.ns + a, j * C.ns + b);
+          for (int b = 0; b < C.ns; ++b)
+            B[a * C.ns + b] = val[plan_.block[static_cast<std::size_t>((j * C.ns + a) * C.ns + b)]];
+        if (C.ns == 2) {
+          inverse2(B);
+          continue;
+        }
+        blk = Eigen::Map<const Eigen::MatrixXd>(B, C.ns, C.ns).transpose();
         inv = blk.inverse();
-        for (int a = 0; a < C.ns; ++a)
-          for (int b = 0; b < C.ns; ++b) bj(a * C.ns + b, j) = inv(a, b);
+        Eigen::Map<Eigen::MatrixXd>(B, C.ns, C.ns) = inv.transpose();
       }
     });
+  }
+  // The inverse of the row-major 2x2 matrix m, in place: the arithmetic of Eigen's dynamic-size
+  // inverse (partial-pivoting LU, then the unit-lower and upper triangular solves of the permuted
+  // identity, multiplying by reciprocal pivots) written out, so bit-identical to
+  // Eigen::MatrixXd::inverse() (checked on 2e6 random matrices) without its per-cell heap
+  // allocations and generic kernels (~6 % of a gamma = 100 run).
+  static void inverse2(double* m) {
+    double a00 = m[0], a01 = m[1], a10 = m[2], a11 = m[3];
+    double r0 = 1, r1 = 0, s0 = 0, s1 = 1;  // the rows of P I
+    if (std::abs(a10) > std::abs(a00)) {
+      std::swap(a00, a10);
+      std::swap(a01, a11);
+      std::swap(r0, s0);
+      std::swap(r1, s1);
+    }
+    const double l = a00 != 0 ? a10 / a00 : a10;
+    const double u11 = a11 - l * a01;
+    s0 = s0 - r0 * l;
+    s1 = s1 - r1 * l;
+    const double iu = 1.0 / u11, ia = 1.0 / a00;
+    s0 *= iu;
+    s1 *= iu;
+    r0 = (r0 - s0 * a01) * ia;
+    r1 = (r1 - s1 * a01) * ia;
+    m[0] = r0;
+    m[1] = r1;
+    m[2] = s0;
+    m[3] = s1;
   }
   // z = M^-1 r: the block-Jacobi inverse, the ILU's or the sparse LU's solve.
   void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z, Prec m) const {
