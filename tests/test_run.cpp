@@ -163,7 +163,7 @@ TEST_P(RestartMatrix, IsBitIdentical) {
       scene.find("[mechanics]\n"), 12,
       std::string("[mechanics]\nintegrator = \"") + c.mechanics + "\"\nsolver = \"" + c.solver + "\"\n");
   std::string chem = std::string("integrator = \"") + c.chemistry + "\"";
-  if (std::string(c.chemistry) == "ros2") chem += "\ndt = 0.05";
+  if (std::string(c.chemistry).rfind("ros", 0) == 0) chem += "\ndt = 0.05";
   if (std::string(c.chemistry) == "euler") chem += "\ndt = 0.002";
   scene.replace(scene.find("integrator = \"imex\""), 19, chem);
   // checkpoint at t = 0.13: no division or reconnection in that step, so the iterative solve's
@@ -188,7 +188,8 @@ INSTANTIATE_TEST_SUITE_P(
                       RestartCase{"implicit", "direct", "imex"}, RestartCase{"implicit", "iterative", "imex"},
                       RestartCase{"euler", "direct", "euler"}, RestartCase{"euler", "direct", "imex2"},
                       RestartCase{"euler", "direct", "ros2"}, RestartCase{"euler", "direct", "split"},
-                      RestartCase{"rk", "iterative", "ros2"}),
+                      RestartCase{"rk", "iterative", "ros2"}, RestartCase{"rk", "iterative", "ros3p"},
+                      RestartCase{"rk", "iterative", "ros34pw2"}),
     [](const ::testing::TestParamInfo<RestartCase>& i) {
       return std::string(i.param.mechanics) + "_" + i.param.solver + "_" + i.param.chemistry;
     });

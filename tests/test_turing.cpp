@@ -56,7 +56,8 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
   Tissue t = distorted_block(4, 3, 2, 0.15, 7);
   const Geometry g = geom(t);
   ASSERT_GT(g.cell_volume.maxCoeff() - g.cell_volume.minCoeff(), 0.05);  // really unequal volumes
-  for (const char* integ_solver : {"euler", "imex", "imex2", "imex/cg", "imex2/cg", "split/cg", "ros2"}) {
+  for (const char* integ_solver :
+       {"euler", "imex", "imex2", "imex/cg", "imex2/cg", "split/cg", "ros2", "ros3p", "ros34pw2"}) {
     const std::string is = integ_solver;
     const char* integ = integ_solver;
     chem::Params p;
@@ -93,7 +94,7 @@ TEST(Turing, UniformSteadyStateIsFixedPoint) {
   Tissue t = distorted_block(3, 3, 2, 0.15, 3);
   const Geometry g = geom(t);
   for (const char* model : {"gierer-meinhardt", "schnakenberg"})
-    for (const char* integ : {"euler", "imex", "imex2", "split", "ros2"}) {
+    for (const char* integ : {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2"}) {
       chem::Params p;
       p.model = model;
       p.rho_u = 1.7;
@@ -557,7 +558,8 @@ TEST(Turing, Ros2IsSecondOrder) {
   EXPECT_LT(a6, a3 / 10) << a3 << " " << a6;
 }
 
-// Observed orders of euler, imex, imex2 and ros2 (controller off: fixed steps) at gamma = 1 on a
+// Observed orders of euler, imex, imex2, ros2, ros3p and ros34pw2 (controller off: fixed steps)
+// at gamma = 1 on a
 // small tissue over one time unit, with a tolerance derived from the runs instead of a fixed one.
 // With e(h) = C h^p (1 + D h + ...), the observed order p_k = log2(e(h_k) / e(h_k / 2)) deviates from
 // p by ~D h_k / (2 ln 2), halving with each halving of h; so at the finest pair |p_2 - p| is about
@@ -584,15 +586,12 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     tur.advance(t, g, 1.0);
     return Eigen::MatrixXd(t.state.m);
   };
-  const Eigen::MatrixXd ref = run("imex2", 5e-5), ref2 = run("imex2", 1e-4);
-  const double e_ref = (ref2 - ref).norm() / 3;
   struct Case {
     const char* integ;
     double h;
     double order;
   };
-  for (const Case& c :
-       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.02, 2}}) {
+  auto check = [&](const Case& c, const Eigen::MatrixXd& ref, double e_ref) {
     const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
                  e2 = (run(c.integ, c.h / 4) - ref).norm();
     ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
@@ -601,8 +600,20 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
     EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
         << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
-    std::printf("%-6s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, p1, p2, c.order,
+    std::printf("%-8s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, p1, p2, c.order,
                 2 * drift + 2 * shift);
+  };
+  const Eigen::MatrixXd ref = run("imex2", 5e-5), ref2 = run("imex2", 1e-4);
+  const double e_ref = (ref2 - ref).norm() / 3;
+  for (const Case& c :
+       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.02, 2}})
+    check(c, ref, e_ref);
+  // The order-3 Rosenbrock methods (ros3p, ros34pw2): imex2 at 5e-5 is not accurate enough for
+  // them, so each is measured against the other one at fixed steps of 1/800 (an independent
+  // method), whose own error is |u(2 h) - u(h)| / 7 for a third-order method.
+  for (const auto& [integ, other] : {std::pair{"ros3p", "ros34pw2"}, std::pair{"ros34pw2", "ros3p"}}) {
+    const Eigen::MatrixXd r = run(other, 1.0 / 800), r2 = run(other, 1.0 / 400);
+    check(Case{integ, 0.02, 3}, r, (r2 - r).norm() / 7);
   }
 }
 
@@ -692,13 +703,14 @@ TEST(Turing, Ros2IterativeSolverHandlesStiffTransport) {
 // checkpoint carries (time, the controller's step) continues bit-identically, here on the stiff
 // path where the ILU is live in both calls. (Error samples off: they leave the state unchanged
 // but count their own iterations, and a fresh Turing samples at other steps.)
-TEST(Turing, Ros2ContinuesBitIdenticallyInAFreshTuring) {
+// (The order-3 Rosenbrock methods share this step loop and its factor state: the same check.)
+static void continues_bit_identically(const char* integ) {
   Tissue t = Tissue::from_polys(build_vesicle(100, 1));
   const Geometry g = geom(t);
   chem::Params q;
   q.chi = 0.1;
   q.gamma = 100;
-  q.integrator = "ros2";
+  q.integrator = integ;
   q.dt = 1.0;
   q.step_tolerance = 1e-3;
   q.error_every = 0;
@@ -713,10 +725,15 @@ TEST(Turing, Ros2ContinuesBitIdenticallyInAFreshTuring) {
   fresh.set_time(time);
   fresh.set_adaptive_step(h);
   const auto s3 = fresh.advance(b, g, 0.5);
-  EXPECT_GT(s1.factorizations, 0);
-  EXPECT_GT(s2.factorizations, 0);
-  EXPECT_EQ(s3.steps, s2.steps);
-  EXPECT_EQ(s3.factorizations, s2.factorizations);
-  EXPECT_EQ(s3.solver_iterations, s2.solver_iterations);
-  EXPECT_TRUE(b.state.m == t.state.m) << (b.state.m - t.state.m).cwiseAbs().maxCoeff();
+  EXPECT_GT(s1.factorizations, 0) << integ;
+  EXPECT_GT(s2.factorizations, 0) << integ;
+  EXPECT_EQ(s3.steps, s2.steps) << integ;
+  EXPECT_EQ(s3.factorizations, s2.factorizations) << integ;
+  EXPECT_EQ(s3.solver_iterations, s2.solver_iterations) << integ;
+  EXPECT_TRUE(b.state.m == t.state.m) << integ << " " << (b.state.m - t.state.m).cwiseAbs().maxCoeff();
+}
+TEST(Turing, Ros2ContinuesBitIdenticallyInAFreshTuring) { continues_bit_identically("ros2"); }
+TEST(Turing, Order3RosenbrockContinuesBitIdenticallyInAFreshTuring) {
+  continues_bit_identically("ros3p");
+  continues_bit_identically("ros34pw2");
 }

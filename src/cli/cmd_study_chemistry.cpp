@@ -41,8 +41,8 @@ Outcome integrate(tv::Tissue& t, const tv::Geometry& g, const tv::chem::Params& 
   // exact solves for the symmetric transport systems of euler/imex/imex2/split (the factor is
   // reused on this fixed geometry), so the study measures the time integrators; ros2 keeps the
   // figures' solver (BiCGSTAB to 1e-12 with the LU fallback; the same result to 1e-13)
-  q.linear_solver = q.integrator == tv::chem::Integrator::Ros2 ? tv::chem::LinearSolver::Iterative
-                                                               : tv::chem::LinearSolver::Direct;
+  q.linear_solver = tv::chem::is_rosenbrock(q.integrator) ? tv::chem::LinearSolver::Iterative
+                                                          : tv::chem::LinearSolver::Direct;
   q.guards = false;   // the study probes where the integrators really fail (docs/turing.md "Guards")
   q.error_every = 0;  // and times them without the error samples
   tv::chem::Turing tur(q);

@@ -347,8 +347,9 @@ struct Core {
   std::string cause_text(double dt, double limit) const {
     const param::Choice<Integrator>& in = p.integrator;
     std::ostringstream o;
-    if (in == Integrator::Ros2)
-      o << "the adaptive ros2 solution itself left the range (step_tolerance = " << num(p.step_tolerance)
+    if (is_rosenbrock(in))
+      o << "the adaptive " << in
+        << " solution itself left the range (step_tolerance = " << num(p.step_tolerance)
         << "; tighten it), or the dynamics are real: then raise turing.guard_factor";
     else if (in == Integrator::Split)
       o << "the splitting step Δt_m = " << num(dt)

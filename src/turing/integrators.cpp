@@ -428,6 +428,93 @@ void FixedStepIntegrator::check_cells(const Tissue& t, const Geometry& g, double
   }
 }
 
+// --- Rosenbrock methods of order 3 ("ros3p", "ros34pw2") ---------------------------------------
+// In the transformed form of Hairer & Wanner II, IV.7 (7.25)-(7.27), which needs no products with J:
+//   (I - gamma h J) U_i = gamma h f(y + sum_j<i a_ij U_j) + gamma sum_j<i c_ij U_j,
+//   y+ = y + sum m_i U_i,  error estimate sum (m_i - m^_i) U_i (the embedded order-2 solution's),
+// i.e. every stage solves with the same A = I - c J, c = gamma h, as ros2's two stages do.
+struct RosTableau {
+  const char* name;
+  int s = 0, order = 0;
+  double gamma = 0;
+  double a[4][4] = {}, c[4][4] = {}, m[4] = {}, e[4] = {};  // e = m - m^
+  bool new_f[4] = {};  // stage i's argument differs from stage i-1's (else its f is reused)
+  void finish() {
+    for (int i = 0; i < s; ++i) {
+      new_f[i] = i == 0;
+      for (int j = 0; j < i; ++j) new_f[i] = new_f[i] || a[i][j] != a[i - 1][j];
+    }
+  }
+};
+
+// ROS3P (Lang & Verwer, BIT 41 (2001) 731-738, Table 1, given there in the transformed form):
+// order 3, 3 stages (2 evaluations of f: a_3j = a_2j), A-stable with R(inf) = -0.73, no order
+// reduction for parabolic problems; an exact Jacobian is required (not a W-method).
+inline RosTableau ros3p_tableau() {
+  RosTableau t;
+  t.name = "ros3p";
+  t.s = 3;
+  t.order = 3;
+  t.gamma = 7.886751345948129e-01;  // 1/2 + sqrt(3)/6
+  t.a[1][0] = t.a[2][0] = 1.267949192431123;
+  t.c[1][0] = -1.607695154586736;
+  t.c[2][0] = -3.464101615137755;
+  t.c[2][1] = -1.732050807568877;
+  const double m[3] = {2.0, 5.773502691896258e-01, 4.226497308103742e-01};
+  const double mh[3] = {2.113248654051871, 1.0, 4.226497308103742e-01};
+  for (int i = 0; i < 3; ++i) {
+    t.m[i] = m[i];
+    t.e[i] = m[i] - mh[i];
+  }
+  t.finish();
+  return t;
+}
+
+// ROS34PW2 (Rang & Angermann, BIT 45 (2005) 761-787, Table 4.2 ("ROS34PW2"), given in the
+// (alpha_ij, gamma_ij, b, b^) form): order 3, 4 stages, L-stable, stiffly accurate, a W-method
+// (order 3 with any approximation of J; here J is exact), embedded order 2. Converted once to the
+// transformed form: Gamma = (gamma_ij) with gamma on the diagonal, A = alpha Gamma^-1,
+// C = diag(1/gamma) - Gamma^-1, m = b Gamma^-1, m^ = b^ Gamma^-1.
+inline RosTableau ros34pw2_tableau() {
+  const double g = 4.3586652150845900e-01;
+  const double alpha[4][4] = {{0, 0, 0, 0},
+                              {8.7173304301691801e-01, 0, 0, 0},
+                              {8.4457060015369423e-01, -1.1299064236484185e-01, 0, 0},
+                              {0, 0, 1, 0}};
+  const double gam[4][4] = {{g, 0, 0, 0},
+                            {-8.7173304301691801e-01, g, 0, 0},
+                            {-9.0338057013044082e-01, 5.4180672388095326e-02, g, 0},
+                            {2.4212380706095346e-01, -1.2232505839045147, 5.4526025533510214e-01, g}};
+  const double b[4] = {2.4212380706095346e-01, -1.2232505839045147, 1.5452602553351020,
+                       4.3586652150845900e-01};
+  const double bh[4] = {3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01};
+  Eigen::Matrix4d G, Al;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      G(i, j) = gam[i][j];
+      Al(i, j) = alpha[i][j];
+    }
+  const Eigen::Matrix4d Gi = G.triangularView<Eigen::Lower>().solve(Eigen::Matrix4d::Identity());
+  const Eigen::Matrix4d Am = Al * Gi;
+  const Eigen::RowVector4d m = Eigen::Map<const Eigen::RowVector4d>(b) * Gi;
+  const Eigen::RowVector4d mh = Eigen::Map<const Eigen::RowVector4d>(bh) * Gi;
+  RosTableau t;
+  t.name = "ros34pw2";
+  t.s = 4;
+  t.order = 3;
+  t.gamma = g;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < i; ++j) {
+      t.a[i][j] = Am(i, j);
+      t.c[i][j] = -Gi(i, j);  // the diagonal of diag(1/gamma) - Gamma^-1 is 0
+    }
+    t.m[i] = m[i];
+    t.e[i] = m[i] - mh[i];
+  }
+  t.finish();
+  return t;
+}
+
 // --- "ros2" --------------------------------------------------------------------------------------
 // "ros2": Rosenbrock ROS2 (Verwer et al. 1999) on the whole system, with step control ----
 // (I - g h J) k1 = f(y),  (I - g h J) k2 = f(y + h k1) - 2 k1,  y+ = y + 3/2 h k1 + 1/2 h k2,
@@ -437,8 +524,13 @@ void FixedStepIntegrator::check_cells(const Tissue& t, const Geometry& g, double
 // domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
 class Ros2Integrator final : public ChemIntegrator {
  public:
-  explicit Ros2Integrator(Core& core) : C(core) {}
-  Integrator kind() const override { return Integrator::Ros2; }
+  // kind: ros2 (its own two-stage code), or ros3p / ros34pw2 (the tableau's stages)
+  Ros2Integrator(Core& core, Integrator kind) : C(core), kind_(kind) {
+    if (kind == Integrator::Ros3p) tab_ = ros3p_tableau();
+    if (kind == Integrator::Ros34pw2) tab_ = ros34pw2_tableau();
+    order_ = kind == Integrator::Ros2 ? 2 : tab_.order;
+  }
+  Integrator kind() const override { return kind_; }
   void advance(Tissue& t, const Geometry& g, double duration, double h, Stats& st) override;
 
  private:
@@ -469,6 +561,11 @@ class Ros2Integrator final : public ChemIntegrator {
     }
   };
   Core& C;
+  Integrator kind_;
+  RosTableau tab_;  // ros3p, ros34pw2
+  int order_ = 2;
+  std::vector<Eigen::MatrixXd> U_;  // the tableau's stages
+  Eigen::MatrixXd est_;             // their error estimate sum e_i U_i
   Factors main_, sample_;  // the step's; the error sample's own (so sampling leaves the run unchanged)
   Factors* S_ = &main_;
   std::uint64_t topo_ = 0;
@@ -833,19 +930,57 @@ class Ros2Integrator final : public ChemIntegrator {
     return admissible(out, v);
   }
 
+  // One step of the tableau of size hs from y (no step control) into out, its error estimate
+  // sum e_i U_i into est_; false when a solve fails or a stage or the result is inadmissible.
+  bool tableau_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
+    const RosTableau& T = tab_;
+    const double c = T.gamma * hs;
+    U_.resize(static_cast<std::size_t>(T.s));
+    C.concentrations(y, v);
+    assemble(v, c);
+    C.reactions(v, ftmp);
+    C.transport_rate(C.rho, ftmp);
+    for (int i = 0; i < T.s; ++i) {
+      if (i > 0 && T.new_f[i]) {
+        out = y;
+        for (int j = 0; j < i; ++j)
+          if (T.a[i][j] != 0) out += T.a[i][j] * U_[j];
+        if (!admissible(out, v)) return false;
+        full_rate(out, v, ftmp);
+      }
+      k1 = c * ftmp;  // the right-hand side
+      for (int j = 0; j < i; ++j)
+        if (T.c[i][j] != 0) k1 += (T.gamma * T.c[i][j]) * U_[j];
+      if (!linsolve_into(k1, U_[i])) return false;
+    }
+    out = y;
+    est_.setZero(y.rows(), y.cols());
+    for (int i = 0; i < T.s; ++i) {
+      out += T.m[i] * U_[i];
+      est_ += T.e[i] * U_[i];
+    }
+    return admissible(out, v);
+  }
+  bool trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
+    return kind_ == Integrator::Ros2 ? ros2_trial(y, v, hs, out) : tableau_trial(y, v, hs, out);
+  }
+  // The step factor 0.8 err^(-1/order) of the controller (the embedded estimate is O(h^order)).
+  double step_factor(double err) const { return order_ == 2 ? 0.8 / std::sqrt(err) : 0.8 / std::cbrt(err); }
+
   // One attempt of a step hs from m into ytmp. False when a solve fails or a stage is
   // inadmissible; else err = the weighted RMS local error (as in CVODE / Hairer-Wanner: per
   // entry relative to tol (|m| + v); positivity is guarded separately by rejecting inadmissible
   // steps) and step_err = the max local error in concentration units.
   bool attempt(const Eigen::MatrixXd& m, const Eigen::VectorXd& v, double hs, double& err, double& step_err) {
     const double tol = C.p.step_tolerance;
-    if (!ros2_trial(m, v, hs, ytmp)) return false;
+    if (!trial(m, v, hs, ytmp)) return false;
+    const bool two = kind_ == Integrator::Ros2;
     const Eigen::Index nc = m.cols(), n = C.ns * nc;
     err = 0;
     step_err = 0;
     for (Eigen::Index j = 0; j < nc; ++j)
       for (int s = 0; s < C.ns; ++s) {
-        const double d = 0.5 * hs * (k1(s, j) + k2(s, j));
+        const double d = two ? 0.5 * hs * (k1(s, j) + k2(s, j)) : est_(s, j);
         const double e = d / (tol * (std::abs(m(s, j)) + v[j]));
         err += e * e;
         step_err = std::max(step_err, std::abs(d) / v[j]);  // concentration units
@@ -863,14 +998,14 @@ class Ros2Integrator final : public ChemIntegrator {
     // the sample's own LU state (no factors, the step's slow-Jacobi mark): the step's is untouched
     sample_.start(main_.strong, main_.c_slow);
     S_ = &sample_;
-    const bool ok =
-        ros2_trial(y_before, v, 0.5 * hs, half) && ros2_trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
+    const bool ok = trial(y_before, v, 0.5 * hs, half) && trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
+    // Richardson: the full step's local error is 2^p / (2^p - 1) |y_h - y_h/2| for order p
+    const double rich = order_ == 2 ? 4.0 / 3.0 : 8.0 / 7.0;
     S_ = &main_;
     if (ok) {
       e = 0;
       for (Eigen::Index j = 0; j < y_full.cols(); ++j)
-        for (int s = 0; s < C.ns; ++s)
-          e = std::max(e, 4.0 / 3.0 * std::abs(y_full(s, j) - half(s, j)) / v[j]);
+        for (int s = 0; s < C.ns; ++s) e = std::max(e, rich * std::abs(y_full(s, j) - half(s, j)) / v[j]);
     }
     if (std::isfinite(e)) {
       C.ros_sample_sum += e;
@@ -883,10 +1018,10 @@ class Ros2Integrator final : public ChemIntegrator {
     Eigen::Index worst = 0;
     for (Eigen::Index j = 0; j < m.cols(); ++j)
       if (m.col(j).minCoeff() / v[j] < m.col(worst).minCoeff() / v[worst]) worst = j;
-    throw SimulationError("chemistry (ros2): the step fell below 1e-14 at t = " + num(C.time + t) +
-                          "; the state leaves the law's domain (cell id " + std::to_string(ids[worst]) +
-                          ": m = " + num(m(0, worst)) + (C.ns > 1 ? ", " + num(m(1, worst)) : std::string()) +
-                          ")");
+    throw SimulationError(
+        "chemistry (" + C.p.integrator.name() + "): the step fell below 1e-14 at t = " + num(C.time + t) +
+        "; the state leaves the law's domain (cell id " + std::to_string(ids[worst]) +
+        ": m = " + num(m(0, worst)) + (C.ns > 1 ? ", " + num(m(1, worst)) : std::string()) + ")");
   }
 
   // Advances m by `duration` with adaptive steps capped at hmax; returns the accepted steps.
@@ -897,7 +1032,7 @@ class Ros2Integrator final : public ChemIntegrator {
     topo_ = topo;
     main_.start(false, std::numeric_limits<double>::infinity());
     double h = C.ros_h > 0 ? C.ros_h : std::min(hmax, 1e-3 / std::max(1.0, C.p.gamma));
-    double t = 0;
+    double t = 0, first = 0;  // first: the first full step accepted in this call
     long accepted = 0;
     while (t < duration) {
       // (a remainder below 1e-12 of the call after a step is taken along: no 1e-17 step)
@@ -910,18 +1045,24 @@ class Ros2Integrator final : public ChemIntegrator {
         m = ytmp;
         t = last ? duration : t + hs;
         ++accepted;
+        if (first == 0 && !last) first = hs;
         C.err_accum += step_err;
         ++C.err_steps;
         if (C.p.error_every > 0 && (C.err_steps - 1) % C.p.error_every == 0) sample(v, hs);
-        const double grow = std::min(4.0, 0.8 / std::sqrt(std::max(err, 1e-8)));
+        const double grow = std::min(4.0, step_factor(std::max(err, 1e-8)));
         if (!last || hs >= h) h = std::min(hmax, hs * grow);  // a short final step does not shrink h
       } else {
         ++rejected;
-        h = hs * (ok ? std::max(0.2, 0.8 / std::sqrt(err)) : 0.25);
+        h = hs * (ok ? std::max(0.2, step_factor(err)) : 0.25);
         if (!(h > 1e-14 * std::max(1.0, duration))) step_too_small(m, v, ids, t);
       }
     }
-    C.ros_h = h;
+    // ros3p, ros34pw2: the next call starts from this call's first accepted step (if smaller). A
+    // call (coupling interval) starts on a new geometry with a fast transient of the stiff modes,
+    // which the order-2 embedded estimates (R^(inf) != 0) see at almost any step: from the carried
+    // end-of-interval step ros34pw2 took ~6 rejections per interval (0.05, gamma = 100). ros2 keeps
+    // its carried step (its trajectory unchanged). Restart-exact: this is the checkpointed step.
+    C.ros_h = kind_ != Integrator::Ros2 && first > 0 ? std::min(h, first) : h;
     return accepted;
   }
 };
@@ -957,7 +1098,9 @@ std::unique_ptr<ChemIntegrator> make_integrator(Integrator kind, Core& core) {
     case Integrator::Split:
       return std::make_unique<SplitIntegrator>(core);
     case Integrator::Ros2:
-      return std::make_unique<Ros2Integrator>(core);
+    case Integrator::Ros3p:
+    case Integrator::Ros34pw2:
+      return std::make_unique<Ros2Integrator>(core, kind);
     case Integrator::Euler:
       break;
   }

@@ -41,9 +41,10 @@ const param::Table<Params>& param_table() {
       choice<Params>("dt_units", &Params::dt_unit, "dt in model time, or in units of 1/gamma"),
       choice<Params>(
           "integrator", &Params::integrator,
-          "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100)"),
+          "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100), "
+          "ros3p, ros34pw2 (adaptive, order 3)"),
       real<Params>("step_tolerance", &Params::step_tolerance, positive(), "1",
-                   "ros2: local error tolerance per step (dt is then the largest step)"),
+                   "ros2, ros3p, ros34pw2: local error tolerance per step (dt is then the largest step)"),
       real<Params>("reaction_tolerance", &Params::reaction_tolerance, positive(), "1",
                    "split: local error tolerance of the reaction substeps"),
       real<Params>("tolerance", &Params::tolerance, positive(), "1",
@@ -193,13 +194,19 @@ ErrorEstimate Turing::error_estimate() const {
   if (adaptive && I.ros_samples > 0) {
     e.absolute = I.ros_sample_sum / static_cast<double>(I.ros_samples) * static_cast<double>(I.err_steps);
     e.samples = I.ros_samples;
-    e.method = "ros2: step doubling on every " + std::to_string(I.p.error_every) +
-               "th accepted step (Richardson, order 2), mean local error x accepted steps";
+    const bool two = I.p.integrator == Integrator::Ros2;
+    e.method = I.p.integrator.name() + ": step doubling on every " + std::to_string(I.p.error_every) +
+               "th accepted step (Richardson, order " + (two ? "2" : "3") +
+               "), mean local error x accepted steps";
   } else if (adaptive) {  // no samples (error_every = 0): the embedded estimates, an upper bound
     e.absolute = I.err_accum;
     e.samples = I.err_steps;
-    e.method =
-        "ros2: sum over accepted steps of the embedded first-order estimate h/2 |k1 + k2| (an upper bound)";
+    e.method = I.p.integrator == Integrator::Ros2
+                   ? "ros2: sum over accepted steps of the embedded first-order estimate h/2 |k1 + k2| (an "
+                     "upper bound)"
+                   : I.p.integrator.name() +
+                         ": sum over accepted steps of the embedded order-2 estimate (an "
+                         "upper bound)";
   }
   if (I.err_samples > 0) {
     e.absolute +=

@@ -19,6 +19,9 @@
 //             sparse LU per step), second order, L-stable, adaptive: dt is the largest step,
 //             step_tolerance the local error (relative to |m| + v). Steps leaving the law's
 //             domain or going negative are rejected. The choice for gamma >= 100.
+//   "ros3p", "ros34pw2" - Rosenbrock methods of order 3 (Lang & Verwer 2001; Rang & Angermann
+//             2005) with an embedded order-2 estimate, the same linear solves, controller and
+//             checkpointed step as ros2 (docs/turing.md "Order-3 Rosenbrock methods").
 // L is the area-weighted cell Laplacian (L_jj = sum_k s_jk, L_jk = -s_jk), V = diag(v).
 // The SPD systems are factored by a sparse Cholesky (LDL^T), once per geometry: the module
 // keeps the factorisation while volumes, areas and topology are bit-identical between calls;
