@@ -45,6 +45,14 @@ std::vector<int> shared_faces(const Compiled& c, int i, int j) {
   return out;
 }
 
+// The I->H of edge a-b alone, on a copy of t: refused because its caps already share a face.
+void expect_ih_refused_caps_share_face(const Tissue& t, int a, int b, const tp::ReconnectionParams& rp) {
+  Tissue u = t;
+  tp::OpStats s;
+  EXPECT_FALSE(tp::edge_to_triangle(u, a, b, rp, s));
+  EXPECT_EQ(s.rejected["ih_caps_share_face"], 1);
+}
+
 bool in_kind(const Compiled& c, int v, FaceKind k) {
   for (int f = 0; f < c.num_faces; ++f)
     if (c.face_kind[f] == k)
@@ -96,13 +104,8 @@ TEST(ReconnectSliver, MonolayerRearrangementCompletes) {
         << "1|2 is now a triangle over the basal edge";
     shrink(t, a2, b2, len);
     if (!all_valid(t)) continue;
-    {
-      // the basal edge's I->H alone: refused, the caps already share the triangle
-      Tissue u = t;
-      tp::OpStats s;
-      EXPECT_FALSE(tp::edge_to_triangle(u, a2, b2, rp, s));
-      EXPECT_EQ(s.rejected["ih_caps_share_face"], 1);
-    }
+    // the basal edge's I->H alone: refused, the caps already share the triangle
+    expect_ih_refused_caps_share_face(t, a2, b2, rp);
     {
       // its sliver H->I refused (the test hook fails the map check after it): counted as
       // sliver_<the H->I reason> besides the I->H's own reason, the tissue untouched
@@ -227,12 +230,7 @@ TEST(ReconnectSliver, NeedleTriangleTakesTheCellDirection) {
   ASSERT_GE(face, 0) << "no needle triangle in the excerpt";
   EXPECT_LT((t0.X.col(a) - t0.X.col(b)).norm(), 1e-3);
   const int c1 = t0.topo.face_cell0[face], c2 = t0.topo.face_cell1[face];
-  {
-    Tissue u = t0;
-    tp::OpStats s0;
-    EXPECT_FALSE(tp::edge_to_triangle(u, a, b, rp, s0));
-    EXPECT_EQ(s0.rejected["ih_caps_share_face"], 1);
-  }
+  expect_ih_refused_caps_share_face(t0, a, b, rp);
   Tissue t = t0;
   tp::OpStats s;
   const bool changed = tp::resolve_short_edge(t, a, b, rp, s);

@@ -359,10 +359,8 @@ def check_variant_record(a):
 
 def is_done(folder):
     """(done, last checkpoint) of a run folder, as runs.run judges it (summary.json status ok)."""
-    try:
-        with open(os.path.join(folder, "summary.json")) as f:
-            s = json.load(f)
-    except (OSError, ValueError):
+    s = runs.summary_of(folder)
+    if s is None:
         return False, None
     return s.get("status") == "ok", s.get("last_checkpoint")
 

@@ -99,7 +99,7 @@ def _before(t, t0):
 
 def merge(folder, part, ckpt, t0, s):
     """Moves part's outputs into folder, joins the series at t0, writes summary.json last."""
-    kept, wall_before, header = [], None, None
+    kept, wall_before = [], None
     with open(os.path.join(folder, "series.csv")) as f:
         lines = f.read().splitlines()
     header, cols = lines[0], lines[0].split(",")
