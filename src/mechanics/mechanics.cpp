@@ -153,18 +153,11 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   }
 }
 
-// The velocity of the cached state, left out at the end of the last call (the direct solver's
-// solve: the same numbers velocity() gives; only the evaluation scratch is overwritten).
+// The velocity of the cached state, left out at the end of the last call (velocity()'s own
+// evaluation on the unchanged topology; only the evaluation scratch is overwritten).
 void Mechanics::complete_cache(const tv::Tissue& t) const {
-  Impl& m = *impl_;
-  StepScratch& s = m.s;
-  model_->energy_and_gradient(t.topo, t.X, t.state.v_eq, s.g, s.G);
-  s.F = -s.G;
-  if (!s.F.allFinite())
-    m.cached_V.setConstant(3, t.X.cols(), std::numeric_limits<double>::quiet_NaN());
-  else
-    m.solver_iterations += direct_->solve(op_, s.F, m.cached_V);
-  m.cached_has_V = true;
+  evaluate_velocity(t, t.X, impl_->cached_V);
+  impl_->cached_has_V = true;
 }
 
 void Mechanics::ensure_topology(const tv::Tissue& t) {
@@ -190,6 +183,10 @@ double Mechanics::energy_and_gradient(const tv::Tissue& t, Eigen::Matrix3Xd& gra
 
 double Mechanics::velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V) {
   ensure_topology(t);
+  return evaluate_velocity(t, X, V);
+}
+
+double Mechanics::evaluate_velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V) const {
   Impl& m = *impl_;
   StepScratch& s = m.s;
   const double U = model_->energy_and_gradient(t.topo, X, t.state.v_eq, s.g, s.G);

@@ -132,6 +132,8 @@ class Mechanics {
   // True when a reconnection changed the topology (then U and m.k1 are re-evaluated).
   bool reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
   void complete_cache(const tv::Tissue& t) const;
+  // velocity() on the current topology (no ensure_topology): U, and the velocity into V.
+  double evaluate_velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V) const;
 };
 
 // The model Params describe: every registered energy term that is on (energy_terms.h).
