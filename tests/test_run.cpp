@@ -221,6 +221,35 @@ TEST(Run, FormatOneCheckpointIsNotContinued) {
   }
 }
 
+// A run continued with another output.every is refused before it writes anything: its outputs are
+// numbered t / output.every, so every output from the checkpoint's next one up to its t would be due
+// at once (a flood of files), or the run's numbering would change.
+TEST(Run, ContinueWithAnotherOutputEveryIsRefused) {
+  const fs::path a = tmp("every_src"), b = tmp("every_cont"), c = tmp("every_same");
+  const auto ra = run(kCoupled, a);
+  ASSERT_EQ(ra.exit_code, 0) << ra.error;
+  const std::string cp = (a / "checkpoint_0001.tvc").string();
+  std::string restart = kCoupled;
+  restart.replace(restart.find("kind = \"vesicle\""), 16, "kind = \"checkpoint\"\npath = \"" + cp + "\"");
+  std::string finer = restart;
+  finer.replace(finer.find("every = 0.1\n"), 12, "every = 0.01\n");
+  try {
+    run(finer, b);
+    FAIL() << "continued with output.every 0.01 after a run with 0.1";
+  } catch (const tv::InvalidInput& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("checkpoint_0001.tvc"), std::string::npos) << w;
+    EXPECT_NE(w.find("output.every = 0.1 "), std::string::npos) << w;
+    EXPECT_NE(w.find("output.every = 0.01,"), std::string::npos) << w;
+  }
+  EXPECT_FALSE(fs::exists(b / "checkpoint_0002.tvc"));
+  // the same output.every continues (output 0002 at t = 0.2, the end)
+  const auto rc = run(restart, c);
+  ASSERT_EQ(rc.exit_code, 0) << rc.error;
+  EXPECT_TRUE(fs::exists(c / "checkpoint_0002.tvc"));
+  EXPECT_FALSE(fs::exists(c / "checkpoint_0003.tvc"));
+}
+
 // The adaptive chemistry integrator keeps its step size in the checkpoint (RunClock::extra).
 TEST(Run, RestartWithAdaptiveChemistryIsBitIdentical) {
   std::string scene = kCoupled;

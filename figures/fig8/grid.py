@@ -84,7 +84,8 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_spot_size", "protrusions", "tubes", "branched", "max_length", "median_diameter",
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
-           "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at"]
+           "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at",
+           "integrator", "version"]
 # Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
 # next to replicates.csv.
 TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
@@ -186,6 +187,7 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps
                 # are then the last process's only
                 "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []))})
+    row.update(chemistry_of(d), version=a.version)
     if not s.get("last_checkpoint"):
         return row
     m = analyze(a.bin, os.path.join(d, s["last_checkpoint"]))
@@ -218,6 +220,17 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
           f"{row['cells']} cells at t = {s['t']:.4g}, "
           f"{row['class']}, {row['cpu_s']} s CPU", file=sys.stderr)
     return row
+
+
+def chemistry_of(folder):
+    """The chemistry integrator and its step tolerance that a run folder's scene.toml records."""
+    try:
+        with open(os.path.join(folder, "scene.toml"), "rb") as f:
+            t = tomllib.load(f).get("turing", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        return {"integrator": ""}
+    tol = t.get("step_tolerance")
+    return {"integrator": f"{t.get('integrator', '?')} {tol:g}" if tol is not None else t.get("integrator", "")}
 
 
 def write_series(path, rows, columns):
@@ -264,7 +277,9 @@ def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--chi", nargs="+", default=CHIS)
     ap.add_argument("--gamma", nargs="+", default=GAMMAS)
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 1..SEEDS")
+    ap.add_argument("--seed-list", type=int, nargs="+", metavar="SEED",
+                    help="these seeds instead of 1..SEEDS (e.g. the ones a grid point still lacks)")
     ap.add_argument("--cells0", type=int, default=2000, help="cells of the vesicle the pattern forms on")
     ap.add_argument("--stop-cells", type=int, default=4000, help="run.stop_cells of the growth runs")
     ap.add_argument("--t-max", type=float, default=1000.0, help="run.t_end of the growth runs (a bound)")
@@ -284,6 +299,9 @@ def parse_args():
     a = ap.parse_args()
     if a.sensitivity_csv is None:
         a.sensitivity_csv = os.path.join(os.path.dirname(os.path.abspath(a.csv)), "sensitivity.csv")
+    if a.seed_list and any(x < 1 for x in a.seed_list):
+        fail(f"--seed-list {' '.join(map(str, a.seed_list))}: seeds are 1, 2, ...")
+    a.seed_range = sorted(set(a.seed_list)) if a.seed_list else list(range(1, a.seeds + 1))
     split_overrides(a)
     return a
 
@@ -367,7 +385,7 @@ def is_done(folder):
 
 def list_runs(a):
     """--list: the runs this command would do, in order, and whether each is done already (tab-separated)."""
-    seeds = range(1, a.seeds + 1)
+    seeds = a.seed_range
     todo = {"pattern": 0, "grow": 0}
     print("kind\trun.name\tscene\tstate\tfolder\toverrides\tstart")
     for chi in a.chi:
@@ -393,7 +411,7 @@ def list_runs(a):
 
 def run_grid(a):
     """Every pattern, then every growth run (both resumable); returns the growth rows."""
-    seeds = range(1, a.seeds + 1)
+    seeds = a.seed_range
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         pats = dict(zip([(c, s) for c in a.chi for s in seeds],
                         pool.map(lambda j: pattern(a, *j), [(c, s) for c in a.chi for s in seeds])))
@@ -407,6 +425,10 @@ def main():
         write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
         return
     a.bin = os.path.abspath(a.bin)
+    a.version = ""
+    if os.access(a.bin, os.X_OK):  # the rows record the binary that ran (or finished) them
+        v = subprocess.run([a.bin, "--version"], capture_output=True, text=True)
+        a.version = v.stdout.strip().removeprefix("turingvertex ") if v.returncode == 0 else ""
     if not os.access(a.bin, os.X_OK):
         if a.list:  # the plan needs no binary; the overrides are then not checked
             print(f"note: {a.bin}: no binary, the --set values are not checked", file=sys.stderr)
@@ -431,15 +453,18 @@ def main():
         return
     new = run_grid(a)
     keys = {(r["chi"], r["gamma"], int(r["seed"])) for r in new}
-    rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
-    write_rows(a.csv, rows)
-    here = os.path.dirname(os.path.abspath(a.csv))
-    for name, part, cols in (("tips_over_time.csv", "_tips", TIPS_COLUMNS),
-                             ("spots_over_time.csv", "_spots", SPOT_COLUMNS)):
-        path = os.path.join(here, name)
-        old = [r for r in read_rows(path) if (r["chi"], r["gamma"], int(r["seed"])) not in keys]
-        write_series(path, old + [x for r in new for x in r.get(part, [])], cols)
-    write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
+    # grid points run by parallel calls: one at a time reads, merges and writes the CSVs and the tables
+    with open(os.path.join(a.md_root, "figures", "fig8", "results.md"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        rows = [r for r in read_rows(a.csv) if (r["chi"], r["gamma"], int(r["seed"])) not in keys] + new
+        write_rows(a.csv, rows)
+        here = os.path.dirname(os.path.abspath(a.csv))
+        for name, part, cols in (("tips_over_time.csv", "_tips", TIPS_COLUMNS),
+                                 ("spots_over_time.csv", "_spots", SPOT_COLUMNS)):
+            path = os.path.join(here, name)
+            old = [r for r in read_rows(path) if (r["chi"], r["gamma"], int(r["seed"])) not in keys]
+            write_series(path, old + [x for r in new for x in r.get(part, [])], cols)
+        write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
 
 
 # ---- tables ----

@@ -200,6 +200,22 @@ void Simulation::State::restart_from(const Checkpoint& cp) {
         ": a format-1 checkpoint (one random stream shared by every consumer) cannot be continued "
         "under independent streams; use tissue.restart = \"new\" (a new experiment on its tissue), "
         "or rerun from the start");
+  // The outputs are numbered NNNN = t / output.every: a continued run with another output.every
+  // would find every output from the checkpoint's next one up to its own t due at once (once, a
+  // restart at t = 190 with every 0.5 instead of 10 wrote 9 GB), or renumber the run's outputs.
+  if (clk.next_output > 0) {
+    const double old_every = clk.next_output_t / clk.next_output;
+    if (std::abs(old_every - every) > 1e-9 * std::max(old_every, every)) {
+      std::ostringstream m;
+      m.precision(12);
+      m << sc.text("tissue", "path") << ": written by a run with output.every = " << old_every
+        << " (its next output " << clk.next_output << " due at t = " << clk.next_output_t
+        << "); this scene has output.every = " << every
+        << ", which would renumber the run's outputs. Continue it with output.every = " << old_every
+        << ", or start a new experiment on its tissue with tissue.restart = \"new\"";
+      throw InvalidInput(m.str());
+    }
+  }
   try {
     streams.load_state(clk.extra);
     for (const auto& m : modules) m->topology_changed(T);
