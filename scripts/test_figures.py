@@ -521,5 +521,104 @@ class Costs(unittest.TestCase):
             shutil.rmtree(tmp)
 
 
+sys.path.insert(0, os.path.join(ROOT, "figures", "fig8"))
+import claims  # noqa: E402
+import verdicts  # noqa: E402
+
+
+class Claims(unittest.TestCase):
+    """The verdict rules of figures/fig8/claims.py on hand-made rows (one per growth run)."""
+
+    @staticmethod
+    def row(chi, gamma, seed, cls, **measures):
+        return {"chi": chi, "gamma": gamma, "seed": str(seed), "status": "ok", "reached": "1", "class": cls,
+                **{k: str(v) for k, v in measures.items()}}
+
+    def test_verdict_over_seeds(self):
+        self.assertEqual(claims.judge([True, True, True]), "reproduced (3/3)")
+        self.assertEqual(claims.judge([True, False, True]), "partly (2/3)")
+        self.assertEqual(claims.judge([False, False]), "not (0/2)")
+        self.assertEqual(claims.judge([False, False], [True, True]), "contradicts (0/2)")
+        self.assertEqual(claims.judge([False, False], [True, False]), "not (0/2)")
+        self.assertEqual(claims.judge([True]), "not yet judged (1/1)")
+
+    def test_class_and_paired_claims(self):
+        rows = [self.row("0.1", "100", s, c, spot_speed_tissue=v, max_length=4) for s, c, v in
+                ((1, "undulation", 0.13), (2, "undulation", 0.12), (3, "protrusion", 0.01))]
+        rows += [self.row("0.1", "1", s, "protrusion", spot_speed_tissue=0.02, max_length=6) for s in (1, 2, 3)]
+        rows.append({**self.row("0.1", "1", 4, "protrusion"), "status": "failed"})  # left out
+        c = claims.class_claim(rows, "0.1", "100", "undulation")
+        self.assertEqual((c[1], c[2], c[4]), ("undulation, undulation, protrusion", 3, "partly (2/3)"))
+        c = claims.more_claim(rows, "faster", ("0.1", "100"), ("0.1", "1"), "spot_speed_tissue", "speed")
+        self.assertEqual((c[2], c[4]), (3, "partly (2/3)"))  # seed 3: 0.01 < 0.02
+        c = claims.more_claim(rows, "lower", ("0.1", "100"), ("0.1", "1"), "max_length", "longest", fewer=True)
+        self.assertEqual(c[4], "reproduced (3/3)")
+        c = claims.more_claim(rows, "taller", ("0.1", "100"), ("0.1", "1"), "max_length", "longest")
+        self.assertEqual(c[4], "contradicts (0/3)")
+
+    def test_thick_thin_ratio(self):
+        rows = [self.row("0.01", "100", s, "thin_tube", median_diameter=4.0) for s in (1, 2)]
+        rows += [self.row("0.1", "1", 1, "thick_tube", median_diameter=7.2),   # 1.8
+                 self.row("0.1", "1", 2, "thick_tube", median_diameter=9.0)]   # 2.25 > 1.8 * 1.2
+        c = claims.ratio_claim(rows)
+        self.assertEqual((c[2], c[4]), (2, "partly (1/2)"))
+        self.assertIn("1.8, 2.25", c[1])
+
+
+class Tables(unittest.TestCase):
+    def test_verdicts_collects_every_claims_table(self):
+        tmp = tempfile.mkdtemp(prefix="tv_test_verdicts_")
+        try:
+            for rel, text in (("fig3/results.md", "<!-- claims: written by x -->\n| claim (paper) | seeds | verdict "
+                               "| why |\n|---|---|---|---|\n| a | 5 | reproduced | r |\n| b | 5 | partly | r |\n"
+                               "<!-- end of claims -->\n| claim | verdict |\n|---|---|\n| outside | not |\n"),
+                              ("fig8/fig8a.md", "| claim (paper, Fig 8a) | between | verdict |\n|---|---|---|\n"
+                               "| c | χ 1 → 2 | not yet judged (1/1) |\n"),
+                              ("fig8/results.md", "<!-- claims: y -->\n| claim | verdict |\n|---|---|\n"
+                               "| d | contradicts (0/3) |\n<!-- end of claims -->\n")):
+                os.makedirs(os.path.dirname(os.path.join(tmp, rel)), exist_ok=True)
+                with open(os.path.join(tmp, rel), "w") as f:
+                    f.write(text)
+            for rel in ("fig4/results.md", "fig5/results.md", "fig6/results.md", "fig7/results.md", "fig9/results.md"):
+                os.makedirs(os.path.dirname(os.path.join(tmp, rel)), exist_ok=True)
+                open(os.path.join(tmp, rel), "w").close()
+            text = verdicts.table(tmp)
+            self.assertIn("| Fig 3 | 2 | 1 | 1 | 0 | 0 | 0 |", text)  # the table outside the markers is not counted
+            self.assertIn("| Fig 8 | 2 | 0 | 0 | 1 | 0 | 1 |", text)
+            self.assertIn("| all | 4 | 1 | 1 | 1 | 0 | 1 |", text)
+            self.assertIn("| Fig 8 | c (χ 1 → 2) | not yet judged (1/1) |", text)
+            with open(os.path.join(tmp, "fig5/results.md"), "w") as f:
+                f.write("<!-- claims: z -->\n| claim | verdict |\n|---|---|\n| e | maybe |\n<!-- end of claims -->\n")
+            with self.assertRaises(SystemExit):
+                verdicts.table(tmp)
+        finally:
+            shutil.rmtree(tmp)
+
+    def test_committed_tables_regenerate_from_the_committed_measures(self):
+        """figures/tools/regenerate.py on a copy of figures/ rewrites every .md and .csv to the same bytes
+        (a table typed by hand or left stale after its CSV changed fails here)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_regenerate_")
+        try:
+            copy = os.path.join(tmp, "figures")
+            shutil.copytree(os.path.join(ROOT, "figures"), copy,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+            r = subprocess.run([sys.executable, os.path.join(copy, "tools", "regenerate.py")],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            differ = []
+            for d, _, files in os.walk(copy):
+                for name in files:
+                    if not name.endswith((".md", ".csv")):
+                        continue
+                    new = os.path.join(d, name)
+                    old = os.path.join(ROOT, "figures", os.path.relpath(new, copy))
+                    with open(new, "rb") as a, open(old, "rb") as b:
+                        if a.read() != b.read():
+                            differ.append(os.path.relpath(new, copy))
+            self.assertEqual(differ, [], "tables that regenerate differently from the committed ones")
+        finally:
+            shutil.rmtree(tmp)
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -102,6 +102,8 @@ def write_tables(rows):
     write_between_markers(os.path.join(HERE, "results.md"), "<!-- claims: written by figures/fig3/seeds.py -->",
                           "<!-- end of claims -->", table)
     print(table)
+    import verdicts  # figures/tools (on sys.path): the per-figure verdict table follows the claims
+    verdicts.write(os.path.dirname(HERE))
 
 
 def claims(rows):

@@ -142,6 +142,8 @@ def write_tables(rows):
     write_between_markers(os.path.join(HERE, "results.md"), "<!-- claims: written by figures/fig4/seeds.py -->",
                           "<!-- end of claims -->", table)
     print(table)
+    import verdicts  # figures/tools (on sys.path): the per-figure verdict table follows the claims
+    verdicts.write(os.path.dirname(HERE))
 
 
 def verdict(flags):

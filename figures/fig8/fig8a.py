@@ -122,6 +122,8 @@ def write_tables(all_rows):
     with open(os.path.join(HERE, "fig8a.md"), "w") as f:
         f.write(text)
     print(text)
+    import verdicts  # figures/tools: the per-figure verdict table follows the claims
+    verdicts.write(os.path.dirname(HERE))
 
 
 def main():

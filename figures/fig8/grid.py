@@ -71,6 +71,8 @@ from tables import write_between_markers  # noqa: E402
 import runs  # noqa: E402
 import tips  # noqa: E402
 import track_spots  # noqa: E402
+sys.path.insert(0, HERE)  # figures/fig8/claims.py, also when another script imports this one
+import claims  # noqa: E402
 
 CHIS = ["0.001", "0.01", "0.1"]
 GAMMAS = ["0.01", "1", "100"]
@@ -701,12 +703,23 @@ def write_tables(rows, md_root, sens):
         "figures/fig6/results.md": ("mechanism", head + f6),
         "figures/fig7/results.md": ("mechanism", head + f7),
     }
+    why = ("Judged by `figures/fig8/claims.py` from `figures/fig8/replicates.csv` (runs that ended ok at the stop "
+           "size): the rule is applied to each seed (a comparison: to the two runs of the same seed); reproduced = "
+           "in every seed (≥ 2 seeds), partly = in some, not = in none, contradicts = in none and the opposite in "
+           "every seed.\n\n")
+    for rel, text in (("figures/fig5/results.md", claims.fig5(rows)), ("figures/fig6/results.md", claims.fig6(rows)),
+                      ("figures/fig7/results.md", claims.fig7(rows)),
+                      ("figures/fig8/results.md", claims.fig8(rows, PAPER))):
+        parts[rel + "#claims"] = ("claims", why + text)
     for rel, (name, text) in parts.items():
+        rel = rel.split("#")[0]
         write_between_markers(os.path.join(md_root, rel), f"<!-- {name}: written by figures/fig8/grid.py -->",
                               f"<!-- end of {name} -->", text)
         print(f"{rel}:\n{text}")
     write_sensitivity_table(rows, sens, md_root)
     plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
+    import verdicts  # figures/tools: the per-figure verdict table follows the claims
+    verdicts.write(os.path.join(md_root, "figures"))
 
 
 def plot(rows, path):

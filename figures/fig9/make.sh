@@ -10,5 +10,6 @@ for s in $(seq 1 20); do echo "$s,$("$tv" continuum1d --quiet --seed "$s" -o "$h
 k_sin=$("$tv" continuum1d --quiet --init sin --k0 4 -o "$here/profile_sin4.csv")
 L4=$(python3 -c 'import math; print(4*math.pi)')
 k_grow=$("$tv" continuum1d --quiet --init sin --k0 4 --grow-to "$L4" --grow-time 2000 --t-end 2300 -o "$here/profile_grow.csv")
-/usr/bin/python3 "$here/plot.py" "$here" "$k_sin" "$k_grow"
-rm -f "$here"/profile_random_*.csv
+printf "run,k\nsin4,%s\ngrow,%s\n" "$k_sin" "$k_grow" > "$here/sin_k.csv"
+/usr/bin/python3 "$here/plot.py" "$here"
+find "$here" -name "profile_random_*.csv" ! -name profile_random_1.csv -delete  # seed 1 is drawn (b)

@@ -1,0 +1,129 @@
+"""The paper's claims on Figs 5-8 judged seed by seed from the Fig 8 grid's rows (replicates.csv).
+
+Each claim has a rule applied to every seed (or pair of runs from the same seed) that reached the stop
+size, and a verdict over the seeds:
+  reproduced  the rule holds in every seed (at least 2 seeds);
+  partly      it holds in some seeds, not all;
+  not         it holds in none;
+  contradicts it holds in none and the opposite (the claim's reverse ordering) holds in every seed;
+  not yet judged  fewer than 2 seeds.
+Used by grid.py (tables between the "claims" markers of figures/fig5..8/results.md). Stdlib only.
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+from stats import fmt, interval  # noqa: E402
+
+NAMES = {"protrusion": "spherical protrusions / branching", "thin_tube": "thin tubes", "thick_tube": "thick tubes",
+         "undulation": "undulation", "none": "no structure"}
+HEADER = ["| claim (paper) | measured (mean ± 95 % interval over seeds; per seed) | seeds | rule per seed | verdict |",
+          "|---|---|---|---|---|"]
+
+
+def judge(flags, reverse=None):
+    """The verdict over per-seed booleans (reverse: per seed, whether the opposite holds)."""
+    n, k = len(flags), sum(flags)
+    if n < 2:
+        return f"not yet judged ({k}/{n})"
+    if k == n:
+        return f"reproduced ({k}/{n})"
+    if k == 0:
+        return f"contradicts (0/{n})" if reverse and all(reverse) else f"not (0/{n})"
+    return f"partly ({k}/{n})"
+
+
+def _done(rows, chi, gamma):
+    return {int(r["seed"]): r for r in rows if r["chi"] == chi and r["gamma"] == gamma and r.get("status") == "ok"
+            and int(r.get("reached") or 0) and r.get("class")}
+
+
+def _each(v, n=3):
+    return ", ".join(f"{x:.{n}g}" for x in v)
+
+
+def class_claim(rows, chi, gamma, paper):
+    d = _done(rows, chi, gamma)
+    cls = [d[s]["class"] for s in sorted(d)]
+    return (f"χ = {chi}, γ = {gamma}: {NAMES[paper]}", ", ".join(cls) or "not run", len(cls),
+            f"class = {paper}", judge([c == paper for c in cls]))
+
+
+def paired(rows, a, b, key):
+    """[(value of run a, value of run b)] per seed where both reached the stop size; a, b = (chi, gamma)."""
+    da, db = _done(rows, *a), _done(rows, *b)
+    return [(float(da[s][key]), float(db[s][key])) for s in sorted(set(da) & set(db))
+            if da[s].get(key) not in (None, "") and db[s].get(key) not in (None, "")]
+
+
+def more_claim(rows, claim, a, b, key, what, fewer=False):
+    """Claim: key is larger in run a than in run b of the same seed (smaller with fewer=True)."""
+    p = paired(rows, a, b, key)
+    la, lb = f"χ = {a[0]}, γ = {a[1]}", f"χ = {b[0]}, γ = {b[1]}"
+    if a[0] == b[0]:
+        la, lb = f"γ = {a[1]}", f"γ = {b[1]}"
+    elif a[1] == b[1]:
+        la, lb = f"χ = {a[0]}", f"χ = {b[0]}"
+    measured = (f"{what}: {la} {fmt([x for x, _ in p])} ({_each([x for x, _ in p])}), "
+                f"{lb} {fmt([y for _, y in p])} ({_each([y for _, y in p])})") if p else "not run"
+    holds = [(x < y) if fewer else (x > y) for x, y in p]
+    rev = [(x > y) if fewer else (x < y) for x, y in p]
+    return (claim, measured, len(p), f"{what} at {la} {'<' if fewer else '>'} at {lb} (same seed)", judge(holds, rev))
+
+
+def ratio_claim(rows):
+    """Fig 5: the thick (chi 0.1, gamma 1) over thin (chi 0.01, gamma 100) median protrusion diameter ~ 1.8."""
+    p = [(x, y) for x, y in paired(rows, ("0.01", "100"), ("0.1", "1"), "median_diameter") if x > 0]
+    r = [y / x for x, y in p]
+    lo, hi = 1.8 / 1.2, 1.8 * 1.2
+    measured = f"ratio {fmt(r)} ({_each(r)})" if r else "not run"
+    if len(r) >= 2:
+        m, h = interval(r)
+        measured += f"; 1.8 {'inside' if m - h <= 1.8 <= m + h else 'outside'} the interval"
+    return ("thick tubes ≈ 1.8 × as wide as thin ones (median protrusion diameter, χ = 0.1, γ = 1 over "
+            "χ = 0.01, γ = 100)", measured, len(r), f"ratio in {lo:.2f} … {hi:.2f} (1.8 ± 20 %)",
+            judge([lo <= x <= hi for x in r], [x < 1 for x in r]))
+
+
+def table(claims):
+    lines = list(HEADER)
+    for c in claims:
+        lines.append("| " + " | ".join(str(x) for x in c) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def fig5(rows):
+    return table([class_claim(rows, "0.01", "100", "thin_tube"), class_claim(rows, "0.1", "1", "thick_tube"),
+                  ratio_claim(rows)])
+
+
+def fig6(rows):
+    a, b = ("0.01", "0.01"), ("0.01", "1")
+    return table([
+        class_claim(rows, "0.01", "0.01", "protrusion"),
+        more_claim(rows, "slow reactions (γ = 0.01) split the protrusions' heads more than γ = 1 (χ = 0.01)",
+                   a, b, "head_splits", "heads that split"),
+        more_claim(rows, "slow reactions (γ = 0.01) give more branched protrusions than γ = 1 (χ = 0.01, at the stop)",
+                   a, b, "branched", "branched protrusions"),
+    ])
+
+
+def fig7(rows):
+    a, b = ("0.1", "100"), ("0.1", "1")
+    return table([
+        class_claim(rows, "0.1", "100", "undulation"),
+        more_claim(rows, "at γ = 100 the activator domains move over the tissue faster than at γ = 1 (χ = 0.1)",
+                   a, b, "spot_speed_tissue", "domain speed over the tissue (L/T)"),
+        more_claim(rows, "fast reactions (γ = 100) give low bulges instead of the tall protrusions of γ = 1 (χ = 0.1)",
+                   a, b, "max_length", "longest protrusion", fewer=True),
+    ])
+
+
+def fig8(rows, paper):
+    claims = [class_claim(rows, chi, g, cls) for (chi, g), cls in
+              sorted(paper.items(), key=lambda x: (-float(x[0][0]), float(x[0][1])))]
+    for lo, hi in (("0.001", "0.01"), ("0.01", "0.1")):
+        for g in ("0.01", "1", "100"):
+            claims.append(more_claim(rows, f"the structures grow with χ ({lo} → {hi}, γ = {g})", (hi, g), (lo, g),
+                                     "median_diameter", "median protrusion diameter"))
+    return table(claims)
