@@ -89,7 +89,9 @@ def grid_points(figures):
     pts = {}
     for r in rows_of(os.path.join(figures, "fig8", "replicates.csv")):
         if (x := num(r.get("cpu_s"))) is not None:
-            p = pts.setdefault((r["chi"], r["gamma"]), {"cpu": [], "t": [], "resumed": 0, "failed": []})
+            p = pts.setdefault((r["chi"], r["gamma"]), {"cpu": [], "t": [], "resumed": 0, "failed": [], "chem": {}})
+            if r.get("integrator"):  # the chemistry setting the run's scene.toml recorded
+                p["chem"][r["integrator"]] = p["chem"].get(r["integrator"], 0) + 1
             if r.get("status") != "ok":
                 p["failed"].append(x)
                 continue
@@ -130,7 +132,9 @@ def table(figures):
             notes = ", ".join(x for x in (f"{len(p['failed'])} stopped by a guard (CPU {failed} s, not in the mean)"
                                           if p["failed"] else "",
                                           f"{p['resumed']} resumed (CPU of the last process only)"
-                                          if p["resumed"] else "") if x)
+                                          if p["resumed"] else "",
+                                          "chemistry " + ", ".join(f"{k} ×{n}" for k, n in sorted(p["chem"].items()))
+                                          if len(p.get("chem", {})) > 1 else "") if x)
             cpu = f"{fmt_s(statistics.fmean(c))} ({fmt_s(min(c))}–{fmt_s(max(c))})" if c else ""
             lines.append(f"| {chi} | {gamma} | {len(c)} ok | {cpu} | {ts} | {notes} |")
         done = {k for k in pts}
@@ -141,8 +145,10 @@ def table(figures):
             lines.append("Not in replicates.csv yet: " + "; ".join(missing) + ".")
         runs = [x for p in pts.values() for x in p["cpu"]] or [0.0]
         lines.append("")
-        lines.append(f"On a cluster with one run per core the grid's wall time is its longest run: "
-                     f"{fmt_s(max(runs))} s so far (of the runs above).")
+        pats = [x for r in rows_of(os.path.join(figures, "fig8", "replicates.csv"))
+                if (x := num(r.get("cpu_s_pattern"))) is not None] or [0.0]
+        lines.append(f"On a cluster with one run per core the grid's wall time is its longest pattern and its "
+                     f"longest growth run: {fmt_s(max(pats) + max(runs))} s so far (of the runs above).")
     return "\n".join(lines) + "\n"
 
 
