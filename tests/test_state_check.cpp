@@ -35,7 +35,7 @@ TEST(StateCheck, ValidTissuePassesAndChecksTheMovedCells) {
   Tissue t = Tissue::from_polys(build_aggregate(60, 3));
   run::StateCheck sc(std::nullopt);
   sc.initial(t, 0.0);
-  // nothing moved: the k "moved most" cells only
+  // nothing moved: the k "moved most" cells (ties by index: 0..k-1) and the round-robin slice (the same)
   EXPECT_EQ(static_cast<int>(sc.cells_to_check(t).size()), run::StateCheck::moved_most_count(60));
   // one vertex moved far: every cell holding it is among the checked cells
   const int v = t.topo.cellv_idx[t.topo.cellv_ptr[17]];
@@ -51,6 +51,29 @@ TEST(StateCheck, ValidTissuePassesAndChecksTheMovedCells) {
   EXPECT_FALSE(sc.after_step(t, 0.10, true, ops));
   EXPECT_EQ(sc.stats().full_checks, 2);  // initial + one full
   EXPECT_EQ(sc.stats().step_checks, 1);
+}
+
+// A cell that does not move while the cells around it do is still checked between outputs: the
+// round-robin slice reaches it within ceil(cells / k) steps (before, only the k that moved most
+// since the last step were checked, so a slowly moving cell could sit invalid until the next output).
+TEST(StateCheck, ACellThatHardlyMovesIsCheckedWithinOneRound) {
+  Tissue t = Tissue::from_polys(build_aggregate(60, 3));
+  run::StateCheck sc(std::nullopt);
+  sc.initial(t, 0.0);
+  const int still = 30, nc = t.topo.num_cells, k = run::StateCheck::moved_most_count(nc);
+  std::vector<char> fixed(t.X.cols(), 0);
+  for (int q = t.topo.cellv_ptr[still]; q < t.topo.cellv_ptr[still + 1]; ++q) fixed[t.topo.cellv_idx[q]] = 1;
+  topo::OpStats ops;
+  int first = -1;
+  for (int step = 0; step < (nc + k - 1) / k && first < 0; ++step) {
+    for (int v = 0; v < t.X.cols(); ++v)
+      if (!fixed[v]) t.X.col(v) += Vec3(1e-3, 0, 0);
+    const std::vector<int> cells = sc.cells_to_check(t);
+    if (std::binary_search(cells.begin(), cells.end(), still)) first = step;
+    EXPECT_FALSE(sc.after_step(t, 0.05 * (step + 1), false, ops));
+  }
+  EXPECT_GE(first, 0) << "cell " << still << " was not checked in " << (nc + k - 1) / k << " steps";
+  EXPECT_GT(first, 0);  // not at once: more than k cells moved more, and 30 is past the first slice
 }
 
 TEST(StateCheck, TopologyChangesAreChecked) {

@@ -68,6 +68,8 @@ def table(figures_dir):
         n = {k: 0 for k in KINDS}
         for rel in files:
             path = os.path.join(figures_dir, rel)
+            if not os.path.exists(path):  # a partial copy of figures/ (the grid's smoke test): no claims there
+                continue
             for claim, v in claims_of(path):
                 try:
                     n[kind(v)] += 1

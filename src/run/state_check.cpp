@@ -59,12 +59,15 @@ void StateCheck::remember(const Tissue& T) {
   cellv_idx_ = T.topo.cellv_idx;
 }
 
-std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
+std::vector<int> StateCheck::cells_to_check(const Tissue& T) const { return select(T, nullptr); }
+
+std::vector<int> StateCheck::select(const Tissue& T, std::vector<double>* moved_now) const {
   const Compiled& c = T.topo;
   const int nc = c.num_cells;
   const int old_nc = static_cast<int>(cellv_ptr_.size()) - 1;
   std::vector<int> out;
-  std::vector<std::pair<double, int>> moved;  // (largest vertex displacement, cell)
+  std::vector<std::pair<double, int>> moved;  // (displacement since the cell's last check, cell)
+  if (moved_now) moved_now->assign(nc, 0.0);
   for (int j = 0; j < nc; ++j) {
     const int b = c.cellv_ptr[j], e = c.cellv_ptr[j + 1];
     bool same =
@@ -79,15 +82,24 @@ std::vector<int> StateCheck::cells_to_check(const Tissue& T) const {
       const int v = c.cellv_idx[q];
       d = std::max(d, (T.X.col(v) - X_.col(v)).squaredNorm());
     }
-    moved.emplace_back(d, j);
+    d = std::sqrt(d);
+    if (moved_now) (*moved_now)[j] = d;
+    moved.emplace_back(d + (j < static_cast<int>(drift_.size()) ? drift_[j] : 0.0), j);
   }
   const int k = std::min(static_cast<int>(moved.size()), moved_most_count(nc));
   std::partial_sort(moved.begin(), moved.begin() + k, moved.end(),
-                    [](auto& a, auto& b) { return a.first > b.first; });
+                    [](auto& a, auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
   for (int i = 0; i < k; ++i) out.push_back(moved[i].second);
+  // the round-robin slice: every cell is checked at least once every ceil(cells / k) steps
+  for (int i = 0; i < moved_most_count(nc) && nc > 0; ++i) out.push_back((rr_ + i) % nc);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
+}
+
+void StateCheck::reset_schedule(int num_cells) {
+  drift_.assign(num_cells, 0.0);
+  rr_ = 0;
 }
 
 void StateCheck::initial(const Tissue& T, double t) {
@@ -102,6 +114,7 @@ void StateCheck::initial(const Tissue& T, double t) {
                           " (turingvertex check shows every problem)");
   check_vertex_stars(T, t, "the starting tissue");
   remember(T);
+  reset_schedule(T.topo.num_cells);
 }
 
 namespace {
@@ -215,6 +228,7 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
   Timer tm{full ? stats_.full_cpu_s : stats_.step_cpu_s};
   const Geometry* g = nullptr;
   std::vector<int> cells;
+  std::vector<double> moved_now;
   ValidityReport r;
   if (full) {
     g = &T.geometry();
@@ -224,7 +238,7 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
     r = check_geometry(T.topo, T.X, *g);
   } else {
     ++stats_.step_checks;
-    cells = cells_to_check(T);
+    cells = select(T, &moved_now);
     stats_.cells_checked += static_cast<long>(cells.size());
     for (int j = 0; j < T.X.cols(); ++j)
       if (!T.X.col(j).allFinite())
@@ -263,6 +277,20 @@ bool StateCheck::after_step(Tissue& T, double t, bool full, topo::OpStats& ops) 
     }
   }
   remember(T);
+  // The schedule of the checks between outputs: a full check starts it afresh (so a run continued
+  // from an output's checkpoint checks the same cells as the unbroken run); otherwise each cell's
+  // displacement since its last check grows by this step's, the checked cells' restarts from 0,
+  // and the round-robin slice moves on.
+  const int nc = T.topo.num_cells;
+  if (full || changed) {
+    reset_schedule(nc);
+  } else {
+    drift_.resize(nc, 0.0);
+    for (int j = 0; j < nc; ++j) drift_[j] += j < static_cast<int>(moved_now.size()) ? moved_now[j] : 0.0;
+    for (int j : cells)
+      if (j < nc) drift_[j] = 0.0;
+    rr_ = nc > 0 ? (rr_ + moved_most_count(nc)) % nc : 0;
+  }
   return changed;
 }
 

@@ -4,11 +4,14 @@
 //   `check` (tv::check_geometry: finite coordinates, no degenerate face, every cell's volume
 //   and fan tetrahedra positive, exact predicates).
 // - Between outputs, after every coupling step (run.dt), the cells that changed topology
-//   since the last check (their vertex list differs, or they are new) and the K cells whose
-//   vertices moved most since the last check (largest single-vertex displacement;
-//   K = max(8, ceil(2 % of the cells))) get the same per-cell tests. This is cheap (a copy of
-//   X and of the cell->vertex lists per step) and catches a failure at the step it happens
-//   instead of at the next output.
+//   since the last step (their vertex list differs, or they are new), the K cells whose
+//   vertices moved most since the cell was last checked (the sum over the steps since then of
+//   its largest single-vertex displacement per step; K = max(8, ceil(2 % of the cells))) and a
+//   round-robin slice of K more get the same per-cell tests. So a cell that hardly moves is
+//   still checked at least every ceil(cells / K) steps (50 steps, 2.5 T at run.dt = 0.05), not
+//   only at the next output. This is cheap (a copy of X and of the cell->vertex lists per step)
+//   and catches a failure near the step it happens instead of at the next output. A full check
+//   (an output) or a repair starts the schedule afresh.
 // - A failing cell is repaired when the cause is a short edge or triangle that reconnection
 //   can take: each edge of the cell shorter than the reconnection threshold Δl_th gets I→H,
 //   each triangle of the cell with all edges shorter gets H→I (the operations check their own
@@ -56,19 +59,23 @@ class StateCheck {
   // One JSON object with the stats (for summary.json).
   std::string json() const;
 
-  // The cells to check between outputs (exposed for the tests): changed topology since the
-  // snapshot, plus the k that moved most. Sorted, distinct.
+  // The cells the next step's check takes (exposed for the tests): changed topology since the
+  // snapshot, the k that moved most since their last check, the round-robin slice. Sorted, distinct.
   std::vector<int> cells_to_check(const Tissue& T) const;
   static int moved_most_count(int num_cells);
 
  private:
   void remember(const Tissue& T);
+  std::vector<int> select(const Tissue& T, std::vector<double>* moved_now) const;
+  void reset_schedule(int num_cells);
   bool repair_cell(Tissue& T, int cell, topo::OpStats& ops);
   std::optional<topo::ReconnectionParams> repair_;
   StateCheckStats stats_;
   Positions X_;                             // positions at the last check
   std::vector<int> cellv_ptr_, cellv_idx_;  // cell -> vertices at the last check
   Geometry local_;                          // the checked cells' geometry after a topology change
+  std::vector<double> drift_;               // per cell: displacement since it was last checked
+  int rr_ = 0;                              // the round-robin slice's first cell
 };
 
 }  // namespace tv::run
