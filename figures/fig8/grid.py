@@ -150,8 +150,13 @@ def grow_sets(a, chi, gamma, seed, checkpoint):
 
 
 def pattern(a, chi, seed):
+    d = pattern_dir(a, chi, seed)
+    os.makedirs(os.path.dirname(d), exist_ok=True)
     try:
-        return run(a.bin, "pattern.toml", pattern_dir(a, chi, seed), pattern_sets(a, chi, seed))
+        # one call at a time runs a pattern; a parallel call that needs it waits, then finds it done
+        with open(d + ".lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            return run(a.bin, "pattern.toml", d, pattern_sets(a, chi, seed))
     except RuntimeError as e:  # no summary.json (the binary refused to start): the other runs go on
         print(e, file=sys.stderr)
         return {"status": "failed", "cpu_s": 0.0}
