@@ -725,6 +725,10 @@ def write_tables(rows, md_root, sens):
     plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
     import verdicts  # figures/tools: the per-figure verdict table follows the claims
     verdicts.write(os.path.join(md_root, "figures"))
+    import costs  # figures/tools: and figures/README.md's cost table the CPU columns
+    readme = os.path.join(md_root, "figures", "README.md")
+    if os.path.exists(readme):  # (not in a partial copy of figures/, the smoke test's)
+        write_between_markers(readme, costs.BEGIN, costs.END, costs.table(os.path.join(md_root, "figures")))
 
 
 def plot(rows, path):
