@@ -561,8 +561,19 @@ class Claims(unittest.TestCase):
         rows += [self.row("0.1", "1", 1, "thick_tube", median_diameter=7.2),   # 1.8
                  self.row("0.1", "1", 2, "thick_tube", median_diameter=9.0)]   # 2.25 > 1.8 * 1.2
         c = claims.ratio_claim(rows)
-        self.assertEqual((c[2], c[4]), (2, "partly (1/2)"))
+        self.assertEqual(c[2], 2)
         self.assertIn("1.8, 2.25", c[1])
+        # mean 2.025, half-width 12.71 * 0.318 / sqrt(2) = 2.86: overlaps 1.44 .. 2.16
+        self.assertTrue(c[4].startswith("partly: overlaps 1.8 ± 20 %"), c[4])
+        # half-width 4.30 * sd / sqrt(3): 0.124 (1.68 .. 1.92), 0.248 (1.75 .. 2.25 reaches past 2.16), 0.124
+        self.assertEqual(claims.ratio_verdict([1.75, 1.8, 1.85]),
+                         "reproduced within 20 % (interval 1.68 … 1.92, 1.8 inside it)")
+        self.assertTrue(claims.ratio_verdict([1.9, 2.0, 2.1]).startswith("partly"))
+        self.assertEqual(claims.ratio_verdict([1.95, 2.0, 2.05]),
+                         "reproduced within 20 % (interval 1.88 … 2.12, 1.8 outside it)")
+        self.assertTrue(claims.ratio_verdict([2.5, 2.6, 2.7]).startswith("not ("))
+        self.assertTrue(claims.ratio_verdict([0.5, 0.6, 0.55]).startswith("contradicts"))
+        self.assertTrue(claims.ratio_verdict([2.0]).startswith("not yet judged"))
 
 
 class Tables(unittest.TestCase):

@@ -71,18 +71,33 @@ def more_claim(rows, claim, a, b, key, what, fewer=False):
     return (claim, measured, len(p), f"{what} at {la} {'<' if fewer else '>'} at {lb} (same seed)", judge(holds, rev))
 
 
+RATIO, RATIO_TOL = 1.8, 0.2  # the paper's "about 1.8" (its chi^(1/4) estimate 1.78), read as 1.8 +- 20 %
+
+
+def ratio_verdict(r):
+    """Fig 5's ratio over seeds: reproduced when its 95 % interval lies inside 1.8 +- 20 %, partly when the
+    two overlap, not when they do not (contradicts when the interval lies below 1: the thick ones thinner)."""
+    lo, hi = RATIO * (1 - RATIO_TOL), RATIO * (1 + RATIO_TOL)
+    if len(r) < 2:
+        return f"not yet judged ({len(r)} seed{'s' if len(r) != 1 else ''})"
+    m, h = interval(r)
+    where = f"interval {m - h:.2f} … {m + h:.2f}, 1.8 {'inside' if m - h <= RATIO <= m + h else 'outside'} it"
+    if lo <= m - h and m + h <= hi:
+        return f"reproduced within 20 % ({where})"
+    if m - h <= hi and m + h >= lo:
+        return f"partly: overlaps 1.8 ± 20 % ({where})"
+    return f"contradicts ({where})" if m + h < 1 else f"not ({where})"
+
+
 def ratio_claim(rows):
     """Fig 5: the thick (chi 0.1, gamma 1) over thin (chi 0.01, gamma 100) median protrusion diameter ~ 1.8."""
     p = [(x, y) for x, y in paired(rows, ("0.01", "100"), ("0.1", "1"), "median_diameter") if x > 0]
     r = [y / x for x, y in p]
-    lo, hi = 1.8 / 1.2, 1.8 * 1.2
     measured = f"ratio {fmt(r)} ({_each(r)})" if r else "not run"
-    if len(r) >= 2:
-        m, h = interval(r)
-        measured += f"; 1.8 {'inside' if m - h <= 1.8 <= m + h else 'outside'} the interval"
     return ("thick tubes ≈ 1.8 × as wide as thin ones (median protrusion diameter, χ = 0.1, γ = 1 over "
-            "χ = 0.01, γ = 100)", measured, len(r), f"ratio in {lo:.2f} … {hi:.2f} (1.8 ± 20 %)",
-            judge([lo <= x <= hi for x in r], [x < 1 for x in r]))
+            "χ = 0.01, γ = 100, same seed)", measured, len(r),
+            f"the ratio's 95 % interval over seeds inside {RATIO * (1 - RATIO_TOL):.2f} … {RATIO * (1 + RATIO_TOL):.2f} "
+            "(1.8 ± 20 %)", ratio_verdict(r))
 
 
 def table(claims):

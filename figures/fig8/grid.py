@@ -568,12 +568,7 @@ def ratio_table(rows):
         lines.append(f"| {what} | {len(p)} | {fmt([x[0] for x in p])} | {fmt([x[1] for x in p])} | "
                      f"{fmt([x[2] for x in p])}{' (' + each + ')' if p else ''} | ≈ 1.8 |")
     ratios = [x[2] for x in paired_ratios(rows, "median_diameter")]
-    verdict = "not yet judged (fewer than 2 paired seeds)"
-    if len(ratios) >= 2:
-        m, h = interval(ratios)
-        verdict = ("reproduced: 1.8 lies in the interval of the median-diameter ratio" if m - h <= 1.8 <= m + h else
-                   f"not: the median-diameter ratio's interval {m - h:.2f} … {m + h:.2f} excludes 1.8")
-    lines += ["", f"Verdict: {verdict}."]
+    lines += ["", f"Verdict (on the median-diameter ratio, the rule of `claims.py`): {claims.ratio_verdict(ratios)}."]
     return "\n".join(lines) + "\n"
 
 
