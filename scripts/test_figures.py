@@ -400,7 +400,7 @@ class GridSmoke(unittest.TestCase):
                 doc = f.read()
             self.assertIn(f"| 0.01 | not run | {r['class']} (agree 1/1: {r['class']}); paper: thin_tube", doc)
             with open(os.path.join(tmp, "figures", "fig5", "results.md")) as f:
-                self.assertIn("fewer than 2 paired seeds", f.read())
+                self.assertIn("not yet judged (0 seeds)", f.read())
             self.assertTrue(os.path.getsize(os.path.join(tmp, "figures", "fig8", "grid_classes.png")) > 1000)
             self.check_variant(cmd, tmp, out, csv_path, r)
         finally:

@@ -524,6 +524,10 @@ def diagram(rows):
         lines.append(f"| {chi} | " + " | ".join(cells) + " |")
     lines += ["", "(*: the run reached `--t-max` before the stop size, so its class is of a smaller tissue; "
               "failed: the run did not end ok. Agreement: seeds with the most common class, failed runs left out.)"]
+    want = range(1, max([3] + [int(r["seed"]) for r in rows]) + 1)
+    missing = [f"χ {chi}, γ {g}: seed{'s' if len(m) > 1 else ''} {', '.join(map(str, m))}" for chi in CHIS for g in GAMMAS
+               if (m := [k for k in want if k not in {int(r["seed"]) for r in at(rows, chi, g)}])]
+    lines += ["", "Not run yet: " + ("; ".join(missing) if missing else "none") + "."]
     return "\n".join(lines) + "\n"
 
 
