@@ -575,6 +575,30 @@ class Claims(unittest.TestCase):
         self.assertTrue(claims.ratio_verdict([0.5, 0.6, 0.55]).startswith("contradicts"))
         self.assertTrue(claims.ratio_verdict([2.0]).startswith("not yet judged"))
 
+    def test_structures_grow_with_chi_at_equal_size(self):
+        # chi 0.001 at gamma 1 ends at --t-max short of the stop size in every seed: without matched runs the
+        # claim has no pair; with chi 0.01 runs stopped at about that size (matched), it is judged on those
+        paper = {("0.01", "1"): "thin_tube"}
+        short = [{**self.row("0.001", "1", s, "protrusion", median_diameter=d, cells=c, t_stop=1000), "reached": "0"}
+                 for s, d, c in ((1, 4.1, 2878), (2, 3.9, 2935))]
+        full = [self.row("0.01", "1", s, "thin_tube", median_diameter=4.0, stop_cells=4000) for s in (1, 2)]
+        name = "the structures grow with χ (0.001 → 0.01, γ = 1)"
+
+        def claim(text):
+            return next(line for line in text.splitlines() if name in line).split(" | ")
+
+        self.assertTrue(claim(claims.fig8(short + full, paper))[-1].startswith("not yet judged (0/0)"))
+        matched = [self.row("0.01", "1", s, "thin_tube", median_diameter=d, stop_cells=2850) for s, d in
+                   ((1, 4.5), (2, 3.5))]
+        c = claim(claims.fig8(short + full, paper, matched))
+        self.assertIn("at ~2850 cells", c[0])
+        self.assertIn("2878–2935 cells", c[0])
+        self.assertIn("χ = 0.01 4 ± 6.4 (4.5, 3.5)", c[1])  # 12.71 * 0.707 / sqrt(2) = 6.35, to 2 digits
+        self.assertEqual(c[-1].rstrip(" |"), "partly (1/2)")  # seed 1: 4.5 > 4.1; seed 2: 3.5 < 3.9
+        # once a chi 0.001 run of that gamma reached the stop size, the claim is at the stop size again
+        reached = short + [self.row("0.001", "1", 3, "protrusion", median_diameter=5.0)] + full
+        self.assertNotIn("cells (the", claim(claims.fig8(reached, paper, matched))[0])
+
 
 class Tables(unittest.TestCase):
     def test_verdicts_collects_every_claims_table(self):

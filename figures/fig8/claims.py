@@ -49,16 +49,24 @@ def class_claim(rows, chi, gamma, paper):
             f"class = {paper}", judge([c == paper for c in cls]))
 
 
-def paired(rows, a, b, key):
-    """[(value of run a, value of run b)] per seed where both reached the stop size; a, b = (chi, gamma)."""
-    da, db = _done(rows, *a), _done(rows, *b)
+def _short(rows, chi, gamma):
+    """Per seed: the runs that ended ok at --t-max short of the stop size (their class is of a smaller tissue)."""
+    return {int(r["seed"]): r for r in rows if r["chi"] == chi and r["gamma"] == gamma and r.get("status") == "ok"
+            and not int(r.get("reached") or 0) and r.get("class")}
+
+
+def paired(rows, a, b, key, rows_b=None, done_b=None):
+    """[(value of run a, value of run b)] per seed where both reached the stop size; a, b = (chi, gamma).
+    rows_b / done_b: where run b comes from and which of its runs count (default: rows, _done)."""
+    da, db = _done(rows, *a), (done_b or _done)(rows if rows_b is None else rows_b, *b)
     return [(float(da[s][key]), float(db[s][key])) for s in sorted(set(da) & set(db))
             if da[s].get(key) not in (None, "") and db[s].get(key) not in (None, "")]
 
 
-def more_claim(rows, claim, a, b, key, what, fewer=False):
-    """Claim: key is larger in run a than in run b of the same seed (smaller with fewer=True)."""
-    p = paired(rows, a, b, key)
+def more_claim(rows, claim, a, b, key, what, fewer=False, rows_a=None, rows_b=None, done_b=None):
+    """Claim: key is larger in run a than in run b of the same seed (smaller with fewer=True). rows_a: where
+    run a comes from (default rows); rows_b, done_b: see paired."""
+    p = paired(rows if rows_a is None else rows_a, a, b, key, rows if rows_b is None else rows_b, done_b)
     la, lb = f"χ = {a[0]}, γ = {a[1]}", f"χ = {b[0]}, γ = {b[1]}"
     if a[0] == b[0]:
         la, lb = f"γ = {a[1]}", f"γ = {b[1]}"
@@ -134,11 +142,33 @@ def fig7(rows):
     ])
 
 
-def fig8(rows, paper):
+def matched_stop(rows, matched, chi, gamma):
+    """The stop size of the matched runs (figures/fig8/matched/replicates.csv: the χ = 0.01 runs stopped at
+    about the size where the χ = 0.001 runs of this γ ended at --t-max), when every such χ = 0.001 run is
+    short of the stop size and the matched runs exist; else None."""
+    if not matched or _done(rows, "0.001", gamma) or not _short(rows, "0.001", gamma):
+        return None
+    stops = sorted({r["stop_cells"] for r in matched if r["chi"] == chi and r["gamma"] == gamma})
+    return stops[0] if len(stops) == 1 else None
+
+
+def fig8(rows, paper, matched=()):
+    """matched: rows of the χ = 0.01 runs stopped early, to compare with χ = 0.001 runs that ended short of
+    the stop size at about equal cell count (the paper's comparison is at equal size, not at equal time)."""
     claims = [class_claim(rows, chi, g, cls) for (chi, g), cls in
               sorted(paper.items(), key=lambda x: (-float(x[0][0]), float(x[0][1])))]
     for lo, hi in (("0.001", "0.01"), ("0.01", "0.1")):
         for g in ("0.01", "1", "100"):
-            claims.append(more_claim(rows, f"the structures grow with χ ({lo} → {hi}, γ = {g})", (hi, g), (lo, g),
-                                     "median_diameter", "median protrusion diameter"))
+            name = f"the structures grow with χ ({lo} → {hi}, γ = {g})"
+            stop = matched_stop(rows, matched, hi, g) if lo == "0.001" else None
+            if stop is None:
+                claims.append(more_claim(rows, name, (hi, g), (lo, g), "median_diameter", "median protrusion diameter"))
+                continue
+            short = _short(rows, lo, g)
+            cells = [int(r["cells"]) for r in short.values()]
+            claims.append(more_claim(
+                rows, f"{name}: at ~{stop} cells (the χ = {lo} runs end at t = "
+                      f"{'/'.join(sorted({r['t_stop'] for r in short.values()}))} with {min(cells)}–{max(cells)} cells; "
+                      f"χ = {hi} stopped at {stop}, figures/fig8/matched/)",
+                (hi, g), (lo, g), "median_diameter", "median protrusion diameter", rows_a=list(matched), done_b=_short))
     return table(claims)

@@ -711,10 +711,17 @@ def write_tables(rows, md_root, sens):
            "size): the rule is applied to each seed (a comparison: to the two runs of the same seed); reproduced = "
            "in every seed (≥ 2 seeds), partly = in some, not = in none, contradicts = in none and the opposite in "
            "every seed.\n\n")
+    # the chi = 0.01 runs stopped at the size where the chi = 0.001 runs ended at --t-max (equal-size comparison)
+    matched = read_rows(os.path.join(md_root, "figures", "fig8", "matched", "replicates.csv"))
+    why8 = why
+    if matched:
+        why8 += ("Where every χ = 0.001 run of a γ ended at `--t-max` short of the stop size, "
+                 "\"the structures grow with χ\" compares it with the χ = 0.01 run of the same seed stopped at about "
+                 "its size (`grid.py --chi 0.01 --stop-cells N --csv figures/fig8/matched/replicates.csv`).\n\n")
     for rel, text in (("figures/fig5/results.md", claims.fig5(rows)), ("figures/fig6/results.md", claims.fig6(rows)),
                       ("figures/fig7/results.md", claims.fig7(rows)),
-                      ("figures/fig8/results.md", claims.fig8(rows, PAPER))):
-        parts[rel + "#claims"] = ("claims", why + text)
+                      ("figures/fig8/results.md", claims.fig8(rows, PAPER, matched))):
+        parts[rel + "#claims"] = ("claims", (why8 if "fig8" in rel else why) + text)
     for rel, (name, text) in parts.items():
         rel = rel.split("#")[0]
         write_between_markers(os.path.join(md_root, rel), f"<!-- {name}: written by figures/fig8/grid.py -->",

@@ -37,6 +37,8 @@ STUDIES = [
     ("Fig 8 grid, patterns", "fig8/replicates.csv", ["cpu_s_pattern"], ["status"], "cells0",
      "chemistry only, t = 5000 (one per χ and seed, shared by the γ)"),
     ("Fig 8 grid, growth to ~4000 cells", "fig8/replicates.csv", ["cpu_s"], ["status"], "cells", "2000 cells grown"),
+    ("Fig 8 grid, χ = 0.01 to the χ = 0.001 runs' end size", "fig8/matched/replicates.csv", ["cpu_s"], ["status"],
+     "cells", "2000 cells grown (pattern as the grid's)"),
     ("Fig 8 sensitivity variants", "fig8/sensitivity.csv", ["cpu_s"], ["status"], "cells", "growth runs"),
     ("coupled study over seeds", "numerics/coupled_seeds.csv", ["cpu_s"], ["status"], "cells", "coupled, t = 50"),
 ]
@@ -148,7 +150,9 @@ def table(figures):
         pats = [x for r in rows_of(os.path.join(figures, "fig8", "replicates.csv"))
                 if (x := num(r.get("cpu_s_pattern"))) is not None] or [0.0]
         lines.append(f"On a cluster with one run per core the grid's wall time is its longest pattern and its "
-                     f"longest growth run: {fmt_s(max(pats) + max(runs))} s so far (of the runs above).")
+                     f"longest growth run: {fmt_s(max(pats) + max(runs))} s"
+                     f"{' so far (of the runs above)' if missing else ''}; on this machine's 2 cores, at least "
+                     f"{fmt_s(sum(x for p in pts.values() for x in p['cpu']) / 2)} s for the growth runs.")
     return "\n".join(lines) + "\n"
 
 
