@@ -274,7 +274,7 @@ class CoupledSeeds(unittest.TestCase):
         with open(self.md) as f:
             doc = f.read()
         self.assertTrue(doc.startswith("before\n<!-- coupled_seeds: begin") and doc.endswith("end -->\nafter\n"))
-        self.assertNotIn("old", doc)
+        self.assertNotIn("stale text", doc)
         # two finished seeds: t(1 dof) = 12.71, s.d. sqrt(2) (cells 250, 252) -> 12.71 * sqrt(2) / sqrt(2)
         row = [l for l in doc.split("\n") if l.startswith("| `production`:")][0].split(" | ")
         self.assertEqual(row[1:5], ["1/3 (seed 3: t = 12.9)", "251 ± 13 (2)", "3 ± 13 (2)", "0.3 ± 1.3 (2)"])
@@ -575,6 +575,16 @@ class Claims(unittest.TestCase):
         self.assertTrue(claims.ratio_verdict([0.5, 0.6, 0.55]).startswith("contradicts"))
         self.assertTrue(claims.ratio_verdict([2.0]).startswith("not yet judged"))
 
+    def test_class_grown_past_the_stage_is_shown_not_judged(self):
+        rows = [self.row("0.1", "1", s, "protrusion", stop_cells=4000) for s in (1, 2, 3)]
+        later = [self.row("0.1", "1", s, c, stop_cells=6000) for s, c in ((1, "thick_tube"), (2, "protrusion"))]
+        later.append({**self.row("0.1", "1", 3, "thick_tube", stop_cells=6000), "status": "failed"})  # left out
+        c = claims.class_claim(rows, "0.1", "1", "thick_tube", later)
+        self.assertEqual(c[1], "protrusion, protrusion, protrusion; grown on to 6000 cells (figures/fig8/beyond/): "
+                               "thick_tube, protrusion, 1/2 thick_tube")
+        self.assertEqual((c[2], c[4]), (3, "not (0/3)"))  # the verdict stays the one at the stop size
+        self.assertEqual(claims.class_claim(rows, "0.1", "1", "thick_tube")[1], "protrusion, protrusion, protrusion")
+
     def test_structures_grow_with_chi_at_equal_size(self):
         # chi 0.001 at gamma 1 ends at --t-max short of the stop size in every seed: without matched runs the
         # claim has no pair; with chi 0.01 runs stopped at about that size (matched), it is judged on those
@@ -601,6 +611,37 @@ class Claims(unittest.TestCase):
 
 
 class Tables(unittest.TestCase):
+    def test_other_sizes_lists_each_run_of_each_csv(self):
+        tmp = tempfile.mkdtemp(prefix="tv_test_other_sizes_")
+        try:
+            fig8 = os.path.join(tmp, "figures", "fig8")
+            os.makedirs(os.path.join(fig8, "beyond"))
+            md = os.path.join(fig8, "results.md")
+            with open(md, "w") as f:
+                f.write("no markers here\n")
+            grid.write_other_sizes(tmp)  # a file without the markers is left as it is
+            with open(md) as f:
+                self.assertEqual(f.read(), "no markers here\n")
+            with open(md, "w") as f:
+                f.write("a\n<!-- other sizes: written by figures/fig8/grid.py -->\nstale text\n<!-- end of other sizes -->\nb\n")
+            grid.write_other_sizes(tmp)
+            with open(md) as f:
+                self.assertIn("(none yet)", f.read())
+            grid.write_rows(os.path.join(fig8, "beyond", "replicates.csv"),
+                            [{"chi": "0.1", "gamma": "1", "seed": s, "stop_cells": 6000, "status": st, "cells": c,
+                              "class": "thick_tube"} for s, st, c in ((2, "failed", 5100), (1, "ok", 6001))])
+            grid.write_other_sizes(tmp)
+            with open(md) as f:
+                doc = f.read()
+            self.assertTrue(doc.startswith("a\n") and doc.endswith("<!-- end of other sizes -->\nb\n"), doc)
+            self.assertNotIn("stale text", doc)
+            self.assertIn("`figures/fig8/beyond/replicates.csv`", doc)
+            rows = [line for line in doc.splitlines() if line.startswith("| 0.1 | 1 |")]
+            self.assertEqual([r.split(" | ")[2:6] for r in rows],
+                             [["1", "6000", "ok", "6001"], ["2", "6000", "failed", "5100"]])  # sorted by seed
+        finally:
+            shutil.rmtree(tmp)
+
     def test_verdicts_collects_every_claims_table(self):
         tmp = tempfile.mkdtemp(prefix="tv_test_verdicts_")
         try:

@@ -42,11 +42,19 @@ def _each(v, n=3):
     return ", ".join(f"{x:.{n}g}" for x in v)
 
 
-def class_claim(rows, chi, gamma, paper):
+def class_claim(rows, chi, gamma, paper, later=()):
+    """later: rows of the same runs grown past the stop size (figures/fig8/beyond/), shown beside the verdict,
+    which stays the one at the stop size (the paper's stage)."""
     d = _done(rows, chi, gamma)
     cls = [d[s]["class"] for s in sorted(d)]
-    return (f"χ = {chi}, γ = {gamma}: {NAMES[paper]}", ", ".join(cls) or "not run", len(cls),
-            f"class = {paper}", judge([c == paper for c in cls]))
+    measured = ", ".join(cls) or "not run"
+    dl = _done(list(later), chi, gamma)
+    if dl:
+        stops = "/".join(sorted({dl[s]["stop_cells"] for s in dl}))
+        measured += (f"; grown on to {stops} cells (figures/fig8/beyond/): {', '.join(dl[s]['class'] for s in sorted(dl))}"
+                     f", {sum(dl[s]['class'] == paper for s in dl)}/{len(dl)} {paper}")
+    return (f"χ = {chi}, γ = {gamma}: {NAMES[paper]}", measured, len(cls), f"class = {paper}",
+            judge([c == paper for c in cls]))
 
 
 def _short(rows, chi, gamma):
@@ -115,8 +123,8 @@ def table(claims):
     return "\n".join(lines) + "\n"
 
 
-def fig5(rows):
-    return table([class_claim(rows, "0.01", "100", "thin_tube"), class_claim(rows, "0.1", "1", "thick_tube"),
+def fig5(rows, later=()):
+    return table([class_claim(rows, "0.01", "100", "thin_tube", later), class_claim(rows, "0.1", "1", "thick_tube", later),
                   ratio_claim(rows)])
 
 
@@ -152,10 +160,10 @@ def matched_stop(rows, matched, chi, gamma):
     return stops[0] if len(stops) == 1 else None
 
 
-def fig8(rows, paper, matched=()):
+def fig8(rows, paper, matched=(), later=()):
     """matched: rows of the χ = 0.01 runs stopped early, to compare with χ = 0.001 runs that ended short of
     the stop size at about equal cell count (the paper's comparison is at equal size, not at equal time)."""
-    claims = [class_claim(rows, chi, g, cls) for (chi, g), cls in
+    claims = [class_claim(rows, chi, g, cls, later) for (chi, g), cls in
               sorted(paper.items(), key=lambda x: (-float(x[0][0]), float(x[0][1])))]
     for lo, hi in (("0.001", "0.01"), ("0.01", "0.1")):
         for g in ("0.01", "1", "100"):

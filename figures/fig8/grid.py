@@ -697,6 +697,50 @@ def write_sensitivity_table(rows, sens, md_root):
     print(f"{rel}:\n{text}")
 
 
+OTHER_SIZES = [("matched", "χ = 0.01 stopped at the size where the χ = 0.001 runs end at `--t-max` (the equal-size "
+                            "comparison of the claims table)"),
+               ("beyond", "grown past the paper's stage: does the class hold later?")]
+
+
+def write_other_sizes(md_root):
+    """fig8/results.md between its "other sizes" markers: one row per run of the grid's runs to other stop sizes
+    (figures/fig8/<name>/replicates.csv, each written by a grid.py call with --stop-cells N --csv there)."""
+    path = os.path.join(md_root, "figures", "fig8", "results.md")
+    begin, end = "<!-- other sizes: written by figures/fig8/grid.py -->", "<!-- end of other sizes -->"
+    with open(path) as f:
+        if begin not in f.read():  # (a partial copy of figures/, the smoke test's)
+            return
+    cols = [("cells", "cells"), ("t_stop", "t at stop"), ("class", "class"), ("protrusions", "protrusions"),
+            ("tubes", "tubes"), ("max_length", "longest"), ("median_diameter", "median diameter"),
+            ("undulation", "undulation"), ("cpu_s", "CPU s")]
+    lines = []
+    for name, what in OTHER_SIZES:
+        rel = f"figures/fig8/{name}/replicates.csv"
+        rs = read_rows(os.path.join(md_root, rel))
+        if not rs:
+            continue
+        lines += [f"`{rel}`: {what}", "",
+                  "| χ | γ | seed | stop size | status | " + " | ".join(c[1] for c in cols) + " |",
+                  "|---|---|---|---|---|" + "---|" * len(cols)]
+        lines += [f"| {r['chi']} | {r['gamma']} | {r['seed']} | {r['stop_cells']} | {r['status']} | "
+                  + " | ".join(str(r.get(k, "")) for k, _ in cols) + " |" for r in rs]
+        lines.append("")
+        for chi in CHIS:  # per grid point: the classes per seed there, beside the paper's and the stop-size ones
+            for g in GAMMAS:
+                here = at(rs, chi, g)
+                if not here:
+                    continue
+                cls = classes_of(here)
+                mode, n = agreement(cls)
+                base = ", ".join(classes_of(at(read_rows(os.path.join(md_root, "figures", "fig8", "replicates.csv")),
+                                                chi, g))) or "not run"
+                lines.append(f"- χ = {chi}, γ = {g}, stop {'/'.join(sorted({r['stop_cells'] for r in here}))}: "
+                             f"{', '.join(cls)} (agree {n}/{len(cls)}: {mode}); at the grid's stop size: {base}; "
+                             f"paper: {PAPER.get((chi, g), 'not stated')}")
+        lines.append("")
+    write_between_markers(path, begin, end, "\n".join(lines) or "(none yet)\n")
+
+
 def write_tables(rows, md_root, sens):
     head = header(rows)
     f6, f7 = mechanism_tables(rows)
@@ -718,9 +762,10 @@ def write_tables(rows, md_root, sens):
         why8 += ("Where every χ = 0.001 run of a γ ended at `--t-max` short of the stop size, "
                  "\"the structures grow with χ\" compares it with the χ = 0.01 run of the same seed stopped at about "
                  "its size (`grid.py --chi 0.01 --stop-cells N --csv figures/fig8/matched/replicates.csv`).\n\n")
-    for rel, text in (("figures/fig5/results.md", claims.fig5(rows)), ("figures/fig6/results.md", claims.fig6(rows)),
+    later = read_rows(os.path.join(md_root, "figures", "fig8", "beyond", "replicates.csv"))  # grown past the stage
+    for rel, text in (("figures/fig5/results.md", claims.fig5(rows, later)), ("figures/fig6/results.md", claims.fig6(rows)),
                       ("figures/fig7/results.md", claims.fig7(rows)),
-                      ("figures/fig8/results.md", claims.fig8(rows, PAPER, matched))):
+                      ("figures/fig8/results.md", claims.fig8(rows, PAPER, matched, later))):
         parts[rel + "#claims"] = ("claims", (why8 if "fig8" in rel else why) + text)
     for rel, (name, text) in parts.items():
         rel = rel.split("#")[0]
@@ -728,6 +773,7 @@ def write_tables(rows, md_root, sens):
                               f"<!-- end of {name} -->", text)
         print(f"{rel}:\n{text}")
     write_sensitivity_table(rows, sens, md_root)
+    write_other_sizes(md_root)
     plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
     import verdicts  # figures/tools: the per-figure verdict table follows the claims
     verdicts.write(os.path.join(md_root, "figures"))

@@ -39,6 +39,8 @@ STUDIES = [
     ("Fig 8 grid, growth to ~4000 cells", "fig8/replicates.csv", ["cpu_s"], ["status"], "cells", "2000 cells grown"),
     ("Fig 8 grid, χ = 0.01 to the χ = 0.001 runs' end size", "fig8/matched/replicates.csv", ["cpu_s"], ["status"],
      "cells", "2000 cells grown (pattern as the grid's)"),
+    ("Fig 8 grid, past the paper's stage", "fig8/beyond/replicates.csv", ["cpu_s"], ["status"], "cells",
+     "2000 cells grown to ~6000 (pattern as the grid's)"),
     ("Fig 8 sensitivity variants", "fig8/sensitivity.csv", ["cpu_s"], ["status"], "cells", "growth runs"),
     ("coupled study over seeds", "numerics/coupled_seeds.csv", ["cpu_s"], ["status"], "cells", "coupled, t = 50"),
 ]
