@@ -274,7 +274,7 @@ class CoupledSeeds(unittest.TestCase):
         with open(self.md) as f:
             doc = f.read()
         self.assertTrue(doc.startswith("before\n<!-- coupled_seeds: begin") and doc.endswith("end -->\nafter\n"))
-        self.assertNotIn("stale text", doc)
+        self.assertNotIn("old", doc)
         # two finished seeds: t(1 dof) = 12.71, s.d. sqrt(2) (cells 250, 252) -> 12.71 * sqrt(2) / sqrt(2)
         row = [l for l in doc.split("\n") if l.startswith("| `production`:")][0].split(" | ")
         self.assertEqual(row[1:5], ["1/3 (seed 3: t = 12.9)", "251 ± 13 (2)", "3 ± 13 (2)", "0.3 ± 1.3 (2)"])
@@ -619,18 +619,18 @@ class Tables(unittest.TestCase):
             md = os.path.join(fig8, "results.md")
             with open(md, "w") as f:
                 f.write("no markers here\n")
-            grid.write_other_sizes(tmp)  # a file without the markers is left as it is
+            grid.write_other_sizes(tmp, [])  # a file without the markers is left as it is
             with open(md) as f:
                 self.assertEqual(f.read(), "no markers here\n")
             with open(md, "w") as f:
                 f.write("a\n<!-- other sizes: written by figures/fig8/grid.py -->\nstale text\n<!-- end of other sizes -->\nb\n")
-            grid.write_other_sizes(tmp)
+            grid.write_other_sizes(tmp, [])
             with open(md) as f:
                 self.assertIn("(none yet)", f.read())
             grid.write_rows(os.path.join(fig8, "beyond", "replicates.csv"),
                             [{"chi": "0.1", "gamma": "1", "seed": s, "stop_cells": 6000, "status": st, "cells": c,
                               "class": "thick_tube"} for s, st, c in ((2, "failed", 5100), (1, "ok", 6001))])
-            grid.write_other_sizes(tmp)
+            grid.write_other_sizes(tmp, [])
             with open(md) as f:
                 doc = f.read()
             self.assertTrue(doc.startswith("a\n") and doc.endswith("<!-- end of other sizes -->\nb\n"), doc)

@@ -33,9 +33,11 @@ def judge(flags, reverse=None):
     return f"partly ({k}/{n})"
 
 
-def _done(rows, chi, gamma):
+def _done(rows, chi, gamma, reached=True):
+    """Per seed: the runs that ended ok at the stop size (reached=False: at --t-max short of it, their class
+    then of a smaller tissue)."""
     return {int(r["seed"]): r for r in rows if r["chi"] == chi and r["gamma"] == gamma and r.get("status") == "ok"
-            and int(r.get("reached") or 0) and r.get("class")}
+            and bool(int(r.get("reached") or 0)) == reached and r.get("class")}
 
 
 def _each(v, n=3):
@@ -58,9 +60,7 @@ def class_claim(rows, chi, gamma, paper, later=()):
 
 
 def _short(rows, chi, gamma):
-    """Per seed: the runs that ended ok at --t-max short of the stop size (their class is of a smaller tissue)."""
-    return {int(r["seed"]): r for r in rows if r["chi"] == chi and r["gamma"] == gamma and r.get("status") == "ok"
-            and not int(r.get("reached") or 0) and r.get("class")}
+    return _done(rows, chi, gamma, reached=False)
 
 
 def paired(rows, a, b, key, rows_b=None, done_b=None):
@@ -71,10 +71,10 @@ def paired(rows, a, b, key, rows_b=None, done_b=None):
             if da[s].get(key) not in (None, "") and db[s].get(key) not in (None, "")]
 
 
-def more_claim(rows, claim, a, b, key, what, fewer=False, rows_a=None, rows_b=None, done_b=None):
+def more_claim(rows, claim, a, b, key, what, fewer=False, rows_a=None, done_b=None):
     """Claim: key is larger in run a than in run b of the same seed (smaller with fewer=True). rows_a: where
-    run a comes from (default rows); rows_b, done_b: see paired."""
-    p = paired(rows if rows_a is None else rows_a, a, b, key, rows if rows_b is None else rows_b, done_b)
+    run a comes from (default rows); done_b: which runs of b count (see paired)."""
+    p = paired(rows if rows_a is None else rows_a, a, b, key, rows, done_b)
     la, lb = f"χ = {a[0]}, γ = {a[1]}", f"χ = {b[0]}, γ = {b[1]}"
     if a[0] == b[0]:
         la, lb = f"γ = {a[1]}", f"γ = {b[1]}"

@@ -702,9 +702,10 @@ OTHER_SIZES = [("matched", "χ = 0.01 stopped at the size where the χ = 0.001 r
                ("beyond", "grown past the paper's stage: does the class hold later?")]
 
 
-def write_other_sizes(md_root):
+def write_other_sizes(md_root, rows):
     """fig8/results.md between its "other sizes" markers: one row per run of the grid's runs to other stop sizes
-    (figures/fig8/<name>/replicates.csv, each written by a grid.py call with --stop-cells N --csv there)."""
+    (figures/fig8/<name>/replicates.csv, each written by a grid.py call with --stop-cells N --csv there), per
+    grid point their classes beside those of rows (the grid's, at its stop size)."""
     path = os.path.join(md_root, "figures", "fig8", "results.md")
     begin, end = "<!-- other sizes: written by figures/fig8/grid.py -->", "<!-- end of other sizes -->"
     with open(path) as f:
@@ -732,8 +733,7 @@ def write_other_sizes(md_root):
                     continue
                 cls = classes_of(here)
                 mode, n = agreement(cls)
-                base = ", ".join(classes_of(at(read_rows(os.path.join(md_root, "figures", "fig8", "replicates.csv")),
-                                                chi, g))) or "not run"
+                base = ", ".join(classes_of(at(rows, chi, g))) or "not run"
                 lines.append(f"- χ = {chi}, γ = {g}, stop {'/'.join(sorted({r['stop_cells'] for r in here}))}: "
                              f"{', '.join(cls)} (agree {n}/{len(cls)}: {mode}); at the grid's stop size: {base}; "
                              f"paper: {PAPER.get((chi, g), 'not stated')}")
@@ -773,7 +773,7 @@ def write_tables(rows, md_root, sens):
                               f"<!-- end of {name} -->", text)
         print(f"{rel}:\n{text}")
     write_sensitivity_table(rows, sens, md_root)
-    write_other_sizes(md_root)
+    write_other_sizes(md_root, rows)
     plot(rows, os.path.join(md_root, "figures", "fig8", "grid_classes.png"))
     import verdicts  # figures/tools: the per-figure verdict table follows the claims
     verdicts.write(os.path.join(md_root, "figures"))

@@ -154,7 +154,7 @@ def table(figures):
         lines.append(f"On a cluster with one run per core the grid's wall time is its longest pattern and its "
                      f"longest growth run: {fmt_s(max(pats) + max(runs))} s"
                      f"{' so far (of the runs above)' if missing else ''}; on this machine's 2 cores, at least "
-                     f"{fmt_s(sum(x for p in pts.values() for x in p['cpu']) / 2)} s for the growth runs.")
+                     f"{fmt_s(sum(runs) / 2)} s for the growth runs.")
     return "\n".join(lines) + "\n"
 
 
