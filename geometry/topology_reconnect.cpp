@@ -287,15 +287,17 @@ std::string ih_add_triangle(const Context& ctx, const IHSite& S, const IHVertice
 }
 
 // I->H on edge (a, b). Returns "" on success, else the reason (tissue unchanged).
-std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p) {
-  IHSite S;
-  if (const std::string why = ih_site_checks(ctx, a, b, S); !why.empty()) return why;
+std::string try_edge_to_triangle_sized(Tissue& t, Context& ctx, int a, int b, const IHSite& S,
+                                      const ReconnectionParams& p) {
   // new vertices: p for each side face; reuse the ids of a and b
   PositionUndo undo{&t.X, t.X.cols(), {}};
   undo.save(a);
   undo.save(b);
   IHVertices V;
-  if (const std::string why = ih_place(t, ctx, a, b, S, p, V); !why.empty()) return why;
+  if (const std::string why = ih_place(t, ctx, a, b, S, p, V); !why.empty()) {
+    undo.restore();
+    return why;
+  }
   Patch P;
   for (int s : S.involved)
     if (!is_virtual(s)) P.cells.push_back(s);
@@ -317,6 +319,23 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
     return why;
   }
   return finish(t, ctx, P, undo, p.check_map);
+}
+
+bool why_is_geometric(const std::string& why);
+
+std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p) {
+  IHSite S;
+  if (const std::string why = ih_site_checks(ctx, a, b, S); !why.empty()) return why;
+  std::string why = try_edge_to_triangle_sized(t, ctx, a, b, S, p);
+  // Refused by the exact checks (a fan tetrahedron inverted, a face folded): the new triangle
+  // did not fit among the neighbours, as when a small face shrinks with all its edges below
+  // dl_th. Try smaller triangles (docs/topology.md, "I->H in a crowded site").
+  ReconnectionParams q = p;
+  for (int k = 0; k < 3 && why_is_geometric(why); ++k) {
+    q.new_length_factor *= 0.5;
+    why = try_edge_to_triangle_sized(t, ctx, a, b, S, q);
+  }
+  return why;
 }
 
 // The site of an H->I on triangle f = (P3[0], P3[1], P3[2]), outward from slot T, B beyond it:
