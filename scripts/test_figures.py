@@ -475,25 +475,49 @@ class Resume(unittest.TestCase):
             self.assertEqual(s["status"], "ok")
             self.assertEqual([(r["from"], r["t"]) for r in s["resumed"]], [("checkpoint_0002.tvc", 20.0)])
             self.assertFalse(os.path.exists(cut + ".resume"))
-            def tree(root):
-                return sorted(os.path.relpath(os.path.join(d, n), root) for d, _, ns in os.walk(root) for n in ns)
-            self.assertEqual(tree(cut), tree(whole))
-            for rel in tree(whole):
-                if rel == "summary.json":
-                    continue
-                with open(os.path.join(whole, rel), "rb") as f:
-                    a = f.read()
-                with open(os.path.join(cut, rel), "rb") as f:
-                    b = f.read()
-                if rel.endswith(".tvc"):
-                    a, b = (x.split(b"# resolved scene")[0] for x in (a, b))
-                if rel == "series.csv":
-                    a, b = (b"\n".join(line.rsplit(b",", 1)[0] for line in x.splitlines()) for x in (a, b))
-                self.assertEqual(a, b, rel)
+            self.assertSameFiles(cut, whole)
             before = os.path.getmtime(os.path.join(cut, "summary.json"))
             time.sleep(0.01)
             runs.run(BINARY, "default", cut, sets)  # done now: not run again
             self.assertEqual(os.path.getmtime(os.path.join(cut, "summary.json")), before)
+        finally:
+            shutil.rmtree(tmp)
+
+    def assertSameFiles(self, cut, whole, skip=("summary.json",)):
+        def tree(root):
+            return sorted(os.path.relpath(os.path.join(d, n), root) for d, _, ns in os.walk(root) for n in ns)
+        self.assertEqual(tree(cut), tree(whole))
+        for rel in tree(whole):
+            if rel in skip:
+                continue
+            with open(os.path.join(whole, rel), "rb") as f:
+                a = f.read()
+            with open(os.path.join(cut, rel), "rb") as f:
+                b = f.read()
+            if rel.endswith(".tvc"):
+                a, b = (x.split(b"# resolved scene")[0] for x in (a, b))
+            if rel == "series.csv":
+                a, b = (b"\n".join(line.rsplit(b",", 1)[0] for line in x.splitlines()) for x in (a, b))
+            self.assertEqual(a, b, rel)
+
+    def test_run_ended_at_t_end_is_extended_to_a_later_t_end(self):
+        """An ok run that ended at t_end = 20 short of its stop size, asked for t_end = 40, goes on from
+        its t = 20 checkpoint: the same files as one run to 40 (the default scene has no stop size)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_extend_")
+        try:
+            whole, short = os.path.join(tmp, "whole"), os.path.join(tmp, "short")
+            self.assertEqual(runs.run(BINARY, "default", whole, ["run.t_end=40"])["status"], "ok")
+            first = runs.run(BINARY, "default", short, ["run.t_end=20"])
+            self.assertEqual((first["status"], first["t"]), ("ok", 20))
+            self.assertEqual(runs.run(BINARY, "default", short, ["run.t_end=20"]), first)  # same t_end: done
+            s = runs.run(BINARY, "default", short, ["run.t_end=40"])
+            self.assertEqual((s["status"], s["t"], s["t_end"]), ("ok", 40, 40))
+            self.assertEqual([(r["from"], r["t"], r["extended_from"], r["cpu_s_before"]) for r in s["resumed"]],
+                             [("checkpoint_0002.tvc", 20.0, 20, first["cpu_s"])])
+            with open(os.path.join(short, "scene.toml")) as f:
+                self.assertIn("\nt_end = 40.0\n", f.read())
+            self.assertSameFiles(short, whole, skip=("summary.json", "scene.toml"))
+            self.assertEqual(runs.run(BINARY, "default", short, ["run.t_end=30"])["t"], 40)  # earlier: done
         finally:
             shutil.rmtree(tmp)
 

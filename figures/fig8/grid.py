@@ -19,7 +19,10 @@ pair of outputs in spots_over_time.csv (spots matched, their speed) beside it, t
 Resumable: a run whose summary.json says "ok" is not run again; a run killed before it finished
 (no summary.json, or "interrupted") goes on from its last checkpoint (figures/tools/runs.py;
 bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart time, and its cpu_s
-is then the last process's only); a failed run is run again. One thread per run, --jobs at once.
+is then the last process's only); a failed run is run again. Extended: an ok run that ended at an
+earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (resumed_at
+gives where; cpu_s is then the whole run's; version is the binary of the last part). One thread per
+run, --jobs at once.
 
 usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.01 1 100] [--seeds 3]
            [--cells0 2000] [--stop-cells 4000] [--t-max 1000] [--jobs 2] [--bin build/turingvertex]
@@ -188,7 +191,9 @@ def grow(a, chi, gamma, seed, ps):
 
 def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
     s = run(a.bin, "grow.toml", d, grow_sets(a, chi, gamma, seed, os.path.join(pdir, ps["last_checkpoint"])))
-    row.update({"status": s["status"], "cpu_s": round(s["cpu_s"], 1), "wall_s": round(s["wall_s"], 1),
+    # an extended run (runs.py) records the CPU of its parts before the last one
+    cpu = s["cpu_s"] + sum(r.get("cpu_s_before") or 0 for r in s.get("resumed", []))
+    row.update({"status": s["status"], "cpu_s": round(cpu, 1), "wall_s": round(s["wall_s"], 1),
                 "peak_rss_mb": round(s["peak_rss_mb"], 1), "chemistry_steps": s["chemistry_steps"],
                 "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6),
                 # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps

@@ -5,7 +5,12 @@ wrote summary.json (a session's end, SIGKILL, a reboot) or stopped by SIGINT/SIG
 "interrupted") and left a checkpoint is continued from its last checkpoint (`tissue.restart =
 "continue"`, bit-identical to an uninterrupted run) into FOLDER.resume, then merged into FOLDER: the
 later outputs moved in, series.csv cut at the checkpoint's time and the later rows appended,
-summary.json last (with "resumed": where and when). A failed run is run again from its start."""
+summary.json last (with "resumed": where and when). A failed run is run again from its start.
+
+Extended: an ok run that ended at its run.t_end without reaching its run.stop_cells, asked again
+with a later run.t_end (in sets), is continued the same way from its last checkpoint (at that
+t_end) to the new t_end; its scene.toml gets the new run.t_end and its "resumed" entry records
+"extended_from" (the old t_end) and "cpu_s_before" (the CPU of the run so far)."""
 import json
 import os
 import re
@@ -64,6 +69,9 @@ def run(binary, scene, folder, sets):
     summary.json."""
     s = summary_of(folder)
     if s is not None and s.get("status") == "ok":
+        t_end = requested_t_end(sets)
+        if extendable(folder, s, t_end):
+            return extend(binary, folder, s, t_end)
         return s
     if resumable(folder, s):
         return resume(binary, folder)
@@ -77,8 +85,52 @@ def run(binary, scene, folder, sets):
     return s
 
 
-def resume(binary, folder):
-    """Continues folder's run from its last checkpoint and merges the continuation into folder."""
+def requested_t_end(sets):
+    """The run.t_end that sets ask for (the last one), or None."""
+    found = [kv.split("=", 1)[1] for kv in sets if kv.startswith("run.t_end=")]
+    return float(found[-1]) if found else None
+
+
+def extendable(folder, s, t_end):
+    """An ok run that stopped at its t_end short of its stop size, asked for a later t_end, with
+    its last checkpoint at the time it ended."""
+    if t_end is None or s.get("stop") is not None or not s.get("last_checkpoint"):
+        return False
+    old = float(s.get("t_end", 0))
+    eps = 1e-9 * max(1.0, abs(old))
+    if not t_end > old + eps or abs(float(s.get("t", -1)) - old) > eps:
+        return False
+    ckpt = os.path.join(folder, s["last_checkpoint"])
+    return os.path.exists(ckpt) and abs(checkpoint_time(ckpt) - old) <= eps
+
+
+def set_scene_t_end(path, t_end):
+    """Rewrites run.t_end in a resolved scene.toml (the [run] table the binary wrote)."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    table, done = None, False
+    for i, line in enumerate(lines):
+        if m := re.fullmatch(r"\s*\[([^\]]+)\]\s*", line):
+            table = m.group(1).strip()
+        elif table == "run" and re.match(r"\s*t_end\s*=", line):
+            lines[i], done = f"t_end = {t_end!r}", True
+    if not done:
+        raise RuntimeError(f"{path}: no run.t_end line to extend")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, path)
+
+
+def extend(binary, folder, s, t_end):
+    """Continues an ok run that ended at its t_end on to a later t_end (see the module's doc)."""
+    set_scene_t_end(os.path.join(folder, "scene.toml"), t_end)
+    return resume(binary, folder, {"extended_from": s["t_end"], "cpu_s_before": s.get("cpu_s")})
+
+
+def resume(binary, folder, record=None):
+    """Continues folder's run from its last checkpoint and merges the continuation into folder
+    (record: more keys for its "resumed" entry)."""
     folder = os.path.normpath(folder)
     ckpt = last_checkpoint(folder)
     t0 = checkpoint_time(os.path.join(folder, ckpt))
@@ -90,15 +142,17 @@ def resume(binary, folder):
     s = summary_of(part)
     if s is None:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}, no summary.json: {r.stderr.strip()}")
-    return merge(folder, part, ckpt, t0, s)
+    return merge(folder, part, ckpt, t0, s, record)
 
 
 def _before(t, t0):
     return t <= t0 + 1e-9 * max(1.0, abs(t0))
 
 
-def merge(folder, part, ckpt, t0, s):
-    """Moves part's outputs into folder, joins the series at t0, writes summary.json last."""
+def merge(folder, part, ckpt, t0, s, record=None):
+    """Moves part's outputs into folder, joins the series at t0, writes summary.json last (its
+    "resumed" list: the folder's earlier entries, then this one)."""
+    earlier = (summary_of(folder) or {}).get("resumed", [])
     kept, wall_before = [], None
     with open(os.path.join(folder, "series.csv")) as f:
         lines = f.read().splitlines()
@@ -120,7 +174,7 @@ def merge(folder, part, ckpt, t0, s):
         f.write("\n".join([header] + kept + later[1:]) + "\n")
     os.replace(tmp, os.path.join(folder, "series.csv"))
     s = dict(s)
-    s["resumed"] = s.get("resumed", []) + [{"from": ckpt, "t": t0, "wall_s_before": wall_before}]
+    s["resumed"] = earlier + [{"from": ckpt, "t": t0, "wall_s_before": wall_before, **(record or {})}]
     tmp = os.path.join(folder, "summary.json.tmp")
     with open(tmp, "w") as f:
         json.dump(s, f, indent=1)
