@@ -32,6 +32,10 @@ struct ReconnectionParams {
   // new_length_factor * dl_th: a little above the trigger so that an operation is not undone
   // by the next pass before the mechanics moved anything (hysteresis). 1.0 is docs/model.md's value.
   double new_length_factor = 1.05;
+  // An I->H refused by the exact checks (a fan tetrahedron inverted, a face folded) is tried again
+  // with the new triangle scaled by 1/2, 1/4, ... this many times (docs/topology.md, "I->H in a
+  // crowded site"); 0: no retry.
+  int ih_shrink_tries = 3;
   // Run the full map checker (CellNetwork::check, O(map)) after every operation and undo the
   // operation when it fails. On in debug builds; the local checks always run.
   bool check_map = kCheckMapByDefault;

@@ -331,7 +331,7 @@ std::string try_edge_to_triangle(Tissue& t, Context& ctx, int a, int b, const Re
   // did not fit among the neighbours, as when a small face shrinks with all its edges below
   // dl_th. Try smaller triangles (docs/topology.md, "I->H in a crowded site").
   ReconnectionParams q = p;
-  for (int k = 0; k < 3 && why_is_geometric(why); ++k) {
+  for (int k = 0; k < p.ih_shrink_tries && why_is_geometric(why); ++k) {
     q.new_length_factor *= 0.5;
     why = try_edge_to_triangle_sized(t, ctx, a, b, S, q);
   }

@@ -244,3 +244,68 @@ TEST(ReconnectSliver, NeedleTriangleTakesTheCellDirection) {
   EXPECT_TRUE(all_valid(t));
   EXPECT_TRUE(shared_faces(t.topo, c1, c2).empty()) << "the two cells are no longer neighbours";
 }
+
+// docs/topology.md, "I->H in a crowded site": the Fig 8 grid run chi 0.001, gamma 1, seed 3 (issue
+// 13; grow.toml, --t-max 3000) stopped at t = 1507 (state check: an inverted fan tetrahedron) after
+// a burst of refused I->H. The excerpt is its state at t = 1400 (checkpoint_0140, the 39 cells within
+// two vertex rings of the site, tests/data/crowded/quad_fig8_t1400.txt): a quadrilateral face of the
+// outer surface whose four edges are all below dl_th (0.012-0.024 against 0.05). A triangle of side 1.05 dl_th around
+// its shortest edge inverts a fan tetrahedron; without the retry (ih_shrink_tries = 0) the I->H is
+// refused, and in the run the edge shrank on to 1e-4, refused at every halving. With the retry the
+// scaled triangle passes, the tissue is valid, the quadrilateral is a triangle and the new
+// triangle's longest edge is 1.05 dl_th / 2^k for k in 1..3.
+TEST(ReconnectSliver, EdgeOfASmallQuadGetsAScaledTriangle) {
+  const std::string path = std::string(TV_SOURCE_DIR) + "/tests/data/crowded/quad_fig8_t1400.txt";
+  const Tissue t0 = Tissue::from_polys(read_excerpt(path));
+  ASSERT_EQ(t0.num_cells(), 39);
+  ASSERT_TRUE(all_valid(t0));
+  tp::ReconnectionParams rp;  // dl_th 0.05 as in the run
+  rp.check_map = true;
+  int quad = -1, a = -1, b = -1;
+  for (int f = 0; f < t0.topo.num_faces; ++f) {  // a face of the tissue's outer surface
+    if (t0.topo.face_size(f) != 4) continue;
+    const int* q = t0.topo.face_vtx.data() + t0.topo.face_ptr[f];
+    double longest = 0, shortest = 1e300;
+    int sa = -1, sb = -1;
+    for (int k = 0; k < 4; ++k) {
+      const double l = (t0.X.col(q[k]) - t0.X.col(q[(k + 1) % 4])).norm();
+      longest = std::max(longest, l);
+      if (l < shortest) shortest = l, sa = q[k], sb = q[(k + 1) % 4];
+    }
+    if (longest < rp.dl_th) quad = f, a = sa, b = sb;
+  }
+  ASSERT_GE(quad, 0) << "no quadrilateral with every edge below dl_th in the excerpt";
+  // 0.0115 in the excerpt; the run tried it a few steps later, at 0.0118, then at every halving
+  EXPECT_LT((t0.X.col(a) - t0.X.col(b)).norm(), 0.25 * rp.dl_th);
+  {
+    Tissue t = t0;
+    tp::ReconnectionParams off = rp;
+    off.ih_shrink_tries = 0;
+    tp::OpStats s;
+    EXPECT_FALSE(tp::edge_to_triangle(t, a, b, off, s));
+    EXPECT_EQ(s.rejected["ih_inverted_fan_tetrahedron"], 1);
+  }
+  Tissue t = t0;
+  tp::OpStats s;
+  std::string why;
+  const bool changed = tp::edge_to_triangle(t, a, b, rp, s);
+  for (const auto& [k, n] : s.rejected) why += " " + k + " x" + std::to_string(n);
+  ASSERT_TRUE(changed) << "refused with the retry:" << why;
+  EXPECT_EQ(s.ih, 1);
+  EXPECT_TRUE(all_valid(t));
+  // the new triangle: the only triangle holding the reused ids a and b (before: none held both)
+  int tri = 0;
+  for (int g = 0; g < t.topo.num_faces; ++g) {
+    if (t.topo.face_size(g) != 3) continue;
+    const int* w = t.topo.face_vtx.data() + t.topo.face_ptr[g];
+    if (std::count(w, w + 3, a) + std::count(w, w + 3, b) != 2) continue;
+    ++tri;
+    double l = 0;
+    for (int k = 0; k < 3; ++k) l = std::max(l, (t.X.col(w[k]) - t.X.col(w[(k + 1) % 3])).norm());
+    const double k_half = std::log2(rp.new_length_factor * rp.dl_th / l);
+    EXPECT_NEAR(k_half, std::round(k_half), 1e-9) << "longest edge " << l;
+    EXPECT_GE(std::round(k_half), 1);
+    EXPECT_LE(std::round(k_half), 3);
+  }
+  EXPECT_EQ(tri, 1);
+}

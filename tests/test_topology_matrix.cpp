@@ -334,12 +334,15 @@ TEST(TopologyMatrix, PlacementRefusals) {
 }
 
 // The operations' geometric refusals: the new triangle (I->H) or the new edge (H->I) placed far
-// larger than the cells (new_length_factor huge) pokes through the neighbours.
+// larger than the cells (new_length_factor huge) pokes through the neighbours. Without the I->H
+// retry (ih_shrink_tries = 0) and with it: its smallest triangle, factor / 8, still pokes through
+// at factor 1000 (side 6.25 against the cells' 1).
 TEST(TopologyMatrix, GeometricRefusalsThroughOperations) {
   std::map<std::string, long> seen;
-  for (double factor : {4.0, 10.0, 30.0, 100.0}) {
+  for (auto [factor, tries] : {std::pair{4.0, 0}, {10.0, 0}, {30.0, 0}, {100.0, 0}, {1000.0, 3}}) {
     tp::ReconnectionParams p = checked();
     p.new_length_factor = factor;
+    p.ih_shrink_tries = tries;
     p.dl_th = 0.05;
     Tissue t = Tissue::from_polys(five_cell(0.01));
     const Snapshot s0(t);
@@ -364,6 +367,12 @@ TEST(TopologyMatrix, GeometricRefusalsThroughOperations) {
       EXPECT_TRUE(valid(u));
     }
     for (auto& [k, n] : s2.rejected) seen[k] += n;
+    if (tries > 0) {
+      EXPECT_GT(s.rejected["ih_inverted_fan_tetrahedron"] + s.rejected["ih_folded_face"] +
+                    s.rejected["ih_nonpositive_volume"],
+                0)
+          << "factor " << factor << " / 8 is still far larger than the cells";
+    }
   }
   for (auto& [k, n] : seen) std::cout << "[geometric] " << k << " " << n << "\n";
   EXPECT_GT(seen["ih_inverted_fan_tetrahedron"] + seen["ih_folded_face"] + seen["ih_nonpositive_volume"], 0);
