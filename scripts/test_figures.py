@@ -666,6 +666,23 @@ class Tables(unittest.TestCase):
         finally:
             shutil.rmtree(tmp)
 
+    def test_other_csv_without_md_root_is_refused(self):
+        """--csv elsewhere without --md-root would write the repository's tables from that CSV's rows
+        alone: refused (exit 2) before anything is written."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_md_root_")
+        try:
+            md = os.path.join(ROOT, "figures", "fig8", "results.md")
+            before = os.path.getmtime(md)
+            csv_path = os.path.join(tmp, "replicates.csv")
+            grid.write_rows(csv_path, [{"chi": "0.1", "gamma": "1", "seed": 1, "status": "ok", "cells": 4000}])
+            r = subprocess.run([sys.executable, os.path.join(ROOT, "figures", "fig8", "grid.py"), "--csv", csv_path,
+                                "--tables"], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("give --md-root", r.stderr)
+            self.assertEqual(os.path.getmtime(md), before)
+        finally:
+            shutil.rmtree(tmp)
+
     def test_verdicts_collects_every_claims_table(self):
         tmp = tempfile.mkdtemp(prefix="tv_test_verdicts_")
         try:

@@ -300,7 +300,9 @@ def parse_args():
     ap.add_argument("--bin", default=os.path.join(ROOT, "build", "turingvertex"))
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "fig8_grid"))
     ap.add_argument("--csv", default=os.path.join(HERE, "replicates.csv"))
-    ap.add_argument("--md-root", default=ROOT, help="where figures/fig5..8/results.md are (the tables)")
+    ap.add_argument("--md-root", default=None,
+                    help="where figures/fig5..8/results.md are (the tables; default the repository; "
+                         "required with a --csv other than figures/fig8/replicates.csv)")
     ap.add_argument("--tables", action="store_true", help="no runs: tables from the CSV")
     ap.add_argument("--variant", help="a sensitivity variant: its name (the runs go to OUT/variants/NAME)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -309,6 +311,13 @@ def parse_args():
     ap.add_argument("--list", "--dry-run", dest="list", action="store_true",
                     help="print the runs the command would do; run nothing")
     a = ap.parse_args()
+    if a.md_root is None:
+        if os.path.abspath(a.csv) != os.path.abspath(os.path.join(HERE, "replicates.csv")) and not a.list:
+            # the tables of the repository would be written from this CSV's rows alone
+            fail(f"--csv {a.csv}: the tables (figures/fig5..8/results.md) would be written from its rows "
+                 "alone; give --md-root DIR (a copy of the repository's figures/ there), then "
+                 "`grid.py --tables` writes the repository's tables from replicates.csv", 2)
+        a.md_root = ROOT
     if a.sensitivity_csv is None:
         a.sensitivity_csv = os.path.join(os.path.dirname(os.path.abspath(a.csv)), "sensitivity.csv")
     if a.seed_list and any(x < 1 for x in a.seed_list):
