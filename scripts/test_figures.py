@@ -527,16 +527,19 @@ class Costs(unittest.TestCase):
         tmp = tempfile.mkdtemp(prefix="tv_test_costs_")
         try:
             os.makedirs(os.path.join(tmp, "fig8"))
-            cols = ["chi", "gamma", "seed", "status", "cells", "t_stop", "cpu_s_pattern", "cpu_s", "cells0", "resumed_at"]
-            rows = [("0.1", "0.01", "1", "ok", "4001", "128.6", "40", "120", "2000", ""),
-                    ("0.1", "1", "1", "ok", "4000", "152.9", "40", "300", "2000", "100"),  # same pattern
-                    ("0.1", "0.01", "2", "failed", "2700", "90", "50", "60", "2000", "")]
+            cols = ["chi", "gamma", "seed", "status", "cells", "t_stop", "cpu_s_pattern", "cpu_s", "cells0", "resumed_at",
+                    "extended_at"]
+            rows = [("0.1", "0.01", "1", "ok", "4001", "128.6", "40", "120", "2000", "", ""),
+                    ("0.1", "1", "1", "ok", "4000", "152.9", "40", "300", "2000", "100", ""),  # same pattern
+                    ("0.1", "0.01", "2", "failed", "2700", "90", "50", "60", "2000", "", ""),
+                    ("0.001", "1", "1", "ok", "4000", "2100", "30", "2000", "2000", "", "1000")]
             with open(os.path.join(tmp, "fig8", "replicates.csv"), "w") as f:
                 f.write(",".join(cols) + "\n" + "".join(",".join(r) + "\n" for r in rows))
             text = costs.table(tmp)
-            self.assertIn("| `fig8/replicates.csv` | 2 / 2 | 2000 | 90 | 45 (40–50) |", text)  # 2 patterns
-            self.assertIn("| `fig8/replicates.csv` | 2 / 3 | 2700–4001 | 480 | 120 (60–300) |", text)
-            self.assertIn("All runs: **570 s CPU**", text)
+            self.assertIn("| `fig8/replicates.csv` | 3 / 3 | 2000 | 120 | 40 (30–50) |", text)  # 3 patterns
+            self.assertIn("| `fig8/replicates.csv` | 3 / 4 | 2700–4001 | 2 480 | 210 (60–2 000) |", text)
+            self.assertIn("All runs: **2 600 s CPU**", text)
+            self.assertIn("| 0.001 | 1 | 1 ok | 2 000 (2 000–2 000) | 2100–2100 | 1 extended from t = 1000 |", text)
             self.assertIn("| 0.1 | 0.01 | 1 ok | 120 (120–120) | 128.6–128.6 | 1 stopped by a guard (CPU 60 s", text)
             self.assertIn("| 0.1 | 1 | 1 ok | 300 (300–300) | 152.9–152.9 | 1 resumed", text)
             self.assertIn("Not in replicates.csv yet: χ 0.001, γ 0.01;", text)

@@ -20,7 +20,7 @@ Resumable: a run whose summary.json says "ok" is not run again; a run killed bef
 (no summary.json, or "interrupted") goes on from its last checkpoint (figures/tools/runs.py;
 bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart time, and its cpu_s
 is then the last process's only); a failed run is run again. Extended: an ok run that ended at an
-earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (resumed_at
+earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (extended_at
 gives where; cpu_s is then the whole run's; version is the binary of the last part). One thread per
 run, --jobs at once.
 
@@ -90,7 +90,7 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
            "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at",
-           "integrator", "version"]
+           "extended_at", "integrator", "version"]
 # Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
 # next to replicates.csv.
 TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
@@ -198,7 +198,9 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6),
                 # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps
                 # are then the last process's only
-                "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []))})
+                "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "extended_from" not in r),
+                # an ok run extended from an earlier --t-max (runs.py): cpu_s is the whole run's
+                "extended_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "extended_from" in r)})
     row.update(chemistry_of(d), version=a.version)
     if not s.get("last_checkpoint"):
         return row

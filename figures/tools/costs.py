@@ -93,7 +93,8 @@ def grid_points(figures):
     pts = {}
     for r in rows_of(os.path.join(figures, "fig8", "replicates.csv")):
         if (x := num(r.get("cpu_s"))) is not None:
-            p = pts.setdefault((r["chi"], r["gamma"]), {"cpu": [], "t": [], "resumed": 0, "failed": [], "chem": {}})
+            p = pts.setdefault((r["chi"], r["gamma"]),
+                               {"cpu": [], "t": [], "resumed": 0, "extended": [], "failed": [], "chem": {}})
             if r.get("integrator"):  # the chemistry setting the run's scene.toml recorded
                 p["chem"][r["integrator"]] = p["chem"].get(r["integrator"], 0) + 1
             if r.get("status") != "ok":
@@ -103,6 +104,8 @@ def grid_points(figures):
             if (t := num(r.get("t_stop"))) is not None:
                 p["t"].append(t)
             p["resumed"] += bool(r.get("resumed_at"))
+            if r.get("extended_at"):  # an ok run continued from an earlier t_end: its cpu_s is the whole run's
+                p["extended"].append(r["extended_at"])
     return pts
 
 
@@ -137,6 +140,8 @@ def table(figures):
                                           if p["failed"] else "",
                                           f"{p['resumed']} resumed (CPU of the last process only)"
                                           if p["resumed"] else "",
+                                          f"{len(p['extended'])} extended from t = {', '.join(sorted(set(p['extended'])))}"
+                                          if p["extended"] else "",
                                           "chemistry " + ", ".join(f"{k} ×{n}" for k, n in sorted(p["chem"].items()))
                                           if len(p.get("chem", {})) > 1 else "") if x)
             cpu = f"{fmt_s(statistics.fmean(c))} ({fmt_s(min(c))}–{fmt_s(max(c))})" if c else ""
