@@ -117,6 +117,7 @@ tv_sources(TV_SIM_SRC
     src/run/observers/checkpoint.cpp
     src/run/observers/registry.cpp
     src/run/observers/series.cpp
+    src/run/observers/topology_ops.cpp
     src/run/observers/vtu.cpp
     src/run/progress.cpp
     src/run/report.cpp

@@ -9,6 +9,7 @@
 // free faces. Each connected component of the free-face surface is one virtual cell (for a
 // connected tissue each boundary component bounds its own region of space).
 #pragma once
+#include <limits>
 #include <map>
 #include <string>
 #include <utility>
@@ -39,6 +40,19 @@ struct ReconnectionParams {
   // Run the full map checker (CellNetwork::check, O(map)) after every operation and undo the
   // operation when it fails. On in debug builds; the local checks always run.
   bool check_map = kCheckMapByDefault;
+  // Record every I->H / H->I attempt as an OpEvent in the OpStats (scene key reconnection.log,
+  // topology_ops.csv: docs/outputs.md).
+  bool log_ops = false;
+};
+
+// One reconnection attempt (ReconnectionParams::log_ops): what was tried where, and how it ended.
+struct OpEvent {
+  double t = std::numeric_limits<double>::quiet_NaN();  // model time, stamped by the caller
+  const char* op = "";  // "ih" (I->H of an edge), "sliver" (its sliver H->I), "hi" (H->I of a triangle)
+  std::string outcome;  // "ok", "deferred" or the refusal reason
+  int v[3] = {-1, -1, -1};  // vertex indices at that moment (an edge: v[0], v[1])
+  double length = 0;        // the edge's length, or the triangle's longest edge
+  Vec3 at = Vec3::Zero();   // the edge's midpoint, or the triangle's centroid
 };
 
 struct OpStats {
@@ -46,6 +60,7 @@ struct OpStats {
   long sliver = 0;  // of hi: sliver H->I of a short edge I->H refused (docs/topology.md)
   std::map<std::string, long> rejected;  // by reason
   long deferred = 0;  // candidates skipped because a neighbour changed earlier in the same pass
+  std::vector<OpEvent> events;  // with ReconnectionParams::log_ops, in the order tried
   long rejected_total() const;
   void reject(const std::string& reason) { ++rejected[reason]; }
   OpStats& operator+=(const OpStats& o);
@@ -55,6 +70,9 @@ struct OpStats {
 // shorter than dl_th (H->I). A candidate touching a cell already changed in this pass is
 // deferred to the next pass. Recompiles t when anything changed. Returns counts.
 OpStats reconnect_pass(Tissue& t, const ReconnectionParams& p);
+
+// Sets the time of the events that have none yet (NaN) to t.
+void stamp_events(OpStats& s, double t);
 
 // Reconnection between the fixed passes (docs/topology.md, "Reconnection at threshold
 // crossings"): the edges of `c` that, from X0 to X1, fell below a level of the ladder

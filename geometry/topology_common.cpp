@@ -1,5 +1,6 @@
 // Shared pieces of the topology operations: loops of a cell, vertex->face index, virtual
 // cells (surface components), the local patch check and the apply-or-undo step.
+#include <cmath>
 #include <algorithm>
 #include <numeric>
 #include <set>
@@ -25,7 +26,13 @@ OpStats& OpStats::operator+=(const OpStats& o) {
   divisions += o.divisions;
   deferred += o.deferred;
   for (const auto& [k, v] : o.rejected) rejected[k] += v;
+  events.insert(events.end(), o.events.begin(), o.events.end());
   return *this;
+}
+
+void stamp_events(OpStats& s, double t) {
+  for (OpEvent& e : s.events)
+    if (std::isnan(e.t)) e.t = t;
 }
 
 namespace detail {

@@ -578,11 +578,40 @@ std::optional<std::string> try_sliver(Tissue& t, Context& ctx, int a, int b, con
   return why;
 }
 
+// With p.log_ops: an event for the attempt on edge a-b (e: its state before the attempt).
+OpEvent edge_event(const Positions& X, int a, int b) {
+  OpEvent e;
+  e.v[0] = a, e.v[1] = b;
+  e.length = (X.col(a) - X.col(b)).norm();
+  e.at = 0.5 * (X.col(a) + X.col(b));
+  return e;
+}
+
+OpEvent triangle_event(const Compiled& c, const Positions& X, int f) {
+  OpEvent e;
+  const int* v = c.face_vtx.data() + c.face_ptr[f];
+  for (int k = 0; k < 3; ++k) {
+    e.v[k] = v[k];
+    e.length = std::max(e.length, (X.col(v[k]) - X.col(v[(k + 1) % 3])).norm());
+    e.at += X.col(v[k]) / 3.0;
+  }
+  return e;
+}
+
+void log_event(OpStats& s, const ReconnectionParams& p, OpEvent e, const char* op, const std::string& why) {
+  if (!p.log_ops) return;
+  e.op = op;
+  e.outcome = why.empty() ? "ok" : why;
+  s.events.push_back(std::move(e));
+}
+
 // I->H of a short edge, else (refused as caps_share_face or side_face_triangle: the edge is
 // the second half of a rearrangement whose first half made a triangle) its sliver H->I.
 // Counts into s; returns true when the topology changed.
 bool short_edge(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams& p, OpStats& s) {
+  const OpEvent before = p.log_ops ? edge_event(t.X, a, b) : OpEvent{};
   const std::string why = try_edge_to_triangle(t, ctx, a, b, p);
+  log_event(s, p, before, "ih", why);
   if (why.empty()) {
     ++s.ih;
     return true;
@@ -590,6 +619,7 @@ bool short_edge(Tissue& t, Context& ctx, int a, int b, const ReconnectionParams&
   if (why == "caps_share_face" || why == "side_face_triangle") {
     bool sliver = false;
     const std::optional<std::string> w2 = try_sliver(t, ctx, a, b, p, sliver);
+    if (w2) log_event(s, p, before, "sliver", *w2);
     if (w2 && w2->empty()) {
       ++s.hi;
       s.sliver += sliver;
@@ -617,7 +647,10 @@ void finish_standalone(Tissue& t) {
 
 bool edge_to_triangle(Tissue& t, int edge_a, int edge_b, const ReconnectionParams& p, OpStats& stats) {
   Context ctx(t.topo);
+  const bool exists = p.log_ops && edge_a >= 0 && edge_b >= 0 && edge_a < t.X.cols() && edge_b < t.X.cols();
+  const OpEvent before = exists ? edge_event(t.X, edge_a, edge_b) : OpEvent{};
   const std::string why = try_edge_to_triangle(t, ctx, edge_a, edge_b, p);
+  log_event(stats, p, before, "ih", why);
   if (!why.empty()) {
     stats.reject("ih_" + why);
     return false;
@@ -629,7 +662,10 @@ bool edge_to_triangle(Tissue& t, int edge_a, int edge_b, const ReconnectionParam
 
 bool triangle_to_edge(Tissue& t, int face, const ReconnectionParams& p, OpStats& stats) {
   Context ctx(t.topo);
+  const bool exists = p.log_ops && face >= 0 && face < t.topo.num_faces && t.topo.face_size(face) == 3;
+  const OpEvent before = exists ? triangle_event(t.topo, t.X, face) : OpEvent{};
   const std::string why = try_triangle_to_edge(t, ctx, face, p);
+  log_event(stats, p, before, "hi", why);
   if (!why.empty()) {
     stats.reject("hi_" + why);
     return false;
@@ -694,7 +730,10 @@ OpStats pass(Tissue& t, const ReconnectionParams& p, const EdgeSet* only) {
         ctx.emplace(c);
         if (!dirty.empty()) ctx->dirty = dirty;
       }
-      count(try_triangle_to_edge(t, *ctx, f, p), s.hi, "hi_");
+      const OpEvent before = p.log_ops ? triangle_event(c, t.X, f) : OpEvent{};
+      const std::string why = try_triangle_to_edge(t, *ctx, f, p);
+      log_event(s, p, before, "hi", why);
+      count(why, s.hi, "hi_");
     }
   }
   if (s.hi > hi_edge_phase) t.recompile();

@@ -483,6 +483,24 @@ class Resume(unittest.TestCase):
         finally:
             shutil.rmtree(tmp)
 
+    def test_topology_log_is_joined_at_the_checkpoint_time(self):
+        """topology_ops.csv (reconnection.log) of a continued run: the folder's rows up to the
+        checkpoint's time, then the continuation's (its rows after t0 replace the killed run's)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_join_")
+        try:
+            mine, later = os.path.join(tmp, "a.csv"), os.path.join(tmp, "b.csv")
+            head = "t,op,outcome,length,x,y,z,v0,v1,v2"
+            with open(mine, "w") as f:
+                f.write(head + "\n1,ih,ok,0.01,0,0,0,1,2,\n2,hi,ok,0.02,0,0,0,1,2,3\n3,ih,ok,0.03,0,0,0,4,5,\n")
+            with open(later, "w") as f:
+                f.write(head + "\n2.5,ih,deferred,0.04,0,0,0,6,7,\n3,sliver,ok,0.05,0,0,0,8,9,\n")
+            runs.join_rows(mine, later, 2.0)
+            with open(mine) as f:
+                self.assertEqual([x.split(",")[0] + x.split(",")[1] for x in f.read().splitlines()],
+                                 ["top", "1ih", "2hi", "2.5ih", "3sliver"])
+        finally:
+            shutil.rmtree(tmp)
+
     def assertSameFiles(self, cut, whole, skip=("summary.json",)):
         def tree(root):
             return sorted(os.path.relpath(os.path.join(d, n), root) for d, _, ns in os.walk(root) for n in ns)

@@ -10,9 +10,11 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "geometry/geometry.h"
 #include "geometry/types.h"
@@ -430,4 +432,77 @@ TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
   tv::write_checkpoint((d / "c.tvc").string(), cp.tissue, cp.clock, "new");
   EXPECT_EQ(tv::read_checkpoint((d / "c.tvc").string()).scene, "new");
   EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator{}), 1);
+}
+
+// reconnection.log = true (docs/outputs.md, topology_ops.csv): every I->H / H->I attempt, ok or
+// not, with its time. Its rows agree with the summary's counts: I->H ok = ih; sliver and H->I ok
+// = hi; a refused I->H that no sliver took (ok or deferred) is rejected_by_reason["ih_" reason];
+// a refused sliver is "sliver_" reason, a refused H->I "hi_" reason. Times lie in (0, t_end].
+TEST(Run, TopologyLogAgreesWithTheSummary) {
+  const fs::path out = tmp("topology_log");
+  std::string text = slurp(fs::path(TV_SOURCE_DIR) / "tests/scenes/fast_growing_vesicle.toml");
+  const std::string mesh = "path = \"meshes/vesicle_200.obj\"";
+  text.replace(text.find(mesh), mesh.size(), "path = \"" + std::string(TV_SOURCE_DIR) + "/meshes/vesicle_200.obj\"");
+  text.replace(text.find("t_end = 60.0"), 12, "t_end = 3.0");
+  text.replace(text.find("every = 5.0"), 11, "every = 1.0");
+  text.replace(text.find("[reconnection]"), 14, "[reconnection]\nlog = true");
+  ASSERT_EQ(run(text, out).exit_code, 0);
+  std::istringstream csv(slurp(out / "topology_ops.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "t,op,outcome,length,x,y,z,v0,v1,v2");
+  long ih_ok = 0, hi_ok = 0, rows = 0;
+  std::map<std::string, long> refused;
+  std::string pending;  // the last refused I->H, until we know whether a sliver took its edge
+  auto settle = [&] {
+    if (!pending.empty()) ++refused["ih_" + pending];
+    pending.clear();
+  };
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 9u) << line;
+    const double t = std::stod(f[0]);
+    EXPECT_GT(t, 0) << line;
+    EXPECT_LE(t, 3.0 + 1e-9) << line;
+    const std::string& op = f[1];
+    const std::string& outcome = f[2];
+    if (op == "sliver") {
+      if (outcome == "ok" || outcome == "deferred") pending.clear();
+      else refused["sliver_" + outcome] += 1;
+      hi_ok += outcome == "ok";
+      continue;
+    }
+    settle();
+    if (outcome == "deferred") continue;
+    if (op == "ih") {
+      if (outcome == "ok") ++ih_ok;
+      else pending = outcome;
+    } else {
+      ASSERT_EQ(op, "hi") << line;
+      if (outcome == "ok") ++hi_ok;
+      else ++refused["hi_" + outcome];
+    }
+  }
+  settle();
+  EXPECT_GT(rows, 10);
+  const std::string summary = slurp(out / "summary.json");
+  auto count = [&](const std::string& key) {
+    const auto k = summary.find("\"" + key + "\": ");
+    return k == std::string::npos ? -1L : std::stol(summary.substr(k + key.size() + 4));
+  };
+  EXPECT_EQ(ih_ok, count("ih"));
+  EXPECT_EQ(hi_ok, count("hi"));
+  EXPECT_GT(ih_ok + hi_ok, 0);
+  for (const auto& [reason, n] : refused) EXPECT_EQ(n, count(reason)) << reason;
+  long total = 0;
+  for (const auto& [reason, n] : refused) total += n;
+  EXPECT_GT(total, 0);
+  // without the key: no file
+  const fs::path quiet = tmp("topology_log_off");
+  text.replace(text.find("log = true"), 10, "log = false");
+  ASSERT_EQ(run(text, quiet).exit_code, 0);
+  EXPECT_FALSE(fs::exists(quiet / "topology_ops.csv"));
 }

@@ -19,7 +19,7 @@ import subprocess
 
 CHECKPOINT = re.compile(r"checkpoint_(\d{4,})\.tvc")
 # written by the continued run for its own outputs only: merged, not moved
-MERGED = ("scene.toml", "series.csv", "summary.json", "tissue.pvd")
+MERGED = ("scene.toml", "series.csv", "summary.json", "tissue.pvd", "topology_ops.csv")
 
 
 def summary_of(folder):
@@ -167,6 +167,8 @@ def merge(folder, part, ckpt, t0, s, record=None):
     if later[0] != header:
         raise RuntimeError(f"{part}/series.csv: its columns differ from {folder}/series.csv's; not merged")
     move_tree(part, folder)
+    if os.path.exists(os.path.join(part, "topology_ops.csv")):  # reconnection.log: rows up to t0, then the part's
+        join_rows(os.path.join(folder, "topology_ops.csv"), os.path.join(part, "topology_ops.csv"), t0)
     if os.path.exists(os.path.join(part, "tissue.pvd")):
         merge_pvd(os.path.join(folder, "tissue.pvd"), os.path.join(part, "tissue.pvd"), t0)
     tmp = os.path.join(folder, "series.csv.tmp")
@@ -182,6 +184,20 @@ def merge(folder, part, ckpt, t0, s, record=None):
     os.replace(tmp, os.path.join(folder, "summary.json"))
     shutil.rmtree(part)
     return s
+
+
+def join_rows(mine, later, t0):
+    """A CSV with a leading t column (topology_ops.csv): mine's rows at t <= t0, then later's rows."""
+    kept = []
+    if os.path.exists(mine):
+        with open(mine) as f:
+            kept = [x for x in f.read().splitlines()[1:] if x and _before(float(x.split(",", 1)[0]), t0)]
+    with open(later) as f:
+        lines = f.read().splitlines()
+    tmp = mine + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines[:1] + kept + lines[1:]) + "\n")
+    os.replace(tmp, mine)
 
 
 def move_tree(src, dst, top=True):

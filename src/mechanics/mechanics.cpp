@@ -377,7 +377,8 @@ bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, d
   StepScratch& m = impl_->s;
   const auto crossing = topo::edges_crossing(t.topo, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
   if (crossing.empty()) return false;
-  const topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
+  topo::OpStats ops = topo::reconnect_edges(t, *p_.reconnect, crossing);
+  topo::stamp_events(ops, total_time_ + done);  // reconnection.log: the step's end time
   crossing_ops_ += ops;
   ++st.reconnection_passes;
   if (ops.ih + ops.hi == 0) return false;

@@ -300,6 +300,7 @@ void Simulation::State::coupling_step(double t_next) {
     const PhaseTimer pt(phase(times.topology));
     for (const auto& m : modules) topology_changed |= m->change_topology(c);
     topology_changed |= state_check->after_step(T, clk.t, output_due(), interval_ops);
+    topo::stamp_events(interval_ops, clk.t);  // the state check's repairs (reconnection.log)
     if (topology_changed)
       for (const auto& m : modules) m->topology_changed(T);
   }
@@ -327,6 +328,7 @@ void Simulation::State::run_stages() {
 void Simulation::State::write_outputs(int n) {
   const topo::OpStats ops = interval_ops;
   total_ops += interval_ops;
+  total_ops.events.clear();  // the events go to topology_ops.csv per output, the totals keep counts
   interval_ops = topo::OpStats{};
   if (!observers.empty()) {
     run::Output o(n, clk.t, T, T.geometry(), *this);

@@ -60,6 +60,9 @@ const Table<ReconnectionParams>& reconnection_table() {
       real<P>("crossing", &P::crossing, between(0, 1), "1",
               "between passes, an edge falling below crossing x dl_th (or halving again) is reconnected at "
               "that mechanics step (0: off) [E]"),
+      boolean<P>("log", &P::log,
+                 "write topology_ops.csv: every I->H / H->I attempt with its time, place, edge length and "
+                 "outcome (ok, deferred or the refusal reason)"),
   };
   return t;
 }

@@ -93,9 +93,11 @@ struct ReconnectionParams {
   double dl_th = topo::ReconnectionParams{}.dl_th;
   double interval = 1;
   double crossing = 0.5;
+  bool log = false;
   topo::ReconnectionParams topology() const {  // the passes' parameters
     topo::ReconnectionParams p;
     p.dl_th = dl_th;
+    p.log_ops = log;
     return p;
   }
 };

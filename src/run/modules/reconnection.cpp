@@ -16,7 +16,8 @@ class ReconnectionModule final : public Module {
   void start(double t) override { next_k_ = static_cast<long>(std::floor(t / interval_ + 1e-9)) + 1; }
   bool change_topology(StepContext& c) override {
     if (c.t < next_k_ * interval_ - c.eps) return false;
-    const topo::OpStats s = topo::reconnect_pass(c.T, p_);
+    topo::OpStats s = topo::reconnect_pass(c.T, p_);
+    topo::stamp_events(s, c.t);
     c.ops += s;
     ++next_k_;
     return (s.ih + s.hi) > 0;

@@ -5,7 +5,7 @@
 
 namespace tv::run {
 
-#define TV_OBSERVERS(X) X(series) X(cells) X(adjacency) X(vtu) X(checkpoint) X(frames)
+#define TV_OBSERVERS(X) X(series) X(cells) X(adjacency) X(topology_ops) X(vtu) X(checkpoint) X(frames)
 
 #define TV_DECLARE(name) std::unique_ptr<Observer> make_##name##_observer(const ObserverSetup&);
 TV_OBSERVERS(TV_DECLARE)
