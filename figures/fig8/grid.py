@@ -22,7 +22,7 @@ bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart 
 is then the last process's only); a failed run is run again. Extended: an ok run that ended at an
 earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (extended_at
 gives where; cpu_s is then the whole run's; version is the binary of the last part). One thread per
-run, --jobs at once.
+run (--threads), --jobs at once.
 
 usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.01 1 100] [--seeds 3]
            [--cells0 2000] [--stop-cells 4000] [--t-max 1000] [--jobs 2] [--bin build/turingvertex]
@@ -299,6 +299,8 @@ def parse_args():
     ap.add_argument("--t-max", type=float, default=1000.0, help="run.t_end of the growth runs (a bound)")
     ap.add_argument("--pattern-t-end", type=float, default=None)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1,
+                    help="run.threads of each run (default 1; the results do not depend on it)")
     ap.add_argument("--bin", default=os.path.join(ROOT, "build", "turingvertex"))
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "fig8_grid"))
     ap.add_argument("--csv", default=os.path.join(HERE, "replicates.csv"))
@@ -444,6 +446,7 @@ def run_grid(a):
 
 def main():
     a = parse_args()
+    runs.THREADS = a.threads
     if a.tables:
         write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
         return

@@ -17,6 +17,8 @@ import re
 import shutil
 import subprocess
 
+# run.threads of every run (results do not depend on it: tests Threads.*); grid.py --threads sets it
+THREADS = 1
 CHECKPOINT = re.compile(r"checkpoint_(\d{4,})\.tvc")
 # written by the continued run for its own outputs only: merged, not moved
 MERGED = ("scene.toml", "series.csv", "summary.json", "tissue.pvd", "topology_ops.csv")
@@ -75,7 +77,7 @@ def run(binary, scene, folder, sets):
         return s
     if resumable(folder, s):
         return resume(binary, folder)
-    cmd = [binary, "run", scene, "--out", folder, "--overwrite", "--quiet", "--set", "run.threads=1"]
+    cmd = [binary, "run", scene, "--out", folder, "--overwrite", "--quiet", "--set", f"run.threads={THREADS}"]
     for kv in sets:
         cmd += ["--set", kv]
     r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -136,7 +138,7 @@ def resume(binary, folder, record=None):
     t0 = checkpoint_time(os.path.join(folder, ckpt))
     part = folder + ".resume"
     cmd = [binary, "run", os.path.join(folder, "scene.toml"), "--out", part, "--overwrite", "--quiet",
-           "--set", "run.threads=1", "--set", "tissue.kind=checkpoint",
+           "--set", f"run.threads={THREADS}", "--set", "tissue.kind=checkpoint",
            "--set", f"tissue.path={os.path.join(folder, ckpt)}", "--set", "tissue.restart=continue"]
     r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     s = summary_of(part)
