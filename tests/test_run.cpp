@@ -21,6 +21,7 @@
 #include "src/analysis/analysis.h"
 #include "src/checkpoint.h"
 #include "src/run/run.h"
+#include "src/run/simulation.h"
 #include "src/scene/scene.h"
 #include "tests/test_files.h"
 
@@ -505,4 +506,35 @@ TEST(Run, TopologyLogAgreesWithTheSummary) {
   text.replace(text.find("log = true"), 10, "log = false");
   ASSERT_EQ(run(text, quiet).exit_code, 0);
   EXPECT_FALSE(fs::exists(quiet / "topology_ops.csv"));
+}
+
+// A run that ends between outputs (here finish() at t = 3.5, outputs every 5; the same for a
+// failure or a signal) still writes the attempts since its last output: the rows that led up to it.
+TEST(Run, TopologyLogKeepsTheAttemptsAfterTheLastOutput) {
+  const fs::path out = tmp("topology_log_pending");
+  std::string text = slurp(fs::path(TV_SOURCE_DIR) / "tests/scenes/fast_growing_vesicle.toml");
+  const std::string mesh = "path = \"meshes/vesicle_200.obj\"";
+  text.replace(text.find(mesh), mesh.size(), "path = \"" + std::string(TV_SOURCE_DIR) + "/meshes/vesicle_200.obj\"");
+  text.replace(text.find("[reconnection]"), 14, "[reconnection]\nlog = true");
+  tv::scene::Scene sc = tv::scene::Scene::parse(text, "test.toml");
+  tv::RunOptions o;
+  o.out_dir = out.string();
+  o.quiet = true;
+  o.scene_text = sc.resolved_toml();
+  tv::Simulation sim(sc, o);
+  ASSERT_TRUE(sim.advance_to(3.5));  // the passes at t = 1, 2, 3 and the crossings
+  const std::size_t pending = sim.operations().events.size();  // since the output at t = 0
+  ASSERT_GT(pending, 0u);
+  sim.finish();
+  std::istringstream csv(slurp(out / "topology_ops.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    const double t = std::stod(line.substr(0, line.find(',')));
+    EXPECT_GT(t, 0) << line;
+    EXPECT_LE(t, sim.time() + 1e-9) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, pending);
 }

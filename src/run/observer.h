@@ -75,8 +75,9 @@ class Observer {
   // Once, after every observer is built, before the first output (e.g. open a file).
   virtual void begin() {}
   virtual void write(const Output& o) = 0;
-  // The run ended; ok = no error and no stop signal.
-  virtual void finish(bool /*ok*/) {}
+  // The run ended; ok = no error and no stop signal. `pending`: the topology operations since the
+  // last output (topology_ops.csv writes them: the attempts that led up to a failure).
+  virtual void finish(bool /*ok*/, const topo::OpStats& /*pending*/) {}
 };
 
 // The observers a scene asks for, in registration order.

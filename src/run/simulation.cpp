@@ -557,7 +557,8 @@ RunResult Simulation::finish() {
               << "; last checkpoint: "
               << (s.last_checkpoint.empty() ? "none" : s.dir + "/" + s.last_checkpoint) << "\n";
   }
-  for (const auto& o : s.observers) o->finish(s.error.empty() && !stop_signal);
+  topo::stamp_events(s.interval_ops, s.clk.t);  // a state check that threw stamped none
+  for (const auto& o : s.observers) o->finish(s.error.empty() && !stop_signal, s.interval_ops);
   const double cpu_s = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
   const RunErrorEstimate err = s.report().error;
   if (!s.opt.quiet)  // the last progress line: CPU time beside the run's own error estimate

@@ -18,7 +18,7 @@ class FramesObserver final : public Observer {
     std::filesystem::create_directories(dir_ + "/frames", ec);
     write_frame(spec_, o.T, o.g, scalar, o.t, dir_ + "/frames/" + numbered("frame", o.n, ".png"));
   }
-  void finish(bool ok) override {
+  void finish(bool ok, const topo::OpStats&) override {
     if (movie_ && ok) make_movie(dir_ + "/frames", dir_ + "/movie.mp4", spec_.fps);
   }
 

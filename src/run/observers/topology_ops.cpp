@@ -15,16 +15,19 @@ class TopologyOpsObserver final : public Observer {
     if (!f_) throw WriteError(path_ + ": cannot open for writing");
     f_ << "t,op,outcome,length,x,y,z,v0,v1,v2\n";
   }
-  void write(const Output& o) override {
-    for (const topo::OpEvent& e : o.ops.events)
+  void write(const Output& o) override { append(o.ops); }
+  // after the last output: the attempts up to the end, among them those before a failure
+  void finish(bool, const topo::OpStats& pending) override { append(pending); }
+
+ private:
+  void append(const topo::OpStats& ops) {
+    for (const topo::OpEvent& e : ops.events)
       f_ << fmt17(e.t) << "," << e.op << "," << e.outcome << "," << fmt17(e.length) << "," << fmt17(e.at.x())
         << "," << fmt17(e.at.y()) << "," << fmt17(e.at.z()) << "," << e.v[0] << "," << e.v[1] << ","
         << (e.v[2] >= 0 ? std::to_string(e.v[2]) : std::string()) << "\n";
     f_.flush();
     if (!f_) throw WriteError(path_ + ": cannot write");
   }
-
- private:
   std::string path_;
   std::ofstream f_;
 };
