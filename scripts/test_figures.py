@@ -653,6 +653,15 @@ class Claims(unittest.TestCase):
         # once a chi 0.001 run of that gamma reached the stop size, the claim is at the stop size again
         reached = short + [self.row("0.001", "1", 3, "protrusion", median_diameter=5.0)] + full
         self.assertNotIn("cells (the", claim(claims.fig8(reached, paper, matched))[0])
+        # ... with the chi 0.01 run of that seed at the stop size too: per seed, that seed at the stop size,
+        # the short ones against the matched runs
+        mixed = reached + [self.row("0.01", "1", 3, "thin_tube", median_diameter=5.5, stop_cells=4000)]
+        c = claim(claims.fig8(mixed, paper, matched))
+        self.assertIn("at the stop size where the χ = 0.001 run reached it (seed 3), else at ~2850 cells (seed 1, 2", c[0])
+        # t(0.975, 2) = 4.303: sd 1 -> 4.303 / sqrt 3 = 2.48; sd 0.586 -> 1.46
+        self.assertIn("χ = 0.01 4.5 ± 2.5 (5.5, 4.5, 3.5), χ = 0.001 4.33 ± 1.5 (5, 4.1, 3.9)", c[1])
+        self.assertEqual(c[2], "3")
+        self.assertEqual(c[-1].rstrip(" |"), "partly (2/3)")  # 5.5 > 5; 4.5 > 4.1; 3.5 < 3.9
 
 
 class Tables(unittest.TestCase):

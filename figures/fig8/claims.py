@@ -74,7 +74,11 @@ def paired(rows, a, b, key, rows_b=None, done_b=None):
 def more_claim(rows, claim, a, b, key, what, fewer=False, rows_a=None, done_b=None):
     """Claim: key is larger in run a than in run b of the same seed (smaller with fewer=True). rows_a: where
     run a comes from (default rows); done_b: which runs of b count (see paired)."""
-    p = paired(rows if rows_a is None else rows_a, a, b, key, rows, done_b)
+    return pairs_claim(claim, paired(rows if rows_a is None else rows_a, a, b, key, rows, done_b), a, b, what, fewer)
+
+
+def pairs_claim(claim, p, a, b, what, fewer=False):
+    """more_claim on given (value of run a, value of run b) pairs, one per seed."""
     la, lb = f"χ = {a[0]}, γ = {a[1]}", f"χ = {b[0]}, γ = {b[1]}"
     if a[0] == b[0]:
         la, lb = f"γ = {a[1]}", f"γ = {b[1]}"
@@ -160,6 +164,34 @@ def matched_stop(rows, matched, chi, gamma):
     return stops[0] if len(stops) == 1 else None
 
 
+def mixed_sizes(rows, matched, hi, lo, g, key="median_diameter", what="median protrusion diameter"):
+    """When some χ = lo runs of this γ reached the stop size and others ended at --t-max short of it: per
+    seed, the comparison at the stop size where the χ = lo run reached it, else with the matched χ = hi run
+    of that seed (stopped at about the short run's size). None unless both kinds are paired."""
+    reached, short = _done(rows, lo, g), _short(rows, lo, g)
+    full, early = _done(rows, hi, g), _done(list(matched), hi, g)
+    at_stop = [s for s in sorted(reached) if s in full]
+    at_match = [s for s in sorted(short) if s in early and s not in reached]
+    if not at_stop or not at_match:
+        return None
+
+    def value(r):
+        return float(r[key]) if r.get(key) not in (None, "") else None
+    p = [(value(full[s]), value(reached[s])) for s in at_stop] + [(value(early[s]), value(short[s])) for s in at_match]
+    if any(x is None or y is None for x, y in p):
+        return None
+    stops = sorted({early[s]["stop_cells"] for s in at_match})
+    cells = [int(short[s]["cells"]) for s in at_match]
+
+    def claim(name):
+        text = (f"{name}: per seed at the stop size where the χ = {lo} run reached it (seed "
+                f"{', '.join(map(str, at_stop))}), else at ~{'/'.join(stops)} cells (seed {', '.join(map(str, at_match))}: "
+                f"the χ = {lo} run ended at t = {'/'.join(sorted({short[s]['t_stop'] for s in at_match}))} with "
+                f"{min(cells)}–{max(cells)} cells; χ = {hi} stopped at {'/'.join(stops)}, figures/fig8/matched/)")
+        return pairs_claim(text, p, (hi, g), (lo, g), what)
+    return claim
+
+
 def fig8(rows, paper, matched=(), later=()):
     """matched: rows of the χ = 0.01 runs stopped early, to compare with χ = 0.001 runs that ended short of
     the stop size at about equal cell count (the paper's comparison is at equal size, not at equal time)."""
@@ -168,6 +200,9 @@ def fig8(rows, paper, matched=(), later=()):
     for lo, hi in (("0.001", "0.01"), ("0.01", "0.1")):
         for g in ("0.01", "1", "100"):
             name = f"the structures grow with χ ({lo} → {hi}, γ = {g})"
+            if lo == "0.001" and (mixed := mixed_sizes(rows, matched, hi, lo, g)):
+                claims.append(mixed(name))
+                continue
             stop = matched_stop(rows, matched, hi, g) if lo == "0.001" else None
             if stop is None:
                 claims.append(more_claim(rows, name, (hi, g), (lo, g), "median_diameter", "median protrusion diameter"))
