@@ -402,9 +402,32 @@ class GridSmoke(unittest.TestCase):
             with open(os.path.join(tmp, "figures", "fig5", "results.md")) as f:
                 self.assertIn("not yet judged (0 seeds)", f.read())
             self.assertTrue(os.path.getsize(os.path.join(tmp, "figures", "fig8", "grid_classes.png")) > 1000)
+            self.check_measure_only(cmd, csv_path, summary, r)
             self.check_variant(cmd, tmp, out, csv_path, r)
         finally:
             shutil.rmtree(tmp)
+
+    def check_measure_only(self, cmd, csv_path, summary, base):
+        """--measure-only runs nothing: a run marked failed stays failed (measured as it is, not run again),
+        a grid point without a folder keeps its row; the run marked ok again gives the same row back."""
+        with open(summary) as f:
+            ok = f.read()
+        with open(summary, "w") as f:
+            f.write(ok.replace('"status": "ok"', '"status": "failed"', 1))
+        before = os.path.getmtime(summary)
+        r = subprocess.run(cmd + ["--measure-only", "--seed-list", "1", "2"], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("seed 2: no run in", r.stderr)
+        self.assertEqual(os.path.getmtime(summary), before)  # not run again
+        with open(csv_path, newline="") as f:
+            rows = list(csv.DictReader(f))
+        self.assertEqual([(x["seed"], x["status"], x["cells"]) for x in rows], [("1", "failed", base["cells"])])
+        with open(summary, "w") as f:
+            f.write(ok)
+        subprocess.run(cmd + ["--measure-only"], check=True, capture_output=True)
+        with open(csv_path, newline="") as f:
+            again = list(csv.DictReader(f))
+        self.assertEqual(again, [base])
 
     def check_variant(self, cmd, tmp, out, csv_path, base):
         """A growth-key variant of the same grid point: from the baseline's pattern, its own growth run."""

@@ -19,7 +19,8 @@ pair of outputs in spots_over_time.csv (spots matched, their speed) beside it, t
 Resumable: a run whose summary.json says "ok" is not run again; a run killed before it finished
 (no summary.json, or "interrupted") goes on from its last checkpoint (figures/tools/runs.py;
 bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart time, and its cpu_s
-is then the last process's only); a failed run is run again. Extended: an ok run that ended at an
+is then the last process's only); a failed run is run again (not with --measure-only: every folder
+measured as it is, nothing run). Extended: an ok run that ended at an
 earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (extended_at
 gives where; cpu_s is then the whole run's; version is the binary of the last part). One thread per
 run (--threads), --jobs at once.
@@ -105,8 +106,17 @@ OWN_KEYS = {"tissue.cells": "--cells0", "tissue.path": "the pattern phase", "tur
             "run.stop_cells": "--stop-cells", "output.every": "--pattern-t-end", "run.threads": "grid.py"}
 
 
+MEASURE_ONLY = False  # --measure-only: no run starts; each folder's summary.json as it is
+
+
 def run(binary, scene, folder, sets):
-    """Runs one scene of this folder unless folder already holds an ok run; returns its summary."""
+    """Runs one scene of this folder unless folder already holds an ok run; returns its summary.
+    With --measure-only: the folder's summary as it is (ok, failed or interrupted), none: an error."""
+    if MEASURE_ONLY:
+        s = runs.summary_of(folder)
+        if s is None:
+            raise RuntimeError(f"{folder}: no summary.json (--measure-only runs nothing)")
+        return s
     return runs.run(binary, os.path.join(HERE, scene), folder, sets)
 
 
@@ -171,7 +181,12 @@ def analyze(binary, checkpoint):
 
 
 def grow(a, chi, gamma, seed, ps):
-    """One growth run from its pattern, measured at its last checkpoint (the stop size)."""
+    """One growth run from its pattern, measured at its last checkpoint (the stop size). None with
+    --measure-only when the run's folder holds no summary.json (no row: the CSV keeps its old one)."""
+    if MEASURE_ONLY and runs.summary_of(grow_dir(a, chi, gamma, seed)) is None:
+        print(f"chi {chi} gamma {gamma} seed {seed}: no run in {grow_dir(a, chi, gamma, seed)}; row kept",
+              file=sys.stderr)
+        return None
     row = {"chi": chi, "gamma": gamma, "seed": seed, "cells0": a.cells0, "stop_cells": a.stop_cells,
            "cpu_s_pattern": round(ps["cpu_s"], 1)}
     if a.variant:
@@ -308,6 +323,9 @@ def parse_args():
                     help="where figures/fig5..8/results.md are (the tables; default the repository; "
                          "required with a --csv other than figures/fig8/replicates.csv)")
     ap.add_argument("--tables", action="store_true", help="no runs: tables from the CSV")
+    ap.add_argument("--measure-only", action="store_true",
+                    help="no runs: the rows of the given grid points measured from their folders as they are "
+                         "(a failed run is not run again; a folder without summary.json is an error)")
     ap.add_argument("--variant", help="a sensitivity variant: its name (the runs go to OUT/variants/NAME)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="a scene key the variant changes (repeatable; needs --variant)")
@@ -441,12 +459,14 @@ def run_grid(a):
         pats = dict(zip([(c, s) for c in a.chi for s in seeds],
                         pool.map(lambda j: pattern(a, *j), [(c, s) for c in a.chi for s in seeds])))
         jobs = [(c, g, s) for s in seeds for c in a.chi for g in a.gamma]
-        return list(pool.map(lambda j: grow(a, *j, pats[(j[0], j[2])]), jobs))
+        return [r for r in pool.map(lambda j: grow(a, *j, pats[(j[0], j[2])]), jobs) if r is not None]
 
 
 def main():
     a = parse_args()
     runs.THREADS = a.threads
+    global MEASURE_ONLY
+    MEASURE_ONLY = a.measure_only
     if a.tables:
         write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
         return
