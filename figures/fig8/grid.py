@@ -800,7 +800,8 @@ def write_tables(rows, md_root, sens):
     if matched:
         why8 += ("Where every χ = 0.001 run of a γ ended at `--t-max` short of the stop size, "
                  "\"the structures grow with χ\" compares it with the χ = 0.01 run of the same seed stopped at about "
-                 "its size (`grid.py --chi 0.01 --stop-cells N --csv figures/fig8/matched/replicates.csv`).\n\n")
+                 "its size (`grid.py --chi 0.01 --stop-cells N --csv figures/fig8/matched/replicates.csv`); where "
+                 "some reached it and others did not, each seed is compared at its own size.\n\n")
     later = read_rows(os.path.join(md_root, "figures", "fig8", "beyond", "replicates.csv"))  # grown past the stage
     for rel, text in (("figures/fig5/results.md", claims.fig5(rows, later)), ("figures/fig6/results.md", claims.fig6(rows)),
                       ("figures/fig7/results.md", claims.fig7(rows)),
