@@ -578,7 +578,7 @@ std::optional<std::string> try_sliver(Tissue& t, Context& ctx, int a, int b, con
   return why;
 }
 
-// With p.log_ops: an event for the attempt on edge a-b (e: its state before the attempt).
+// With p.log_ops: the event of an attempt on edge a-b, or on triangle f, from the state before it.
 OpEvent edge_event(const Positions& X, int a, int b) {
   OpEvent e;
   e.v[0] = a, e.v[1] = b;
