@@ -38,13 +38,26 @@ fs::path tmp(const std::string& name) {
 
 using tv::test::slurp;
 
-tv::RunResult run(const std::string& text, const fs::path& out) {
-  tv::scene::Scene sc = tv::scene::Scene::parse(text, "test.toml");
+tv::RunOptions options(const tv::scene::Scene& sc, const fs::path& out) {
   tv::RunOptions o;
   o.out_dir = out.string();
   o.quiet = true;
   o.scene_text = sc.resolved_toml();
-  return tv::run_scene(sc, o);
+  return o;
+}
+
+tv::RunResult run(const std::string& text, const fs::path& out) {
+  tv::scene::Scene sc = tv::scene::Scene::parse(text, "test.toml");
+  return tv::run_scene(sc, options(sc, out));
+}
+
+// tests/scenes/fast_growing_vesicle.toml with its mesh found from anywhere and reconnection.log on.
+std::string logged_vesicle() {
+  std::string text = slurp(fs::path(TV_SOURCE_DIR) / "tests/scenes/fast_growing_vesicle.toml");
+  const std::string mesh = "path = \"meshes/vesicle_200.obj\"";
+  text.replace(text.find(mesh), mesh.size(), "path = \"" + std::string(TV_SOURCE_DIR) + "/meshes/vesicle_200.obj\"");
+  text.replace(text.find("[reconnection]"), 14, "[reconnection]\nlog = true");
+  return text;
 }
 
 const char* kCoupled = R"(
@@ -441,12 +454,9 @@ TEST(Run, KilledRunLeavesOnlyCompleteCheckpoints) {
 // a refused sliver is "sliver_" reason, a refused H->I "hi_" reason. Times lie in (0, t_end].
 TEST(Run, TopologyLogAgreesWithTheSummary) {
   const fs::path out = tmp("topology_log");
-  std::string text = slurp(fs::path(TV_SOURCE_DIR) / "tests/scenes/fast_growing_vesicle.toml");
-  const std::string mesh = "path = \"meshes/vesicle_200.obj\"";
-  text.replace(text.find(mesh), mesh.size(), "path = \"" + std::string(TV_SOURCE_DIR) + "/meshes/vesicle_200.obj\"");
+  std::string text = logged_vesicle();
   text.replace(text.find("t_end = 60.0"), 12, "t_end = 3.0");
   text.replace(text.find("every = 5.0"), 11, "every = 1.0");
-  text.replace(text.find("[reconnection]"), 14, "[reconnection]\nlog = true");
   ASSERT_EQ(run(text, out).exit_code, 0);
   std::istringstream csv(slurp(out / "topology_ops.csv"));
   std::string line;
@@ -512,16 +522,8 @@ TEST(Run, TopologyLogAgreesWithTheSummary) {
 // failure or a signal) still writes the attempts since its last output: the rows that led up to it.
 TEST(Run, TopologyLogKeepsTheAttemptsAfterTheLastOutput) {
   const fs::path out = tmp("topology_log_pending");
-  std::string text = slurp(fs::path(TV_SOURCE_DIR) / "tests/scenes/fast_growing_vesicle.toml");
-  const std::string mesh = "path = \"meshes/vesicle_200.obj\"";
-  text.replace(text.find(mesh), mesh.size(), "path = \"" + std::string(TV_SOURCE_DIR) + "/meshes/vesicle_200.obj\"");
-  text.replace(text.find("[reconnection]"), 14, "[reconnection]\nlog = true");
-  tv::scene::Scene sc = tv::scene::Scene::parse(text, "test.toml");
-  tv::RunOptions o;
-  o.out_dir = out.string();
-  o.quiet = true;
-  o.scene_text = sc.resolved_toml();
-  tv::Simulation sim(sc, o);
+  tv::scene::Scene sc = tv::scene::Scene::parse(logged_vesicle(), "test.toml");
+  tv::Simulation sim(sc, options(sc, out));
   ASSERT_TRUE(sim.advance_to(3.5));  // the passes at t = 1, 2, 3 and the crossings
   const std::size_t pending = sim.operations().events.size();  // since the output at t = 0
   ASSERT_GT(pending, 0u);
