@@ -149,11 +149,14 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
                      static_cast<long>(loops.size());
     if (chi != 2) return "cell_not_sphere";
   }
+  std::vector<FanTriangle> tris;
   for (const auto& loops : cells) {
     double vol;
     Vec3 ctr;
     loops_volume(loops, X, vol, ctr);
     if (!(vol > 0) || !ctr.allFinite()) return "nonpositive_volume";
+    const char* fan = nullptr;  // the centroid's first failing fan test
+    tris.clear();
     for (const Loop& l : loops) {
       const int n = static_cast<int>(l.size());
       const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
@@ -161,14 +164,30 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
       for (int k = 0; k < n; ++k) N += (X.col(l[k]) - rc).cross(X.col(l[(k + 1) % n]) - rc);
       for (int k = 0; k < n; ++k) {
         const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
-        if (exact_orientation(ctr, rc, ra, rb) <= 0) return "inverted_fan_tetrahedron";
-        // [E] margin: refuse a nearly flat fan tetrahedron too (relative volume < 1e-9), so that
-        // the global checker (same formula, other summation order) cannot see it inverted
-        const Vec3 u = rc - ctr, v = ra - ctr, w = rb - ctr;
-        if (!(u.dot(v.cross(w)) > 1e-9 * u.norm() * v.norm() * w.norm())) return "flat_fan_tetrahedron";
-        if (exact_orientation(rc, ra, rb, Vec3(rc + N)) <= 0) return "folded_face";
+        tris.push_back({rc, ra, rb});
+        if (!fan) {
+          if (exact_orientation(ctr, rc, ra, rb) <= 0) {
+            fan = "inverted_fan_tetrahedron";
+          } else {
+            // [E] margin: refuse a nearly flat fan tetrahedron too (relative volume < 1e-9), so
+            // that the global checker (same formula, other summation order) cannot see it inverted
+            const Vec3 u = rc - ctr, v = ra - ctr, w = rb - ctr;
+            if (!(u.dot(v.cross(w)) > 1e-9 * u.norm() * v.norm() * w.norm())) fan = "flat_fan_tetrahedron";
+          }
+        }
+        // a folded face refuses whatever the point (the first failure is the reason)
+        if (exact_orientation(rc, ra, rb, Vec3(rc + N)) <= 0) return fan ? fan : "folded_face";
       }
     }
+    if (!fan) continue;
+    // Not star-shaped from its centroid: accepted when it is from the centre of its kernel
+    // (tv::kernel_centre) with the same margin, and that kernel is not a sliver (a ball of
+    // 1e-6 of the cell's size fits), so that the state check's own kernel point, from the
+    // geometry pass's face centres, passes too.
+    Vec3 p;
+    double r = 0;
+    if (!(kernel_centre(tris, p, r) && r > 1e-6 * std::cbrt(vol) && sees_all_fan_triangles(tris, p, 1e-9)))
+      return fan;
   }
   return "";
 }

@@ -2,6 +2,9 @@
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Gmpzf.h>
+#include <CGAL/QP_functions.h>
+#include <CGAL/QP_models.h>
 
 #include <algorithm>
 #include <cmath>
@@ -49,6 +52,69 @@ std::string face_problem(const Compiled& c, const Positions& X, const Geometry& 
   return "";
 }
 
+bool sees_all_fan_triangles(const std::vector<FanTriangle>& tris, const Vec3& p, double margin) {
+  for (const FanTriangle& t : tris) {
+    if (exact_orientation(p, t.rc, t.a, t.b) <= 0) return false;
+    if (margin > 0) {
+      const Vec3 u = t.rc - p, v = t.a - p, w = t.b - p;
+      if (!(u.dot(v.cross(w)) > margin * u.norm() * v.norm() * w.norm())) return false;
+    }
+  }
+  return true;
+}
+
+bool kernel_centre(const std::vector<FanTriangle>& tris, Vec3& p, double& radius) {
+  if (tris.empty()) return false;
+  // Coordinates relative to the triangles' mean corner (conditioning); variables x, y, z, r:
+  // maximise r subject to n_i . x + r <= n_i . rc_i for each triangle's unit normal n_i
+  // (pointing away from the inside: (p, rc, a, b) > 0 <=> n . p < n . rc), and r <= the
+  // spread of the corners (bounded even when the constraints are not).
+  Vec3 o = Vec3::Zero();
+  double spread = 0;
+  for (const FanTriangle& t : tris) o += t.rc;
+  o /= static_cast<double>(tris.size());
+  for (const FanTriangle& t : tris) spread = std::max(spread, (t.a - o).norm());
+  if (!(spread > 0) || !std::isfinite(spread)) return false;
+  CGAL::Quadratic_program<double> lp(CGAL::SMALLER, false, 0, false, 0);
+  int row = 0;
+  for (const FanTriangle& t : tris) {
+    const Vec3 N = (t.a - t.rc).cross(t.b - t.rc);
+    const double len = N.norm();
+    if (!(len > 0) || !std::isfinite(len)) continue;  // a degenerate triangle: the exact check refuses it
+    const Vec3 n = N / len;
+    for (int d = 0; d < 3; ++d) lp.set_a(d, row, n[d]);
+    lp.set_a(3, row, 1.0);
+    lp.set_b(row, n.dot(t.rc - o));
+    ++row;
+  }
+  lp.set_a(3, row, 1.0);
+  lp.set_b(row, spread);
+  lp.set_c(3, -1.0);
+  const CGAL::Quadratic_program_solution<CGAL::Gmpzf> sol = CGAL::solve_linear_program(lp, CGAL::Gmpzf());
+  if (!sol.is_optimal()) return false;
+  double x[4];
+  int i = 0;
+  for (auto it = sol.variable_values_begin(); it != sol.variable_values_end() && i < 4; ++it) x[i++] = CGAL::to_double(*it);
+  if (i != 4) return false;
+  p = o + Vec3(x[0], x[1], x[2]);
+  radius = x[3];
+  return radius > 0 && p.allFinite();
+}
+
+static std::vector<FanTriangle> cell_fan_triangles(const Compiled& c, const Positions& X, const Geometry& g, int j) {
+  std::vector<FanTriangle> out;
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p];
+    const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
+    for (int k = 0; k < n; ++k) {
+      Vec3 ra = X.col(c.face_vtx[b + k]), rb = X.col(c.face_vtx[b + (k + 1) % n]);
+      if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
+      out.push_back({g.face_centre.col(f), ra, rb});
+    }
+  }
+  return out;
+}
+
 std::string cell_problem(const Compiled& c, const Positions& X, const Geometry& g, int j, int* face) {
   if (face) *face = -1;
   if (!(g.cell_volume[j] > 0))
@@ -62,9 +128,15 @@ std::string cell_problem(const Compiled& c, const Positions& X, const Geometry& 
       Vec3 ra = X.col(c.face_vtx[b + k]), rb = X.col(c.face_vtx[b + (k + 1) % n]);
       if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
       if (exact_orientation(ctr, rc, ra, rb) <= 0) {
+        // Not star-shaped from its centroid: a thin cell bent over a large face may still be
+        // star-shaped from another point (then its surface is embedded all the same).
+        const std::vector<FanTriangle> tris = cell_fan_triangles(c, X, g, j);
+        Vec3 q;
+        double r = 0;
+        if (kernel_centre(tris, q, r) && sees_all_fan_triangles(tris, q)) return "";
         if (face) *face = f;
         return "cell " + std::to_string(j) + " has an inverted fan tetrahedron on face " + std::to_string(f) +
-               " (exact orientation against its centroid)";
+               " (exact orientation against its centroid, and it is star-shaped from no other point)";
       }
     }
   }

@@ -1,6 +1,7 @@
 // Validity of a tissue: the map invariants (CellNetwork::check) plus geometry checked with
 // exact predicates (CGAL Exact_predicates_inexact_constructions_kernel): no degenerate face,
-// every fan tetrahedron (cell centroid, face centre, a, b) positively oriented, every
+// every fan tetrahedron (cell centroid, face centre, a, b) positively oriented -- or, for a cell
+// not star-shaped from its centroid, from the centre of its kernel (kernel_centre below) -- every
 // cell volume positive, all coordinates finite.
 #pragma once
 #include "geometry/geometry.h"
@@ -19,7 +20,8 @@ struct ValidityReport {
 // Geometric checks only, on the compiled form (cells listed by index).
 ValidityReport check_geometry(const Compiled& c, const Positions& X, const Geometry& g);
 
-// The exact tests of one cell (positive volume, every fan tetrahedron positive): "" when
+// The exact tests of one cell (positive volume, every fan tetrahedron positive from the
+// centroid or else from the kernel's centre): "" when
 // valid, else the problem; *face gets the offending face or -1. check_geometry runs this on
 // every cell, the run's state check (src/run/state_check.h) on some.
 std::string cell_problem(const Compiled& c, const Positions& X, const Geometry& g, int j, int* face = nullptr);
@@ -41,6 +43,24 @@ std::vector<std::string> vertex_star_problems(const Compiled& c, std::size_t max
 
 // Everything: map invariants + the vertex-star invariant + geometry.
 ValidityReport check_tissue(const Tissue& t);
+
+// ---- Star-shapedness (docs/topology.md, "The run's state check")
+// One fan triangle of a cell: a face's centre rc and one of its edges (a, b), directed so that
+// the tetrahedron (p, rc, a, b) is positive for a point p inside a cell star-shaped from p.
+struct FanTriangle {
+  Vec3 rc, a, b;
+};
+
+// True when every fan tetrahedron (p, rc, a, b) is positive (exact); with margin > 0 also not
+// nearly flat (relative volume > margin, the [E] margin of the patch check).
+bool sees_all_fan_triangles(const std::vector<FanTriangle>& tris, const Vec3& p, double margin = 0);
+
+// [E] The cell's kernel (the points from which it is star-shaped: on the inner side of every
+// fan triangle's plane), for a cell whose centroid is not in it: the centre of the largest ball
+// inside, by linear programming with CGAL's exact solver (CGAL/QP_functions.h), and that ball's
+// radius. False when the kernel has no interior. The caller checks p exactly
+// (sees_all_fan_triangles): the programme only proposes the point.
+bool kernel_centre(const std::vector<FanTriangle>& tris, Vec3& p, double& radius);
 
 // Exact orientation of the tetrahedron (p, q, r, s): +1 when det(q-p, r-p, s-p) > 0.
 int exact_orientation(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s);

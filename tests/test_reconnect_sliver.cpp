@@ -309,3 +309,88 @@ TEST(ReconnectSliver, EdgeOfASmallQuadGetsAScaledTriangle) {
   }
   EXPECT_EQ(tri, 1);
 }
+
+namespace {
+// The fan triangles of cell j (tv::FanTriangle) and its volume centroid, from the geometry pass.
+std::vector<FanTriangle> fan_of(const Tissue& t, int j, Vec3& centroid) {
+  Geometry g;
+  compute_geometry(t.topo, t.X, g);
+  centroid = g.cell_centroid.col(j);
+  std::vector<FanTriangle> out;
+  const Compiled& c = t.topo;
+  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
+    const int f = c.cell_face[p], b = c.face_ptr[f], n = c.face_size(f);
+    for (int k = 0; k < n; ++k) {
+      Vec3 ra = t.X.col(c.face_vtx[b + k]), rb = t.X.col(c.face_vtx[b + (k + 1) % n]);
+      if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
+      out.push_back({g.face_centre.col(f), ra, rb});
+    }
+  }
+  return out;
+}
+
+// The cells not star-shaped from their centroid.
+std::vector<int> bent_cells(const Tissue& t) {
+  std::vector<int> out;
+  for (int j = 0; j < t.num_cells(); ++j) {
+    Vec3 ctr;
+    const std::vector<FanTriangle> tris = fan_of(t, j, ctr);
+    if (!sees_all_fan_triangles(tris, ctr)) out.push_back(j);
+  }
+  return out;
+}
+}  // namespace
+
+// docs/topology.md, "A cell star-shaped from its kernel": the Fig 8 grid run chi 0.001, gamma 1,
+// seed 2 (issue 13) stopped at t = 1453.3 on cell 135, "an inverted fan tetrahedron". That cell
+// is a thin cell (15 faces, volume 1.13, one free face of 12-13 vertices and area 2.07 whose
+// centre is 0.24 from the centroid) bent over its free face: its surface intersects neither
+// itself nor its neighbours, but its centroid came within 1e-4 (fan volume) of the free face's
+// far side. Beside it, the sliver triangle 6274-9182 (edges 0.024, 0.077, 0.085) between cells
+// 135 and 2199: its I->H vetoed (side_face_triangle), its H->I refused at every placement because
+// the patch's new cell 135 was not star-shaped from its new centroid. The excerpt is the run's
+// state at t = 1453.2 (59 cells within two vertex rings of the sliver's edge). With the kernel
+// test (a cell is valid when star-shaped from its centroid or from its kernel's centre, both
+// checked exactly) the sliver H->I passes and the tissue is valid; cell 135 after it is star-shaped
+// from its kernel's centre only, so the centroid test alone would have refused it.
+TEST(ReconnectSliver, SliverBesideACellBentOverItsFreeFace) {
+  const std::string path = std::string(TV_SOURCE_DIR) + "/tests/data/bent/cell135_fig8_t1453.2.txt";
+  const Tissue t0 = Tissue::from_polys(read_excerpt(path));
+  ASSERT_EQ(t0.num_cells(), 59);
+  ASSERT_TRUE(all_valid(t0));
+  tp::ReconnectionParams rp;  // dl_th 0.05 as in the run
+  rp.check_map = true;
+  int face = -1, a = -1, b = -1;
+  for (int f : t0.topo.interior_faces) {  // the sliver: one edge below dl_th, the others above
+    if (t0.topo.face_size(f) != 3) continue;
+    const int* q = t0.topo.face_vtx.data() + t0.topo.face_ptr[f];
+    int n_short = 0, sa = -1, sb = -1;
+    for (int k = 0; k < 3; ++k)
+      if ((t0.X.col(q[k]) - t0.X.col(q[(k + 1) % 3])).norm() < rp.dl_th) ++n_short, sa = q[k], sb = q[(k + 1) % 3];
+    if (n_short == 1) face = f, a = sa, b = sb;
+  }
+  ASSERT_GE(face, 0) << "no sliver triangle in the excerpt";
+  EXPECT_NEAR((t0.X.col(a) - t0.X.col(b)).norm(), 0.024, 0.001);
+  const int c1 = t0.topo.face_cell0[face], c2 = t0.topo.face_cell1[face];
+  Tissue t = t0;
+  tp::OpStats s;
+  const bool changed = tp::resolve_short_edge(t, a, b, rp, s);
+  std::string why;
+  for (const auto& [k, n] : s.rejected) why += " " + k + " x" + std::to_string(n);
+  ASSERT_TRUE(changed) << "the sliver H->I is refused:" << why;
+  EXPECT_EQ(s.hi, 1);
+  EXPECT_EQ(s.sliver, 1);
+  EXPECT_TRUE(all_valid(t));
+  EXPECT_TRUE(shared_faces(t.topo, c1, c2).empty()) << "the two cells are no longer neighbours";
+  // after it, a cell that only its kernel's centre sees whole (the old criterion refused this)
+  const std::vector<int> bent = bent_cells(t);
+  ASSERT_FALSE(bent.empty());
+  for (int j : bent) {
+    Vec3 ctr, p;
+    double r = 0;
+    const std::vector<FanTriangle> tris = fan_of(t, j, ctr);
+    ASSERT_TRUE(kernel_centre(tris, p, r)) << "cell " << j;
+    EXPECT_TRUE(sees_all_fan_triangles(tris, p)) << "cell " << j;
+    EXPECT_GT(r, 0.1) << "cell " << j << ": a wide kernel, not a sliver of one";
+  }
+}

@@ -12,6 +12,7 @@
 #include "geometry/io.h"
 #include "geometry/topology.h"
 #include "geometry/topology_detail.h"
+#include "geometry/validity.h"
 #include "topology_fixtures.h"
 
 using namespace tv;
@@ -377,6 +378,84 @@ TEST(TopologyMatrix, GeometricRefusalsThroughOperations) {
   for (auto& [k, n] : seen) std::cout << "[geometric] " << k << " " << n << "\n";
   EXPECT_GT(seen["ih_inverted_fan_tetrahedron"] + seen["ih_folded_face"] + seen["ih_nonpositive_volume"], 0);
   EXPECT_GT(seen["hi_inverted_fan_tetrahedron"] + seen["hi_folded_face"] + seen["hi_nonpositive_volume"], 0);
+}
+
+namespace {
+// An L-shaped prism cell: arms 3 x 1, height 1, its top and bottom in two convex pieces each (the
+// bar with (1, 1) on its long edge, and the arm). Its volume centroid (1.1, 1.1, 0.5) lies in the
+// notch, outside the cell, but every point of the corner cube [0, 1]^3 sees all of it.
+PolyTissue l_prism() {
+  const std::vector<Eigen::Vector2d> o = {{0, 0}, {3, 0}, {3, 1}, {1, 1}, {1, 3}, {0, 3}, {0, 1}};
+  PolyTissue t;
+  const int n = static_cast<int>(o.size());
+  for (double z : {0.0, 1.0})
+    for (auto& p : o) t.points.emplace_back(p.x(), p.y(), z);
+  std::vector<std::vector<int>> faces;
+  for (const std::vector<int>& l : {std::vector<int>{0, 1, 2, 3, 6}, std::vector<int>{6, 3, 4, 5}}) {
+    std::vector<int> up, down;
+    for (int v : l) up.push_back(v + n);
+    faces.push_back(up);
+    for (auto it = l.rbegin(); it != l.rend(); ++it) down.push_back(*it);
+    faces.push_back(down);
+  }
+  for (int i = 0; i < n; ++i) faces.push_back({i, (i + 1) % n, (i + 1) % n + n, i + n});
+  t.cells.push_back(faces);
+  return t;
+}
+
+std::vector<FanTriangle> fan_triangles(const std::vector<td::Loop>& loops, const Positions& X) {
+  std::vector<FanTriangle> out;
+  for (const td::Loop& l : loops) {
+    const int n = static_cast<int>(l.size());
+    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
+    for (int k = 0; k < n; ++k) out.push_back({rc, X.col(l[k]), X.col(l[(k + 1) % n])});
+  }
+  return out;
+}
+}  // namespace
+
+// docs/topology.md, "A cell star-shaped from its kernel": a cell is valid when every fan
+// tetrahedron is positive from its centroid or, failing that, from the centre of its kernel
+// (tv::kernel_centre, an exact linear programme; the point then checked exactly).
+TEST(TopologyMatrix, StarShapedFromItsKernelNotItsCentroid) {
+  {  // the unit cube: its kernel is the cube, the largest ball in it has radius 1/2 at the centre
+    const PolyTissue cube = build_cube();
+    const Positions X = to_positions(cube.points);
+    Vec3 p;
+    double r = 0;
+    ASSERT_TRUE(kernel_centre(fan_triangles({cube.cells[0].begin(), cube.cells[0].end()}, X), p, r));
+    EXPECT_NEAR(r, 0.5, 1e-12);
+    EXPECT_NEAR((p - Vec3(0.5, 0.5, 0.5)).norm(), 0, 1e-12);
+  }
+  const PolyTissue L = l_prism();
+  const Positions X = to_positions(L.points);
+  const std::vector<td::Loop> l(L.cells[0].begin(), L.cells[0].end());
+  const std::vector<FanTriangle> tris = fan_triangles(l, X);
+  double vol;
+  Vec3 ctr;
+  loops_volume(l, X, vol, ctr);
+  EXPECT_NEAR(vol, 5.0, 1e-12);
+  EXPECT_NEAR((ctr - Vec3(1.1, 1.1, 0.5)).norm(), 0, 1e-12);
+  EXPECT_FALSE(sees_all_fan_triangles(tris, ctr)) << "the centroid is in the notch";
+  // the kernel is the corner cube [0, 1]^3 (the walls x = 1 and y = 1 of the notch bound it)
+  Vec3 p;
+  double r = 0;
+  ASSERT_TRUE(kernel_centre(tris, p, r));
+  EXPECT_NEAR(r, 0.5, 1e-12);
+  EXPECT_NEAR((p - Vec3(0.5, 0.5, 0.5)).norm(), 0, 1e-12);
+  EXPECT_TRUE(sees_all_fan_triangles(tris, p, 1e-9));
+  EXPECT_EQ(td::check_patch({l}, X), "");
+  const Tissue t = Tissue::from_polys(L);
+  EXPECT_TRUE(check_tissue(t).valid) << check_tissue(t).problems.front();
+  // the U-shaped prism has no kernel (the notch's two walls face each other): still refused
+  const PolyTissue U = u_prism(true);
+  const Positions XU = to_positions(U.points);
+  const std::vector<td::Loop> lu(U.cells[0].begin(), U.cells[0].end());
+  EXPECT_FALSE(kernel_centre(fan_triangles(lu, XU), p, r));
+  EXPECT_EQ(td::check_patch({lu}, XU), "inverted_fan_tetrahedron");
+  const ValidityReport ru = check_tissue(Tissue::from_polys(U));
+  ASSERT_FALSE(ru.valid);
+  EXPECT_NE(ru.problems.front().find("star-shaped from no other point"), std::string::npos) << ru.problems.front();
 }
 
 // Non-convex and many-faced cells: a U-shaped prism cut across both arms.
