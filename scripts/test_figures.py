@@ -563,23 +563,65 @@ class Resume(unittest.TestCase):
             shutil.rmtree(tmp)
 
 
+    def test_failed_run_is_continued_from_its_checkpoint_when_asked(self):
+        """With runs.CONTINUE_FAILED a failed run goes on from its last checkpoint (the same files as an
+        unbroken run); without it, it is run again from its start. The failure is made by hand: an ok
+        run to t = 20 given the summary a guard leaves at t = 15 (last checkpoint at t = 10)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_continue_")
+
+        def break_it(folder):
+            path = os.path.join(folder, "summary.json")
+            with open(path) as f:
+                s = json.load(f)
+            s.update(status="failed", error="state check at t = 15: made up", t=15.0,
+                     last_checkpoint="checkpoint_0001.tvc")
+            with open(path, "w") as f:
+                json.dump(s, f)
+            os.remove(os.path.join(folder, "checkpoint_0002.tvc"))
+            return s
+
+        try:
+            whole, broken = os.path.join(tmp, "whole"), os.path.join(tmp, "broken")
+            self.assertEqual(runs.run(BINARY, "default", whole, ["run.t_end=20"])["status"], "ok")
+            runs.run(BINARY, "default", broken, ["run.t_end=20"])
+            failed = break_it(broken)
+            runs.CONTINUE_FAILED = True
+            try:
+                s = runs.run(BINARY, "default", broken, ["run.t_end=20"])
+            finally:
+                runs.CONTINUE_FAILED = False
+            self.assertEqual((s["status"], s["t"]), ("ok", 20))
+            self.assertEqual([(r["from"], r["t"], r["after_failure"], r["failed_at"], r["cpu_s_before"])
+                              for r in s["resumed"]],
+                             [("checkpoint_0001.tvc", 10.0, "state check at t = 15: made up", 15.0, failed["cpu_s"])])
+            self.assertSameFiles(broken, whole, skip=("summary.json", "scene.toml"))
+            break_it(broken)
+            s = runs.run(BINARY, "default", broken, ["run.t_end=20"])  # without it: from the start
+            self.assertEqual((s["status"], s["t"], "resumed" in s), ("ok", 20, False))
+        finally:
+            shutil.rmtree(tmp)
+
+
 class Costs(unittest.TestCase):
     def test_table_sums_the_committed_cpu_columns(self):
         tmp = tempfile.mkdtemp(prefix="tv_test_costs_")
         try:
             os.makedirs(os.path.join(tmp, "fig8"))
             cols = ["chi", "gamma", "seed", "status", "cells", "t_stop", "cpu_s_pattern", "cpu_s", "cells0", "resumed_at",
-                    "extended_at"]
-            rows = [("0.1", "0.01", "1", "ok", "4001", "128.6", "40", "120", "2000", "", ""),
-                    ("0.1", "1", "1", "ok", "4000", "152.9", "40", "300", "2000", "100", ""),  # same pattern
-                    ("0.1", "0.01", "2", "failed", "2700", "90", "50", "60", "2000", "", ""),
-                    ("0.001", "1", "1", "ok", "4000", "2100", "30", "2000", "2000", "", "1000")]
+                    "extended_at", "continued_at"]
+            rows = [("0.1", "0.01", "1", "ok", "4001", "128.6", "40", "120", "2000", "", "", ""),
+                    ("0.1", "1", "1", "ok", "4000", "152.9", "40", "300", "2000", "100", "", ""),  # same pattern
+                    ("0.1", "0.01", "2", "failed", "2700", "90", "50", "60", "2000", "", "", ""),
+                    ("0.001", "1", "1", "ok", "4000", "2100", "30", "2000", "2000", "", "1000", ""),
+                    ("0.001", "100", "1", "ok", "4000", "2200", "30", "1800", "2000", "", "", "1450")]
             with open(os.path.join(tmp, "fig8", "replicates.csv"), "w") as f:
                 f.write(",".join(cols) + "\n" + "".join(",".join(r) + "\n" for r in rows))
             text = costs.table(tmp)
             self.assertIn("| `fig8/replicates.csv` | 3 / 3 | 2000 | 120 | 40 (30–50) |", text)  # 3 patterns
-            self.assertIn("| `fig8/replicates.csv` | 3 / 4 | 2700–4001 | 2 480 | 210 (60–2 000) |", text)
-            self.assertIn("All runs: **2 600 s CPU**", text)
+            self.assertIn("| `fig8/replicates.csv` | 4 / 5 | 2700–4001 | 4 280 | 300 (60–2 000) |", text)
+            self.assertIn("All runs: **4 400 s CPU**", text)
+            self.assertIn("| 0.001 | 100 | 1 ok | 1 800 (1 800–1 800) | 2200–2200 | 1 continued after a failure from "
+                          "t = 1450 |", text)
             self.assertIn("| 0.001 | 1 | 1 ok | 2 000 (2 000–2 000) | 2100–2100 | 1 extended from t = 1000 |", text)
             self.assertIn("| 0.1 | 0.01 | 1 ok | 120 (120–120) | 128.6–128.6 | 1 stopped by a guard (CPU 60 s", text)
             self.assertIn("| 0.1 | 1 | 1 ok | 300 (300–300) | 152.9–152.9 | 1 resumed", text)

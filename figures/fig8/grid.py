@@ -22,8 +22,11 @@ bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart 
 is then the last process's only); a failed run is run again (not with --measure-only: every folder
 measured as it is, nothing run). Extended: an ok run that ended at an
 earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (extended_at
-gives where; cpu_s is then the whole run's; version is the binary of the last part). One thread per
-run (--threads), --jobs at once.
+gives where; cpu_s is then the whole run's; version is the binary of the last part). Continued
+(--continue-failed): a failed run goes on from its last checkpoint instead of starting again, for
+a binary that has fixed what stopped it (continued_at gives where; cpu_s is then the whole run's,
+the stretch from that checkpoint to the failure counted twice; version is the binary that
+continued it). One thread per run (--threads), --jobs at once.
 
 usage: /usr/bin/python3 figures/fig8/grid.py [--chi 0.001 0.01 0.1] [--gamma 0.01 1 100] [--seeds 3]
            [--cells0 2000] [--stop-cells 4000] [--t-max 1000] [--jobs 2] [--bin build/turingvertex]
@@ -91,7 +94,7 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
            "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at",
-           "extended_at", "integrator", "version"]
+           "extended_at", "continued_at", "integrator", "version"]
 # Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
 # next to replicates.csv.
 TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
@@ -213,9 +216,13 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6),
                 # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps
                 # are then the last process's only
-                "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "extended_from" not in r),
+                "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", [])
+                                       if "extended_from" not in r and "after_failure" not in r),
                 # an ok run extended from an earlier --t-max (runs.py): cpu_s is the whole run's
-                "extended_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "extended_from" in r)})
+                "extended_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "extended_from" in r),
+                # a failed run continued from its last checkpoint (--continue-failed): cpu_s is the whole
+                # run's, version the binary that continued it
+                "continued_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "after_failure" in r)})
     row.update(chemistry_of(d), version=a.version)
     if not s.get("last_checkpoint"):
         return row
@@ -326,6 +333,9 @@ def parse_args():
     ap.add_argument("--measure-only", action="store_true",
                     help="no runs: the rows of the given grid points measured from their folders as they are "
                          "(a failed run is not run again; a folder without summary.json is an error)")
+    ap.add_argument("--continue-failed", action="store_true",
+                    help="a failed run with a checkpoint goes on from it (with this --bin) instead of "
+                         "starting again; continued_at records where")
     ap.add_argument("--variant", help="a sensitivity variant: its name (the runs go to OUT/variants/NAME)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="a scene key the variant changes (repeatable; needs --variant)")
@@ -465,6 +475,7 @@ def run_grid(a):
 def main():
     a = parse_args()
     runs.THREADS = a.threads
+    runs.CONTINUE_FAILED = a.continue_failed
     global MEASURE_ONLY
     MEASURE_ONLY = a.measure_only
     if a.tables:

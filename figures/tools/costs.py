@@ -94,7 +94,8 @@ def grid_points(figures):
     for r in rows_of(os.path.join(figures, "fig8", "replicates.csv")):
         if (x := num(r.get("cpu_s"))) is not None:
             p = pts.setdefault((r["chi"], r["gamma"]),
-                               {"cpu": [], "t": [], "resumed": 0, "extended": [], "failed": [], "chem": {}})
+                               {"cpu": [], "t": [], "resumed": 0, "extended": [], "continued": [], "failed": [],
+                                "chem": {}})
             if r.get("integrator"):  # the chemistry setting the run's scene.toml recorded
                 p["chem"][r["integrator"]] = p["chem"].get(r["integrator"], 0) + 1
             if r.get("status") != "ok":
@@ -106,6 +107,8 @@ def grid_points(figures):
             p["resumed"] += bool(r.get("resumed_at"))
             if r.get("extended_at"):  # an ok run continued from an earlier t_end: its cpu_s is the whole run's
                 p["extended"].append(r["extended_at"])
+            if r.get("continued_at"):  # a failed run continued from its checkpoint: cpu_s is the whole run's
+                p["continued"].append(r["continued_at"])
     return pts
 
 
@@ -142,6 +145,8 @@ def table(figures):
                                           if p["resumed"] else "",
                                           f"{len(p['extended'])} extended from t = {', '.join(sorted(set(p['extended'])))}"
                                           if p["extended"] else "",
+                                          f"{len(p['continued'])} continued after a failure from t = "
+                                          f"{', '.join(sorted(set(p['continued'])))}" if p["continued"] else "",
                                           "chemistry " + ", ".join(f"{k} ×{n}" for k, n in sorted(p["chem"].items()))
                                           if len(p.get("chem", {})) > 1 else "") if x)
             cpu = f"{fmt_s(statistics.fmean(c))} ({fmt_s(min(c))}–{fmt_s(max(c))})" if c else ""

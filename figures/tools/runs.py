@@ -10,7 +10,13 @@ summary.json last (with "resumed": where and when). A failed run is run again fr
 Extended: an ok run that ended at its run.t_end without reaching its run.stop_cells, asked again
 with a later run.t_end (in sets), is continued the same way from its last checkpoint (at that
 t_end) to the new t_end; its scene.toml gets the new run.t_end and its "resumed" entry records
-"extended_from" (the old t_end) and "cpu_s_before" (the CPU of the run so far)."""
+"extended_from" (the old t_end) and "cpu_s_before" (the CPU of the run so far).
+
+Continued after a failure (CONTINUE_FAILED, grid.py --continue-failed): a failed run with a
+checkpoint is continued the same way from its last checkpoint, typically by a binary that has
+since fixed the cause; its "resumed" entry records "after_failure" (the error), "failed_at" (the
+time it failed) and "cpu_s_before" (the failed run's CPU, which includes the stretch from that
+checkpoint to the failure). Without it a failed run is run again from its start."""
 import json
 import os
 import re
@@ -19,6 +25,8 @@ import subprocess
 
 # run.threads of every run (results do not depend on it: tests Threads.*); grid.py --threads sets it
 THREADS = 1
+# a failed run with a checkpoint is continued from it instead of run again (grid.py --continue-failed)
+CONTINUE_FAILED = False
 CHECKPOINT = re.compile(r"checkpoint_(\d{4,})\.tvc")
 # written by the continued run for its own outputs only: merged, not moved
 MERGED = ("scene.toml", "series.csv", "summary.json", "tissue.pvd", "topology_ops.csv")
@@ -77,6 +85,10 @@ def run(binary, scene, folder, sets):
         return s
     if resumable(folder, s):
         return resume(binary, folder)
+    if CONTINUE_FAILED and s is not None and s.get("status") == "failed" and s.get("last_checkpoint") \
+            and os.path.exists(os.path.join(folder, s["last_checkpoint"])):
+        return resume(binary, folder, {"after_failure": s.get("error", ""), "failed_at": s.get("t"),
+                                       "cpu_s_before": s.get("cpu_s")})
     cmd = [binary, "run", scene, "--out", folder, "--overwrite", "--quiet", "--set", f"run.threads={THREADS}"]
     for kv in sets:
         cmd += ["--set", kv]
