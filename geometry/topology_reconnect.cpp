@@ -273,6 +273,18 @@ std::string ih_add_triangle(const Context& ctx, const IHSite& S, const IHVertice
     }
   }
   if (next.size() != 3) return "inconsistent_neighbourhood";
+  // With a virtual cap the triangle is a free face of that surface: it takes the kind of that
+  // surface's faces at the edge's end (Apical outside, Basal at a lumen; in the compiled form of
+  // before, where a = V.pid[0] is T's end and b = V.pid[1] B's), not the kind of the real cap's
+  // faces (Lateral), which left a Lateral island in the outer surface (docs/topology.md).
+  if (is_virtual(S.T) || is_virtual(S.B)) {
+    const int virt = is_virtual(S.T) ? S.T : S.B, end = is_virtual(S.T) ? V.pid[0] : V.pid[1];
+    for (const int* it = ctx.vf.begin(end); it != ctx.vf.end(end); ++it)
+      if (ctx.face_has_slot(*it, virt)) {
+        tri_kind = ctx.c.face_kind[*it];
+        break;
+      }
+  }
   Loop tri{V.pid[0], next[V.pid[0]], next[next[V.pid[0]]]};
   if (next[tri[2]] != tri[0]) return "inconsistent_neighbourhood";
   P.loops[cap_k].push_back(tri);

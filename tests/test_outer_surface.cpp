@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "geometry/geometry.h"
 #include "geometry/io.h"
 #include "geometry/tissue.h"
+#include "src/analysis/analysis.h"
 #include "src/analysis/morphology.h"
 
 namespace fs = std::filesystem;
@@ -51,6 +53,27 @@ TEST(OuterSurface, SheetIsOpenVesicleAndAggregateAreClosed) {
     EXPECT_TRUE(c.closed) << c.reason;
     EXPECT_EQ(c.boundary_edges, 0);
     EXPECT_LT(c.two_sided, 0.5);
+  }
+
+  // A surface face of the vesicle relabelled Lateral (an I->H with a virtual cap did this before
+  // the fix of docs/topology.md, "Face kinds at the surface"): an island inside the apical
+  // surface, still part of it; the sheet's Lateral rim borders its basal faces and is no island.
+  {
+    Tissue v = vesicle;
+    int f = 0;
+    while (!(v.topo.is_surface_face(f) && v.topo.face_kind[f] == FaceKind::Apical)) ++f;
+    v.topo.face_kind[f] = FaceKind::Lateral;
+    const auto c = closure_of(v);
+    EXPECT_TRUE(c.closed) << c.reason;
+    EXPECT_EQ(c.faces, closure_of(vesicle).faces);
+    Geometry g;
+    compute_geometry(v.topo, v.X, g);
+    const std::vector<int> outer = analysis::outer_surface_faces(v.topo, g);
+    EXPECT_TRUE(std::binary_search(outer.begin(), outer.end(), f));
+    int apical = 0;  // the sheet's outer surface: its apical faces only, not its Lateral rim
+    for (int h = 0; h < sheet.topo.num_faces; ++h)
+      apical += sheet.topo.is_surface_face(h) && sheet.topo.face_kind[h] == FaceKind::Apical;
+    EXPECT_EQ(closure_of(sheet).faces, apical);
   }
 
   // The command: the sheet's morphology columns are empty and it says why; the vesicle's are not.

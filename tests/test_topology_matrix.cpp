@@ -5,7 +5,9 @@
 // and every tissue in meshes/.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <random>
 
 #include "geometry/builders.h"
@@ -493,7 +495,26 @@ TEST(TopologyMatrix, NonConvexCellDivision) {
 // virtual cap). I->H puts the new triangle on the surface; H->I of that surface triangle
 // gives the edge back.
 TEST(TopologyMatrix, AggregateSingleVirtualCapAndSurfaceTriangle) {
-  Tissue t0 = Tissue::from_polys(build_aggregate(60, 3));
+  // labelled as a monolayer's faces are: the surface Apical, the faces between cells Lateral, so
+  // that the new surface triangle's kind is seen (docs/topology.md, "Face kinds at the surface")
+  PolyTissue pt = build_aggregate(60, 3);
+  {
+    std::map<std::vector<int>, int> uses;
+    for (const auto& cell : pt.cells)
+      for (std::vector<int> l : cell) {
+        std::sort(l.begin(), l.end());
+        ++uses[l];
+      }
+    pt.kinds.clear();
+    for (const auto& cell : pt.cells) {
+      pt.kinds.emplace_back();
+      for (std::vector<int> l : cell) {
+        std::sort(l.begin(), l.end());
+        pt.kinds.back().push_back(uses[l] == 1 ? FaceKind::Apical : FaceKind::Lateral);
+      }
+    }
+  }
+  Tissue t0 = Tissue::from_polys(pt);
   const Compiled& c = t0.topo;
   std::vector<char> surf(c.num_vertices, 0);
   for (int f = 0; f < c.num_faces; ++f)
@@ -534,6 +555,9 @@ TEST(TopologyMatrix, AggregateSingleVirtualCapAndSurfaceTriangle) {
         for (int q = t.topo.face_ptr[f]; q < t.topo.face_ptr[f + 1]; ++q)
           if (t.topo.face_vtx[q] == t.topo.num_vertices - 1) tri = f;
     ASSERT_GE(tri, 0) << "no surface triangle on the new vertex";
+    // a face of the outer surface, labelled as the surface is (it used to get the real cap's
+    // Lateral kind: an island in the apical surface)
+    EXPECT_EQ(t.topo.face_kind[tri], FaceKind::Apical);
     EXPECT_EQ(static_cast<int>(std::count(t.topo.face_cell1.begin(), t.topo.face_cell1.end(), -1)),
               nf_free0 + 1);
     ASSERT_TRUE(tp::triangle_to_edge(t, tri, checked(), s)) << only_reason(s);

@@ -94,7 +94,7 @@ COLUMNS = ["chi", "gamma", "seed", "status", "reached", "cells", "t_stop", "clas
            "mean_tube_diameter", "undulation", "negative_curvature_fraction", "base_radius",
            "spot_speed_tissue", "spot_speed_raw", "spots_matched", "tips_max", "head_splits", "separations",
            "cells0", "stop_cells", "cpu_s_pattern", "cpu_s", "wall_s", "peak_rss_mb", "chemistry_steps", "resumed_at",
-           "extended_at", "continued_at", "integrator", "version"]
+           "extended_at", "continued_at", "integrator", "version", "analysis_version"]
 # Per output of each growth run (Fig 6: tips per protrusion over time; Fig 7: spots matched between outputs),
 # next to replicates.csv.
 TIPS_COLUMNS = ["chi", "gamma", "seed", "t", "cells", "protrusions", "tips_mean", "tips_max", "branched", "head_splits",
@@ -223,10 +223,10 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 # a failed run continued from its last checkpoint (--continue-failed): cpu_s is the whole
                 # run's, version the binary that continued it
                 "continued_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "after_failure" in r)})
-    row.update(chemistry_of(d), version=a.version)
+    row.update(chemistry_of(d), version=a.version, analysis_version=a.analysis_version)
     if not s.get("last_checkpoint"):
         return row
-    m = analyze(a.bin, os.path.join(d, s["last_checkpoint"]))
+    m = analyze(a.abin, os.path.join(d, s["last_checkpoint"]))
     ps_ = m["protrusions"]
     row.update({"cells": m["cells"], "class": m["class"], "class_reason": m["class_reason"], "spots": m["spots"],
                 "mean_spot_size": round(statistics.fmean(m["spot_sizes"]), 2) if m["spot_sizes"] else 0,
@@ -239,7 +239,7 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
     tr = track_spots.track(d)
     row.update({"spot_speed_tissue": _r(tr["speed_tissue_median"]), "spot_speed_raw": _r(tr["speed_raw_median"]),
                 "spots_matched": round(tr["matched_fraction"], 3) if tr["pairs"] else ""})
-    tp = tips.track(tips.analyze_run(a.bin, d))
+    tp = tips.track(tips.analyze_run(a.abin, d))
     row.update({"tips_max": tp["tips_max"], "head_splits": tp["head_splits"], "separations": tp["separations"]})
     key = {"chi": chi, "gamma": gamma, "seed": seed}
     row["_tips"] = [{**key, "t": round(x["t"], 6), "cells": x["cells"], "protrusions": x["protrusions"],
@@ -333,6 +333,9 @@ def parse_args():
     ap.add_argument("--measure-only", action="store_true",
                     help="no runs: the rows of the given grid points measured from their folders as they are "
                          "(a failed run is not run again; a folder without summary.json is an error)")
+    ap.add_argument("--analyze-bin",
+                    help="the binary that measures the snapshots (`analyze`; default --bin): a newer one for "
+                         "runs that --bin made; the rows' analysis_version records it")
     ap.add_argument("--continue-failed", action="store_true",
                     help="a failed run with a checkpoint goes on from it (with this --bin) instead of "
                          "starting again; continued_at records where")
@@ -486,6 +489,13 @@ def main():
     if os.access(a.bin, os.X_OK):  # the rows record the binary that ran (or finished) them
         v = subprocess.run([a.bin, "--version"], capture_output=True, text=True)
         a.version = v.stdout.strip().removeprefix("turingvertex ") if v.returncode == 0 else ""
+    a.abin, a.analysis_version = a.bin, ""
+    if a.analyze_bin:
+        a.abin = os.path.abspath(a.analyze_bin)
+        v = subprocess.run([a.abin, "--version"], capture_output=True, text=True)
+        if v.returncode != 0:
+            fail(f"{a.abin}: not a turingvertex binary (--analyze-bin)", 2)
+        a.analysis_version = v.stdout.strip().removeprefix("turingvertex ")
     if not os.access(a.bin, os.X_OK):
         if a.list:  # the plan needs no binary; the overrides are then not checked
             print(f"note: {a.bin}: no binary, the --set values are not checked", file=sys.stderr)

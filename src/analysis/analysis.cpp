@@ -123,6 +123,53 @@ std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g,
 }
 }  // namespace
 
+namespace {
+// Surface faces not labelled Apical or Basal that lie inside the apical surface: clusters of them
+// (joined by shared edges) that hold no Basal face and whose every other edge borders an Apical
+// surface face. Before the fix in docs/topology.md ("Face kinds at the surface"), an I->H with a
+// virtual cap gave its new surface triangle the Lateral kind, and the runs of that time keep such
+// faces in their checkpoints. A sheet's rim is no island (it borders the basal side).
+std::vector<int> apical_islands(const Compiled& c) {
+  std::unordered_map<std::uint64_t, std::vector<int>> at_edge;  // undirected edge -> surface faces
+  std::vector<int> cand;
+  for (int f = 0; f < c.num_faces; ++f) {
+    if (!c.is_surface_face(f)) continue;
+    const int b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
+    for (int q = 0; q < k; ++q)
+      at_edge[undirected_edge_key(c.face_vtx[b + q], c.face_vtx[b + (q + 1) % k])].push_back(f);
+    if (c.face_kind[f] != FaceKind::Apical && c.face_kind[f] != FaceKind::Basal) cand.push_back(f);
+  }
+  std::unordered_map<int, int> cluster;  // candidate face -> its cluster
+  std::vector<int> out;
+  for (int s : cand) {
+    if (cluster.count(s)) continue;
+    const int id = static_cast<int>(cluster.size());
+    std::vector<int> members{s}, stack{s};
+    cluster[s] = id;
+    bool island = true;
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      const int b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
+      for (int q = 0; q < k; ++q)
+        for (int h : at_edge[undirected_edge_key(c.face_vtx[b + q], c.face_vtx[b + (q + 1) % k])]) {
+          if (h == f || c.face_kind[h] == FaceKind::Apical) continue;
+          if (c.face_kind[h] == FaceKind::Basal) {
+            island = false;
+            continue;
+          }
+          if (cluster.emplace(h, id).second) {
+            members.push_back(h);
+            stack.push_back(h);
+          }
+        }
+    }
+    if (island) out.insert(out.end(), members.begin(), members.end());
+  }
+  return out;
+}
+}  // namespace
+
 std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g) {
   std::vector<int> outer;
   bool labelled = false;
@@ -130,7 +177,12 @@ std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g) {
     if (c.is_surface_face(f) && c.face_kind[f] == FaceKind::Apical) labelled = true;
   for (int f = 0; f < c.num_faces; ++f)
     if (c.is_surface_face(f) && (!labelled || c.face_kind[f] == FaceKind::Apical)) outer.push_back(f);
-  if (!labelled) outer = largest_surface_component(c, g, outer);
+  if (!labelled) return largest_surface_component(c, g, outer);
+  const std::vector<int> islands = apical_islands(c);
+  if (!islands.empty()) {
+    outer.insert(outer.end(), islands.begin(), islands.end());
+    std::sort(outer.begin(), outer.end());
+  }
   return outer;
 }
 

@@ -31,8 +31,9 @@ SpotPlacement spot_placement(const Compiled& c, const std::vector<double>& conc,
 // For a list of faces: per face (index into `faces`) the faces of the list sharing an edge with it.
 std::vector<std::vector<int>> face_edge_neighbours(const Compiled& c, const std::vector<int>& faces);
 
-// The faces of the tissue's outer surface: the apical faces, or, when no face is labelled
-// apical, the connected component of surface faces with the largest area.
+// The faces of the tissue's outer surface: the apical faces (with the islands of other surface
+// faces inside them that hold no basal face: mislabelled faces of older runs), or, when no face
+// is labelled apical, the connected component of surface faces with the largest area.
 std::vector<int> outer_surface_faces(const Compiled& c, const Geometry& g);
 
 // Per-cell local mean curvature of the tissue's outer surface: the apical faces (or, when no
