@@ -591,6 +591,8 @@ class Resume(unittest.TestCase):
             finally:
                 runs.CONTINUE_FAILED = False
             self.assertEqual((s["status"], s["t"]), ("ok", 20))
+            version = subprocess.run([BINARY, "--version"], capture_output=True, text=True).stdout.strip()
+            self.assertEqual("turingvertex " + s["version"], version)  # the binary that continued it
             self.assertEqual([(r["from"], r["t"], r["after_failure"], r["failed_at"], r["cpu_s_before"])
                               for r in s["resumed"]],
                              [("checkpoint_0001.tvc", 10.0, "state check at t = 15: made up", 15.0, failed["cpu_s"])])
@@ -598,6 +600,28 @@ class Resume(unittest.TestCase):
             break_it(broken)
             s = runs.run(BINARY, "default", broken, ["run.t_end=20"])  # without it: from the start
             self.assertEqual((s["status"], s["t"], "resumed" in s), ("ok", 20, False))
+        finally:
+            shutil.rmtree(tmp)
+
+
+    def test_interrupted_run_records_its_cpu_before(self):
+        """An interrupted run (its summary.json says so, with its CPU so far) goes on from its last
+        checkpoint and the continuation's "resumed" entry records that CPU (grid.py adds it to cpu_s)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_interrupted_")
+        try:
+            folder = os.path.join(tmp, "run")
+            runs.run(BINARY, "default", folder, ["run.t_end=20"])
+            path = os.path.join(folder, "summary.json")
+            with open(path) as f:
+                s = json.load(f)
+            s.update(status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
+            with open(path, "w") as f:
+                json.dump(s, f)
+            os.remove(os.path.join(folder, "checkpoint_0002.tvc"))
+            s = runs.run(BINARY, "default", folder, ["run.t_end=20"])
+            self.assertEqual((s["status"], s["t"]), ("ok", 20))
+            self.assertEqual([(r["from"], r["t"], r["cpu_s_before"]) for r in s["resumed"]],
+                             [("checkpoint_0001.tvc", 10.0, 123.5)])
         finally:
             shutil.rmtree(tmp)
 

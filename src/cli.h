@@ -6,6 +6,14 @@
 #include <string>
 #include <vector>
 
+namespace tv {
+// Defined in the source generated at build time from CMakeLists.txt's project version and the
+// git commit (cmake/version.cmake); the commit is "unknown" outside a git checkout. Only the
+// program compiles it.
+const char* version_string();
+const char* git_commit();
+}  // namespace tv
+
 namespace tv::cli {
 
 // A command gets its own arguments (argv[2..]) and returns the process exit code:

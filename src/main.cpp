@@ -13,12 +13,6 @@ std::map<std::string, Entry>& registry() {
 }
 }  // namespace tv::cli
 
-// Defined in the source generated at build time from CMakeLists.txt's project version and the
-// git commit (cmake/version.cmake); the commit is "unknown" outside a git checkout.
-namespace tv {
-const char* version_string();
-const char* git_commit();
-}  // namespace tv
 
 // LeakSanitizer (sanitizer builds): Mesa's OSMesa keeps per-process state allocated in
 // OSMesaMakeCurrent and never frees it. Suppress leaks reported from inside Mesa only.

@@ -430,6 +430,7 @@ size = "64x48"
   o.out_dir = dir.string();
   o.quiet = true;
   o.scene_text = sc.resolved_toml();
+  o.version = "0.0.0 (commit docs-test)";  // what the CLI passes (its --version text)
   ASSERT_EQ(tv::run_scene(sc, o).exit_code, 0);
 
   const auto doc = outputs_md_tables();

@@ -215,7 +215,7 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 "peak_rss_mb": round(s["peak_rss_mb"], 1), "chemistry_steps": s["chemistry_steps"],
                 "reached": int(s.get("stop") is not None), "t_stop": round(s["t"], 6),
                 # a killed run continued from its checkpoint (runs.py): cpu_s, wall_s and chemistry_steps
-                # are then the last process's only
+                # are then the last process's only (cpu_s: plus an interrupted run's CPU before, when known)
                 "resumed_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", [])
                                        if "extended_from" not in r and "after_failure" not in r),
                 # an ok run extended from an earlier --t-max (runs.py): cpu_s is the whole run's
@@ -223,7 +223,8 @@ def grow_and_measure(a, chi, gamma, seed, ps, pdir, d, row):
                 # a failed run continued from its last checkpoint (--continue-failed): cpu_s is the whole
                 # run's, version the binary that continued it
                 "continued_at": " ".join(f"{r['t']:g}" for r in s.get("resumed", []) if "after_failure" in r)})
-    row.update(chemistry_of(d), version=a.version, analysis_version=a.analysis_version)
+    # the binary of the run's last process: summary.json's version (binaries since this key came), else --bin
+    row.update(chemistry_of(d), version=s.get("version") or a.version, analysis_version=a.analysis_version)
     if not s.get("last_checkpoint"):
         return row
     m = analyze(a.abin, os.path.join(d, s["last_checkpoint"]))

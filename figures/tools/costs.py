@@ -141,7 +141,7 @@ def table(figures):
             failed = " ".join(fmt_s(x) for x in p["failed"])
             notes = ", ".join(x for x in (f"{len(p['failed'])} stopped by a guard (CPU {failed} s, not in the mean)"
                                           if p["failed"] else "",
-                                          f"{p['resumed']} resumed (CPU of the last process only)"
+                                          f"{p['resumed']} resumed (CPU of the parts before a restart counted only where recorded)"
                                           if p["resumed"] else "",
                                           f"{len(p['extended'])} extended from t = {', '.join(sorted(set(p['extended'])))}"
                                           if p["extended"] else "",

@@ -5,7 +5,8 @@ wrote summary.json (a session's end, SIGKILL, a reboot) or stopped by SIGINT/SIG
 "interrupted") and left a checkpoint is continued from its last checkpoint (`tissue.restart =
 "continue"`, bit-identical to an uninterrupted run) into FOLDER.resume, then merged into FOLDER: the
 later outputs moved in, series.csv cut at the checkpoint's time and the later rows appended,
-summary.json last (with "resumed": where and when). A failed run is run again from its start.
+summary.json last (with "resumed": where and when, and for an interrupted run "cpu_s_before", its
+CPU so far; a killed run's is unknown). A failed run is run again from its start.
 
 Extended: an ok run that ended at its run.t_end without reaching its run.stop_cells, asked again
 with a later run.t_end (in sets), is continued the same way from its last checkpoint (at that
@@ -83,8 +84,8 @@ def run(binary, scene, folder, sets):
         if extendable(folder, s, t_end):
             return extend(binary, folder, s, t_end)
         return s
-    if resumable(folder, s):
-        return resume(binary, folder)
+    if resumable(folder, s):  # interrupted: its summary has the CPU so far; killed: unknown
+        return resume(binary, folder, {"cpu_s_before": s.get("cpu_s")} if s is not None else None)
     if CONTINUE_FAILED and s is not None and s.get("status") == "failed" and s.get("last_checkpoint") \
             and os.path.exists(os.path.join(folder, s["last_checkpoint"])):
         return resume(binary, folder, {"after_failure": s.get("error", ""), "failed_at": s.get("t"),

@@ -77,6 +77,7 @@ int run_run(const std::vector<std::string>& args) {
   tv::RunOptions opt;
   opt.out_dir = out;
   opt.quiet = quiet;
+  opt.version = std::string(tv::version_string()) + " (commit " + tv::git_commit() + ")";  // as --version
   opt.overwrite = overwrite;
   opt.scene_text = sc.resolved_toml();
   const tv::RunResult r = tv::run_scene(sc, opt);

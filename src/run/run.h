@@ -19,6 +19,9 @@ struct RunOptions {
   // for both growth modes). Not kept: it may go once the Simulation is built.
   const Tissue* tissue = nullptr;
   bool time_phases = false;  // Simulation::step_times() sums each phase of the coupling steps
+  // The binary's `--version` text, written into summary.json as "version" (the CLI sets it; empty:
+  // no such key, e.g. the Python module)
+  std::string version;
 };
 
 struct RunResult {

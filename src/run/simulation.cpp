@@ -389,7 +389,8 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
   std::ostringstream s;
   s << "{\n  \"status\": " << json::str(status) << ",\n  \"error\": " << json::str(error)
     << ",\n  \"last_checkpoint\": " << json::str(last_checkpoint) << ",\n  \"t\": " << json::num(clk.t)
-    << ",\n  \"t_end\": " << json::num(t_end) << ",\n  \"stop\": "
+    << ",\n  \"t_end\": " << json::num(t_end)
+    << (opt.version.empty() ? std::string() : ",\n  \"version\": " + json::str(opt.version)) << ",\n  \"stop\": "
     << (size_reached() ? "{\"cells\": " + std::to_string(T.num_cells()) + ", \"t\": " + json::num(clk.t) + "}"
                        : std::string("null"))
     << ",\n  \"steps\": " << steps << ",\n  \"chemistry_steps\": " << r.chemistry_steps

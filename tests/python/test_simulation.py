@@ -3,6 +3,7 @@ folders; state access, changes and errors."""
 
 import json
 import os
+import re
 
 import numpy as np
 import pytest
@@ -74,6 +75,7 @@ def test_bit_identical_to_the_cli(tmp_path):
     assert compared >= 13  # 4 outputs x 3 files + scene.toml
     assert series_without_wall(a / "series.csv") == series_without_wall(b / "series.csv")
     sa, sb = (strip_timing(json.loads((d / "summary.json").read_text())) for d in (a, b))
+    assert re.match(r"\d+\.\d+\.\d+ \(commit ", sa.pop("version")) and "version" not in sb  # the CLI names its binary
     assert sa == sb
     assert tv.load_run(b).series.cells.iloc[-1] > 40  # it divided: the comparison covers topology changes
 
