@@ -149,14 +149,12 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
                      static_cast<long>(loops.size());
     if (chi != 2) return "cell_not_sphere";
   }
-  std::vector<FanTriangle> tris;
   for (const auto& loops : cells) {
     double vol;
     Vec3 ctr;
     loops_volume(loops, X, vol, ctr);
     if (!(vol > 0) || !ctr.allFinite()) return "nonpositive_volume";
     const char* fan = nullptr;  // the centroid's first failing fan test
-    tris.clear();
     for (const Loop& l : loops) {
       const int n = static_cast<int>(l.size());
       const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
@@ -164,7 +162,6 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
       for (int k = 0; k < n; ++k) N += (X.col(l[k]) - rc).cross(X.col(l[(k + 1) % n]) - rc);
       for (int k = 0; k < n; ++k) {
         const Vec3 ra = X.col(l[k]), rb = X.col(l[(k + 1) % n]);
-        tris.push_back({rc, ra, rb});
         if (!fan) {
           if (exact_orientation(ctr, rc, ra, rb) <= 0) {
             fan = "inverted_fan_tetrahedron";
@@ -184,6 +181,7 @@ std::string check_patch(const std::vector<std::vector<Loop>>& cells, const Posit
     // (tv::kernel_centre) with the same margin, and that kernel is not a sliver (a ball of
     // 1e-6 of the cell's size fits), so that the state check's own kernel point, from the
     // geometry pass's face centres, passes too.
+    const std::vector<FanTriangle> tris = loop_fan_triangles(loops, X);
     Vec3 p;
     double r = 0;
     if (!(kernel_centre(tris, p, r) && r > 1e-6 * std::cbrt(vol) && sees_all_fan_triangles(tris, p, 1e-9)))

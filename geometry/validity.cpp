@@ -101,7 +101,17 @@ bool kernel_centre(const std::vector<FanTriangle>& tris, Vec3& p, double& radius
   return radius > 0 && p.allFinite();
 }
 
-static std::vector<FanTriangle> cell_fan_triangles(const Compiled& c, const Positions& X, const Geometry& g, int j) {
+std::vector<FanTriangle> loop_fan_triangles(const std::vector<std::vector<int>>& loops, const Positions& X) {
+  std::vector<FanTriangle> out;
+  for (const std::vector<int>& l : loops) {
+    const int n = static_cast<int>(l.size());
+    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
+    for (int k = 0; k < n; ++k) out.push_back({rc, X.col(l[k]), X.col(l[(k + 1) % n])});
+  }
+  return out;
+}
+
+std::vector<FanTriangle> cell_fan_triangles(const Compiled& c, const Positions& X, const Geometry& g, int j) {
   std::vector<FanTriangle> out;
   for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
     const int f = c.cell_face[p];

@@ -51,6 +51,12 @@ struct FanTriangle {
   Vec3 rc, a, b;
 };
 
+// A cell's fan triangles: from its outward loops (face centres as loops_volume computes them,
+// the patch check's), or cell j of the compiled form (face centres from the geometry pass g,
+// edges in the cell's outward direction, the state check's).
+std::vector<FanTriangle> loop_fan_triangles(const std::vector<std::vector<int>>& loops, const Positions& X);
+std::vector<FanTriangle> cell_fan_triangles(const Compiled& c, const Positions& X, const Geometry& g, int j);
+
 // True when every fan tetrahedron (p, rc, a, b) is positive (exact); with margin > 0 also not
 // nearly flat (relative volume > margin, the [E] margin of the patch check).
 bool sees_all_fan_triangles(const std::vector<FanTriangle>& tris, const Vec3& p, double margin = 0);

@@ -404,16 +404,6 @@ PolyTissue l_prism() {
   t.cells.push_back(faces);
   return t;
 }
-
-std::vector<FanTriangle> fan_triangles(const std::vector<td::Loop>& loops, const Positions& X) {
-  std::vector<FanTriangle> out;
-  for (const td::Loop& l : loops) {
-    const int n = static_cast<int>(l.size());
-    const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(l[k])); });
-    for (int k = 0; k < n; ++k) out.push_back({rc, X.col(l[k]), X.col(l[(k + 1) % n])});
-  }
-  return out;
-}
 }  // namespace
 
 // docs/topology.md, "A cell star-shaped from its kernel": a cell is valid when every fan
@@ -425,14 +415,14 @@ TEST(TopologyMatrix, StarShapedFromItsKernelNotItsCentroid) {
     const Positions X = to_positions(cube.points);
     Vec3 p;
     double r = 0;
-    ASSERT_TRUE(kernel_centre(fan_triangles({cube.cells[0].begin(), cube.cells[0].end()}, X), p, r));
+    ASSERT_TRUE(kernel_centre(loop_fan_triangles(cube.cells[0], X), p, r));
     EXPECT_NEAR(r, 0.5, 1e-12);
     EXPECT_NEAR((p - Vec3(0.5, 0.5, 0.5)).norm(), 0, 1e-12);
   }
   const PolyTissue L = l_prism();
   const Positions X = to_positions(L.points);
   const std::vector<td::Loop> l(L.cells[0].begin(), L.cells[0].end());
-  const std::vector<FanTriangle> tris = fan_triangles(l, X);
+  const std::vector<FanTriangle> tris = loop_fan_triangles(l, X);
   double vol;
   Vec3 ctr;
   loops_volume(l, X, vol, ctr);
@@ -453,7 +443,7 @@ TEST(TopologyMatrix, StarShapedFromItsKernelNotItsCentroid) {
   const PolyTissue U = u_prism(true);
   const Positions XU = to_positions(U.points);
   const std::vector<td::Loop> lu(U.cells[0].begin(), U.cells[0].end());
-  EXPECT_FALSE(kernel_centre(fan_triangles(lu, XU), p, r));
+  EXPECT_FALSE(kernel_centre(loop_fan_triangles(lu, XU), p, r));
   EXPECT_EQ(td::check_patch({lu}, XU), "inverted_fan_tetrahedron");
   const ValidityReport ru = check_tissue(Tissue::from_polys(U));
   ASSERT_FALSE(ru.valid);
