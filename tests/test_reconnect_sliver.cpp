@@ -196,6 +196,28 @@ PolyTissue read_excerpt(const std::string& path) {
   return pt;
 }
 
+// The last interior triangle with exactly one edge shorter than dl_th (a-b) and its longest edge
+// longer than min_longest: face -1 when none.
+struct Sliver {
+  int face = -1, a = -1, b = -1;
+};
+Sliver find_sliver(const Tissue& t, double dl_th, double min_longest) {
+  Sliver out;
+  for (int f : t.topo.interior_faces) {
+    if (t.topo.face_size(f) != 3) continue;
+    const int* q = t.topo.face_vtx.data() + t.topo.face_ptr[f];
+    int n_short = 0, sa = -1, sb = -1;
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double l = (t.X.col(q[k]) - t.X.col(q[(k + 1) % 3])).norm();
+      longest = std::max(longest, l);
+      if (l < dl_th) ++n_short, sa = q[k], sb = q[(k + 1) % 3];
+    }
+    if (n_short == 1 && longest > min_longest) out = {f, sa, sb};
+  }
+  return out;
+}
+
 }  // namespace
 
 // The Fig 8 grid run stopped by the state check at t = 192.35 (issue 13; chi 0.001, gamma 0.01,
@@ -214,19 +236,7 @@ TEST(ReconnectSliver, NeedleTriangleTakesTheCellDirection) {
   tp::ReconnectionParams rp;  // dl_th 0.05 as in the run
   rp.check_map = true;
   // the needle: a triangle between two real cells with one edge shorter than dl_th, the others long
-  int face = -1, a = -1, b = -1;
-  for (int f : t0.topo.interior_faces) {
-    if (t0.topo.face_size(f) != 3) continue;
-    const int* q = t0.topo.face_vtx.data() + t0.topo.face_ptr[f];
-    int n_short = 0, sa = -1, sb = -1;
-    double longest = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double l = (t0.X.col(q[k]) - t0.X.col(q[(k + 1) % 3])).norm();
-      longest = std::max(longest, l);
-      if (l < rp.dl_th) ++n_short, sa = q[k], sb = q[(k + 1) % 3];
-    }
-    if (n_short == 1 && longest > 0.4) face = f, a = sa, b = sb;
-  }
+  const auto [face, a, b] = find_sliver(t0, rp.dl_th, 0.4);
   ASSERT_GE(face, 0) << "no needle triangle in the excerpt";
   EXPECT_LT((t0.X.col(a) - t0.X.col(b)).norm(), 1e-3);
   const int c1 = t0.topo.face_cell0[face], c2 = t0.topo.face_cell1[face];
@@ -316,17 +326,7 @@ std::vector<FanTriangle> fan_of(const Tissue& t, int j, Vec3& centroid) {
   Geometry g;
   compute_geometry(t.topo, t.X, g);
   centroid = g.cell_centroid.col(j);
-  std::vector<FanTriangle> out;
-  const Compiled& c = t.topo;
-  for (int p = c.cell_ptr[j]; p < c.cell_ptr[j + 1]; ++p) {
-    const int f = c.cell_face[p], b = c.face_ptr[f], n = c.face_size(f);
-    for (int k = 0; k < n; ++k) {
-      Vec3 ra = t.X.col(c.face_vtx[b + k]), rb = t.X.col(c.face_vtx[b + (k + 1) % n]);
-      if (c.cell_face_sign[p] < 0) std::swap(ra, rb);
-      out.push_back({g.face_centre.col(f), ra, rb});
-    }
-  }
-  return out;
+  return cell_fan_triangles(t.topo, t.X, g, j);
 }
 
 // The cells not star-shaped from their centroid.
@@ -360,15 +360,7 @@ TEST(ReconnectSliver, SliverBesideACellBentOverItsFreeFace) {
   ASSERT_TRUE(all_valid(t0));
   tp::ReconnectionParams rp;  // dl_th 0.05 as in the run
   rp.check_map = true;
-  int face = -1, a = -1, b = -1;
-  for (int f : t0.topo.interior_faces) {  // the sliver: one edge below dl_th, the others above
-    if (t0.topo.face_size(f) != 3) continue;
-    const int* q = t0.topo.face_vtx.data() + t0.topo.face_ptr[f];
-    int n_short = 0, sa = -1, sb = -1;
-    for (int k = 0; k < 3; ++k)
-      if ((t0.X.col(q[k]) - t0.X.col(q[(k + 1) % 3])).norm() < rp.dl_th) ++n_short, sa = q[k], sb = q[(k + 1) % 3];
-    if (n_short == 1) face = f, a = sa, b = sb;
-  }
+  const auto [face, a, b] = find_sliver(t0, rp.dl_th, 0);  // one edge below dl_th, the others above
   ASSERT_GE(face, 0) << "no sliver triangle in the excerpt";
   EXPECT_NEAR((t0.X.col(a) - t0.X.col(b)).norm(), 0.024, 0.001);
   const int c1 = t0.topo.face_cell0[face], c2 = t0.topo.face_cell1[face];
