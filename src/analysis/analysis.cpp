@@ -121,50 +121,41 @@ std::vector<int> largest_surface_component(const Compiled& c, const Geometry& g,
     if (comp[i] == best) out.push_back(faces[i]);
   return out;
 }
-}  // namespace
 
-namespace {
 // Surface faces not labelled Apical or Basal that lie inside the apical surface: clusters of them
 // (joined by shared edges) that hold no Basal face and whose every other edge borders an Apical
 // surface face. Before the fix in docs/topology.md ("Face kinds at the surface"), an I->H with a
 // virtual cap gave its new surface triangle the Lateral kind, and the runs of that time keep such
 // faces in their checkpoints. A sheet's rim is no island (it borders the basal side).
 std::vector<int> apical_islands(const Compiled& c) {
-  std::unordered_map<std::uint64_t, std::vector<int>> at_edge;  // undirected edge -> surface faces
-  std::vector<int> cand;
-  for (int f = 0; f < c.num_faces; ++f) {
-    if (!c.is_surface_face(f)) continue;
-    const int b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
-    for (int q = 0; q < k; ++q)
-      at_edge[undirected_edge_key(c.face_vtx[b + q], c.face_vtx[b + (q + 1) % k])].push_back(f);
-    if (c.face_kind[f] != FaceKind::Apical && c.face_kind[f] != FaceKind::Basal) cand.push_back(f);
-  }
-  std::unordered_map<int, int> cluster;  // candidate face -> its cluster
+  std::vector<int> surface;
+  for (int f = 0; f < c.num_faces; ++f)
+    if (c.is_surface_face(f)) surface.push_back(f);
+  const std::vector<std::vector<int>> nb = face_edge_neighbours(c, surface);
+  const auto kind = [&](int i) { return c.face_kind[surface[i]]; };
+  std::vector<char> seen(surface.size(), 0);
   std::vector<int> out;
-  for (int s : cand) {
-    if (cluster.count(s)) continue;
-    const int id = static_cast<int>(cluster.size());
+  for (int s = 0; s < static_cast<int>(surface.size()); ++s) {
+    if (seen[s] || kind(s) == FaceKind::Apical || kind(s) == FaceKind::Basal) continue;
     std::vector<int> members{s}, stack{s};
-    cluster[s] = id;
+    seen[s] = 1;
     bool island = true;
     while (!stack.empty()) {
-      const int f = stack.back();
+      const int i = stack.back();
       stack.pop_back();
-      const int b = c.face_ptr[f], k = c.face_ptr[f + 1] - b;
-      for (int q = 0; q < k; ++q)
-        for (int h : at_edge[undirected_edge_key(c.face_vtx[b + q], c.face_vtx[b + (q + 1) % k])]) {
-          if (h == f || c.face_kind[h] == FaceKind::Apical) continue;
-          if (c.face_kind[h] == FaceKind::Basal) {
-            island = false;
-            continue;
-          }
-          if (cluster.emplace(h, id).second) {
-            members.push_back(h);
-            stack.push_back(h);
-          }
+      for (int h : nb[i]) {
+        if (kind(h) == FaceKind::Apical) continue;
+        if (kind(h) == FaceKind::Basal) {
+          island = false;
+        } else if (!seen[h]) {
+          seen[h] = 1;
+          members.push_back(h);
+          stack.push_back(h);
         }
+      }
     }
-    if (island) out.insert(out.end(), members.begin(), members.end());
+    if (island)
+      for (int i : members) out.push_back(surface[i]);
   }
   return out;
 }
