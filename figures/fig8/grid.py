@@ -19,7 +19,8 @@ pair of outputs in spots_over_time.csv (spots matched, their speed) beside it, t
 Resumable: a run whose summary.json says "ok" is not run again; a run killed before it finished
 (no summary.json, or "interrupted") goes on from its last checkpoint (figures/tools/runs.py;
 bit-identical to an unbroken run; replicates.csv's resumed_at gives the restart time, and its cpu_s
-is then the last process's only); a failed run is run again (not with --measure-only: every folder
+is then the last process's, plus an interrupted run's CPU before the restart where its summary
+recorded it); a failed run is run again (not with --measure-only: every folder
 measured as it is, nothing run). Extended: an ok run that ended at an
 earlier --t-max short of --stop-cells goes on from its last checkpoint to the new --t-max (extended_at
 gives where; cpu_s is then the whole run's; version is the binary of the last part). Continued
@@ -176,6 +177,12 @@ def pattern(a, chi, seed):
     except RuntimeError as e:  # no summary.json (the binary refused to start): the other runs go on
         print(e, file=sys.stderr)
         return {"status": "failed", "cpu_s": 0.0}
+
+
+def binary_version(binary):
+    """`binary --version` without the program's name (as summary.json's "version"), "" on failure."""
+    v = subprocess.run([binary, "--version"], capture_output=True, text=True)
+    return v.stdout.strip().removeprefix("turingvertex ") if v.returncode == 0 else ""
 
 
 def analyze(binary, checkpoint):
@@ -486,17 +493,14 @@ def main():
         write_tables(read_rows(a.csv), a.md_root, read_rows(a.sensitivity_csv))
         return
     a.bin = os.path.abspath(a.bin)
-    a.version = ""
-    if os.access(a.bin, os.X_OK):  # the rows record the binary that ran (or finished) them
-        v = subprocess.run([a.bin, "--version"], capture_output=True, text=True)
-        a.version = v.stdout.strip().removeprefix("turingvertex ") if v.returncode == 0 else ""
+    # the rows record the binary that ran (or finished) them
+    a.version = binary_version(a.bin) if os.access(a.bin, os.X_OK) else ""
     a.abin, a.analysis_version = a.bin, ""
     if a.analyze_bin:
         a.abin = os.path.abspath(a.analyze_bin)
-        v = subprocess.run([a.abin, "--version"], capture_output=True, text=True)
-        if v.returncode != 0:
+        a.analysis_version = binary_version(a.abin)
+        if not a.analysis_version:
             fail(f"{a.abin}: not a turingvertex binary (--analyze-bin)", 2)
-        a.analysis_version = v.stdout.strip().removeprefix("turingvertex ")
     if not os.access(a.bin, os.X_OK):
         if a.list:  # the plan needs no binary; the overrides are then not checked
             print(f"note: {a.bin}: no binary, the --set values are not checked", file=sys.stderr)
