@@ -26,6 +26,7 @@ import csv
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -622,6 +623,52 @@ class Resume(unittest.TestCase):
             self.assertEqual((s["status"], s["t"]), ("ok", 20))
             self.assertEqual([(r["from"], r["t"], r["cpu_s_before"]) for r in s["resumed"]],
                              [("checkpoint_0001.tvc", 10.0, 123.5)])
+        finally:
+            shutil.rmtree(tmp)
+
+
+    def test_killed_continuation_is_salvaged_before_going_on(self):
+        """A continuation killed before its summary.json (FOLDER.resume holds later checkpoints) is
+        merged in first, and the next continuation starts from its last checkpoint, not from the
+        folder's: the same files as an unbroken run. Made by hand: the folder interrupted at t = 15
+        (checkpoint at 10), its .resume killed after output 3 (t = 30)."""
+        tmp = tempfile.mkdtemp(prefix="tv_test_salvage_")
+        try:
+            whole, cut = os.path.join(tmp, "whole"), os.path.join(tmp, "cut")
+            sets = ["run.t_end=40"]
+            self.assertEqual(runs.run(BINARY, "default", whole, sets)["status"], "ok")
+            part = cut + ".resume"
+            shutil.copytree(whole, cut)
+            os.makedirs(os.path.join(part, "frames"))
+            shutil.copy(os.path.join(whole, "scene.toml"), part)
+            for sub in ("", "frames"):
+                for name in os.listdir(os.path.join(whole, sub)):
+                    if any(f"_{k:04d}." in name for k in (2, 3, 4)):
+                        os.remove(os.path.join(cut, sub, name))
+                        if "_0004." not in name:
+                            shutil.copy(os.path.join(whole, sub, name), os.path.join(part, sub))
+            with open(os.path.join(whole, "series.csv")) as f:
+                lines = f.read().splitlines()
+            with open(os.path.join(cut, "series.csv"), "w") as f:
+                f.write("\n".join(lines[:3]) + "\n")  # header, t = 0, 10
+            with open(os.path.join(part, "series.csv"), "w") as f:
+                f.write("\n".join(lines[:1] + lines[3:5]) + "\n")  # header, t = 20, 30
+            with open(os.path.join(whole, "tissue.pvd")) as f:
+                pvd = f.read().splitlines()
+            with open(os.path.join(part, "tissue.pvd"), "w") as f:
+                f.write("\n".join(x for x in pvd if not re.search(r'timestep="(0|10|40)"', x)) + "\n")
+            path = os.path.join(cut, "summary.json")
+            with open(path) as f:
+                s = json.load(f)
+            s.update(status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
+            with open(path, "w") as f:
+                json.dump(s, f)
+            s = runs.run(BINARY, "default", cut, sets)
+            self.assertEqual((s["status"], s["t"]), ("ok", 40))
+            self.assertEqual([(r["from"], r["t"], r.get("killed"), r.get("cpu_s_before")) for r in s["resumed"]],
+                             [("checkpoint_0001.tvc", 10.0, True, None), ("checkpoint_0003.tvc", 30.0, None, 123.5)])
+            self.assertFalse(os.path.exists(part))
+            self.assertSameFiles(cut, whole)
         finally:
             shutil.rmtree(tmp)
 

@@ -6,7 +6,9 @@ wrote summary.json (a session's end, SIGKILL, a reboot) or stopped by SIGINT/SIG
 "continue"`, bit-identical to an uninterrupted run) into FOLDER.resume, then merged into FOLDER: the
 later outputs moved in, series.csv cut at the checkpoint's time and the later rows appended,
 summary.json last (with "resumed": where and when, and for an interrupted run "cpu_s_before", its
-CPU so far; a killed run's is unknown). A failed run is run again from its start.
+CPU so far; a killed run's is unknown). A continuation that was itself killed (FOLDER.resume left
+without a summary.json, holding later checkpoints) is merged in first (salvage()), so the next one
+starts from the latest checkpoint. A failed run is run again from its start.
 
 Extended: an ok run that ended at its run.t_end without reaching its run.stop_cells, asked again
 with a later run.t_end (in sets), is continued the same way from its last checkpoint (at that
@@ -147,9 +149,10 @@ def resume(binary, folder, record=None):
     """Continues folder's run from its last checkpoint and merges the continuation into folder
     (record: more keys for its "resumed" entry)."""
     folder = os.path.normpath(folder)
+    part = folder + ".resume"
+    salvage(folder, part)
     ckpt = last_checkpoint(folder)
     t0 = checkpoint_time(os.path.join(folder, ckpt))
-    part = folder + ".resume"
     cmd = [binary, "run", os.path.join(folder, "scene.toml"), "--out", part, "--overwrite", "--quiet",
            "--set", f"run.threads={THREADS}", "--set", "tissue.kind=checkpoint",
            "--set", f"tissue.path={os.path.join(folder, ckpt)}", "--set", "tissue.restart=continue"]
@@ -158,6 +161,30 @@ def resume(binary, folder, record=None):
     if s is None:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}, no summary.json: {r.stderr.strip()}")
     return merge(folder, part, ckpt, t0, s, record)
+
+
+def salvage(folder, part):
+    """A continuation killed before it wrote its summary.json (a session's end while FOLDER.resume
+    ran) leaves later checkpoints there: they are merged into folder first (outputs moved in,
+    series.csv joined), so that the next continuation starts from the latest checkpoint, not from
+    folder's own. folder's summary.json keeps its status and CPU and gains a "resumed" entry with
+    "killed": true and "wall_s_part" (the killed part's last wall_s; its CPU is unknown)."""
+    if not os.path.isdir(part) or summary_of(part) is not None:
+        return
+    theirs, mine = last_checkpoint(part), last_checkpoint(folder)
+    if theirs is None or mine is None:
+        return
+    t0 = checkpoint_time(os.path.join(folder, mine))
+    if _before(checkpoint_time(os.path.join(part, theirs)), t0):
+        return
+    wall = None
+    with open(os.path.join(part, "series.csv")) as f:
+        lines = f.read().splitlines()
+    cols = lines[0].split(",")
+    if "wall_s" in cols and len(lines) > 1:
+        wall = float(lines[-1].split(",")[cols.index("wall_s")])
+    merge(folder, part, mine, t0, summary_of(folder) or {"status": "interrupted"},
+          {"killed": True, "wall_s_part": wall})
 
 
 def _before(t, t0):
@@ -220,7 +247,7 @@ def move_tree(src, dst, top=True):
     same name; at the top, not the files merge() joins."""
     for name in sorted(os.listdir(src)):
         a, b = os.path.join(src, name), os.path.join(dst, name)
-        if top and name in MERGED:
+        if top and name in MERGED or name.endswith(".tmp"):
             continue
         if os.path.isdir(a):
             os.makedirs(b, exist_ok=True)
