@@ -26,23 +26,24 @@ inline void face_pass(const Compiled& c, const Positions& X, int f, bool centroi
   const int* fv = c.face_vtx.data();
   const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
   const Vec3 rc = length_weighted_centre(n, [&](int k) { return Vec3(X.col(fv[b + k])); });
-  Vec3 vec = Vec3::Zero(), mom = Vec3::Zero();
-  double area = 0, vol = 0;
+  Vec3 vec = Vec3::Zero(), mom = Vec3::Zero(), rr = Vec3::Zero();
+  double area = 0, unused = 0;
   for (int k = 0; k < n; ++k) {
     const Vec3 ra = X.col(fv[b + k]);
     const Vec3 rb = X.col(fv[b + (k + 1 == n ? 0 : k + 1)]);
     const Vec3 cr = (ra - rc).cross(rb - rc);
     vec += 0.5 * cr;
     area += 0.5 * cr.norm();
-    if (centroids)
-      add_fan_tetrahedron(rc, ra, rb, vol, mom);
-    else
-      vol += fan_tetrahedron_volume(rc, ra, rb);
+    rr += ra.cross(rb);
+    if (centroids) add_fan_tetrahedron(rc, ra, rb, unused, mom);
   }
   g.face_centre.col(f) = rc;
   g.face_vector.col(f) = vec;
   g.face_area[f] = area;
-  g.face_volume[f] = vol;
+  // sum_k rc.(ra x rb) / 6 as rc.(sum_k ra x rb) / 6: the mechanics' forward pass
+  // (src/mechanics/energy.cpp) computes it so, and the two give the same bits, so that the
+  // geometry cache can take the mechanics' pass instead of running its own (GeometryCache::adopt).
+  g.face_volume[f] = rc.dot(rr) / 6.0;
   if (centroids) face_moment.col(f) = mom;
 }
 

@@ -87,8 +87,9 @@ inline Vec3 length_weighted_centre(int n, Point&& point, double* lengths = nullp
 
 // Okuda's cell volume is a fan of tetrahedra: the edge (r_a, r_b) of a face with centre r_c
 // spans, with the origin, a tetrahedron of signed volume r_c.(r_a x r_b)/6 and centroid
-// (r_c + r_a + r_b)/4. Adds that volume to `volume` and its first moment to `moment`. The one
-// definition every volume pass uses (compute_geometry, loops_volume).
+// (r_c + r_a + r_b)/4. Adds that volume to `volume` and its first moment to `moment`
+// (loops_volume; compute_geometry takes the moments from here and a face's volume as
+// r_c.(sum_k r_a x r_b)/6, the mechanics' forward pass's rounding).
 inline double fan_tetrahedron_volume(const Vec3& rc, const Vec3& ra, const Vec3& rb) {
   return rc.dot(ra.cross(rb)) / 6.0;
 }

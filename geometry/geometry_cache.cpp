@@ -55,4 +55,25 @@ const Geometry& GeometryCache::get(const Compiled& c, std::uint64_t topology_ver
   return g_;
 }
 
+void GeometryCache::adopt(const Compiled& c, std::uint64_t topology_version, const Positions& X,
+                          const Geometry& g, unsigned what) {
+  what = geometry_closure(what) & (kFaceGeometry | kCellGeometry);  // g has no centroids to give
+  if (!what || (same_state(c, topology_version, X) && (have_ & what) == what)) return;
+  g_.resize(c.num_faces, c.num_cells);
+  g_.face_centre = g.face_centre;
+  g_.face_vector = g.face_vector;
+  g_.face_area = g.face_area;
+  g_.face_volume = g.face_volume;
+  if (what & kCellGeometry) {
+    g_.cell_volume = g.cell_volume;
+    g_.cell_area = g.cell_area;
+  }
+  have_ = what;
+  version_ = topology_version;
+  faces_ = c.num_faces;
+  cells_ = c.num_cells;
+  X_ = X;
+  ++adopted_;
+}
+
 }  // namespace tv

@@ -29,6 +29,14 @@ class GeometryCache {
   // True when get(c, version, X, what) would not run a pass.
   bool current(const Compiled& c, std::uint64_t topology_version, const Positions& X,
                unsigned what = kAllGeometry) const;
+  // Takes g, the geometry of (c, X) computed elsewhere with compute_geometry's values bit for
+  // bit (the mechanics' forward pass: faces and cells, Mechanics::advance), as the stored one
+  // for `what` (closed under dependencies); nothing when the cache already holds what for that
+  // state. Copies what it takes, so g stays the caller's.
+  void adopt(const Compiled& c, std::uint64_t topology_version, const Positions& X, const Geometry& g,
+             unsigned what);
+  // Adoptions that were taken (tests, bench).
+  long adopted() const { return adopted_; }
   // Forgets the stored geometry (the next get() runs a pass).
   void invalidate() { have_ = 0; }
   // Passes run so far (for tests and the run's summary).
@@ -42,7 +50,7 @@ class GeometryCache {
   int faces_ = -1, cells_ = -1;
   Positions X_;
   std::array<int, 3> count_{};  // require counts of kFaceGeometry, kCellGeometry, kCellCentroids
-  long passes_ = 0;
+  long passes_ = 0, adopted_ = 0;
 };
 
 }  // namespace tv

@@ -173,6 +173,12 @@ TEST(Mechanics, ForwardPassMatchesGeometryModule) {
   EXPECT_LT((a.cell_volume - b.cell_volume).norm(), 1e-13);
   EXPECT_LT((a.cell_area - b.cell_area).norm(), 1e-13);
   EXPECT_LT((a.face_vector - b.face_vector).norm(), 1e-13);
+  EXPECT_TRUE((a.face_centre.array() == b.face_centre.array()).all());
+  EXPECT_TRUE((a.face_vector.array() == b.face_vector.array()).all());
+  EXPECT_TRUE((a.face_area.array() == b.face_area.array()).all());
+  EXPECT_TRUE((a.face_volume.array() == b.face_volume.array()).all());
+  EXPECT_TRUE((a.cell_volume.array() == b.cell_volume.array()).all());
+  EXPECT_TRUE((a.cell_area.array() == b.cell_area.array()).all());
 }
 
 TEST(Mechanics, GradientOfEachTermMatchesFiniteDifferences) {
@@ -723,4 +729,50 @@ TEST(LineTension, CubeRelaxesToTheAnalyticEquilibrium) {
   p.kv = 10;
   p.kappa_s = 0.2;
   relaxed_cube(p, 0.5);
+}
+
+// The mechanics hands its last forward pass to the tissue's geometry cache when that pass is at
+// the end state (Mechanics::advance): the cache then holds faces and cells equal bit for bit to
+// compute_geometry's, without a pass of its own. When the last pass was elsewhere (euler's error
+// sample, at the half step, is the call's last evaluation) nothing is adopted and the cache
+// computes its own.
+TEST(Mechanics, GeometryCacheAdoptsTheEndStatesForwardPass) {
+  const unsigned fc = kFaceGeometry | kCellGeometry;
+  auto expect_equal_to_a_pass = [&](Tissue& t, const std::string& what) {
+    Geometry ref;
+    compute_geometry(t.topo, t.X, ref);
+    const Geometry& g = t.geometry(fc);
+    EXPECT_TRUE((g.face_centre.array() == ref.face_centre.array()).all()) << what;
+    EXPECT_TRUE((g.face_vector.array() == ref.face_vector.array()).all()) << what;
+    EXPECT_TRUE((g.face_area.array() == ref.face_area.array()).all()) << what;
+    EXPECT_TRUE((g.face_volume.array() == ref.face_volume.array()).all()) << what;
+    EXPECT_TRUE((g.cell_volume.array() == ref.cell_volume.array()).all()) << what;
+    EXPECT_TRUE((g.cell_area.array() == ref.cell_area.array()).all()) << what;
+  };
+  for (const std::string integrator : {"euler", "rk"}) {
+    Tissue t = perturbed_block(3, 3, 2, 0.05, 17);
+    random_veq(t, 4);
+    Params p;
+    p.dt = 0.01;
+    p.integrator = integrator;
+    p.error_every = 0;
+    Mechanics m(p);
+    m.advance(t, 0.03);
+    EXPECT_EQ(t.geometry_cache.adopted(), 1) << integrator;
+    EXPECT_TRUE(t.geometry_cache.current(t.topo, t.topology_version, t.X, fc)) << integrator;
+    EXPECT_FALSE(t.geometry_cache.current(t.topo, t.topology_version, t.X)) << integrator;  // no centroids
+    const long passes = t.geometry_cache.passes();
+    expect_equal_to_a_pass(t, integrator);
+    EXPECT_EQ(t.geometry_cache.passes(), passes) << integrator;  // served from the adopted geometry
+  }
+  Tissue t = perturbed_block(3, 3, 2, 0.05, 17);
+  random_veq(t, 4);
+  Params p;
+  p.dt = 0.01;
+  p.error_every = 1;  // every step's last evaluation is the error sample's, at X0 + h/2 V
+  Mechanics m(p);
+  m.advance(t, 0.01);
+  EXPECT_EQ(t.geometry_cache.adopted(), 0);
+  EXPECT_FALSE(t.geometry_cache.current(t.topo, t.topology_version, t.X, fc));
+  expect_equal_to_a_pass(t, "after an error sample");
 }

@@ -1,6 +1,7 @@
 #include "src/mechanics/energy.h"
 
 #include <cmath>
+#include <cstring>
 
 #include "src/mechanics/parallel.h"
 
@@ -300,9 +301,25 @@ void EnergyModel::topology_changed(const Compiled& c) {
   corners_for_nv_ = c.num_vertices;
 }
 
+void EnergyModel::note_pass(const Geometry& g, const Compiled& c, const Positions& X) const {
+  pass_g_ = &g;
+  pass_X_ = X;
+  pass_nf_ = c.num_faces;
+  pass_nc_ = c.num_cells;
+  pass_nfv_ = c.face_vtx.size();
+}
+
+bool EnergyModel::geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const {
+  return pass_g_ == &g && pass_nf_ == c.num_faces && pass_nc_ == c.num_cells && pass_nfv_ == c.face_vtx.size() &&
+         pass_X_.cols() == X.cols() &&
+         (X.size() == 0 ||
+          std::memcmp(pass_X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
+}
+
 double EnergyModel::energy(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,
                            Geometry& g) const {
   compute_mechanics_geometry(c, X, g, threads_);
+  note_pass(g, c, X);
   const TermContext ctx{c, X, g, v_eq};
   double e = 0;
   for (const auto& t : terms_) e += t->energy(ctx);
@@ -316,6 +333,7 @@ double EnergyModel::energy_and_gradient(const Compiled& c, const Positions& X, c
   // the forward pass's corner quantities, consumed by the backward pass of this same call
   thread_local CornerGeometry cg;
   forward_pass(c, X, g, threads_, &cg);
+  note_pass(g, c, X);
   adj_.reset(c);
   const TermContext ctx{c, X, g, v_eq};
   double e = 0;

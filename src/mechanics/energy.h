@@ -111,14 +111,23 @@ class EnergyModel {
                         Eigen::VectorXd& w) const;
   // Call after a topology change (rebuilds the vertex -> corner map).
   void topology_changed(const Compiled& c);
+  // True when the last energy() or energy_and_gradient() filled g, at positions equal to X bit
+  // for bit, on a topology of c's sizes: g then holds the geometry of (c, X) (what the geometry
+  // cache may adopt, Mechanics::advance). Costs a copy of X per evaluation.
+  bool geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const;
 
  private:
+  void note_pass(const Geometry& g, const Compiled& c, const Positions& X) const;
   std::vector<std::unique_ptr<EnergyTerm>> terms_;
   int threads_ = 1;
   CornerMap corners_;
   int corners_for_nnz_ = -1, corners_for_nv_ = -1;
   GeometryAdjoint adj_;
   Eigen::Matrix3Xd corner_scratch_;
+  mutable const Geometry* pass_g_ = nullptr;  // the last forward pass: into what, at what state
+  mutable Positions pass_X_;
+  mutable int pass_nf_ = -1, pass_nc_ = -1;
+  mutable std::size_t pass_nfv_ = 0;
 };
 
 }  // namespace tv::mech

@@ -438,6 +438,11 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     U = velocity(t, t.X, m.s.k1);
     ++st.force_evaluations;
   }
+  // The last forward pass is usually at the end state (euler: its energy check; rk: its last
+  // stage): the faces and cells go to the tissue's geometry cache, so that the modules advancing
+  // next (chemistry, growth) read them instead of running a pass of their own (same bits).
+  if (model_->geometry_is_of(m.s.g, t.topo, t.X))
+    t.geometry_cache.adopt(t.topo, t.topology_version, t.X, m.s.g, kFaceGeometry | kCellGeometry);
   st.solver_iterations = m.solver_iterations - iterations_before;
   m.cache_valid = true;
   m.cached_X = t.X;

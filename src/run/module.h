@@ -36,7 +36,9 @@ class StepContext {
   // Set by a module whose advance() changed the network (mechanics reconnecting an edge that
   // crossed the threshold inside its steps): the loop tells the other modules before they advance.
   bool topology_changed = false;
-  const Geometry& geometry() { return T.geometry(); }
+  // What the caller reads (geometry.h's bits): the cache runs a pass only when it lacks them for
+  // this state; the mechanics hands it its faces and cells (Mechanics::advance).
+  const Geometry& geometry(unsigned what = kAllGeometry) { return T.geometry(what); }
 };
 
 // How a fresh run starts (no checkpoint continued).

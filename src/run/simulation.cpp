@@ -397,6 +397,8 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
     << ",\n  \"chemistry_rejected\": " << r.chemistry_rejected
     << ",\n  \"chemistry_solver_iterations\": " << r.chemistry_solver_iterations
     << ",\n  \"chemistry_factorizations\": " << r.chemistry_factorizations
+    << ",\n  \"geometry_passes\": " << T.geometry_cache.passes()
+    << ",\n  \"geometry_adopted\": " << T.geometry_cache.adopted()
     << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err)
     << ",\n  \"last_good_output\": "
     << (last_output < 0

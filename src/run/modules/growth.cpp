@@ -12,7 +12,7 @@ class GrowthModule final : public Module {
   explicit GrowthModule(const scene::Scene& sc) : g_(scene::growth_params(sc)) {}
   std::string name() const override { return "growth"; }
   void advance(StepContext& c, double h) override {
-    g_.advance(c.T, c.geometry(), h, c.streams.get("growth.noise"));
+    g_.advance(c.T, c.geometry(kCellGeometry), h, c.streams.get("growth.noise"));
   }
   // every stage: its actions may have changed growth.mode even without `set` entries
   void stage(StepContext&, const scene::Scene& sc, const scene::Stage&, std::size_t) override {

@@ -24,11 +24,11 @@ class TuringModule final : public Module {
     c_.set_time(t);
     c_.load_state(T, in);
   }
-  void advance(StepContext& c, double h) override { c_.advance(c.T, c.geometry(), h); }
+  void advance(StepContext& c, double h) override { c_.advance(c.T, c.geometry(kFaceGeometry | kCellGeometry), h); }
   void stage(StepContext& c, const scene::Scene& sc, const scene::Stage& st, std::size_t k) override {
     for (const auto& a : st.actions)
       if (a == "randomise")
-        c_.randomise(c.T, c.geometry(), c.streams.get("stage." + std::to_string(k) + ".randomise"));
+        c_.randomise(c.T, c.geometry(kCellGeometry), c.streams.get("stage." + std::to_string(k) + ".randomise"));
     if (!st.set.empty()) c_.set_params(scene::turing_params(sc));
   }
   void report(ModuleReport& r) const override {
