@@ -51,6 +51,13 @@ if(TV_RENDER)
 endif()
 find_package(ZLIB REQUIRED)  # compressed VTU (vtkZLibDataCompressor), geometry/io.cpp and src/vtu_read.cpp
 find_package(CLI11 REQUIRED)  # header-only; the command line (src/cli.h)
+# METIS (libmetis-dev): the nested-dissection ordering of the friction solve's cell matrix
+# (src/mechanics/friction.cpp; docs/performance.md "The friction factor's ordering").
+find_path(METIS_INCLUDE_DIR metis.h)
+find_library(METIS_LIBRARY metis)
+if(NOT METIS_INCLUDE_DIR OR NOT METIS_LIBRARY)
+  message(FATAL_ERROR "METIS not found: apt-get install libmetis-dev (scripts/setup.sh installs it)")
+endif()
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 if(TV_TESTS)
   find_package(GTest REQUIRED)
@@ -194,6 +201,8 @@ tv_sources(TV_BENCH_SRC
     tests/bench/bench_render.cpp
     tests/bench/bench_topology.cpp
     tests/bench/bench_turing.cpp)
+# The friction factor's orderings and CHOLMOD's factorisations measured (docs/performance.md).
+tv_sources(TV_ORDERINGS_SRC tests/bench/orderings/cholmod_orderings.cpp)
 # The Python module turingvertex._core (python/CMakeLists.txt, TV_PYTHON).
 tv_sources(TV_PYTHON_SRC
     python/bindings.cpp
@@ -213,7 +222,8 @@ target_link_libraries(tvgeometry PUBLIC tvgeometrypass Eigen3::Eigen PRIVATE CGA
 
 add_library(tvsim STATIC ${TV_SIM_SRC})
 tv_room(tvsim geometry src)
-target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP PRIVATE ZLIB::ZLIB)
+target_link_libraries(tvsim PUBLIC tvgeometry Eigen3::Eigen PkgConfig::TOMLPP PRIVATE ZLIB::ZLIB ${METIS_LIBRARY})
+target_include_directories(tvsim SYSTEM PRIVATE ${METIS_INCLUDE_DIR})
 if(TBB_FOUND)
   target_link_libraries(tvsim PUBLIC TBB::tbb)
   target_compile_definitions(tvsim PUBLIC TV_HAVE_TBB=1)
@@ -363,4 +373,14 @@ if(TV_BENCH AND TV_RENDER)
     target_link_libraries(tv_bench PRIVATE tvframes tvsim benchmark::benchmark benchmark::benchmark_main)
     tv_room(tv_bench geometry render src tests)
   endif()
+endif()
+# tv_orderings: the design measurement of docs/performance.md "The friction factor's ordering";
+# built only where SuiteSparse's CHOLMOD is installed (libsuitesparse-dev, not a dependency of
+# the project: the solver is Eigen's, the ordering METIS's).
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+if(TV_BENCH AND CHOLMOD_INCLUDE_DIR AND CHOLMOD_LIBRARY)
+  add_executable(tv_orderings ${TV_ORDERINGS_SRC})
+  target_include_directories(tv_orderings SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
+  target_link_libraries(tv_orderings PRIVATE Eigen3::Eigen ${CHOLMOD_LIBRARY})
 endif()

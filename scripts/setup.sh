@@ -7,7 +7,7 @@ BUILD_DIR=${1:-build}
 shift || true
 
 PACKAGES=(build-essential cmake ninja-build pkg-config ccache
-          libcgal-dev libeigen3-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
+          libcgal-dev libeigen3-dev libmetis-dev libassimp-dev libosmesa6-dev libgtest-dev libgmock-dev libbenchmark-dev
           libtbb-dev libtomlplusplus-dev libcli11-dev libpng-dev libjpeg-dev libfreetype-dev zlib1g-dev fonts-dejavu-core
           ffmpeg python3-matplotlib
           python3-dev pybind11-dev python3-numpy python3-pandas python3-pil python3-pytest

@@ -34,7 +34,7 @@ Eigen::Matrix3Xd forces(const Tissue& t, unsigned seed) {
 void expect_same_velocities(const Tissue& t, DirectFrictionSolver& kept, unsigned seed) {
   FrictionOperator op;
   op.build(t.topo, 0.25);
-  DirectFrictionSolver fresh;  // no ids: a fresh AMD ordering
+  DirectFrictionSolver fresh;  // no ids: a fresh ordering (nested dissection)
   fresh.topology_changed(op);
   VertexLdltFrictionSolver vs;
   vs.topology_changed(op);
@@ -236,7 +236,7 @@ TEST(FrictionReuse, PartialRefactorisationAcrossDivisionsAndReconnections) {
     EXPECT_TRUE(Vk == Vk2) << "step " << step;
     EXPECT_TRUE(Vk == Vfull) << "step " << step;
     EXPECT_EQ(kept.factor_nonzeros(), full.factor_nonzeros());
-    DirectFrictionSolver fresh;  // no ids: a fresh AMD ordering
+    DirectFrictionSolver fresh;  // no ids: a fresh ordering (nested dissection)
     fresh.topology_changed(op);
     fresh.solve(op, F, Vf);
     const double tol = cell_solve_tolerance(op);
@@ -263,3 +263,32 @@ TEST(FrictionReuse, PartialRefactorisationAcrossDivisionsAndReconnections) {
 }
 
 }  // namespace
+
+// The two fresh orderings factorise the same S: the same velocities to round-off (against the
+// vertex-level solve as well), and nested dissection with less fill than AMD on a vesicle large
+// enough for separators to pay (2000 cells: METIS's factor is ~10 % smaller here, ~20 % at
+// 8000; docs/performance.md). The same matrix gives the same order (METIS's fixed seed): two
+// solvers give bit-identical velocities.
+TEST(FrictionReuse, NestedDissectionAndAmdSolveTheSameSystemWithLessFill) {
+  Tissue t = Tissue::from_polys(build_vesicle(2000, 2));
+  FrictionOperator op;
+  op.build(t.topo, 0.25);
+  DirectFrictionSolver nd, nd2, amd;
+  amd.set_ordering(DirectFrictionSolver::Ordering::Amd);
+  for (auto* s : {&nd, &nd2, &amd}) {
+    s->set_cell_ids(t.state.id, t.state.parent);
+    s->topology_changed(op);
+  }
+  EXPECT_LT(nd.factor_nonzeros(), amd.factor_nonzeros());
+  const Eigen::Matrix3Xd F = forces(t, 7);
+  Eigen::Matrix3Xd Vn, Vn2, Va;
+  nd.solve(op, F, Vn);
+  nd2.solve(op, F, Vn2);
+  amd.solve(op, F, Va);
+  EXPECT_TRUE(Vn == Vn2);
+  EXPECT_LT((Vn - Va).norm(), 1e-10 * Va.norm());
+  expect_same_velocities(t, nd, 8);
+  expect_same_velocities(t, amd, 9);
+  std::printf("[ordering] 2000 cells: factor nonzeros nd %ld, amd %ld\n", nd.factor_nonzeros(),
+              amd.factor_nonzeros());
+}

@@ -115,6 +115,8 @@ class EnergyModel {
   // for bit, on a topology of c's sizes: g then holds the geometry of (c, X) (what the geometry
   // cache may adopt, Mechanics::advance). Costs a copy of X per evaluation.
   bool geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const;
+  // Forgets the last pass (a caller that wrote into its geometry by other means).
+  void forget_pass() const { pass_g_ = nullptr; }
 
  private:
   void note_pass(const Geometry& g, const Compiled& c, const Positions& X) const;

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include <metis.h>
+
 #include "geometry/types.h"
 #include "src/mechanics/parallel.h"
 
@@ -299,6 +301,36 @@ void amd_order(const Eigen::SparseMatrix<double>& S, std::vector<int>& pos) {
   for (int j = 0; j < static_cast<int>(pos.size()); ++j) pos[j] = P.indices()[j];
 }
 
+// A fresh nested-dissection ordering of S (lower triangle) by METIS (METIS_NodeND, default
+// options: its own fixed-seed random numbers, so the same matrix gives the same order), on the
+// graph of S's off-diagonal pattern. Falls back to AMD when METIS refuses (it returns an error
+// code, e.g. out of memory).
+void nd_order(const Eigen::SparseMatrix<double>& S, std::vector<int>& pos) {
+  const Eigen::SparseMatrix<double> C = S.selfadjointView<Eigen::Lower>();  // full pattern
+  idx_t n = static_cast<idx_t>(C.cols());
+  if (n <= 2) {  // nothing to order
+    for (int j = 0; j < static_cast<int>(n); ++j) pos[j] = j;
+    return;
+  }
+  std::vector<idx_t> xadj(n + 1, 0), adj;
+  adj.reserve(static_cast<std::size_t>(C.nonZeros()) + 1);
+  for (idx_t j = 0; j < n; ++j) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(C, j); it; ++it)
+      if (it.row() != j) adj.push_back(static_cast<idx_t>(it.row()));
+    xadj[j + 1] = static_cast<idx_t>(adj.size());
+  }
+  if (adj.empty()) adj.push_back(0);  // METIS reads adjncy even with no edges
+  std::vector<idx_t> perm(n), iperm(n);
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_NUMBERING] = 0;
+  if (METIS_NodeND(&n, xadj.data(), adj.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK) {
+    amd_order(S, pos);
+    return;
+  }
+  for (idx_t j = 0; j < n; ++j) pos[j] = static_cast<int>(iperm[j]);  // iperm: old -> new position
+}
+
 bool same_pattern(const Eigen::SparseMatrix<double>& a, const Eigen::SparseMatrix<double>& b) {
   const auto n = a.outerSize();
   return a.rows() == b.rows() && a.nonZeros() == b.nonZeros() &&
@@ -468,7 +500,7 @@ DirectFrictionSolver::~DirectFrictionSolver() = default;
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
   pinned_cells_ = pinned_cells(op);
-  // The elimination order: kept (by cell id) when the ids allow, else a fresh AMD ordering.
+  // The elimination order: kept (by cell id) when the ids allow, else a fresh one (ordering_).
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
   std::vector<int> pos(nc), old_pos_of;
   bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
@@ -476,7 +508,10 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   Eigen::SparseMatrix<double> Sp(nc, nc);
   if (fresh) {
     const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
-    amd_order(S, pos);
+    if (ordering_ == Ordering::Amd)
+      amd_order(S, pos);
+    else
+      nd_order(S, pos);
     Perm P(nc);
     for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
     Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);

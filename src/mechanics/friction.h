@@ -76,10 +76,10 @@ class FrictionSolver {
 // the result is shifted into the gauge. Factorised once per topology.
 //
 // Across topology changes the fill-reducing ordering is kept (docs/mechanics.md): the cells are
-// ordered once by AMD; after a division or a reconnection the surviving cells keep their
+// ordered once (nested dissection or AMD, set_ordering); after a division or a reconnection the surviving cells keep their
 // positions (matched by cell id, set_cell_ids) and the daughters take their mother's, so only
 // the cheap symbolic pass (elimination tree, column counts) and the numeric factorisation are
-// redone; an unchanged pattern is re-factorised numerically only. A fresh AMD ordering is
+// redone; an unchanged pattern is re-factorised numerically only. A fresh ordering is
 // taken when the factor has grown by more than `refresh_fill` per cell since the last one, when
 // most cells are unknown, or without ids. The solve is exact either way (an LDL^T of the same
 // S, only the elimination order differs): results change at round-off level only.
@@ -110,6 +110,12 @@ class DirectFrictionSolver final : public FrictionSolver {
   // > 1: the right-hand side per cell and the three coordinates' triangular solves in parallel
   // (each column is solved alone whatever the count, so the result does not depend on it).
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  // The fill-reducing ordering taken afresh (the first factorisation, and when the kept order's
+  // fill has grown past refresh_fill): METIS's nested dissection (default; about half the
+  // factor's flops of AMD at 8000 cells, docs/performance.md) or Eigen's AMD. A kept or
+  // restored order is used as it is whatever this says.
+  enum class Ordering { NestedDissection, Amd };
+  void set_ordering(Ordering o) { ordering_ = o; }
   DirectFrictionSolver();
   ~DirectFrictionSolver() override;
   DirectFrictionSolver(const DirectFrictionSolver&) = delete;
@@ -118,7 +124,7 @@ class DirectFrictionSolver final : public FrictionSolver {
   bool partial_refactorisation = true;
   // What the factorisations since construction took (bench, tests).
   struct Counts {
-    long orderings = 0;        // fresh AMD orderings (with symbolic analysis)
+    long orderings = 0;        // fresh orderings (set_ordering; with symbolic analysis)
     long symbolic = 0;         // symbolic analyses with the kept ordering
     long numeric_only = 0;     // unchanged pattern: numeric factorisation only
     long partial = 0;          // of symbolic and numeric_only: partial refactorisations
@@ -130,6 +136,7 @@ class DirectFrictionSolver final : public FrictionSolver {
 
  private:
   int threads_ = 1;
+  Ordering ordering_ = Ordering::NestedDissection;
   Counts counts_;
   // LDL^T of P S P^T in the kept order (P: cell -> position, pos_), stored as its upper triangle
   // exactly as Eigen's own AMD path stores it (so the first factorisation is Eigen's, bit for bit).

@@ -20,6 +20,9 @@ std::string num(double x) {
   std::snprintf(b, sizeof b, "%.4g", x);
   return b;
 }
+DirectFrictionSolver::Ordering ordering_of(const std::string& name) {
+  return name == "amd" ? DirectFrictionSolver::Ordering::Amd : DirectFrictionSolver::Ordering::NestedDissection;
+}
 }  // namespace
 
 std::unique_ptr<EnergyModel> make_model(const Params& p) {
@@ -64,7 +67,8 @@ void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
   validate(p);
   const bool model_same =
       p.kv == p_.kv && p.kappa_s == p_.kappa_s && p.terms == p_.terms && p.threads == p_.threads;
-  const bool friction_same = p.eta_c == p_.eta_c && p.solver == p_.solver && p.integrator == p_.integrator &&
+  const bool friction_same = p.eta_c == p_.eta_c && p.solver == p_.solver && p.ordering == p_.ordering &&
+                             p.integrator == p_.integrator &&
                              p.tolerance == p_.tolerance && p.max_iterations == p_.max_iterations;
   p_ = p;
   rk_dt_ = std::clamp(rk_dt_, p_.dt_min, p_.dt_max);
@@ -94,6 +98,7 @@ void Mechanics::topology_changed(const tv::Tissue& t) {
       direct_ = std::make_unique<DirectFrictionSolver>();
       direct_->set_threads(model_->threads());
     }
+    direct_->set_ordering(ordering_of(p_.ordering));  // a changed key takes effect at the next fresh ordering
     direct_->set_cell_ids(t.state.id, t.state.parent);
     direct_->topology_changed(op_);
   } else {
@@ -210,10 +215,12 @@ double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) 
   if (!direct_) {
     direct_ = std::make_unique<DirectFrictionSolver>();
     direct_->set_threads(model_->threads());
+    direct_->set_ordering(ordering_of(p_.ordering));
     direct_->topology_changed(op_);
   }
   StepScratch& m = impl_->s;
   compute_mechanics_geometry(t.topo, t.X, m.g);
+  model_->forget_pass();  // m.g written outside the model
   if (!model_->volume_stiffness(t.topo, t.X, t.state.v_eq, m.g, m.w)) return INFINITY;
   cell_volume_gradients(t.topo, t.X, m.g, m.vol_grad);
   const Compiled& c = t.topo;

@@ -23,6 +23,7 @@ struct Params {
   // The registered energy terms' own keys by name (src/mechanics/energy_terms.h; unset: default).
   std::map<std::string, double> terms;
   std::string solver = "direct";     // "direct" | "iterative"
+  std::string ordering = "nd";       // direct solve's fresh ordering: "nd" (METIS) | "amd"
   std::string integrator = "euler";  // "euler" | "rk" (adaptive) | "implicit" (stiff)
   double tolerance = 1e-5;           // E_th for iterative; error tolerance for rk (unless rk_tolerance > 0)
   double rk_tolerance = 0;           // > 0: the rk error tolerance (max vertex displacement error per step)

@@ -14,6 +14,9 @@ const param::Table<Params>& param_table() {
       real<Params>("eta_c", &Params::eta_c, positive(), "T", "friction per cell eta_c [P]"),
       real<Params>("dt", &Params::dt, positive(), "T", "mechanics step dt_v [T]"),
       text_choice<Params>("solver", &Params::solver, {"direct", "iterative"}, "friction solve"),
+      text_choice<Params>("ordering", &Params::ordering, {"nd", "amd"},
+                          "direct friction solve: fill-reducing ordering of its cell matrix when one is taken "
+                          "afresh (nd: METIS nested dissection; amd: approximate minimum degree) [E]"),
       text_choice<Params>("integrator", &Params::integrator, {"euler", "rk", "implicit"}, "time integrator"),
       real<Params>("energy_rise_tol", &Params::energy_rise_tol, at_least(0), "1",
                    "a step raising U by more than this x (|U| + 1) with v_eq fixed stops the run (a gradient "
