@@ -1,7 +1,5 @@
 #include "geometry/geometry_cache.h"
 
-#include <cstring>
-
 namespace tv {
 
 namespace {
@@ -27,15 +25,21 @@ unsigned GeometryCache::required() const {
 
 bool GeometryCache::same_state(const Compiled& c, std::uint64_t topology_version, const Positions& X) const {
   return have_ != 0 && version_ == topology_version && faces_ == c.num_faces && cells_ == c.num_cells &&
-         X_.cols() == X.cols() &&
-         (X.size() == 0 ||
-          std::memcmp(X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
+         same_bits(X_, X);
 }
 
 bool GeometryCache::current(const Compiled& c, std::uint64_t topology_version, const Positions& X,
                             unsigned what) const {
   const unsigned need = geometry_closure(what) | required();
   return (have_ & need) == need && same_state(c, topology_version, X);
+}
+
+void GeometryCache::stamp(const Compiled& c, std::uint64_t topology_version, const Positions& X, unsigned have) {
+  have_ = have;
+  version_ = topology_version;
+  faces_ = c.num_faces;
+  cells_ = c.num_cells;
+  X_ = X;
 }
 
 const Geometry& GeometryCache::get(const Compiled& c, std::uint64_t topology_version, const Positions& X,
@@ -46,11 +50,7 @@ const Geometry& GeometryCache::get(const Compiled& c, std::uint64_t topology_ver
   // one pass for everything needed now (and what the stored geometry had, if still current)
   const unsigned pass = need | (same ? have_ : 0u);
   compute_geometry(c, X, g_, pass);
-  have_ = pass;
-  version_ = topology_version;
-  faces_ = c.num_faces;
-  cells_ = c.num_cells;
-  X_ = X;
+  stamp(c, topology_version, X, pass);
   ++passes_;
   return g_;
 }
@@ -68,11 +68,7 @@ void GeometryCache::adopt(const Compiled& c, std::uint64_t topology_version, con
     g_.cell_volume = g.cell_volume;
     g_.cell_area = g.cell_area;
   }
-  have_ = what;
-  version_ = topology_version;
-  faces_ = c.num_faces;
-  cells_ = c.num_cells;
-  X_ = X;
+  stamp(c, topology_version, X, what);
   ++adopted_;
 }
 

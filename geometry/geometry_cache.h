@@ -7,10 +7,19 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 #include "geometry/geometry.h"
 
 namespace tv {
+
+// The same positions bit for bit (sizes and every double's bits; -0 and +0 differ, a NaN equals
+// itself): the test of "the same state" for computed geometry.
+inline bool same_bits(const Positions& a, const Positions& b) {
+  return a.cols() == b.cols() &&
+         (a.size() == 0 ||
+          std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
+}
 
 class GeometryCache {
  public:
@@ -44,6 +53,8 @@ class GeometryCache {
 
  private:
   bool same_state(const Compiled& c, std::uint64_t topology_version, const Positions& X) const;
+  // g_ now holds `have` for (c, version, X).
+  void stamp(const Compiled& c, std::uint64_t topology_version, const Positions& X, unsigned have);
   Geometry g_;
   unsigned have_ = 0;  // quantities g_ holds for the state below
   std::uint64_t version_ = 0;

@@ -467,6 +467,17 @@ class GridSmoke(unittest.TestCase):
             self.assertIn("variant hill8", err.getvalue())
 
 
+def edit_summary(folder, **changes):
+    """Rewrites folder's summary.json with changes (a run's end made by hand); returns it."""
+    path = os.path.join(folder, "summary.json")
+    with open(path) as f:
+        s = json.load(f)
+    s.update(changes)
+    with open(path, "w") as f:
+        json.dump(s, f)
+    return s
+
+
 @unittest.skipUnless(BINARY and os.environ.get("TV_FIG_SMOKE", "1") != "0",
                      "needs the turingvertex binary (--bin or TV_BINARY); TV_FIG_SMOKE=0 skips it")
 class Resume(unittest.TestCase):
@@ -571,13 +582,8 @@ class Resume(unittest.TestCase):
         tmp = tempfile.mkdtemp(prefix="tv_test_continue_")
 
         def break_it(folder):
-            path = os.path.join(folder, "summary.json")
-            with open(path) as f:
-                s = json.load(f)
-            s.update(status="failed", error="state check at t = 15: made up", t=15.0,
-                     last_checkpoint="checkpoint_0001.tvc")
-            with open(path, "w") as f:
-                json.dump(s, f)
+            s = edit_summary(folder, status="failed", error="state check at t = 15: made up", t=15.0,
+                             last_checkpoint="checkpoint_0001.tvc")
             os.remove(os.path.join(folder, "checkpoint_0002.tvc"))
             return s
 
@@ -612,12 +618,7 @@ class Resume(unittest.TestCase):
         try:
             folder = os.path.join(tmp, "run")
             runs.run(BINARY, "default", folder, ["run.t_end=20"])
-            path = os.path.join(folder, "summary.json")
-            with open(path) as f:
-                s = json.load(f)
-            s.update(status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
-            with open(path, "w") as f:
-                json.dump(s, f)
+            edit_summary(folder, status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
             os.remove(os.path.join(folder, "checkpoint_0002.tvc"))
             s = runs.run(BINARY, "default", folder, ["run.t_end=20"])
             self.assertEqual((s["status"], s["t"]), ("ok", 20))
@@ -657,12 +658,7 @@ class Resume(unittest.TestCase):
                 pvd = f.read().splitlines()
             with open(os.path.join(part, "tissue.pvd"), "w") as f:
                 f.write("\n".join(x for x in pvd if not re.search(r'timestep="(0|10|40)"', x)) + "\n")
-            path = os.path.join(cut, "summary.json")
-            with open(path) as f:
-                s = json.load(f)
-            s.update(status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
-            with open(path, "w") as f:
-                json.dump(s, f)
+            edit_summary(cut, status="interrupted", t=15.0, last_checkpoint="checkpoint_0001.tvc", cpu_s=123.5)
             s = runs.run(BINARY, "default", cut, sets)
             self.assertEqual((s["status"], s["t"]), ("ok", 40))
             self.assertEqual([(r["from"], r["t"], r.get("killed"), r.get("cpu_s_before")) for r in s["resumed"]],

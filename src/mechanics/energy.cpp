@@ -1,8 +1,8 @@
 #include "src/mechanics/energy.h"
 
 #include <cmath>
-#include <cstring>
 
+#include "geometry/geometry_cache.h"
 #include "src/mechanics/parallel.h"
 
 namespace tv::mech {
@@ -311,9 +311,7 @@ void EnergyModel::note_pass(const Geometry& g, const Compiled& c, const Position
 
 bool EnergyModel::geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const {
   return pass_g_ == &g && pass_nf_ == c.num_faces && pass_nc_ == c.num_cells && pass_nfv_ == c.face_vtx.size() &&
-         pass_X_.cols() == X.cols() &&
-         (X.size() == 0 ||
-          std::memcmp(pass_X_.data(), X.data(), sizeof(double) * static_cast<std::size_t>(X.size())) == 0);
+         same_bits(pass_X_, X);
 }
 
 double EnergyModel::energy(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,
