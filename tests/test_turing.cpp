@@ -698,6 +698,57 @@ TEST(Turing, Ros2IterativeSolverHandlesStiffTransport) {
   EXPECT_LE(2 * a.factorizations, a.steps + a.rejected);
 }
 
+// The stage solves stop at |r| <= eta |b| (turing.linear_tolerance; default 1e-3 step_tolerance
+// within [1e-12, 1e-8]). A stage residual eta |b| moves a stage by <~ cond(A) eta |U|, so the state
+// moves by that order per step, far below what the step controller accepts (step_tolerance (|m| +
+// v)). Checked on a 100-cell vesicle at gamma = 100 (ros34pw2, step_tolerance 1e-5, through the
+// fast start): against eta = 1e-12, the default (1e-8) and 1e-6 move the state by less than 1e-3
+// of the integrator's own error scale (the difference to step_tolerance 1e-7), and a looser eta
+// takes fewer iterations (the key reaches the solver).
+TEST(Turing, StageSolveToleranceIsFarBelowTheStepError) {
+  Tissue t0 = Tissue::from_polys(build_vesicle(100, 1));
+  const Geometry g = geom(t0);
+  struct Out {
+    Eigen::MatrixXd m;
+    long iterations = 0;
+  };
+  auto run = [&](double step_tol, double eta) {
+    Tissue t = t0;
+    chem::Params q;
+    q.chi = 0.01;
+    q.gamma = 100;
+    q.integrator = "ros34pw2";
+    q.dt = 0.05;
+    q.step_tolerance = step_tol;
+    q.linear_tolerance = eta;
+    chem::Turing tur(q);
+    tur.initialise(t, g, 1);
+    Out o;
+    for (int k = 0; k < 4; ++k) o.iterations += tur.advance(t, g, 0.05).solver_iterations;
+    o.m = t.state.m;
+    return o;
+  };
+  chem::Params d;
+  d.step_tolerance = 1e-5;
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-8);
+  d.step_tolerance = 1e10;  // controller off: still a tight solve
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-8);
+  d.step_tolerance = 1e-12;
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-12);
+  d.linear_tolerance = 1e-5;
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-5);
+  const Out ref = run(1e-5, 1e-12), def = run(1e-5, 0), loose = run(1e-5, 1e-6), fine = run(1e-7, 1e-12);
+  const double step_error = (fine.m - ref.m).cwiseAbs().maxCoeff();
+  ASSERT_GT(step_error, 0);
+  EXPECT_LT((def.m - ref.m).cwiseAbs().maxCoeff(), 1e-3 * step_error);
+  EXPECT_LT((loose.m - ref.m).cwiseAbs().maxCoeff(), 1e-3 * step_error);
+  EXPECT_LT(def.iterations, ref.iterations);
+  EXPECT_LT(loose.iterations, def.iterations);
+  std::printf("step error %.3g; eta 1e-8: %.3g, 1e-6: %.3g; iterations %ld, %ld, %ld\n", step_error,
+              (def.m - ref.m).cwiseAbs().maxCoeff(), (loose.m - ref.m).cwiseAbs().maxCoeff(), ref.iterations,
+              def.iterations, loose.iterations);
+}
+
 // Restart exactness of the ros2 solver state: everything the linear solves keep (the frozen ILU,
 // the slow block-Jacobi mark) lives within one advance call, so a fresh Turing given only what a
 // checkpoint carries (time, the controller's step) continues bit-identically, here on the stiff

@@ -611,8 +611,13 @@ class Ros2Integrator final : public ChemIntegrator {
     long geometry = -1;      // Core::geometry_version it was made for
     std::vector<int> block;  // cell j's block entry (a, b): slot block[j nb + a ns + b]
     std::vector<int> face;   // face i, species sp: slots of aa, bb, ab, ba at 4 (i ns + sp) (-1: none)
+    // The products' form of the transport part: cell j's neighbours k (one entry per face, in
+    // the cell's face order) with s / v_k, so (A x)_(j,sp) = (B_j x_j)_sp - c mu_sp sum s x_(k,sp) / v_k
+    // (B_j: the 2x2 diagonal block, with the transport diagonal).
+    std::vector<int> nbr_ptr, nbr_cell;
+    std::vector<double> nbr_g;
   } plan_;
-  void make_plan() {
+  void make_plan(const Eigen::VectorXd& v) {
     const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
     const int nb = C.ns * C.ns;
     std::vector<Eigen::Triplet<double>> trip;
@@ -646,11 +651,22 @@ class Ros2Integrator final : public ChemIntegrator {
         if (planned(i, sp))
           for (int e = 0; e < 4; ++e, ++k)
             plan_.face[4 * (i * C.ns + sp) + e] = slot(trip[k].row(), trip[k].col());
+    const FaceList& fl = C.faces;
+    plan_.nbr_ptr = fl.cell_ptr;
+    plan_.nbr_cell.resize(fl.cell_entry.size());
+    plan_.nbr_g.resize(fl.cell_entry.size());
+    for (std::size_t e = 0; e < fl.cell_entry.size(); ++e) {
+      const int f = fl.cell_entry[e] / 2;
+      const int other =
+          fl.cell_entry[e] % 2 ? fl.a[static_cast<std::size_t>(f)] : fl.b[static_cast<std::size_t>(f)];
+      plan_.nbr_cell[e] = other;
+      plan_.nbr_g[e] = fl.s[static_cast<std::size_t>(f)] / v[other];
+    }
     plan_.geometry = C.geometry_version;
   }
   // A = I - c J at the state m (concentrations in rho already), and its block-Jacobi inverse.
   void assemble(const Eigen::VectorXd& v, double c) {
-    if (plan_.geometry != C.geometry_version || A.rows() != C.ns * C.rho.cols()) make_plan();
+    if (plan_.geometry != C.geometry_version || A.rows() != C.ns * C.rho.cols()) make_plan(v);
     const Eigen::Index nc = C.rho.cols();
     const int nb = C.ns * C.ns;
     double* val = A.valuePtr();
@@ -678,8 +694,17 @@ class Ros2Integrator final : public ChemIntegrator {
     }
     c_ = c;
     ++assembly_;
-    if (C.p.linear_solver != LinearSolver::Direct) block_jacobi();
+    if (C.p.linear_solver != LinearSolver::Direct) {
+      blocks_.resize(nb, nc);
+      for (Eigen::Index j = 0; j < nc; ++j)
+        for (int e = 0; e < nb; ++e) blocks_(e, j) = val[plan_.block[static_cast<std::size_t>(j * nb + e)]];
+      cmu_.resize(static_cast<std::size_t>(C.ns));
+      for (int sp = 0; sp < C.ns; ++sp) cmu_[static_cast<std::size_t>(sp)] = c * C.mu[sp];
+      block_jacobi();
+    }
   }
+  Eigen::MatrixXd blocks_;   // (ns*ns) x nc: A's diagonal blocks, row-major (for the products)
+  std::vector<double> cmu_;  // c mu_sp
 
   // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
   // (A species-wise sparse Cholesky of the transport part was tried instead: 35 iterations per
@@ -806,25 +831,58 @@ class Ros2Integrator final : public ChemIntegrator {
     return F.lu->info() == Eigen::Success;
   }
 
-  // y = A x, the rows on p.threads threads (each row one serial sum: the same y on any count).
+  // y = A x from the diagonal blocks and the neighbour lists (the cells on p.threads threads,
+  // each cell one serial sum: the same y on any count). A's stored entries are the same terms
+  // (B_j, and -c mu s / v_k off the diagonal); this form reads ~2x less memory than the CSR.
   void product(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
     y.resize(A.rows());
-    const int* outer = A.outerIndexPtr();
-    const int* inner = A.innerIndexPtr();
-    const double* val = A.valuePtr();
-    mech::parallel_range(static_cast<int>(A.rows()), C.p.threads, [&](int i0, int i1) {
-      for (int i = i0; i < i1; ++i) {
-        double acc = 0;
-        for (int k = outer[i]; k < outer[i + 1]; ++k) acc += val[k] * x[inner[k]];
-        y[i] = acc;
+    const int ns = C.ns, nb = ns * ns;
+    const int nc = static_cast<int>(blocks_.cols());
+    const int* ptr = plan_.nbr_ptr.data();
+    const int* cell = plan_.nbr_cell.data();
+    const double* g = plan_.nbr_g.data();
+    const double* B = blocks_.data();
+    const double* xs = x.data();
+    double* ys = y.data();
+    if (ns == 2) {
+      const double c0 = cmu_[0], c1 = cmu_[1];
+      mech::parallel_range(nc, C.p.threads, [&](int j0, int j1) {
+        for (int j = j0; j < j1; ++j) {
+          double t0 = 0, t1 = 0;
+          for (int e = ptr[j]; e < ptr[j + 1]; ++e) {
+            const double* xk = xs + 2 * cell[e];
+            t0 += g[e] * xk[0];
+            t1 += g[e] * xk[1];
+          }
+          const double* b = B + 4 * j;
+          const double x0 = xs[2 * j], x1 = xs[2 * j + 1];
+          ys[2 * j] = b[0] * x0 + b[1] * x1 - c0 * t0;
+          ys[2 * j + 1] = b[2] * x0 + b[3] * x1 - c1 * t1;
+        }
+      });
+      return;
+    }
+    mech::parallel_range(nc, C.p.threads, [&](int j0, int j1) {
+      std::vector<double> t(static_cast<std::size_t>(ns));
+      for (int j = j0; j < j1; ++j) {
+        std::fill(t.begin(), t.end(), 0.0);
+        for (int e = ptr[j]; e < ptr[j + 1]; ++e)
+          for (int sp = 0; sp < ns; ++sp) t[sp] += g[e] * xs[ns * cell[e] + sp];
+        const double* b = B + nb * j;
+        for (int a = 0; a < ns; ++a) {
+          double acc = 0;
+          for (int bb = 0; bb < ns; ++bb) acc += b[a * ns + bb] * xs[ns * j + bb];
+          ys[ns * j + a] = acc - cmu_[static_cast<std::size_t>(a)] * t[static_cast<std::size_t>(a)];
+        }
       }
     });
   }
-  // Right-preconditioned BiCGSTAB on A x = b to |r| <= 1e-12 |b| from x = M^-1 b; returns the
-  // iterations, or -1 when it did not converge within maxit.
+  // Right-preconditioned BiCGSTAB on A x = b to |r| <= eta |b| from x = M^-1 b (eta: the
+  // stage solve tolerance, Params::stage_solve_tolerance); returns the iterations, or -1 when it
+  // did not converge within maxit.
   Eigen::VectorXd bi_x, bi_r, bi_rhat, bi_p, bi_v, bi_s, bi_t, bi_ph, bi_sh;
   int bicgstab(const Eigen::VectorXd& b, Prec m, int maxit) {
-    const double stop = 1e-12 * b.norm();
+    const double stop = C.p.stage_solve_tolerance() * b.norm();
     precondition(b, bi_x, m);  // initial guess: the preconditioner's solution
     product(bi_x, bi_t);
     bi_r = b - bi_t;
@@ -865,7 +923,8 @@ class Ros2Integrator final : public ChemIntegrator {
   // kJacobiSlowIts iterations at some c; from 1/2 of that c on (stiff transport at long steps),
   // by the ILU of an A of this call with c within kIluRange (A - M = (c_M - c) J, so M^-1 A stays
   // near I); by this A's sparse LU when even a fresh ILU fails. Every solve goes to
-  // |r| <= 1e-12 |b|, so the preconditioner changes only the round-off. False when it fails.
+  // |r| <= eta |b| (1e-8 at step_tolerance 1e-5: docs/turing.md "Stage solve tolerance"), so the
+  // preconditioner changes the result only below that. False when it fails.
   bool linsolve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     Factors& F = *S_;
     if (C.p.linear_solver == LinearSolver::Direct) {

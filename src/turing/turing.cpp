@@ -47,8 +47,11 @@ const param::Table<Params>& param_table() {
                    "ros2, ros3p, ros34pw2: local error tolerance per step (dt is then the largest step)"),
       real<Params>("reaction_tolerance", &Params::reaction_tolerance, positive(), "1",
                    "split: local error tolerance of the reaction substeps"),
+      real<Params>("linear_tolerance", &Params::linear_tolerance, between(0, 1e-2), "1",
+                   "ros2, ros3p, ros34pw2 (iterative): relative residual of each stage solve "
+                   "(BiCGSTAB); 0: 1e-3 step_tolerance within [1e-12, 1e-8]"),
       real<Params>("tolerance", &Params::tolerance, positive(), "1",
-                   "relative residual of the iterative transport solve (CG; BiCGSTAB for ros2)"),
+                   "relative residual of the iterative transport solve (CG: imex, imex2)"),
       choice<Params>(
           "linear_solver", &Params::linear_solver,
           "implicit transport solve: iterative (CG; ros2: BiCGSTAB) or direct (LDL^T; ros2: sparse LU); "
