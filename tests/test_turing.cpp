@@ -420,6 +420,11 @@ TEST(Turing, ValidationNamesTheKey) {
   p.dt = 0;
   EXPECT_EQ(message(p), "turing.dt must be > 0 (got 0)");
   p = {};
+  p.linear_tolerance = 1e-20;  // below what BiCGSTAB can reach in double precision
+  EXPECT_EQ(message(p), "turing.linear_tolerance must be 0 (the default: 1e-3 step_tolerance within [1e-12, 1e-8]) or in [1e-14, 0.01] (got 1e-20)");
+  p.linear_tolerance = 0.1;
+  EXPECT_NE(message(p).find("turing.linear_tolerance"), std::string::npos);
+  p = {};
   p.model = "oregonator";
   EXPECT_NE(message(p).find("unknown reaction law \"oregonator\""), std::string::npos);
   p = {};

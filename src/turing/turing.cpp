@@ -82,6 +82,11 @@ const param::Table<Params>& param_table() {
 void validate(const Params& p) {
   auto fin = [](double x) { return std::isfinite(x); };
   param::check(param_table(), p, "turing");
+  if (p.linear_tolerance > 0 && p.linear_tolerance < 1e-14)
+    throw InvalidInput(
+        "turing.linear_tolerance must be 0 (the default: 1e-3 step_tolerance within [1e-12, 1e-8]) or in "
+        "[1e-14, 0.01] (got " +
+        num(p.linear_tolerance) + ")");
   for (const auto& e : reaction_entries()) param::check(e.keys, p, "turing");
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
   if (p.init == InitKind::Csv && p.init_csv.empty())
