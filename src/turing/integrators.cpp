@@ -695,33 +695,33 @@ class Ros2Integrator final : public ChemIntegrator {
     c_ = c;
     ++assembly_;
     if (C.p.linear_solver != LinearSolver::Direct) {
-      blocks_.resize(nb, nc);
-      for (Eigen::Index j = 0; j < nc; ++j)
-        for (int e = 0; e < nb; ++e) blocks_(e, j) = val[plan_.block[static_cast<std::size_t>(j * nb + e)]];
       cmu_.resize(static_cast<std::size_t>(C.ns));
       for (int sp = 0; sp < C.ns; ++sp) cmu_[static_cast<std::size_t>(sp)] = c * C.mu[sp];
       block_jacobi();
     }
   }
-  Eigen::MatrixXd blocks_;   // (ns*ns) x nc: A's diagonal blocks, row-major (for the products)
+  Eigen::MatrixXd blocks_;   // (ns*ns) x nc: A's diagonal blocks, row-major (block_jacobi; the products)
   std::vector<double> cmu_;  // c mu_sp
 
   // Inverses of the ns x ns diagonal blocks of A (one per cell): the BiCGSTAB preconditioner.
   // (A species-wise sparse Cholesky of the transport part was tried instead: 35 iterations per
   // solve and 3x slower on a 500-cell vesicle at gamma = 1, because it leaves out the reaction
   // coupling, which is O(c gamma) and large at the long steps of a steady pattern.)
+  // Gathers A's diagonal blocks into blocks_ (for the products) and their inverses into bj.
   Eigen::MatrixXd bj;  // (ns*ns) x nc, row-major blocks
   void block_jacobi() {
     const Eigen::Index nc = A.rows() / C.ns;
-    bj.resize(C.ns * C.ns, nc);
+    const int nb = C.ns * C.ns;
+    blocks_.resize(nb, nc);
+    bj.resize(nb, nc);
     const double* val = A.valuePtr();
     mech::parallel_range(static_cast<int>(nc), C.p.threads, [&](int j0, int j1) {
       Eigen::MatrixXd blk, inv;
       for (int j = j0; j < j1; ++j) {
+        double* D = blocks_.col(j).data();
+        for (int e = 0; e < nb; ++e) D[e] = val[plan_.block[static_cast<std::size_t>(j * nb + e)]];
         double* B = bj.col(j).data();
-        for (int a = 0; a < C.ns; ++a)
-          for (int b = 0; b < C.ns; ++b)
-            B[a * C.ns + b] = val[plan_.block[static_cast<std::size_t>((j * C.ns + a) * C.ns + b)]];
+        std::copy(D, D + nb, B);
         if (C.ns == 2) {
           inverse2(B);
           continue;
