@@ -89,17 +89,21 @@ void Mechanics::set_params(const Params& p, const tv::Tissue& t) {
   }
 }
 
+DirectFrictionSolver& Mechanics::direct_solver() {
+  if (!direct_) {
+    direct_ = std::make_unique<DirectFrictionSolver>();
+    direct_->set_threads(model_->threads());
+  }
+  direct_->set_ordering(ordering_of(p_.ordering));  // a changed key takes effect at the next fresh ordering
+  return *direct_;
+}
+
 void Mechanics::topology_changed(const tv::Tissue& t) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);
   // the direct solver: the friction solve itself, or the implicit step's and the stability estimate's
   if (!solver_ || integrator_->kind() == IntegratorKind::Implicit) {
-    if (!direct_) {
-      direct_ = std::make_unique<DirectFrictionSolver>();
-      direct_->set_threads(model_->threads());
-    }
-    direct_->set_ordering(ordering_of(p_.ordering));  // a changed key takes effect at the next fresh ordering
-    direct_->set_cell_ids(t.state.id, t.state.parent);
+    direct_solver().set_cell_ids(t.state.id, t.state.parent);
     direct_->topology_changed(op_);
   } else {
     direct_.reset();
@@ -212,12 +216,7 @@ double Mechanics::evaluate_velocity(const tv::Tissue& t, const Positions& X, Eig
 
 double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) {
   ensure_topology(t);
-  if (!direct_) {
-    direct_ = std::make_unique<DirectFrictionSolver>();
-    direct_->set_threads(model_->threads());
-    direct_->set_ordering(ordering_of(p_.ordering));
-    direct_->topology_changed(op_);
-  }
+  if (!direct_) direct_solver().topology_changed(op_);
   StepScratch& m = impl_->s;
   compute_mechanics_geometry(t.topo, t.X, m.g);
   model_->forget_pass();  // m.g written outside the model

@@ -112,6 +112,8 @@ class Mechanics {
 
  private:
   struct Impl;
+  // direct_, made when missing (with the model's threads), set to p_.ordering.
+  DirectFrictionSolver& direct_solver();
   Params p_;
   std::unique_ptr<EnergyModel> model_;
   FrictionOperator op_;
