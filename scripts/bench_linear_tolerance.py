@@ -29,7 +29,7 @@ def last_cells(folder):
 def run(args, name, sets):
     out = args.out / name
     ck = str(pathlib.Path(args.checkpoint).resolve())
-    t0 = checkpoint_time(ck)
+    t0 = checkpoint_time(args, ck)
     cmd = [args.bin, "run", str(args.run / "scene.toml"), "--set", "tissue.kind=checkpoint",
            "--set", f"tissue.path={ck}", "--set", "tissue.restart=continue",
            "--set", f"run.t_end={t0 + args.duration!r}", "--set", "run.stop_cells=0",
@@ -44,14 +44,14 @@ def run(args, name, sets):
     return summary, last_cells(out)
 
 
-def checkpoint_time(path):
+def checkpoint_time(args, path):
     # the run's last checkpoint: its summary.json gives t; any other: --t0
-    if ARGS.t0 is not None:
-        return ARGS.t0
-    summary = json.loads((ARGS.run / "summary.json").read_text())
+    if args.t0 is not None:
+        return args.t0
+    summary = json.loads((args.run / "summary.json").read_text())
     last = summary.get("last_checkpoint") or ""
     if pathlib.Path(last).name != pathlib.Path(path).name:
-        raise SystemExit(f"{path} is not {ARGS.run}'s last checkpoint ({last or 'none'}): give its time with --t0")
+        raise SystemExit(f"{path} is not {args.run}'s last checkpoint ({last or 'none'}): give its time with --t0")
     return float(summary["t"])
 
 
@@ -62,7 +62,6 @@ def max_diff(a, b):
 
 
 def main():
-    global ARGS
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bin", default="build/turingvertex")
     p.add_argument("--run", type=pathlib.Path, required=True, help="run folder (its scene.toml)")
@@ -73,7 +72,7 @@ def main():
     p.add_argument("--etas", default="1e-12,1e-10,1e-9,1e-8,1e-7,1e-6")
     p.add_argument("--other-step", default="", help="also a row with this step_tolerance at the tightest eta (the integrator's own error scale)")
     p.add_argument("--out", type=pathlib.Path, required=True)
-    ARGS = args = p.parse_args()
+    args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     etas = [float(e) for e in args.etas.split(",")]
     rows = []
