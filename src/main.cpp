@@ -5,6 +5,7 @@
 
 #include "geometry/types.h"
 #include "src/cli.h"
+#include "src/run/setup.h"
 
 namespace tv::cli {
 std::map<std::string, Entry>& registry() {
@@ -29,6 +30,7 @@ static void usage() {
 }
 
 int main(int argc, char** argv) {
+  tv::run::keep_freed_memory();  // before the first allocation that matters (src/run/setup.h)
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     usage();
     return argc < 2 ? 2 : 0;

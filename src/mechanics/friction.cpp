@@ -391,7 +391,7 @@ class KeptOrderLdlt
     Eigen::SparseMatrix<double> old_L;
     Eigen::VectorXd old_D = m_diag;
     if (new_pattern) {
-      old_L = std::move(m_matrix);
+      old_L.swap(m_matrix);  // Eigen 3.4's SparseMatrix has no move assignment: std::move would copy
       analyse(ap);
     }
     const Eigen::VectorXi count = m_nonZerosPerCol;  // the new factor's column counts
@@ -517,7 +517,8 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
     Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
     Sp.makeCompressed();
   } else {
-    Sp = permuted_cell_matrix(op, pos, pinned_cells_);
+    Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_);
+    Sp.swap(assembled);  // not Sp = ...: Eigen 3.4 copies a returned SparseMatrix on assignment
   }
   const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
   ++(!analyse ? counts_.numeric_only : fresh ? counts_.orderings : counts_.symbolic);
@@ -547,7 +548,7 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   factor_valid_ = true;
   const double fill_per_cell = static_cast<double>(factor_nonzeros()) / std::max(1, nc);
   if (fresh) fresh_fill_ = fill_per_cell;
-  Sp_ = std::move(Sp);
+  Sp_.swap(Sp);  // not std::move: a copy in Eigen 3.4
   pos_ = std::move(pos);
   pos_ids_.clear();
   if (have_ids) {

@@ -1,6 +1,9 @@
 #include "src/run/setup.h"
 
 #include <sys/resource.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <time.h>
 
 #include <cmath>
@@ -45,6 +48,13 @@ double process_cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void keep_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's largest allowed value (HEAP_MAX_SIZE / 2)
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
 }
 
 double peak_rss_mb() {

@@ -24,5 +24,12 @@ void apply_stage_settings(scene::Scene& sc, const scene::Stage& st);
 double peak_rss_mb();
 // Process CPU time in seconds (every thread, so a threaded step shows CPU > wall).
 double process_cpu_seconds();
+// glibc's allocator (no-op elsewhere): blocks up to 32 MB from the heap instead of mmap, and freed
+// heap memory kept instead of returned to the system. Without it every topology change
+// reallocates the per-face and per-corner arrays whose sizes changed (Eigen resizes by free and
+// malloc) and glibc serves them with fresh mmap'd pages, so each is page-faulted in again: ~1.3 ms
+// of a 34 ms coupled step with growth at 8000 cells (docs/performance.md "Allocator"). The
+// numbers are the same bits either way; the process keeps its peak heap.
+void keep_freed_memory();
 
 }  // namespace tv::run
