@@ -377,8 +377,10 @@ double Mechanics::start_state(const tv::Tissue& t, StepStats& st) {
 // Reconnection at threshold crossings (Params::reconnect) after an accepted step from X0 to t.X;
 // `done`: the time advanced in this call. After a topology change U and k1 are re-evaluated
 // (the energy check of the next step compares with this U: a reconnection may change U; the
-// flow after it may not).
-bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U) {
+// flow after it may not). energy_only (the call's last step while v_eq moves, as the euler
+// step's skip): U from the forward pass alone, the same bits as velocity()'s; k1 is left stale
+// and the next call, or save_state, computes the velocity if it is needed after all.
+bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U, bool energy_only) {
   if (!p_.reconnect) return false;
   StepScratch& m = impl_->s;
   const auto crossing = topo::edges_crossing(t.topo, m.X0, t.X, p_.reconnect_level * p_.reconnect->dl_th);
@@ -390,7 +392,7 @@ bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, d
   if (ops.ih + ops.hi == 0) return false;
   topology_changed(t);
   m.k1.resize(3, 0);
-  U = velocity(t, t.X, m.k1);
+  U = energy_only ? model_->energy(t.topo, t.X, t.state.v_eq, m.g) : velocity(t, t.X, m.k1);
   ++st.force_evaluations;
   if (!t.X.allFinite() || !std::isfinite(U))
     throw SimulationError("mechanics: step " + std::to_string(total_steps_) +
@@ -437,7 +439,11 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
     st.last_dt = h;
     ++st.steps;
     ++total_steps_;
-    if (reconnect_crossings(t, st, done, U)) env.velocity_skipped = false;  // k1 re-evaluated
+    // at the call's end while v_eq moves, the velocity after a reconnection would be thrown away
+    // like the euler step's (start_state evaluates it at the new v_eq)
+    const bool last = !(duration - done > eps);
+    const bool energy_only = env.may_skip_last_velocity && last && !integrator_->velocity_is_lazy();
+    if (reconnect_crossings(t, st, done, U, energy_only)) env.velocity_skipped = energy_only;
   }
   total_time_ += duration;
   if (integrator_->velocity_is_lazy() && st.steps > 0) {

@@ -132,8 +132,9 @@ class Mechanics {
   double start_state(const tv::Tissue& t, StepStats& st);
   std::string trial_problem(const tv::Tissue& t, const Positions& Xn, double Un, double Uold) const;
   SimulationError step_failure(tv::Tissue& t, const std::string& what, double h);
-  // True when a reconnection changed the topology (then U and m.k1 are re-evaluated).
-  bool reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U);
+  // True when a reconnection changed the topology (then U and m.k1 are re-evaluated; with
+  // energy_only, U and the geometry only: the call ends here and its end velocity will not be used).
+  bool reconnect_crossings(tv::Tissue& t, StepStats& st, double done, double& U, bool energy_only);
   void complete_cache(const tv::Tissue& t) const;
   // velocity() on the current topology (no ensure_topology): U, and the velocity into V.
   double evaluate_velocity(const tv::Tissue& t, const Positions& X, Eigen::Matrix3Xd& V) const;
