@@ -77,23 +77,43 @@ bool face_has_edge(const Compiled& c, int f, int u, int w) {
 }
 
 std::vector<int> surface_components(const Compiled& c) {
+  VertexFaces vf;
+  vf.build(c);
+  return surface_components(c, vf);
+}
+
+std::vector<int> surface_components(const Compiled& c, const VertexFaces& vf) {
   std::vector<int> parent(c.num_faces);
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::vector<std::pair<std::uint64_t, int>> edge_face;  // (edge, free face), sorted by edge
+  // Two free faces are joined when they share an edge: for each edge (a, w) of a free face f,
+  // the later free faces at a that also hold a-w. The partition is that of joining every pair of
+  // free faces with a common edge, and the ids below depend on the partition only (numbered in
+  // increasing face order), so the result is that of any other way to find the same pairs (it
+  // was a sort of all free-face edges: ~3x slower at 8000 cells, docs/performance.md).
   for (int f = 0; f < c.num_faces; ++f) {
     if (c.face_cell1[f] >= 0) continue;
     const int b = c.face_ptr[f], n = c.face_ptr[f + 1] - b;
     for (int k = 0; k < n; ++k) {
-      edge_face.emplace_back(undirected_edge_key(c.face_vtx[b + k], c.face_vtx[b + (k + 1) % n]), f);
+      const int a = c.face_vtx[b + k], w = c.face_vtx[b + (k + 1 == n ? 0 : k + 1)];
+      for (const int* it = vf.begin(a); it != vf.end(a); ++it) {
+        const int g = *it;
+        if (g <= f || c.face_cell1[g] >= 0) continue;
+        // does g hold the edge a-w? (face_has_edge, inlined: the loop's one hot test)
+        const int gb = c.face_ptr[g], gn = c.face_ptr[g + 1] - gb;
+        const int* gv = c.face_vtx.data() + gb;
+        bool shared = false;
+        for (int q = 0; q < gn && !shared; ++q)
+          if (gv[q] == a) shared = gv[q + 1 == gn ? 0 : q + 1] == w || gv[q == 0 ? gn - 1 : q - 1] == w;
+        if (!shared) continue;
+        const int rf = find(f), rg = find(g);
+        if (rf != rg) parent[rg] = rf;
+      }
     }
   }
-  std::sort(edge_face.begin(), edge_face.end());
-  for (std::size_t i = 1; i < edge_face.size(); ++i)
-    if (edge_face[i].first == edge_face[i - 1].first) parent[find(edge_face[i].second)] = find(edge_face[i - 1].second);
   std::vector<int> comp(c.num_faces, -1), id_of_root(c.num_faces, -1);
   int next = 0;
   for (int f = 0; f < c.num_faces; ++f) {

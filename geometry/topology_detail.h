@@ -33,6 +33,8 @@ bool face_has_edge(const Compiled& c, int f, int u, int w);
 // Connected components of the free-face surface (faces joined through shared edges):
 // comp[f] = -1 for an interior face, else the component id. Each component is one virtual cell.
 std::vector<int> surface_components(const Compiled& c);
+// The same with the vertex -> face index of c already built.
+std::vector<int> surface_components(const Compiled& c, const VertexFaces& vf);
 
 // A "slot" is a real cell (>= 0) or a virtual cell coded as -1 - component.
 inline int virtual_code(int comp) { return -1 - comp; }

@@ -28,7 +28,7 @@ struct Context {
   std::vector<char> dirty;  // cell changed in this pass: its compiled loops are stale
   explicit Context(const Compiled& cc) : c(cc) {
     vf.build(c);
-    comp = surface_components(c);
+    comp = surface_components(c, vf);
     dirty.assign(c.num_cells, 0);
   }
   std::pair<int, int> slots(int f) const { return face_slots(c, comp, f); }

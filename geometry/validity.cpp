@@ -264,9 +264,9 @@ std::vector<std::string> vertex_star_problems(const Compiled& c, std::size_t max
   const auto add = [&](std::string what, const char* name) {
     if (out.size() < max_problems) out.push_back(std::move(what) + " [" + name + "]");
   };
-  const std::vector<int> comp = topo::detail::surface_components(c);
   topo::detail::VertexFaces vf;
   vf.build(c);
+  const std::vector<int> comp = topo::detail::surface_components(c, vf);
   std::vector<StarFace> at;       // the faces at v
   std::vector<int> slots, nodes;  // the distinct slots and edge ends at v
   std::vector<int> mine;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <numeric>
 #include <random>
 
 #include "geometry/builders.h"
@@ -888,6 +889,73 @@ TEST(TopologyMatrix, HITwoVirtualCells) {
   EXPECT_FALSE(tp::triangle_to_edge(t, tri, checked(), s));
   EXPECT_EQ(s.rejected["hi_two_virtual_cells"], 1) << only_reason(s);
   EXPECT_TRUE(unchanged(t, s0));
+}
+
+namespace {
+// The free-face components as they were found before (d2e0f6c's surface_components): every
+// free-face edge keyed and sorted, the faces of equal keys joined, ids in increasing face order.
+std::vector<int> components_by_edge_sort(const Compiled& c) {
+  std::vector<int> parent(c.num_faces);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x];
+    return x;
+  };
+  std::vector<std::pair<std::pair<int, int>, int>> edge_face;
+  for (int f = 0; f < c.num_faces; ++f) {
+    if (c.face_cell1[f] >= 0) continue;
+    const int b = c.face_ptr[f], n = c.face_size(f);
+    for (int k = 0; k < n; ++k) {
+      const int u = c.face_vtx[b + k], w = c.face_vtx[b + (k + 1) % n];
+      edge_face.push_back({{std::min(u, w), std::max(u, w)}, f});
+    }
+  }
+  std::sort(edge_face.begin(), edge_face.end());
+  for (std::size_t i = 1; i < edge_face.size(); ++i)
+    if (edge_face[i].first == edge_face[i - 1].first) parent[find(edge_face[i].second)] = find(edge_face[i - 1].second);
+  std::vector<int> comp(c.num_faces, -1), id(c.num_faces, -1);
+  int next = 0;
+  for (int f = 0; f < c.num_faces; ++f) {
+    if (c.face_cell1[f] >= 0) continue;
+    const int r = find(f);
+    if (id[r] < 0) id[r] = next++;
+    comp[f] = id[r];
+  }
+  return comp;
+}
+}  // namespace
+
+// surface_components finds the pairs of free faces through the vertex -> face index instead of
+// a sort of all free-face edges; the components and their ids must be the same. Tissues: one
+// surface (sheet: its whole boundary; aggregate), two (vesicle: outside and lumen; the shell),
+// a tissue of two parts that touch nowhere (two blocks), and the shell after an I->H.
+TEST(TopologyMatrix, SurfaceComponentsMatchTheEdgeSort) {
+  PolyTissue two = build_block(2, 2, 2);
+  const PolyTissue other = build_block(2, 1, 1);
+  const int off = static_cast<int>(two.points.size());
+  for (const Vec3& x : other.points) two.points.push_back(x + Vec3(10, 0, 0));
+  for (auto cell : other.cells) {
+    for (auto& loop : cell)
+      for (int& v : loop) v += off;
+    two.cells.push_back(cell);
+  }
+  two.kinds.clear();  // both blocks' kinds, or none: none (the importer's defaults)
+  std::vector<std::pair<std::string, Tissue>> cases;
+  cases.emplace_back("sheet", Tissue::from_polys(build_sheet(30, 2)));
+  cases.emplace_back("vesicle", Tissue::from_polys(build_vesicle(60, 3)));
+  cases.emplace_back("aggregate", Tissue::from_polys(build_aggregate(40, 4)));
+  cases.emplace_back("shell", Tissue::from_polys(tetra_shell(0.3)));
+  cases.emplace_back("two blocks", Tissue::from_polys(two));
+  const std::map<std::string, int> expected_count = {{"sheet", 1}, {"vesicle", 2}, {"aggregate", 1},
+                                                     {"shell", 2}, {"two blocks", 2}};
+  for (auto& [name, t] : cases) {
+    const std::vector<int> got = td::surface_components(t.topo);
+    EXPECT_EQ(got, components_by_edge_sort(t.topo)) << name;
+    EXPECT_EQ(*std::max_element(got.begin(), got.end()) + 1, expected_count.at(name)) << name;
+    td::VertexFaces vf;
+    vf.build(t.topo);
+    EXPECT_EQ(td::surface_components(t.topo, vf), got) << name;
+  }
 }
 
 // ---------------------------------------------------------------- the vertex-star invariant
