@@ -4,12 +4,14 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "geometry/builders.h"
 #include "geometry/geometry.h"
 #include "geometry/tissue.h"
+#include "geometry/topology.h"
 #include "src/mechanics/implicit.h"
 #include "src/mechanics/mechanics.h"
 
@@ -483,6 +485,76 @@ TEST(Mechanics, EulerSkipsTheEndVelocityWhileVeqMovesWithTheSameNumbers) {
   Mechanics fresh(p);
   fresh.advance(t2, 0.03);
   EXPECT_TRUE(t1.X == t2.X);
+}
+
+// A reconnection at a threshold crossing on a call's last step while v_eq moves takes the energy
+// only and leaves the friction factor's refresh for later: the division that follows in the same
+// coupling step (one refactorisation for both changes), or the next call's first solve. The
+// reference m2 is refreshed in full at once (topology_changed), as every such reconnection was
+// before. With fresh orderings off the positions and
+// the kept orders are the same bits; with the default fill rule (a fresh ordering once the factor
+// grew 1.2x per cell) a merged refresh checks that rule once instead of twice, so a fresh ordering
+// may come one change later: the same up to round-off (docs/performance.md).
+TEST(Mechanics, ReconnectionAtACallsEndDefersTheFactorWithTheSameNumbers) {
+  for (const double fill : {1e300, 1.2}) {
+    Tissue t1 = Tissue::from_polys(build_vesicle(60, 9));
+    random_veq(t1, 5);
+    Tissue t2 = t1;
+    Params p;
+    p.dt = 0.005;
+    p.fresh_order_fill = fill;
+    topo::ReconnectionParams rp;
+    {  // a threshold among the short edges, so that edges cross it as the cells move
+      std::vector<double> len;
+      for (std::size_t e = 0; e < t1.topo.edge_a.size(); ++e)
+        len.push_back((t1.X.col(t1.topo.edge_a[e]) - t1.X.col(t1.topo.edge_b[e])).norm());
+      std::sort(len.begin(), len.end());
+      rp.dl_th = len[len.size() / 20];
+    }
+    p.reconnect = rp;
+    Mechanics m1(p), m2(p);
+    const topo::DivisionParams dp;
+    int deferred = 0, merged = 0, settled = 0;
+    double max_diff = 0;
+    for (int call = 0; call < 80; ++call) {
+      m1.advance(t1, p.dt);  // one euler step: a crossing's reconnection is at the call's end
+      m2.advance(t2, p.dt);
+      const bool pending = m1.friction_refresh_pending();
+      deferred += pending;
+      ASSERT_EQ(m2.friction_refresh_pending(), pending) << "call " << call;
+      if (pending) m2.topology_changed(t2);  // the reference: refreshed at once, in full
+      EXPECT_FALSE(m2.friction_refresh_pending());
+      ASSERT_EQ(t1.topology_version, t2.topology_version) << "call " << call;
+      max_diff = std::max(max_diff, (t1.X - t2.X).cwiseAbs().maxCoeff());
+      if (fill > 1e100) ASSERT_TRUE(t1.X == t2.X) << "call " << call;
+      if (call % 3 == 0) {  // a division in the same coupling step, then the modules are told
+        int big = 0;
+        for (int j = 1; j < t1.num_cells(); ++j)
+          if (t1.state.v_eq[j] > t1.state.v_eq[big]) big = j;
+        topo::OpStats s1, s2;
+        ASSERT_TRUE(topo::divide_cell(t1, big, 0.0, dp, s1));
+        ASSERT_TRUE(topo::divide_cell(t2, big, 0.0, dp, s2));
+        m1.topology_changed(t1);
+        m2.topology_changed(t2);
+        EXPECT_FALSE(m1.friction_refresh_pending());
+        merged += pending;
+      } else {
+        settled += pending;
+      }
+      for (auto* t : {&t1, &t2})
+        for (auto& v : t->state.v_eq) v *= 1.002;
+    }
+    EXPECT_GT(merged, 2) << "fill " << fill << ": deferred refreshes merged into a division";
+    EXPECT_GT(settled, 2) << "fill " << fill << ": deferred refreshes settled by the next call";
+    EXPECT_EQ(deferred, merged + settled);
+    EXPECT_LT(max_diff, 1e-12) << "fill " << fill;
+    if (fill > 1e100) {
+      StateMap s1, s2;
+      m1.save_state(t1, s1);
+      m2.save_state(t2, s2);
+      EXPECT_EQ(s1.at("mechanics.friction_order"), s2.at("mechanics.friction_order"));
+    }
+  }
 }
 
 TEST(Mechanics, StiffCasesEulerStoppedImplicitCompletes) {

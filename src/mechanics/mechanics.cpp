@@ -95,16 +95,24 @@ DirectFrictionSolver& Mechanics::direct_solver() {
     direct_->set_threads(model_->threads());
   }
   direct_->set_ordering(ordering_of(p_.ordering));  // a changed key takes effect at the next fresh ordering
+  direct_->refresh_fill = p_.fresh_order_fill;
   return *direct_;
 }
 
-void Mechanics::topology_changed(const tv::Tissue& t) {
+void Mechanics::topology_changed(const tv::Tissue& t) { topology_changed(t, false); }
+
+void Mechanics::topology_changed(const tv::Tissue& t, bool defer_factor) {
   op_.build(t.topo, p_.eta_c);
   model_->topology_changed(t.topo);
   // the direct solver: the friction solve itself, or the implicit step's and the stability estimate's
+  factor_pending_ = false;
   if (!solver_ || integrator_->kind() == IntegratorKind::Implicit) {
-    direct_solver().set_cell_ids(t.state.id, t.state.parent);
-    direct_->topology_changed(op_);
+    if (defer_factor && direct_) {
+      factor_pending_ = true;
+    } else {
+      direct_solver().set_cell_ids(t.state.id, t.state.parent);
+      direct_->topology_changed(op_);
+    }
   } else {
     direct_.reset();
   }
@@ -128,6 +136,7 @@ void Mechanics::save_state(const tv::Tissue& t, StateMap& out) const {
   out.erase("mechanics.cached_V");
   out.erase("mechanics.friction_order");
   if (!current) return;
+  settle_factor(t);  // the order a deferred refresh will find: the same as if it had run at once
   // the direct solver's elimination order depends on the run's history (friction.h)
   if (direct_)
     if (const std::string o = direct_->ordering_state(); !o.empty()) out["mechanics.friction_order"] = o;
@@ -147,6 +156,7 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   state::get(in, "mechanics.steps", total_steps_);
   state::get(in, "mechanics.time", total_time_);
   state::get(in, "mechanics.warm_start", m.V, t.num_vertices());
+  settle_factor(t);
   if (const auto it = in.find("mechanics.friction_order"); it != in.end() && direct_) {
     direct_->set_cell_ids(t.state.id, t.state.parent);
     direct_->restore_ordering(it->second, op_);
@@ -209,13 +219,22 @@ double Mechanics::evaluate_velocity(const tv::Tissue& t, const Positions& X, Eig
     m.solver_iterations += solver_->solve(op_, s.F, V);
     m.V = V;  // warm start of the next solve
   } else {
+    settle_factor(t);
     m.solver_iterations += direct_->solve(op_, s.F, V);
   }
   return U;
 }
 
+void Mechanics::settle_factor(const tv::Tissue& t) const {
+  if (!factor_pending_) return;
+  factor_pending_ = false;
+  direct_->set_cell_ids(t.state.id, t.state.parent);
+  direct_->topology_changed(op_);
+}
+
 double Mechanics::explicit_stability_limit(const tv::Tissue& t, int iterations) {
   ensure_topology(t);
+  settle_factor(t);
   if (!direct_) direct_solver().topology_changed(op_);
   StepScratch& m = impl_->s;
   compute_mechanics_geometry(t.topo, t.X, m.g);
@@ -390,7 +409,10 @@ bool Mechanics::reconnect_crossings(tv::Tissue& t, StepStats& st, double done, d
   crossing_ops_ += ops;
   ++st.reconnection_passes;
   if (ops.ih + ops.hi == 0) return false;
-  topology_changed(t);
+  // energy_only: no solve follows in this call, so the friction factor's refresh waits for its
+  // first use, usually the next topology change (a division in the same coupling step: one
+  // refactorisation for both)
+  topology_changed(t, energy_only);
   m.k1.resize(3, 0);
   U = energy_only ? model_->energy(t.topo, t.X, t.state.v_eq, m.g) : velocity(t, t.X, m.k1);
   ++st.force_evaluations;

@@ -24,6 +24,8 @@ struct Params {
   std::map<std::string, double> terms;
   std::string solver = "direct";     // "direct" | "iterative"
   std::string ordering = "nd";       // direct solve's fresh ordering: "nd" (METIS) | "amd"
+  double fresh_order_fill = 1.2;     // direct solve: a fresh ordering at the next change once the factor's
+                                     // nonzeros per cell exceed this x the last fresh one (C++ API only)
   std::string integrator = "euler";  // "euler" | "rk" (adaptive) | "implicit" (stiff)
   double tolerance = 1e-5;           // E_th for iterative; error tolerance for rk (unless rk_tolerance > 0)
   double rk_tolerance = 0;           // > 0: the rk error tolerance (max vertex displacement error per step)
@@ -86,6 +88,9 @@ class Mechanics {
   // blow-up, leaving t.X at the last valid state (the start of the failed step).
   StepStats advance(tv::Tissue& t, double duration);
   double energy(const tv::Tissue& t) const;
+  // True while the friction factor's refresh after a reconnection at a call's end is left for
+  // its first use or the next topology change (settle_factor; for tests and diagnostics).
+  bool friction_refresh_pending() const { return factor_pending_; }
   // Energy and dU/dX (3 x #V) at t.X.
   double energy_and_gradient(const tv::Tissue& t, Eigen::Matrix3Xd& grad);
   // Vertex velocities rdot (3 x #V) at X: one friction solve of M rdot = -grad U.
@@ -114,6 +119,13 @@ class Mechanics {
   struct Impl;
   // direct_, made when missing (with the model's threads), set to p_.ordering.
   DirectFrictionSolver& direct_solver();
+  // The direct factor's refresh left for later by topology_changed(t, true): done before the
+  // factor is next used (a solve, the stability estimate, save_state's elimination order), or
+  // merged into the next topology change's. The factor is a cache of op_, so when it is made
+  // does not change it (bit for bit the full factorisation in the kept order either way).
+  void settle_factor(const tv::Tissue& t) const;
+  mutable bool factor_pending_ = false;
+  void topology_changed(const tv::Tissue& t, bool defer_factor);
   Params p_;
   std::unique_ptr<EnergyModel> model_;
   FrictionOperator op_;
