@@ -597,12 +597,28 @@ void CellNetwork::Impl::patch_compiled(Compiled& old, int min_vertices) {
       n.num_faces += f1 - f0;
       for (int i = j; i < e; ++i) {
         shift[i] = df;
-        const CellLoops& L = loops[i];
-        for (int k = 0; k < L.size(); ++k) {
+        // From the old compiled form where it decides (sequential reads; the cell's own loops,
+        // one heap block each, only where it does not): an unchanged cell has the same faces in
+        // the same order; a face it owned stays owned (its partner keeps a higher index or is a
+        // new cell); a face owned by an unchanged cell o < i is still o's, now f + shift[o].
+        const int ob = old.cell_ptr[i];
+        for (int p = ob; p < old.cell_ptr[i + 1]; ++p) {
+          const int f = old.cell_face[p];
+          if (old.cell_face_sign[p] > 0) {
+            n.cell_face.push_back(f + df);
+            n.cell_face_sign.push_back(1);
+            continue;
+          }
+          if (const int o = old.face_cell0[f]; !is_changed[o]) {
+            n.cell_face.push_back(f + shift[o]);
+            n.cell_face_sign.push_back(-1);
+            continue;
+          }
+          const CellLoops& L = loops[i];  // the owner changed: its loops give the face
+          const int k = p - ob;
           const int o = L.partner_cell[k];
           const bool owned = !(o >= 0 && o < i);
-          n.cell_face.push_back(owned ? old.cell_face[old.cell_ptr[i] + k] + df
-                                      : face_of_loop(o, L.partner_loop[k]));
+          n.cell_face.push_back(owned ? f + df : face_of_loop(o, L.partner_loop[k]));
           n.cell_face_sign.push_back(owned ? 1 : -1);
         }
         n.cell_ptr.push_back(static_cast<int>(n.cell_face.size()));
