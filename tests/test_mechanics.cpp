@@ -526,7 +526,9 @@ TEST(Mechanics, ReconnectionAtACallsEndDefersTheFactorWithTheSameNumbers) {
       EXPECT_FALSE(m2.friction_refresh_pending());
       ASSERT_EQ(t1.topology_version, t2.topology_version) << "call " << call;
       max_diff = std::max(max_diff, (t1.X - t2.X).cwiseAbs().maxCoeff());
-      if (fill > 1e100) ASSERT_TRUE(t1.X == t2.X) << "call " << call;
+      if (fill > 1e100) {
+        ASSERT_TRUE(t1.X == t2.X) << "call " << call;
+      }
       if (call % 3 == 0) {  // a division in the same coupling step, then the modules are told
         int big = 0;
         for (int j = 1; j < t1.num_cells(); ++j)
