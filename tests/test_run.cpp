@@ -205,7 +205,7 @@ INSTANTIATE_TEST_SUITE_P(
                       RestartCase{"euler", "direct", "euler"}, RestartCase{"euler", "direct", "imex2"},
                       RestartCase{"euler", "direct", "ros2"}, RestartCase{"euler", "direct", "split"},
                       RestartCase{"rk", "iterative", "ros2"}, RestartCase{"rk", "iterative", "ros3p"},
-                      RestartCase{"rk", "iterative", "ros34pw2"}),
+                      RestartCase{"rk", "iterative", "ros34pw2"}, RestartCase{"rk", "iterative", "rodas4"}),
     [](const ::testing::TestParamInfo<RestartCase>& i) {
       return std::string(i.param.mechanics) + "_" + i.param.solver + "_" + i.param.chemistry;
     });

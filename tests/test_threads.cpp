@@ -107,7 +107,7 @@ TEST(Threads, ChemistryBitIdenticalForOneAndTwoThreads) {
 #if defined(TV_SANITIZE) || !defined(NDEBUG)
   const char* const integrators[] = {"euler", "ros2"};  // the shared passes and ros2's own
 #else
-  const char* const integrators[] = {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2"};
+  const char* const integrators[] = {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2", "rodas4"};
 #endif
   for (const char* in : integrators)
     EXPECT_EQ(chemistry_state(in, "iterative", 1), chemistry_state(in, "iterative", 2)) << in;

@@ -57,7 +57,7 @@ TEST(Turing, PureTransportConservesAndKeepsUniform) {
   const Geometry g = geom(t);
   ASSERT_GT(g.cell_volume.maxCoeff() - g.cell_volume.minCoeff(), 0.05);  // really unequal volumes
   for (const char* integ_solver :
-       {"euler", "imex", "imex2", "imex/cg", "imex2/cg", "split/cg", "ros2", "ros3p", "ros34pw2"}) {
+       {"euler", "imex", "imex2", "imex/cg", "imex2/cg", "split/cg", "ros2", "ros3p", "ros34pw2", "rodas4"}) {
     const std::string is = integ_solver;
     const char* integ = integ_solver;
     chem::Params p;
@@ -94,7 +94,7 @@ TEST(Turing, UniformSteadyStateIsFixedPoint) {
   Tissue t = distorted_block(3, 3, 2, 0.15, 3);
   const Geometry g = geom(t);
   for (const char* model : {"gierer-meinhardt", "schnakenberg"})
-    for (const char* integ : {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2"}) {
+    for (const char* integ : {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2", "rodas4"}) {
       chem::Params p;
       p.model = model;
       p.rho_u = 1.7;
@@ -563,7 +563,7 @@ TEST(Turing, Ros2IsSecondOrder) {
   EXPECT_LT(a6, a3 / 10) << a3 << " " << a6;
 }
 
-// Observed orders of euler, imex, imex2, ros2, ros3p and ros34pw2 (controller off: fixed steps)
+// Observed orders of euler, imex, imex2, ros2, ros3p, ros34pw2 and rodas4 (controller off: fixed steps)
 // at gamma = 1 on a
 // small tissue over one time unit, with a tolerance derived from the runs instead of a fixed one.
 // With e(h) = C h^p (1 + D h + ...), the observed order p_k = log2(e(h_k) / e(h_k / 2)) deviates from
@@ -584,6 +584,7 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     q.integrator = integ;
     q.dt = dt;
     q.step_tolerance = 1e10;  // ros2: every step accepted at the largest step dt
+    q.linear_tolerance = 1e-12;  // stage solves far below the finest errors (the default would be 1e-8 here)
     chem::Turing tur(q);
     tur.initialise(t, g, 9);
     for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];  // rho_I in [0.5, 2.5]
@@ -595,6 +596,7 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     const char* integ;
     double h;
     double order;
+    bool at_least = false;  // the order or above (a method whose next error term dominates here)
   };
   auto check = [&](const Case& c, const Eigen::MatrixXd& ref, double e_ref) {
     const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
@@ -603,8 +605,12 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
     const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
     const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
     EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
-    EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
-        << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
+    if (c.at_least)
+      EXPECT_GT(p2, c.order - 2 * drift - 2 * shift)
+          << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
+    else
+      EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
+          << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
     std::printf("%-8s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, p1, p2, c.order,
                 2 * drift + 2 * shift);
   };
@@ -619,6 +625,15 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
   for (const auto& [integ, other] : {std::pair{"ros3p", "ros34pw2"}, std::pair{"ros34pw2", "ros3p"}}) {
     const Eigen::MatrixXd r = run(other, 1.0 / 800), r2 = run(other, 1.0 / 400);
     check(Case{integ, 0.02, 3}, r, (r2 - r).norm() / 7);
+  }
+  // rodas4 (order 4; its coded coefficients satisfy the eight order-4 conditions of Hairer &
+  // Wanner's Table 7.1 to 2e-16, docs/turing.md) against ros34pw2 at 1/12800 (its own error
+  // |u(2 h) - u(h)| / 7). Here its observed orders are 4.65 and 4.59 from h = 0.02 (errors falling
+  // 25x per halving: the h^5 term still dominates, as in a pre-asymptotic range), so the check is
+  // one-sided: at least order 4 within the derived tolerance.
+  {
+    const Eigen::MatrixXd r = run("ros34pw2", 1.0 / 12800), r2 = run("ros34pw2", 1.0 / 6400);
+    check(Case{"rodas4", 0.02, 4, true}, r, (r2 - r).norm() / 7);
   }
 }
 
@@ -792,4 +807,5 @@ TEST(Turing, Ros2ContinuesBitIdenticallyInAFreshTuring) { continues_bit_identica
 TEST(Turing, Order3RosenbrockContinuesBitIdenticallyInAFreshTuring) {
   continues_bit_identically("ros3p");
   continues_bit_identically("ros34pw2");
+  continues_bit_identically("rodas4");
 }

@@ -437,8 +437,10 @@ struct RosTableau {
   const char* name;
   int s = 0, order = 0;
   double gamma = 0;
-  double a[4][4] = {}, c[4][4] = {}, m[4] = {}, e[4] = {};  // e = m - m^
-  bool new_f[4] = {};  // stage i's argument differs from stage i-1's (else its f is reused)
+  static constexpr int kMaxStages = 6;
+  double a[kMaxStages][kMaxStages] = {}, c[kMaxStages][kMaxStages] = {}, m[kMaxStages] = {},
+         e[kMaxStages] = {};      // e = m - m^
+  bool new_f[kMaxStages] = {};  // stage i's argument differs from stage i-1's (else its f is reused)
   void finish() {
     for (int i = 0; i < s; ++i) {
       new_f[i] = i == 0;
@@ -515,6 +517,50 @@ inline RosTableau ros34pw2_tableau() {
   return t;
 }
 
+// RODAS4 (Hairer & Wanner, Solving ODEs II, 2nd ed., IV.7, Table 7.4 (coefficients of "RODAS");
+// the values of their code rodas.f, METH = 1, given there in this transformed form): order 4,
+// 6 stages (6 evaluations of f), L-stable, stiffly accurate: y+ is the argument of a seventh
+// stage, y + sum_j<6 a_6j U_j + U_6 with a_6j = a_5j (j < 5), a_65 = 1, and the embedded
+// order-3 solution is stage 6's argument, so the error estimate is U_6 alone. The
+// non-autonomous terms (gamma_i, alpha_i) are not needed: within a coupling interval the
+// chemistry is autonomous (the geometry is frozen).
+inline RosTableau rodas4_tableau() {
+  RosTableau t;
+  t.name = "rodas4";
+  t.s = 6;
+  t.order = 4;
+  t.gamma = 0.25;
+  const double a5[4] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950};
+  t.a[1][0] = 1.544;
+  t.a[2][0] = 0.9466785280815826;
+  t.a[2][1] = 0.2557011698983284;
+  t.a[3][0] = 3.314825187068521;
+  t.a[3][1] = 2.896124015972201;
+  t.a[3][2] = 0.9986419139977817;
+  for (int j = 0; j < 4; ++j) t.a[4][j] = t.a[5][j] = a5[j];
+  t.a[5][4] = 1.0;
+  t.c[1][0] = -5.6688;
+  t.c[2][0] = -2.430093356833875;
+  t.c[2][1] = -0.2063599157091915;
+  t.c[3][0] = -0.1073529058151375;
+  t.c[3][1] = -9.594562251023355;
+  t.c[3][2] = -20.47028614809616;
+  t.c[4][0] = 7.496443313967647;
+  t.c[4][1] = -10.24680431464352;
+  t.c[4][2] = -33.99990352819905;
+  t.c[4][3] = 11.70890893206160;
+  t.c[5][0] = 8.083246795921522;
+  t.c[5][1] = -7.981132988064893;
+  t.c[5][2] = -31.52159432874371;
+  t.c[5][3] = 16.31930543123136;
+  t.c[5][4] = -6.058818238834054;
+  for (int j = 0; j < 4; ++j) t.m[j] = a5[j];
+  t.m[4] = t.m[5] = 1.0;
+  t.e[5] = 1.0;  // m - m^: the embedded solution leaves out U_6
+  t.finish();
+  return t;
+}
+
 // --- "ros2" --------------------------------------------------------------------------------------
 // "ros2": Rosenbrock ROS2 (Verwer et al. 1999) on the whole system, with step control ----
 // (I - g h J) k1 = f(y),  (I - g h J) k2 = f(y + h k1) - 2 k1,  y+ = y + 3/2 h k1 + 1/2 h k2,
@@ -524,10 +570,11 @@ inline RosTableau ros34pw2_tableau() {
 // domain or make m negative are rejected. Fixed points are exactly the ODE's steady states.
 class Ros2Integrator final : public ChemIntegrator {
  public:
-  // kind: ros2 (its own two-stage code), or ros3p / ros34pw2 (the tableau's stages)
+  // kind: ros2 (its own two-stage code), or ros3p / ros34pw2 / rodas4 (the tableau's stages)
   Ros2Integrator(Core& core, Integrator kind) : C(core), kind_(kind) {
     if (kind == Integrator::Ros3p) tab_ = ros3p_tableau();
     if (kind == Integrator::Ros34pw2) tab_ = ros34pw2_tableau();
+    if (kind == Integrator::Rodas4) tab_ = rodas4_tableau();
     order_ = kind == Integrator::Ros2 ? 2 : tab_.order;
   }
   Integrator kind() const override { return kind_; }
@@ -562,7 +609,7 @@ class Ros2Integrator final : public ChemIntegrator {
   };
   Core& C;
   Integrator kind_;
-  RosTableau tab_;  // ros3p, ros34pw2
+  RosTableau tab_;  // ros3p, ros34pw2, rodas4
   int order_ = 2;
   std::vector<Eigen::MatrixXd> U_;  // the tableau's stages
   Eigen::MatrixXd est_;             // their error estimate sum e_i U_i
@@ -1024,7 +1071,9 @@ class Ros2Integrator final : public ChemIntegrator {
     return kind_ == Integrator::Ros2 ? ros2_trial(y, v, hs, out) : tableau_trial(y, v, hs, out);
   }
   // The step factor 0.8 err^(-1/order) of the controller (the embedded estimate is O(h^order)).
-  double step_factor(double err) const { return order_ == 2 ? 0.8 / std::sqrt(err) : 0.8 / std::cbrt(err); }
+  double step_factor(double err) const {
+    return order_ == 2 ? 0.8 / std::sqrt(err) : order_ == 3 ? 0.8 / std::cbrt(err) : 0.8 * std::pow(err, -0.25);
+  }
 
   // One attempt of a step hs from m into ytmp. False when a solve fails or a stage is
   // inadmissible; else err = the weighted RMS local error (as in CVODE / Hairer-Wanner: per
@@ -1059,7 +1108,7 @@ class Ros2Integrator final : public ChemIntegrator {
     S_ = &sample_;
     const bool ok = trial(y_before, v, 0.5 * hs, half) && trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
     // Richardson: the full step's local error is 2^p / (2^p - 1) |y_h - y_h/2| for order p
-    const double rich = order_ == 2 ? 4.0 / 3.0 : 8.0 / 7.0;
+    const double rich = order_ == 2 ? 4.0 / 3.0 : order_ == 3 ? 8.0 / 7.0 : 16.0 / 15.0;
     S_ = &main_;
     if (ok) {
       e = 0;
@@ -1159,6 +1208,7 @@ std::unique_ptr<ChemIntegrator> make_integrator(Integrator kind, Core& core) {
     case Integrator::Ros2:
     case Integrator::Ros3p:
     case Integrator::Ros34pw2:
+    case Integrator::Rodas4:
       return std::make_unique<Ros2Integrator>(core, kind);
     case Integrator::Euler:
       break;

@@ -14,11 +14,11 @@ namespace tv::chem {
 // reactions per cell with step control, transport by backward Euler) | "ros2" (adaptive
 // Rosenbrock on the whole system; for stiff reactions, gamma >= 100)
 // | "ros3p", "ros34pw2" (adaptive Rosenbrock of order 3 with an embedded order-2 estimate, the
-// same linear solves as ros2; docs/turing.md)
-enum class Integrator { Euler, Imex, Imex2, Split, Ros2, Ros3p, Ros34pw2 };
+// same linear solves as ros2; docs/turing.md) | "rodas4" (order 4, embedded order 3, 6 stages)
+enum class Integrator { Euler, Imex, Imex2, Split, Ros2, Ros3p, Ros34pw2, Rodas4 };
 // The adaptive Rosenbrock integrators (step_tolerance, dt the largest step, the checkpointed step).
 inline bool is_rosenbrock(Integrator i) {
-  return i == Integrator::Ros2 || i == Integrator::Ros3p || i == Integrator::Ros34pw2;
+  return i == Integrator::Ros2 || i == Integrator::Ros3p || i == Integrator::Ros34pw2 || i == Integrator::Rodas4;
 }
 // Linear solver of the implicit steps: "iterative" (imex, imex2, split: Jacobi-preconditioned
 // conjugate gradients, warm-started, matrix-free; ros2: BiCGSTAB, falling back to sparse LU when
@@ -33,7 +33,7 @@ enum class DtUnit { Time, Gamma };               // dt in model time, or in unit
 namespace tv::param {
 template <>
 struct ChoiceNames<chem::Integrator> {
-  static constexpr const char* names[] = {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2"};
+  static constexpr const char* names[] = {"euler", "imex", "imex2", "split", "ros2", "ros3p", "ros34pw2", "rodas4"};
   static constexpr std::pair<const char*, chem::Integrator> aliases[] = {{nullptr, {}}};
 };
 template <>

@@ -42,13 +42,13 @@ const param::Table<Params>& param_table() {
       choice<Params>(
           "integrator", &Params::integrator,
           "chemistry integrator: euler (the paper), imex, imex2, split, ros2 (adaptive, for gamma >= 100), "
-          "ros3p, ros34pw2 (adaptive, order 3)"),
+          "ros3p, ros34pw2 (adaptive, order 3), rodas4 (adaptive, order 4)"),
       real<Params>("step_tolerance", &Params::step_tolerance, positive(), "1",
-                   "ros2, ros3p, ros34pw2: local error tolerance per step (dt is then the largest step)"),
+                   "ros2, ros3p, ros34pw2, rodas4: local error tolerance per step (dt is then the largest step)"),
       real<Params>("reaction_tolerance", &Params::reaction_tolerance, positive(), "1",
                    "split: local error tolerance of the reaction substeps"),
       real<Params>("linear_tolerance", &Params::linear_tolerance, between(0, 1e-2), "1",
-                   "ros2, ros3p, ros34pw2 (iterative): relative residual of each stage solve "
+                   "ros2, ros3p, ros34pw2, rodas4 (iterative): relative residual of each stage solve "
                    "(BiCGSTAB); 0: 1e-3 step_tolerance within [1e-12, 1e-8]"),
       real<Params>("tolerance", &Params::tolerance, positive(), "1",
                    "relative residual of the iterative transport solve (CG: imex, imex2)"),

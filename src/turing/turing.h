@@ -22,6 +22,8 @@
 //   "ros3p", "ros34pw2" - Rosenbrock methods of order 3 (Lang & Verwer 2001; Rang & Angermann
 //             2005) with an embedded order-2 estimate, the same linear solves, controller and
 //             checkpointed step as ros2 (docs/turing.md "Order-3 Rosenbrock methods").
+//   "rodas4" - RODAS4 (Hairer & Wanner), order 4 with an embedded order-3 estimate, 6 stages, on
+//             the same solves and controller (docs/turing.md "RODAS4").
 // L is the area-weighted cell Laplacian (L_jj = sum_k s_jk, L_jk = -s_jk), V = diag(v).
 // The SPD systems are factored by a sparse Cholesky (LDL^T), once per geometry: the module
 // keeps the factorisation while volumes, areas and topology are bit-identical between calls;

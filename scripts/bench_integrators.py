@@ -1,0 +1,63 @@
+#!/usr/bin/python3
+"""Work-precision of the adaptive Rosenbrock integrators (turing.integrator, step_tolerance).
+
+Continues one run folder (a Fig 8 growth run: its scene.toml and a checkpoint) for --duration
+with each (integrator, step_tolerance) row and a reference row, then writes a table: chemistry
+steps, BiCGSTAB iterations, factorisations, CPU s, and the largest |rho - rho_ref| over cells and
+species at the end against the reference. Rows are matched by cell id; runs whose cells differ
+(over a long window a division can go either way) are reported, not compared. The runs are those
+of scripts/bench_linear_tolerance.py (the same continuation and the same columns).
+
+    scripts/bench_integrators.py --bin build/turingvertex --run FOLDER --checkpoint FILE \
+        --duration 0.5 --out DIR       # -> DIR/integrators.md (+ one run folder per row)
+"""
+import argparse
+import pathlib
+import subprocess
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from bench_linear_tolerance import max_diff, run  # noqa: E402
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bin", default="build/turingvertex")
+    p.add_argument("--run", type=pathlib.Path, required=True, help="run folder (its scene.toml)")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--t0", type=float, default=None, help="the checkpoint's time (default: the run's last)")
+    p.add_argument("--duration", type=float, default=0.5)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--rows", default="ros34pw2:5e-5,ros34pw2:1e-5,ros34pw2:1e-6,rodas4:1e-4,rodas4:3e-5,rodas4:1e-5,rodas4:1e-6",
+                   help="integrator:step_tolerance, comma-separated")
+    p.add_argument("--reference", default="ros34pw2:1e-8",
+                   help="integrator:step_tolerance of the reference (its stage solves to 1e-12)")
+    p.add_argument("--out", type=pathlib.Path, required=True)
+    args = p.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    def row(spec, extra=()):
+        integ, tol = spec.split(":")
+        sets = [f"turing.integrator={integ}", f"turing.step_tolerance={tol}", *extra]
+        return (f"{integ} {tol}", *run(args, f"{integ}_{tol}" + ("_ref" if extra else ""), sets))
+
+    ref = row(args.reference, ["turing.linear_tolerance=1e-12"])
+    rows = [row(spec) for spec in args.rows.split(",")]
+    version = subprocess.run([args.bin, "--version"], capture_output=True, text=True).stdout.strip()
+    lines = [f"Written by `scripts/bench_integrators.py {' '.join(sys.argv[1:])}` ({version}).", "",
+             f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));",
+             f"max |Δρ|: over cells and species at the end, against {ref[0]} (stage solves to 1e-12).", "",
+             "| run | chemistry steps / rejected | BiCGSTAB its | factorisations | CPU s | max |Δρ| |",
+             "|---|---|---|---|---|---|"]
+    for name, s, cells in [ref] + rows:
+        d = max_diff(ref[2], cells)
+        lines.append(f"| {name} | {s['chemistry_steps']} / {s['chemistry_rejected']} | "
+                     f"{s['chemistry_solver_iterations']} | {s['chemistry_factorizations']} | "
+                     f"{s['cpu_s']:.2f} | {'cells differ' if d is None else f'{d:.2g}'} |")
+    text = "\n".join(lines) + "\n"
+    (args.out / "integrators.md").write_text(text)
+    sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
