@@ -101,14 +101,7 @@ std::vector<int> surface_components(const Compiled& c, const VertexFaces& vf) {
       const int a = c.face_vtx[b + k], w = c.face_vtx[b + (k + 1 == n ? 0 : k + 1)];
       for (const int* it = vf.begin(a); it != vf.end(a); ++it) {
         const int g = *it;
-        if (g <= f || c.face_cell1[g] >= 0) continue;
-        // does g hold the edge a-w? (face_has_edge, inlined: the loop's one hot test)
-        const int gb = c.face_ptr[g], gn = c.face_ptr[g + 1] - gb;
-        const int* gv = c.face_vtx.data() + gb;
-        bool shared = false;
-        for (int q = 0; q < gn && !shared; ++q)
-          if (gv[q] == a) shared = gv[q + 1 == gn ? 0 : q + 1] == w || gv[q == 0 ? gn - 1 : q - 1] == w;
-        if (!shared) continue;
+        if (g <= f || c.face_cell1[g] >= 0 || !face_has_edge(c, g, a, w)) continue;
         const int rf = find(f), rg = find(g);
         if (rf != rg) parent[rg] = rf;
       }
