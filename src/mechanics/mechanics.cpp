@@ -107,12 +107,10 @@ void Mechanics::topology_changed(const tv::Tissue& t, bool defer_factor) {
   // the direct solver: the friction solve itself, or the implicit step's and the stability estimate's
   factor_pending_ = false;
   if (!solver_ || integrator_->kind() == IntegratorKind::Implicit) {
-    if (defer_factor && direct_) {
-      factor_pending_ = true;
-    } else {
-      direct_solver().set_cell_ids(t.state.id, t.state.parent);
-      direct_->topology_changed(op_);
-    }
+    const bool defer = defer_factor && direct_;
+    direct_solver();
+    factor_pending_ = true;  // the factor's refresh: now, or at its first use (settle_factor)
+    if (!defer) settle_factor(t);
   } else {
     direct_.reset();
   }
@@ -156,10 +154,10 @@ void Mechanics::load_state(const tv::Tissue& t, const StateMap& in) {
   state::get(in, "mechanics.steps", total_steps_);
   state::get(in, "mechanics.time", total_time_);
   state::get(in, "mechanics.warm_start", m.V, t.num_vertices());
-  settle_factor(t);
   if (const auto it = in.find("mechanics.friction_order"); it != in.end() && direct_) {
     direct_->set_cell_ids(t.state.id, t.state.parent);
-    direct_->restore_ordering(it->second, op_);
+    direct_->restore_ordering(it->second, op_);  // a full factorisation in the saved order
+    factor_pending_ = false;
   }
   double U = 0;
   if (state::get(in, "mechanics.cached_U", U) &&
