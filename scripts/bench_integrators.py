@@ -17,7 +17,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from bench_linear_tolerance import max_diff, run  # noqa: E402
+from bench_linear_tolerance import run, table_rows  # noqa: E402
 
 
 def main():
@@ -47,13 +47,7 @@ def main():
     lines = [f"Written by `scripts/bench_integrators.py {' '.join(sys.argv[1:])}` ({version}).", "",
              f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));",
              f"max |Δρ|: over cells and species at the end, against {ref[0]} (stage solves to 1e-12).", "",
-             "| run | chemistry steps / rejected | BiCGSTAB its | factorisations | CPU s | max |Δρ| |",
-             "|---|---|---|---|---|---|"]
-    for name, s, cells in [ref] + rows:
-        d = max_diff(ref[2], cells)
-        lines.append(f"| {name} | {s['chemistry_steps']} / {s['chemistry_rejected']} | "
-                     f"{s['chemistry_solver_iterations']} | {s['chemistry_factorizations']} | "
-                     f"{s['cpu_s']:.2f} | {'cells differ' if d is None else f'{d:.2g}'} |")
+             *table_rows([ref] + rows, ref[2])]
     text = "\n".join(lines) + "\n"
     (args.out / "integrators.md").write_text(text)
     sys.stdout.write(text)

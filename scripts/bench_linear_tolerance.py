@@ -61,6 +61,18 @@ def max_diff(a, b):
     return max(abs(float(a[i][k]) - float(b[i][k])) for i in a for k in ("conc_A", "conc_I"))
 
 
+def table_rows(rows, ref_cells):
+    """The table's header and one line per (name, summary, cells) row, max |Δρ| against ref_cells."""
+    lines = ["| run | chemistry steps / rejected | BiCGSTAB its | factorisations | CPU s | max |Δρ| |",
+             "|---|---|---|---|---|---|"]
+    for name, s, cells in rows:
+        d = max_diff(ref_cells, cells)
+        lines.append(f"| {name} | {s['chemistry_steps']} / {s['chemistry_rejected']} | "
+                     f"{s['chemistry_solver_iterations']} | {s['chemistry_factorizations']} | "
+                     f"{s['cpu_s']:.2f} | {'cells differ' if d is None else f'{d:.2g}'} |")
+    return lines
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bin", default="build/turingvertex")
@@ -88,13 +100,7 @@ def main():
     lines = [f"Written by `scripts/bench_linear_tolerance.py {' '.join(sys.argv[1:])}` ({version}).", "",
              f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));",
              "max |Δρ|: over cells and species at the end, against the first row.", "",
-             "| run | chemistry steps / rejected | BiCGSTAB its | factorisations | CPU s | max |Δρ| |",
-             "|---|---|---|---|---|---|"]
-    for name, s, cells in rows:
-        d = max_diff(ref, cells)
-        lines.append(f"| {name} | {s['chemistry_steps']} / {s['chemistry_rejected']} | "
-                     f"{s['chemistry_solver_iterations']} | {s['chemistry_factorizations']} | "
-                     f"{s['cpu_s']:.2f} | {'cells differ' if d is None else f'{d:.2g}'} |")
+             *table_rows(rows, ref)]
     text = "\n".join(lines) + "\n"
     (args.out / "linear_tolerance.md").write_text(text)
     sys.stdout.write(text)
