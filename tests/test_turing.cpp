@@ -421,7 +421,7 @@ TEST(Turing, ValidationNamesTheKey) {
   EXPECT_EQ(message(p), "turing.dt must be > 0 (got 0)");
   p = {};
   p.linear_tolerance = 1e-20;  // below what BiCGSTAB can reach in double precision
-  EXPECT_EQ(message(p), "turing.linear_tolerance must be 0 (the default: 1e-3 step_tolerance within [1e-12, 1e-8]) or in [1e-14, 0.01] (got 1e-20)");
+  EXPECT_EQ(message(p), "turing.linear_tolerance must be 0 (the default: 0.1 step_tolerance within [1e-12, 1e-6]) or in [1e-14, 0.01] (got 1e-20)");
   p.linear_tolerance = 0.1;
   EXPECT_NE(message(p).find("turing.linear_tolerance"), std::string::npos);
   p = {};
@@ -718,13 +718,15 @@ TEST(Turing, Ros2IterativeSolverHandlesStiffTransport) {
   EXPECT_LE(2 * a.factorizations, a.steps + a.rejected);
 }
 
-// The stage solves stop at |r| <= eta |b| (turing.linear_tolerance; default 1e-3 step_tolerance
-// within [1e-12, 1e-8]). A stage residual eta |b| moves a stage by <~ cond(A) eta |U|, so the state
+// The stage solves stop at |r| <= eta |b| (turing.linear_tolerance; default 0.1 step_tolerance
+// within [1e-12, 1e-6]). A stage residual eta |b| moves a stage by <~ cond(A) eta |U|, so the state
 // moves by that order per step, far below what the step controller accepts (step_tolerance (|m| +
 // v)). Checked on a 100-cell vesicle at gamma = 100 (ros34pw2, step_tolerance 1e-5, through the
-// fast start): against eta = 1e-12, the default (1e-8) and 1e-6 move the state by less than 1e-3
-// of the integrator's own error scale (the difference to step_tolerance 1e-7), and a looser eta
-// takes fewer iterations (the key reaches the solver).
+// fast start): against eta = 1e-12, the default (1e-6) moves the state by less than 1e-3 of the
+// integrator's own error scale (the difference to step_tolerance 1e-7; measured 6e-5 of it), and
+// 1e-5 takes fewer iterations (the key reaches the solver) and stays below 0.1 of it. Above 1e-6
+// the deviation no longer scales with eta: the controller's accept/reject decisions start to
+// change (here 2e-2 of the step error at 1e-5, 6e-3 at 1e-4), hence the default's cap at 1e-6.
 TEST(Turing, StageSolveToleranceIsFarBelowTheStepError) {
   Tissue t0 = Tissue::from_polys(build_vesicle(100, 1));
   const Geometry g = geom(t0);
@@ -750,21 +752,23 @@ TEST(Turing, StageSolveToleranceIsFarBelowTheStepError) {
   };
   chem::Params d;
   d.step_tolerance = 1e-5;
-  EXPECT_EQ(d.stage_solve_tolerance(), 1e-8);
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-6);
+  d.step_tolerance = 1e-8;
+  EXPECT_DOUBLE_EQ(d.stage_solve_tolerance(), 1e-9);
   d.step_tolerance = 1e10;  // controller off: still a tight solve
-  EXPECT_EQ(d.stage_solve_tolerance(), 1e-8);
+  EXPECT_EQ(d.stage_solve_tolerance(), 1e-6);
   d.step_tolerance = 1e-12;
   EXPECT_EQ(d.stage_solve_tolerance(), 1e-12);
   d.linear_tolerance = 1e-5;
   EXPECT_EQ(d.stage_solve_tolerance(), 1e-5);
-  const Out ref = run(1e-5, 1e-12), def = run(1e-5, 0), loose = run(1e-5, 1e-6), fine = run(1e-7, 1e-12);
+  const Out ref = run(1e-5, 1e-12), def = run(1e-5, 0), loose = run(1e-5, 1e-5), fine = run(1e-7, 1e-12);
   const double step_error = (fine.m - ref.m).cwiseAbs().maxCoeff();
   ASSERT_GT(step_error, 0);
   EXPECT_LT((def.m - ref.m).cwiseAbs().maxCoeff(), 1e-3 * step_error);
-  EXPECT_LT((loose.m - ref.m).cwiseAbs().maxCoeff(), 1e-3 * step_error);
+  EXPECT_LT((loose.m - ref.m).cwiseAbs().maxCoeff(), 0.1 * step_error);
   EXPECT_LT(def.iterations, ref.iterations);
   EXPECT_LT(loose.iterations, def.iterations);
-  std::printf("step error %.3g; eta 1e-8: %.3g, 1e-6: %.3g; iterations %ld, %ld, %ld\n", step_error,
+  std::printf("step error %.3g; eta 1e-6: %.3g, 1e-5: %.3g; iterations %ld, %ld, %ld\n", step_error,
               (def.m - ref.m).cwiseAbs().maxCoeff(), (loose.m - ref.m).cwiseAbs().maxCoeff(), ref.iterations,
               def.iterations, loose.iterations);
 }

@@ -74,7 +74,7 @@ struct Params {
   double step_tolerance = 1e-4;      // ros2: local error per step, relative to |m| + v
   double reaction_tolerance = 1e-6;  // split: local error per reaction substep, relative to |m| + v
   // ros2, ros3p, ros34pw2 with the iterative solver: each stage solve stops at |r| <= this |rhs|;
-  // 0: 1e-3 step_tolerance within [1e-12, 1e-8] (stage_solve_tolerance())
+  // 0: 0.1 step_tolerance within [1e-12, 1e-6] (stage_solve_tolerance())
   double linear_tolerance = 0;
   // Default iterative: ~30x cheaper than refactoring when the geometry moves every call (tv_bench).
   // Both conserve total m to round-off.
@@ -100,7 +100,7 @@ struct Params {
   double step() const { return dt_unit == DtUnit::Gamma ? dt / gamma : dt; }
   // The stage solves' relative residual actually used (linear_tolerance, or its default).
   double stage_solve_tolerance() const {
-    return linear_tolerance > 0 ? linear_tolerance : std::clamp(1e-3 * step_tolerance, 1e-12, 1e-8);
+    return linear_tolerance > 0 ? linear_tolerance : std::clamp(0.1 * step_tolerance, 1e-12, 1e-6);
   }
   // The law's parameter `key` (its registered default when unset).
   double law_param(const std::string& key) const;

@@ -49,7 +49,7 @@ const param::Table<Params>& param_table() {
                    "split: local error tolerance of the reaction substeps"),
       real<Params>("linear_tolerance", &Params::linear_tolerance, between(0, 1e-2), "1",
                    "ros2, ros3p, ros34pw2, rodas4 (iterative): relative residual of each stage solve "
-                   "(BiCGSTAB); 0: 1e-3 step_tolerance within [1e-12, 1e-8]"),
+                   "(BiCGSTAB); 0: 0.1 step_tolerance within [1e-12, 1e-6]"),
       real<Params>("tolerance", &Params::tolerance, positive(), "1",
                    "relative residual of the iterative transport solve (CG: imex, imex2)"),
       choice<Params>(
@@ -84,7 +84,7 @@ void validate(const Params& p) {
   param::check(param_table(), p, "turing");
   if (p.linear_tolerance > 0 && p.linear_tolerance < 1e-14)
     throw InvalidInput(
-        "turing.linear_tolerance must be 0 (the default: 1e-3 step_tolerance within [1e-12, 1e-8]) or in "
+        "turing.linear_tolerance must be 0 (the default: 0.1 step_tolerance within [1e-12, 1e-6]) or in "
         "[1e-14, 0.01] (got " +
         num(p.linear_tolerance) + ")");
   for (const auto& e : reaction_entries()) param::check(e.keys, p, "turing");
