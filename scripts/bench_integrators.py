@@ -11,8 +11,10 @@ of scripts/bench_linear_tolerance.py (the same continuation and the same columns
     scripts/bench_integrators.py --bin build/turingvertex --run FOLDER --checkpoint FILE \
         --duration 0.5 --out DIR       # -> DIR/integrators.md (+ one run folder per row)
 
-A row "integrator:step_tolerance:linear_tolerance" sets the stage solve tolerance too; --pairs 1:2
-adds the largest difference between two rows (e.g. a default against an explicit tolerance).
+A row "integrator:step_tolerance:linear_tolerance" sets the stage solve tolerance too, and
+"+key=value" suffixes any other scene keys (e.g. "rodas4:1e-4+turing.geometry=linear", or a
+reference "ros34pw2:1e-8+run.dt=0.005"); --pairs 1:2 adds the largest difference between two rows
+(e.g. a default against an explicit tolerance).
 """
 import argparse
 import pathlib
@@ -43,12 +45,16 @@ def main():
     args.out.mkdir(parents=True, exist_ok=True)
 
     def row(spec, extra=()):
+        spec, *keys = spec.split("+")
         integ, tol, *lin = spec.split(":")
         sets = [f"turing.integrator={integ}", f"turing.step_tolerance={tol}", *extra]
         name, label = f"{integ}_{tol}", f"{integ} {tol}"
         if lin:
             sets.append(f"turing.linear_tolerance={lin[0]}")
             name, label = name + f"_lin{lin[0]}", label + f", linear_tolerance {lin[0]}"
+        for k in keys:
+            sets.append(k)
+            name, label = name + "_" + k.replace("=", "-"), label + f", {k}"
         return (label, *run(args, name + ("_ref" if extra else ""), sets))
 
     ref = row(args.reference, ["turing.linear_tolerance=1e-12"])

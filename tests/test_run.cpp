@@ -164,10 +164,11 @@ struct RestartCase {
   const char* mechanics;
   const char* solver;
   const char* chemistry;
+  const char* geometry = "end";  // turing.geometry
 };
 
 void PrintTo(const RestartCase& c, std::ostream* os) {
-  *os << c.mechanics << "/" << c.solver << "/" << c.chemistry;
+  *os << c.mechanics << "/" << c.solver << "/" << c.chemistry << "/" << c.geometry;
 }
 
 class RestartMatrix : public ::testing::TestWithParam<RestartCase> {};
@@ -181,11 +182,12 @@ TEST_P(RestartMatrix, IsBitIdentical) {
   std::string chem = std::string("integrator = \"") + c.chemistry + "\"";
   if (std::string(c.chemistry).rfind("ros", 0) == 0) chem += "\ndt = 0.05";
   if (std::string(c.chemistry) == "euler") chem += "\ndt = 0.002";
+  chem += std::string("\ngeometry = \"") + c.geometry + "\"";
   scene.replace(scene.find("integrator = \"imex\""), 19, chem);
   // checkpoint at t = 0.13: no division or reconnection in that step, so the iterative solve's
   // warm start is live there (at t = 0.1 cells divide, and a topology change resets it)
   scene.replace(scene.find("every = 0.1\n"), 12, "every = 0.13\n");
-  const std::string tag = std::string("_") + c.mechanics + "_" + c.solver + "_" + c.chemistry;
+  const std::string tag = std::string("_") + c.mechanics + "_" + c.solver + "_" + c.chemistry + "_" + c.geometry;
   restart_is_bit_identical(scene, tag);
   // the checkpoint carries the module state and the streams the restart needed
   const std::string cp = slurp(fs::temp_directory_path() / ("tv_test_run_" + std::to_string(::getpid())) /
@@ -194,6 +196,16 @@ TEST_P(RestartMatrix, IsBitIdentical) {
     EXPECT_NE(cp.find(std::string("\nextra ") + key + " "), std::string::npos) << key;
   if (std::string(c.solver) == "iterative") {
     EXPECT_NE(cp.find("\nextra mechanics.warm_start "), std::string::npos);
+  }
+  if (std::string(c.geometry) == "linear") {  // the interpolated path ran (and its fallback)
+    const std::string sum = slurp(fs::temp_directory_path() / ("tv_test_run_" + std::to_string(::getpid())) /
+                                  ("full" + tag) / "summary.json");
+    const auto k = sum.find("\"chemistry_linear_intervals\": ");
+    ASSERT_NE(k, std::string::npos);
+    EXPECT_GT(std::stol(sum.substr(k + 30)), 0) << sum;
+    // every interval interpolated, across the divisions and reconnections of the run
+    EXPECT_NE(sum.find("\"chemistry_end_intervals\": 0,"), std::string::npos) << sum;
+    EXPECT_EQ(sum.find("\"ih\": 0,"), std::string::npos) << "no reconnection ran: " << sum;
   }
 }
 
@@ -205,9 +217,11 @@ INSTANTIATE_TEST_SUITE_P(
                       RestartCase{"euler", "direct", "euler"}, RestartCase{"euler", "direct", "imex2"},
                       RestartCase{"euler", "direct", "ros2"}, RestartCase{"euler", "direct", "split"},
                       RestartCase{"rk", "iterative", "ros2"}, RestartCase{"rk", "iterative", "ros3p"},
-                      RestartCase{"rk", "iterative", "ros34pw2"}, RestartCase{"rk", "iterative", "rodas4"}),
+                      RestartCase{"rk", "iterative", "ros34pw2"}, RestartCase{"rk", "iterative", "rodas4"},
+                      RestartCase{"rk", "iterative", "rodas4", "linear"}),
     [](const ::testing::TestParamInfo<RestartCase>& i) {
-      return std::string(i.param.mechanics) + "_" + i.param.solver + "_" + i.param.chemistry;
+      return std::string(i.param.mechanics) + "_" + i.param.solver + "_" + i.param.chemistry +
+             (std::string(i.param.geometry) == "end" ? "" : std::string("_") + i.param.geometry);
     });
 
 // A format-1 checkpoint (one stream shared by every consumer) cannot be continued.

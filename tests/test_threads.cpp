@@ -74,7 +74,7 @@ TEST(Threads, CoupledStepsBitIdenticalForOneAndTwoThreads) {
 // (parallel.h). stiff: ros2 at gamma = 100 from a first step of 0.001, where block-Jacobi
 // stalls and the frozen ILU preconditions (2 ILUs here).
 std::string chemistry_state(const char* integrator, const char* linear_solver, int threads,
-                            bool stiff = false) {
+                            bool stiff = false, bool linear = false) {
   const tv::mech::ThreadLimit limit(threads);
   tv::Tissue t = tv::Tissue::from_polys(tv::build_block(12, 12, 8));
   std::mt19937_64 rng(7);
@@ -89,12 +89,19 @@ std::string chemistry_state(const char* integrator, const char* linear_solver, i
   p.dt = stiff ? 1.0 : 2e-4;
   p.threads = threads;
   p.init = "constant";
+  if (linear) p.geometry = "linear";  // the time derivative and the per-step weights too
   tv::chem::Turing tur(p);
   tur.initialise(t, g, 3);
   for (Eigen::Index i = 0; i < t.state.m.size(); ++i) t.state.m.data()[i] *= 1.0 + 2.0 * u(rng);  // +-16 %
   const Eigen::MatrixXd m0 = t.state.m;
   if (stiff) tur.set_adaptive_step(0.001);   // a long first step: block-Jacobi stalls there
-  const auto st = tur.advance(t, g, 0.001);  // not stiff: 5 fixed steps
+  tv::chem::StartGeometry start = tv::chem::StartGeometry::of(t, g);  // 3 % and 2 % smaller
+  start.cell_volume *= 0.97;
+  for (double& s : start.face_s) s *= 0.98;
+  const auto st = tur.advance(t, g, 0.001, linear ? &start : nullptr);  // not stiff: 5 fixed steps
+  if (linear) {
+    EXPECT_EQ(tur.linear_calls(), 1);
+  }
   EXPECT_GT((t.state.m - m0).cwiseAbs().maxCoeff(), 1e-6) << integrator;  // the state moved
   if (stiff) {
     EXPECT_GT(st.factorizations, 0);
@@ -113,6 +120,7 @@ TEST(Threads, ChemistryBitIdenticalForOneAndTwoThreads) {
     EXPECT_EQ(chemistry_state(in, "iterative", 1), chemistry_state(in, "iterative", 2)) << in;
   EXPECT_EQ(chemistry_state("ros2", "direct", 1), chemistry_state("ros2", "direct", 2));
   EXPECT_EQ(chemistry_state("ros2", "iterative", 1, true), chemistry_state("ros2", "iterative", 2, true));
+  EXPECT_EQ(chemistry_state("rodas4", "iterative", 1, false, true), chemistry_state("rodas4", "iterative", 2, false, true));
 }
 
 using tv::test::slurp;

@@ -637,6 +637,106 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
   }
 }
 
+// turing.geometry = "linear": within a call the cell volumes and face areas move linearly in time
+// from a start geometry g0 to the call's g1 (here the block stretched by 1.3 in x, squeezed by 0.8
+// in z: volumes x1.04, areas x0.8-1.3), so the ODE is non-autonomous and the tableau methods add
+// its time derivative (gamma_i h f_t) and evaluate each stage at its time t + alpha_i h. Checked
+// by the observed orders at fixed steps, as above: ros3p and ros34pw2 3, rodas4 at least 4
+// (against rodas4 at 1/3200, whose own error is |u(2 h) - u(h)| / 15). The test fails without the
+// f_t term (rodas4 then 1.1, ros3p 2.4) or with every stage at the step's start (ros3p 2.0,
+// ros34pw2 1.1, rodas4 1.0). And linear and end differ by far more than those errors (the start
+// geometry reaches the result).
+TEST(Turing, LinearGeometryInTimeKeepsTheOrders) {
+  Tissue t0 = distorted_block(4, 4, 1, 0.1, 5);
+  const Geometry g0 = geom(t0);
+  Tissue t1 = t0;
+  t1.X.row(0) *= 1.3;
+  t1.X.row(2) *= 0.8;
+  const Geometry g1 = geom(t1);
+  const chem::StartGeometry start = chem::StartGeometry::of(t0, g0);
+  auto run = [&](const char* integ, double dt, const char* geometry = "linear") {
+    Tissue t = t1;
+    chem::Params q;
+    q.chi = 0.1;
+    q.gamma = 1;
+    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
+    q.integrator = integ;
+    q.geometry = geometry;
+    q.dt = dt;
+    q.step_tolerance = 1e10;  // every step accepted at the largest step dt
+    q.linear_tolerance = 1e-13;
+    chem::Turing tur(q);
+    tur.initialise(t, g0, 9);
+    for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g0.cell_volume[j];
+    tur.set_adaptive_step(dt);
+    tur.advance(t, g1, 1.0, &start);
+    EXPECT_EQ(tur.linear_calls() + tur.end_calls(), std::string(geometry) == "linear" ? 1 : 0);
+    EXPECT_EQ(tur.end_calls(), 0);
+    return Eigen::MatrixXd(t.state.m);
+  };
+  const Eigen::MatrixXd ref = run("rodas4", 1.0 / 3200), ref2 = run("rodas4", 1.0 / 1600);
+  const double e_ref = (ref2 - ref).norm() / 15;
+  struct Case {
+    const char* integ;
+    double h, order;
+    bool at_least;
+  };
+  for (const Case& c : {Case{"ros3p", 0.02, 3, false}, Case{"ros34pw2", 0.02, 3, false}, Case{"rodas4", 0.02, 4, true}}) {
+    const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
+                 e2 = (run(c.integ, c.h / 4) - ref).norm();
+    ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
+    const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
+    const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
+    EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
+    if (c.at_least)
+      EXPECT_GT(p2, c.order - 2 * drift - 2 * shift) << c.integ << ": errors " << e0 << " " << e1 << " " << e2;
+    else
+      EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift) << c.integ << ": errors " << e0 << " " << e1 << " " << e2;
+    std::printf("%-8s linear geometry: observed orders %.3f, %.3f (theory %g)\n", c.integ, p1, p2, c.order);
+  }
+  EXPECT_GT((run("rodas4", 0.01, "end") - ref).norm(), 1e3 * e_ref + 1e3 * (run("rodas4", 0.01) - ref).norm());
+}
+
+// Pure transport ("diffusion" model) with the geometry linear in time conserves every species'
+// total amount to round-off (the fluxes and their time derivative are antisymmetric per face).
+// A start of another topology version (a reconnection within the interval) is matched through the
+// cell pairs: with the same faces that gives the same areas, so the same bits as the direct path;
+// a start of other cells is refused (the end geometry, counted).
+TEST(Turing, LinearGeometryInTimeConservesAmounts) {
+  Tissue t0 = distorted_block(4, 4, 1, 0.1, 5);
+  const Geometry g0 = geom(t0);
+  Tissue t = t0;
+  t.X.row(0) *= 1.3;
+  const Geometry g1 = geom(t);
+  const chem::StartGeometry start = chem::StartGeometry::of(t0, g0);
+  chem::Params q;
+  q.model = "diffusion";
+  q.init_mean = {{"u", 1.0}};
+  q.integrator = "rodas4";
+  q.geometry = "linear";
+  q.dt = 0.05;
+  q.linear_tolerance = 1e-13;  // the solves' residuals are the only non-conservative part
+  chem::Turing tur(q);
+  tur.initialise(t, g0, 3);
+  const double total = t.state.m.sum();
+  for (int k = 0; k < 4; ++k) tur.advance(t, g1, 0.25, &start);
+  EXPECT_EQ(tur.linear_calls(), 4);
+  EXPECT_NEAR(t.state.m.sum(), total, 1e-12 * total);
+  Tissue ta = t, tb = t;
+  chem::Turing ca(q), cb(q);
+  ca.initialise(ta, g0, 3);
+  cb.initialise(tb, g0, 3);
+  chem::StartGeometry other = start;
+  other.topology_version += 1;
+  ca.advance(ta, g1, 0.25, &start);
+  cb.advance(tb, g1, 0.25, &other);
+  EXPECT_EQ(cb.linear_calls(), 1);
+  EXPECT_TRUE(ta.state.m == tb.state.m);
+  other.ids[0] += 1000;  // other cells
+  cb.advance(tb, g1, 0.25, &other);
+  EXPECT_EQ(cb.end_calls(), 1);
+}
+
 // The extreme case of docs/model.md §4: gamma = 100 from the paper's random start (rho_I uniform on
 // [0, 0.2], so some cells start with almost no inhibitor). Reference: explicit Euler at
 // dt = 5e-6 (below the reaction limit 1.4e-5 of this start); its own error is estimated by

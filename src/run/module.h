@@ -51,6 +51,7 @@ struct InitContext {
 struct ModuleReport {
   long chemistry_steps = 0, chemistry_rejected = 0, chemistry_solver_iterations = 0,
        chemistry_factorizations = 0;
+  long chemistry_linear_intervals = 0, chemistry_end_intervals = 0;  // turing.geometry = "linear"
   RunErrorEstimate error;  // summary.json "error_estimate", the progress line
 };
 
@@ -69,6 +70,9 @@ class Module {
   virtual void load_state(const Tissue&, const StateMap&, double /*t*/) {}
   // The run starts (fresh or restarted) at model time t.
   virtual void start(double /*t*/) {}
+  // Before any module advances over [c.t, c.t + h]: what a module needs of the step's start state
+  // (the chemistry's start geometry for turing.geometry = "linear").
+  virtual void begin_step(StepContext&) {}
   // Over [c.t, c.t + h], in module order (mechanics first: the others see its positions).
   virtual void advance(StepContext&, double /*h*/) {}
   // After the step (c.t its end): topology operations; returns true when the topology changed.

@@ -279,6 +279,7 @@ void Simulation::State::coupling_step(double t_next) {
   c.t = clk.t;
   c.eps = eps;
   bool topology_changed = false;
+  for (const auto& m : modules) m->begin_step(c);
   for (const auto& m : modules) {
     {
       const PhaseTimer pt(opt.time_phases ? &times.advance[m->name()] : nullptr);
@@ -397,6 +398,8 @@ std::string Simulation::State::summary_json(const std::string& status, double cp
     << ",\n  \"chemistry_rejected\": " << r.chemistry_rejected
     << ",\n  \"chemistry_solver_iterations\": " << r.chemistry_solver_iterations
     << ",\n  \"chemistry_factorizations\": " << r.chemistry_factorizations
+    << ",\n  \"chemistry_linear_intervals\": " << r.chemistry_linear_intervals
+    << ",\n  \"chemistry_end_intervals\": " << r.chemistry_end_intervals
     << ",\n  \"geometry_passes\": " << T.geometry_cache.passes()
     << ",\n  \"geometry_adopted\": " << T.geometry_cache.adopted()
     << ",\n  \"cpu_s\": " << json::num(cpu_s) << ",\n  " << error_estimate_json(err)

@@ -137,6 +137,24 @@ struct Core {
   int cached_cells = -1;
   Eigen::VectorXd cached_volume, cached_area;
   FaceList faces;
+  // turing.geometry = "linear" (GeometryInTime::Linear), for the current advance call: the cell
+  // volumes and `faces` areas at the call's start (v0, s0) and end (v1, s1, the geometry the call
+  // was given), so the geometry at call time tau is (1 - w) x0 + w x1, w = tau / span, and its
+  // rate (x1 - x0) / span. `linear` is false when the call holds the end geometry fixed.
+  bool linear = false;
+  double span = 0;
+  Eigen::VectorXd v0, v1, vdot;
+  std::vector<double> s0, s1, sdot;
+  long weights_version = 0;
+  long linear_calls = 0, end_calls = 0;  // advance calls with geometry = "linear": interpolated, held fixed  // counts the changes of faces.s within a call (the products' weights)
+  // faces.s = s(tau) and v = v(tau) (linear only).
+  void geometry_at(double tau, Eigen::VectorXd& v) {
+    const double w = tau >= span ? 1.0 : tau / span, u = 1.0 - w;
+    v.resize(v1.size());
+    for (Eigen::Index j = 0; j < v.size(); ++j) v[j] = u * v0[j] + w * v1[j];
+    for (std::size_t i = 0; i < faces.s.size(); ++i) faces.s[i] = u * s0[i] + w * s1[i];
+    ++weights_version;
+  }
   // The implicit transport solve (V + c L) x = b, chosen once from p.linear_solver.
   std::unique_ptr<TransportSolver> transport;
 

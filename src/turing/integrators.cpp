@@ -441,10 +441,28 @@ struct RosTableau {
   double a[kMaxStages][kMaxStages] = {}, c[kMaxStages][kMaxStages] = {}, m[kMaxStages] = {},
          e[kMaxStages] = {};      // e = m - m^
   bool new_f[kMaxStages] = {};  // stage i's argument differs from stage i-1's (else its f is reused)
+  // The non-autonomous terms (turing.geometry = "linear"): stage i's time t + alpha_i h and its
+  // coefficient gamma_i of h f_t (Hairer & Wanner IV.7 (7.4')), from the untransformed form
+  // Gamma = (diag(1/gamma) - C)^-1, alpha = A Gamma: alpha_i = sum_j alpha_ij, gamma_i = sum_j Gamma_ij.
+  double alpha[kMaxStages] = {}, gsum[kMaxStages] = {};
   void finish() {
     for (int i = 0; i < s; ++i) {
       new_f[i] = i == 0;
       for (int j = 0; j < i; ++j) new_f[i] = new_f[i] || a[i][j] != a[i - 1][j];
+    }
+    Eigen::MatrixXd Gi = Eigen::MatrixXd::Zero(s, s), Am = Eigen::MatrixXd::Zero(s, s);
+    for (int i = 0; i < s; ++i) {
+      Gi(i, i) = 1.0 / gamma;
+      for (int j = 0; j < i; ++j) {
+        Gi(i, j) = -c[i][j];
+        Am(i, j) = a[i][j];
+      }
+    }
+    const Eigen::MatrixXd G = Gi.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(s, s));
+    const Eigen::MatrixXd Al = Am * G;
+    for (int i = 0; i < s; ++i) {
+      alpha[i] = Al.row(i).sum();
+      gsum[i] = G.row(i).sum();
     }
   }
 };
@@ -522,8 +540,9 @@ inline RosTableau ros34pw2_tableau() {
 // 6 stages (6 evaluations of f), L-stable, stiffly accurate: y+ is the argument of a seventh
 // stage, y + sum_j<6 a_6j U_j + U_6 with a_6j = a_5j (j < 5), a_65 = 1, and the embedded
 // order-3 solution is stage 6's argument, so the error estimate is U_6 alone. The
-// non-autonomous terms (gamma_i, alpha_i) are not needed: within a coupling interval the
-// chemistry is autonomous (the geometry is frozen).
+// non-autonomous terms (alpha_i, gamma_i, for turing.geometry = "linear") come from
+// RosTableau::finish: 0, 0.386, 0.21, 0.63, 1, 1 and 0.25, -0.1043, 0.1035, -0.0362, 0, 0, rodas.f's
+// C2-C4 and D1-D4 (tested in Turing.LinearGeometryInTimeKeepsTheOrders through the orders).
 inline RosTableau rodas4_tableau() {
   RosTableau t;
   t.name = "rodas4";
@@ -663,7 +682,16 @@ class Ros2Integrator final : public ChemIntegrator {
     // (B_j: the 2x2 diagonal block, with the transport diagonal).
     std::vector<int> nbr_ptr, nbr_cell;
     std::vector<double> nbr_g;
+    long weights = -1;  // Core::weights_version nbr_g was computed at
   } plan_;
+  // nbr_g again from the current faces.s and v (turing.geometry = "linear": the areas and volumes
+  // change within a call; the pattern does not).
+  void refresh_weights(const Eigen::VectorXd& v) {
+    const FaceList& fl = C.faces;
+    for (std::size_t e = 0; e < fl.cell_entry.size(); ++e)
+      plan_.nbr_g[e] = fl.s[static_cast<std::size_t>(fl.cell_entry[e] / 2)] / v[plan_.nbr_cell[e]];
+    plan_.weights = C.weights_version;
+  }
   void make_plan(const Eigen::VectorXd& v) {
     const Eigen::Index nc = C.rho.cols(), n = C.ns * nc;
     const int nb = C.ns * C.ns;
@@ -673,7 +701,8 @@ class Ros2Integrator final : public ChemIntegrator {
       for (int a = 0; a < C.ns; ++a)
         for (int b = 0; b < C.ns; ++b)
           trip.emplace_back(static_cast<int>(j * C.ns + a), static_cast<int>(j * C.ns + b), 1.0);
-    auto planned = [&](std::size_t i, int sp) { return C.mu[sp] * C.faces.s[i] != 0; };
+    // ("linear": the end areas, all > 0; faces.s may be a start area 0 of a face that is new)
+    auto planned = [&](std::size_t i, int sp) { return C.mu[sp] * (C.linear ? C.s1[i] : C.faces.s[i]) != 0; };
     for (std::size_t i = 0; i < C.faces.s.size(); ++i)
       for (int sp = 0; sp < C.ns; ++sp) {
         if (!planned(i, sp)) continue;
@@ -710,10 +739,14 @@ class Ros2Integrator final : public ChemIntegrator {
       plan_.nbr_g[e] = fl.s[static_cast<std::size_t>(f)] / v[other];
     }
     plan_.geometry = C.geometry_version;
+    plan_.weights = C.weights_version;
   }
   // A = I - c J at the state m (concentrations in rho already), and its block-Jacobi inverse.
   void assemble(const Eigen::VectorXd& v, double c) {
-    if (plan_.geometry != C.geometry_version || A.rows() != C.ns * C.rho.cols()) make_plan(v);
+    if (plan_.geometry != C.geometry_version || A.rows() != C.ns * C.rho.cols())
+      make_plan(v);
+    else if (plan_.weights != C.weights_version)
+      refresh_weights(v);
     const Eigen::Index nc = C.rho.cols();
     const int nb = C.ns * C.ns;
     double* val = A.valuePtr();
@@ -1038,25 +1071,34 @@ class Ros2Integrator final : public ChemIntegrator {
 
   // One step of the tableau of size hs from y (no step control) into out, its error estimate
   // sum e_i U_i into est_; false when a solve fails or a stage or the result is inadmissible.
+  // turing.geometry = "linear": the step starts at call time t0_ (the sample's half steps at
+  // theirs), and the volumes and areas of each evaluation are those of its stage time.
   bool tableau_trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
     const RosTableau& T = tab_;
     const double c = T.gamma * hs;
+    const bool lin = C.linear;
     U_.resize(static_cast<std::size_t>(T.s));
-    C.concentrations(y, v);
-    assemble(v, c);
-    C.reactions(v, ftmp);
+    if (lin) C.geometry_at(t0_, vt_);
+    const Eigen::VectorXd& v0 = lin ? vt_ : v;
+    C.concentrations(y, v0);
+    assemble(v0, c);
+    C.reactions(v0, ftmp);
     C.transport_rate(C.rho, ftmp);
+    if (lin) time_derivative(v0, ft_);
     for (int i = 0; i < T.s; ++i) {
-      if (i > 0 && T.new_f[i]) {
+      if (i > 0 && (T.new_f[i] || (lin && T.alpha[i] != T.alpha[i - 1]))) {
         out = y;
         for (int j = 0; j < i; ++j)
           if (T.a[i][j] != 0) out += T.a[i][j] * U_[j];
-        if (!admissible(out, v)) return false;
-        full_rate(out, v, ftmp);
+        if (lin) C.geometry_at(t0_ + T.alpha[i] * hs, vs_);
+        const Eigen::VectorXd& vi = lin ? vs_ : v;
+        if (!admissible(out, vi)) return false;
+        full_rate(out, vi, ftmp);
       }
       k1 = c * ftmp;  // the right-hand side
       for (int j = 0; j < i; ++j)
         if (T.c[i][j] != 0) k1 += (T.gamma * T.c[i][j]) * U_[j];
+      if (lin && T.gsum[i] != 0) k1 += (c * T.gsum[i] * hs) * ft_;
       if (!linsolve_into(k1, U_[i])) return false;
     }
     out = y;
@@ -1065,7 +1107,37 @@ class Ros2Integrator final : public ChemIntegrator {
       out += T.m[i] * U_[i];
       est_ += T.e[i] * U_[i];
     }
-    return admissible(out, v);
+    if (lin) C.geometry_at(t0_ + hs, vs_);
+    return admissible(out, lin ? vs_ : v);
+  }
+  double t0_ = 0;                    // the current step's start, call time ("linear")
+  Eigen::VectorXd vt_, vs_;          // the volumes at the step's start and at a stage ("linear")
+  Eigen::MatrixXd ft_;               // f_t at the step's start ("linear")
+  // f_t at fixed m, with rho = C.rho = m / v(t) and faces.s = s(t) (geometry_at(t)): from
+  // d/dt [v R(m/v)] = vdot (R(rho) - J_R(rho) rho) and the transport's mu sum sdot (rho_k - rho_j)
+  // + mu sum s (rhodot_k - rhodot_j), rhodot = -rho vdot / v.
+  void time_derivative(const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
+    const int ns = C.ns, nb = ns * ns;
+    const Eigen::Index nc = C.rho.cols();
+    out.resize(ns, nc);
+    Eigen::MatrixXd rhodot(ns, nc);
+    C.per_cell(nc, [&](Eigen::Index j) {
+      thread_local std::vector<double> r, jac;
+      r.resize(static_cast<std::size_t>(ns));
+      jac.resize(static_cast<std::size_t>(nb));
+      C.law->rates(C.rho.col(j).data(), r.data());
+      C.law->jacobian(C.rho.col(j).data(), jac.data());
+      for (int a = 0; a < ns; ++a) {
+        double jrho = 0;
+        for (int b = 0; b < ns; ++b) jrho += jac[a * ns + b] * C.rho(b, j);
+        out(a, j) = C.vdot[j] * (r[a] - jrho);
+        rhodot(a, j) = -C.rho(a, j) * C.vdot[j] / v[j];
+      }
+    });
+    add_transport(C.faces, rhodot, C.mu, out, C.p.threads);
+    std::swap(C.faces.s, C.sdot);  // the transport with the areas' rate (the same faces)
+    add_transport(C.faces, C.rho, C.mu, out, C.p.threads);
+    std::swap(C.faces.s, C.sdot);
   }
   bool trial(const Eigen::MatrixXd& y, const Eigen::VectorXd& v, double hs, Eigen::MatrixXd& out) {
     return kind_ == Integrator::Ros2 ? ros2_trial(y, v, hs, out) : tableau_trial(y, v, hs, out);
@@ -1106,7 +1178,11 @@ class Ros2Integrator final : public ChemIntegrator {
     // the sample's own LU state (no factors, the step's slow-Jacobi mark): the step's is untouched
     sample_.start(main_.strong, main_.c_slow);
     S_ = &sample_;
-    const bool ok = trial(y_before, v, 0.5 * hs, half) && trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
+    const double ts = t0_;  // "linear": the halves at their own times
+    bool ok = trial(y_before, v, 0.5 * hs, half);
+    t0_ = ts + 0.5 * hs;
+    ok = ok && trial(Eigen::MatrixXd(half), v, 0.5 * hs, half);
+    t0_ = ts;
     // Richardson: the full step's local error is 2^p / (2^p - 1) |y_h - y_h/2| for order p
     const double rich = order_ == 2 ? 4.0 / 3.0 : order_ == 3 ? 8.0 / 7.0 : 16.0 / 15.0;
     S_ = &main_;
@@ -1146,6 +1222,7 @@ class Ros2Integrator final : public ChemIntegrator {
       // (a remainder below 1e-12 of the call after a step is taken along: no 1e-17 step)
       const bool last = h >= (duration - t) * (1 - 1e-12);
       const double hs = last ? duration - t : h;
+      t0_ = t;
       double err = std::numeric_limits<double>::infinity(), step_err = 0;
       const bool ok = attempt(m, v, hs, err, step_err);
       if (ok && err <= 1) {
@@ -1170,7 +1247,7 @@ class Ros2Integrator final : public ChemIntegrator {
     // which the order-2 embedded estimates (R^(inf) != 0) see at almost any step: from the carried
     // end-of-interval step ros34pw2 took ~6 rejections per interval (0.05, gamma = 100). ros2 keeps
     // its carried step (its trajectory unchanged). Restart-exact: this is the checkpointed step.
-    C.ros_h = kind_ != Integrator::Ros2 && first > 0 ? std::min(h, first) : h;
+    C.ros_h = kind_ != Integrator::Ros2 && first > 0 && !C.linear ? std::min(h, first) : h;
     return accepted;
   }
 };

@@ -27,6 +27,11 @@ inline bool is_rosenbrock(Integrator i) {
 enum class LinearSolver { Iterative, Direct };
 enum class InitKind { Uniform, Constant, Csv };  // uniform on [0, 2 mean] | = mean | a CSV
 enum class DtUnit { Time, Gamma };               // dt in model time, or in units of 1/gamma
+// The geometry the chemistry sees within a coupling interval: "end" (the positions after the
+// interval's mechanics, held fixed: the volumes and areas jump at each interval's start) or
+// "linear" (cell volumes and face areas linear in time from the interval's start to its end;
+// ros3p, ros34pw2, rodas4 with their non-autonomous terms; docs/turing.md "Geometry in time").
+enum class GeometryInTime { End, Linear };
 
 }  // namespace tv::chem
 
@@ -46,6 +51,11 @@ template <>
 struct ChoiceNames<chem::InitKind> {
   static constexpr const char* names[] = {"uniform", "constant", "csv"};
   static constexpr std::pair<const char*, chem::InitKind> aliases[] = {{nullptr, {}}};
+};
+template <>
+struct ChoiceNames<chem::GeometryInTime> {
+  static constexpr const char* names[] = {"end", "linear"};
+  static constexpr std::pair<const char*, chem::GeometryInTime> aliases[] = {{nullptr, {}}};
 };
 template <>
 struct ChoiceNames<chem::DtUnit> {
@@ -76,6 +86,7 @@ struct Params {
   // ros2, ros3p, ros34pw2 with the iterative solver: each stage solve stops at |r| <= this |rhs|;
   // 0: 0.1 step_tolerance within [1e-12, 1e-6] (stage_solve_tolerance())
   double linear_tolerance = 0;
+  param::Choice<GeometryInTime> geometry = GeometryInTime::End;
   // Default iterative: ~30x cheaper than refactoring when the geometry moves every call (tv_bench).
   // Both conserve total m to round-off.
   param::Choice<LinearSolver> linear_solver = LinearSolver::Iterative;

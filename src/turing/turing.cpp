@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <unordered_map>
 
@@ -56,6 +57,9 @@ const param::Table<Params>& param_table() {
           "linear_solver", &Params::linear_solver,
           "implicit transport solve: iterative (CG; ros2: BiCGSTAB) or direct (LDL^T; ros2: sparse LU); "
           "cg and cholesky are deprecated names of iterative and direct"),
+      choice<Params>("geometry", &Params::geometry,
+                     "cell volumes and face areas within a coupling interval: end (the interval's end, held "
+                     "fixed) or linear (linear in time from its start to its end; ros3p, ros34pw2, rodas4)"),
       choice<Params>("init", &Params::init,
                      "initial concentrations (uniform on [0, 2 mean], or = mean, or a CSV)"),
       text<Params>("init_csv", &Params::init_csv, "per-cell CSV for init = csv"),
@@ -87,6 +91,10 @@ void validate(const Params& p) {
         "turing.linear_tolerance must be 0 (the default: 0.1 step_tolerance within [1e-12, 1e-6]) or in "
         "[1e-14, 0.01] (got " +
         num(p.linear_tolerance) + ")");
+  if (p.geometry == GeometryInTime::Linear &&
+      !(p.integrator == Integrator::Ros3p || p.integrator == Integrator::Ros34pw2 || p.integrator == Integrator::Rodas4))
+    throw InvalidInput("turing.geometry = \"linear\" needs turing.integrator = ros3p, ros34pw2 or rodas4 (their "
+                       "non-autonomous terms); got \"" + p.integrator.name() + "\"");
   for (const auto& e : reaction_entries()) param::check(e.keys, p, "turing");
   for (const auto& [k, v] : p.mu) require(fin(v) && v >= 0, "mu." + k, ">= 0", v);
   if (p.init == InitKind::Csv && p.init_csv.empty())
@@ -189,6 +197,25 @@ void Turing::geometry_changed() {
   impl_->transport->geometry_changed(true);
   impl_->transport_radius_cache = -1;
 }
+long Turing::linear_calls() const { return impl_->linear_calls; }
+
+StartGeometry StartGeometry::of(const Tissue& t, const Geometry& g) {
+  StartGeometry s;
+  s.cell_volume = g.cell_volume;
+  const std::vector<int>& inner = t.topo.interior_faces;
+  s.face_a.resize(inner.size());
+  s.face_b.resize(inner.size());
+  s.face_s.resize(inner.size());
+  for (std::size_t i = 0; i < inner.size(); ++i) {
+    s.face_a[i] = t.topo.face_cell0[inner[i]];
+    s.face_b[i] = t.topo.face_cell1[inner[i]];
+    s.face_s[i] = g.face_area[inner[i]];
+  }
+  s.ids = t.state.id;
+  s.topology_version = t.topology_version;
+  return s;
+}
+long Turing::end_calls() const { return impl_->end_calls; }
 
 StepLimit Turing::step_limit(const Tissue& t, const Geometry& g) const {
   impl_->sync_geometry(t, g);
@@ -353,7 +380,7 @@ void Turing::randomise(Tissue& t, const Geometry& g, std::mt19937_64& rng) {
     for (int s = 0; s < I.ns; ++s) t.state.m(s, j) = rnd::uniform(rng, 0, 2 * mean[s]) * g.cell_volume[j];
 }
 
-Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
+Stats Turing::advance(Tissue& t, const Geometry& g, double duration, const StartGeometry* start) {
   Impl& I = *impl_;
   const int nc = t.num_cells();
   if (t.state.m.rows() != I.ns || t.state.m.cols() != nc)
@@ -371,7 +398,54 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration) {
       throw SimulationError("chemistry at t = " + num(I.time) + ": cell id " + std::to_string(t.state.id[j]) +
                             " has volume " + num(g.cell_volume[j]) + " <= 0 (inverted cell)");
   I.sync_geometry(t, g);
-  I.integrator->advance(t, g, duration, I.p.step(), st);
+  I.linear = false;
+  if (I.p.geometry == GeometryInTime::Linear && start && start->ids == t.state.id &&
+      start->cell_volume.size() == nc && (start->cell_volume.array() > 0).all()) {
+    const detail::FaceList& fl = I.faces;
+    const std::size_t nf = fl.s.size();
+    bool ok = true;
+    for (std::size_t i = 0; i < nf && ok; ++i) ok = fl.s[i] > 0;  // the products' pattern is the end's
+    I.s0.assign(nf, 0.0);
+    if (ok && start->topology_version == t.topology_version && start->face_s.size() == nf) {
+      I.s0 = start->face_s;  // the same faces in the same order
+    } else if (ok) {  // matched through the cell pairs (in face order where a pair has several)
+      std::map<std::pair<int, int>, std::vector<std::size_t>> at;
+      for (std::size_t k = start->face_s.size(); k-- > 0;)
+        at[std::minmax(start->face_a[k], start->face_b[k])].push_back(k);
+      for (std::size_t i = 0; i < nf; ++i) {
+        auto it = at.find(std::minmax(fl.a[i], fl.b[i]));
+        if (it == at.end() || it->second.empty()) continue;  // new within the interval: from 0
+        I.s0[i] = start->face_s[it->second.back()];
+        it->second.pop_back();
+      }
+    }
+    if (ok) {
+      I.linear = true;
+      I.span = duration;
+      I.v0 = start->cell_volume;
+      I.v1 = g.cell_volume;
+      I.vdot = (I.v1 - I.v0) / duration;
+      I.s1 = fl.s;
+      I.sdot.resize(nf);
+      for (std::size_t i = 0; i < nf; ++i) I.sdot[i] = (I.s1[i] - I.s0[i]) / duration;
+    }
+  }
+  if (I.p.geometry == GeometryInTime::Linear) ++(I.linear ? I.linear_calls : I.end_calls);
+  try {
+    I.integrator->advance(t, g, duration, I.p.step(), st);
+  } catch (...) {
+    if (I.linear) {
+      I.faces.s = I.s1;  // the end geometry's areas, as sync_geometry left them
+      ++I.weights_version;
+    }
+    I.linear = false;
+    throw;
+  }
+  if (I.linear) {
+    I.faces.s = I.s1;
+    ++I.weights_version;
+  }
+  I.linear = false;
   return st;
 }
 

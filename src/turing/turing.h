@@ -69,6 +69,18 @@ struct StepLimit {
   double lambda = 0;       // the eigenvalue bound that sets it
 };
 
+// The geometry at a coupling interval's start that turing.geometry = "linear" interpolates from:
+// the cell volumes, and the interior faces as (cell a, cell b, area) in the compiled form's
+// interior-face order, with the cells' stable ids and the topology version they belong to.
+struct StartGeometry {
+  Eigen::VectorXd cell_volume;
+  std::vector<int> face_a, face_b;
+  std::vector<double> face_s;
+  std::vector<std::int64_t> ids;
+  std::uint64_t topology_version = 0;
+  // From a tissue and its geometry.
+  static StartGeometry of(const Tissue& t, const Geometry& g);
+};
 class Turing {
  public:
   explicit Turing(const Params& p);  // validates p
@@ -95,7 +107,13 @@ class Turing {
   // Integrates for `duration` with equal steps of at most the chemistry step, on the geometry g
   // (fixed during the call). Throws tv::SimulationError on blow-up, naming the cell's stable id,
   // the time, the step and the likely cause.
-  Stats advance(Tissue& t, const Geometry& g, double duration);
+  // With Params::geometry = "linear" and `start` (the cell volumes and face areas at the call's
+  // start; g is its end), the volumes and areas are linear in time between the two instead. A
+  // start of another topology version with the same cells (a reconnection within the interval)
+  // is matched face by face through the cell pairs: a face new at the end starts from area 0, a
+  // face gone at the end is left out. A start that does not fit (other cells, a volume <= 0, an
+  // end area 0) holds g fixed.
+  Stats advance(Tissue& t, const Geometry& g, double duration, const StartGeometry* start = nullptr);
   // Forgets cached factorisations (they are also dropped automatically when volumes, areas or
   // the topology version change).
   void geometry_changed();
@@ -123,6 +141,10 @@ class Turing {
   long total_steps() const;    // steps since construction (or set_time)
   long rejected_steps() const; // ros2: rejected steps since construction
   long factorizations() const;     // ros2: sparse LU factorisations since construction
+  // turing.geometry = "linear": advance calls that interpolated the geometry, and those that held
+  // the end geometry fixed instead (no fitting start).
+  long linear_calls() const;
+  long end_calls() const;
   long solver_iterations() const;  // cg / BiCGSTAB iterations since construction
   // ros2: the step the controller will try next (0 before the first call); part of the exact
   // restart state (the run loop keeps it in checkpoints).

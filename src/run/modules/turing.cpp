@@ -24,7 +24,18 @@ class TuringModule final : public Module {
     c_.set_time(t);
     c_.load_state(T, in);
   }
-  void advance(StepContext& c, double h) override { c_.advance(c.T, c.geometry(kFaceGeometry | kCellGeometry), h); }
+  // turing.geometry = "linear": the volumes and areas at the step's start, before the mechanics
+  // moves the vertices (the cache holds them already unless the topology just changed).
+  void begin_step(StepContext& c) override {
+    have_start_ = false;
+    if (c_.params().geometry != chem::GeometryInTime::Linear) return;
+    start_ = chem::StartGeometry::of(c.T, c.geometry(kFaceGeometry | kCellGeometry));
+    have_start_ = true;
+  }
+  void advance(StepContext& c, double h) override {
+    c_.advance(c.T, c.geometry(kFaceGeometry | kCellGeometry), h, have_start_ ? &start_ : nullptr);
+    have_start_ = false;
+  }
   void stage(StepContext& c, const scene::Scene& sc, const scene::Stage& st, std::size_t k) override {
     for (const auto& a : st.actions)
       if (a == "randomise")
@@ -36,12 +47,16 @@ class TuringModule final : public Module {
     r.chemistry_rejected = c_.rejected_steps();
     r.chemistry_solver_iterations = c_.solver_iterations();
     r.chemistry_factorizations = c_.factorizations();
+    r.chemistry_linear_intervals = c_.linear_calls();
+    r.chemistry_end_intervals = c_.end_calls();
     r.error.chemistry = true;
     r.error.chem = c_.error_estimate();
   }
 
  private:
   chem::Turing c_;
+  chem::StartGeometry start_;
+  bool have_start_ = false;
 };
 
 }  // namespace
