@@ -532,19 +532,28 @@ TEST(Turing, ConjugateGradientsMatchCholesky) {
   EXPECT_LT((t.state.m - m_chol).cwiseAbs().maxCoeff(), 1e-9 * m_chol.cwiseAbs().maxCoeff());
 }
 
+// The chemistry of the order tests, at fixed steps dt (every step accepted at the largest step).
+chem::Params order_params(const char* integ, double dt) {
+  chem::Params q;
+  q.chi = 0.1;
+  q.gamma = 1;
+  q.init_mean = {{"A", 1.0}, {"I", 1.0}};
+  q.integrator = integ;
+  q.dt = dt;
+  q.step_tolerance = 1e10;     // every step accepted at the largest step dt
+  q.linear_tolerance = 1e-12;  // stage solves far below the finest errors
+  return q;
+}
+
 // ROS2 is second order: with the controller switched off (tolerance so loose that every step is
 // accepted at the largest step) halving dt divides the error by ~4 (same setup as IntegratorOrders).
 TEST(Turing, Ros2IsSecondOrder) {
   Tissue t = distorted_block(4, 4, 1, 0.1, 5);
   const Geometry g = geom(t);
   auto run = [&](const char* integ, double dt, double tol) {
-    chem::Params q;
-    q.chi = 0.1;
-    q.gamma = 1;
-    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
-    q.integrator = integ;
-    q.dt = dt;
+    chem::Params q = order_params(integ, dt);
     q.step_tolerance = tol;
+    q.linear_tolerance = 0;  // the default
     chem::Turing tur(q);
     tur.initialise(t, g, 9);
     for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];
@@ -573,58 +582,58 @@ TEST(Turing, Ros2IsSecondOrder) {
 // shift each log2 ratio by up to log2((e + e_ref) / (e - e_ref)) at the finest error e. Tolerance:
 // twice the drift plus twice that shift. The drift itself must be small (the runs are in their
 // asymptotic range), or the check would be vacuous.
+struct OrderCase {
+  const char* integ;
+  double h;
+  double order;
+  bool at_least = false;  // the order or above (a method whose next error term dominates here)
+};
+// The check described above, for run(integ, dt) at h, h/2, h/4 against ref (own error e_ref).
+template <class Run>
+void check_observed_order(const OrderCase& c, Run&& run, const Eigen::MatrixXd& ref, double e_ref,
+                          const char* what = "") {
+  const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
+               e2 = (run(c.integ, c.h / 4) - ref).norm();
+  ASSERT_GT(e2, 10 * e_ref) << c.integ << what << ": the reference does not resolve the finest run";
+  const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
+  const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
+  EXPECT_LT(drift, 0.25) << c.integ << what << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
+  if (c.at_least)
+    EXPECT_GT(p2, c.order - 2 * drift - 2 * shift)
+        << c.integ << what << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
+  else
+    EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
+        << c.integ << what << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
+  std::printf("%-8s%s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, what, p1, p2, c.order,
+              2 * drift + 2 * shift);
+}
+
 TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
   Tissue t = distorted_block(4, 4, 1, 0.1, 5);
   const Geometry g = geom(t);
   auto run = [&](const char* integ, double dt) {
-    chem::Params q;
-    q.chi = 0.1;
-    q.gamma = 1;
-    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
-    q.integrator = integ;
-    q.dt = dt;
-    q.step_tolerance = 1e10;  // ros2: every step accepted at the largest step dt
-    q.linear_tolerance = 1e-12;  // stage solves far below the finest errors (the default would be 1e-8 here)
-    chem::Turing tur(q);
+    chem::Turing tur(order_params(integ, dt));
     tur.initialise(t, g, 9);
     for (int j = 0; j < t.num_cells(); ++j) t.state.m(1, j) += 0.5 * g.cell_volume[j];  // rho_I in [0.5, 2.5]
     tur.set_adaptive_step(dt);
     tur.advance(t, g, 1.0);
     return Eigen::MatrixXd(t.state.m);
   };
-  struct Case {
-    const char* integ;
-    double h;
-    double order;
-    bool at_least = false;  // the order or above (a method whose next error term dominates here)
-  };
-  auto check = [&](const Case& c, const Eigen::MatrixXd& ref, double e_ref) {
-    const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
-                 e2 = (run(c.integ, c.h / 4) - ref).norm();
-    ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
-    const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
-    const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
-    EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
-    if (c.at_least)
-      EXPECT_GT(p2, c.order - 2 * drift - 2 * shift)
-          << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
-    else
-      EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift)
-          << c.integ << ": errors " << e0 << " " << e1 << " " << e2 << ", e_ref " << e_ref;
-    std::printf("%-8s observed orders %.3f, %.3f (theory %g; tolerance %.3f)\n", c.integ, p1, p2, c.order,
-                2 * drift + 2 * shift);
+  auto check = [&](const OrderCase& c, const Eigen::MatrixXd& ref, double e_ref) {
+    check_observed_order(c, run, ref, e_ref);
   };
   const Eigen::MatrixXd ref = run("imex2", 5e-5), ref2 = run("imex2", 1e-4);
   const double e_ref = (ref2 - ref).norm() / 3;
-  for (const Case& c :
-       {Case{"euler", 0.004, 1}, Case{"imex", 0.004, 1}, Case{"imex2", 0.004, 2}, Case{"ros2", 0.02, 2}})
+  for (const OrderCase& c :
+       {OrderCase{"euler", 0.004, 1}, OrderCase{"imex", 0.004, 1}, OrderCase{"imex2", 0.004, 2},
+        OrderCase{"ros2", 0.02, 2}})
     check(c, ref, e_ref);
   // The order-3 Rosenbrock methods (ros3p, ros34pw2): imex2 at 5e-5 is not accurate enough for
   // them, so each is measured against the other one at fixed steps of 1/800 (an independent
   // method), whose own error is |u(2 h) - u(h)| / 7 for a third-order method.
   for (const auto& [integ, other] : {std::pair{"ros3p", "ros34pw2"}, std::pair{"ros34pw2", "ros3p"}}) {
     const Eigen::MatrixXd r = run(other, 1.0 / 800), r2 = run(other, 1.0 / 400);
-    check(Case{integ, 0.02, 3}, r, (r2 - r).norm() / 7);
+    check(OrderCase{integ, 0.02, 3}, r, (r2 - r).norm() / 7);
   }
   // rodas4 (order 4; its coded coefficients satisfy the eight order-4 conditions of Hairer &
   // Wanner's Table 7.1 to 2e-16, docs/turing.md) against ros34pw2 at 1/12800 (its own error
@@ -633,7 +642,7 @@ TEST(Turing, ObservedOrdersMatchTheoryWithinDerivedTolerance) {
   // one-sided: at least order 4 within the derived tolerance.
   {
     const Eigen::MatrixXd r = run("ros34pw2", 1.0 / 12800), r2 = run("ros34pw2", 1.0 / 6400);
-    check(Case{"rodas4", 0.02, 4, true}, r, (r2 - r).norm() / 7);
+    check(OrderCase{"rodas4", 0.02, 4, true}, r, (r2 - r).norm() / 7);
   }
 }
 
@@ -656,14 +665,8 @@ TEST(Turing, LinearGeometryInTimeKeepsTheOrders) {
   const chem::StartGeometry start = chem::StartGeometry::of(t0, g0);
   auto run = [&](const char* integ, double dt, const char* geometry = "linear") {
     Tissue t = t1;
-    chem::Params q;
-    q.chi = 0.1;
-    q.gamma = 1;
-    q.init_mean = {{"A", 1.0}, {"I", 1.0}};
-    q.integrator = integ;
+    chem::Params q = order_params(integ, dt);
     q.geometry = geometry;
-    q.dt = dt;
-    q.step_tolerance = 1e10;  // every step accepted at the largest step dt
     q.linear_tolerance = 1e-13;
     chem::Turing tur(q);
     tur.initialise(t, g0, 9);
@@ -676,24 +679,10 @@ TEST(Turing, LinearGeometryInTimeKeepsTheOrders) {
   };
   const Eigen::MatrixXd ref = run("rodas4", 1.0 / 3200), ref2 = run("rodas4", 1.0 / 1600);
   const double e_ref = (ref2 - ref).norm() / 15;
-  struct Case {
-    const char* integ;
-    double h, order;
-    bool at_least;
-  };
-  for (const Case& c : {Case{"ros3p", 0.02, 3, false}, Case{"ros34pw2", 0.02, 3, false}, Case{"rodas4", 0.02, 4, true}}) {
-    const double e0 = (run(c.integ, c.h) - ref).norm(), e1 = (run(c.integ, c.h / 2) - ref).norm(),
-                 e2 = (run(c.integ, c.h / 4) - ref).norm();
-    ASSERT_GT(e2, 10 * e_ref) << c.integ << ": the reference does not resolve the finest run";
-    const double p1 = std::log2(e0 / e1), p2 = std::log2(e1 / e2);
-    const double drift = std::abs(p1 - p2), shift = std::log2((e2 + e_ref) / (e2 - e_ref));
-    EXPECT_LT(drift, 0.25) << c.integ << ": not in the asymptotic range (orders " << p1 << ", " << p2 << ")";
-    if (c.at_least)
-      EXPECT_GT(p2, c.order - 2 * drift - 2 * shift) << c.integ << ": errors " << e0 << " " << e1 << " " << e2;
-    else
-      EXPECT_NEAR(p2, c.order, 2 * drift + 2 * shift) << c.integ << ": errors " << e0 << " " << e1 << " " << e2;
-    std::printf("%-8s linear geometry: observed orders %.3f, %.3f (theory %g)\n", c.integ, p1, p2, c.order);
-  }
+  for (const OrderCase& c :
+       {OrderCase{"ros3p", 0.02, 3}, OrderCase{"ros34pw2", 0.02, 3}, OrderCase{"rodas4", 0.02, 4, true}})
+    check_observed_order(c, [&](const char* integ, double dt) { return run(integ, dt); }, ref, e_ref,
+                         " (linear geometry)");
   EXPECT_GT((run("rodas4", 0.01, "end") - ref).norm(), 1e3 * e_ref + 1e3 * (run("rodas4", 0.01) - ref).norm());
 }
 
