@@ -18,21 +18,15 @@ reference "ros34pw2:1e-8+run.dt=0.005"); --pairs 1:2 adds the largest difference
 """
 import argparse
 import pathlib
-import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from bench_linear_tolerance import max_diff, run, table_rows  # noqa: E402
+from bench_linear_tolerance import add_continuation_args, header, max_diff, run, table_rows  # noqa: E402
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--bin", default="build/turingvertex")
-    p.add_argument("--run", type=pathlib.Path, required=True, help="run folder (its scene.toml)")
-    p.add_argument("--checkpoint", required=True)
-    p.add_argument("--t0", type=float, default=None, help="the checkpoint's time (default: the run's last)")
-    p.add_argument("--duration", type=float, default=0.5)
-    p.add_argument("--threads", type=int, default=1)
+    add_continuation_args(p, 0.5)
     p.add_argument("--rows", default="ros34pw2:5e-5,ros34pw2:1e-5,ros34pw2:1e-6,rodas4:1e-4,rodas4:3e-5,rodas4:1e-5,rodas4:1e-6",
                    help="integrator:step_tolerance[:linear_tolerance], comma-separated (no third field: "
                         "the default stage solve tolerance)")
@@ -59,9 +53,7 @@ def main():
 
     ref = row(args.reference, ["turing.linear_tolerance=1e-12"])
     rows = [row(spec) for spec in args.rows.split(",")]
-    version = subprocess.run([args.bin, "--version"], capture_output=True, text=True).stdout.strip()
-    lines = [f"Written by `scripts/bench_integrators.py {' '.join(sys.argv[1:])}` ({version}).", "",
-             f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));",
+    lines = [*header(args, "bench_integrators.py"),
              f"max |Δρ|: over cells and species at the end, against {ref[0]} (stage solves to 1e-12).", "",
              *table_rows([ref] + rows, ref[2])]
     if args.pairs:

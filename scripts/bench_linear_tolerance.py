@@ -73,14 +73,26 @@ def table_rows(rows, ref_cells):
     return lines
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_continuation_args(p, duration):
+    """The options run() reads: the binary, the run folder and its checkpoint, the window, threads."""
     p.add_argument("--bin", default="build/turingvertex")
     p.add_argument("--run", type=pathlib.Path, required=True, help="run folder (its scene.toml)")
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--t0", type=float, default=None, help="the checkpoint's time (default: the run's last)")
-    p.add_argument("--duration", type=float, default=5.0)
+    p.add_argument("--duration", type=float, default=duration)
     p.add_argument("--threads", type=int, default=1)
+
+
+def header(args, script):
+    """A table's first lines: the command that wrote it, the binary's version, the continuation."""
+    version = subprocess.run([args.bin, "--version"], capture_output=True, text=True).stdout.strip()
+    return [f"Written by `scripts/{script} {' '.join(sys.argv[1:])}` ({version}).", "",
+            f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));"]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_continuation_args(p, 5.0)
     p.add_argument("--etas", default="1e-12,1e-10,1e-9,1e-8,1e-7,1e-6")
     p.add_argument("--other-step", default="", help="also a row with this step_tolerance at the tightest eta (the integrator's own error scale)")
     p.add_argument("--out", type=pathlib.Path, required=True)
@@ -96,9 +108,7 @@ def main():
                      *run(args, f"step_{args.other_step}",
                           [f"turing.step_tolerance={args.other_step}", f"turing.linear_tolerance={etas[0]!r}"])))
     ref = rows[0][2]
-    version = subprocess.run([args.bin, "--version"], capture_output=True, text=True).stdout.strip()
-    lines = [f"Written by `scripts/bench_linear_tolerance.py {' '.join(sys.argv[1:])}` ({version}).", "",
-             f"Continued from `{args.checkpoint}` for t = {args.duration:g} ({args.threads} thread(s));",
+    lines = [*header(args, "bench_linear_tolerance.py"),
              "max |Δρ|: over cells and species at the end, against the first row.", "",
              *table_rows(rows, ref)]
     text = "\n".join(lines) + "\n"
