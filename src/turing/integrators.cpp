@@ -1115,18 +1115,18 @@ class Ros2Integrator final : public ChemIntegrator {
   Eigen::MatrixXd ft_;               // f_t at the step's start ("linear")
   // f_t at fixed m, with rho = C.rho = m / v(t) and faces.s = s(t) (geometry_at(t)): from
   // d/dt [v R(m/v)] = vdot (R(rho) - J_R(rho) rho) and the transport's mu sum sdot (rho_k - rho_j)
-  // + mu sum s (rhodot_k - rhodot_j), rhodot = -rho vdot / v.
+  // + mu sum s (rhodot_k - rhodot_j), rhodot = -rho vdot / v. J_R(rho): jr, which assemble()
+  // just evaluated at this rho.
   void time_derivative(const Eigen::VectorXd& v, Eigen::MatrixXd& out) {
-    const int ns = C.ns, nb = ns * ns;
+    const int ns = C.ns;
     const Eigen::Index nc = C.rho.cols();
     out.resize(ns, nc);
     Eigen::MatrixXd rhodot(ns, nc);
     C.per_cell(nc, [&](Eigen::Index j) {
-      thread_local std::vector<double> r, jac;
+      thread_local std::vector<double> r;
       r.resize(static_cast<std::size_t>(ns));
-      jac.resize(static_cast<std::size_t>(nb));
       C.law->rates(C.rho.col(j).data(), r.data());
-      C.law->jacobian(C.rho.col(j).data(), jac.data());
+      const double* jac = jr.col(j).data();
       for (int a = 0; a < ns; ++a) {
         double jrho = 0;
         for (int b = 0; b < ns; ++b) jrho += jac[a * ns + b] * C.rho(b, j);

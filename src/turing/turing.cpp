@@ -198,6 +198,7 @@ void Turing::geometry_changed() {
   impl_->transport_radius_cache = -1;
 }
 long Turing::linear_calls() const { return impl_->linear_calls; }
+long Turing::end_calls() const { return impl_->end_calls; }
 
 StartGeometry StartGeometry::of(const Tissue& t, const Geometry& g) {
   StartGeometry s;
@@ -215,7 +216,6 @@ StartGeometry StartGeometry::of(const Tissue& t, const Geometry& g) {
   s.topology_version = t.topology_version;
   return s;
 }
-long Turing::end_calls() const { return impl_->end_calls; }
 
 StepLimit Turing::step_limit(const Tissue& t, const Geometry& g) const {
   impl_->sync_geometry(t, g);
