@@ -112,6 +112,7 @@ tv_sources(TV_SIM_SRC
     src/mechanics/line_tension.cpp
     src/mechanics/mechanics.cpp
     src/mechanics/params.cpp
+    src/mechanics/supernodal_ldlt.cpp
     src/run/coupled_bench.cpp
     src/run/modules/division.cpp
     src/run/modules/growth.cpp
@@ -187,6 +188,7 @@ tv_sources(TV_TEST_SRC
     tests/test_scene.cpp
     tests/test_simulation.cpp
     tests/test_state_check.cpp
+    tests/test_supernodal_ldlt.cpp
     tests/test_threads.cpp
     tests/test_topology.cpp
     tests/test_topology_matrix.cpp

@@ -12,6 +12,7 @@
 
 #include "geometry/types.h"
 #include "src/mechanics/parallel.h"
+#include "src/mechanics/supernodal_ldlt.h"
 
 namespace tv::mech {
 
@@ -171,12 +172,28 @@ Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::
   return S;
 }
 
-// P S P^T (upper triangle, pos: cell -> position) assembled directly, in the storage order and
-// with the sums of `pinned_cell_matrix` followed by Eigen's twistedBy (so the same bits): column
-// pos[j] holds the cells k with pos[k] <= pos[j] in increasing k, S_jk summed over the shared
-// vertices in increasing vertex index. One pass instead of triplets, a sort and two copies.
+// The previous assembly, for permuted_cell_matrix to copy the columns that cannot have changed.
+struct PreviousAssembly {
+  const Eigen::SparseMatrix<double>* Sp;       // its P S P^T (upper triangle, old positions)
+  const std::vector<int>* cellv_ptr;           // its cells' vertex lists (old cell indices)
+  const std::vector<int>* cellv_idx;
+  const std::vector<int>* count;               // its N_i
+  const std::vector<int>* old_pos_of;          // new cell -> old position (-1: new)
+  const std::vector<int>* old_cell_at;         // old position -> old cell index
+  const std::vector<int>* new_of_old;          // old position -> new position
+};
+
+// P S P^T (upper triangle, pos: cell -> position) assembled directly: column pos[j] holds the
+// cells k with pos[k] <= pos[j] in increasing position, S_jk summed over the shared vertices in
+// increasing vertex index (the sums of `pinned_cell_matrix`, so the same values). With `prev`,
+// a column is copied from the previous matrix (its old column, positions mapped) when it cannot
+// have changed: the cell is old, its vertex list and every N_i of it are as before, and none of
+// its vertices belongs to a cell for which that is not so (a new cell, or one whose list or N_i
+// changed). Such a column's cells and sums are those of the previous one term by term, so the
+// matrix is the same bits as the full assembly's (tested through the partial refactorisation).
 Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, const std::vector<int>& pos,
-                                                 const std::vector<int>& pinned) {
+                                                 const std::vector<int>& pinned,
+                                                 const PreviousAssembly* prev = nullptr) {
   const int nc = op.num_cells();
   const auto& ptr = op.cellv_ptr();
   const auto& idx = op.cellv_idx();
@@ -185,6 +202,37 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
   vertex_cells(op, vptr, vcell);
   std::vector<char> is_pinned(nc, 0);
   for (int j : pinned) is_pinned[j] = 1;
+  // the columns to compute (all without prev)
+  std::vector<char> compute(nc, 1);
+  if (prev) {
+    const auto& optr = *prev->cellv_ptr;
+    const auto& oidx = *prev->cellv_idx;
+    const auto& oN = *prev->count;
+    const int nv_old = static_cast<int>(oN.size());
+    std::vector<char> dirty(nc, 0), touched(N.size(), 0);
+    for (int j = 0; j < nc; ++j) {
+      const int o = (*prev->old_pos_of)[j];
+      bool same = o >= 0;
+      if (same) {
+        const int oc = (*prev->old_cell_at)[o];
+        const int b = ptr[j], e = ptr[j + 1], ob = optr[oc];
+        same = e - b == optr[oc + 1] - ob;
+        for (int q = 0; same && q < e - b; ++q) {
+          const int i = idx[b + q];
+          same = i == oidx[ob + q] && i < nv_old && N[i] == oN[i];
+        }
+      }
+      if (!same) {
+        dirty[j] = 1;
+        for (int q = ptr[j]; q < ptr[j + 1]; ++q) touched[idx[q]] = 1;
+      }
+    }
+    for (int j = 0; j < nc; ++j) {
+      bool c = dirty[j];
+      for (int q = ptr[j]; !c && q < ptr[j + 1]; ++q) c = touched[idx[q]];
+      compute[j] = c;
+    }
+  }
   // -1 / N_i once per vertex instead of once per (cell, vertex, neighbour cell): the same value
   std::vector<double> minus_inv_n(N.size());
   for (std::size_t i = 0; i < N.size(); ++i) minus_inv_n[i] = -1.0 / N[i];
@@ -198,7 +246,17 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
   value.reserve(static_cast<std::size_t>(nc) * 8);
   for (int q = 0; q < nc; ++q) {
     const int j = at[q];
-    nbrs.assign(1, j);
+    if (!compute[j]) {  // the old column, positions mapped (increasing: the kept order keeps the old cells' order)
+      const Eigen::SparseMatrix<double>& O = *prev->Sp;
+      const int o = (*prev->old_pos_of)[j];
+      for (int r = O.outerIndexPtr()[o]; r < O.outerIndexPtr()[o + 1]; ++r) {
+        inner.push_back((*prev->new_of_old)[O.innerIndexPtr()[r]]);
+        value.push_back(O.valuePtr()[r]);
+      }
+      outer[q + 1] = static_cast<int>(inner.size());
+      continue;
+    }
+    nbrs.assign(1, q);
     val[j] = is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]);
     mark[j] = q;
     if (!is_pinned[j]) {
@@ -211,15 +269,15 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
           if (mark[k] != q) {
             mark[k] = q;
             val[k] = 0.0;
-            nbrs.push_back(k);
+            nbrs.push_back(pos[k]);
           }
           val[k] += minus_inv_n[i];
         }
     }
     std::sort(nbrs.begin(), nbrs.end());
-    for (int k : nbrs) {
-      inner.push_back(pos[k]);
-      value.push_back(val[k]);
+    for (int r : nbrs) {
+      inner.push_back(r);
+      value.push_back(val[at[r]]);
     }
     outer[q + 1] = static_cast<int>(inner.size());
   }
@@ -338,167 +396,15 @@ bool same_pattern(const Eigen::SparseMatrix<double>& a, const Eigen::SparseMatri
          std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
 }
 
-// The columns of the new matrix (upper triangle, new positions) that differ from the old one's
-// (old positions; old_of_new: new position -> old, -1 for a new cell) in an entry, its value or
-// the storage order; a new column differs.
-std::vector<char> changed_columns(const Eigen::SparseMatrix<double>& a,
-                                  const Eigen::SparseMatrix<double>& old, const std::vector<int>& old_of_new,
-                                  const std::vector<int>& new_of_old) {
-  const int n = static_cast<int>(a.cols());
-  std::vector<char> changed(n, 1);
-  const int *ap = a.outerIndexPtr(), *ai = a.innerIndexPtr(), *op = old.outerIndexPtr(),
-            *oi = old.innerIndexPtr();
-  const double *ax = a.valuePtr(), *ox = old.valuePtr();
-  for (int q = 0; q < n; ++q) {
-    const int o = old_of_new[q];
-    if (o < 0 || ap[q + 1] - ap[q] != op[o + 1] - op[o]) continue;
-    bool same = true;
-    for (int p = ap[q], r = op[o]; same && p < ap[q + 1]; ++p, ++r)
-      same = ai[p] == new_of_old[oi[r]] && ax[p] == ox[r];
-    changed[q] = !same;
-  }
-  return changed;
-}
-
 }  // namespace
 
-// Eigen's SimplicialLDLT (natural order, upper triangle given) with a partial refactorisation:
-// after a change confined to some columns of the matrix, only the rows of L (and entries of D)
-// on the elimination-tree paths from those columns to the root are recomputed, by Eigen's own
-// up-looking loop (SimplicialCholesky_impl.h, factorize_preordered) on the same inputs; the rest
-// is copied from the old factor. Row k of L depends on column k of A and on the rows of L of k's
-// descendants, so a row with no changed descendant is the same, and within a column i the rows
-// to recompute are its ancestors on the changed paths, a suffix of the column. Hence the factor is
-// bit for bit the full factorisation's.
-class KeptOrderLdlt
-    : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> {
- public:
-  // The symbolic pass on ap as given (analyzePattern with NaturalOrdering<int> would first copy
-  // ap twice: Eigen skips the copies only for NaturalOrdering<Index>).
-  void analyse(const Eigen::SparseMatrix<double>& ap) {
-    m_P.resize(0);
-    m_Pinv.resize(0);
-    analyzePattern_preordered(ap, true);
-  }
-  // ap: the new matrix; new_pattern: its pattern is not the last one's (new symbolic pass).
-  // old_of_new / new_of_old: positions between the old factor's matrix and ap; changed: the
-  // columns of ap that differ. Returns the rows recomputed, or -1 when the old factor does not
-  // fit (then nothing is kept: call factorize()).
-  long refactorize_partial(const Eigen::SparseMatrix<double>& ap, bool new_pattern,
-                           const std::vector<int>& old_of_new, const std::vector<int>& new_of_old,
-                           const std::vector<char>& changed) {
-    const int n = static_cast<int>(ap.rows());
-    Eigen::SparseMatrix<double> old_L;
-    Eigen::VectorXd old_D = m_diag;
-    if (new_pattern) {
-      old_L.swap(m_matrix);  // Eigen 3.4's SparseMatrix has no move assignment: std::move would copy
-      analyse(ap);
-    }
-    const Eigen::VectorXi count = m_nonZerosPerCol;  // the new factor's column counts
-    std::vector<char> redo(changed);
-    for (int k = 0; k < n; ++k)
-      if (redo[k] && m_parent[k] >= 0) redo[m_parent[k]] = 1;
-    if (new_pattern) m_diag.resize(n);
-    if (!keep_columns(new_pattern ? old_L : m_matrix, old_D, redo, old_of_new, new_of_old)) return -1;
-    long rows = 0;
-    std::vector<double> y(n, 0.0);
-    std::vector<int> pattern(n), tags(n, -1);
-    for (int k = 0; k < n; ++k)
-      if (redo[k]) {
-        ++rows;
-        if (!row(ap, k, y, pattern, tags)) {
-          m_info = Eigen::NumericalIssue;
-          m_factorizationIsOk = true;
-          return rows;
-        }
-      }
-    for (int k = 0; k < n; ++k)
-      if (m_nonZerosPerCol[k] != count[k]) return -1;  // cannot happen (the argument above)
-    m_info = Eigen::Success;
-    m_factorizationIsOk = true;
-    return rows;
-  }
-
- private:
-  // The rows not to recompute, from the old factor, into the new columns (each such row is a
-  // prefix of its column); m_nonZerosPerCol = the kept prefix of each column.
-  bool keep_columns(const Eigen::SparseMatrix<double>& old_L, const Eigen::VectorXd& old_D,
-                    const std::vector<char>& redo, const std::vector<int>& old_of_new,
-                    const std::vector<int>& new_of_old) {
-    const int n = static_cast<int>(redo.size());
-    const int *lp = m_matrix.outerIndexPtr(), *op = old_L.outerIndexPtr(), *oi = old_L.innerIndexPtr();
-    int* li = m_matrix.innerIndexPtr();
-    double* lx = m_matrix.valuePtr();
-    const double* ox = old_L.valuePtr();
-    const bool in_place = &old_L == &m_matrix;
-    for (int i = 0; i < n; ++i) {
-      m_nonZerosPerCol[i] = 0;
-      if (redo[i]) continue;
-      const int o = old_of_new[i];
-      if (o < 0) return false;
-      int kept = 0;
-      for (int p = op[o]; p < op[o + 1]; ++p) {
-        const int r = new_of_old[oi[p]];
-        if (r < 0 || redo[r]) break;  // the recomputed suffix
-        if (lp[i] + kept >= lp[i + 1]) return false;
-        if (!in_place) {
-          li[lp[i] + kept] = r;
-          lx[lp[i] + kept] = ox[p];
-        }
-        ++kept;
-      }
-      m_nonZerosPerCol[i] = kept;
-      m_diag[i] = old_D[o];
-    }
-    return true;
-  }
-  // Row k of L and D(k), exactly as factorize_preordered<true> computes it.
-  bool row(const Eigen::SparseMatrix<double>& ap, int k, std::vector<double>& y, std::vector<int>& pattern,
-           std::vector<int>& tags) {
-    const int size = static_cast<int>(ap.rows());
-    const int* Lp = m_matrix.outerIndexPtr();
-    int* Li = m_matrix.innerIndexPtr();
-    double* Lx = m_matrix.valuePtr();
-    y[k] = 0.0;
-    int top = size;
-    tags[k] = k;
-    for (Eigen::SparseMatrix<double>::InnerIterator it(ap, k); it; ++it) {
-      int i = static_cast<int>(it.index());
-      if (i <= k) {
-        y[i] += it.value();
-        int len;
-        for (len = 0; tags[i] != k; i = m_parent[i]) {
-          pattern[len++] = i;
-          tags[i] = k;
-        }
-        while (len > 0) pattern[--top] = pattern[--len];
-      }
-    }
-    double d = y[k] * m_shiftScale + m_shiftOffset;
-    y[k] = 0.0;
-    for (; top < size; ++top) {
-      const int i = pattern[top];
-      const double yi = y[i];
-      y[i] = 0.0;
-      const double l_ki = yi / m_diag[i];
-      const int p2 = Lp[i] + m_nonZerosPerCol[i];
-      int p;
-      for (p = Lp[i]; p < p2; ++p) y[Li[p]] -= Lx[p] * yi;
-      d -= l_ki * yi;
-      Li[p] = k;
-      Lx[p] = l_ki;
-      ++m_nonZerosPerCol[i];
-    }
-    m_diag[k] = d;
-    return d != 0.0;
-  }
-};
-
-DirectFrictionSolver::DirectFrictionSolver() : ldlt_(std::make_unique<KeptOrderLdlt>()) {}
+DirectFrictionSolver::DirectFrictionSolver() : ldlt_(std::make_unique<SupernodalLdlt>()) {}
 DirectFrictionSolver::~DirectFrictionSolver() = default;
 
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
+  std::vector<int> old_pinned;
+  old_pinned.swap(pinned_cells_);
   pinned_cells_ = pinned_cells(op);
   // The elimination order: kept (by cell id) when the ids allow, else a fresh one (ordering_).
   const bool have_ids = static_cast<int>(ids_.size()) == nc && static_cast<int>(parents_.size()) == nc;
@@ -512,12 +418,26 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
       amd_order(S, pos);
     else
       nd_order(S, pos);
-    Perm P(nc);
-    for (int j = 0; j < nc; ++j) P.indices()[j] = pos[j];
-    Sp.selfadjointView<Eigen::Upper>() = S.selfadjointView<Eigen::Lower>().twistedBy(P);
-    Sp.makeCompressed();
-  } else {
     Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_);
+    Sp.swap(assembled);
+  } else {
+    // the previous assembly's columns where they cannot have changed: with the partial
+    // refactorisation, when Sp_ is the kept order's last matrix and the pinned cells are the same
+    const int n_old = static_cast<int>(Sp_.rows());
+    bool reuse = partial_refactorisation && factor_valid_ && assembled_for_ids_ &&
+                 static_cast<int>(pos_.size()) == n_old && old_pinned.size() == pinned_cells_.size();
+    for (std::size_t k = 0; reuse && k < old_pinned.size(); ++k)
+      reuse = old_pos_of[pinned_cells_[k]] >= 0 && old_pos_of[pinned_cells_[k]] == pos_[old_pinned[k]];
+    std::vector<int> old_cell_at, new_of_old;
+    PreviousAssembly prev{&Sp_, &prev_cellv_ptr_, &prev_cellv_idx_, &prev_count_, &old_pos_of, &old_cell_at, &new_of_old};
+    if (reuse) {
+      old_cell_at.assign(n_old, -1);
+      for (int j = 0; j < n_old; ++j) old_cell_at[pos_[j]] = j;
+      new_of_old.assign(n_old, -1);
+      for (int j = 0; j < nc; ++j)
+        if (old_pos_of[j] >= 0) new_of_old[old_pos_of[j]] = pos[j];
+    }
+    Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_, reuse ? &prev : nullptr);
     Sp.swap(assembled);  // not Sp = ...: Eigen 3.4 copies a returned SparseMatrix on assignment
   }
   const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
@@ -530,8 +450,7 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
         old_of_new[pos[j]] = old_pos_of[j];
         new_of_old[old_pos_of[j]] = pos[j];
       }
-    rows = ldlt_->refactorize_partial(Sp, analyse, old_of_new, new_of_old,
-                                      changed_columns(Sp, Sp_, old_of_new, new_of_old));
+    rows = ldlt_->refactorize(Sp, analyse, old_of_new, new_of_old);
   }
   factor_valid_ = false;
   if (rows >= 0) {
@@ -542,7 +461,7 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
     if (analyse) ldlt_->analyse(Sp);
     ldlt_->factorize(Sp);
   }
-  if (ldlt_->info() != Eigen::Success)
+  if (!ldlt_->ok())
     throw SimulationError("mechanics: the factorisation of the cell friction matrix failed (" +
                           std::to_string(nc) + " cells)");
   factor_valid_ = true;
@@ -550,6 +469,11 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   if (fresh) fresh_fill_ = fill_per_cell;
   Sp_.swap(Sp);  // not std::move: a copy in Eigen 3.4
   pos_ = std::move(pos);
+  // what the next kept-order assembly may copy from (Sp_'s cells: their vertex lists and N_i)
+  assembled_for_ids_ = have_ids;
+  prev_cellv_ptr_ = op.cellv_ptr();
+  prev_cellv_idx_ = op.cellv_idx();
+  prev_count_ = op.vertex_cell_count();
   pos_ids_.clear();
   if (have_ids) {
     pos_ids_.resize(nc);
@@ -591,7 +515,8 @@ void DirectFrictionSolver::restore_ordering(const std::string& text, const Frict
                        std::to_string(op.num_cells()));
   pos_ids_ = std::move(order);
   next_fresh_ = false;
-  factor_valid_ = false;  // the factor is in another order than the saved one: refactorise in full
+  factor_valid_ = false;
+  assembled_for_ids_ = false;  // Sp_ is in another order than the saved one  // the factor is in another order than the saved one: refactorise in full
   topology_changed(op);   // every cell known: exactly the saved order
   fresh_fill_ = fill;
   next_fresh_ = nf == 1;
@@ -604,7 +529,7 @@ void DirectFrictionSolver::set_cell_ids(const std::vector<std::int64_t>& id,
 }
 
 long DirectFrictionSolver::factor_nonzeros() const {
-  return static_cast<long>(ldlt_->matrixL().nestedExpression().nonZeros());
+  return ldlt_->nonzeros();
 }
 
 int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3Xd& F, Eigen::Matrix3Xd& V) {
@@ -625,19 +550,23 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
     }
   });
   for (int j : pinned_cells_) rhs_.row(j).setZero();
-  // one column at a time (Eigen's sparse triangular solves treat columns independently anyway)
+  // the three coordinates: with threads one column each, else one pass for all three (each
+  // column's solve is the same operations either way, so the same bits)
   sol_.resize(nc, 3);
-  rhs_p_.resize(nc, 3);
-  for (int j = 0; j < nc; ++j) rhs_p_.row(pos_[j]) = rhs_.row(j);
   sol_p_.resize(nc, 3);
-  auto solve_column = [&](int k) { sol_p_.col(k) = ldlt_->solve(rhs_p_.col(k)); };
 #ifdef TV_HAVE_TBB
   if (threads_ > 1) {
-    tbb::parallel_for(0, 3, solve_column);
+    for (int j = 0; j < nc; ++j) sol_p_.row(pos_[j]) = rhs_.row(j);
+    tbb::parallel_for(0, 3, [&](int k) { ldlt_->solve(sol_p_.col(k).data()); });
   } else
 #endif
   {
-    for (int k = 0; k < 3; ++k) solve_column(k);
+    interleaved_.resize(3 * static_cast<std::size_t>(nc));
+    for (int j = 0; j < nc; ++j)
+      for (int k = 0; k < 3; ++k) interleaved_[3 * static_cast<std::size_t>(pos_[j]) + k] = rhs_(j, k);
+    ldlt_->solve3(interleaved_.data());
+    for (int q = 0; q < nc; ++q)
+      for (int k = 0; k < 3; ++k) sol_p_(q, k) = interleaved_[3 * static_cast<std::size_t>(q) + k];
   }
   for (int j = 0; j < nc; ++j) sol_.row(j) = sol_p_.row(pos_[j]);
   V = Fp_;

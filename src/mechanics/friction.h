@@ -84,14 +84,16 @@ class FrictionSolver {
 // most cells are unknown, or without ids. The solve is exact either way (an LDL^T of the same
 // S, only the elimination order differs): results change at round-off level only.
 //
-// In the kept order only part of the factor is recomputed (partial refactorisation): the
-// columns of P S P^T that changed (compared entry by entry with the last ones) and their
-// ancestors in the elimination tree; every other column of L, and its entry of D, is copied. The
-// recomputed rows run Eigen's own up-looking loop on the same inputs, so the factor is bit for
-// bit the one a full factorisation of the same matrix in the same order gives (tested): it
-// depends on S and the order only, never on the history, and a restart that re-factorises in the
-// saved order continues bit for bit.
-class KeptOrderLdlt;  // friction.cpp
+// The factorisation is a supernodal multifrontal LDL^T (src/mechanics/supernodal_ldlt.h). In the
+// kept order only part of it is recomputed (partial refactorisation): the fronts whose matrix
+// columns changed (compared entry by entry with the last ones), whose row structure or children
+// changed, and their ancestors in the elimination tree; every other front keeps its block of L,
+// its entries of D and the contribution block it gives its parent. A front's numbers come from
+// the same operations on the same inputs either way, so the factor is bit for bit the one a full
+// factorisation of the same matrix in the same order gives (tested): it depends on S and the
+// order only, never on the history, and a restart that re-factorises in the saved order
+// continues bit for bit.
+class SupernodalLdlt;  // supernodal_ldlt.h
 class DirectFrictionSolver final : public FrictionSolver {
  public:
   // Stable cell ids (Tissue::state.id) and their parents (state.parent), compiled order, for
@@ -128,8 +130,8 @@ class DirectFrictionSolver final : public FrictionSolver {
     long symbolic = 0;         // symbolic analyses with the kept ordering
     long numeric_only = 0;     // unchanged pattern: numeric factorisation only
     long partial = 0;          // of symbolic and numeric_only: partial refactorisations
-    long rows_recomputed = 0;  // by them (of the factor's rows)
-    long rows_total = 0;       // their factors' rows
+    long rows_recomputed = 0;  // by them (columns of the factor in recomputed fronts)
+    long rows_total = 0;       // their factors' columns
   };
   const Counts& counts() const { return counts_; }
   double refresh_fill = 1.2;  // fresh ordering when factor nnz per cell exceeds this x the last fresh one
@@ -138,9 +140,8 @@ class DirectFrictionSolver final : public FrictionSolver {
   int threads_ = 1;
   Ordering ordering_ = Ordering::NestedDissection;
   Counts counts_;
-  // LDL^T of P S P^T in the kept order (P: cell -> position, pos_), stored as its upper triangle
-  // exactly as Eigen's own AMD path stores it (so the first factorisation is Eigen's, bit for bit).
-  std::unique_ptr<KeptOrderLdlt> ldlt_;
+  // LDL^T of P S P^T in the kept order (P: cell -> position, pos_)
+  std::unique_ptr<SupernodalLdlt> ldlt_;
   bool factor_valid_ =
       false;  // ldlt_ factorises Sp_ (in the order pos_ids_): a partial refactorisation may start from it
   Eigen::SparseMatrix<double> Sp_;  // P S P^T, upper triangle (its pattern decides numeric-only)
@@ -149,7 +150,12 @@ class DirectFrictionSolver final : public FrictionSolver {
   double fresh_fill_ = 0;                              // factor nnz per cell after the last fresh ordering
   bool next_fresh_ = false;  // the fill guard tripped: the next change takes a fresh ordering
   std::vector<int> pinned_cells_;
-  Eigen::MatrixXd rhs_, sol_, rhs_p_, sol_p_;
+  // the cells' vertex lists and N_i of Sp_'s assembly (assembled_for_ids_: in the order pos_ids_),
+  // for the next kept-order assembly to copy unchanged columns
+  bool assembled_for_ids_ = false;
+  std::vector<int> prev_cellv_ptr_, prev_cellv_idx_, prev_count_;
+  Eigen::MatrixXd rhs_, sol_, sol_p_;
+  std::vector<double> interleaved_;  // the one-thread solve's three columns, interleaved
   Eigen::Matrix3Xd Fp_;
 };
 

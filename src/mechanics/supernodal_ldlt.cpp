@@ -1,0 +1,403 @@
+#include "src/mechanics/supernodal_ldlt.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace tv::mech {
+
+namespace {
+
+// The dense kernel of one front: F (m x m, column-major, lower triangle) assembled; its first p
+// columns are eliminated (left-looking: column j takes the updates of columns k < min(j, p) in
+// increasing k, then is a pivot when j < p). W keeps each eliminated column before its scaling
+// (W(j, k) = L(j, k) d_k). Entry (i, j) sees exactly: its assembled value, then - L(i,k) W(j,k)
+// for k = 0, 1, ... in this order, one multiplication and one subtraction each (no fused
+// multiply-add, no reassociation: the unrolled loops below keep that order), so the result does
+// not depend on how the loops are blocked. Returns false at a zero pivot.
+bool eliminate(double* F, double* W, int m, int p, double* d) {
+  for (int j = 0; j < m; ++j) {
+    double* __restrict Fj = F + static_cast<std::size_t>(j) * m;
+    const int kmax = std::min(j, p);
+    int k = 0;
+    for (; k + 4 <= kmax; k += 4) {
+      const double* __restrict L0 = F + static_cast<std::size_t>(k) * m;
+      const double* __restrict L1 = L0 + m;
+      const double* __restrict L2 = L1 + m;
+      const double* __restrict L3 = L2 + m;
+      const double w0 = W[static_cast<std::size_t>(k) * m + j], w1 = W[static_cast<std::size_t>(k + 1) * m + j],
+                   w2 = W[static_cast<std::size_t>(k + 2) * m + j], w3 = W[static_cast<std::size_t>(k + 3) * m + j];
+      for (int i = j; i < m; ++i) {
+        double x = Fj[i];
+        x -= L0[i] * w0;
+        x -= L1[i] * w1;
+        x -= L2[i] * w2;
+        x -= L3[i] * w3;
+        Fj[i] = x;
+      }
+    }
+    for (; k < kmax; ++k) {
+      const double* __restrict Lk = F + static_cast<std::size_t>(k) * m;
+      const double w = W[static_cast<std::size_t>(k) * m + j];
+      for (int i = j; i < m; ++i) Fj[i] -= Lk[i] * w;
+    }
+    if (j < p) {
+      const double dj = Fj[j];
+      if (dj == 0.0) return false;
+      d[j] = dj;
+      double* __restrict Wj = W + static_cast<std::size_t>(j) * m;
+      for (int i = j + 1; i < m; ++i) {
+        Wj[i] = Fj[i];
+        Fj[i] = Fj[i] / dj;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+void SupernodalLdlt::clear_numeric() {
+  fronts_.clear();
+  valid_ = false;
+  ok_ = false;
+}
+
+void SupernodalLdlt::analyse(const Sparse& upper) {
+  const int n = static_cast<int>(upper.cols());
+  n_ = n;
+  clear_numeric();
+  // elimination tree and column counts below the diagonal (the row-subtree walk, as Eigen's
+  // SimplicialCholesky analyzePattern_preordered does it)
+  std::vector<int> parent(n, -1), flag(n, -1), count(n, 0);
+  const int* up = upper.outerIndexPtr();
+  const int* ui = upper.innerIndexPtr();
+  for (int k = 0; k < n; ++k) {
+    flag[k] = k;
+    for (int q = up[k]; q < up[k + 1]; ++q) {
+      int i = ui[q];
+      if (i >= k) continue;
+      for (; flag[i] != k; i = parent[i]) {
+        if (parent[i] == -1) parent[i] = k;
+        ++count[i];
+        flag[i] = k;
+      }
+    }
+  }
+  nnz_l_ = 0;
+  for (int c : count) nnz_l_ += c;
+  // fundamental supernodes: j joins j - 1 when it is j - 1's parent with one row fewer below
+  sn_first_.clear();
+  sn_of_col_.assign(n, 0);
+  for (int j = 0; j < n; ++j) {
+    if (j == 0 || !(parent[j - 1] == j && count[j] == count[j - 1] - 1)) sn_first_.push_back(j);
+    sn_of_col_[j] = static_cast<int>(sn_first_.size()) - 1;
+  }
+  const int ns = static_cast<int>(sn_first_.size());
+  sn_first_.push_back(n);
+  sn_parent_.assign(ns, -1);
+  for (int s = 0; s < ns; ++s) {
+    const int l = sn_first_[s + 1] - 1;
+    if (parent[l] >= 0) sn_parent_[s] = sn_of_col_[parent[l]];
+  }
+  ch_ptr_.assign(ns + 1, 0);
+  for (int s = 0; s < ns; ++s)
+    if (sn_parent_[s] >= 0) ++ch_ptr_[sn_parent_[s] + 1];
+  for (int s = 0; s < ns; ++s) ch_ptr_[s + 1] += ch_ptr_[s];
+  ch_idx_.resize(ch_ptr_[ns]);
+  {
+    std::vector<int> fill(ch_ptr_.begin(), ch_ptr_.end() - 1);
+    for (int s = 0; s < ns; ++s)
+      if (sn_parent_[s] >= 0) ch_idx_[fill[sn_parent_[s]]++] = s;  // increasing s
+  }
+  // row structures: the supernode's columns, then the union of its columns' matrix rows below
+  // its last column and its children's rows below that (sorted)
+  lower_ = upper.transpose();
+  lower_of_analysis_ = true;
+  const int* lp = lower_.outerIndexPtr();
+  const int* li = lower_.innerIndexPtr();
+  rs_ptr_.assign(ns + 1, 0);
+  for (int s = 0; s < ns; ++s) {
+    const int f = sn_first_[s], l = sn_first_[s + 1] - 1;
+    rs_ptr_[s + 1] = rs_ptr_[s] + (l - f + 1) + count[l];
+  }
+  rs_idx_.resize(rs_ptr_[ns]);
+  std::vector<int> mark(n, -1);
+  for (int s = 0; s < ns; ++s) {
+    const int f = sn_first_[s], l = sn_first_[s + 1] - 1;
+    int* out = rs_idx_.data() + rs_ptr_[s];
+    int len = 0;
+    for (int j = f; j <= l; ++j) out[len++] = j;
+    const int below0 = len;
+    for (int j = f; j <= l; ++j)
+      for (int q = lp[j]; q < lp[j + 1]; ++q) {
+        const int i = li[q];
+        if (i > l && mark[i] != s) {
+          mark[i] = s;
+          out[len++] = i;
+        }
+      }
+    for (int q = ch_ptr_[s]; q < ch_ptr_[s + 1]; ++q) {
+      const int c = ch_idx_[q];
+      const int pc = sn_first_[c + 1] - sn_first_[c];
+      for (int r = rs_ptr_[c] + pc; r < rs_ptr_[c + 1]; ++r) {
+        const int i = rs_idx_[r];
+        if (i > l && mark[i] != s) {
+          mark[i] = s;
+          out[len++] = i;
+        }
+      }
+    }
+    if (len != rs_ptr_[s + 1] - rs_ptr_[s])
+      throw std::logic_error("SupernodalLdlt: supernode " + std::to_string(s) + " has " + std::to_string(len) +
+                             " rows, its column counts say " + std::to_string(rs_ptr_[s + 1] - rs_ptr_[s]));
+    std::sort(out + below0, out + len);
+  }
+  l_off_.assign(ns + 1, 0);
+  for (int s = 0; s < ns; ++s)
+    l_off_[s + 1] = l_off_[s] + static_cast<std::size_t>(rs_ptr_[s + 1] - rs_ptr_[s]) * (sn_first_[s + 1] - sn_first_[s]);
+  relpos_.assign(n, -1);
+}
+
+bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
+  const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+  const int r0 = rs_ptr_[s], m = rs_ptr_[s + 1] - r0;
+  const int* R = rs_idx_.data() + r0;
+  for (int a = 0; a < m; ++a) relpos_[R[a]] = a;
+  const std::size_t mm = static_cast<std::size_t>(m) * m;
+  if (work_.size() < 2 * mm) work_.resize(2 * mm);
+  double* F = work_.data();
+  double* W = F + mm;
+  std::fill(F, F + mm, 0.0);
+  // the matrix's entries of the front's columns
+  const int* lp = lower.outerIndexPtr();
+  const int* li = lower.innerIndexPtr();
+  const double* lx = lower.valuePtr();
+  for (int t = 0; t < p; ++t) {
+    double* Ft = F + static_cast<std::size_t>(t) * m;
+    for (int q = lp[f + t]; q < lp[f + t + 1]; ++q) Ft[relpos_[li[q]]] += lx[q];
+  }
+  // the children's contribution blocks, in increasing order
+  std::vector<int> idx;
+  for (int q = ch_ptr_[s]; q < ch_ptr_[s + 1]; ++q) {
+    const int c = ch_idx_[q];
+    const int pc = sn_first_[c + 1] - sn_first_[c];
+    const int* Rc = rs_idx_.data() + rs_ptr_[c] + pc;
+    const int mc = rs_ptr_[c + 1] - rs_ptr_[c] - pc;
+    idx.resize(mc);
+    for (int a = 0; a < mc; ++a) idx[a] = relpos_[Rc[a]];
+    const double* cb = fronts_[c].cb.data();
+    for (int b = 0; b < mc; ++b) {
+      double* Fb = F + static_cast<std::size_t>(idx[b]) * m;
+      const double* cbb = cb + static_cast<std::size_t>(b) * mc;
+      for (int a = b; a < mc; ++a) Fb[idx[a]] += cbb[a];
+    }
+  }
+  for (int a = 0; a < m; ++a) relpos_[R[a]] = -1;
+  if (!eliminate(F, W, m, p, d_.data() + f)) return false;
+  Front& fr = fronts_[s];
+  std::copy(F, F + static_cast<std::size_t>(m) * p, lval_.data() + l_off_[s]);
+  const int mc = m - p;
+  fr.cb.resize(static_cast<std::size_t>(mc) * mc);
+  for (int b = 0; b < mc; ++b) {
+    const double* src = F + static_cast<std::size_t>(p + b) * m + p;
+    std::copy(src + b, src + mc, fr.cb.data() + static_cast<std::size_t>(b) * mc + b);
+  }
+  return true;
+}
+
+bool SupernodalLdlt::factorize(const Sparse& upper) {
+  if (static_cast<int>(upper.cols()) != n_ || sn_first_.empty())
+    analyse(upper);
+  else if (!lower_of_analysis_)
+    lower_ = upper.transpose();
+  lower_of_analysis_ = false;
+  const int ns = supernodes();
+  fronts_.assign(ns, Front{});
+  lval_.resize(l_off_[ns]);
+  d_.resize(n_);
+  ok_ = true;
+  for (int s = 0; s < ns && ok_; ++s) ok_ = factor_front(s, lower_);
+  valid_ = ok_;
+  return ok_;
+}
+
+long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const std::vector<int>& old_of_new,
+                                 const std::vector<int>& new_of_old) {
+  if (!valid_) return -1;
+  // the last factor, moved aside
+  const std::vector<int> o_first = new_pattern ? std::move(sn_first_) : sn_first_;
+  const std::vector<int> o_sn_of_col = new_pattern ? std::move(sn_of_col_) : sn_of_col_;
+  const std::vector<int> o_rs_ptr = new_pattern ? std::move(rs_ptr_) : rs_ptr_;
+  const std::vector<int> o_rs_idx = new_pattern ? std::move(rs_idx_) : rs_idx_;
+  const std::vector<int> o_ch_ptr = new_pattern ? std::move(ch_ptr_) : ch_ptr_;
+  const std::vector<int> o_ch_idx = new_pattern ? std::move(ch_idx_) : ch_idx_;
+  Sparse o_lower;
+  o_lower.swap(lower_);
+  std::vector<Front> o_fronts;
+  o_fronts.swap(fronts_);
+  const std::vector<std::size_t> o_l_off = new_pattern ? std::move(l_off_) : l_off_;
+  std::vector<double> o_lval;
+  o_lval.swap(lval_);
+  const Eigen::VectorXd o_d = d_;
+  if (new_pattern)
+    analyse(upper);
+  else
+    lower_ = upper.transpose();
+  lower_of_analysis_ = false;
+  const int n = n_, ns = supernodes();
+  if (static_cast<int>(old_of_new.size()) != n) return -1;
+  fronts_.assign(ns, Front{});
+  lval_.resize(l_off_[ns]);
+  d_.resize(n);
+  const int* lp = lower_.outerIndexPtr();
+  const int* li = lower_.innerIndexPtr();
+  const double* lx = lower_.valuePtr();
+  const int* op = o_lower.outerIndexPtr();
+  const int* oi = o_lower.innerIndexPtr();
+  const double* ox = o_lower.valuePtr();
+  const int n_old = static_cast<int>(o_lower.cols());
+  auto same_column = [&](int j, int oj) {
+    if (lp[j + 1] - lp[j] != op[oj + 1] - op[oj]) return false;
+    for (int q = lp[j], r = op[oj]; q < lp[j + 1]; ++q, ++r)
+      if (li[q] != new_of_old[oi[r]] || lx[q] != ox[r]) return false;
+    return true;
+  };
+  std::vector<int> match(ns, -1);
+  long recomputed = 0;
+  ok_ = true;
+  for (int s = 0; s < ns && ok_; ++s) {
+    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+    int os = -1;
+    const int of = old_of_new[f];
+    if (of >= 0 && of < n_old) {
+      os = o_sn_of_col[of];
+      bool same = o_first[os] == of && o_first[os + 1] - of == p && o_rs_ptr[os + 1] - o_rs_ptr[os] == m &&
+                  o_ch_ptr[os + 1] - o_ch_ptr[os] == ch_ptr_[s + 1] - ch_ptr_[s];
+      for (int t = 1; same && t < p; ++t) same = old_of_new[f + t] == of + t;
+      for (int a = 0; same && a < m; ++a) same = new_of_old[o_rs_idx[o_rs_ptr[os] + a]] == rs_idx_[rs_ptr_[s] + a];
+      for (int q = ch_ptr_[s], r = o_ch_ptr[os]; same && q < ch_ptr_[s + 1]; ++q, ++r)
+        same = match[ch_idx_[q]] >= 0 && match[ch_idx_[q]] == o_ch_idx[r];
+      for (int t = 0; same && t < p; ++t) same = same_column(f + t, of + t);
+      if (!same) os = -1;
+    }
+    if (os >= 0) {
+      match[s] = os;
+      fronts_[s] = std::move(o_fronts[os]);
+      std::copy(o_lval.begin() + static_cast<std::ptrdiff_t>(o_l_off[os]),
+                o_lval.begin() + static_cast<std::ptrdiff_t>(o_l_off[os + 1]),
+                lval_.begin() + static_cast<std::ptrdiff_t>(l_off_[s]));
+      for (int t = 0; t < p; ++t) d_[f + t] = o_d[of + t];
+    } else {
+      recomputed += p;
+      ok_ = factor_front(s, lower_);
+    }
+  }
+  valid_ = ok_;
+  return recomputed;
+}
+
+void SupernodalLdlt::solve(Eigen::MatrixXd& x) const {
+  for (Eigen::Index c = 0; c < x.cols(); ++c) solve(x.col(c).data());
+}
+
+void SupernodalLdlt::solve(double* X) const {
+  const int ns = supernodes();
+  {
+    // L y = b
+    for (int s = 0; s < ns; ++s) {
+      const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+      const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+      const int* R = rs_idx_.data() + rs_ptr_[s];
+      const double* L = lval_.data() + l_off_[s];
+      for (int t = 0; t < p; ++t) {
+        const double xt = X[f + t];
+        const double* Lt = L + static_cast<std::size_t>(t) * m;
+        for (int a = t + 1; a < p; ++a) X[f + a] -= Lt[a] * xt;
+        for (int a = p; a < m; ++a) X[R[a]] -= Lt[a] * xt;
+      }
+    }
+    for (int i = 0; i < n_; ++i) X[i] /= d_[i];
+    // L^T x = y
+    for (int s = ns - 1; s >= 0; --s) {
+      const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+      const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+      const int* R = rs_idx_.data() + rs_ptr_[s];
+      const double* L = lval_.data() + l_off_[s];
+      for (int t = p - 1; t >= 0; --t) {
+        const double* Lt = L + static_cast<std::size_t>(t) * m;
+        double v = X[f + t];
+        for (int a = t + 1; a < p; ++a) v -= Lt[a] * X[f + a];
+        for (int a = p; a < m; ++a) v -= Lt[a] * X[R[a]];
+        X[f + t] = v;
+      }
+    }
+  }
+}
+
+void SupernodalLdlt::solve3(double* X) const {
+  const int ns = supernodes();
+  for (int s = 0; s < ns; ++s) {
+    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+    const int* R = rs_idx_.data() + rs_ptr_[s];
+    const double* L = lval_.data() + l_off_[s];
+    for (int t = 0; t < p; ++t) {
+      const double x0 = X[3 * (f + t)], x1 = X[3 * (f + t) + 1], x2 = X[3 * (f + t) + 2];
+      const double* Lt = L + static_cast<std::size_t>(t) * m;
+      for (int a = t + 1; a < p; ++a) {
+        double* y = X + 3 * (f + a);
+        y[0] -= Lt[a] * x0;
+        y[1] -= Lt[a] * x1;
+        y[2] -= Lt[a] * x2;
+      }
+      for (int a = p; a < m; ++a) {
+        double* y = X + 3 * R[a];
+        y[0] -= Lt[a] * x0;
+        y[1] -= Lt[a] * x1;
+        y[2] -= Lt[a] * x2;
+      }
+    }
+  }
+  for (int i = 0; i < n_; ++i) {
+    X[3 * i] /= d_[i];
+    X[3 * i + 1] /= d_[i];
+    X[3 * i + 2] /= d_[i];
+  }
+  for (int s = ns - 1; s >= 0; --s) {
+    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
+    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+    const int* R = rs_idx_.data() + rs_ptr_[s];
+    const double* L = lval_.data() + l_off_[s];
+    for (int t = p - 1; t >= 0; --t) {
+      const double* Lt = L + static_cast<std::size_t>(t) * m;
+      double* y = X + 3 * (f + t);
+      double v0 = y[0], v1 = y[1], v2 = y[2];
+      for (int a = t + 1; a < p; ++a) {
+        const double* z = X + 3 * (f + a);
+        v0 -= Lt[a] * z[0];
+        v1 -= Lt[a] * z[1];
+        v2 -= Lt[a] * z[2];
+      }
+      for (int a = p; a < m; ++a) {
+        const double* z = X + 3 * R[a];
+        v0 -= Lt[a] * z[0];
+        v1 -= Lt[a] * z[1];
+        v2 -= Lt[a] * z[2];
+      }
+      y[0] = v0;
+      y[1] = v1;
+      y[2] = v2;
+    }
+  }
+}
+
+long SupernodalLdlt::contribution_doubles() const {
+  long n = 0;
+  for (const Front& fr : fronts_) n += static_cast<long>(fr.cb.size());
+  return n;
+}
+
+}  // namespace tv::mech

@@ -1,0 +1,89 @@
+// A supernodal multifrontal LDL^T factorisation of a sparse symmetric matrix in a given
+// elimination order, with a partial re-factorisation that keeps every subtree the change did not
+// reach. The cell friction matrix's solver (friction.cpp) uses it.
+//
+// Why its own: after a division or a reconnection the friction matrix changes in a few columns,
+// but every exact re-factorisation must redo the elimination-tree paths from those columns to the
+// root, and with a nested-dissection order the fronts at the top of the tree (a dense block of
+// ~260 cells at 8000) hold most of the work. Eigen's SimplicialLDLT (up-looking, one scattered
+// update per entry) recomputes whole rows of L there; here each front is a dense block updated
+// with contiguous loops, and a kept subtree gives its parent the contribution block it gave
+// before. CHOLMOD's supernodal factorisation is faster on large fronts with a tuned BLAS, but it
+// has no partial re-factorisation (its update/downdate is history-dependent, which would break
+// bit-identical restarts) and Debian's default BLAS is the reference one.
+//
+// Exactness: every number of a front is computed by the same operations in the same order from
+// the matrix entries of its columns and its children's contribution blocks (children in
+// increasing order), so a front whose subtree is unchanged holds the same bits as a fresh
+// factorisation's, and the partial re-factorisation gives bit for bit the full factorisation of
+// the new matrix in the same order (tested). The factor depends on the matrix and the order only.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <vector>
+
+namespace tv::mech {
+
+class SupernodalLdlt {
+ public:
+  using Sparse = Eigen::SparseMatrix<double>;
+  // The symbolic analysis of `upper` (n x n, its upper triangle, compressed, sorted columns):
+  // elimination tree, fundamental supernodes and their row structures.
+  void analyse(const Sparse& upper);
+  // The numeric factorisation of `upper` (its pattern analysed last; analysed here when nothing
+  // or another size was) from scratch. False when a pivot is zero.
+  bool factorize(const Sparse& upper);
+  // After a change: `upper` the new matrix; new_pattern: its pattern differs from the last one's
+  // (a new analysis is run here); old_of_new / new_of_old: positions between the last factorised
+  // matrix and `upper` (-1: none). Fronts whose matrix columns, row structure and children are
+  // those of an old front with an unchanged subtree are kept; the others are recomputed. Returns
+  // the number of columns recomputed, or -1 when there is no valid last factor (then call
+  // factorize()). ok() tells whether a pivot was zero.
+  long refactorize(const Sparse& upper, bool new_pattern, const std::vector<int>& old_of_new,
+                   const std::vector<int>& new_of_old);
+  bool ok() const { return ok_; }
+  // Solves L D L^T x = b in place for the columns of x (n x k, column-major); each column is
+  // solved by the same operations whatever k.
+  void solve(Eigen::MatrixXd& x) const;
+  void solve(double* x) const;  // one column of n
+  // Three columns at once, interleaved (x[3 i + c]: row i of column c): the same operations on
+  // each column as solve(double*), in the same order (so the same bits), one pass over L.
+  void solve3(double* x) const;
+  int rows() const { return n_; }
+  // Entries of L strictly below the diagonal (as Eigen's SimplicialLDLT counts them).
+  long nonzeros() const { return nnz_l_; }
+  int supernodes() const { return static_cast<int>(sn_first_.size()) - 1; }
+  // Doubles held by the contribution blocks kept for the partial re-factorisation.
+  long contribution_doubles() const;
+
+ private:
+  struct Front {
+    std::vector<double> cb;  // (m - p) x (m - p), column-major, lower triangle: the update to the parent
+  };
+  bool factor_front(int s, const Sparse& lower);
+  void clear_numeric();
+
+  int n_ = 0;
+  long nnz_l_ = 0;
+  bool ok_ = false, valid_ = false;
+  bool lower_of_analysis_ = false;  // lower_ is the matrix analyse() was given (factorize() takes it)
+  // symbolic
+  std::vector<int> sn_first_;            // supernode s has columns [sn_first_[s], sn_first_[s+1])
+  std::vector<int> sn_of_col_;           // column -> supernode
+  std::vector<int> rs_ptr_, rs_idx_;     // each supernode's rows: its columns, then the rows below
+  std::vector<int> sn_parent_;           // -1 at a root
+  std::vector<int> ch_ptr_, ch_idx_;     // children, increasing
+  // numeric
+  Sparse lower_;                         // the factorised matrix's lower triangle
+  std::vector<Front> fronts_;
+  // each supernode's block of L (m x p, column-major: unit lower triangle + the rows below) at
+  // l_off_[s], one array for all (the solves walk it in order)
+  std::vector<std::size_t> l_off_;
+  std::vector<double> lval_;
+  Eigen::VectorXd d_;
+  // workspace
+  std::vector<int> relpos_;
+  std::vector<double> work_;
+};
+
+}  // namespace tv::mech
