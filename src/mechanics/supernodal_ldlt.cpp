@@ -16,6 +16,11 @@ namespace {
 // for k = 0, 1, ... in this order, one multiplication and one subtraction each (no fused
 // multiply-add, no reassociation: the unrolled loops below keep that order), so the result does
 // not depend on how the loops are blocked. Returns false at a zero pivot.
+// Compiled twice (GCC function multi-versioning, chosen once at load time by the CPU): for AVX2
+// (4 doubles per instruction) and for the baseline (SSE2, 2). Neither contracts a*b - c into a
+// fused multiply-add (AVX2 alone has no FMA; fp-contract off besides), so both give the same
+// bits.
+__attribute__((target_clones("avx2", "default"), optimize("fp-contract=off")))
 bool eliminate(double* F, double* W, int m, int p, double* d) {
   for (int j = 0; j < m; ++j) {
     double* __restrict Fj = F + static_cast<std::size_t>(j) * m;
