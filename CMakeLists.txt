@@ -319,6 +319,12 @@ elseif(TV_TESTS)
   add_test(NAME Build.Rooms COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
                                     -DTV_RENDER=${TV_RENDER} -DTV_PYTHON_MODULE=${TV_PYTHON_MODULE}
                                     -P ${CMAKE_SOURCE_DIR}/cmake/check_rooms.cmake)
+  # `bench step --host-check` runs its side-by-side copies and reports the host's capacity.
+  add_test(NAME Bench.HostCheck
+           COMMAND bash -c "$<TARGET_FILE:turingvertex> generate vesicle --cells 60 -o host_check.obj && $<TARGET_FILE:turingvertex> bench step host_check.obj --threads 2 --repeat 3 --host-check --json"
+           WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(Bench.HostCheck PROPERTIES PASS_REGULAR_EXPRESSION
+                       "\"what\":\"host-check\",\"copies\":2,\"round_trip_ns\":[0-9.e+-]+,\"alone_seconds\":[0-9.e+-]+,\"side_by_side_seconds\":\\[[0-9.e+-]+,[0-9.e+-]+\\],\"capacity\":[0-9.e+-]+")
   # No .cpp is left out of the source lists, also one added since the last configure.
   add_test(NAME Build.SourceLists COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}
                                           -DLISTED=${CMAKE_BINARY_DIR}/listed_sources.txt

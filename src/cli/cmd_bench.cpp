@@ -9,11 +9,20 @@
 // reconnection + the state check, with the paper's steps) for N steps with activator growth
 // and then N steps with growth arrested, from the same state, in one process: CPU (all threads)
 // and wall per step, and per phase.
+//
+// --host-check (geometry|gradient|step): also runs the pass with one thread alone and then as N
+// independent single-thread copies side by side (N = --threads, at least 2), each on its own
+// copy of the tissue, and prints how much throughput the host gives N copies against one: what
+// the threads' speedup can be judged against on a shared virtual machine, whose second vCPU may
+// be a busy hyperthread or share a core with another guest (docs/performance.md "Two cores").
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <latch>
 #include <memory>
+#include <thread>
 
 #include "geometry/geometry.h"
 #include "src/cli.h"
@@ -145,6 +154,96 @@ PassTiming time_pass(const std::string& what, tv::Tissue& t, const std::string& 
   return out;
 }
 
+// The host check: the pass with one thread alone, then `copies` single-thread copies at once.
+struct HostCheck {
+  double round_trip_ns = 0;        // a cache line bounced between two threads, per round trip
+  double alone = 0;                // median wall seconds of one copy alone
+  std::vector<double> side_by_side;  // each copy's median with all of them running
+  double capacity() const {        // copies' throughput over one copy's alone
+    double c = 0;
+    for (double x : side_by_side) c += alone / x;
+    return c;
+  }
+};
+
+HostCheck host_check(const std::string& what, const tv::Tissue& t0, const std::string& solver, int copies,
+                     int repeat) {
+  HostCheck h;
+  {  // two threads hand one cache line back and forth: what sharing data between them costs.
+     // At most 200 000 round trips or ~50 ms; a waiter spins, and yields after a while, so that
+     // two threads on one busy core (ctest -j) still finish.
+    std::atomic<int> flag{0};
+    std::atomic<bool> stop{false};
+    auto wait_for = [&](int want) {
+      for (long spins = 0; flag.load(std::memory_order_acquire) != want;)
+        if (++spins > 20000) std::this_thread::yield();
+    };
+    std::latch go(2);
+    std::thread other([&] {
+      go.arrive_and_wait();
+      while (true) {
+        wait_for(1);
+        if (stop.load(std::memory_order_relaxed)) break;
+        flag.store(0, std::memory_order_release);
+      }
+    });
+    go.arrive_and_wait();
+    const auto a = std::chrono::steady_clock::now();
+    long trips = 0;
+    for (; trips < 200000; ++trips) {
+      flag.store(1, std::memory_order_release);
+      wait_for(0);
+      if ((trips & 1023) == 1023 && std::chrono::steady_clock::now() - a > std::chrono::milliseconds(50)) {
+        ++trips;
+        break;
+      }
+    }
+    h.round_trip_ns = 1e9 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / trips;
+    stop.store(true, std::memory_order_relaxed);
+    flag.store(1, std::memory_order_release);
+    other.join();
+  }
+  {
+    tv::Tissue t = t0;
+    h.alone = time_pass(what, t, solver, 1, repeat).median;
+  }
+  std::vector<tv::Tissue> ts(static_cast<std::size_t>(copies), t0);
+  h.side_by_side.assign(copies, 0.0);
+  std::latch ready(copies);
+  std::vector<std::thread> th;
+  for (int k = 0; k < copies; ++k)
+    th.emplace_back([&, k] {
+      ready.arrive_and_wait();
+      h.side_by_side[k] = time_pass(what, ts[k], solver, 1, repeat).median;
+    });
+  for (auto& x : th) x.join();
+  return h;
+}
+
+void print_host_check(const HostCheck& h, double threaded, int threads, bool as_json) {
+  const double speedup = h.alone / threaded;
+  if (as_json) {
+    std::cout << "{\"what\":\"host-check\",\"copies\":" << h.side_by_side.size()
+              << ",\"round_trip_ns\":" << tv::json::num(h.round_trip_ns)
+              << ",\"alone_seconds\":" << tv::json::num(h.alone) << ",\"side_by_side_seconds\":[";
+    for (std::size_t k = 0; k < h.side_by_side.size(); ++k)
+      std::cout << (k ? "," : "") << tv::json::num(h.side_by_side[k]);
+    std::cout << "],\"capacity\":" << tv::json::num(h.capacity()) << ",\"threads\":" << threads
+              << ",\"speedup\":" << tv::json::num(speedup) << "}\n";
+    return;
+  }
+  std::printf("host check: one thread alone %.4g ms; %zu single-thread copies side by side:", 1e3 * h.alone,
+              h.side_by_side.size());
+  for (double x : h.side_by_side) std::printf(" %.4g", 1e3 * x);
+  std::printf(" ms\n  the host gives %zu copies %.2fx the throughput of one (%zu if every vCPU were a free core);\n",
+              h.side_by_side.size(), h.capacity(), h.side_by_side.size());
+  std::printf("  %d threads in one pass: %.2fx one thread alone (%.0f %% of what the host gave the copies)\n", threads,
+              speedup, 100 * speedup / h.capacity());
+  std::printf("  a cache line handed between two threads and back: %.0f ns per round trip (what the threads pay for "
+              "data they share)\n",
+              h.round_trip_ns);
+}
+
 void print_pass(const std::string& what, const std::string& path, const std::string& solver,
                 const tv::Tissue& t, int threads, int repeat, const PassTiming& r, bool as_json) {
   const double median = r.median, setup_s = r.setup_s;
@@ -182,7 +281,7 @@ int run_bench(const std::vector<std::string>& args) {
   int repeat = 20, threads = 1;
   long steps = 200;
   std::vector<std::string> sets;
-  bool as_json = false;
+  bool as_json = false, check_host = false;
   app.add_option("what", what, "geometry | gradient | step | coupled")
       ->required()
       ->check(CLI::IsMember({"geometry", "gradient", "step", "coupled"}));
@@ -199,6 +298,9 @@ int run_bench(const std::vector<std::string>& args) {
   app.add_option("--solver", solver, "friction solver for `step`: direct | iterative")
       ->check(CLI::IsMember({"direct", "iterative"}));
   app.add_flag("--json", as_json, "print one JSON object");
+  app.add_flag("--host-check", check_host,
+               "geometry|gradient|step: also time one thread alone and --threads (at least 2) independent "
+               "single-thread copies side by side, and print the throughput the host gives them");
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
 
 #ifndef TV_HAVE_TBB
@@ -210,7 +312,10 @@ int run_bench(const std::vector<std::string>& args) {
   tv::Tissue t = tv::load_tissue_file(path);
   std::fill(t.state.v_eq.begin(), t.state.v_eq.end(), 1.0);
 
-  print_pass(what, path, solver, t, threads, repeat, time_pass(what, t, solver, threads, repeat), as_json);
+  const tv::Tissue start = check_host ? t : tv::Tissue();
+  const PassTiming r = time_pass(what, t, solver, threads, repeat);
+  print_pass(what, path, solver, t, threads, repeat, r, as_json);
+  if (check_host) print_host_check(host_check(what, start, solver, std::max(2, threads), repeat), r.median, threads, as_json);
   return 0;
 }
 
