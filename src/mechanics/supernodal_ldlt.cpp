@@ -174,7 +174,7 @@ bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
   if (work_.size() < 2 * mm) work_.resize(2 * mm);
   double* F = work_.data();
   double* W = F + mm;
-  std::fill(F, F + mm, 0.0);
+  for (int b = 0; b < m; ++b) std::fill(F + static_cast<std::size_t>(b) * m + b, F + static_cast<std::size_t>(b + 1) * m, 0.0);
   // the matrix's entries of the front's columns
   const int* lp = lower.outerIndexPtr();
   const int* li = lower.innerIndexPtr();
@@ -192,7 +192,7 @@ bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
     const int mc = rs_ptr_[c + 1] - rs_ptr_[c] - pc;
     idx.resize(mc);
     for (int a = 0; a < mc; ++a) idx[a] = relpos_[Rc[a]];
-    const double* cb = fronts_[c].cb.data();
+    const double* cb = fronts_[c].data();
     for (int b = 0; b < mc; ++b) {
       double* Fb = F + static_cast<std::size_t>(idx[b]) * m;
       const double* cbb = cb + static_cast<std::size_t>(b) * mc;
@@ -204,10 +204,11 @@ bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
   Front& fr = fronts_[s];
   std::copy(F, F + static_cast<std::size_t>(m) * p, lval_.data() + l_off_[s]);
   const int mc = m - p;
-  fr.cb.resize(static_cast<std::size_t>(mc) * mc);
+  fr.size = static_cast<std::size_t>(mc) * mc;
+  fr.cb.reset(fr.size ? new double[fr.size] : nullptr);
   for (int b = 0; b < mc; ++b) {
     const double* src = F + static_cast<std::size_t>(p + b) * m + p;
-    std::copy(src + b, src + mc, fr.cb.data() + static_cast<std::size_t>(b) * mc + b);
+    std::copy(src + b, src + mc, fr.cb.get() + static_cast<std::size_t>(b) * mc + b);
   }
   return true;
 }
@@ -219,7 +220,8 @@ bool SupernodalLdlt::factorize(const Sparse& upper) {
     lower_ = upper.transpose();
   lower_of_analysis_ = false;
   const int ns = supernodes();
-  fronts_.assign(ns, Front{});
+  fronts_.clear();
+  fronts_.resize(ns);
   lval_.resize(l_off_[ns]);
   d_.resize(n_);
   ok_ = true;
@@ -253,7 +255,8 @@ long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const st
   lower_of_analysis_ = false;
   const int n = n_, ns = supernodes();
   if (static_cast<int>(old_of_new.size()) != n) return -1;
-  fronts_.assign(ns, Front{});
+  fronts_.clear();
+  fronts_.resize(ns);
   lval_.resize(l_off_[ns]);
   d_.resize(n);
   const int* lp = lower_.outerIndexPtr();
@@ -401,7 +404,7 @@ void SupernodalLdlt::solve3(double* X) const {
 
 long SupernodalLdlt::contribution_doubles() const {
   long n = 0;
-  for (const Front& fr : fronts_) n += static_cast<long>(fr.cb.size());
+  for (const Front& fr : fronts_) n += static_cast<long>(fr.size);
   return n;
 }
 

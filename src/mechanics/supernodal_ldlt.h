@@ -20,6 +20,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <memory>
 #include <vector>
 
 namespace tv::mech {
@@ -58,7 +59,11 @@ class SupernodalLdlt {
 
  private:
   struct Front {
-    std::vector<double> cb;  // (m - p) x (m - p), column-major, lower triangle: the update to the parent
+    // (m - p) x (m - p), column-major, lower triangle: the update to the parent (its upper
+    // triangle is never written or read, so the array is not zeroed)
+    std::unique_ptr<double[]> cb;
+    std::size_t size = 0;
+    const double* data() const { return cb.get(); }
   };
   bool factor_front(int s, const Sparse& lower);
   void clear_numeric();
