@@ -9,6 +9,7 @@
 #include <Eigen/SparseCholesky>
 #include <cstring>
 #include <random>
+#include <string>
 
 #include "src/mechanics/supernodal_ldlt.h"
 
@@ -119,6 +120,29 @@ void expect_solves_like_eigen(const Sparse& S, const SupernodalLdlt& f) {
   EXPECT_LT((Sfull * x - b).norm(), 1e-12 * b.norm());
 }
 
+// The partial refactorisation of S1 from a factor of S0 (positions mapped) against a full
+// factorisation of S1: it recomputes some columns but fewer than half, its fill and its solves'
+// bits are the full one's, and it solves like Eigen.
+void expect_partial_is_full(const Sparse& S0, const Sparse& S1, bool new_pattern, const std::vector<int>& old_of_new,
+                            const std::vector<int>& new_of_old, const std::string& what) {
+  const int n1 = static_cast<int>(S1.rows());
+  SupernodalLdlt part;
+  ASSERT_TRUE(part.factorize(S0));
+  const long cols = part.refactorize(S1, new_pattern, old_of_new, new_of_old);
+  ASSERT_GE(cols, 1) << what;
+  EXPECT_LT(cols, n1 / 2) << what;  // a local change redoes its paths only
+  ASSERT_TRUE(part.ok());
+  SupernodalLdlt full;
+  ASSERT_TRUE(full.factorize(S1));
+  EXPECT_EQ(part.nonzeros(), full.nonzeros()) << what;
+  const Eigen::MatrixXd b = rhs(n1, 3, 9);
+  Eigen::MatrixXd xp = b, xf = b;
+  part.solve(xp);
+  full.solve(xf);
+  EXPECT_TRUE(same_bits(xp, xf)) << what;
+  expect_solves_like_eigen(S1, part);
+}
+
 TEST(SupernodalLdlt, SolvesLikeEigenInAnyOrder) {
   const int nx = 23, ny = 17;
   for (int variant = 0; variant < 3; ++variant) {
@@ -171,20 +195,7 @@ TEST(SupernodalLdlt, PartialRefactorisationOfChangedValuesIsTheFullOnes) {
     const Sparse S1 = grid_matrix(nx, ny, pos, [&](int a, int b) {
       return weight_of(a, b, (a == node || b == node) ? 99 : 3);
     });
-    SupernodalLdlt part;
-    ASSERT_TRUE(part.factorize(S0));
-    const long cols = part.refactorize(S1, false, id, id);
-    ASSERT_GE(cols, 1);
-    EXPECT_LT(cols, n / 2) << "node " << node;  // a change at a node redoes its path only
-    ASSERT_TRUE(part.ok());
-    SupernodalLdlt full;
-    ASSERT_TRUE(full.factorize(S1));
-    const Eigen::MatrixXd b = rhs(n, 3, 5);
-    Eigen::MatrixXd xp = b, xf = b;
-    part.solve(xp);
-    full.solve(xf);
-    EXPECT_TRUE(same_bits(xp, xf)) << "node " << node;
-    expect_solves_like_eigen(S1, part);
+    expect_partial_is_full(S0, S1, false, id, id, "node " + std::to_string(node));
   }
 }
 
@@ -239,21 +250,7 @@ TEST(SupernodalLdlt, PartialRefactorisationWithInsertedRowsIsTheFullOnes) {
     Sparse S1(n1, n1);
     S1.setFromTriplets(trip.begin(), trip.end());
     S1.makeCompressed();
-    SupernodalLdlt part;
-    ASSERT_TRUE(part.factorize(S0));
-    const long cols = part.refactorize(S1, true, old_of_new, new_of_old);
-    ASSERT_GE(cols, 1);
-    EXPECT_LT(cols, n1 / 2) << "mother " << mother;
-    ASSERT_TRUE(part.ok());
-    SupernodalLdlt full;
-    ASSERT_TRUE(full.factorize(S1));
-    EXPECT_EQ(part.nonzeros(), full.nonzeros());
-    const Eigen::MatrixXd b = rhs(n1, 3, 9);
-    Eigen::MatrixXd xp = b, xf = b;
-    part.solve(xp);
-    full.solve(xf);
-    EXPECT_TRUE(same_bits(xp, xf)) << "mother " << mother;
-    expect_solves_like_eigen(S1, part);
+    expect_partial_is_full(S0, S1, true, old_of_new, new_of_old, "mother " + std::to_string(mother));
   }
 }
 

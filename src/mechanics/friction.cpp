@@ -249,12 +249,20 @@ Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, con
     if (!compute[j]) {  // the old column, positions mapped (increasing: the kept order keeps the old cells' order)
       const Eigen::SparseMatrix<double>& O = *prev->Sp;
       const int o = (*prev->old_pos_of)[j];
-      for (int r = O.outerIndexPtr()[o]; r < O.outerIndexPtr()[o + 1]; ++r) {
-        inner.push_back((*prev->new_of_old)[O.innerIndexPtr()[r]]);
+      const std::size_t start = inner.size();
+      bool mapped = true;
+      for (int r = O.outerIndexPtr()[o]; mapped && r < O.outerIndexPtr()[o + 1]; ++r) {
+        const int to = (*prev->new_of_old)[O.innerIndexPtr()[r]];
+        mapped = to >= 0 && to <= q;  // cannot fail when the test above holds; computed afresh if it does
+        inner.push_back(to);
         value.push_back(O.valuePtr()[r]);
       }
-      outer[q + 1] = static_cast<int>(inner.size());
-      continue;
+      if (mapped) {
+        outer[q + 1] = static_cast<int>(inner.size());
+        continue;
+      }
+      inner.resize(start);
+      value.resize(start);
     }
     nbrs.assign(1, q);
     val[j] = is_pinned[j] ? 1.0 : double(ptr[j + 1] - ptr[j]);

@@ -311,96 +311,51 @@ void SupernodalLdlt::solve(Eigen::MatrixXd& x) const {
   for (Eigen::Index c = 0; c < x.cols(); ++c) solve(x.col(c).data());
 }
 
-void SupernodalLdlt::solve(double* X) const {
+// L D L^T x = b for K columns interleaved (x[K i + c]); each column sees the same operations in
+// the same order whatever K (the loops over c are independent), so solve() and solve3() agree
+// bit for bit.
+template <int K>
+void SupernodalLdlt::solve_interleaved(double* X) const {
   const int ns = supernodes();
-  {
-    // L y = b
-    for (int s = 0; s < ns; ++s) {
-      const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-      const int m = rs_ptr_[s + 1] - rs_ptr_[s];
-      const int* R = rs_idx_.data() + rs_ptr_[s];
-      const double* L = lval_.data() + l_off_[s];
-      for (int t = 0; t < p; ++t) {
-        const double xt = X[f + t];
-        const double* Lt = L + static_cast<std::size_t>(t) * m;
-        for (int a = t + 1; a < p; ++a) X[f + a] -= Lt[a] * xt;
-        for (int a = p; a < m; ++a) X[R[a]] -= Lt[a] * xt;
-      }
-    }
-    for (int i = 0; i < n_; ++i) X[i] /= d_[i];
-    // L^T x = y
-    for (int s = ns - 1; s >= 0; --s) {
-      const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-      const int m = rs_ptr_[s + 1] - rs_ptr_[s];
-      const int* R = rs_idx_.data() + rs_ptr_[s];
-      const double* L = lval_.data() + l_off_[s];
-      for (int t = p - 1; t >= 0; --t) {
-        const double* Lt = L + static_cast<std::size_t>(t) * m;
-        double v = X[f + t];
-        for (int a = t + 1; a < p; ++a) v -= Lt[a] * X[f + a];
-        for (int a = p; a < m; ++a) v -= Lt[a] * X[R[a]];
-        X[f + t] = v;
-      }
-    }
-  }
-}
-
-void SupernodalLdlt::solve3(double* X) const {
-  const int ns = supernodes();
-  for (int s = 0; s < ns; ++s) {
+  for (int s = 0; s < ns; ++s) {  // L y = b
     const int f = sn_first_[s], p = sn_first_[s + 1] - f;
     const int m = rs_ptr_[s + 1] - rs_ptr_[s];
     const int* R = rs_idx_.data() + rs_ptr_[s];
     const double* L = lval_.data() + l_off_[s];
     for (int t = 0; t < p; ++t) {
-      const double x0 = X[3 * (f + t)], x1 = X[3 * (f + t) + 1], x2 = X[3 * (f + t) + 2];
+      double xt[K];
+      for (int c = 0; c < K; ++c) xt[c] = X[K * (f + t) + c];
       const double* Lt = L + static_cast<std::size_t>(t) * m;
-      for (int a = t + 1; a < p; ++a) {
-        double* y = X + 3 * (f + a);
-        y[0] -= Lt[a] * x0;
-        y[1] -= Lt[a] * x1;
-        y[2] -= Lt[a] * x2;
-      }
-      for (int a = p; a < m; ++a) {
-        double* y = X + 3 * R[a];
-        y[0] -= Lt[a] * x0;
-        y[1] -= Lt[a] * x1;
-        y[2] -= Lt[a] * x2;
+      for (int a = t + 1; a < m; ++a) {
+        double* y = X + static_cast<std::size_t>(K) * (a < p ? f + a : R[a]);
+        for (int c = 0; c < K; ++c) y[c] -= Lt[a] * xt[c];
       }
     }
   }
-  for (int i = 0; i < n_; ++i) {
-    X[3 * i] /= d_[i];
-    X[3 * i + 1] /= d_[i];
-    X[3 * i + 2] /= d_[i];
-  }
-  for (int s = ns - 1; s >= 0; --s) {
+  for (int i = 0; i < n_; ++i)
+    for (int c = 0; c < K; ++c) X[K * i + c] /= d_[i];
+  for (int s = ns - 1; s >= 0; --s) {  // L^T x = y
     const int f = sn_first_[s], p = sn_first_[s + 1] - f;
     const int m = rs_ptr_[s + 1] - rs_ptr_[s];
     const int* R = rs_idx_.data() + rs_ptr_[s];
     const double* L = lval_.data() + l_off_[s];
     for (int t = p - 1; t >= 0; --t) {
       const double* Lt = L + static_cast<std::size_t>(t) * m;
-      double* y = X + 3 * (f + t);
-      double v0 = y[0], v1 = y[1], v2 = y[2];
-      for (int a = t + 1; a < p; ++a) {
-        const double* z = X + 3 * (f + a);
-        v0 -= Lt[a] * z[0];
-        v1 -= Lt[a] * z[1];
-        v2 -= Lt[a] * z[2];
+      double* y = X + static_cast<std::size_t>(K) * (f + t);
+      double v[K];
+      for (int c = 0; c < K; ++c) v[c] = y[c];
+      for (int a = t + 1; a < m; ++a) {
+        const double* z = X + static_cast<std::size_t>(K) * (a < p ? f + a : R[a]);
+        for (int c = 0; c < K; ++c) v[c] -= Lt[a] * z[c];
       }
-      for (int a = p; a < m; ++a) {
-        const double* z = X + 3 * R[a];
-        v0 -= Lt[a] * z[0];
-        v1 -= Lt[a] * z[1];
-        v2 -= Lt[a] * z[2];
-      }
-      y[0] = v0;
-      y[1] = v1;
-      y[2] = v2;
+      for (int c = 0; c < K; ++c) y[c] = v[c];
     }
   }
 }
+
+void SupernodalLdlt::solve(double* X) const { solve_interleaved<1>(X); }
+
+void SupernodalLdlt::solve3(double* X) const { solve_interleaved<3>(X); }
 
 long SupernodalLdlt::contribution_doubles() const {
   long n = 0;

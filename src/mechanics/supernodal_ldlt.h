@@ -66,6 +66,8 @@ class SupernodalLdlt {
     const double* data() const { return cb.get(); }
   };
   bool factor_front(int s, const Sparse& lower);
+  template <int K>
+  void solve_interleaved(double* x) const;
   void clear_numeric();
 
   int n_ = 0;
