@@ -56,6 +56,8 @@ BENCHMARK(BM_FrictionRefactor)
     ->Args({8000, 1, 1})
     ->Args({8000, 2, 0})
     ->Args({8000, 2, 1})
+    ->Args({2000, 1, 1})
+    ->Args({32000, 1, 1})
     ->Iterations(40)
     ->Unit(benchmark::kMillisecond);
 
