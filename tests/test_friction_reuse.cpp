@@ -292,3 +292,80 @@ TEST(FrictionReuse, NestedDissectionAndAmdSolveTheSameSystemWithLessFill) {
   std::printf("[ordering] 2000 cells: factor nonzeros nd %ld, amd %ld\n", nd.factor_nonzeros(),
               amd.factor_nonzeros());
 }
+
+namespace {
+
+// A cell-vertex incidence made by hand (all FrictionOperator reads): an nx x ny grid of square
+// cells with their four corners; with `mother` >= 0 that cell is split into a left half (its
+// left corners and two new vertices on its top and bottom edges) and a new right half (the new
+// vertices and its right corners), appended as the last cell. The right neighbour keeps its
+// vertex list and every N_i, yet its coupling to the mother changes and it gains one to the
+// daughter: the assembly must recompute its column although nothing of its own changed.
+Compiled grid_incidence(int nx, int ny, int mother) {
+  Compiled c;
+  const int nv0 = (nx + 1) * (ny + 1);
+  c.num_vertices = nv0 + (mother >= 0 ? 2 : 0);
+  c.num_cells = nx * ny + (mother >= 0 ? 1 : 0);
+  c.cellv_ptr.assign(1, 0);
+  auto corner = [&](int x, int y) { return y * (nx + 1) + x; };
+  auto add = [&](std::initializer_list<int> vs) {
+    c.cellv_idx.insert(c.cellv_idx.end(), vs);
+    c.cellv_ptr.push_back(static_cast<int>(c.cellv_idx.size()));
+  };
+  for (int y = 0; y < ny; ++y)
+    for (int x = 0; x < nx; ++x) {
+      if (y * nx + x == mother)
+        add({corner(x, y), nv0, nv0 + 1, corner(x, y + 1)});  // bottom-left, bottom-mid, top-mid, top-left
+      else
+        add({corner(x, y), corner(x + 1, y), corner(x + 1, y + 1), corner(x, y + 1)});
+    }
+  if (mother >= 0) {
+    const int x = mother % nx, y = mother / nx;
+    add({nv0, corner(x + 1, y), corner(x + 1, y + 1), nv0 + 1});
+  }
+  c.vertex_cell_count.assign(c.num_vertices, 0);
+  for (int v : c.cellv_idx) ++c.vertex_cell_count[v];
+  return c;
+}
+
+}  // namespace
+
+TEST(FrictionReuse, KeptAssemblyRecomputesTheColumnsOfCellsBesideAChange) {
+  const int nx = 14, ny = 11;
+  const Compiled c0 = grid_incidence(nx, ny, -1);
+  std::vector<std::int64_t> id0(nx * ny), parent0(nx * ny, -1);
+  for (int j = 0; j < nx * ny; ++j) id0[j] = j;
+  int cases = 0;
+  for (int mother : {3, 30, 47, 75, 101, 120, 144}) {
+    if (mother % nx == nx - 1) continue;  // needs a right neighbour
+    const Compiled c1 = grid_incidence(nx, ny, mother);
+    std::vector<std::int64_t> id1 = id0, parent1 = parent0;
+    id1.push_back(nx * ny);
+    parent1.push_back(mother);
+    FrictionOperator op0, op1;
+    op0.build(c0, 0.25);
+    op1.build(c1, 0.25);
+    DirectFrictionSolver kept, full;
+    full.partial_refactorisation = false;
+    for (DirectFrictionSolver* s : {&kept, &full}) {
+      s->set_cell_ids(id0, parent0);
+      s->topology_changed(op0);
+      s->set_cell_ids(id1, parent1);
+      s->topology_changed(op1);
+    }
+    ASSERT_EQ(kept.counts().partial, 1);
+    DirectFrictionSolver fresh;
+    fresh.topology_changed(op1);
+    std::mt19937_64 rng(mother);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Eigen::Matrix3Xd F(3, c1.num_vertices), Vk, Vfull, Vf;
+    for (Eigen::Index i = 0; i < F.size(); ++i) F.data()[i] = u(rng);
+    kept.solve(op1, F, Vk);
+    full.solve(op1, F, Vfull);
+    fresh.solve(op1, F, Vf);
+    EXPECT_TRUE(Vk == Vfull) << "mother " << mother;
+    EXPECT_LT((Vk - Vf).norm(), cell_solve_tolerance(op1) * Vf.norm()) << "mother " << mother;
+    ++cases;
+  }
+  EXPECT_GE(cases, 5);
+}
