@@ -73,32 +73,83 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
   const int n = static_cast<int>(upper.cols());
   n_ = n;
   clear_numeric();
-  // elimination tree and column counts below the diagonal (the row-subtree walk, as Eigen's
-  // SimplicialCholesky analyzePattern_preordered does it)
-  std::vector<int> parent(n, -1), flag(n, -1), count(n, 0);
-  const int* up = upper.outerIndexPtr();
-  const int* ui = upper.innerIndexPtr();
-  for (int k = 0; k < n; ++k) {
-    flag[k] = k;
-    for (int q = up[k]; q < up[k + 1]; ++q) {
-      int i = ui[q];
-      if (i >= k) continue;
-      for (; flag[i] != k; i = parent[i]) {
-        if (parent[i] == -1) parent[i] = k;
-        ++count[i];
-        flag[i] = k;
-      }
-    }
+  // the elimination tree (Liu's algorithm with path compression, as CSparse's cs_etree)
+  std::vector<int> parent(n, -1);
+  {
+    std::vector<int> ancestor(n, -1);
+    const int* up = upper.outerIndexPtr();
+    const int* ui = upper.innerIndexPtr();
+    for (int k = 0; k < n; ++k)
+      for (int q = up[k]; q < up[k + 1]; ++q)
+        for (int i = ui[q], next; i != -1 && i < k; i = next) {
+          next = ancestor[i];
+          ancestor[i] = k;
+          if (next == -1) parent[i] = k;
+        }
   }
-  nnz_l_ = 0;
-  for (int c : count) nnz_l_ += c;
-  // fundamental supernodes: j joins j - 1 when it is j - 1's parent with one row fewer below
+  // each column's children, increasing
+  std::vector<int> cptr(n + 1, 0), cidx;
+  for (int j = 0; j < n; ++j)
+    if (parent[j] >= 0) ++cptr[parent[j] + 1];
+  for (int j = 0; j < n; ++j) cptr[j + 1] += cptr[j];
+  cidx.resize(cptr[n]);
+  {
+    std::vector<int> fill(cptr.begin(), cptr.end() - 1);
+    for (int j = 0; j < n; ++j)
+      if (parent[j] >= 0) cidx[fill[parent[j]]++] = j;
+  }
+  lower_ = upper.transpose();
+  lower_of_analysis_ = true;
+  const int* lp = lower_.outerIndexPtr();
+  const int* li = lower_.innerIndexPtr();
+  // Supernodes and their rows in one pass over the columns. Column j joins the supernode of j - 1
+  // when it is j - 1's parent and its rows of L are those of j - 1 without j itself: every row
+  // below j of its matrix column and of its other children's structures is one of j - 1's (the
+  // converse always holds), i.e. j has one row fewer below the diagonal than j - 1 (a fundamental
+  // supernode, children other than j - 1 allowed). Else j starts a supernode whose rows are the
+  // sorted union of those. A supernode's rows below its last column, `below`, are kept in a CSR.
   sn_first_.clear();
   sn_of_col_.assign(n, 0);
+  std::vector<int> below_ptr(1, 0), below;
+  below.reserve(static_cast<std::size_t>(lower_.nonZeros()) * 2);
+  std::vector<int> mark(n, -1), cur;  // cur: the open supernode's rows below its last column
+  std::size_t head = 0;                // cur[head..] are they
+  auto below_of = [&](int c, auto&& fn) {  // the rows of column c's supernode below it (c is its last column)
+    const int sc = sn_of_col_[c];
+    for (int q = below_ptr[sc]; q < below_ptr[sc + 1]; ++q) fn(below[q]);
+  };
+  auto close = [&] {
+    below.insert(below.end(), cur.begin() + static_cast<std::ptrdiff_t>(head), cur.end());
+    below_ptr.push_back(static_cast<int>(below.size()));
+  };
   for (int j = 0; j < n; ++j) {
-    if (j == 0 || !(parent[j - 1] == j && count[j] == count[j - 1] - 1)) sn_first_.push_back(j);
-    sn_of_col_[j] = static_cast<int>(sn_first_.size()) - 1;
+    const int s_open = static_cast<int>(sn_first_.size()) - 1;
+    bool join = j > 0 && parent[j - 1] == j && head < cur.size() && cur[head] == j;
+    for (int q = lp[j]; join && q < lp[j + 1]; ++q) join = li[q] <= j || mark[li[q]] == s_open;
+    for (int q = cptr[j]; join && q < cptr[j + 1]; ++q)
+      if (cidx[q] != j - 1) below_of(cidx[q], [&](int r) { join = join && (r <= j || mark[r] == s_open); });
+    if (join) {
+      sn_of_col_[j] = s_open;
+      ++head;
+      continue;
+    }
+    if (s_open >= 0) close();
+    const int s = s_open + 1;
+    sn_first_.push_back(j);
+    sn_of_col_[j] = s;
+    cur.clear();
+    head = 0;
+    auto add = [&](int r) {
+      if (r > j && mark[r] != s) {
+        mark[r] = s;
+        cur.push_back(r);
+      }
+    };
+    for (int q = lp[j]; q < lp[j + 1]; ++q) add(li[q]);
+    for (int q = cptr[j]; q < cptr[j + 1]; ++q) below_of(cidx[q], add);
+    std::sort(cur.begin(), cur.end());
   }
+  if (n > 0) close();
   const int ns = static_cast<int>(sn_first_.size());
   sn_first_.push_back(n);
   sn_parent_.assign(ns, -1);
@@ -116,48 +167,19 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
     for (int s = 0; s < ns; ++s)
       if (sn_parent_[s] >= 0) ch_idx_[fill[sn_parent_[s]]++] = s;  // increasing s
   }
-  // row structures: the supernode's columns, then the union of its columns' matrix rows below
-  // its last column and its children's rows below that (sorted)
-  lower_ = upper.transpose();
-  lower_of_analysis_ = true;
-  const int* lp = lower_.outerIndexPtr();
-  const int* li = lower_.innerIndexPtr();
+  // each supernode's rows: its columns, then `below`; L's entries below the diagonal
   rs_ptr_.assign(ns + 1, 0);
+  nnz_l_ = 0;
   for (int s = 0; s < ns; ++s) {
-    const int f = sn_first_[s], l = sn_first_[s + 1] - 1;
-    rs_ptr_[s + 1] = rs_ptr_[s] + (l - f + 1) + count[l];
+    const long p = sn_first_[s + 1] - sn_first_[s], b = below_ptr[s + 1] - below_ptr[s];
+    rs_ptr_[s + 1] = rs_ptr_[s] + static_cast<int>(p + b);
+    nnz_l_ += p * (p - 1) / 2 + p * b;
   }
   rs_idx_.resize(rs_ptr_[ns]);
-  std::vector<int> mark(n, -1);
   for (int s = 0; s < ns; ++s) {
-    const int f = sn_first_[s], l = sn_first_[s + 1] - 1;
     int* out = rs_idx_.data() + rs_ptr_[s];
-    int len = 0;
-    for (int j = f; j <= l; ++j) out[len++] = j;
-    const int below0 = len;
-    for (int j = f; j <= l; ++j)
-      for (int q = lp[j]; q < lp[j + 1]; ++q) {
-        const int i = li[q];
-        if (i > l && mark[i] != s) {
-          mark[i] = s;
-          out[len++] = i;
-        }
-      }
-    for (int q = ch_ptr_[s]; q < ch_ptr_[s + 1]; ++q) {
-      const int c = ch_idx_[q];
-      const int pc = sn_first_[c + 1] - sn_first_[c];
-      for (int r = rs_ptr_[c] + pc; r < rs_ptr_[c + 1]; ++r) {
-        const int i = rs_idx_[r];
-        if (i > l && mark[i] != s) {
-          mark[i] = s;
-          out[len++] = i;
-        }
-      }
-    }
-    if (len != rs_ptr_[s + 1] - rs_ptr_[s])
-      throw std::logic_error("SupernodalLdlt: supernode " + std::to_string(s) + " has " + std::to_string(len) +
-                             " rows, its column counts say " + std::to_string(rs_ptr_[s + 1] - rs_ptr_[s]));
-    std::sort(out + below0, out + len);
+    for (int c = sn_first_[s]; c < sn_first_[s + 1]; ++c) *out++ = c;
+    out = std::copy(below.begin() + below_ptr[s], below.begin() + below_ptr[s + 1], out);
   }
   l_off_.assign(ns + 1, 0);
   for (int s = 0; s < ns; ++s)
