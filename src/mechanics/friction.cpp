@@ -558,12 +558,25 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
     }
   });
   for (int j : pinned_cells_) rhs_.row(j).setZero();
-  // the three coordinates: with threads one column each, else one pass for all three (each
-  // column's solve is the same operations either way, so the same bits)
+  // the three coordinates: one pass for all three on one thread; on two, x and y in one pass
+  // beside z; on more, one column each (each column's solve is the same operations whatever
+  // the grouping, so the same bits)
   sol_.resize(nc, 3);
   sol_p_.resize(nc, 3);
 #ifdef TV_HAVE_TBB
-  if (threads_ > 1) {
+  if (threads_ == 2) {
+    interleaved_.resize(2 * static_cast<std::size_t>(nc));
+    for (int j = 0; j < nc; ++j) {
+      interleaved_[2 * static_cast<std::size_t>(pos_[j])] = rhs_(j, 0);
+      interleaved_[2 * static_cast<std::size_t>(pos_[j]) + 1] = rhs_(j, 1);
+      sol_p_(pos_[j], 2) = rhs_(j, 2);
+    }
+    tbb::parallel_invoke([&] { ldlt_->solve2(interleaved_.data()); }, [&] { ldlt_->solve(sol_p_.col(2).data()); });
+    for (int q = 0; q < nc; ++q) {
+      sol_p_(q, 0) = interleaved_[2 * static_cast<std::size_t>(q)];
+      sol_p_(q, 1) = interleaved_[2 * static_cast<std::size_t>(q) + 1];
+    }
+  } else if (threads_ > 2) {
     for (int j = 0; j < nc; ++j) sol_p_.row(pos_[j]) = rhs_.row(j);
     tbb::parallel_for(0, 3, [&](int k) { ldlt_->solve(sol_p_.col(k).data()); });
   } else

@@ -379,6 +379,8 @@ void SupernodalLdlt::solve(double* X) const { solve_interleaved<1>(X); }
 
 void SupernodalLdlt::solve3(double* X) const { solve_interleaved<3>(X); }
 
+void SupernodalLdlt::solve2(double* X) const { solve_interleaved<2>(X); }
+
 long SupernodalLdlt::contribution_doubles() const {
   long n = 0;
   for (const Front& fr : fronts_) n += static_cast<long>(fr.size);

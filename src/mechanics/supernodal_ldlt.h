@@ -50,6 +50,7 @@ class SupernodalLdlt {
   // Three columns at once, interleaved (x[3 i + c]: row i of column c): the same operations on
   // each column as solve(double*), in the same order (so the same bits), one pass over L.
   void solve3(double* x) const;
+  void solve2(double* x) const;  // two columns, interleaved likewise
   int rows() const { return n_; }
   // Entries of L strictly below the diagonal (as Eigen's SimplicialLDLT counts them).
   long nonzeros() const { return nnz_l_; }
