@@ -173,6 +173,16 @@ TEST(SupernodalLdlt, SolveOfSeveralColumnsIsEachColumnsOwn) {
   for (int i = 0; i < nx * ny; ++i)
     for (int c = 0; c < 3; ++c) inter[3 * i + c] = b(i, c);
   f.solve3(inter.data());
+  std::vector<double> two(2 * nx * ny);
+  for (int i = 0; i < nx * ny; ++i)
+    for (int c = 0; c < 2; ++c) two[2 * i + c] = b(i, c);
+  f.solve2(two.data());
+  for (int c = 0; c < 2; ++c) {
+    Eigen::MatrixXd one = b.col(c), got(nx * ny, 1);
+    f.solve(one);
+    for (int i = 0; i < nx * ny; ++i) got(i, 0) = two[2 * i + c];
+    EXPECT_TRUE(same_bits(one, got)) << "column " << c << " of solve2";
+  }
   for (int c = 0; c < 3; ++c) {
     Eigen::MatrixXd one = b.col(c);
     f.solve(one);
