@@ -61,10 +61,24 @@ bool eliminate(double* F, double* W, int m, int p, double* d) {
   return true;
 }
 
+// The children of each node of a forest given by parent[] (-1 at a root), as a CSR (ptr, idx),
+// each node's children in increasing order.
+void children_of(const std::vector<int>& parent, std::vector<int>& ptr, std::vector<int>& idx) {
+  const int n = static_cast<int>(parent.size());
+  ptr.assign(n + 1, 0);
+  for (int j = 0; j < n; ++j)
+    if (parent[j] >= 0) ++ptr[parent[j] + 1];
+  for (int j = 0; j < n; ++j) ptr[j + 1] += ptr[j];
+  idx.resize(ptr[n]);
+  std::vector<int> fill(ptr.begin(), ptr.end() - 1);
+  for (int j = 0; j < n; ++j)
+    if (parent[j] >= 0) idx[fill[parent[j]]++] = j;
+}
+
 }  // namespace
 
 void SupernodalLdlt::clear_numeric() {
-  fronts_.clear();
+  cb_.clear();
   valid_ = false;
   ok_ = false;
 }
@@ -87,17 +101,8 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
           if (next == -1) parent[i] = k;
         }
   }
-  // each column's children, increasing
-  std::vector<int> cptr(n + 1, 0), cidx;
-  for (int j = 0; j < n; ++j)
-    if (parent[j] >= 0) ++cptr[parent[j] + 1];
-  for (int j = 0; j < n; ++j) cptr[j + 1] += cptr[j];
-  cidx.resize(cptr[n]);
-  {
-    std::vector<int> fill(cptr.begin(), cptr.end() - 1);
-    for (int j = 0; j < n; ++j)
-      if (parent[j] >= 0) cidx[fill[parent[j]]++] = j;
-  }
+  std::vector<int> cptr, cidx;  // each column's children, increasing
+  children_of(parent, cptr, cidx);
   lower_ = upper.transpose();
   lower_of_analysis_ = true;
   const int* lp = lower_.outerIndexPtr();
@@ -108,14 +113,14 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
   // converse always holds), i.e. j has one row fewer below the diagonal than j - 1 (a fundamental
   // supernode, children other than j - 1 allowed). Else j starts a supernode whose rows are the
   // sorted union of those. A supernode's rows below its last column, `below`, are kept in a CSR.
-  sn_first_.clear();
-  sn_of_col_.assign(n, 0);
+  sym_.sn_first.clear();
+  sym_.sn_of_col.assign(n, 0);
   std::vector<int> below_ptr(1, 0), below;
   below.reserve(static_cast<std::size_t>(lower_.nonZeros()) * 2);
   std::vector<int> mark(n, -1), cur;  // cur: the open supernode's rows below its last column
   std::size_t head = 0;                // cur[head..] are they
   auto below_of = [&](int c, auto&& fn) {  // the rows of column c's supernode below it (c is its last column)
-    const int sc = sn_of_col_[c];
+    const int sc = sym_.sn_of_col[c];
     for (int q = below_ptr[sc]; q < below_ptr[sc + 1]; ++q) fn(below[q]);
   };
   auto close = [&] {
@@ -123,20 +128,20 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
     below_ptr.push_back(static_cast<int>(below.size()));
   };
   for (int j = 0; j < n; ++j) {
-    const int s_open = static_cast<int>(sn_first_.size()) - 1;
+    const int s_open = static_cast<int>(sym_.sn_first.size()) - 1;
     bool join = j > 0 && parent[j - 1] == j && head < cur.size() && cur[head] == j;
     for (int q = lp[j]; join && q < lp[j + 1]; ++q) join = li[q] <= j || mark[li[q]] == s_open;
     for (int q = cptr[j]; join && q < cptr[j + 1]; ++q)
       if (cidx[q] != j - 1) below_of(cidx[q], [&](int r) { join = join && (r <= j || mark[r] == s_open); });
     if (join) {
-      sn_of_col_[j] = s_open;
+      sym_.sn_of_col[j] = s_open;
       ++head;
       continue;
     }
     if (s_open >= 0) close();
     const int s = s_open + 1;
-    sn_first_.push_back(j);
-    sn_of_col_[j] = s;
+    sym_.sn_first.push_back(j);
+    sym_.sn_of_col[j] = s;
     cur.clear();
     head = 0;
     auto add = [&](int r) {
@@ -150,47 +155,38 @@ void SupernodalLdlt::analyse(const Sparse& upper) {
     std::sort(cur.begin(), cur.end());
   }
   if (n > 0) close();
-  const int ns = static_cast<int>(sn_first_.size());
-  sn_first_.push_back(n);
-  sn_parent_.assign(ns, -1);
+  const int ns = static_cast<int>(sym_.sn_first.size());
+  sym_.sn_first.push_back(n);
+  std::vector<int> sn_parent(ns, -1);
   for (int s = 0; s < ns; ++s) {
-    const int l = sn_first_[s + 1] - 1;
-    if (parent[l] >= 0) sn_parent_[s] = sn_of_col_[parent[l]];
+    const int l = sym_.sn_first[s + 1] - 1;
+    if (parent[l] >= 0) sn_parent[s] = sym_.sn_of_col[parent[l]];
   }
-  ch_ptr_.assign(ns + 1, 0);
-  for (int s = 0; s < ns; ++s)
-    if (sn_parent_[s] >= 0) ++ch_ptr_[sn_parent_[s] + 1];
-  for (int s = 0; s < ns; ++s) ch_ptr_[s + 1] += ch_ptr_[s];
-  ch_idx_.resize(ch_ptr_[ns]);
-  {
-    std::vector<int> fill(ch_ptr_.begin(), ch_ptr_.end() - 1);
-    for (int s = 0; s < ns; ++s)
-      if (sn_parent_[s] >= 0) ch_idx_[fill[sn_parent_[s]]++] = s;  // increasing s
-  }
+  children_of(sn_parent, sym_.ch_ptr, sym_.ch_idx);
   // each supernode's rows: its columns, then `below`; L's entries below the diagonal
-  rs_ptr_.assign(ns + 1, 0);
+  sym_.rs_ptr.assign(ns + 1, 0);
   nnz_l_ = 0;
   for (int s = 0; s < ns; ++s) {
-    const long p = sn_first_[s + 1] - sn_first_[s], b = below_ptr[s + 1] - below_ptr[s];
-    rs_ptr_[s + 1] = rs_ptr_[s] + static_cast<int>(p + b);
+    const long p = sym_.sn_first[s + 1] - sym_.sn_first[s], b = below_ptr[s + 1] - below_ptr[s];
+    sym_.rs_ptr[s + 1] = sym_.rs_ptr[s] + static_cast<int>(p + b);
     nnz_l_ += p * (p - 1) / 2 + p * b;
   }
-  rs_idx_.resize(rs_ptr_[ns]);
+  sym_.rs_idx.resize(sym_.rs_ptr[ns]);
   for (int s = 0; s < ns; ++s) {
-    int* out = rs_idx_.data() + rs_ptr_[s];
-    for (int c = sn_first_[s]; c < sn_first_[s + 1]; ++c) *out++ = c;
-    out = std::copy(below.begin() + below_ptr[s], below.begin() + below_ptr[s + 1], out);
+    int* out = sym_.rs_idx.data() + sym_.rs_ptr[s];
+    for (int c = sym_.sn_first[s]; c < sym_.sn_first[s + 1]; ++c) *out++ = c;
+    std::copy(below.begin() + below_ptr[s], below.begin() + below_ptr[s + 1], out);
   }
-  l_off_.assign(ns + 1, 0);
+  sym_.l_off.assign(ns + 1, 0);
   for (int s = 0; s < ns; ++s)
-    l_off_[s + 1] = l_off_[s] + static_cast<std::size_t>(rs_ptr_[s + 1] - rs_ptr_[s]) * (sn_first_[s + 1] - sn_first_[s]);
+    sym_.l_off[s + 1] = sym_.l_off[s] + static_cast<std::size_t>(sym_.rs_ptr[s + 1] - sym_.rs_ptr[s]) * (sym_.sn_first[s + 1] - sym_.sn_first[s]);
   relpos_.assign(n, -1);
 }
 
 bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
-  const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-  const int r0 = rs_ptr_[s], m = rs_ptr_[s + 1] - r0;
-  const int* R = rs_idx_.data() + r0;
+  const int f = sym_.sn_first[s], p = sym_.sn_first[s + 1] - f;
+  const int r0 = sym_.rs_ptr[s], m = sym_.rs_ptr[s + 1] - r0;
+  const int* R = sym_.rs_idx.data() + r0;
   for (int a = 0; a < m; ++a) relpos_[R[a]] = a;
   const std::size_t mm = static_cast<std::size_t>(m) * m;
   if (work_.size() < 2 * mm) work_.resize(2 * mm);
@@ -207,14 +203,14 @@ bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
   }
   // the children's contribution blocks, in increasing order
   std::vector<int> idx;
-  for (int q = ch_ptr_[s]; q < ch_ptr_[s + 1]; ++q) {
-    const int c = ch_idx_[q];
-    const int pc = sn_first_[c + 1] - sn_first_[c];
-    const int* Rc = rs_idx_.data() + rs_ptr_[c] + pc;
-    const int mc = rs_ptr_[c + 1] - rs_ptr_[c] - pc;
+  for (int q = sym_.ch_ptr[s]; q < sym_.ch_ptr[s + 1]; ++q) {
+    const int c = sym_.ch_idx[q];
+    const int pc = sym_.sn_first[c + 1] - sym_.sn_first[c];
+    const int* Rc = sym_.rs_idx.data() + sym_.rs_ptr[c] + pc;
+    const int mc = sym_.rs_ptr[c + 1] - sym_.rs_ptr[c] - pc;
     idx.resize(mc);
     for (int a = 0; a < mc; ++a) idx[a] = relpos_[Rc[a]];
-    const double* cb = fronts_[c].data();
+    const double* cb = cb_[c].get();
     for (int b = 0; b < mc; ++b) {
       double* Fb = F + static_cast<std::size_t>(idx[b]) * m;
       const double* cbb = cb + static_cast<std::size_t>(b) * mc;
@@ -223,28 +219,26 @@ bool SupernodalLdlt::factor_front(int s, const Sparse& lower) {
   }
   for (int a = 0; a < m; ++a) relpos_[R[a]] = -1;
   if (!eliminate(F, W, m, p, d_.data() + f)) return false;
-  Front& fr = fronts_[s];
-  std::copy(F, F + static_cast<std::size_t>(m) * p, lval_.data() + l_off_[s]);
+  std::copy(F, F + static_cast<std::size_t>(m) * p, lval_.data() + sym_.l_off[s]);
   const int mc = m - p;
-  fr.size = static_cast<std::size_t>(mc) * mc;
-  fr.cb.reset(fr.size ? new double[fr.size] : nullptr);
+  cb_[s].reset(mc ? new double[static_cast<std::size_t>(mc) * mc] : nullptr);
   for (int b = 0; b < mc; ++b) {
     const double* src = F + static_cast<std::size_t>(p + b) * m + p;
-    std::copy(src + b, src + mc, fr.cb.get() + static_cast<std::size_t>(b) * mc + b);
+    std::copy(src + b, src + mc, cb_[s].get() + static_cast<std::size_t>(b) * mc + b);
   }
   return true;
 }
 
 bool SupernodalLdlt::factorize(const Sparse& upper) {
-  if (static_cast<int>(upper.cols()) != n_ || sn_first_.empty())
+  if (static_cast<int>(upper.cols()) != n_ || sym_.sn_first.empty())
     analyse(upper);
   else if (!lower_of_analysis_)
     lower_ = upper.transpose();
   lower_of_analysis_ = false;
   const int ns = supernodes();
-  fronts_.clear();
-  fronts_.resize(ns);
-  lval_.resize(l_off_[ns]);
+  cb_.clear();
+  cb_.resize(ns);
+  lval_.resize(sym_.l_off[ns]);
   d_.resize(n_);
   ok_ = true;
   for (int s = 0; s < ns && ok_; ++s) ok_ = factor_front(s, lower_);
@@ -255,18 +249,13 @@ bool SupernodalLdlt::factorize(const Sparse& upper) {
 long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const std::vector<int>& old_of_new,
                                  const std::vector<int>& new_of_old) {
   if (!valid_) return -1;
-  // the last factor, moved aside
-  const std::vector<int> o_first = new_pattern ? std::move(sn_first_) : sn_first_;
-  const std::vector<int> o_sn_of_col = new_pattern ? std::move(sn_of_col_) : sn_of_col_;
-  const std::vector<int> o_rs_ptr = new_pattern ? std::move(rs_ptr_) : rs_ptr_;
-  const std::vector<int> o_rs_idx = new_pattern ? std::move(rs_idx_) : rs_idx_;
-  const std::vector<int> o_ch_ptr = new_pattern ? std::move(ch_ptr_) : ch_ptr_;
-  const std::vector<int> o_ch_idx = new_pattern ? std::move(ch_idx_) : ch_idx_;
+  // the last factor, moved aside (its symbolic analysis only when a new one replaces it)
+  Symbolic replaced;
+  if (new_pattern) replaced = std::move(sym_);
   Sparse o_lower;
   o_lower.swap(lower_);
-  std::vector<Front> o_fronts;
-  o_fronts.swap(fronts_);
-  const std::vector<std::size_t> o_l_off = new_pattern ? std::move(l_off_) : l_off_;
+  std::vector<std::unique_ptr<double[]>> o_cb;
+  o_cb.swap(cb_);
   std::vector<double> o_lval;
   o_lval.swap(lval_);
   const Eigen::VectorXd o_d = d_;
@@ -275,11 +264,12 @@ long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const st
   else
     lower_ = upper.transpose();
   lower_of_analysis_ = false;
+  const Symbolic& o = new_pattern ? replaced : sym_;
   const int n = n_, ns = supernodes();
   if (static_cast<int>(old_of_new.size()) != n) return -1;
-  fronts_.clear();
-  fronts_.resize(ns);
-  lval_.resize(l_off_[ns]);
+  cb_.clear();
+  cb_.resize(ns);
+  lval_.resize(sym_.l_off[ns]);
   d_.resize(n);
   const int* lp = lower_.outerIndexPtr();
   const int* li = lower_.innerIndexPtr();
@@ -298,27 +288,27 @@ long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const st
   long recomputed = 0;
   ok_ = true;
   for (int s = 0; s < ns && ok_; ++s) {
-    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
+    const int f = sym_.sn_first[s], p = sym_.sn_first[s + 1] - f;
+    const int m = sym_.rs_ptr[s + 1] - sym_.rs_ptr[s];
     int os = -1;
     const int of = old_of_new[f];
     if (of >= 0 && of < n_old) {
-      os = o_sn_of_col[of];
-      bool same = o_first[os] == of && o_first[os + 1] - of == p && o_rs_ptr[os + 1] - o_rs_ptr[os] == m &&
-                  o_ch_ptr[os + 1] - o_ch_ptr[os] == ch_ptr_[s + 1] - ch_ptr_[s];
+      os = o.sn_of_col[of];
+      bool same = o.sn_first[os] == of && o.sn_first[os + 1] - of == p && o.rs_ptr[os + 1] - o.rs_ptr[os] == m &&
+                  o.ch_ptr[os + 1] - o.ch_ptr[os] == sym_.ch_ptr[s + 1] - sym_.ch_ptr[s];
       for (int t = 1; same && t < p; ++t) same = old_of_new[f + t] == of + t;
-      for (int a = 0; same && a < m; ++a) same = new_of_old[o_rs_idx[o_rs_ptr[os] + a]] == rs_idx_[rs_ptr_[s] + a];
-      for (int q = ch_ptr_[s], r = o_ch_ptr[os]; same && q < ch_ptr_[s + 1]; ++q, ++r)
-        same = match[ch_idx_[q]] >= 0 && match[ch_idx_[q]] == o_ch_idx[r];
+      for (int a = 0; same && a < m; ++a) same = new_of_old[o.rs_idx[o.rs_ptr[os] + a]] == sym_.rs_idx[sym_.rs_ptr[s] + a];
+      for (int q = sym_.ch_ptr[s], r = o.ch_ptr[os]; same && q < sym_.ch_ptr[s + 1]; ++q, ++r)
+        same = match[sym_.ch_idx[q]] >= 0 && match[sym_.ch_idx[q]] == o.ch_idx[r];
       for (int t = 0; same && t < p; ++t) same = same_column(f + t, of + t);
       if (!same) os = -1;
     }
     if (os >= 0) {
       match[s] = os;
-      fronts_[s] = std::move(o_fronts[os]);
-      std::copy(o_lval.begin() + static_cast<std::ptrdiff_t>(o_l_off[os]),
-                o_lval.begin() + static_cast<std::ptrdiff_t>(o_l_off[os + 1]),
-                lval_.begin() + static_cast<std::ptrdiff_t>(l_off_[s]));
+      cb_[s] = std::move(o_cb[os]);
+      std::copy(o_lval.begin() + static_cast<std::ptrdiff_t>(o.l_off[os]),
+                o_lval.begin() + static_cast<std::ptrdiff_t>(o.l_off[os + 1]),
+                lval_.begin() + static_cast<std::ptrdiff_t>(sym_.l_off[s]));
       for (int t = 0; t < p; ++t) d_[f + t] = o_d[of + t];
     } else {
       recomputed += p;
@@ -340,10 +330,10 @@ template <int K>
 void SupernodalLdlt::solve_interleaved(double* X) const {
   const int ns = supernodes();
   for (int s = 0; s < ns; ++s) {  // L y = b
-    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
-    const int* R = rs_idx_.data() + rs_ptr_[s];
-    const double* L = lval_.data() + l_off_[s];
+    const int f = sym_.sn_first[s], p = sym_.sn_first[s + 1] - f;
+    const int m = sym_.rs_ptr[s + 1] - sym_.rs_ptr[s];
+    const int* R = sym_.rs_idx.data() + sym_.rs_ptr[s];
+    const double* L = lval_.data() + sym_.l_off[s];
     for (int t = 0; t < p; ++t) {
       double xt[K];
       for (int c = 0; c < K; ++c) xt[c] = X[K * (f + t) + c];
@@ -357,10 +347,10 @@ void SupernodalLdlt::solve_interleaved(double* X) const {
   for (int i = 0; i < n_; ++i)
     for (int c = 0; c < K; ++c) X[K * i + c] /= d_[i];
   for (int s = ns - 1; s >= 0; --s) {  // L^T x = y
-    const int f = sn_first_[s], p = sn_first_[s + 1] - f;
-    const int m = rs_ptr_[s + 1] - rs_ptr_[s];
-    const int* R = rs_idx_.data() + rs_ptr_[s];
-    const double* L = lval_.data() + l_off_[s];
+    const int f = sym_.sn_first[s], p = sym_.sn_first[s + 1] - f;
+    const int m = sym_.rs_ptr[s + 1] - sym_.rs_ptr[s];
+    const int* R = sym_.rs_idx.data() + sym_.rs_ptr[s];
+    const double* L = lval_.data() + sym_.l_off[s];
     for (int t = p - 1; t >= 0; --t) {
       const double* Lt = L + static_cast<std::size_t>(t) * m;
       double* y = X + static_cast<std::size_t>(K) * (f + t);
@@ -380,11 +370,5 @@ void SupernodalLdlt::solve(double* X) const { solve_interleaved<1>(X); }
 void SupernodalLdlt::solve3(double* X) const { solve_interleaved<3>(X); }
 
 void SupernodalLdlt::solve2(double* X) const { solve_interleaved<2>(X); }
-
-long SupernodalLdlt::contribution_doubles() const {
-  long n = 0;
-  for (const Front& fr : fronts_) n += static_cast<long>(fr.size);
-  return n;
-}
 
 }  // namespace tv::mech

@@ -54,17 +54,16 @@ class SupernodalLdlt {
   int rows() const { return n_; }
   // Entries of L strictly below the diagonal (as Eigen's SimplicialLDLT counts them).
   long nonzeros() const { return nnz_l_; }
-  int supernodes() const { return static_cast<int>(sn_first_.size()) - 1; }
-  // Doubles held by the contribution blocks kept for the partial re-factorisation.
-  long contribution_doubles() const;
+  int supernodes() const { return static_cast<int>(sym_.sn_first.size()) - 1; }
 
  private:
-  struct Front {
-    // (m - p) x (m - p), column-major, lower triangle: the update to the parent (its upper
-    // triangle is never written or read, so the array is not zeroed)
-    std::unique_ptr<double[]> cb;
-    std::size_t size = 0;
-    const double* data() const { return cb.get(); }
+  // The symbolic analysis (analyse()): what a partial refactorisation compares the old with.
+  struct Symbolic {
+    std::vector<int> sn_first;         // supernode s has columns [sn_first[s], sn_first[s+1])
+    std::vector<int> sn_of_col;        // column -> supernode
+    std::vector<int> rs_ptr, rs_idx;   // each supernode's rows: its columns, then the rows below
+    std::vector<int> ch_ptr, ch_idx;   // children, increasing
+    std::vector<std::size_t> l_off;    // where each supernode's block of L starts in lval_
   };
   bool factor_front(int s, const Sparse& lower);
   template <int K>
@@ -75,18 +74,14 @@ class SupernodalLdlt {
   long nnz_l_ = 0;
   bool ok_ = false, valid_ = false;
   bool lower_of_analysis_ = false;  // lower_ is the matrix analyse() was given (factorize() takes it)
-  // symbolic
-  std::vector<int> sn_first_;            // supernode s has columns [sn_first_[s], sn_first_[s+1])
-  std::vector<int> sn_of_col_;           // column -> supernode
-  std::vector<int> rs_ptr_, rs_idx_;     // each supernode's rows: its columns, then the rows below
-  std::vector<int> sn_parent_;           // -1 at a root
-  std::vector<int> ch_ptr_, ch_idx_;     // children, increasing
+  Symbolic sym_;
   // numeric
-  Sparse lower_;                         // the factorised matrix's lower triangle
-  std::vector<Front> fronts_;
+  Sparse lower_;  // the factorised matrix's lower triangle
+  // each supernode's contribution block: (m - p) x (m - p), column-major, lower triangle, the
+  // update to its parent (the upper triangle is never written or read, so it is not zeroed)
+  std::vector<std::unique_ptr<double[]>> cb_;
   // each supernode's block of L (m x p, column-major: unit lower triangle + the rows below) at
-  // l_off_[s], one array for all (the solves walk it in order)
-  std::vector<std::size_t> l_off_;
+  // sym_.l_off[s], one array for all (the solves walk it in order)
   std::vector<double> lval_;
   Eigen::VectorXd d_;
   // workspace
