@@ -560,34 +560,34 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
   for (int j : pinned_cells_) rhs_.row(j).setZero();
   // the three coordinates: one pass for all three on one thread; on two, x and y in one pass
   // beside z; on more, one column each (each column's solve is the same operations whatever
-  // the grouping, so the same bits)
+  // the grouping, so the same bits). Columns [c0, c0 + k) of the right-hand side go into
+  // interleaved_ in elimination order, and back into sol_p_.
   sol_.resize(nc, 3);
   sol_p_.resize(nc, 3);
+  auto interleave = [&](int c0, int k) {
+    interleaved_.resize(static_cast<std::size_t>(k) * nc);
+    for (int j = 0; j < nc; ++j)
+      for (int c = 0; c < k; ++c) interleaved_[static_cast<std::size_t>(k) * pos_[j] + c] = rhs_(j, c0 + c);
+  };
+  auto deinterleave = [&](int c0, int k) {
+    for (int q = 0; q < nc; ++q)
+      for (int c = 0; c < k; ++c) sol_p_(q, c0 + c) = interleaved_[static_cast<std::size_t>(k) * q + c];
+  };
 #ifdef TV_HAVE_TBB
   if (threads_ == 2) {
-    interleaved_.resize(2 * static_cast<std::size_t>(nc));
-    for (int j = 0; j < nc; ++j) {
-      interleaved_[2 * static_cast<std::size_t>(pos_[j])] = rhs_(j, 0);
-      interleaved_[2 * static_cast<std::size_t>(pos_[j]) + 1] = rhs_(j, 1);
-      sol_p_(pos_[j], 2) = rhs_(j, 2);
-    }
+    interleave(0, 2);
+    for (int j = 0; j < nc; ++j) sol_p_(pos_[j], 2) = rhs_(j, 2);
     tbb::parallel_invoke([&] { ldlt_->solve2(interleaved_.data()); }, [&] { ldlt_->solve(sol_p_.col(2).data()); });
-    for (int q = 0; q < nc; ++q) {
-      sol_p_(q, 0) = interleaved_[2 * static_cast<std::size_t>(q)];
-      sol_p_(q, 1) = interleaved_[2 * static_cast<std::size_t>(q) + 1];
-    }
+    deinterleave(0, 2);
   } else if (threads_ > 2) {
     for (int j = 0; j < nc; ++j) sol_p_.row(pos_[j]) = rhs_.row(j);
     tbb::parallel_for(0, 3, [&](int k) { ldlt_->solve(sol_p_.col(k).data()); });
   } else
 #endif
   {
-    interleaved_.resize(3 * static_cast<std::size_t>(nc));
-    for (int j = 0; j < nc; ++j)
-      for (int k = 0; k < 3; ++k) interleaved_[3 * static_cast<std::size_t>(pos_[j]) + k] = rhs_(j, k);
+    interleave(0, 3);
     ldlt_->solve3(interleaved_.data());
-    for (int q = 0; q < nc; ++q)
-      for (int k = 0; k < 3; ++k) sol_p_(q, k) = interleaved_[3 * static_cast<std::size_t>(q) + k];
+    deinterleave(0, 3);
   }
   for (int j = 0; j < nc; ++j) sol_.row(j) = sol_p_.row(pos_[j]);
   V = Fp_;
