@@ -419,6 +419,17 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   std::vector<int> pos(nc), old_pos_of;
   bool fresh = !have_ids || pos_ids_.empty() || next_fresh_;
   if (!fresh) fresh = !kept_order(ids_, parents_, pos_ids_, pos, old_pos_of);
+  // positions between the last matrix Sp_ and this one (kept order only)
+  std::vector<int> old_of_new, new_of_old;
+  if (!fresh) {
+    old_of_new.assign(nc, -1);
+    new_of_old.assign(pos_ids_.size(), -1);  // old positions: those of pos_ids_
+    for (int j = 0; j < nc; ++j)
+      if (old_pos_of[j] >= 0) {
+        old_of_new[pos[j]] = old_pos_of[j];
+        new_of_old[old_pos_of[j]] = pos[j];
+      }
+  }
   Eigen::SparseMatrix<double> Sp(nc, nc);
   if (fresh) {
     const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
@@ -436,14 +447,11 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
                  static_cast<int>(pos_.size()) == n_old && old_pinned.size() == pinned_cells_.size();
     for (std::size_t k = 0; reuse && k < old_pinned.size(); ++k)
       reuse = old_pos_of[pinned_cells_[k]] >= 0 && old_pos_of[pinned_cells_[k]] == pos_[old_pinned[k]];
-    std::vector<int> old_cell_at, new_of_old;
+    std::vector<int> old_cell_at;
     PreviousAssembly prev{&Sp_, &prev_cellv_ptr_, &prev_cellv_idx_, &prev_count_, &old_pos_of, &old_cell_at, &new_of_old};
     if (reuse) {
       old_cell_at.assign(n_old, -1);
       for (int j = 0; j < n_old; ++j) old_cell_at[pos_[j]] = j;
-      new_of_old.assign(n_old, -1);
-      for (int j = 0; j < nc; ++j)
-        if (old_pos_of[j] >= 0) new_of_old[old_pos_of[j]] = pos[j];
     }
     Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_, reuse ? &prev : nullptr);
     Sp.swap(assembled);  // not Sp = ...: Eigen 3.4 copies a returned SparseMatrix on assignment
@@ -451,15 +459,7 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
   ++(!analyse ? counts_.numeric_only : fresh ? counts_.orderings : counts_.symbolic);
   long rows = -1;
-  if (!fresh && factor_valid_ && partial_refactorisation) {
-    std::vector<int> old_of_new(nc, -1), new_of_old(Sp_.rows(), -1);
-    for (int j = 0; j < nc; ++j)
-      if (old_pos_of[j] >= 0) {
-        old_of_new[pos[j]] = old_pos_of[j];
-        new_of_old[old_pos_of[j]] = pos[j];
-      }
-    rows = ldlt_->refactorize(Sp, analyse, old_of_new, new_of_old);
-  }
+  if (!fresh && factor_valid_ && partial_refactorisation) rows = ldlt_->refactorize(Sp, analyse, old_of_new, new_of_old);
   factor_valid_ = false;
   if (rows >= 0) {
     ++counts_.partial;
@@ -478,10 +478,12 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   Sp_.swap(Sp);  // not std::move: a copy in Eigen 3.4
   pos_ = std::move(pos);
   // what the next kept-order assembly may copy from (Sp_'s cells: their vertex lists and N_i)
-  assembled_for_ids_ = have_ids;
-  prev_cellv_ptr_ = op.cellv_ptr();
-  prev_cellv_idx_ = op.cellv_idx();
-  prev_count_ = op.vertex_cell_count();
+  assembled_for_ids_ = have_ids && partial_refactorisation;
+  if (assembled_for_ids_) {
+    prev_cellv_ptr_ = op.cellv_ptr();
+    prev_cellv_idx_ = op.cellv_idx();
+    prev_count_ = op.vertex_cell_count();
+  }
   pos_ids_.clear();
   if (have_ids) {
     pos_ids_.resize(nc);
@@ -523,8 +525,8 @@ void DirectFrictionSolver::restore_ordering(const std::string& text, const Frict
                        std::to_string(op.num_cells()));
   pos_ids_ = std::move(order);
   next_fresh_ = false;
-  factor_valid_ = false;
-  assembled_for_ids_ = false;  // Sp_ is in another order than the saved one  // the factor is in another order than the saved one: refactorise in full
+  factor_valid_ = false;        // the factor is in another order than the saved one: refactorise in full
+  assembled_for_ids_ = false;  // and Sp_ too
   topology_changed(op);   // every cell known: exactly the saved order
   fresh_fill_ = fill;
   next_fresh_ = nf == 1;
