@@ -145,8 +145,8 @@ struct Core {
   double span = 0;
   Eigen::VectorXd v0, v1, vdot;
   std::vector<double> s0, s1, sdot;
-  long weights_version = 0;
-  long linear_calls = 0, end_calls = 0;  // advance calls with geometry = "linear": interpolated, held fixed  // counts the changes of faces.s within a call (the products' weights)
+  long weights_version = 0;  // counts the changes of faces.s within a call (the products' weights)
+  long linear_calls = 0, end_calls = 0;  // advance calls with geometry = "linear": interpolated, held fixed
   // faces.s = s(tau) and v = v(tau) (linear only).
   void geometry_at(double tau, Eigen::VectorXd& v) {
     const double w = tau >= span ? 1.0 : tau / span, u = 1.0 - w;

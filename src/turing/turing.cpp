@@ -431,21 +431,20 @@ Stats Turing::advance(Tissue& t, const Geometry& g, double duration, const Start
     }
   }
   if (I.p.geometry == GeometryInTime::Linear) ++(I.linear ? I.linear_calls : I.end_calls);
-  try {
-    I.integrator->advance(t, g, duration, I.p.step(), st);
-  } catch (...) {
+  auto end_geometry = [&I] {  // the end geometry's areas, as sync_geometry left them, after or on a throw
     if (I.linear) {
-      I.faces.s = I.s1;  // the end geometry's areas, as sync_geometry left them
+      I.faces.s = I.s1;
       ++I.weights_version;
     }
     I.linear = false;
+  };
+  try {
+    I.integrator->advance(t, g, duration, I.p.step(), st);
+  } catch (...) {
+    end_geometry();
     throw;
   }
-  if (I.linear) {
-    I.faces.s = I.s1;
-    ++I.weights_version;
-  }
-  I.linear = false;
+  end_geometry();
   return st;
 }
 
