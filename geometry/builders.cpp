@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <cstring>
 #include <iterator>
 #include <map>
@@ -348,7 +349,7 @@ std::vector<std::vector<int>> sheet_polygons(const Voronoi2& V, int n, double& t
 }
 }  // namespace
 
-PolyTissue build_sheet(int n, std::uint64_t seed) {
+PolyTissue build_sheet(int n, std::uint64_t seed, CellOrder order) {
   require_cells(n, 1, "sheet");
   Rng rng(rnd::stream(seed, "builder.sheet"));
   const double R = std::sqrt(n / M_PI);  // disc of area n: cells of area ~1 before scaling
@@ -371,6 +372,7 @@ PolyTissue build_sheet(int n, std::uint64_t seed) {
   PolyTissue t = extrude(polys, low, high);
   drop_unused_points(t);
   normalise_mean_volume(t);
+  if (order == CellOrder::Spatial) order_spatially(t);
   return t;
 }
 
@@ -715,7 +717,7 @@ SphereVoronoi sphere_voronoi(const std::vector<Vec3>& pts, KeptHull& hull) {
 
 }  // namespace
 
-PolyTissue build_vesicle(int n, std::uint64_t seed) {
+PolyTissue build_vesicle(int n, std::uint64_t seed, CellOrder order) {
   require_cells(n, 4, "vesicle");
   Rng rng(rnd::stream(seed, "builder.vesicle"));
   std::vector<Vec3> pts(n);
@@ -749,6 +751,7 @@ PolyTissue build_vesicle(int n, std::uint64_t seed) {
   }
   PolyTissue t = extrude(V.loops, low, high);
   normalise_mean_volume(t);
+  if (order == CellOrder::Spatial) order_spatially(t);
   return t;
 }
 
@@ -978,7 +981,7 @@ std::vector<std::vector<std::vector<int>>> merge_outer_faces(const std::vector<s
 
 }  // namespace
 
-PolyTissue build_aggregate(int n, std::uint64_t seed) {
+PolyTissue build_aggregate(int n, std::uint64_t seed, CellOrder order) {
   require_cells(n, 1, "aggregate");
   Rng rng(rnd::stream(seed, "builder.aggregate"));
   const double R = std::cbrt(3.0 * n / (4 * M_PI));  // ball of volume n: cells of volume ~1
@@ -1039,7 +1042,63 @@ PolyTissue build_aggregate(int n, std::uint64_t seed) {
   for (const auto& c : t.cells) t.kinds.emplace_back(c.size(), FaceKind::Unknown);
   drop_unused_points(t);
   normalise_mean_volume(t);
+  if (order == CellOrder::Spatial) order_spatially(t);
   return t;
+}
+
+// order_spatially (builders.h): cells along a space-filling (Morton, Z-order) curve through
+// their centroids and
+// the points in the order the cells' loops first use them, so that cells, faces and vertices
+// close in index are close in space: a pass over a range of faces then touches a compact patch
+// of vertices and cells (cache lines reused; two threads on two halves share only the halves'
+// border). The random Voronoi seeds of sheet, vesicle and aggregate otherwise number cells in
+// no spatial order (docs/performance.md, "Numbering"). Ties keep the old order.
+void order_spatially(PolyTissue& t) {
+  const std::size_t nc = t.cells.size();
+  if (nc < 2) return;
+  std::vector<Vec3> centre(nc, Vec3::Zero());
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (std::size_t j = 0; j < nc; ++j) {
+    int n = 0;
+    for (const auto& l : t.cells[j])
+      for (int v : l) {
+        centre[j] += t.points[v];
+        ++n;
+      }
+    centre[j] /= std::max(n, 1);  // corner-weighted: any interior point serves
+    lo = lo.cwiseMin(centre[j]);
+    hi = hi.cwiseMax(centre[j]);
+  }
+  const Vec3 span = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
+  std::vector<std::uint64_t> key(nc);
+  for (std::size_t j = 0; j < nc; ++j) {
+    std::uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto q = static_cast<std::uint64_t>(std::clamp((centre[j][a] - lo[a]) / span[a], 0.0, 1.0) * 1048575.0);
+      for (int b = 0; b < 20; ++b) k |= ((q >> b) & 1u) << (3 * b + a);
+    }
+    key[j] = k;
+  }
+  std::vector<int> order(nc);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
+  PolyTissue out;
+  out.cells.reserve(nc);
+  if (!t.kinds.empty()) out.kinds.reserve(nc);
+  std::vector<int> remap(t.points.size(), -1);
+  for (int j : order) {
+    for (auto& l : t.cells[j])
+      for (int& v : l) {
+        if (remap[v] < 0) {
+          remap[v] = static_cast<int>(out.points.size());
+          out.points.push_back(t.points[v]);
+        }
+        v = remap[v];
+      }
+    out.cells.push_back(std::move(t.cells[j]));
+    if (!t.kinds.empty()) out.kinds.push_back(std::move(t.kinds[j]));
+  }
+  t = std::move(out);
 }
 
 }  // namespace tv

@@ -305,9 +305,9 @@ TEST(Builders, SmallTissuesAreValid) {
 }
 
 TEST(Builders, DeterministicBySeed) {
-  using Builder = PolyTissue (*)(int, std::uint64_t);
+  using Builder = PolyTissue (*)(int, std::uint64_t, CellOrder);
   for (Builder b : {Builder(build_sheet), Builder(build_vesicle), Builder(build_aggregate)}) {
-    const PolyTissue x = b(30, 7), y = b(30, 7), z = b(30, 8);
+    const PolyTissue x = b(30, 7, CellOrder::Spatial), y = b(30, 7, CellOrder::Spatial), z = b(30, 8, CellOrder::Spatial);
     ASSERT_EQ(x.points.size(), y.points.size());
     for (std::size_t v = 0; v < x.points.size(); ++v) ASSERT_EQ(x.points[v], y.points[v]) << "point " << v;
     EXPECT_EQ(x.cells, y.cells);
@@ -353,14 +353,102 @@ std::uint64_t tissue_hash(const PolyTissue& t) {
 // builder must give the same bits. The expected hashes are those of the old builders: main
 // 22a1718's geometry/builders.cpp (vesicle: a CGAL Triangulation_3 hull rebuilt at each Lloyd
 // iteration), compiled alone and linked in place of the new one, hashed by this same function.
+// They number cells in the seeds' order (CellOrder::Seeds); the spatial order, the default since,
+// is checked against them below (Builders.SpatialOrderRenumbersOnly).
 // vesicle 500 runs the kept hull repaired by flips; vesicle 4 is the smallest (every vertex of
 // degree 3, where no flip is possible). The same 22a1718 binary's `generate`
 // OBJ files were also compared byte for byte (docs/builders.md).
 TEST(Builders, OutputMatchesOldBuilder) {
-  EXPECT_EQ(tissue_hash(build_vesicle(500, 2)), 0x7edaa28456a4a222ull);
-  EXPECT_EQ(tissue_hash(build_vesicle(4, 1)), 0x98ec2ab8a4494b70ull);
-  EXPECT_EQ(tissue_hash(build_sheet(200, 1)), 0x311fc9ee6a69f7d2ull);
-  EXPECT_EQ(tissue_hash(build_aggregate(150, 1)), 0xbb4c49c514ec10c7ull);
+  EXPECT_EQ(tissue_hash(build_vesicle(500, 2, CellOrder::Seeds)), 0x7edaa28456a4a222ull);
+  EXPECT_EQ(tissue_hash(build_vesicle(4, 1, CellOrder::Seeds)), 0x98ec2ab8a4494b70ull);
+  EXPECT_EQ(tissue_hash(build_sheet(200, 1, CellOrder::Seeds)), 0x311fc9ee6a69f7d2ull);
+  EXPECT_EQ(tissue_hash(build_aggregate(150, 1, CellOrder::Seeds)), 0xbb4c49c514ec10c7ull);
+}
+
+namespace {
+
+// A tissue's cells as numbering-free keys: each face as its loop of point coordinates rotated to
+// start at its smallest (bitwise) point, with its kind; the faces of a cell and then the cells
+// sorted. Two tissues with the same key differ only by the numbering of cells and points.
+using FaceKey = std::pair<int, std::vector<std::array<double, 3>>>;
+std::vector<std::vector<FaceKey>> numbering_free(const PolyTissue& t) {
+  std::vector<std::vector<FaceKey>> cells;
+  for (std::size_t c = 0; c < t.cells.size(); ++c) {
+    std::vector<FaceKey> faces;
+    for (std::size_t f = 0; f < t.cells[c].size(); ++f) {
+      std::vector<std::array<double, 3>> loop;
+      for (int v : t.cells[c][f]) loop.push_back({t.points[v].x(), t.points[v].y(), t.points[v].z()});
+      std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
+      faces.emplace_back(t.kinds.empty() ? -1 : static_cast<int>(t.kinds[c][f]), std::move(loop));
+    }
+    std::sort(faces.begin(), faces.end());
+    cells.push_back(std::move(faces));
+  }
+  std::sort(cells.begin(), cells.end());
+  return cells;
+}
+
+// The share of cells with a point that a cell of the other half of the cell order (cells
+// [0, n/2) and [n/2, n)) also has: what two threads on the two halves of the faces share.
+double cells_across_halves(const PolyTissue& t) {
+  const std::size_t n = t.cells.size();
+  std::vector<int> seen(t.points.size(), 0);  // bit 1: first half, bit 2: second half
+  for (std::size_t c = 0; c < n; ++c)
+    for (const auto& l : t.cells[c])
+      for (int v : l) seen[v] |= c < n / 2 ? 1 : 2;
+  int across = 0;
+  for (const auto& cell : t.cells) {
+    bool a = false;
+    for (const auto& l : cell)
+      for (int v : l) a = a || seen[v] == 3;
+    across += a;
+  }
+  return static_cast<double>(across) / static_cast<double>(n);
+}
+
+}  // namespace
+
+// The spatial order is a renumbering of the seeds' order (the same cells, faces, kinds and point
+// coordinates, bit for bit), and a spatial one. Its first split is the plane through the middle
+// of the centroids' bounding box (the Morton key's top bit), so the cells that share a point with
+// the other half are those beside that plane's cut, one layer on each side: a cut through a
+// vesicle's shell of n cells (area 4 pi R^2 = n a^2) crosses ~2 pi R / a = sqrt(pi n) cells per
+// side, through an aggregate's ball of n cells (volume n a^3) ~pi R^2 / a^2 = pi (3 n / 4 pi)^(2/3),
+// through a sheet's disc ~2 R / a = 2 sqrt(n / pi). The bound is twice the two layers' share of the
+// cells: the halves split the curve by count, so they follow the plane only roughly, and cells
+// touching the other side at a single vertex count too (measured 1.15, 1.13 and 1.7 times the
+// estimate for vesicle, aggregate and sheet at n = 500). In the seeds' order almost every cell is
+// beside a cell of the other half (random halves), so the test can fail.
+TEST(Builders, SpatialOrderRenumbersOnly) {
+  struct Case {
+    const char* name;
+    PolyTissue seeds, spatial;
+    double cut_cells;
+  };
+  const int n = 500;
+  const double pi = std::acos(-1.0);
+  const Case cases[] = {
+      {"vesicle", build_vesicle(n, 2, CellOrder::Seeds), build_vesicle(n, 2), std::sqrt(pi * n)},
+      {"aggregate", build_aggregate(n, 2, CellOrder::Seeds), build_aggregate(n, 2),
+       pi * std::pow(3.0 * n / (4 * pi), 2.0 / 3.0)},
+      {"sheet", build_sheet(n, 2, CellOrder::Seeds), build_sheet(n, 2), 2 * std::sqrt(n / pi)},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    ASSERT_EQ(c.spatial.cells.size(), c.seeds.cells.size());
+    ASSERT_EQ(c.spatial.points.size(), c.seeds.points.size());
+    EXPECT_TRUE(numbering_free(c.spatial) == numbering_free(c.seeds)) << "not a renumbering";
+    const double n_cells = static_cast<double>(c.spatial.cells.size());
+    const double bound = 2 * 2 * c.cut_cells / n_cells;
+    const double spatial = cells_across_halves(c.spatial), seeds = cells_across_halves(c.seeds);
+    std::cout << "[ info ] " << c.name << ": cells beside the other half " << spatial << " (bound " << bound
+              << "), seeds' order " << seeds << "\n";
+    EXPECT_LT(spatial, bound);
+    EXPECT_GT(seeds, 0.5);
+    PolyTissue again = c.seeds;
+    order_spatially(again);
+    EXPECT_EQ(tissue_hash(again), tissue_hash(c.spatial));
+  }
 }
 
 TEST(Builders, ObjRoundTrip) {

@@ -93,14 +93,14 @@ double max_corr(const Tissue& tissue, std::uint64_t seed, const char* shared, st
 // bound (sheet and vesicle; the aggregate's builder consumes its stream so that the old shared
 // start happened to be uncorrelated there: measured 0.10 at N = 400).
 void check_uncorrelated(const Tissue& tissue, std::uint64_t seed, const std::string& kind,
-                        const std::string& what) {
+                        const std::string& what, bool can_fail) {
   const double bound = 4.0 / std::sqrt(static_cast<double>(tissue.num_cells()));
   std::string name, shared_name;
   const double now = max_corr(tissue, seed, nullptr, name);
   const std::string builder = "builder." + kind;
   const double before = max_corr(tissue, seed, builder.c_str(), shared_name);
   EXPECT_LT(now, bound) << what << ": " << name << " with N = " << tissue.num_cells() << " cells";
-  if (kind != "aggregate") {
+  if (can_fail && kind != "aggregate") {
     EXPECT_GT(before, bound) << what << ": the shared-stream start should be correlated (" << shared_name
                              << ")";
   }
@@ -109,7 +109,7 @@ void check_uncorrelated(const Tissue& tissue, std::uint64_t seed, const std::str
             << shared_name << "]\n";
 }
 
-using Builder = PolyTissue (*)(int, std::uint64_t);
+using Builder = PolyTissue (*)(int, std::uint64_t, CellOrder);
 struct Kind {
   const char* name;
   Builder build;
@@ -117,32 +117,41 @@ struct Kind {
 const Kind kKinds[] = {{"sheet", build_sheet}, {"vesicle", build_vesicle}, {"aggregate", build_aggregate}};
 constexpr std::uint64_t kSeed = 1;
 
-// Built once for both tests (the builders are the expensive part).
-const Tissue& built(int k) {
+// Built once for both tests (the builders are the expensive part), numbered in both orders:
+// the shared-stream start was a smooth function of position in the seeds' order (the contrast
+// that shows the test can fail); the builders' default order is spatial.
+const CellOrder kOrders[] = {CellOrder::Seeds, CellOrder::Spatial};
+const char* order_name(int o) { return o == 0 ? "" : " (spatial order)"; }
+const Tissue& built(int k, int o) {
   static std::vector<Tissue> cache;
   if (cache.empty())
-    for (const Kind& kind : kKinds) cache.push_back(Tissue::from_polys(kind.build(kCells, kSeed)));
-  return cache[k];
+    for (const CellOrder order : kOrders)
+      for (const Kind& kind : kKinds) cache.push_back(Tissue::from_polys(kind.build(kCells, kSeed, order)));
+  return cache[static_cast<std::size_t>(o) * 3 + k];
 }
 
 }  // namespace
 
 // The builder and the chemistry start take the same run.seed; their streams are unrelated.
 TEST(RandomStreams, InitialConcentrationsAreUncorrelatedWithBuiltPositions) {
-  for (int k = 0; k < 3; ++k) check_uncorrelated(built(k), kSeed, kKinds[k].name, kKinds[k].name);
+  for (int o = 0; o < 2; ++o)
+    for (int k = 0; k < 3; ++k)
+      check_uncorrelated(built(k, o), kSeed, kKinds[k].name, kKinds[k].name + std::string(order_name(o)), o == 0);
 }
 
 // A mesh the builder made with seed S, exported and imported back, then started with run.seed = S.
 TEST(RandomStreams, InitialConcentrationsAreUncorrelatedOnAnImportedBuiltMesh) {
   const fs::path dir = fs::temp_directory_path() / ("tv_test_random_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  for (int k = 0; k < 3; ++k) {
-    const std::string path = (dir / (std::string(kKinds[k].name) + ".obj")).string();
-    export_obj(path, built(k).topo, built(k).X);
-    const Tissue imported = Tissue::from_polys(import_tissue(path), path);
-    ASSERT_EQ(imported.num_cells(), built(k).num_cells());
-    check_uncorrelated(imported, kSeed, kKinds[k].name, std::string("imported ") + kKinds[k].name);
-  }
+  for (int o = 0; o < 2; ++o)
+    for (int k = 0; k < 3; ++k) {
+      const std::string path = (dir / (std::string(kKinds[k].name) + std::to_string(o) + ".obj")).string();
+      export_obj(path, built(k, o).topo, built(k, o).X);
+      const Tissue imported = Tissue::from_polys(import_tissue(path), path);
+      ASSERT_EQ(imported.num_cells(), built(k, o).num_cells());
+      check_uncorrelated(imported, kSeed, kKinds[k].name,
+                         std::string("imported ") + kKinds[k].name + order_name(o), o == 0);
+    }
   fs::remove_all(dir);
 }
 

@@ -722,7 +722,10 @@ TEST(TopologyMatrix, EveryMeshInMeshes) {
 // `deferred`: in one pass, a short edge whose cells an earlier I->H of the same pass changed waits
 // (its compiled loops are stale) and is done by the next pass.
 TEST(TopologyMatrix, DeferredInAPassThenDone) {
-  const Tissue t0 = Tissue::from_polys(build_aggregate(60, 3));  // (the sanitizer build too: found early)
+  // (the sanitizer build too: found early). The seeds' numbering: the pass order (by edge index)
+  // decides which pair is found first, and this test was built around that pair: in the spatial
+  // order the first pair found needs two passes, and then a veto (ih_caps_share_face) keeps it
+  const Tissue t0 = Tissue::from_polys(build_aggregate(60, 3, CellOrder::Seeds));
   const Compiled& c = t0.topo;
   const tp::ReconnectionParams rp = checked();
   auto shrink = [](Tissue& t, int a, int b) {
