@@ -19,19 +19,16 @@ struct Geometry {
   Eigen::VectorXd cell_area;      // #C, surface s_j
   Eigen::Matrix3Xd cell_centroid; // 3 x #C, volume centroid
 
-  // Sizes every array for nf faces and nc cells; allocates only when a size changes.
+  // Sizes every array for nf faces and nc cells; allocates only when a size changes. Each array
+  // on its own: GeometryCache::adopt_by_swap exchanges some arrays and not others.
   void resize(int nf, int nc) {
-    if (face_centre.cols() != nf) {
-      face_centre.resize(3, nf);
-      face_vector.resize(3, nf);
-      face_area.resize(nf);
-      face_volume.resize(nf);
-    }
-    if (cell_volume.size() != nc) {
-      cell_volume.resize(nc);
-      cell_area.resize(nc);
-      cell_centroid.resize(3, nc);
-    }
+    if (face_centre.cols() != nf) face_centre.resize(3, nf);
+    if (face_vector.cols() != nf) face_vector.resize(3, nf);
+    if (face_area.size() != nf) face_area.resize(nf);
+    if (face_volume.size() != nf) face_volume.resize(nf);
+    if (cell_volume.size() != nc) cell_volume.resize(nc);
+    if (cell_area.size() != nc) cell_area.resize(nc);
+    if (cell_centroid.cols() != nc) cell_centroid.resize(3, nc);
   }
 };
 

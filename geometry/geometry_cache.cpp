@@ -72,4 +72,25 @@ void GeometryCache::adopt(const Compiled& c, std::uint64_t topology_version, con
   ++adopted_;
 }
 
+void GeometryCache::adopt_by_swap(const Compiled& c, std::uint64_t topology_version, Positions& X_at, Geometry& g,
+                                  unsigned what) {
+  what = geometry_closure(what) & (kFaceGeometry | kCellGeometry);
+  if (!what) return;
+  g_.face_centre.swap(g.face_centre);
+  g_.face_vector.swap(g.face_vector);
+  g_.face_area.swap(g.face_area);
+  g_.face_volume.swap(g.face_volume);
+  if (what & kCellGeometry) {
+    g_.cell_volume.swap(g.cell_volume);
+    g_.cell_area.swap(g.cell_area);
+  }
+  g_.resize(c.num_faces, c.num_cells);  // the arrays not taken (their values are not claimed below)
+  have_ = what;
+  version_ = topology_version;
+  faces_ = c.num_faces;
+  cells_ = c.num_cells;
+  X_.swap(X_at);
+  ++adopted_;
+}
+
 }  // namespace tv

@@ -44,6 +44,12 @@ class GeometryCache {
   // state. Copies what it takes, so g stays the caller's.
   void adopt(const Compiled& c, std::uint64_t topology_version, const Positions& X, const Geometry& g,
              unsigned what);
+  // adopt() without copying: g's face arrays (and cell volumes and areas, for kCellGeometry) are
+  // exchanged with the stored ones, so g is left holding stale values for the caller to
+  // overwrite, and X_at, a copy of X the caller made (on its threads: Mechanics::advance), is
+  // exchanged with the stored positions. Taken even when the cache already holds that state.
+  void adopt_by_swap(const Compiled& c, std::uint64_t topology_version, Positions& X_at, Geometry& g,
+                     unsigned what);
   // Adoptions that were taken (tests, bench).
   long adopted() const { return adopted_; }
   // Forgets the stored geometry (the next get() runs a pass).

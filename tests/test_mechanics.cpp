@@ -839,6 +839,40 @@ TEST(Mechanics, GeometryCacheAdoptsTheEndStatesForwardPass) {
     expect_equal_to_a_pass(t, integrator);
     EXPECT_EQ(t.geometry_cache.passes(), passes) << integrator;  // served from the adopted geometry
   }
+  {
+    // The hand-over exchanges arrays (GeometryCache::adopt_by_swap): the mechanics' own scratch
+    // is then the cache's old arrays, stale and, after a division, of the old sizes. Calls after
+    // calls, a division between them, on one and two threads: each call's cache is a pass's
+    // geometry, and the centroids (not handed over) are computed at the right sizes.
+    for (const int threads : {1, 2}) {
+      Tissue t = perturbed_block(3, 3, 2, 0.05, 17);
+      random_veq(t, 4);
+      Params p;
+      p.dt = 0.01;
+      p.error_every = 0;
+      p.threads = threads;
+      Mechanics m(p);
+      topo::DivisionParams dp;
+      for (int call = 0; call < 4; ++call) {
+        if (call == 2) {
+          topo::OpStats s;
+          ASSERT_TRUE(topo::divide_cell(t, 4, 0.0, dp, s));
+          m.topology_changed(t);
+        }
+        m.advance(t, 0.02);
+        const std::string what = "threads " + std::to_string(threads) + ", call " + std::to_string(call);
+        EXPECT_EQ(t.geometry_cache.adopted(), call + 1) << what;
+        const long passes = t.geometry_cache.passes();
+        expect_equal_to_a_pass(t, what);
+        EXPECT_EQ(t.geometry_cache.passes(), passes) << what;
+      }
+      Geometry ref;
+      compute_geometry(t.topo, t.X, ref);
+      const Geometry& all = t.geometry(kAllGeometry);
+      ASSERT_EQ(all.cell_centroid.cols(), t.num_cells());
+      EXPECT_TRUE((all.cell_centroid.array() == ref.cell_centroid.array()).all()) << "threads " << threads;
+    }
+  }
   Tissue t = perturbed_block(3, 3, 2, 0.05, 17);
   random_veq(t, 4);
   Params p;

@@ -303,7 +303,7 @@ void EnergyModel::topology_changed(const Compiled& c) {
 
 void EnergyModel::note_pass(const Geometry& g, const Compiled& c, const Positions& X) const {
   pass_g_ = &g;
-  pass_X_ = X;
+  copy_columns(pass_X_, X, threads_);
   pass_nf_ = c.num_faces;
   pass_nc_ = c.num_cells;
   pass_nfv_ = c.face_vtx.size();
@@ -311,7 +311,7 @@ void EnergyModel::note_pass(const Geometry& g, const Compiled& c, const Position
 
 bool EnergyModel::geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const {
   return pass_g_ == &g && pass_nf_ == c.num_faces && pass_nc_ == c.num_cells && pass_nfv_ == c.face_vtx.size() &&
-         same_bits(pass_X_, X);
+         same_bits_columns(pass_X_, X, threads_);
 }
 
 double EnergyModel::energy(const Compiled& c, const Positions& X, const std::vector<double>& v_eq,

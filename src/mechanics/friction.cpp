@@ -77,18 +77,24 @@ void FrictionOperator::apply(const Eigen::Matrix3Xd& V, Eigen::Matrix3Xd& Y) con
   for (int i = 0; i < nv_; ++i) Y.col(i) = (eta_c_ * count_[i]) * (V.col(i) - Y.col(i));
 }
 
-void FrictionOperator::fix_gauge(Eigen::Matrix3Xd& V) const {
+void FrictionOperator::fix_gauge(Eigen::Matrix3Xd& V, int threads) const {
   std::vector<Eigen::Vector3d> s(ncomp_, Eigen::Vector3d::Zero());
   for (int i = 0; i < nv_; ++i) s[comp_[i]] += count_[i] * V.col(i);
   for (int k = 0; k < ncomp_; ++k) s[k] /= comp_weight_[k];
-  for (int i = 0; i < nv_; ++i) V.col(i) -= s[comp_[i]];
+  parallel_range(nv_, threads, [&](int i0, int i1) {
+    for (int i = i0; i < i1; ++i) V.col(i) -= s[comp_[i]];
+  });
 }
 
-void FrictionOperator::project_force(Eigen::Matrix3Xd& F) const {
+void FrictionOperator::project_force(const Eigen::Matrix3Xd& F, double scale, Eigen::Matrix3Xd& out,
+                                     int threads) const {
   std::vector<Eigen::Vector3d> s(ncomp_, Eigen::Vector3d::Zero());
   for (int i = 0; i < nv_; ++i) s[comp_[i]] += F.col(i);
   for (int k = 0; k < ncomp_; ++k) s[k] /= comp_size_[k];
-  for (int i = 0; i < nv_; ++i) F.col(i) -= s[comp_[i]];
+  if (&out != &F) out.resize(3, nv_);
+  parallel_range(nv_, threads, [&](int i0, int i1) {
+    for (int i = i0; i < i1; ++i) out.col(i) = (F.col(i) - s[comp_[i]]) * scale;
+  });
 }
 
 Eigen::SparseMatrix<double> FrictionOperator::assemble() const {
@@ -411,6 +417,7 @@ DirectFrictionSolver::~DirectFrictionSolver() = default;
 
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
+  vertex_cells_valid_ = false;
   std::vector<int> old_pinned;
   old_pinned.swap(pinned_cells_);
   pinned_cells_ = pinned_cells(op);
@@ -504,6 +511,7 @@ std::string DirectFrictionSolver::ordering_state() const {
 }
 
 void DirectFrictionSolver::restore_ordering(const std::string& text, const FrictionOperator& op) {
+  vertex_cells_valid_ = false;
   const std::string key = "checkpoint state mechanics.friction_order";
   std::istringstream in(text);
   std::string ff;
@@ -548,9 +556,7 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
   const auto& idx = op.cellv_idx();
   const auto& N = op.vertex_cell_count();
   const double inv_eta = 1.0 / op.eta_c();
-  Fp_ = F;
-  op.project_force(Fp_);
-  for (int i = 0; i < nv; ++i) Fp_.col(i) *= inv_eta;  // F / eta_c
+  op.project_force(F, inv_eta, Fp_, threads_);  // projected, / eta_c
   rhs_.resize(nc, 3);
   parallel_range(nc, threads_, [&](int j0, int j1) {
     for (int j = j0; j < j1; ++j) {
@@ -591,14 +597,30 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
     ldlt_->solve3(interleaved_.data());
     deinterleave(0, 3);
   }
-  for (int j = 0; j < nc; ++j) sol_.row(j) = sol_p_.row(pos_[j]);
-  V = Fp_;
-  for (int j = 0; j < nc; ++j) {
-    const Eigen::Vector3d u = sol_.row(j).transpose();
-    for (int p = ptr[j]; p < ptr[j + 1]; ++p) V.col(idx[p]) += u;
+  // rdot_i = (F_i / eta_c + sum of u_j over the cells j at i, in increasing j) / N_i
+  if (threads_ > 1) {  // gathered per vertex (the scatter's order of sums, so the same bits)
+    if (!vertex_cells_valid_) {
+      vertex_cells(op, vptr_, vcell_);
+      vertex_cells_valid_ = true;
+    }
+    V.resize(3, nv);
+    parallel_range(nv, threads_, [&](int i0, int i1) {
+      for (int i = i0; i < i1; ++i) {
+        Eigen::Vector3d s = Fp_.col(i);
+        for (int q = vptr_[i]; q < vptr_[i + 1]; ++q) s += sol_p_.row(pos_[vcell_[q]]).transpose();
+        V.col(i) = s / N[i];
+      }
+    });
+  } else {
+    for (int j = 0; j < nc; ++j) sol_.row(j) = sol_p_.row(pos_[j]);
+    V = Fp_;
+    for (int j = 0; j < nc; ++j) {
+      const Eigen::Vector3d u = sol_.row(j).transpose();
+      for (int p = ptr[j]; p < ptr[j + 1]; ++p) V.col(idx[p]) += u;
+    }
+    for (int i = 0; i < nv; ++i) V.col(i) /= N[i];
   }
-  for (int i = 0; i < nv; ++i) V.col(i) /= N[i];
-  op.fix_gauge(V);
+  op.fix_gauge(V, threads_);
   return 1;
 }
 

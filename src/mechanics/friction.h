@@ -34,10 +34,13 @@ class FrictionOperator {
   void apply(const Eigen::Matrix3Xd& V, Eigen::Matrix3Xd& Y) const;
   // V_f for every vertex: mean over the cells at i of the cell's vertex-mean velocity.
   void neighbour_velocity(const Eigen::Matrix3Xd& V, Eigen::Matrix3Xd& Vf) const;
-  // Shifts V per component so that sum_i N_i V_i = 0 (the gauge above).
-  void fix_gauge(Eigen::Matrix3Xd& V) const;
+  // Shifts V per component so that sum_i N_i V_i = 0 (the gauge above). The sums are serial in
+  // vertex order and the shifts per vertex, so the bits do not depend on `threads`.
+  void fix_gauge(Eigen::Matrix3Xd& V, int threads = 1) const;
   // Subtracts from F its per-component (unweighted) mean, i.e. projects F onto the range of M.
-  void project_force(Eigen::Matrix3Xd& F) const;
+  void project_force(Eigen::Matrix3Xd& F) const { project_force(F, 1.0, F, 1); }
+  // out = (F - F's per-component mean) * scale (out may be F), as fix_gauge for the threads.
+  void project_force(const Eigen::Matrix3Xd& F, double scale, Eigen::Matrix3Xd& out, int threads) const;
   // One vertex per connected tissue (the first), pinned by the vertex-level solves.
   std::vector<int> pinned_vertices() const;
   // The assembled sparse M (scalar, n_V x n_V).
@@ -157,6 +160,10 @@ class DirectFrictionSolver final : public FrictionSolver {
   Eigen::MatrixXd rhs_, sol_, sol_p_;
   std::vector<double> interleaved_;  // the one-thread solve's three columns, interleaved
   Eigen::Matrix3Xd Fp_;
+  // vertex -> cells (increasing), for the threads' gather of the cell velocities; built at the
+  // first solve on more than one thread after a topology change
+  std::vector<int> vptr_, vcell_;
+  bool vertex_cells_valid_ = false;
 };
 
 // The textbook route, kept for comparison (bench) and as an independent check (tests): sparse

@@ -1,4 +1,5 @@
 #include "src/mechanics/integrators.h"
+#include "src/mechanics/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -44,11 +45,11 @@ class EulerIntegrator final : public Integrator {
     StepScratch& m = env.m;
     tv::Tissue& t = env.t;
     const double h = std::min(env.p.dt, remaining);
-    t.X = m.X0 + h * m.k1;
+    axpy_columns(t.X, m.X0, h, m.k1, env.model.threads());
     // The last step of a call whose end velocity will not be used: the energy (and m.g) only.
     const bool skip_velocity =
         env.may_skip_last_velocity && !(env.duration - (env.done + h) > env.end_tolerance);
-    m.k2 = m.k1;
+    copy_columns(m.k2, m.k1, env.model.threads());
     const double Un =
         skip_velocity ? env.model.energy(t.topo, t.X, t.state.v_eq, m.g) : env.velocity(t.X, m.k2);
     ++env.st.force_evaluations;

@@ -50,6 +50,7 @@ struct Mechanics::Impl {
   // next call's end velocity will probably not be used either, so the euler step may skip it.
   bool veq_moves = false;
   long solver_iterations = 0;
+  Positions adopt_X;  // the geometry cache's stamp, copied on the threads (adopt_by_swap)
 };
 
 Mechanics::Mechanics(const Params& p) : p_(p), impl_(std::make_unique<Impl>()) {
@@ -207,8 +208,15 @@ double Mechanics::evaluate_velocity(const tv::Tissue& t, const Positions& X, Eig
   Impl& m = *impl_;
   StepScratch& s = m.s;
   const double U = model_->energy_and_gradient(t.topo, X, t.state.v_eq, s.g, s.G);
-  s.F = -s.G;
-  if (!s.F.allFinite()) {
+  const int thr = model_->threads();
+  if (thr > 1) {
+    s.F.resize(3, s.G.cols());
+    parallel_range(static_cast<int>(s.G.cols()), thr,
+                   [&](int i0, int i1) { s.F.middleCols(i0, i1 - i0) = -s.G.middleCols(i0, i1 - i0); });
+  } else {
+    s.F = -s.G;
+  }
+  if (!all_finite_columns(s.F, thr)) {
     V.setConstant(3, X.cols(), std::numeric_limits<double>::quiet_NaN());
     return U;
   }
@@ -312,10 +320,11 @@ std::string cell_name(const tv::Tissue& t, int j) {
 std::string Mechanics::trial_problem(const tv::Tissue& t, const Positions& Xn, double Un, double Uold) const {
   const Compiled& c = t.topo;
   const StepScratch& m = impl_->s;
-  for (int i = 0; i < Xn.cols(); ++i)
-    if (!Xn.col(i).allFinite())
-      return "vertex " + std::to_string(i) + " of " + cell_name(t, cell_of_vertex(c, i)) +
-             " has a non-finite position";
+  if (!all_finite_columns(Xn, model_->threads()))
+    for (int i = 0; i < Xn.cols(); ++i)
+      if (!Xn.col(i).allFinite())
+        return "vertex " + std::to_string(i) + " of " + cell_name(t, cell_of_vertex(c, i)) +
+               " has a non-finite position";
   int worst = -1;
   double worst_ratio = INFINITY;
   for (int j = 0; j < c.num_cells; ++j) {
@@ -369,13 +378,13 @@ SimulationError Mechanics::step_failure(tv::Tissue& t, const std::string& what, 
 double Mechanics::start_state(const tv::Tissue& t, StepStats& st) {
   Impl& m = *impl_;
   const bool veq_same = m.cached_veq == t.state.v_eq;
-  if (m.cache_valid && m.cached_X.cols() == t.X.cols() && m.cached_X == t.X && veq_same) {
+  if (m.cache_valid && same_bits_columns(m.cached_X, t.X, model_->threads()) && veq_same) {
     m.veq_moves = false;
     if (!m.cached_has_V) {  // left out at the end of the last call: needed after all
       complete_cache(t);
       ++st.force_evaluations;
     }
-    m.s.k1 = m.cached_V;
+    copy_columns(m.s.k1, m.cached_V, model_->threads());
     return m.cached_U;
   }
   // v_eq changed since the last call ended (growth; not the first call): the end velocity of
@@ -448,7 +457,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   env.duration = duration;
   env.end_tolerance = eps;
   while (duration - done > eps) {
-    m.s.X0 = t.X;
+    copy_columns(m.s.X0, t.X, model_->threads());
     env.done = done;
     const double h = integrator_->step(env, duration - done, U);
     done += h;
@@ -473,19 +482,23 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   // The last forward pass is usually at the end state (euler: its energy check; rk: its last
   // stage): the faces and cells go to the tissue's geometry cache, so that the modules advancing
   // next (chemistry, growth) read them instead of running a pass of their own (same bits).
-  if (model_->geometry_is_of(m.s.g, t.topo, t.X))
-    t.geometry_cache.adopt(t.topo, t.topology_version, t.X, m.s.g, kFaceGeometry | kCellGeometry);
+  // Exchanged, not copied (a serial copy of arrays the threads wrote costs a two-thread step
+  // ~10 %, docs/performance.md "Numbering"): m.s.g is left stale, so the model forgets it.
+  if (model_->geometry_is_of(m.s.g, t.topo, t.X)) {
+    copy_columns(m.adopt_X, t.X, model_->threads());
+    t.geometry_cache.adopt_by_swap(t.topo, t.topology_version, m.adopt_X, m.s.g, kFaceGeometry | kCellGeometry);
+    model_->forget_pass();
+  }
   st.solver_iterations = m.solver_iterations - iterations_before;
   m.cache_valid = true;
-  m.cached_X = t.X;
+  const int thr = model_->threads();
+  copy_columns(m.cached_X, t.X, thr);
   m.cached_veq = t.state.v_eq;
   m.cached_U = U;
   m.cached_has_V = !env.velocity_skipped;
-  if (m.cached_has_V) m.cached_V = m.s.k1;
+  if (m.cached_has_V) copy_columns(m.cached_V, m.s.k1, thr);
   st.energy = U;
-  st.max_speed = !m.cached_has_V ? std::numeric_limits<double>::quiet_NaN()
-                 : m.s.k1.cols() ? m.s.k1.colwise().norm().maxCoeff()
-                                 : 0.0;
+  st.max_speed = !m.cached_has_V ? std::numeric_limits<double>::quiet_NaN() : max_column_norm(m.s.k1, thr);
   return st;
 }
 
