@@ -107,7 +107,7 @@ class TestApicalTension final : public EnergyTerm {
     return e;
   }
   double accumulate(const TermContext& ctx, GeometryAdjoint& adj) const override {
-    adj.uses_face_terms = true;
+    adj.use_face_terms();
     for (int f = 0; f < ctx.c.num_faces; ++f) {
       adj.d_face_area[f] += weight(f);
       adj.d_face_volume[f] += 0.3;
@@ -125,7 +125,7 @@ class TestLineTension final : public EnergyTerm {
     return e;
   }
   double accumulate(const TermContext& ctx, GeometryAdjoint& adj) const override {
-    adj.uses_vertex_terms = true;
+    adj.use_vertex_terms();
     for (int k = 0; k < ctx.c.num_edges(); ++k) {
       const Vec3 d = ctx.X.col(ctx.c.edge_a[k]) - ctx.X.col(ctx.c.edge_b[k]);
       adj.d_X.col(ctx.c.edge_a[k]) += 0.05 * d.normalized();
@@ -332,6 +332,45 @@ TEST(Mechanics, DirectSolveSatisfiesTheSystemInItsGauge) {
   FrictionOperator op2;
   op2.build(t2.topo, 0.25);
   EXPECT_EQ(op2.num_components(), 2);
+}
+
+// The connected tissues of the friction operator join cells through shared vertices, not only
+// through shared faces (FrictionOperator::build takes the faces' union-find first and falls back
+// to the vertices' when the faces leave more than one set): two cubes that touch at one corner
+// are one tissue (one gauge), two apart are two.
+TEST(Mechanics, FrictionComponentsJoinCellsTouchingAtAVertex) {
+  for (const double gap : {0.0, 1.0}) {
+    PolyTissue two = build_cube(1.0);
+    const PolyTissue other = build_cube(1.0);
+    auto corner = [](const PolyTissue& t, bool high) {  // the point with the largest / smallest x + y + z
+      int best = 0;
+      for (int v = 1; v < static_cast<int>(t.points.size()); ++v)
+        if (high ? t.points[v].sum() > t.points[best].sum() : t.points[v].sum() < t.points[best].sum()) best = v;
+      return best;
+    };
+    const Vec3 shift = two.points[corner(two, true)] - other.points[corner(other, false)] + Vec3::Constant(gap);
+    const int shared = corner(two, true), low = corner(other, false);
+    std::vector<int> id(other.points.size());
+    for (int v = 0; v < static_cast<int>(other.points.size()); ++v) {
+      if (gap == 0.0 && v == low) {
+        id[v] = shared;
+        continue;
+      }
+      id[v] = static_cast<int>(two.points.size());
+      two.points.push_back(other.points[v] + shift);
+    }
+    auto cell = other.cells[0];
+    for (auto& face : cell)
+      for (int& v : face) v = id[v];
+    two.cells.push_back(cell);
+    two.kinds.clear();
+    const Compiled c = compile_polys(two);
+    ASSERT_EQ(c.num_cells, 2);
+    ASSERT_EQ(c.num_vertices, gap == 0.0 ? 15 : 16);
+    FrictionOperator op;
+    op.build(c, 1.0);
+    EXPECT_EQ(op.num_components(), gap == 0.0 ? 1 : 2) << "gap " << gap;
+  }
 }
 
 // Both solvers give the same velocities. The iteration's residual r (mean |r_i| < E_th) bounds

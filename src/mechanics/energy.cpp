@@ -10,9 +10,8 @@ namespace tv::mech {
 void GeometryAdjoint::reset(const Compiled& c) {
   d_cell_volume.setZero(c.num_cells);
   d_cell_area.setZero(c.num_cells);
-  d_face_area.setZero(c.num_faces);
-  d_face_volume.setZero(c.num_faces);
-  d_X.setZero(3, c.num_vertices);
+  nf_ = c.num_faces;
+  nv_ = c.num_vertices;
   uses_face_terms = false;
   uses_vertex_terms = false;
 }

@@ -28,9 +28,27 @@ struct TermContext {
 struct GeometryAdjoint {
   Eigen::VectorXd d_cell_volume, d_cell_area, d_face_area, d_face_volume;
   Eigen::Matrix3Xd d_X;  // direct dependence on positions (edge terms); usually zero
-  bool uses_face_terms = false;  // set by a term that writes d_face_area / d_face_volume
-  bool uses_vertex_terms = false;  // set by a term that writes d_X
+  bool uses_face_terms = false;    // use_face_terms() was called since reset()
+  bool uses_vertex_terms = false;  // use_vertex_terms() was called since reset()
+  // Zeroes the cell adjoints; the face and vertex ones only when a term asks for them (a term
+  // that writes d_face_area / d_face_volume calls use_face_terms() first, one that writes d_X
+  // use_vertex_terms()): they are usually absent, and zeroing them in every evaluation was a
+  // 1.4 MB memset per gradient at 8000 cells.
   void reset(const Compiled& c);
+  void use_face_terms() {
+    if (uses_face_terms) return;
+    d_face_area.setZero(nf_);
+    d_face_volume.setZero(nf_);
+    uses_face_terms = true;
+  }
+  void use_vertex_terms() {
+    if (uses_vertex_terms) return;
+    d_X.setZero(3, nv_);
+    uses_vertex_terms = true;
+  }
+
+ private:
+  int nf_ = 0, nv_ = 0;
 };
 
 class EnergyTerm {
@@ -117,6 +135,11 @@ class EnergyModel {
   bool geometry_is_of(const Geometry& g, const Compiled& c, const Positions& X) const;
   // Forgets the last pass (a caller that wrote into its geometry by other means).
   void forget_pass() const { pass_g_ = nullptr; }
+  // forget_pass(), handing over the positions of the pass (exchanged with `out`: no copy).
+  void take_pass_positions(Positions& out) const {
+    pass_g_ = nullptr;
+    pass_X_.swap(out);
+  }
 
  private:
   void note_pass(const Geometry& g, const Compiled& c, const Positions& X) const;

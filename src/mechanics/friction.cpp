@@ -23,6 +23,25 @@ int find_root(std::vector<int>& p, int x) {
 }
 }  // namespace
 
+namespace {
+// Every cell reached from cell 0 through shared faces.
+bool cells_joined_by_faces(const Compiled& c) {
+  std::vector<int> parent(c.num_cells);
+  std::iota(parent.begin(), parent.end(), 0);
+  int sets = c.num_cells;
+  for (int f = 0; f < c.num_faces; ++f) {
+    const int b = c.face_cell1[f];
+    if (b < 0) continue;
+    const int ra = find_root(parent, c.face_cell0[f]), rb = find_root(parent, b);
+    if (ra != rb) {
+      parent[rb] = ra;
+      if (--sets == 1) return true;
+    }
+  }
+  return sets == 1;
+}
+}  // namespace
+
 void FrictionOperator::build(const Compiled& c, double eta_c) {
   nv_ = c.num_vertices;
   nc_ = c.num_cells;
@@ -34,6 +53,20 @@ void FrictionOperator::build(const Compiled& c, double eta_c) {
     if (count_[i] <= 0)
       throw InvalidInput("mechanics: vertex " + std::to_string(i) +
                          " belongs to no cell, so it has no friction (eta_i = N_i eta_c = 0)");
+  // The connected tissues. Cells that share a face are connected (through its vertices), so when
+  // the faces alone join every cell (the usual case) there is one, and every vertex is in it (it
+  // has a cell); that takes a union-find over the ~2.5 faces per cell instead of the ~24 vertex
+  // incidences (~0.5 ms per topology change at 8000 cells). Else the full union-find over the
+  // vertices, where cells touching only at an edge or a vertex are joined as well.
+  if (nc_ > 0 && cells_joined_by_faces(c)) {
+    comp_.assign(nv_, 0);
+    ncomp_ = 1;
+    comp_size_.assign(1, nv_);
+    comp_weight_.assign(1, 0.0);
+    for (int i = 0; i < nv_; ++i) comp_weight_[0] += count_[i];  // in vertex order, as below
+    cell_mean_.resize(3, nc_);
+    return;
+  }
   std::vector<int> parent(nv_);
   std::iota(parent.begin(), parent.end(), 0);
   for (int j = 0; j < nc_; ++j) {

@@ -49,7 +49,9 @@ class EulerIntegrator final : public Integrator {
     // The last step of a call whose end velocity will not be used: the energy (and m.g) only.
     const bool skip_velocity =
         env.may_skip_last_velocity && !(env.duration - (env.done + h) > env.end_tolerance);
-    copy_columns(m.k2, m.k1, env.model.threads());
+    // k2: velocity()'s start (a warm start), or, when only the energy is taken, what k1 stays
+    // after the swap below
+    if (env.velocity_reads_start || skip_velocity) copy_columns(m.k2, m.k1, env.model.threads());
     const double Un =
         skip_velocity ? env.model.energy(t.topo, t.X, t.state.v_eq, m.g) : env.velocity(t.X, m.k2);
     ++env.st.force_evaluations;

@@ -66,6 +66,9 @@ struct StepEnv {
   // the step then sets velocity_skipped and leaves m.k1 stale. The numbers are the same either way.
   bool may_skip_last_velocity = false;
   bool velocity_skipped = false;
+  // velocity() reads V on entry (the iterative solver's warm start); the direct solver only
+  // writes it, so the euler step need not copy its start velocity in
+  bool velocity_reads_start = true;
   // advance()'s loop: the call's duration, the time done before this step, and its end test
   // (the call ends when duration - (done + h) <= end_tolerance)
   double duration = 0, done = 0, end_tolerance = 0;

@@ -22,7 +22,7 @@ class LineTension final : public EnergyTerm {
   }
   // dU/dX directly: d l_e / d x_a = (x_a - x_b) / l_e, and the opposite for x_b.
   double accumulate(const TermContext& ctx, GeometryAdjoint& adj) const override {
-    adj.uses_vertex_terms = true;
+    adj.use_vertex_terms();
     double e = 0;
     for (int k = 0; k < ctx.c.num_edges(); ++k) {
       const int a = ctx.c.edge_a[k], b = ctx.c.edge_b[k];

@@ -50,7 +50,7 @@ struct Mechanics::Impl {
   // next call's end velocity will probably not be used either, so the euler step may skip it.
   bool veq_moves = false;
   long solver_iterations = 0;
-  Positions adopt_X;  // the geometry cache's stamp, copied on the threads (adopt_by_swap)
+  Positions adopt_X;  // the geometry cache's stamp on its way in (adopt_by_swap), then its old one
 };
 
 Mechanics::Mechanics(const Params& p) : p_(p), impl_(std::make_unique<Impl>()) {
@@ -452,6 +452,7 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
       [this, &t](const Positions& Xn, double Un, double Uold) { return trial_problem(t, Xn, Un, Uold); },
       [this, &t](const std::string& what, double h) { return step_failure(t, what, h); }};
   env.may_skip_last_velocity = m.veq_moves;
+  env.velocity_reads_start = solver_ != nullptr;
   double done = 0;
   const double eps = 1e-12 * std::max(1.0, duration);
   env.duration = duration;
@@ -483,11 +484,11 @@ StepStats Mechanics::advance(tv::Tissue& t, double duration) {
   // stage): the faces and cells go to the tissue's geometry cache, so that the modules advancing
   // next (chemistry, growth) read them instead of running a pass of their own (same bits).
   // Exchanged, not copied (a serial copy of arrays the threads wrote costs a two-thread step
-  // ~10 %, docs/performance.md "Numbering"): m.s.g is left stale, so the model forgets it.
+  // ~10 %, docs/performance.md "Numbering"): m.s.g is left stale, so the model forgets the pass
+  // and hands over its positions (t.X bit for bit: geometry_is_of compared them) as the stamp.
   if (model_->geometry_is_of(m.s.g, t.topo, t.X)) {
-    copy_columns(m.adopt_X, t.X, model_->threads());
+    model_->take_pass_positions(m.adopt_X);
     t.geometry_cache.adopt_by_swap(t.topo, t.topology_version, m.adopt_X, m.s.g, kFaceGeometry | kCellGeometry);
-    model_->forget_pass();
   }
   st.solver_iterations = m.solver_iterations - iterations_before;
   m.cache_valid = true;

@@ -256,7 +256,7 @@ long SupernodalLdlt::refactorize(const Sparse& upper, bool new_pattern, const st
   o_lower.swap(lower_);
   std::vector<std::unique_ptr<double[]>> o_cb;
   o_cb.swap(cb_);
-  std::vector<double> o_lval;
+  Values o_lval;
   o_lval.swap(lval_);
   const Eigen::VectorXd o_d = d_;
   if (new_pattern)

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace tv::mech {
@@ -81,8 +82,29 @@ class SupernodalLdlt {
   // update to its parent (the upper triangle is never written or read, so it is not zeroed)
   std::vector<std::unique_ptr<double[]>> cb_;
   // each supernode's block of L (m x p, column-major: unit lower triangle + the rows below) at
-  // sym_.l_off[s], one array for all (the solves walk it in order)
-  std::vector<double> lval_;
+  // sym_.l_off[s], one array for all (the solves walk it in order). Every block is written whole
+  // (factor_front or a kept block's copy), so resizing does not zero it (a memset of all of L per
+  // topology change otherwise).
+  template <class T>
+  struct NoZeroAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+      using other = NoZeroAllocator<U>;
+    };
+    NoZeroAllocator() = default;
+    template <class U>
+    NoZeroAllocator(const NoZeroAllocator<U>&) noexcept {}
+    template <class U>
+    void construct(U* p) noexcept {
+      ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... A>
+    void construct(U* p, A&&... a) {
+      ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
+  };
+  using Values = std::vector<double, NoZeroAllocator<double>>;
+  Values lval_;
   Eigen::VectorXd d_;
   // workspace
   std::vector<int> relpos_;
