@@ -38,8 +38,14 @@ struct FaceList {
   std::vector<int> a, b;
   std::vector<double> s;
   std::vector<int> cell_ptr, cell_entry;
-  void build(const Compiled& c, const Geometry& g) {
+  // `topology`: the cells and the per-cell lists too (else only the areas: the same faces as the
+  // last build, the positions moved).
+  void build(const Compiled& c, const Geometry& g, bool topology = true) {
     const std::size_t n = c.interior_faces.size();
+    if (!topology && a.size() == n) {
+      for (std::size_t i = 0; i < n; ++i) s[i] = g.face_area[c.interior_faces[i]];
+      return;
+    }
     a.resize(n);
     b.resize(n);
     s.resize(n);
@@ -173,11 +179,12 @@ struct Core {
     }
     if (same) return;
     transport_radius_cache = -1;
-    transport->geometry_changed(t.topology_version != topo_version || c.num_cells != cached_cells);
+    const bool topology_changed = t.topology_version != topo_version || c.num_cells != cached_cells;
+    transport->geometry_changed(topology_changed);
     topo_version = t.topology_version;
     cached_cells = c.num_cells;
     cached_volume = g.cell_volume;
-    faces.build(c, g);
+    faces.build(c, g, topology_changed);
     ++geometry_version;
     cached_area =
         Eigen::Map<const Eigen::VectorXd>(faces.s.data(), static_cast<Eigen::Index>(faces.s.size()));
