@@ -6,14 +6,17 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "geometry/builders.h"
+#include "geometry/io.h"
 #include "src/checkpoint.h"
 #include "src/mechanics/mechanics.h"
 #include "src/module_state.h"
 #include "src/run/observer.h"
 #include "src/run/run.h"
+#include "src/run/setup.h"
 #include "src/run/simulation.h"
 #include "src/scene/scene.h"
 #include "tests/test_files.h"
@@ -404,4 +407,30 @@ TEST(Simulation, SetupErrorLeavesAFailedSummary) {
   EXPECT_ANY_THROW(tv::Simulation(tv::scene::Scene::parse(scene, "s.toml"), options(busy)));
   EXPECT_FALSE(fs::exists(busy / "summary.json"));
   EXPECT_EQ(slurp(busy / "keep.txt"), "mine");
+}
+
+// tissue.order: builders number spatially unless told "input" (the seeds' order), a mesh keeps
+// its file's order unless told "spatial" (then the builders' renumbering of it); not for a
+// checkpoint.
+TEST(Simulation, TissueOrderKey) {
+  auto tissue_of = [](const std::string& text) {
+    std::optional<tv::Checkpoint> cp;
+    return tv::run::make_tissue(tv::scene::Scene::parse(text, "s.toml"), cp);
+  };
+  const std::string vesicle = "[tissue]\nkind = \"vesicle\"\ncells = 40\n[run]\nseed = 11\n";
+  const tv::Tissue spatial = tv::Tissue::from_polys(tv::build_vesicle(40, 11));
+  const tv::Tissue seeds = tv::Tissue::from_polys(tv::build_vesicle(40, 11, tv::CellOrder::Seeds));
+  ASSERT_FALSE(spatial.X == seeds.X);  // the two numberings differ
+  EXPECT_TRUE(tissue_of(vesicle).X == spatial.X);
+  EXPECT_TRUE(tissue_of("[tissue]\nkind = \"vesicle\"\ncells = 40\norder = \"input\"\n[run]\nseed = 11\n").X == seeds.X);
+  const fs::path mesh = tmp("seeds.obj");
+  tv::export_obj(mesh.string(), seeds.topo, seeds.X);
+  const std::string m = "[tissue]\nkind = \"mesh\"\npath = \"" + mesh.string() + "\"\n";
+  EXPECT_TRUE(tissue_of(m).X == seeds.X);  // the file's order
+  tv::PolyTissue p = tv::import_tissue(mesh.string());
+  tv::order_spatially(p);
+  const tv::Tissue renumbered = tv::Tissue::from_polys(p);
+  EXPECT_TRUE(tissue_of(m + "order = \"spatial\"\n").X == renumbered.X);
+  EXPECT_EQ(tissue_of(m + "order = \"spatial\"\n").topo.face_vtx, renumbered.topo.face_vtx);
+  EXPECT_THROW(tissue_of("[tissue]\nkind = \"checkpoint\"\npath = \"x.tvc\"\norder = \"spatial\"\n"), tv::InvalidInput);
 }

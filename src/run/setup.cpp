@@ -71,18 +71,25 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
     cp = read_checkpoint(sc.text("tissue", "path"));
     return std::move(cp->tissue);
   }
+  // tissue.order: the builders number spatially unless told "input"; a mesh keeps its file's
+  // order unless told "spatial" (its cells are then not numbered as in the file)
+  const std::string order = sc.text("tissue", "order");
+  const CellOrder built = order == "input" ? CellOrder::Seeds : CellOrder::Spatial;
   PolyTissue p;
   if (kind == "sheet")
-    p = build_sheet(n, seed);
+    p = build_sheet(n, seed, built);
   else if (kind == "vesicle")
-    p = build_vesicle(n, seed);
+    p = build_vesicle(n, seed, built);
   else if (kind == "aggregate")
-    p = build_aggregate(n, seed);
+    p = build_aggregate(n, seed, built);
   else if (kind == "block") {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
-  } else
+    if (order == "spatial") order_spatially(p);
+  } else {
     p = import_any(sc.text("tissue", "path"));
+    if (order == "spatial") order_spatially(p);
+  }
   // tissue.scale multiplies the positions (a mesh in other units, docs/model.md: length unit v_ref^(1/3))
   const double scale = sc.real("tissue", "scale");
   for (auto& x : p.points) x *= scale;

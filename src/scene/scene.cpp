@@ -376,6 +376,9 @@ void check_cross_keys(const Scene& s, const std::string& source) {
     throw InvalidInput(source +
                        ": tissue.scale applies to a new tissue, not to kind = \"checkpoint\" (it continues "
                        "in the checkpoint's own units)");
+  if (kind == "checkpoint" && s.text("tissue", "order") != "auto")
+    throw InvalidInput(source + ": tissue.order applies to a new tissue, not to kind = \"checkpoint\" (it keeps its "
+                       "run's numbering)");
   if ((kind == "mesh" || kind == "checkpoint") && s.text("tissue", "path").empty())
     throw InvalidInput(source + ": tissue.path is required for tissue.kind = \"" + kind + "\"");
   for (const auto& st : s.stages())

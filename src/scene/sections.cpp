@@ -40,6 +40,10 @@ const Table<TissueParams>& tissue_table() {
           "restart", &P::restart,
           "kind = checkpoint: continue its run bit-identically, or start a new experiment on its tissue "
           "and concentrations (clock from 0)"),
+      choice<P>("order", &P::order,
+                "numbering of cells and vertices: spatial (along a space-filling curve: faster, on two "
+                "threads much faster), input (the builder's seeds, the file's order), auto = spatial for "
+                "builders, input for meshes; not for checkpoints"),
   };
   return t;
 }

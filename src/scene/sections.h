@@ -25,6 +25,7 @@ namespace tv::scene {
 enum class TissueKind { Sheet, Vesicle, Aggregate, Block, Mesh, Checkpoint };
 enum class InitialVeq { Auto, One, Volume, Cycle, Keep };
 enum class Restart { Continue, New };
+enum class CellNumbering { Auto, Spatial, Input };
 enum class VtuFormat { Binary, Ascii };
 enum class FrameView { External, Internal };
 
@@ -45,6 +46,11 @@ template <>
 struct ChoiceNames<scene::Restart> {
   static constexpr const char* names[] = {"continue", "new"};
   static constexpr std::pair<const char*, scene::Restart> aliases[] = {{nullptr, {}}};
+};
+template <>
+struct ChoiceNames<scene::CellNumbering> {
+  static constexpr const char* names[] = {"auto", "spatial", "input"};
+  static constexpr std::pair<const char*, scene::CellNumbering> aliases[] = {{nullptr, {}}};
 };
 template <>
 struct ChoiceNames<scene::VtuFormat> {
@@ -87,6 +93,7 @@ struct TissueParams {
   double scale = 1;
   param::Choice<InitialVeq> v_eq = InitialVeq::Auto;
   param::Choice<Restart> restart = Restart::Continue;
+  param::Choice<CellNumbering> order = CellNumbering::Auto;
 };
 
 struct ReconnectionParams {
