@@ -69,6 +69,24 @@ void parallel_range(int n, int threads, Body&& body) {
   body(0, n);
 }
 
+// parallel_range with TBB's load balancing (chunks of 512 taken by whichever thread is free): for
+// many small passes over little data (the chemistry's per-cell loops, ~10 per coupling step at a
+// few kB per pass), where a thread that wakes late would hold up a static half and there is no
+// cache to keep. The same bits as parallel_range (each index's work is the same).
+template <class Body>
+void parallel_range_balanced(int n, int threads, Body&& body) {
+#ifdef TV_HAVE_TBB
+  if (threads > 1 && n > 256) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 512),
+                      [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
+    return;
+  }
+#else
+  (void)threads;
+#endif
+  body(0, n);
+}
+
 // Whole-array passes over 3 x n matrices (positions, velocities, forces) split as parallel_range,
 // so that a step's vector passes run on the threads that own the columns. Elementwise, so the same
 // bits for any thread count; the reductions below are exact (and, max), so order-free.

@@ -91,7 +91,7 @@ inline void add_transport(const FaceList& fl, const Eigen::MatrixXd& rho, const 
     return;
   }
   const int nc = static_cast<int>(fl.cell_ptr.size()) - 1;
-  mech::parallel_range(nc, threads, [&](int j0, int j1) {
+  mech::parallel_range_balanced(nc, threads, [&](int j0, int j1) {
     for (int j = j0; j < j1; ++j)
       for (int m = 0; m < ns; ++m) {
         double acc = out(m, j);
@@ -193,7 +193,7 @@ struct Core {
   // Per-cell loops over [0, n) on p.threads threads (each index writes its own cells only).
   template <class Body>
   void per_cell(Eigen::Index n, Body&& body) const {
-    mech::parallel_range(static_cast<int>(n), p.threads, [&](int j0, int j1) {
+    mech::parallel_range_balanced(static_cast<int>(n), p.threads, [&](int j0, int j1) {
       for (int j = j0; j < j1; ++j) body(static_cast<Eigen::Index>(j));
     });
   }

@@ -795,7 +795,7 @@ class Ros2Integrator final : public ChemIntegrator {
     blocks_.resize(nb, nc);
     bj.resize(nb, nc);
     const double* val = A.valuePtr();
-    mech::parallel_range(static_cast<int>(nc), C.p.threads, [&](int j0, int j1) {
+    mech::parallel_range_balanced(static_cast<int>(nc), C.p.threads, [&](int j0, int j1) {
       Eigen::MatrixXd blk, inv;
       for (int j = j0; j < j1; ++j) {
         double* D = blocks_.col(j).data();
@@ -855,7 +855,7 @@ class Ros2Integrator final : public ChemIntegrator {
       const double* B = bj.data();
       const double* x = r.data();
       double* y = z.data();
-      mech::parallel_range(static_cast<int>(bj.cols()), C.p.threads, [&](int j0, int j1) {
+      mech::parallel_range_balanced(static_cast<int>(bj.cols()), C.p.threads, [&](int j0, int j1) {
         for (int j = j0; j < j1; ++j) {
           const double* b = B + 4 * j;
           const double x0 = x[2 * j], x1 = x[2 * j + 1];
@@ -926,7 +926,7 @@ class Ros2Integrator final : public ChemIntegrator {
     double* ys = y.data();
     if (ns == 2) {
       const double c0 = cmu_[0], c1 = cmu_[1];
-      mech::parallel_range(nc, C.p.threads, [&](int j0, int j1) {
+      mech::parallel_range_balanced(nc, C.p.threads, [&](int j0, int j1) {
         for (int j = j0; j < j1; ++j) {
           double t0 = 0, t1 = 0;
           for (int e = ptr[j]; e < ptr[j + 1]; ++e) {
@@ -942,7 +942,7 @@ class Ros2Integrator final : public ChemIntegrator {
       });
       return;
     }
-    mech::parallel_range(nc, C.p.threads, [&](int j0, int j1) {
+    mech::parallel_range_balanced(nc, C.p.threads, [&](int j0, int j1) {
       std::vector<double> t(static_cast<std::size_t>(ns));
       for (int j = j0; j < j1; ++j) {
         std::fill(t.begin(), t.end(), 0.0);
