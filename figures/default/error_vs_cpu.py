@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The default scene's own error estimate against its true error and its CPU time.
 
-Runs `turingvertex run default` (seed 1) with turing.step_tolerance = 1e-3 ... 1e-6 and a tight
+Runs `turingvertex run default` (seed 1, tissue.order = "input") with turing.step_tolerance = 1e-3 ... 1e-6 and a tight
 reference (1e-9), and compares each run's final concentrations (cells_NNNN.csv, conc_A and conc_I,
 max over cells and species) with the reference's. Writes figures/default/error_vs_cpu.csv and
 error_vs_cpu.md: tolerance, the run's error_estimate (summary.json), the true error, their ratio,
@@ -22,7 +22,10 @@ ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 
 def run(binary, out, tol):
     folder = os.path.join(out, "tol_%g" % tol)
-    cmd = [binary, "run", "default", "--set", "turing.step_tolerance=%r" % tol, "--set", "output.vtu=false",
+    # tissue.order = "input": the builder's numbering before 2026-12-25, which the committed table was
+    # made with (the default since numbers the sheet spatially: a different, equally random start)
+    cmd = [binary, "run", "default", "--set", 'tissue.order="input"', "--set", "turing.step_tolerance=%r" % tol,
+           "--set", "output.vtu=false",
            "--set", "output.checkpoint=false", "--set", "output.adjacency=false", "--out", folder, "--overwrite",
            "--quiet"]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
