@@ -466,6 +466,26 @@ TEST(Builders, GenerateCommand) {
   // the binary writes the same tissue as the library for the same seed
   const Tissue t = Tissue::from_polys(build_vesicle(50, 3));
   EXPECT_EQ(q.points.size(), static_cast<std::size_t>(t.num_vertices()));
+  // --order: spatial (the default) or input (the seeds' order), each the library's numbering
+  for (const CellOrder order : {CellOrder::Spatial, CellOrder::Seeds}) {
+    const std::string flag = order == CellOrder::Seeds ? " --order input" : " --order spatial";
+    ASSERT_EQ(run_cli("generate vesicle --cells 50 --seed 3" + flag + " -o " + out.string()), 0) << flag;
+    const PolyTissue r = import_tissue(out.string());
+    const PolyTissue lib = build_vesicle(50, 3, order);
+    ASSERT_EQ(r.points.size(), lib.points.size()) << flag;
+    double worst = 0;
+    for (std::size_t v = 0; v < lib.points.size(); ++v) worst = std::max(worst, (r.points[v] - lib.points[v]).norm());
+    EXPECT_EQ(worst, 0.0) << flag << ": the file's points are the library's, in its order";
+    // the cells in the library's order (each cell's vertex set; the writer orders faces its own way)
+    ASSERT_EQ(r.cells.size(), lib.cells.size()) << flag;
+    for (std::size_t c = 0; c < lib.cells.size(); ++c) {
+      std::set<int> a, b;
+      for (const auto& l : r.cells[c]) a.insert(l.begin(), l.end());
+      for (const auto& l : lib.cells[c]) b.insert(l.begin(), l.end());
+      ASSERT_EQ(a, b) << flag << ": cell " << c;
+    }
+  }
+  EXPECT_EQ(run_cli("generate vesicle --cells 50 --order random -o " + out.string()), 2);
   EXPECT_EQ(run_cli("generate blob --cells 50 -o " + out.string()), 2);
   EXPECT_EQ(run_cli("generate sheet --cells 0 -o " + out.string()), 1);
   EXPECT_EQ(run_cli("generate vesicle --cells 3 -o " + out.string()), 1);

@@ -1,4 +1,4 @@
-// turingvertex generate sheet|vesicle|aggregate --cells N [--seed S] -o FILE.{obj,vtu,glb,gltf,3mf}
+// turingvertex generate sheet|vesicle|aggregate --cells N [--seed S] [--order spatial|input] -o FILE.{obj,vtu,glb,gltf,3mf}
 #include <cctype>
 #include <cstdio>
 #include <iostream>
@@ -46,6 +46,12 @@ int run_generate(const std::vector<std::string>& args) {
   app.add_option("--cells", cells, "number of cells (sheet/vesicle: exact; aggregate: exact)")->required();
   constexpr int kMaxCells = 10000000;  // the scene's tissue.cells bound
   app.add_option("--seed", seed, "random seed (same seed, same tissue)");
+  std::string order = "spatial";
+  app.add_option("--order", order,
+                 "numbering of cells and vertices: spatial (along a Morton curve: faster, on two threads much "
+                 "faster) or input (the Voronoi seeds' order, the builders' before 2026-12-25); the same tissue "
+                 "either way (scene key tissue.order)")
+      ->check(CLI::IsMember({"spatial", "input"}));
   app.add_option("-o,--output", out, "output file: .obj, .vtu, .glb, .gltf or .3mf (by its extension)")
       ->required();
   if (const int rc = tv::cli::parse(app, args); rc >= 0) return rc;
@@ -75,9 +81,10 @@ int run_generate(const std::vector<std::string>& args) {
               << "\n";
     return 1;
   }
-  const tv::PolyTissue p = kind == "sheet"     ? tv::build_sheet(cells, seed)
-                           : kind == "vesicle" ? tv::build_vesicle(cells, seed)
-                                               : tv::build_aggregate(cells, seed);
+  const tv::CellOrder co = order == "input" ? tv::CellOrder::Seeds : tv::CellOrder::Spatial;
+  const tv::PolyTissue p = kind == "sheet"     ? tv::build_sheet(cells, seed, co)
+                           : kind == "vesicle" ? tv::build_vesicle(cells, seed, co)
+                                               : tv::build_aggregate(cells, seed, co);
   const tv::Tissue t = tv::Tissue::from_polys(p, kind);
   const tv::ValidityReport v = tv::check_tissue(t);
   if (!v.valid) {
