@@ -46,8 +46,9 @@ class GeometryCache {
              unsigned what);
   // adopt() without copying: g's face arrays (and cell volumes and areas, for kCellGeometry) are
   // exchanged with the stored ones, so g is left holding stale values for the caller to
-  // overwrite, and X_at, a copy of X the caller made (on its threads: Mechanics::advance), is
-  // exchanged with the stored positions. Taken even when the cache already holds that state.
+  // overwrite, and X_at, positions equal to X bit for bit that the caller owns (Mechanics::advance:
+  // its energy model's copy from the pass), is exchanged with the stored ones (X_at is left with
+  // the old stamp). Taken even when the cache already holds that state.
   void adopt_by_swap(const Compiled& c, std::uint64_t topology_version, Positions& X_at, Geometry& g,
                      unsigned what);
   // Adoptions that were taken (tests, bench).

@@ -21,9 +21,7 @@ int find_root(std::vector<int>& p, int x) {
   while (p[x] != x) x = p[x] = p[p[x]];
   return x;
 }
-}  // namespace
 
-namespace {
 // Every cell reached from cell 0 through shared faces.
 bool cells_joined_by_faces(const Compiled& c) {
   std::vector<int> parent(c.num_cells);
@@ -185,16 +183,14 @@ std::vector<int> pinned_cells(const FrictionOperator& op) {
   return pinned;
 }
 
-// The cell matrix S (lower triangle) with one cell per connected tissue pinned (its row and
-// column replaced by 1 on the diagonal); `pinned` gets those cells.
-Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, std::vector<int>& pinned) {
+// The cell matrix S (lower triangle) with the `pinned` cells (pinned_cells) pinned (their rows
+// and columns replaced by 1 on the diagonal); vptr, vcell: vertex_cells.
+Eigen::SparseMatrix<double> pinned_cell_matrix(const FrictionOperator& op, const std::vector<int>& pinned,
+                                               const std::vector<int>& vptr, const std::vector<int>& vcell) {
   const int nc = op.num_cells(), nv = op.num_vertices();
   const auto& ptr = op.cellv_ptr();
   const auto& idx = op.cellv_idx();
   const auto& N = op.vertex_cell_count();
-  std::vector<int> vptr, vcell;
-  vertex_cells(op, vptr, vcell);
-  pinned = pinned_cells(op);
   std::vector<char> is_pinned(nc, 0);
   for (int j : pinned) is_pinned[j] = 1;
   std::vector<Eigen::Triplet<double>> trip;
@@ -231,14 +227,13 @@ struct PreviousAssembly {
 // changed). Such a column's cells and sums are those of the previous one term by term, so the
 // matrix is the same bits as the full assembly's (tested through the partial refactorisation).
 Eigen::SparseMatrix<double> permuted_cell_matrix(const FrictionOperator& op, const std::vector<int>& pos,
-                                                 const std::vector<int>& pinned,
+                                                 const std::vector<int>& pinned, const std::vector<int>& vptr,
+                                                 const std::vector<int>& vcell,
                                                  const PreviousAssembly* prev = nullptr) {
   const int nc = op.num_cells();
   const auto& ptr = op.cellv_ptr();
   const auto& idx = op.cellv_idx();
   const auto& N = op.vertex_cell_count();
-  std::vector<int> vptr, vcell;
-  vertex_cells(op, vptr, vcell);
   std::vector<char> is_pinned(nc, 0);
   for (int j : pinned) is_pinned[j] = 1;
   // the columns to compute (all without prev)
@@ -450,7 +445,7 @@ DirectFrictionSolver::~DirectFrictionSolver() = default;
 
 void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   const int nc = op.num_cells();
-  vertex_cells_valid_ = false;
+  vertex_cells(op, vptr_, vcell_);  // for the assembly and the solve's gather
   std::vector<int> old_pinned;
   old_pinned.swap(pinned_cells_);
   pinned_cells_ = pinned_cells(op);
@@ -472,12 +467,12 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
   }
   Eigen::SparseMatrix<double> Sp(nc, nc);
   if (fresh) {
-    const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_);
+    const Eigen::SparseMatrix<double> S = pinned_cell_matrix(op, pinned_cells_, vptr_, vcell_);
     if (ordering_ == Ordering::Amd)
       amd_order(S, pos);
     else
       nd_order(S, pos);
-    Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_);
+    Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_, vptr_, vcell_);
     Sp.swap(assembled);
   } else {
     // the previous assembly's columns where they cannot have changed: with the partial
@@ -493,7 +488,8 @@ void DirectFrictionSolver::topology_changed(const FrictionOperator& op) {
       old_cell_at.assign(n_old, -1);
       for (int j = 0; j < n_old; ++j) old_cell_at[pos_[j]] = j;
     }
-    Eigen::SparseMatrix<double> assembled = permuted_cell_matrix(op, pos, pinned_cells_, reuse ? &prev : nullptr);
+    Eigen::SparseMatrix<double> assembled =
+        permuted_cell_matrix(op, pos, pinned_cells_, vptr_, vcell_, reuse ? &prev : nullptr);
     Sp.swap(assembled);  // not Sp = ...: Eigen 3.4 copies a returned SparseMatrix on assignment
   }
   const bool analyse = fresh || pos != pos_ || !same_pattern(Sp, Sp_);
@@ -544,7 +540,6 @@ std::string DirectFrictionSolver::ordering_state() const {
 }
 
 void DirectFrictionSolver::restore_ordering(const std::string& text, const FrictionOperator& op) {
-  vertex_cells_valid_ = false;
   const std::string key = "checkpoint state mechanics.friction_order";
   std::istringstream in(text);
   std::string ff;
@@ -632,10 +627,6 @@ int DirectFrictionSolver::solve(const FrictionOperator& op, const Eigen::Matrix3
   }
   // rdot_i = (F_i / eta_c + sum of u_j over the cells j at i, in increasing j) / N_i
   if (threads_ > 1) {  // gathered per vertex (the scatter's order of sums, so the same bits)
-    if (!vertex_cells_valid_) {
-      vertex_cells(op, vptr_, vcell_);
-      vertex_cells_valid_ = true;
-    }
     V.resize(3, nv);
     parallel_range(nv, threads_, [&](int i0, int i1) {
       for (int i = i0; i < i1; ++i) {

@@ -160,10 +160,9 @@ class DirectFrictionSolver final : public FrictionSolver {
   Eigen::MatrixXd rhs_, sol_, sol_p_;
   std::vector<double> interleaved_;  // the one-thread solve's three columns, interleaved
   Eigen::Matrix3Xd Fp_;
-  // vertex -> cells (increasing), for the threads' gather of the cell velocities; built at the
-  // first solve on more than one thread after a topology change
+  // vertex -> cells (increasing) of the operator factorised last: for its assembly and for the
+  // threads' gather of the cell velocities
   std::vector<int> vptr_, vcell_;
-  bool vertex_cells_valid_ = false;
 };
 
 // The textbook route, kept for comparison (bench) and as an independent check (tests): sparse

@@ -50,7 +50,10 @@ struct Mechanics::Impl {
   // next call's end velocity will probably not be used either, so the euler step may skip it.
   bool veq_moves = false;
   long solver_iterations = 0;
-  Positions adopt_X;  // the geometry cache's stamp on its way in (adopt_by_swap), then its old one
+  // the geometry cache's stamp on its way in (the model's pass positions, adopt_by_swap), then
+  // the cache's old stamp, which the next take_pass_positions hands back to the model: three
+  // buffers in rotation, none reallocated while the size stays
+  Positions adopt_X;
 };
 
 Mechanics::Mechanics(const Params& p) : p_(p), impl_(std::make_unique<Impl>()) {
@@ -209,13 +212,7 @@ double Mechanics::evaluate_velocity(const tv::Tissue& t, const Positions& X, Eig
   StepScratch& s = m.s;
   const double U = model_->energy_and_gradient(t.topo, X, t.state.v_eq, s.g, s.G);
   const int thr = model_->threads();
-  if (thr > 1) {
-    s.F.resize(3, s.G.cols());
-    parallel_range(static_cast<int>(s.G.cols()), thr,
-                   [&](int i0, int i1) { s.F.middleCols(i0, i1 - i0) = -s.G.middleCols(i0, i1 - i0); });
-  } else {
-    s.F = -s.G;
-  }
+  negate_columns(s.F, s.G, thr);
   if (!all_finite_columns(s.F, thr)) {
     V.setConstant(3, X.cols(), std::numeric_limits<double>::quiet_NaN());
     return U;

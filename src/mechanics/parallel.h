@@ -51,22 +51,35 @@ class ThreadLimit {
 #endif
 };
 
-// The body over [0, n) in contiguous chunks, one per thread (static partition: a thread gets the
-// same chunk of the same n in every pass, so what one pass writes the next reads from the same
-// core's cache; with cells, faces and vertices numbered along space, as the builders do, the
-// threads share only the chunks' borders). Below 257 items or with one thread: body(0, n).
-template <class Body>
-void parallel_range(int n, int threads, Body&& body) {
+namespace detail {
+// body(i0, i1) over chunks of [0, n): on TBB, statically partitioned or load-balanced; below 257
+// items or with one thread, body(0, n).
+template <bool Static, class Body>
+void chunks(int n, int threads, Body&& body) {
 #ifdef TV_HAVE_TBB
   if (threads > 1 && n > 256) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n, 512),
-                      [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); }, tbb::static_partitioner());
+    const tbb::blocked_range<int> range(0, n, 512);
+    auto run = [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); };
+    if constexpr (Static)
+      tbb::parallel_for(range, run, tbb::static_partitioner());
+    else
+      tbb::parallel_for(range, run);
     return;
   }
 #else
   (void)threads;
 #endif
   body(0, n);
+}
+}  // namespace detail
+
+// The body over [0, n) in contiguous chunks, one per thread (static partition: a thread gets the
+// same chunk of the same n in every pass, so what one pass writes the next reads from the same
+// core's cache; with cells, faces and vertices numbered along space, as the builders do, the
+// threads share only the chunks' borders). Below 257 items or with one thread: body(0, n).
+template <class Body>
+void parallel_range(int n, int threads, Body&& body) {
+  detail::chunks<true>(n, threads, body);
 }
 
 // parallel_range with TBB's load balancing (chunks of 512 taken by whichever thread is free): for
@@ -75,16 +88,7 @@ void parallel_range(int n, int threads, Body&& body) {
 // cache to keep. The same bits as parallel_range (each index's work is the same).
 template <class Body>
 void parallel_range_balanced(int n, int threads, Body&& body) {
-#ifdef TV_HAVE_TBB
-  if (threads > 1 && n > 256) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n, 512),
-                      [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
-    return;
-  }
-#else
-  (void)threads;
-#endif
-  body(0, n);
+  detail::chunks<false>(n, threads, body);
 }
 
 // Whole-array passes over 3 x n matrices (positions, velocities, forces) split as parallel_range,
@@ -98,6 +102,17 @@ inline void copy_columns(Eigen::Matrix3Xd& dst, const Eigen::Matrix3Xd& src, int
   dst.resize(3, src.cols());
   parallel_range(static_cast<int>(src.cols()), threads,
                  [&](int i0, int i1) { dst.middleCols(i0, i1 - i0) = src.middleCols(i0, i1 - i0); });
+}
+
+// dst = -src
+inline void negate_columns(Eigen::Matrix3Xd& dst, const Eigen::Matrix3Xd& src, int threads) {
+  if (threads <= 1) {
+    dst = -src;
+    return;
+  }
+  dst.resize(3, src.cols());
+  parallel_range(static_cast<int>(src.cols()), threads,
+                 [&](int i0, int i1) { dst.middleCols(i0, i1 - i0) = -src.middleCols(i0, i1 - i0); });
 }
 
 // dst = a + s * b

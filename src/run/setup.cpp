@@ -85,11 +85,10 @@ Tissue make_tissue(const scene::Scene& sc, std::optional<Checkpoint>& cp) {
   else if (kind == "block") {
     const int side = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
     p = build_block(side, side, 1);
-    if (order == "spatial") order_spatially(p);
   } else {
     p = import_any(sc.text("tissue", "path"));
-    if (order == "spatial") order_spatially(p);
   }
+  if (order == "spatial" && (kind == "block" || kind == "mesh")) order_spatially(p);  // the others: built so
   // tissue.scale multiplies the positions (a mesh in other units, docs/model.md: length unit v_ref^(1/3))
   const double scale = sc.real("tissue", "scale");
   for (auto& x : p.points) x *= scale;
